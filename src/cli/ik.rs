@@ -1,0 +1,67 @@
+//! `stewart-opt ik`: leg readings for poses.
+
+use super::{build_model, io, load_platform, print_json, CliError, Global, ModelArgs};
+use serde_json::json;
+use std::path::PathBuf;
+use stewart_opt::model::condition_number;
+use stewart_opt::pose::PoseRecord;
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Platform file (TOML).
+    pub platform: PathBuf,
+    /// One pose: x,y,z,roll,pitch,yaw (angles in degrees; roll about Z, pitch about Y, yaw about X).
+    #[arg(long, allow_hyphen_values = true, value_name = "X,Y,Z,ROLL,PITCH,YAW")]
+    pub pose: Option<String>,
+    /// CSV file of poses with columns x,y,z,roll_deg,pitch_deg,yaw_deg.
+    #[arg(long, value_name = "FILE.csv")]
+    pub poses: Option<PathBuf>,
+    #[command(flatten)]
+    pub model: ModelArgs,
+}
+
+pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
+    let platform = load_platform(&args.platform)?;
+    let poses = io::poses(&args.pose, &args.poses)?;
+    let model = build_model(&platform, &args.model)?;
+    let scale = platform.plate_radius();
+    let mut results = Vec::with_capacity(poses.len());
+    for (source, pose) in &poses {
+        let r = model
+            .readings(pose)
+            .map_err(|e| CliError::Failed(format!("{source}: inverse kinematics: {e}")))?;
+        let j = model
+            .readings_jacobian(pose)
+            .map_err(|e| CliError::Failed(format!("{source}: manipulator Jacobian: {e}")))?;
+        results.push((source, pose, r, condition_number(&j, scale)));
+    }
+    if global.json {
+        let rows: Vec<_> = results
+            .iter()
+            .map(|(source, pose, r, c)| {
+                json!({
+                    "source": source,
+                    "pose": PoseRecord::from(*pose),
+                    "readings": r.as_slice(),
+                    "condition_number": if c.is_finite() { json!(c) } else { json!(null) },
+                })
+            })
+            .collect();
+        print_json(&json!({
+            "command": "ik",
+            "platform": platform.name,
+            "units": platform.units.as_str(),
+            "model": format!("{:?}", args.model.model).to_lowercase(),
+            "results": rows,
+        }));
+    } else {
+        println!("# leg readings in {}; condition number of the manipulator Jacobian (rotations scaled by the plate radius)", platform.units);
+        println!("x,y,z,roll_deg,pitch_deg,yaw_deg,l1,l2,l3,l4,l5,l6,condition");
+        for (_, pose, r, c) in &results {
+            let a = pose.to_array_deg();
+            let cells: Vec<String> = a.iter().chain(r.iter()).map(|v| io::fixed(*v)).collect();
+            println!("{},{c:.6}", cells.join(","));
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,14 @@
+#![doc = include_str!("../README.md")]
+
+pub mod constraints;
+pub mod model;
+pub mod platform;
+pub mod pose;
+pub mod solve;
+pub mod units;
+pub mod workspace;
+
+pub use model::{ConventionalModel, FkMethod, FkOptions, FkSolution, KinematicModel, ModelError};
+pub use platform::{Platform, PlatformError};
+pub use pose::Pose;
+pub use units::Unit;

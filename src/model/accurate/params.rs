@@ -1,0 +1,371 @@
+//! The parameter file of the accurate model (TOML): a full set of 132
+//! parameters or deviations from the nominal ones, by name.
+//!
+//! ```toml
+//! mode = "deviations"   # or "full": all 22 parameters of all six legs given
+//! units = "in"          # unit of the lengths in this file (default: the platform's)
+//!                       # angles (alpha*, theta*) are in degrees
+//! [leg1]
+//! a0 = 0.12             # leg1.a0: nominal + 0.12 in
+//! alpha0 = 0.5          # leg1.alpha0: nominal + 0.5 deg
+//! px = -0.004
+//!
+//! [leg4]
+//! off = 0.01
+//! ```
+//!
+//! Each `[leg<j>]` table takes the names of [`LEG_PARAMETER_NAMES`]
+//! (`a0, d0, alpha0, theta0, a1, d1, alpha1, a2, d2, alpha2, alpha3, theta3,
+//! a4, alpha4, a5, d5, alpha5, alpha6, px, py, pz, off`); dotted keys
+//! (`leg1.a0 = 0.12`) are the same thing in TOML. Unknown names are errors
+//! that give the file and line. In `"deviations"` mode a missing parameter
+//! keeps its nominal value; in `"full"` mode every parameter must be given.
+
+use super::leg::{Leg, LegParameters, LEG_PARAMETER_IS_ANGLE, LEG_PARAMETER_NAMES};
+use super::{AccurateModel, LEG_PARAMETERS};
+use crate::model::KinematicModel;
+use crate::platform::{line_of, Platform};
+use crate::units::Unit;
+use serde::Deserialize;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use toml::Spanned;
+
+/// Errors reading or applying a parameter file.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ParamsError {
+    /// The file could not be read.
+    #[error("{}: cannot read file: {source}", file.display())]
+    Io {
+        file: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// Not valid TOML, or not the schema (unknown parameter name, wrong type).
+    #[error("{}{}: {message}", file.display(), line_suffix(*line))]
+    Parse {
+        file: PathBuf,
+        line: Option<usize>,
+        message: String,
+    },
+    /// A value that cannot be used (missing in full mode, not finite).
+    #[error("{}{}: field `{field}`: {message}", file.display(), line_suffix(*line))]
+    Invalid {
+        file: PathBuf,
+        field: String,
+        line: Option<usize>,
+        message: String,
+    },
+}
+
+fn line_suffix(line: Option<usize>) -> String {
+    line.map(|l| format!(":{l}")).unwrap_or_default()
+}
+
+/// How the values of a parameter file are read.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum ParamsMode {
+    /// Values are added to the nominal parameters; missing ones are zero.
+    #[default]
+    Deviations,
+    /// Values replace the nominal parameters; all 132 must be given.
+    Full,
+}
+
+type Sp = Option<Spanned<f64>>;
+
+#[derive(Debug, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct LegTable {
+    a0: Sp,
+    d0: Sp,
+    alpha0: Sp,
+    theta0: Sp,
+    a1: Sp,
+    d1: Sp,
+    alpha1: Sp,
+    a2: Sp,
+    d2: Sp,
+    alpha2: Sp,
+    alpha3: Sp,
+    theta3: Sp,
+    a4: Sp,
+    alpha4: Sp,
+    a5: Sp,
+    d5: Sp,
+    alpha5: Sp,
+    alpha6: Sp,
+    px: Sp,
+    py: Sp,
+    pz: Sp,
+    off: Sp,
+}
+
+impl LegTable {
+    fn values(&self) -> [&Sp; LEG_PARAMETERS] {
+        [
+            &self.a0, &self.d0, &self.alpha0, &self.theta0, &self.a1, &self.d1, &self.alpha1, &self.a2, &self.d2,
+            &self.alpha2, &self.alpha3, &self.theta3, &self.a4, &self.alpha4, &self.a5, &self.d5, &self.alpha5,
+            &self.alpha6, &self.px, &self.py, &self.pz, &self.off,
+        ]
+    }
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawFile {
+    mode: Option<Spanned<ParamsMode>>,
+    units: Option<Spanned<Unit>>,
+    leg1: Option<Spanned<LegTable>>,
+    leg2: Option<Spanned<LegTable>>,
+    leg3: Option<Spanned<LegTable>>,
+    leg4: Option<Spanned<LegTable>>,
+    leg5: Option<Spanned<LegTable>>,
+    leg6: Option<Spanned<LegTable>>,
+}
+
+/// One value of the file: leg (0-based), parameter index, value as written
+/// (file units, degrees) and its line.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Entry {
+    leg: usize,
+    index: usize,
+    value: f64,
+    line: usize,
+}
+
+/// A parsed parameter file, not yet applied to a platform.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ParamsFile {
+    /// Full model or deviations.
+    pub mode: ParamsMode,
+    /// Unit of the lengths in the file (`None`: the platform's).
+    pub units: Option<Unit>,
+    file: PathBuf,
+    entries: Vec<Entry>,
+    /// Line of each `[leg<j>]` table, for "missing" errors in full mode.
+    leg_lines: [Option<usize>; 6],
+}
+
+impl ParamsFile {
+    /// Read and parse a parameter file.
+    pub fn from_file(path: &Path) -> Result<Self, ParamsError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ParamsError::Io {
+            file: path.to_path_buf(),
+            source,
+        })?;
+        Self::from_toml_str(&text, path)
+    }
+
+    /// Parse parameter TOML; `file` is used in error messages.
+    pub fn from_toml_str(text: &str, file: &Path) -> Result<Self, ParamsError> {
+        let raw: RawFile = toml::from_str(text).map_err(|e| ParamsError::Parse {
+            file: file.to_path_buf(),
+            line: e.span().map(|s| line_of(text, s.start)),
+            message: e.message().trim().to_string(),
+        })?;
+        let tables = [&raw.leg1, &raw.leg2, &raw.leg3, &raw.leg4, &raw.leg5, &raw.leg6];
+        let mut entries = Vec::new();
+        let mut leg_lines = [None; 6];
+        for (leg, t) in tables.iter().enumerate() {
+            let Some(t) = t else { continue };
+            leg_lines[leg] = Some(line_of(text, t.span().start));
+            for (index, v) in t.get_ref().values().iter().enumerate() {
+                if let Some(v) = v {
+                    entries.push(Entry {
+                        leg,
+                        index,
+                        value: *v.get_ref(),
+                        line: line_of(text, v.span().start),
+                    });
+                }
+            }
+        }
+        Ok(ParamsFile {
+            mode: raw.mode.map(|m| m.into_inner()).unwrap_or_default(),
+            units: raw.units.map(|u| u.into_inner()),
+            file: file.to_path_buf(),
+            entries,
+            leg_lines,
+        })
+    }
+
+    /// Number of values given in the file.
+    pub fn len(&self) -> usize {
+        self.entries.len()
+    }
+
+    /// Whether the file gives no value.
+    pub fn is_empty(&self) -> bool {
+        self.entries.is_empty()
+    }
+
+    /// The accurate model of `platform` with this file's parameters.
+    pub fn apply(&self, platform: &Platform) -> Result<AccurateModel, ParamsError> {
+        self.apply_to(&AccurateModel::new(platform), platform.units)
+    }
+
+    /// Apply the file to a model whose lengths are in `model_units`: in
+    /// deviations mode to its nominal parameters, in full mode replacing
+    /// them. The nominal parameters of the result are the model's.
+    pub fn apply_to(&self, model: &AccurateModel, model_units: Unit) -> Result<AccurateModel, ParamsError> {
+        let length = self.units.unwrap_or(model_units).factor_to(model_units);
+        let mut given = [[false; LEG_PARAMETERS]; 6];
+        let mut values: [[f64; LEG_PARAMETERS]; 6] = match self.mode {
+            ParamsMode::Deviations => model.nominal_parameters().map(|p| p.to_array()),
+            ParamsMode::Full => [[0.0; LEG_PARAMETERS]; 6],
+        };
+        for e in &self.entries {
+            let field = format!("leg{}.{}", e.leg + 1, LEG_PARAMETER_NAMES[e.index]);
+            if !e.value.is_finite() {
+                return Err(self.invalid(&field, Some(e.line), format!("must be a finite number (got {})", e.value)));
+            }
+            let v = if LEG_PARAMETER_IS_ANGLE[e.index] {
+                e.value.to_radians()
+            } else {
+                e.value * length
+            };
+            match self.mode {
+                ParamsMode::Deviations => values[e.leg][e.index] += v,
+                ParamsMode::Full => values[e.leg][e.index] = v,
+            }
+            given[e.leg][e.index] = true;
+        }
+        if self.mode == ParamsMode::Full {
+            for leg in 0..6 {
+                if let Some(k) = given[leg].iter().position(|g| !g) {
+                    return Err(self.invalid(
+                        &format!("leg{}.{}", leg + 1, LEG_PARAMETER_NAMES[k]),
+                        self.leg_lines[leg],
+                        "is missing: mode = \"full\" needs all 22 parameters of each of [leg1] .. [leg6]".to_string(),
+                    ));
+                }
+            }
+        }
+        let mut legs = [LegParameters::from_array(&values[0]); 6];
+        for (leg, v) in values.iter().enumerate() {
+            legs[leg] = LegParameters::from_array(v);
+            Leg::new(legs[leg]).map_err(|e| self.invalid(&format!("leg{}", leg + 1), self.leg_lines[leg], e.to_string()))?;
+        }
+        AccurateModel::from_legs(*model.nominal_parameters(), legs)
+            .map(|m| m.with_ik_options(model.ik))
+            .map_err(|e| self.invalid("leg", None, e.to_string()))
+    }
+
+    fn invalid(&self, field: &str, line: Option<usize>, message: String) -> ParamsError {
+        ParamsError::Invalid {
+            file: self.file.clone(),
+            field: field.to_string(),
+            line,
+            message,
+        }
+    }
+}
+
+impl AccurateModel {
+    /// The accurate model of `platform` with the parameters of `path`.
+    pub fn from_params_file(platform: &Platform, path: &Path) -> Result<Self, ParamsError> {
+        ParamsFile::from_file(path)?.apply(platform)
+    }
+
+    /// This model as a parameter file. `model_units` is the unit of the
+    /// model's lengths and `file_units` the unit to write them in; angles
+    /// are written in degrees. In deviations mode only parameters that
+    /// differ from nominal are written.
+    pub fn to_params_toml(&self, mode: ParamsMode, model_units: Unit, file_units: Unit) -> String {
+        let f = model_units.factor_to(file_units);
+        let actual = self.parameters();
+        let nominal = self.nominal_vector();
+        let mut s = String::new();
+        let mode_name = match mode {
+            ParamsMode::Deviations => "deviations",
+            ParamsMode::Full => "full",
+        };
+        let _ = writeln!(s, "# Accurate-model parameters (22 a leg); lengths in {file_units}, angles in degrees.");
+        let _ = writeln!(s, "mode = \"{mode_name}\"");
+        let _ = writeln!(s, "units = \"{file_units}\"");
+        for leg in 0..6 {
+            let mut body = String::new();
+            for (k, name) in LEG_PARAMETER_NAMES.iter().enumerate() {
+                let i = leg * LEG_PARAMETERS + k;
+                let v = match mode {
+                    ParamsMode::Full => actual[i],
+                    ParamsMode::Deviations => actual[i] - nominal[i],
+                };
+                if mode == ParamsMode::Deviations && v == 0.0 {
+                    continue;
+                }
+                let shown = if LEG_PARAMETER_IS_ANGLE[k] { v.to_degrees() } else { v * f };
+                let _ = writeln!(body, "{name} = {shown:?}");
+            }
+            if !body.is_empty() {
+                let _ = writeln!(s, "\n[leg{}]\n{body}", leg + 1);
+            }
+        }
+        s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(text: &str) -> Result<ParamsFile, ParamsError> {
+        ParamsFile::from_toml_str(text, Path::new("p.toml"))
+    }
+
+    #[test]
+    fn deviations_are_added_in_file_units_and_degrees() {
+        let platform = Platform::standard(); // inches
+        let f = parse("mode = \"deviations\"\nunits = \"ft\"\n[leg2]\na0 = 0.5\nalpha3 = 1.0\n").unwrap();
+        assert_eq!(f.len(), 2);
+        let m = f.apply(&platform).unwrap();
+        let d = m.deviations();
+        assert!((d[LEG_PARAMETERS] - 6.0).abs() < 1e-12);
+        assert!((d[LEG_PARAMETERS + 10] - 1f64.to_radians()).abs() < 1e-15);
+        assert_eq!(d.iter().filter(|v| **v != 0.0).count(), 2);
+    }
+
+    #[test]
+    fn unknown_name_is_an_error_with_its_line() {
+        let e = parse("[leg1]\na0 = 0.1\na3 = 0.2\n").unwrap_err();
+        let s = e.to_string();
+        assert!(s.starts_with("p.toml:3:"), "{s}");
+        assert!(s.contains("a3"), "{s}");
+        let e = parse("[leg7]\na0 = 0.1\n").unwrap_err().to_string();
+        assert!(e.contains("leg7"), "{e}");
+    }
+
+    #[test]
+    fn full_mode_requires_every_parameter() {
+        let e = parse("mode = \"full\"\n[leg1]\na0 = 3.0\n").unwrap().apply(&Platform::standard()).unwrap_err();
+        let s = e.to_string();
+        assert!(s.contains("leg1.d0") && s.contains("p.toml:2"), "{s}");
+    }
+
+    #[test]
+    fn non_finite_value_is_rejected() {
+        let e = parse("[leg3]\n\npx = inf\n").unwrap().apply(&Platform::standard()).unwrap_err();
+        let s = e.to_string();
+        assert!(s.contains("leg3.px") && s.contains(":3:"), "{s}");
+    }
+
+    #[test]
+    fn written_files_read_back() {
+        let platform = Platform::standard();
+        let nominal = AccurateModel::new(&platform);
+        let mut delta = nalgebra::DVector::zeros(super::super::PARAMETERS);
+        for k in 0..delta.len() {
+            delta[k] = 1e-3 * ((k as f64) * 0.37).sin();
+        }
+        let model = nominal.with_deviations(&delta).unwrap();
+        for mode in [ParamsMode::Deviations, ParamsMode::Full] {
+            let text = model.to_params_toml(mode, Unit::In, Unit::Mm);
+            let back = parse(&text).unwrap().apply(&platform).unwrap();
+            let err = (back.parameters() - model.parameters()).amax();
+            assert!(err < 1e-13, "{mode:?}: {err}");
+        }
+    }
+}

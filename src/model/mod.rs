@@ -1,0 +1,119 @@
+//! Kinematic models of the platform.
+//!
+//! [`KinematicModel`] is the one description every analysis uses: leg readings
+//! from a pose (inverse kinematics), the manipulator Jacobian, forward
+//! kinematics, and the named parameter vector with its Jacobian. The
+//! conventional model of chapter 2 / section 4.1 ([`ConventionalModel`])
+//! implements it; accuracy analysis, identification, observability and
+//! compensation are written once against the trait.
+
+pub mod accurate;
+pub mod conventional;
+pub mod forward;
+
+pub use conventional::ConventionalModel;
+pub use forward::{FkMethod, FkOptions, FkSolution};
+
+use crate::pose::Pose;
+use nalgebra::{DMatrix, DVector, Matrix6, Vector6};
+
+/// Errors of the kinematic models and their solvers.
+#[derive(Debug, Clone, thiserror::Error, PartialEq)]
+#[non_exhaustive]
+pub enum ModelError {
+    /// An iterative solve stopped without meeting its tolerance.
+    #[error("{what} did not converge after {iterations} iterations (residual {residual:.3e}, tolerance {tolerance:.3e})")]
+    NotConverged {
+        what: &'static str,
+        iterations: usize,
+        residual: f64,
+        tolerance: f64,
+    },
+    /// A linear system of the solver was singular (e.g. a singular pose).
+    #[error("{what}: singular Jacobian after {iterations} iterations (residual {residual:.3e})")]
+    Singular {
+        what: &'static str,
+        iterations: usize,
+        residual: f64,
+    },
+    /// The input had the wrong size or a non-finite value.
+    #[error("{0}")]
+    BadInput(String),
+}
+
+/// A kinematic model of a six-legged platform.
+///
+/// Sign and frame conventions:
+/// - readings `r_i` are what the leg sensors read: actual leg length minus the
+///   leg offset (`actual = reading + off`, Table C.1);
+/// - Jacobians with respect to the pose are taken with respect to a twist
+///   `(v, ω)` expressed in the base frame {B}, applied as in
+///   [`Pose::moved_by`]: `q' = q + v`, `R' = exp([ω]×)·R`.
+pub trait KinematicModel: Send + Sync {
+    /// Inverse kinematics: the six leg readings at `pose`.
+    fn readings(&self, pose: &Pose) -> Result<Vector6<f64>, ModelError>;
+
+    /// The manipulator (inverse) Jacobian `∂r/∂(v, ω)`, 6×6, row `i` for leg `i`.
+    fn readings_jacobian(&self, pose: &Pose) -> Result<Matrix6<f64>, ModelError>;
+
+    /// Readings and Jacobian together (models may share work between them).
+    fn readings_and_jacobian(&self, pose: &Pose) -> Result<(Vector6<f64>, Matrix6<f64>), ModelError> {
+        Ok((self.readings(pose)?, self.readings_jacobian(pose)?))
+    }
+
+    /// The seed's start for forward kinematics, eq. (4.2): no rotation, the
+    /// plate centre on the Z axis at the average actual leg length.
+    fn seed_start(&self, readings: &Vector6<f64>) -> Pose;
+
+    /// Number of parameters.
+    fn parameter_count(&self) -> usize;
+
+    /// Names of the parameters, in the order of [`KinematicModel::parameters`].
+    fn parameter_names(&self) -> Vec<String>;
+
+    /// The parameter vector.
+    fn parameters(&self) -> DVector<f64>;
+
+    /// A copy of the model with another parameter vector.
+    fn with_parameters(&self, parameters: &DVector<f64>) -> Result<Self, ModelError>
+    where
+        Self: Sized;
+
+    /// `∂r/∂u`, the 6×m Jacobian of the readings with respect to the
+    /// parameters at a fixed pose.
+    fn parameter_jacobian(&self, pose: &Pose) -> Result<DMatrix<f64>, ModelError>;
+
+    /// Forward kinematics from readings: see [`forward::forward_kinematics`].
+    fn forward(
+        &self,
+        readings: &Vector6<f64>,
+        start: Option<&Pose>,
+        options: &FkOptions,
+    ) -> Result<FkSolution, ModelError>
+    where
+        Self: Sized,
+    {
+        forward::forward_kinematics(self, readings, start, options)
+    }
+}
+
+/// Condition number of the manipulator Jacobian with its rotational columns
+/// scaled by a characteristic length `scale` (so that it does not depend on
+/// the length unit): `σ_max/σ_min` of `J·diag(1,1,1,1/s,1/s,1/s)`.
+/// Infinite at a singular pose.
+pub fn condition_number(jacobian: &Matrix6<f64>, scale: f64) -> f64 {
+    let mut j = *jacobian;
+    for c in 3..6 {
+        for r in 0..6 {
+            j[(r, c)] /= scale;
+        }
+    }
+    let s = j.singular_values();
+    let max = s.max();
+    let min = s.min();
+    if min <= max * 1e-15 {
+        f64::INFINITY
+    } else {
+        max / min
+    }
+}

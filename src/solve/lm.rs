@@ -1,0 +1,202 @@
+//! Levenberg–Marquardt for argmin least-squares problems.
+//!
+//! argmin 0.11 has Gauss–Newton but no Levenberg–Marquardt; this is one,
+//! written as an argmin [`Solver`] so the executor's iteration limit,
+//! timeout and observers apply. Problems implement [`Operator`] (the
+//! residual `r(x)`) and [`Jacobian`] (`J = ∂r/∂x`); the step solves
+//! `(JᵀJ + λ·D)·δ = −Jᵀr` with `D` the diagonal of `JᵀJ`, floored at
+//! `1e-12·max(diag)` so that rank-deficient problems (unobservable
+//! parameters) still give a regularised step instead of failing.
+
+use argmin::core::{
+    Error, IterState, Jacobian, Operator, Problem, Solver, State, TerminationReason, TerminationStatus, KV,
+};
+use nalgebra::{DMatrix, DVector};
+
+/// Levenberg–Marquardt settings (plain data with [`Default`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LevenbergMarquardt {
+    /// Initial damping `λ₀`.
+    pub lambda_initial: f64,
+    /// Factor dividing `λ` after an accepted step.
+    pub lambda_decrease: f64,
+    /// Factor multiplying `λ` after a rejected step.
+    pub lambda_increase: f64,
+    /// Stop when `‖r‖ ≤ cost_tolerance`.
+    pub cost_tolerance: f64,
+    /// Stop when `‖Jᵀr‖∞ ≤ gradient_tolerance`.
+    pub gradient_tolerance: f64,
+    /// Stop when an accepted step has `‖δ‖ ≤ step_tolerance·(‖x‖ + step_tolerance)`.
+    pub step_tolerance: f64,
+    lambda: f64,
+    last_step: f64,
+    last_gradient: f64,
+}
+
+impl Default for LevenbergMarquardt {
+    fn default() -> Self {
+        LevenbergMarquardt {
+            lambda_initial: 1e-3,
+            lambda_decrease: 3.0,
+            lambda_increase: 4.0,
+            cost_tolerance: 0.0,
+            gradient_tolerance: 1e-14,
+            step_tolerance: 1e-15,
+            lambda: f64::NAN,
+            last_step: f64::INFINITY,
+            last_gradient: f64::INFINITY,
+        }
+    }
+}
+
+type LmState = IterState<DVector<f64>, (), DMatrix<f64>, (), DVector<f64>, f64>;
+
+impl LevenbergMarquardt {
+    /// Damping in use (after the last iteration).
+    pub fn lambda(&self) -> f64 {
+        self.lambda
+    }
+}
+
+impl<O> Solver<O, LmState> for LevenbergMarquardt
+where
+    O: Operator<Param = DVector<f64>, Output = DVector<f64>> + Jacobian<Param = DVector<f64>, Jacobian = DMatrix<f64>>,
+{
+    fn name(&self) -> &str {
+        "Levenberg-Marquardt"
+    }
+
+    fn init(&mut self, problem: &mut Problem<O>, mut state: LmState) -> Result<(LmState, Option<KV>), Error> {
+        let x = state
+            .take_param()
+            .ok_or_else(|| Error::msg("Levenberg-Marquardt needs an initial parameter vector"))?;
+        let r = problem.apply(&x)?;
+        let cost = r.norm();
+        self.lambda = self.lambda_initial;
+        self.last_step = f64::INFINITY;
+        self.last_gradient = f64::INFINITY;
+        Ok((state.param(x).residuals(r).cost(cost), None))
+    }
+
+    fn next_iter(&mut self, problem: &mut Problem<O>, mut state: LmState) -> Result<(LmState, Option<KV>), Error> {
+        let x = state.take_param().ok_or_else(|| Error::msg("param not set"))?;
+        let r = state.take_residuals().ok_or_else(|| Error::msg("residuals not set"))?;
+        let cost = r.norm();
+        let j = problem.jacobian(&x)?;
+        let a = j.transpose() * &j;
+        let g = j.transpose() * &r;
+        self.last_gradient = g.amax();
+        let dmax = a.diagonal().max().max(f64::MIN_POSITIVE);
+        let mut accepted = None;
+        // Try increasing damping until a step lowers the cost (bounded).
+        for _ in 0..30 {
+            let mut m = a.clone();
+            for k in 0..m.nrows() {
+                m[(k, k)] += self.lambda * a[(k, k)].max(1e-12 * dmax);
+            }
+            let step = match m.cholesky() {
+                Some(c) => -c.solve(&g),
+                None => {
+                    self.lambda *= self.lambda_increase;
+                    continue;
+                }
+            };
+            let xn = &x + &step;
+            let rn = problem.apply(&xn)?;
+            let cn = rn.norm();
+            if cn.is_finite() && cn < cost {
+                self.lambda = (self.lambda / self.lambda_decrease).max(1e-15);
+                self.last_step = step.norm();
+                accepted = Some((xn, rn, cn));
+                break;
+            }
+            if step.norm() <= self.step_tolerance * (x.norm() + self.step_tolerance) {
+                self.last_step = 0.0;
+                break;
+            }
+            self.lambda *= self.lambda_increase;
+        }
+        match accepted {
+            Some((xn, rn, cn)) => Ok((state.param(xn).residuals(rn).cost(cn).jacobian(j), None)),
+            None => {
+                self.last_step = 0.0;
+                Ok((state.param(x).residuals(r).cost(cost).jacobian(j), None))
+            }
+        }
+    }
+
+    fn terminate(&mut self, state: &LmState) -> TerminationStatus {
+        if state.get_cost() <= self.cost_tolerance {
+            return TerminationStatus::Terminated(TerminationReason::TargetCostReached);
+        }
+        if self.last_gradient <= self.gradient_tolerance {
+            return TerminationStatus::Terminated(TerminationReason::SolverConverged);
+        }
+        let xn = state.get_param().map(|p| p.norm()).unwrap_or(0.0);
+        if self.last_step <= self.step_tolerance * (xn + self.step_tolerance) {
+            return TerminationStatus::Terminated(TerminationReason::SolverConverged);
+        }
+        TerminationStatus::NotTerminated
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use argmin::core::Executor;
+
+    /// Rosenbrock as residuals: r = (10(y − x²), 1 − x), minimum at (1, 1).
+    struct Rosen;
+    impl Operator for Rosen {
+        type Param = DVector<f64>;
+        type Output = DVector<f64>;
+        fn apply(&self, p: &DVector<f64>) -> Result<DVector<f64>, Error> {
+            Ok(DVector::from_vec(vec![10.0 * (p[1] - p[0] * p[0]), 1.0 - p[0]]))
+        }
+    }
+    impl Jacobian for Rosen {
+        type Param = DVector<f64>;
+        type Jacobian = DMatrix<f64>;
+        fn jacobian(&self, p: &DVector<f64>) -> Result<DMatrix<f64>, Error> {
+            Ok(DMatrix::from_row_slice(2, 2, &[-20.0 * p[0], 10.0, -1.0, 0.0]))
+        }
+    }
+
+    #[test]
+    fn solves_rosenbrock_from_far_start() {
+        let res = Executor::new(Rosen, LevenbergMarquardt::default())
+            .configure(|s| s.param(DVector::from_vec(vec![-1.2, 1.0])).max_iters(200))
+            .run()
+            .unwrap();
+        let x = res.state().get_best_param().unwrap();
+        assert!((x[0] - 1.0).abs() < 1e-10 && (x[1] - 1.0).abs() < 1e-10, "{x}");
+    }
+
+    /// A rank-deficient linear problem: r = A x − b with a repeated column.
+    struct Deficient;
+    impl Operator for Deficient {
+        type Param = DVector<f64>;
+        type Output = DVector<f64>;
+        fn apply(&self, p: &DVector<f64>) -> Result<DVector<f64>, Error> {
+            Ok(DVector::from_vec(vec![p[0] + p[1] - 2.0, 2.0 * p[0] + 2.0 * p[1] - 4.0, p[2] - 1.0]))
+        }
+    }
+    impl Jacobian for Deficient {
+        type Param = DVector<f64>;
+        type Jacobian = DMatrix<f64>;
+        fn jacobian(&self, _: &DVector<f64>) -> Result<DMatrix<f64>, Error> {
+            Ok(DMatrix::from_row_slice(3, 3, &[1.0, 1.0, 0.0, 2.0, 2.0, 0.0, 0.0, 0.0, 1.0]))
+        }
+    }
+
+    #[test]
+    fn rank_deficient_problem_reaches_zero_residual() {
+        let res = Executor::new(Deficient, LevenbergMarquardt::default())
+            .configure(|s| s.param(DVector::zeros(3)).max_iters(100))
+            .run()
+            .unwrap();
+        assert!(res.state().get_best_cost() < 1e-10);
+        let x = res.state().get_best_param().unwrap();
+        assert!((x[0] + x[1] - 2.0).abs() < 1e-10 && (x[2] - 1.0).abs() < 1e-10);
+    }
+}

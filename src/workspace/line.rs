@@ -1,0 +1,734 @@
+//! Closed-form feasible set of the plate centre along one line, at a fixed
+//! orientation (section 2.2, done exactly).
+//!
+//! At a fixed rotation `R` the leg vector of eq. (2.2) is `l_i = q − c_i` with
+//! `c_i = b_i − R p_i`, so along the line `q(t) = o + t u` (`|u| = 1`)
+//!
+//! * the leg-length conditions of eq. (2.4) are `Lmin² ≤ |a_i + t u|² ≤ Lmax²`
+//!   with `a_i = o − c_i`: spherical shells about `c_i`, quadratic in `t`;
+//! * each joint-angle condition of eqs. (2.5)/(2.6), `l_i·n ≥ cos θmax |l_i|`
+//!   (`n = n_b_i`, or `R n_p_i` for the plate), is a circular cone with apex
+//!   `c_i` and axis `n`. For `θmax ≤ 90°` it is `l_i·n ≥ 0` and
+//!   `(l_i·n)² − cos²θmax |l_i|² ≥ 0`; for `θmax > 90°` it is `l_i·n ≥ 0` or
+//!   `(l_i·n)² − cos²θmax |l_i|² ≤ 0`. Both are quadratic in `t`;
+//! * the interference condition `D_i ≥ D` of eq. (2.7) is not algebraic of low
+//!   degree, but the segment distance is 1-Lipschitz in `q` (moving `q` by `δ`
+//!   moves every point of both legs by at most `|δ|`), which gives a root
+//!   search along the line that cannot miss a crossing ([`trace_interference`]).
+//!
+//! The feasible set on `[t_min, t_max]` is therefore a finite union of closed
+//! intervals. Every interval end carries the constraint that defines it, so
+//! the workspace boundary and the share bound by each constraint come out of
+//! the same computation. Nothing here allocates: sets are fixed-capacity
+//! arrays of [`INTERVAL_CAPACITY`] intervals.
+
+use crate::constraints::{segment_distance, ConstraintKind};
+use crate::platform::Platform;
+use nalgebra::{Rotation3, Vector3};
+
+/// Capacity of an [`IntervalSet`]. Intersecting the 30 quadratic conditions
+/// one at a time adds at most one interval per condition, so one orientation
+/// needs at most 31; intersections over orientation sets and interference
+/// cuts can in principle need more, in which case the set is marked
+/// [`IntervalSet::overflowed`] and the smallest gap is closed.
+pub const INTERVAL_CAPACITY: usize = 32;
+
+/// What bounds an interval end.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Bound {
+    /// The start `t = 0` or the end `t = t_max` of the line's domain.
+    Domain,
+    /// A constraint of leg (or, for interference, leg pair `index`, `index+1`)
+    /// `index` (0-based), at orientation number `orientation` of the set.
+    Constraint { kind: ConstraintKind, index: u8, orientation: u16 },
+}
+
+/// An interval end: line parameter and what bounds it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct End {
+    /// Line parameter.
+    pub t: f64,
+    /// The constraint (or the domain) that ends the interval here.
+    pub bound: Bound,
+}
+
+impl End {
+    const fn domain(t: f64) -> Self {
+        End { t, bound: Bound::Domain }
+    }
+}
+
+const ZERO_END: End = End::domain(0.0);
+
+/// A sorted union of disjoint closed intervals `[lo_k, hi_k]`.
+#[derive(Debug, Clone, Copy)]
+pub struct IntervalSet {
+    len: usize,
+    lo: [End; INTERVAL_CAPACITY],
+    hi: [End; INTERVAL_CAPACITY],
+    overflowed: bool,
+}
+
+impl Default for IntervalSet {
+    fn default() -> Self {
+        Self::empty()
+    }
+}
+
+impl IntervalSet {
+    /// The empty set.
+    pub const fn empty() -> Self {
+        IntervalSet {
+            len: 0,
+            lo: [ZERO_END; INTERVAL_CAPACITY],
+            hi: [ZERO_END; INTERVAL_CAPACITY],
+            overflowed: false,
+        }
+    }
+
+    /// The single interval `[a, b]` bounded by the domain.
+    pub fn domain(a: f64, b: f64) -> Self {
+        let mut s = Self::empty();
+        s.push(End::domain(a), End::domain(b));
+        s
+    }
+
+    /// Number of intervals.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Whether the set is empty.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// Whether a cut ever exceeded [`INTERVAL_CAPACITY`] (then the smallest
+    /// gap was closed, over-estimating the set by that gap).
+    pub fn overflowed(&self) -> bool {
+        self.overflowed
+    }
+
+    /// Interval `k` as its two ends.
+    pub fn get(&self, k: usize) -> (End, End) {
+        (self.lo[k], self.hi[k])
+    }
+
+    /// Iterator over the intervals.
+    pub fn iter(&self) -> impl Iterator<Item = (End, End)> + '_ {
+        (0..self.len).map(move |k| (self.lo[k], self.hi[k]))
+    }
+
+    /// Whether `t` lies in the set.
+    pub fn contains(&self, t: f64) -> bool {
+        self.iter().any(|(a, b)| a.t <= t && t <= b.t)
+    }
+
+    /// Total length `Σ (hi − lo)`.
+    pub fn measure(&self) -> f64 {
+        self.iter().map(|(a, b)| b.t - a.t).sum()
+    }
+
+    /// `Σ (hi^{k+1} − lo^{k+1})/(k+1)`: `∫ t^k dt` over the set.
+    pub fn moment(&self, k: i32) -> f64 {
+        let kp = (k + 1) as f64;
+        self.iter().map(|(a, b)| (b.t.powi(k + 1) - a.t.powi(k + 1)) / kp).sum()
+    }
+
+    /// Append an interval after the last one (ignored when empty or reversed).
+    fn push(&mut self, lo: End, hi: End) {
+        if !(hi.t >= lo.t) {
+            return;
+        }
+        if self.len > 0 && lo.t <= self.hi[self.len - 1].t {
+            // touching or overlapping the previous interval: merge
+            if hi.t > self.hi[self.len - 1].t {
+                self.hi[self.len - 1] = hi;
+            }
+            return;
+        }
+        if self.len == INTERVAL_CAPACITY {
+            self.overflowed = true;
+            // close the smallest gap to make room
+            let mut best = 1;
+            for k in 2..self.len {
+                if self.lo[k].t - self.hi[k - 1].t < self.lo[best].t - self.hi[best - 1].t {
+                    best = k;
+                }
+            }
+            self.hi[best - 1] = self.hi[best];
+            for k in best..self.len - 1 {
+                self.lo[k] = self.lo[k + 1];
+                self.hi[k] = self.hi[k + 1];
+            }
+            self.len -= 1;
+        }
+        self.lo[self.len] = lo;
+        self.hi[self.len] = hi;
+        self.len += 1;
+    }
+
+    /// `self ∩ other`, written to `out` (two-pointer merge).
+    pub fn intersect_into(&self, other: &Pieces, out: &mut IntervalSet) {
+        out.len = 0;
+        out.overflowed = self.overflowed;
+        let (mut i, mut j) = (0, 0);
+        while i < self.len && j < other.n {
+            let (a0, a1) = (self.lo[i], self.hi[i]);
+            let (b0, b1) = other.iv[j];
+            let lo = if a0.t >= b0.t { a0 } else { b0 };
+            let hi = if a1.t <= b1.t { a1 } else { b1 };
+            if lo.t <= hi.t {
+                out.push(lo, hi);
+            }
+            if a1.t <= b1.t {
+                i += 1;
+            } else {
+                j += 1;
+            }
+        }
+    }
+
+    /// `self ∩ other` for two general sets, written to `out`.
+    pub fn intersect_set_into(&self, other: &IntervalSet, out: &mut IntervalSet) {
+        out.len = 0;
+        out.overflowed = self.overflowed || other.overflowed;
+        let (mut i, mut j) = (0, 0);
+        while i < self.len && j < other.len {
+            let lo = if self.lo[i].t >= other.lo[j].t { self.lo[i] } else { other.lo[j] };
+            let hi = if self.hi[i].t <= other.hi[j].t { self.hi[i] } else { other.hi[j] };
+            if lo.t <= hi.t {
+                out.push(lo, hi);
+            }
+            if self.hi[i].t <= other.hi[j].t {
+                i += 1;
+            } else {
+                j += 1;
+            }
+        }
+    }
+
+    /// `self ∪ other`, written to `out`.
+    pub fn union_set_into(&self, other: &IntervalSet, out: &mut IntervalSet) {
+        out.len = 0;
+        out.overflowed = self.overflowed || other.overflowed;
+        let (mut i, mut j) = (0, 0);
+        while i < self.len || j < other.len {
+            let take_self = j >= other.len || (i < self.len && self.lo[i].t <= other.lo[j].t);
+            let (lo, hi) = if take_self {
+                i += 1;
+                (self.lo[i - 1], self.hi[i - 1])
+            } else {
+                j += 1;
+                (other.lo[j - 1], other.hi[j - 1])
+            };
+            out.push(lo, hi);
+        }
+    }
+}
+
+/// At most two intervals: the feasible set of one quadratic condition.
+#[derive(Debug, Clone, Copy)]
+pub struct Pieces {
+    n: usize,
+    iv: [(End, End); 2],
+}
+
+impl Pieces {
+    const NONE: Pieces = Pieces {
+        n: 0,
+        iv: [(ZERO_END, ZERO_END); 2],
+    };
+
+    fn one(a: End, b: End) -> Pieces {
+        let mut p = Pieces::NONE;
+        p.add(a, b);
+        p
+    }
+
+    fn add(&mut self, a: End, b: End) {
+        if b.t >= a.t && self.n < 2 {
+            self.iv[self.n] = (a, b);
+            self.n += 1;
+        }
+    }
+
+    /// Union of two ordered-or-not piece sets of total size ≤ 2 after merging.
+    fn union(x: Pieces, y: Pieces) -> Pieces {
+        let mut all = [(ZERO_END, ZERO_END); 4];
+        let mut n = 0;
+        for p in x.iv[..x.n].iter().chain(y.iv[..y.n].iter()) {
+            all[n] = *p;
+            n += 1;
+        }
+        all[..n].sort_unstable_by(|a, b| a.0.t.total_cmp(&b.0.t));
+        let mut out = Pieces::NONE;
+        for &(a, b) in &all[..n] {
+            if out.n > 0 && a.t <= out.iv[out.n - 1].1.t {
+                if b.t > out.iv[out.n - 1].1.t {
+                    out.iv[out.n - 1].1 = b;
+                }
+            } else if out.n < 2 {
+                out.iv[out.n] = (a, b);
+                out.n += 1;
+            } else {
+                // a third disjoint piece cannot occur for the conditions of
+                // this module (half-line ∪ interval); keep the hull.
+                out.iv[1].1 = b;
+            }
+        }
+        out
+    }
+
+    fn intersect(x: Pieces, y: Pieces) -> Pieces {
+        let mut out = Pieces::NONE;
+        for &(a0, a1) in &x.iv[..x.n] {
+            for &(b0, b1) in &y.iv[..y.n] {
+                let lo = if a0.t >= b0.t { a0 } else { b0 };
+                let hi = if a1.t <= b1.t { a1 } else { b1 };
+                if lo.t <= hi.t {
+                    out.add(lo, hi);
+                }
+            }
+        }
+        if out.n == 2 && out.iv[1].0.t < out.iv[0].0.t {
+            out.iv.swap(0, 1);
+        }
+        out
+    }
+}
+
+/// `{t ∈ [0, T] : A t² + 2B t + C ≥ 0}` (or `≤ 0` when `nonneg` is false),
+/// the finite roots tagged with `bound`. Roots by the cancellation-free form
+/// `t₁ = q/A, t₂ = C/q`, `q = −(B + sgn(B)√(B² − AC))`.
+#[inline]
+fn quadratic_set(a: f64, b: f64, c: f64, nonneg: bool, t_min: f64, t_max: f64, bound: Bound) -> Pieces {
+    let (a, b, c) = if nonneg { (a, b, c) } else { (-a, -b, -c) };
+    let lo = End::domain(t_min);
+    let hi = End::domain(t_max);
+    let at = |t: f64| End { t, bound };
+    if a == 0.0 {
+        // linear 2B t + C ≥ 0
+        if b == 0.0 {
+            return if c >= 0.0 { Pieces::one(lo, hi) } else { Pieces::NONE };
+        }
+        let r = -c / (2.0 * b);
+        return if b > 0.0 {
+            if r <= t_min {
+                Pieces::one(lo, hi)
+            } else {
+                Pieces::one(at(r), hi)
+            }
+        } else if r >= t_max {
+            Pieces::one(lo, hi)
+        } else {
+            Pieces::one(lo, at(r))
+        };
+    }
+    let disc = b * b - a * c;
+    if disc <= 0.0 {
+        return if a > 0.0 { Pieces::one(lo, hi) } else { Pieces::NONE };
+    }
+    let s = disc.sqrt();
+    let q = -(b + if b >= 0.0 { s } else { -s });
+    let (mut r1, mut r2) = (q / a, c / q);
+    if r1 > r2 {
+        std::mem::swap(&mut r1, &mut r2);
+    }
+    let mut out = Pieces::NONE;
+    if a > 0.0 {
+        // outside the roots
+        if r1 > t_min {
+            out.add(lo, if r1 < t_max { at(r1) } else { hi });
+        }
+        if r2 < t_max {
+            out.add(if r2 > t_min { at(r2) } else { lo }, hi);
+        }
+    } else {
+        // between the roots
+        let a0 = if r1 > t_min { at(r1) } else { lo };
+        let a1 = if r2 < t_max { at(r2) } else { hi };
+        if a0.t <= a1.t && r2 >= t_min && r1 <= t_max {
+            out.add(a0, a1);
+        }
+    }
+    out
+}
+
+/// Everything about one orientation that the line computations need.
+#[derive(Debug, Clone, Copy)]
+pub struct LegFrame {
+    /// Apexes `c_i = b_i − R p_i` of the shells and cones.
+    pub centres: [Vector3<f64>; 6],
+    /// Base joint axes `n_b_i`.
+    pub base_axes: [Vector3<f64>; 6],
+    /// Plate joint axes `R n_p_i` in {B}.
+    pub plate_axes: [Vector3<f64>; 6],
+    /// Base joints `b_i`.
+    pub base_joints: [Vector3<f64>; 6],
+    /// `R p_i`: plate joints relative to the plate centre, in {B}.
+    pub plate_offsets: [Vector3<f64>; 6],
+    l_min2: f64,
+    l_max2: f64,
+    cos_b: f64,
+    cos_p: f64,
+    link_diameter: f64,
+    /// Length scale (`Lmax`) for tolerances.
+    pub scale: f64,
+    /// Number of this orientation in its set (written into the bounds).
+    pub orientation: u16,
+}
+
+impl LegFrame {
+    /// The frame of `platform` at rotation `r`.
+    pub fn new(platform: &Platform, r: &Rotation3<f64>) -> Self {
+        let rm = r.matrix();
+        let plate_offsets: [Vector3<f64>; 6] = std::array::from_fn(|i| rm * platform.plate_joints[i]);
+        let lim = &platform.limits;
+        LegFrame {
+            centres: std::array::from_fn(|i| platform.base_joints[i] - plate_offsets[i]),
+            base_axes: platform.base_directions,
+            plate_axes: std::array::from_fn(|i| rm * platform.plate_directions[i]),
+            base_joints: platform.base_joints,
+            plate_offsets,
+            l_min2: lim.l_min * lim.l_min,
+            l_max2: lim.l_max * lim.l_max,
+            cos_b: lim.theta_b_max.cos(),
+            cos_p: lim.theta_p_max.cos(),
+            link_diameter: lim.link_diameter,
+            scale: lim.l_max,
+            orientation: 0,
+        }
+    }
+
+    /// The same frame numbered `k` in an orientation set.
+    pub fn numbered(mut self, k: u16) -> Self {
+        self.orientation = k;
+        self
+    }
+
+    fn bound(&self, kind: ConstraintKind, index: u8) -> Bound {
+        Bound::Constraint { kind, index, orientation: self.orientation }
+    }
+
+    /// Axis-aligned box containing the workspace of this orientation: the
+    /// intersection of the boxes of the balls `|q − c_i| ≤ Lmax`.
+    /// `None` when the balls' boxes do not overlap (empty workspace).
+    pub fn bounding_box(&self) -> Option<(Vector3<f64>, Vector3<f64>)> {
+        let r = self.l_max2.sqrt();
+        let mut lo = Vector3::repeat(f64::NEG_INFINITY);
+        let mut hi = Vector3::repeat(f64::INFINITY);
+        for c in &self.centres {
+            lo = lo.sup(&(c - Vector3::repeat(r)));
+            hi = hi.inf(&(c + Vector3::repeat(r)));
+        }
+        (0..3).all(|k| lo[k] < hi[k]).then_some((lo, hi))
+    }
+
+    /// Minimum over adjacent leg pairs of `D_i − D` at plate centre `q`, with
+    /// the pair index and the closest-point parameters `(s, t)` of that pair.
+    #[inline]
+    pub fn interference_margin(&self, q: &Vector3<f64>) -> (f64, usize, f64, f64) {
+        let mut best = (f64::INFINITY, 0, 0.0, 0.0);
+        for i in 0..6 {
+            let j = (i + 1) % 6;
+            let pi = q + self.plate_offsets[i];
+            let pj = q + self.plate_offsets[j];
+            let (d, s, t) = segment_distance(&self.base_joints[i], &pi, &self.base_joints[j], &pj);
+            if d < best.0 {
+                best = (d, i, s, t);
+            }
+        }
+        (best.0 - self.link_diameter, best.1, best.2, best.3)
+    }
+
+    /// Outward normal (unnormalised direction of increasing violation) of the
+    /// constraint `bound` at the point `q`, for boundary-area weights.
+    pub fn outward_normal(&self, bound: Bound, q: &Vector3<f64>) -> Option<Vector3<f64>> {
+        let Bound::Constraint { kind, index, .. } = bound else {
+            return None;
+        };
+        let i = index as usize;
+        let l = q - self.centres[i];
+        let n = match kind {
+            ConstraintKind::LegMax => l,
+            ConstraintKind::LegMin => -l,
+            // margin l·n − cos θ |l| decreases outward
+            ConstraintKind::BaseJoint => -(self.base_axes[i] - l * (self.cos_b / l.norm())),
+            ConstraintKind::PlateJoint => -(self.plate_axes[i] - l * (self.cos_p / l.norm())),
+            ConstraintKind::Interference => {
+                // ∇D = (s − t)(P_s − P_t)/|P_s − P_t|: a point at parameter s
+                // of leg i moves by s·δ when q moves by δ (envelope theorem).
+                let j = (i + 1) % 6;
+                let pi = q + self.plate_offsets[i];
+                let pj = q + self.plate_offsets[j];
+                let (_, s, t) = segment_distance(&self.base_joints[i], &pi, &self.base_joints[j], &pj);
+                let a = self.base_joints[i] + (pi - self.base_joints[i]) * s;
+                let b = self.base_joints[j] + (pj - self.base_joints[j]) * t;
+                -(a - b) * (s - t)
+            }
+        };
+        let nn = n.norm();
+        (nn > 0.0 && nn.is_finite()).then(|| n / nn)
+    }
+}
+
+/// Options of the line computation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LineOptions {
+    /// Include the interference condition (skipped anyway when `D = 0`).
+    pub interference: bool,
+    /// Absolute tolerance of interference roots, relative to `Lmax`.
+    pub root_tolerance: f64,
+}
+
+impl Default for LineOptions {
+    fn default() -> Self {
+        LineOptions {
+            interference: true,
+            root_tolerance: 1e-10,
+        }
+    }
+}
+
+/// Feasible set on the line `o + t u`, `t ∈ [t_min, t_max]` (`u` unit), at
+/// the orientation of `frame`; written to `out`. `tmp` is scratch space.
+#[allow(clippy::too_many_arguments)]
+pub fn feasible_on_line(
+    frame: &LegFrame,
+    o: &Vector3<f64>,
+    u: &Vector3<f64>,
+    t_min: f64,
+    t_max: f64,
+    opts: &LineOptions,
+    out: &mut IntervalSet,
+    tmp: &mut IntervalSet,
+) {
+    *out = IntervalSet::domain(t_min, t_max);
+    let mut cur: &mut IntervalSet = out;
+    let mut nxt: &mut IntervalSet = tmp;
+    let mut swapped = false;
+    'legs: for i in 0..6 {
+        let a = o - frame.centres[i];
+        let b = a.dot(u);
+        let aa = a.norm_squared();
+        let idx = i as u8;
+        // |l|² = t² + 2 b t + |a|²
+        let conds = [
+            quadratic_set(1.0, b, aa - frame.l_max2, false, t_min, t_max, frame.bound(ConstraintKind::LegMax, idx)),
+            quadratic_set(1.0, b, aa - frame.l_min2, true, t_min, t_max, frame.bound(ConstraintKind::LegMin, idx)),
+            cone_set(&a, u, b, aa, &frame.base_axes[i], frame.cos_b, (t_min, t_max), frame.bound(ConstraintKind::BaseJoint, idx)),
+            cone_set(&a, u, b, aa, &frame.plate_axes[i], frame.cos_p, (t_min, t_max), frame.bound(ConstraintKind::PlateJoint, idx)),
+        ];
+        for p in &conds {
+            cur.intersect_into(p, nxt);
+            std::mem::swap(&mut cur, &mut nxt);
+            swapped = !swapped;
+            if cur.is_empty() {
+                break 'legs;
+            }
+        }
+    }
+    if opts.interference && frame.link_diameter > 0.0 && !cur.is_empty() {
+        trace_interference(frame, o, u, cur, nxt, opts.root_tolerance * frame.scale);
+        std::mem::swap(&mut cur, &mut nxt);
+        swapped = !swapped;
+    }
+    if swapped {
+        *nxt = *cur;
+    }
+}
+
+/// The joint cone `l·n ≥ k|l|` along `a + t u` (`k = cos θmax`).
+#[inline]
+fn cone_set(a: &Vector3<f64>, u: &Vector3<f64>, b: f64, aa: f64, n: &Vector3<f64>, k: f64, range: (f64, f64), bound: Bound) -> Pieces {
+    let alpha = a.dot(n);
+    let beta = u.dot(n);
+    let k2 = k * k;
+    // Q(t) = (α + βt)² − k²|l|²
+    let qa = beta * beta - k2;
+    let qb = alpha * beta - k2 * b;
+    let qc = alpha * alpha - k2 * aa;
+    let (t0, t1) = range;
+    let half = quadratic_set(0.0, 0.5 * beta, alpha, true, t0, t1, bound);
+    if k >= 0.0 {
+        Pieces::intersect(half, quadratic_set(qa, qb, qc, true, t0, t1, bound))
+    } else {
+        Pieces::union(half, quadratic_set(qa, qb, qc, false, t0, t1, bound))
+    }
+}
+
+/// Cut `set` (feasible for every other constraint) by `min_i D_i ≥ D`,
+/// writing the result to `out`.
+///
+/// `g(t) = min_i D_i(q(t)) − D` is 1-Lipschitz in `t`, so from a point with
+/// value `g₀` no root lies within `|g₀|`, and a step `h` to a point of value
+/// `g₁` of the same sign is certified root-free when `|g₀| + |g₁| ≥ h`.
+/// Steps are predicted from the secant slope and accepted only with that
+/// certificate (otherwise the always-safe step `|g₀|` is taken); a sign change
+/// brackets a root, refined by bisection to `tol`.
+pub fn trace_interference(frame: &LegFrame, o: &Vector3<f64>, u: &Vector3<f64>, set: &IntervalSet, out: &mut IntervalSet, tol: f64) {
+    out.len = 0;
+    out.overflowed = set.overflowed;
+    let g = |t: f64| frame.interference_margin(&(o + u * t));
+    for (lo, hi) in set.iter() {
+        let mut t = lo.t;
+        let (mut gv, _, _, _) = g(t);
+        let mut start = if gv >= 0.0 { Some(lo) } else { None };
+        let mut slope = -1.0f64;
+        while t < hi.t {
+            let a = gv.abs().max(tol);
+            // predicted distance to the root (towards zero), at least the safe step
+            let predict = if gv * slope < 0.0 { 1.25 * (gv / slope).abs() + tol } else { 4.0 * a };
+            let mut h = predict.max(a).min(hi.t - t);
+            let mut t1 = t + h;
+            let (mut g1, mut pair, _, _) = g(t1);
+            if (g1 >= 0.0) == (gv >= 0.0) && a + g1.abs() < h && h > a {
+                // not certified: fall back to the safe step
+                h = a.min(hi.t - t);
+                t1 = t + h;
+                let r = g(t1);
+                g1 = r.0;
+                pair = r.1;
+            }
+            if (g1 >= 0.0) != (gv >= 0.0) {
+                // bracketed root in (t, t1)
+                let (mut x0, mut x1) = (t, t1);
+                let pos0 = gv >= 0.0;
+                while x1 - x0 > tol {
+                    let m = 0.5 * (x0 + x1);
+                    let (gm, pm, _, _) = g(m);
+                    if (gm >= 0.0) == pos0 {
+                        x0 = m;
+                    } else {
+                        x1 = m;
+                        pair = pm;
+                    }
+                }
+                let root = 0.5 * (x0 + x1);
+                let end = End {
+                    t: root,
+                    bound: frame.bound(ConstraintKind::Interference, pair as u8),
+                };
+                if pos0 {
+                    if let Some(s) = start.take() {
+                        out.push(s, end);
+                    }
+                } else {
+                    start = Some(end);
+                }
+            }
+            if h > 0.0 {
+                slope = (g1 - gv) / h;
+            }
+            t = t1;
+            gv = g1;
+        }
+        if let Some(s) = start {
+            out.push(s, hi);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::constraints::is_feasible;
+    use crate::platform::{Limits, MountingSpec};
+    use crate::pose::{rotation_from_rpy, Pose};
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    fn check_agreement(platform: &Platform, r: Rotation3<f64>, seed: u64) {
+        let frame = LegFrame::new(platform, &r);
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let opts = LineOptions::default();
+        let (mut out, mut tmp) = (IntervalSet::empty(), IntervalSet::empty());
+        let mut inside = 0;
+        for _ in 0..300 {
+            let o = Vector3::new(rng.random_range(-3.0..3.0), rng.random_range(-3.0..3.0), rng.random_range(2.0..8.0));
+            let u = Vector3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)).normalize();
+            feasible_on_line(&frame, &o, &u, 0.0, 8.0, &opts, &mut out, &mut tmp);
+            for k in 0..200 {
+                let t = 8.0 * (k as f64 + 0.5) / 200.0;
+                let near = out.iter().any(|(a, b)| (a.t - t).abs() < 1e-7 || (b.t - t).abs() < 1e-7);
+                if near {
+                    continue;
+                }
+                let q = o + u * t;
+                let pose = Pose::new(q, r);
+                let f = is_feasible(platform, &pose);
+                assert_eq!(f, out.contains(t), "q = {q:?}, set = {:?}", out.iter().collect::<Vec<_>>());
+                inside += f as usize;
+            }
+        }
+        assert!(inside > 100, "the test must sample feasible points ({inside})");
+    }
+
+    #[test]
+    fn agrees_with_is_feasible_standard_zero_rotation() {
+        check_agreement(&Platform::standard(), Rotation3::identity(), 1);
+    }
+
+    #[test]
+    fn agrees_with_is_feasible_rotated_nominal_and_wide_joints() {
+        let p = Platform::standard().with_mounting(MountingSpec::Nominal).unwrap();
+        check_agreement(&p, rotation_from_rpy(0.2, -0.1, 0.15), 2);
+        // joint limits above 90° use the union form of the cone condition
+        let lim = Limits { theta_b_max: 100f64.to_radians(), theta_p_max: 120f64.to_radians(), ..p.limits };
+        check_agreement(&p.with_limits(lim).unwrap(), rotation_from_rpy(-0.3, 0.2, 0.1), 3);
+    }
+
+    #[test]
+    fn agrees_with_is_feasible_when_interference_binds() {
+        // thick links and a large rotation about z make the legs collide
+        let p = Platform::standard();
+        let lim = Limits { link_diameter: 0.6, theta_b_max: 80f64.to_radians(), theta_p_max: 80f64.to_radians(), ..p.limits };
+        let p = p.with_limits(lim).unwrap();
+        let r = rotation_from_rpy(2.2, 0.0, 0.0);
+        check_agreement(&p, r, 4);
+        // and the interference cut really removes something
+        let frame = LegFrame::new(&p, &r);
+        let (mut with, mut without, mut tmp) = (IntervalSet::empty(), IntervalSet::empty(), IntervalSet::empty());
+        let o = Vector3::new(0.0, 0.0, 2.0);
+        feasible_on_line(&frame, &o, &Vector3::z(), 0.0, 6.0, &LineOptions::default(), &mut with, &mut tmp);
+        feasible_on_line(&frame, &o, &Vector3::z(), 0.0, 6.0, &LineOptions { interference: false, ..Default::default() }, &mut without, &mut tmp);
+        assert!(with.measure() < without.measure() - 1e-3, "{} vs {}", with.measure(), without.measure());
+    }
+
+    #[test]
+    fn quadratic_set_cases() {
+        let b = Bound::Domain;
+        // t² − 3t + 2 ≥ 0 on [0, 5]: [0,1] ∪ [2,5]
+        let p = quadratic_set(1.0, -1.5, 2.0, true, 0.0, 5.0, b);
+        assert_eq!(p.n, 2);
+        assert!((p.iv[0].1.t - 1.0).abs() < 1e-15 && (p.iv[1].0.t - 2.0).abs() < 1e-15);
+        // ≤ 0: [1, 2]
+        let p = quadratic_set(1.0, -1.5, 2.0, false, 0.0, 5.0, b);
+        assert_eq!(p.n, 1);
+        assert!((p.iv[0].0.t - 1.0).abs() < 1e-15 && (p.iv[0].1.t - 2.0).abs() < 1e-15);
+        // linear 2t − 1 ≥ 0: [0.5, 5]
+        let p = quadratic_set(0.0, 1.0, -1.0, true, 0.0, 5.0, b);
+        assert_eq!(p.n, 1);
+        assert!((p.iv[0].0.t - 0.5).abs() < 1e-15);
+        // no real roots, negative leading coefficient: empty
+        assert_eq!(quadratic_set(-1.0, 0.0, -1.0, true, 0.0, 5.0, b).n, 0);
+    }
+
+    #[test]
+    fn set_operations() {
+        let mut a = IntervalSet::empty();
+        a.push(End::domain(0.0), End::domain(1.0));
+        a.push(End::domain(2.0), End::domain(3.0));
+        let mut b = IntervalSet::empty();
+        b.push(End::domain(0.5), End::domain(2.5));
+        let mut out = IntervalSet::empty();
+        a.intersect_set_into(&b, &mut out);
+        assert_eq!(out.len(), 2);
+        assert!((out.measure() - 1.0).abs() < 1e-15);
+        a.union_set_into(&b, &mut out);
+        assert_eq!(out.len(), 1);
+        assert!((out.measure() - 3.0).abs() < 1e-15);
+        assert!((out.moment(2) - 9.0).abs() < 1e-14);
+    }
+}

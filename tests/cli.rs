@@ -1,0 +1,128 @@
+//! The command line end to end: `--json` prints one object, `ik` → `fk`
+//! round trips, CSV batches, and the singularity the condition number shows.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+const BIN: &str = env!("CARGO_BIN_EXE_stewart-opt");
+
+fn standard() -> String {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("problems/standard.toml").display().to_string()
+}
+
+fn json(args: &[&str]) -> serde_json::Value {
+    let out = Command::new(BIN).args(args).arg("--json").output().unwrap();
+    assert_eq!(out.status.code(), Some(0), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).expect("stdout is one JSON object")
+}
+
+#[test]
+fn ik_then_fk_returns_the_pose() {
+    let ik = json(&["ik", &standard(), "--pose", "0.4,-0.3,5.6,12,-4,3"]);
+    assert_eq!(ik["command"], "ik");
+    let r: Vec<String> = ik["results"][0]["readings"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap().to_string()).collect();
+    let fk = json(&["fk", &standard(), "--legs", &r.join(",")]);
+    let p = &fk["results"][0]["pose"];
+    assert_eq!(fk["results"][0]["status"], "converged");
+    for (k, want) in [("x", 0.4), ("y", -0.3), ("z", 5.6), ("roll_deg", 12.0), ("pitch_deg", -4.0), ("yaw_deg", 3.0)] {
+        assert!((p[k].as_f64().unwrap() - want).abs() < 1e-9, "{k}: {}", p[k]);
+    }
+    let q = p["quaternion_wxyz"].as_array().unwrap();
+    let n: f64 = q.iter().map(|v| v.as_f64().unwrap().powi(2)).sum();
+    assert!((n - 1.0).abs() < 1e-12);
+}
+
+#[test]
+fn csv_batches_round_trip_with_warm_starts() {
+    let dir = std::env::temp_dir().join(format!("stewart-opt-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let poses = dir.join("poses.csv");
+    let mut text = String::from("x,y,z,roll_deg,pitch_deg,yaw_deg\n");
+    for k in 0..20 {
+        let t = k as f64 * 0.1;
+        text.push_str(&format!("{},{},{},{},{},{}\n", t.cos() - 1.0, t.sin(), 5.5 + 0.1 * t, 5.0 * t, 2.0, -1.0));
+    }
+    std::fs::write(&poses, &text).unwrap();
+    let ik = json(&["ik", &standard(), "--poses", poses.to_str().unwrap()]);
+    let rows = ik["results"].as_array().unwrap();
+    assert_eq!(rows.len(), 20);
+    let legs = dir.join("legs.csv");
+    let mut lt = String::from("l1,l2,l3,l4,l5,l6\n");
+    for r in rows {
+        let v: Vec<String> = r["readings"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap().to_string()).collect();
+        lt.push_str(&v.join(","));
+        lt.push('\n');
+    }
+    std::fs::write(&legs, lt).unwrap();
+    let fk = json(&["fk", &standard(), "--lengths", legs.to_str().unwrap()]);
+    assert_eq!(fk["failures"], 0);
+    for (k, r) in fk["results"].as_array().unwrap().iter().enumerate() {
+        let want = &rows[k]["pose"];
+        for c in ["x", "y", "z", "roll_deg", "pitch_deg", "yaw_deg"] {
+            assert!((r["pose"][c].as_f64().unwrap() - want[c].as_f64().unwrap()).abs() < 1e-9);
+        }
+        assert_eq!(r["source"], format!("{}:{}", legs.display(), k + 2));
+    }
+    // every solver gives the same answer
+    for m in ["gauss-newton", "levenberg-marquardt", "seed"] {
+        let other = json(&["fk", &standard(), "--lengths", legs.to_str().unwrap(), "--method", m, "--cold"]);
+        assert_eq!(other["method"], m.replace("seed", "seed-finite-difference"));
+        let a = other["results"][7]["pose"]["z"].as_f64().unwrap();
+        let b = fk["results"][7]["pose"]["z"].as_f64().unwrap();
+        assert!((a - b).abs() < 1e-9, "{m}");
+    }
+}
+
+#[test]
+fn check_reports_every_margin_and_the_binding_one() {
+    let v = json(&["check", &standard(), "--pose", "0,0,7.1,0,0,0"]);
+    let r = &v["results"][0];
+    assert_eq!(r["margins"].as_array().unwrap().len(), 30);
+    assert_eq!(r["feasible"], true);
+    assert_eq!(r["binding"]["kind"], "leg_max");
+    let v = json(&["check", &standard(), "--pose", "0,0,7.6,0,0,0"]);
+    assert_eq!(v["results"][0]["feasible"], false);
+    assert!(v["results"][0]["binding"]["margin"].as_f64().unwrap() < 0.0);
+    // angles are reported in degrees
+    let m = v["results"][0]["margins"].as_array().unwrap().iter().find(|m| m["name"] == "base_joint[1]").unwrap().clone();
+    assert_eq!(m["unit"], "deg");
+    assert!((m["limit"].as_f64().unwrap() - 45.0).abs() < 1e-12);
+}
+
+#[test]
+fn condition_number_shows_the_rotation_singularity() {
+    // Fichter (1986): the symmetric platform is singular when turned 90° about Z.
+    let c = |roll: &str| {
+        let v = json(&["ik", &standard(), "--pose", &format!("0,0,5,{roll},0,0")]);
+        v["results"][0]["condition_number"].as_f64()
+    };
+    assert!(c("90").is_none_or(|x| x > 1e12), "singular at 90°");
+    let c0 = c("0").unwrap();
+    let c89 = c("89").unwrap();
+    assert!(c0 < 20.0 && c89 > 10.0 * c0, "{c0} {c89}");
+}
+
+#[test]
+fn condition_number_does_not_depend_on_the_unit() {
+    let text = std::fs::read_to_string(standard()).unwrap();
+    let mm = text
+        .replace("units = \"in\"", "units = \"mm\"")
+        .replace("Rb = 3.0", "Rb = 76.2")
+        .replace("Rp = 1.0", "Rp = 25.4")
+        .replace("Lmin = 4.5", "Lmin = 114.3")
+        .replace("Lmax = 7.5", "Lmax = 190.5")
+        .replace("D = 0.1", "D = 2.54");
+    let dir = std::env::temp_dir().join(format!("stewart-opt-cli-mm-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let f = dir.join("mm.toml");
+    std::fs::write(&f, mm).unwrap();
+    let a = json(&["ik", &standard(), "--pose", "0.2,0.1,5.5,10,3,-2"]);
+    let b = json(&["ik", f.to_str().unwrap(), "--pose", "5.08,2.54,139.7,10,3,-2"]);
+    let ca = a["results"][0]["condition_number"].as_f64().unwrap();
+    let cb = b["results"][0]["condition_number"].as_f64().unwrap();
+    assert!((ca - cb).abs() < 1e-9 * ca);
+    let la = a["results"][0]["readings"][0].as_f64().unwrap();
+    let lb = b["results"][0]["readings"][0].as_f64().unwrap();
+    assert!((la * 25.4 - lb).abs() < 1e-9);
+    assert_eq!(b["units"], "mm");
+}
