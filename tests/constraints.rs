@@ -1,6 +1,8 @@
 //! Constraints of section 2.1.2: interference cases, joint-angle margins for
 //! every mounting option, binding constraint, and the fast feasibility test.
 
+mod common;
+
 use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -233,15 +235,7 @@ fn binding_constraint_and_feasibility_agree() {
     let mut rng = ChaCha8Rng::seed_from_u64(5);
     let mut feasible = 0;
     for _ in 0..5000 {
-        let a = 40f64.to_radians();
-        let pose = Pose::from_rpy(
-            rng.random_range(-3.0..3.0),
-            rng.random_range(-3.0..3.0),
-            rng.random_range(3.0..8.0),
-            rng.random_range(-a..a),
-            rng.random_range(-a..a),
-            rng.random_range(-a..a),
-        );
+        let pose = common::random_pose(&mut rng, 3.0, (3.0, 8.0), 40.0);
         let rep = check(&platform, &pose);
         assert_eq!(rep.feasible, is_feasible(&platform, &pose));
         assert_eq!(rep.feasible, rep.binding.margin >= 0.0);

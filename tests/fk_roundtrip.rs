@@ -2,35 +2,18 @@
 //! workspace, warm starts along a trajectory, agreement of the solvers, and
 //! failures reported with their residual.
 
+mod common;
+
 use nalgebra::Vector6;
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use stewart_opt::constraints::is_feasible;
 use stewart_opt::model::forward::forward_kinematics;
 use stewart_opt::{ConventionalModel, FkMethod, FkOptions, KinematicModel, ModelError, Platform, Pose};
 
-/// `n` poses drawn uniformly in x, y ∈ [−3, 3], z ∈ [3, 8], each angle in
-/// [−20°, 20°], kept when every constraint of the standard platform holds.
 fn feasible_poses(n: usize, seed: u64) -> Vec<Pose> {
-    let platform = Platform::standard();
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut out = Vec::with_capacity(n);
-    while out.len() < n {
-        let a = 20f64.to_radians();
-        let pose = Pose::from_rpy(
-            rng.random_range(-3.0..3.0),
-            rng.random_range(-3.0..3.0),
-            rng.random_range(3.0..8.0),
-            rng.random_range(-a..a),
-            rng.random_range(-a..a),
-            rng.random_range(-a..a),
-        );
-        if is_feasible(&platform, &pose) {
-            out.push(pose);
-        }
-    }
-    out
+    common::feasible_poses(&Platform::standard(), n, 20.0, seed)
 }
 
 #[test]
@@ -175,15 +158,7 @@ fn assembly_mode_near_the_rotation_singularity() {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let (mut n, mut other) = (0, 0);
         while n < 20_000 {
-            let a = deg.to_radians();
-            let pose = Pose::from_rpy(
-                rng.random_range(-3.0..3.0),
-                rng.random_range(-3.0..3.0),
-                rng.random_range(3.0..8.0),
-                rng.random_range(-a..a),
-                rng.random_range(-a..a),
-                rng.random_range(-a..a),
-            );
+            let pose = common::random_pose(&mut rng, 3.0, (3.0, 8.0), deg);
             if !is_feasible(&platform, &pose) {
                 continue;
             }

@@ -1,6 +1,6 @@
 //! `stewart-opt check`: every constraint's margin at poses, and which binds.
 
-use super::{io, load_platform, print_json, CliError, Global};
+use super::{load_platform, print_json, CliError, Global, PoseArgs};
 use serde_json::json;
 use std::path::PathBuf;
 use stewart_opt::constraints::{check, ConstraintKind, Margin};
@@ -12,12 +12,8 @@ use stewart_opt::{ConventionalModel, KinematicModel};
 pub struct Args {
     /// Platform file (TOML).
     pub platform: PathBuf,
-    /// One pose: x,y,z,roll,pitch,yaw (angles in degrees).
-    #[arg(long, allow_hyphen_values = true, value_name = "X,Y,Z,ROLL,PITCH,YAW")]
-    pub pose: Option<String>,
-    /// CSV file of poses with columns x,y,z,roll_deg,pitch_deg,yaw_deg.
-    #[arg(long, value_name = "FILE.csv")]
-    pub poses: Option<PathBuf>,
+    #[command(flatten)]
+    pub poses: PoseArgs,
 }
 
 fn is_angle(m: &Margin) -> bool {
@@ -44,7 +40,7 @@ fn margin_json(m: &Margin, unit: &str) -> serde_json::Value {
 
 pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     let platform = load_platform(&args.platform)?;
-    let poses = io::poses(&args.pose, &args.poses)?;
+    let poses = args.poses.read()?;
     let model = ConventionalModel::new(&platform);
     let unit = platform.units.as_str();
     let scale = platform.plate_radius();

@@ -1,6 +1,6 @@
 //! `stewart-opt ik`: leg readings for poses.
 
-use super::{build_model, io, load_platform, print_json, CliError, Global, ModelArgs};
+use super::{build_model, io, load_platform, print_json, CliError, Global, ModelArgs, PoseArgs};
 use serde_json::json;
 use std::path::PathBuf;
 use stewart_opt::model::condition_number;
@@ -10,19 +10,15 @@ use stewart_opt::pose::PoseRecord;
 pub struct Args {
     /// Platform file (TOML).
     pub platform: PathBuf,
-    /// One pose: x,y,z,roll,pitch,yaw (angles in degrees; roll about Z, pitch about Y, yaw about X).
-    #[arg(long, allow_hyphen_values = true, value_name = "X,Y,Z,ROLL,PITCH,YAW")]
-    pub pose: Option<String>,
-    /// CSV file of poses with columns x,y,z,roll_deg,pitch_deg,yaw_deg.
-    #[arg(long, value_name = "FILE.csv")]
-    pub poses: Option<PathBuf>,
+    #[command(flatten)]
+    pub poses: PoseArgs,
     #[command(flatten)]
     pub model: ModelArgs,
 }
 
 pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     let platform = load_platform(&args.platform)?;
-    let poses = io::poses(&args.pose, &args.poses)?;
+    let poses = args.poses.read()?;
     let model = build_model(&platform, &args.model)?;
     let scale = platform.plate_radius();
     let mut results = Vec::with_capacity(poses.len());

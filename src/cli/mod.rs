@@ -81,6 +81,24 @@ pub struct ModelArgs {
     pub params: Option<PathBuf>,
 }
 
+/// The poses a command works on: one on the command line or a CSV file.
+#[derive(Debug, clap::Args)]
+pub struct PoseArgs {
+    /// One pose: x,y,z,roll,pitch,yaw (angles in degrees; roll about Z, pitch about Y, yaw about X).
+    #[arg(long, allow_hyphen_values = true, value_name = "X,Y,Z,ROLL,PITCH,YAW")]
+    pub pose: Option<String>,
+    /// CSV file of poses with columns x,y,z,roll_deg,pitch_deg,yaw_deg.
+    #[arg(long, value_name = "FILE.csv")]
+    pub poses: Option<PathBuf>,
+}
+
+impl PoseArgs {
+    /// The poses, each with a label naming where it came from.
+    pub fn read(&self) -> Result<Vec<(String, stewart_opt::Pose)>, CliError> {
+        io::poses(&self.pose, &self.poses)
+    }
+}
+
 /// Build the kinematic model chosen on the command line.
 pub fn build_model(platform: &Platform, args: &ModelArgs) -> Result<Box<dyn KinematicModel>, CliError> {
     match args.model {

@@ -34,7 +34,7 @@ pub fn solve<M: KinematicModel + ?Sized>(
     let mut f = r - target;
     let mut norm = f.norm();
     let mut iterations = 0;
-    while iterations < max_iterations {
+    loop {
         let res = f.amax();
         if res <= tolerance {
             return Ok(NewtonOutcome {
@@ -43,7 +43,7 @@ pub fn solve<M: KinematicModel + ?Sized>(
                 residual: res,
             });
         }
-        if !res.is_finite() {
+        if iterations == max_iterations || !res.is_finite() {
             break;
         }
         iterations += 1;
@@ -74,13 +74,6 @@ pub fn solve<M: KinematicModel + ?Sized>(
         }
     }
     let res = f.amax();
-    if res <= tolerance {
-        return Ok(NewtonOutcome {
-            pose: x,
-            iterations,
-            residual: res,
-        });
-    }
     Err(ModelError::NotConverged {
         what: "forward kinematics (Newton)",
         iterations,
