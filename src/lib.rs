@@ -4,6 +4,7 @@ pub mod constraints;
 pub mod model;
 pub mod platform;
 pub mod pose;
+pub mod progress;
 pub mod solve;
 pub mod units;
 pub mod workspace;

@@ -1,0 +1,62 @@
+//! Progress reporting for long computations, without tying the library to a
+//! terminal: long-running functions take a `&dyn Progress` and call
+//! [`Progress::advance`] as units of work finish (from any rayon thread).
+//! The command line passes an indicatif bar; tests and library users pass `&()`.
+
+/// Receives progress from a long computation.
+pub trait Progress: Sync {
+    /// Announce the total number of units (may be called again to grow it).
+    fn set_total(&self, _total: u64) {}
+    /// `n` more units are done.
+    fn advance(&self, _n: u64) {}
+}
+
+/// No progress reporting.
+impl Progress for () {}
+
+impl Progress for indicatif::ProgressBar {
+    fn set_total(&self, total: u64) {
+        self.set_length(total);
+    }
+    fn advance(&self, n: u64) {
+        self.inc(n);
+    }
+}
+
+/// A progress bar on stderr, hidden when `quiet` or when stderr is not a terminal.
+pub fn bar(quiet: bool, message: &str) -> indicatif::ProgressBar {
+    use std::io::IsTerminal;
+    if quiet || !std::io::stderr().is_terminal() {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::new(0);
+    if let Ok(style) = indicatif::ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} ({eta})") {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    bar.set_message(message.to_string());
+    bar
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::atomic::{AtomicU64, Ordering};
+
+    struct Count(AtomicU64);
+    impl Progress for Count {
+        fn advance(&self, n: u64) {
+            self.0.fetch_add(n, Ordering::Relaxed);
+        }
+    }
+
+    #[test]
+    fn advances_from_many_threads() {
+        use rayon::prelude::*;
+        let c = Count(AtomicU64::new(0));
+        let p: &dyn Progress = &c;
+        (0..1000).into_par_iter().for_each(|_| p.advance(1));
+        assert_eq!(c.0.load(Ordering::Relaxed), 1000);
+        let hidden = bar(true, "x");
+        assert!(hidden.is_hidden());
+    }
+}
