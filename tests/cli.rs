@@ -126,3 +126,28 @@ fn condition_number_does_not_depend_on_the_unit() {
     assert!((la * 25.4 - lb).abs() < 1e-9);
     assert_eq!(b["units"], "mm");
 }
+
+#[test]
+fn a_jump_between_rows_still_finds_the_commanded_pose() {
+    // Row 2 jumps far from row 1 (1.5 across, 1 up, 30° about Z): the warm
+    // start from row 1 is far off, and row 2 must still reach its pose
+    // (the command retries from the seed's start when a warm start fails).
+    let dir = std::env::temp_dir().join(format!("stewart-opt-cli-jump-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let poses = dir.join("jump.csv");
+    std::fs::write(&poses, "x,y,z,roll_deg,pitch_deg,yaw_deg\n1.5,0,5,0,0,0\n0,0,6,30,0,0\n").unwrap();
+    let ik = json(&["ik", &standard(), "--poses", poses.to_str().unwrap()]);
+    let mut text = String::from("l1,l2,l3,l4,l5,l6\n");
+    for r in ik["results"].as_array().unwrap() {
+        let v: Vec<String> = r["readings"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap().to_string()).collect();
+        text.push_str(&v.join(","));
+        text.push('\n');
+    }
+    let legs = dir.join("jump_legs.csv");
+    std::fs::write(&legs, text).unwrap();
+    let fk = json(&["fk", &standard(), "--lengths", legs.to_str().unwrap()]);
+    assert_eq!(fk["failures"], 0);
+    let p = &fk["results"][1]["pose"];
+    assert!((p["roll_deg"].as_f64().unwrap() - 30.0).abs() < 1e-9);
+    assert!((p["z"].as_f64().unwrap() - 6.0).abs() < 1e-9);
+}

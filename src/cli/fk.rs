@@ -28,7 +28,8 @@ pub struct Args {
     /// One set of leg readings: l1,...,l6.
     #[arg(long, allow_hyphen_values = true, value_name = "L1,...,L6")]
     pub legs: Option<String>,
-    /// CSV file of leg readings with columns l1..l6; each row starts from the previous row's solution.
+    /// CSV file of leg readings with columns l1..l6; each row starts from the previous row's
+    /// solution (and from the seed's start if that fails).
     #[arg(long, value_name = "FILE.csv")]
     pub lengths: Option<PathBuf>,
     /// Start pose x,y,z,roll,pitch,yaw (degrees) instead of the seed's start (eq. 4.2).
@@ -82,7 +83,11 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     let mut failures = 0;
     for (source, r) in &rows {
         let from = if args.cold { start } else { previous };
-        let res = forward_kinematics(&*model, r, from.as_ref(), &options);
+        let mut res = forward_kinematics(&*model, r, from.as_ref(), &options);
+        if res.is_err() && from.is_some() {
+            // A warm start that fails (e.g. a jump in the readings) is retried from the seed's start.
+            res = forward_kinematics(&*model, r, None, &options);
+        }
         match &res {
             Ok(s) => previous = Some(s.pose),
             Err(_) => failures += 1,
