@@ -151,3 +151,20 @@ fn a_jump_between_rows_still_finds_the_commanded_pose() {
     assert!((p["roll_deg"].as_f64().unwrap() - 30.0).abs() < 1e-9);
     assert!((p["z"].as_f64().unwrap() - 6.0).abs() < 1e-9);
 }
+
+#[test]
+fn platform_command_shows_geometry_and_stations() {
+    let v = json(&["platform", &standard()]);
+    assert_eq!(v["mounting"], "normal");
+    assert_eq!(v["base_joints"].as_array().unwrap().len(), 6);
+    // With all legs equal and no rotation the plate sits at z = sqrt(L² − run²),
+    // run² = Rb² + Rp² − 2·Rb·Rp·cos(αb − αp).
+    let run2 = 10.0 - 6.0 * 15f64.to_radians().cos();
+    for (k, l) in [(0, 4.5f64), (1, 6.0), (2, 7.5)] {
+        let s = &v["stations"][k];
+        assert_eq!(s["leg_length"], l);
+        assert!((s["pose"]["z"].as_f64().unwrap() - (l * l - run2).sqrt()).abs() < 1e-10);
+        assert!(s["pose"]["roll_deg"].as_f64().unwrap().abs() < 1e-9);
+    }
+    assert!((v["limits"]["theta_b_max_deg"].as_f64().unwrap() - 45.0).abs() < 1e-12);
+}

@@ -138,7 +138,23 @@ pub fn legs(legs: &Option<String>, file: &Option<std::path::PathBuf>) -> Result<
 
 /// `v` with 12 decimals, without a minus sign on a value that rounds to zero.
 pub fn fixed(v: f64) -> String {
-    let s = format!("{v:.12}");
+    fixed_to(v, 12)
+}
+
+/// `v` with 6 decimals, without a minus sign on a value that rounds to zero.
+pub fn fixed6(v: f64) -> String {
+    fixed_to(v, 6)
+}
+
+/// `v` rounded to 10 decimals and printed without trailing zeros, so that a
+/// value read from a file in degrees prints back as written (30, not 29.999999999999996).
+pub fn short(v: f64) -> String {
+    let r = (v * 1e10).round() / 1e10;
+    format!("{}", if r == 0.0 { 0.0 } else { r })
+}
+
+fn fixed_to(v: f64, decimals: usize) -> String {
+    let s = format!("{v:.decimals$}");
     if s.starts_with('-') && s[1..].chars().all(|c| c == '0' || c == '.') {
         s[1..].to_string()
     } else {

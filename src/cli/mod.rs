@@ -8,6 +8,7 @@ mod check;
 mod fk;
 mod ik;
 mod io;
+mod platform;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use std::path::{Path, PathBuf};
@@ -36,6 +37,8 @@ pub enum Command {
     Fk(fk::Args),
     /// Every constraint's margin at poses, and which one binds (section 2.1.2).
     Check(check::Args),
+    /// The validated platform: joints, mounting directions, limits, and the poses at Lmin, mid-stroke and Lmax.
+    Platform(platform::Args),
 }
 
 /// Global flags every command sees.
@@ -135,6 +138,7 @@ pub fn main() -> ExitCode {
         Command::Ik(a) => ik::run(a, global),
         Command::Fk(a) => fk::run(a, global),
         Command::Check(a) => check::run(a, global),
+        Command::Platform(a) => platform::run(a, global),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
