@@ -1,5 +1,8 @@
 //! The shipped platform files load and match the seed.
 
+// Table C.1 prints 0.7071068 etc.: the table's values, not approximations of constants.
+#![allow(clippy::approx_constant)]
+
 use nalgebra::Vector3;
 use std::path::PathBuf;
 use stewart_opt::platform::MountingKind;

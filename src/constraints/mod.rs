@@ -74,16 +74,13 @@ pub fn is_feasible(platform: &Platform, pose: &Pose) -> bool {
     let r = pose.rotation.matrix();
     let (lo2, hi2) = (lim.l_min * lim.l_min, lim.l_max * lim.l_max);
     let (cb, cp) = (lim.theta_b_max.cos(), lim.theta_p_max.cos());
-    for i in 0..6 {
-        let n2 = l[i].norm_squared();
+    for ((li, nb), np) in l.iter().zip(&platform.base_directions).zip(&platform.plate_directions) {
+        let n2 = li.norm_squared();
         if n2 < lo2 || n2 > hi2 {
             return false;
         }
         let n = n2.sqrt();
-        if l[i].dot(&platform.base_directions[i]) < cb * n {
-            return false;
-        }
-        if l[i].dot(&(r * platform.plate_directions[i])) < cp * n {
+        if li.dot(nb) < cb * n || li.dot(&(r * np)) < cp * n {
             return false;
         }
     }

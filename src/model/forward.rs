@@ -115,7 +115,7 @@ pub fn forward_kinematics<M: KinematicModel + ?Sized>(
         FkMethod::SeedFiniteDifference => seed_finite_difference(model, readings, &start, options.max_iterations, tol)?,
     };
     let residual = (model.readings(&pose)? - readings).amax();
-    if !(residual <= tol) {
+    if residual.is_nan() || residual > tol {
         return Err(ModelError::NotConverged {
             what: "forward kinematics",
             iterations,
