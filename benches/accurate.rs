@@ -1,8 +1,8 @@
 //! The accurate model (issue 4) on the FAU platform with every parameter
 //! perturbed within the seed's tolerances (section 4.2): general leg inverse
 //! kinematics, readings with the implicit-differentiation Jacobian, and
-//! general forward kinematics from the seed's start (eq. 4.2) by Newton with
-//! that Jacobian, against the seed's nested perturbation procedure
+//! general forward kinematics by Newton with that Jacobian from the seed's
+//! start (eq. 4.2) and from the conventional prediction (`AccurateModel::forward`), against the seed's nested perturbation procedure
 //! (section 4.1.1: finite-difference gradient from 36 perturbed general
 //! inverse solutions an iteration) and argmin-based solvers in the same run.
 
@@ -90,11 +90,19 @@ fn bench(c: &mut Criterion) {
         g.bench_function(BenchmarkId::from_parameter(name), |b| {
             b.iter(|| {
                 i = (i + 1) % readings.len();
-                black_box(forward_kinematics(&model, black_box(&readings[i]), None, &opts).unwrap())
+                let start = model.seed_start(&readings[i]);
+                black_box(forward_kinematics(&model, black_box(&readings[i]), Some(&start), &opts).unwrap())
             })
         });
     }
     let opts = FkOptions::default();
+    let mut i = 0usize;
+    g.bench_function(BenchmarkId::from_parameter("newton-implicit-jacobian-predicted-start"), |b| {
+        b.iter(|| {
+            i = (i + 1) % readings.len();
+            black_box(model.forward(black_box(&readings[i]), None, &opts).unwrap())
+        })
+    });
     let mut i = 0usize;
     g.bench_function(BenchmarkId::from_parameter("conventional-newton"), |b| {
         b.iter(|| {

@@ -4,8 +4,10 @@ pub mod constraints;
 pub mod model;
 pub mod platform;
 pub mod pose;
+pub mod report;
 pub mod progress;
 pub mod solve;
+pub mod tolerance;
 pub mod units;
 pub mod workspace;
 

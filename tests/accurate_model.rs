@@ -7,12 +7,34 @@
 use nalgebra::{DVector, Vector3, Vector6};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
 use std::path::Path;
 use stewart_opt::constraints::is_feasible;
 use stewart_opt::model::accurate::{AccurateModel, LegIkOptions, LEG_PARAMETERS, LEG_PARAMETER_IS_ANGLE, PARAMETERS};
 use stewart_opt::model::forward::forward_kinematics;
 use stewart_opt::platform::{JointSpec, MountingSpec};
 use stewart_opt::{ConventionalModel, FkMethod, FkOptions, KinematicModel, ModelError, Platform, Pose};
+
+/// Counts heap allocations of the current thread (tests run in parallel).
+struct Counting;
+
+thread_local! {
+    static ALLOCS: Cell<usize> = const { Cell::new(0) };
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
 
 fn fau() -> Platform {
     Platform::from_file(&Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/fau.toml")).unwrap()
@@ -161,7 +183,7 @@ fn leg_round_trip_with_perturbed_parameters() {
             }
         }
     }
-    assert!(max_iter >= 1 && max_iter <= 6, "Newton from the closed form took {max_iter} iterations");
+    assert!((1..=6).contains(&max_iter), "Newton from the closed form took {max_iter} iterations");
 }
 
 #[test]
@@ -288,4 +310,78 @@ fn parameter_names_follow_the_issue() {
     let u = model.parameters();
     assert!((u[22 + 3] - 90f64.to_radians()).abs() < 1e-15);
     assert_eq!(u[22], 3.0);
+}
+
+/// `AccurateModel::forward` starts from the conventional solution with the
+/// same joint points: same pose as from the seed's start, fewer iterations.
+#[test]
+fn predicted_start_gives_the_same_pose_in_fewer_iterations() {
+    let platform = fau();
+    let mut rng = ChaCha8Rng::seed_from_u64(15);
+    let model = AccurateModel::new(&platform).with_deviations(&deviations(&mut rng, 1.0 / 12.0, 1.0)).unwrap();
+    let (mut seed_iters, mut predicted_iters) = (0, 0);
+    for pose in poses(&platform, 100, 25, 1.5, (4.5, 7.0), 15.0) {
+        let r = model.readings(&pose).unwrap();
+        let a = forward_kinematics(&model, &r, Some(&model.seed_start(&r)), &FkOptions::default()).unwrap();
+        let b = model.forward(&r, None, &FkOptions::default()).unwrap();
+        let (dp, dr) = pose_distance(&a.pose, &b.pose);
+        assert!(dp < 1e-11 && dr < 1e-11, "{dp:e} {dr:e}");
+        seed_iters += a.iterations;
+        predicted_iters += b.iterations;
+    }
+    assert!(predicted_iters < seed_iters, "{predicted_iters} vs {seed_iters}");
+}
+
+/// The hot paths (general leg IK, readings with the implicit Jacobian,
+/// Newton forward kinematics from the seed's start, a warm start and the
+/// predicted start) do not touch the heap.
+#[test]
+fn hot_paths_do_not_allocate() {
+    let platform = fau();
+    let mut rng = ChaCha8Rng::seed_from_u64(16);
+    let model = AccurateModel::new(&platform).with_deviations(&deviations(&mut rng, 1.0 / 12.0, 1.0)).unwrap();
+    let ps = poses(&platform, 20, 26, 1.5, (4.5, 7.0), 15.0);
+    let readings: Vec<Vector6<f64>> = ps.iter().map(|p| model.readings(p).unwrap()).collect();
+    let options = FkOptions::default();
+    let before = ALLOCS.with(|c| c.get());
+    let mut sink = 0.0;
+    for (k, p) in ps.iter().enumerate() {
+        let (r, j) = model.readings_and_jacobian(p).unwrap();
+        let a = forward_kinematics(&model, &readings[k], None, &options).unwrap();
+        let b = forward_kinematics(&model, &readings[k], Some(&ps[k.saturating_sub(1)]), &options).unwrap();
+        let c = model.forward(&readings[k], None, &options).unwrap();
+        let leg = model.leg(k % 6).inverse(p, &model.ik).unwrap();
+        sink += r[0] + j[(0, 0)] + a.residual + b.pose.position.z + c.residual + leg.joints[2];
+    }
+    let after = ALLOCS.with(|c| c.get());
+    assert!(sink.is_finite());
+    assert_eq!(after - before, 0, "heap allocations in the hot paths");
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig { cases: 64, ..Default::default() })]
+
+    /// Property form of the implicit-differentiation check: for any draw of
+    /// the parameters within 10× the seed's tolerances and any pose of a box
+    /// around the home pose, the manipulator Jacobian matches central
+    /// differences of the general inverse kinematics.
+    #[test]
+    fn implicit_jacobian_matches_finite_differences_everywhere(
+        seed in 0u64..1_000_000,
+        x in -1.0f64..1.0, y in -1.0f64..1.0, z in 5.0f64..6.5,
+        roll in -10.0f64..10.0, pitch in -10.0f64..10.0, yaw in -10.0f64..10.0,
+    ) {
+        let platform = fau();
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let model = AccurateModel::new(&platform).with_deviations(&deviations(&mut rng, 1.0 / 12.0, 10.0)).unwrap();
+        let pose = Pose::from_rpy_deg(x, y, z, roll, pitch, yaw);
+        let j = model.readings_jacobian(&pose).unwrap();
+        let h = 1e-6;
+        for k in 0..6 {
+            let mut t = Vector6::zeros();
+            t[k] = h;
+            let fd = (model.readings(&pose.moved_by(&t)).unwrap() - model.readings(&pose.moved_by(&-t)).unwrap()) / (2.0 * h);
+            proptest::prop_assert!((fd - j.column(k)).amax() < 1e-7, "twist {}: {}", k, (fd - j.column(k)).amax());
+        }
+    }
 }

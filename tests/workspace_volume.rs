@@ -108,6 +108,11 @@ fn three_methods_agree_on_the_standard_platform() {
     let set = OrientationSet::identity();
     let line = volume(&p, &set, &VolumeOptions::default()).unwrap();
     assert!(line.volume_error < 1e-3 * line.volume, "{line:?}");
+    // the lowest and highest points lie on the Z axis, where every leg has
+    // the same horizontal run |c_xy| = |(b_i − p_i)_xy|: z = √(L² − |c_xy|²)
+    let c = (p.base_joints[0] - p.plate_joints[0]).xy().norm_squared();
+    assert!((line.z_min - (4.5f64.powi(2) - c).sqrt()).abs() < 1e-9, "z_min {}", line.z_min);
+    assert!((line.z_max - (7.5f64.powi(2) - c).sqrt()).abs() < 1e-9, "z_max {}", line.z_max);
     let mc = monte_carlo_volume(&p, &set, &MonteCarloOptions { samples: 400_000, seed: 7 }).unwrap();
     let d = (line.volume - mc.volume).abs();
     assert!(d < 4.0 * mc.volume_error + line.volume_error, "line {} vs MC {} ± {}", line.volume, mc.volume, mc.volume_error);
@@ -121,7 +126,9 @@ fn three_methods_agree_on_the_standard_platform() {
     // The fast search of Fig. 2.6 follows one boundary per ray and misses the
     // holes of the lower slices (Fig. 2.7): it over-estimates.
     let fast = seed_volume(&p, &set, &SeedOptions { search: SeedSearch::Fast, ..opts }).unwrap();
-    assert!(fast.volume > seed.volume + 2.0 * seed.volume_error, "fast {} vs full {}", fast.volume, seed.volume);
+    let tight = volume(&p, &set, &VolumeOptions { azimuth: 64, tolerance: 1e-5, ..Default::default() }).unwrap();
+    assert!(tight.volume_error < 1e-4 * tight.volume);
+    assert!(fast.volume - tight.volume > 20.0 * tight.volume_error, "fast {} vs {} ± {}", fast.volume, tight.volume, tight.volume_error);
 }
 
 #[test]

@@ -4,7 +4,6 @@ use super::{build_model, io, load_platform, print_json, CliError, Global, ModelA
 use clap::ValueEnum;
 use serde_json::json;
 use std::path::PathBuf;
-use stewart_opt::model::forward::forward_kinematics;
 use stewart_opt::pose::PoseRecord;
 use stewart_opt::{FkMethod, FkOptions, Pose};
 
@@ -83,10 +82,10 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     let mut failures = 0;
     for (source, r) in &rows {
         let from = if args.cold { start } else { previous };
-        let mut res = forward_kinematics(&*model, r, from.as_ref(), &options);
+        let mut res = model.forward(r, from.as_ref(), &options);
         if res.is_err() && from.is_some() {
             // A warm start that fails (e.g. a jump in the readings) is retried from the seed's start.
-            res = forward_kinematics(&*model, r, None, &options);
+            res = model.forward(r, None, &options);
         }
         match &res {
             Ok(s) => previous = Some(s.pose),

@@ -4,11 +4,14 @@
 //! Exit codes: 0 success, 1 a computation failed (e.g. forward kinematics did
 //! not converge), 2 bad input (arguments, files, values).
 
+mod accuracy;
 mod check;
 mod fk;
 mod ik;
 mod io;
 mod platform;
+mod sweep;
+mod workspace;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use std::path::{Path, PathBuf};
@@ -39,6 +42,12 @@ pub enum Command {
     Check(check::Args),
     /// The validated platform: joints, mounting directions, limits, and the poses at Lmin, mid-stroke and Lmax.
     Platform(platform::Args),
+    /// Workspace volume ± estimate, z-range, boundary shares and the report folder (section 2.2).
+    Workspace(workspace::Args),
+    /// The parameter studies of section 2.3 defined in a problem file, with figures and data.
+    Sweep(sweep::Args),
+    /// Pose accuracy under manufacturing tolerances (section 4.2): Monte Carlo, first order, figures.
+    Accuracy(accuracy::Args),
 }
 
 /// Global flags every command sees.
@@ -71,6 +80,8 @@ impl From<stewart_opt::PlatformError> for CliError {
 pub enum ModelKind {
     /// Joints as points: 42 parameters (chapter 2, section 4.1).
     Conventional,
+    /// Joint-link trains of D-H transforms: 132 parameters (chapter 3, section 4.1).
+    Accurate,
 }
 
 /// Model selection flags shared by `ik` and `fk`.
@@ -114,6 +125,13 @@ pub fn build_model(platform: &Platform, args: &ModelArgs) -> Result<Box<dyn Kine
             }
             Ok(Box::new(ConventionalModel::new(platform)))
         }
+        ModelKind::Accurate => match &args.params {
+            Some(p) => Ok(Box::new(
+                stewart_opt::model::accurate::AccurateModel::from_params_file(platform, p)
+                    .map_err(|e| CliError::Input(e.to_string()))?,
+            )),
+            None => Ok(Box::new(stewart_opt::model::accurate::AccurateModel::new(platform))),
+        },
     }
 }
 
@@ -139,6 +157,9 @@ pub fn main() -> ExitCode {
         Command::Fk(a) => fk::run(a, global),
         Command::Check(a) => check::run(a, global),
         Command::Platform(a) => platform::run(a, global),
+        Command::Workspace(a) => workspace::run(a, global),
+        Command::Sweep(a) => sweep::run(a, global),
+        Command::Accuracy(a) => accuracy::run(a, global),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -91,7 +91,8 @@ pub struct FkSolution {
 }
 
 /// Solve forward kinematics for `readings`, from `start` or, when `None`,
-/// from the seed's start of eq. (4.2).
+/// from the model's [`KinematicModel::default_start`] (the seed's start of
+/// eq. (4.2) for the conventional model and for the seed's procedure).
 pub fn forward_kinematics<M: KinematicModel + ?Sized>(
     model: &M,
     readings: &Vector6<f64>,
@@ -101,7 +102,10 @@ pub fn forward_kinematics<M: KinematicModel + ?Sized>(
     if readings.iter().any(|r| !r.is_finite()) {
         return Err(ModelError::BadInput("leg readings must be finite".into()));
     }
-    let start = start.copied().unwrap_or_else(|| model.seed_start(readings));
+    let start = start.copied().unwrap_or_else(|| match options.method {
+        FkMethod::SeedFiniteDifference => model.seed_start(readings),
+        _ => model.default_start(readings),
+    });
     let scale = model.seed_start(readings).position.z.abs().max(f64::MIN_POSITIVE);
     let tol = options.tolerance * scale;
     let (pose, iterations) = match options.method {

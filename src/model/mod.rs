@@ -65,6 +65,14 @@ pub trait KinematicModel: Send + Sync {
     /// plate centre on the Z axis at the average actual leg length.
     fn seed_start(&self, readings: &Vector6<f64>) -> Pose;
 
+    /// The start forward kinematics uses when none is given (except the
+    /// seed's own procedure, which keeps [`KinematicModel::seed_start`]).
+    /// Models with a cheaper close relative override it: the accurate model
+    /// starts from the conventional solution with the same joint points.
+    fn default_start(&self, readings: &Vector6<f64>) -> Pose {
+        self.seed_start(readings)
+    }
+
     /// Number of parameters.
     fn parameter_count(&self) -> usize;
 
@@ -84,15 +92,7 @@ pub trait KinematicModel: Send + Sync {
     fn parameter_jacobian(&self, pose: &Pose) -> Result<DMatrix<f64>, ModelError>;
 
     /// Forward kinematics from readings: see [`forward::forward_kinematics`].
-    fn forward(
-        &self,
-        readings: &Vector6<f64>,
-        start: Option<&Pose>,
-        options: &FkOptions,
-    ) -> Result<FkSolution, ModelError>
-    where
-        Self: Sized,
-    {
+    fn forward(&self, readings: &Vector6<f64>, start: Option<&Pose>, options: &FkOptions) -> Result<FkSolution, ModelError> {
         forward::forward_kinematics(self, readings, start, options)
     }
 }

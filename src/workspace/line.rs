@@ -137,7 +137,7 @@ impl IntervalSet {
 
     /// Append an interval after the last one (ignored when empty or reversed).
     fn push(&mut self, lo: End, hi: End) {
-        if !(hi.t >= lo.t) {
+        if hi.t < lo.t || hi.t.is_nan() || lo.t.is_nan() {
             return;
         }
         if self.len > 0 && lo.t <= self.hi[self.len - 1].t {
@@ -425,6 +425,15 @@ impl LegFrame {
         (0..3).all(|k| lo[k] < hi[k]).then_some((lo, hi))
     }
 
+    /// `D_i − D` for the pair of legs `i`, `i+1` at plate centre `q`.
+    #[inline]
+    pub fn pair_margin(&self, i: usize, q: &Vector3<f64>) -> f64 {
+        let j = (i + 1) % 6;
+        let pi = q + self.plate_offsets[i];
+        let pj = q + self.plate_offsets[j];
+        segment_distance(&self.base_joints[i], &pi, &self.base_joints[j], &pj).0 - self.link_diameter
+    }
+
     /// Minimum over adjacent leg pairs of `D_i − D` at plate centre `q`, with
     /// the pair index and the closest-point parameters `(s, t)` of that pair.
     #[inline]
@@ -529,10 +538,16 @@ pub fn feasible_on_line(
             }
         }
     }
-    if opts.interference && frame.link_diameter > 0.0 && !cur.is_empty() {
-        trace_interference(frame, o, u, cur, nxt, opts.root_tolerance * frame.scale);
-        std::mem::swap(&mut cur, &mut nxt);
-        swapped = !swapped;
+    if opts.interference && frame.link_diameter > 0.0 {
+        // one adjacent pair at a time, each only where the others allow
+        for pair in 0..6 {
+            if cur.is_empty() {
+                break;
+            }
+            trace_interference(frame, pair, o, u, cur, nxt, opts.root_tolerance * frame.scale);
+            std::mem::swap(&mut cur, &mut nxt);
+            swapped = !swapped;
+        }
     }
     if swapped {
         *nxt = *cur;
@@ -541,6 +556,7 @@ pub fn feasible_on_line(
 
 /// The joint cone `l·n ≥ k|l|` along `a + t u` (`k = cos θmax`).
 #[inline]
+#[allow(clippy::too_many_arguments)]
 fn cone_set(a: &Vector3<f64>, u: &Vector3<f64>, b: f64, aa: f64, n: &Vector3<f64>, k: f64, range: (f64, f64), bound: Bound) -> Pieces {
     let alpha = a.dot(n);
     let beta = u.dot(n);
@@ -558,75 +574,73 @@ fn cone_set(a: &Vector3<f64>, u: &Vector3<f64>, b: f64, aa: f64, n: &Vector3<f64
     }
 }
 
-/// Cut `set` (feasible for every other constraint) by `min_i D_i ≥ D`,
-/// writing the result to `out`.
+/// Cut `set` by `D_pair ≥ D` (legs `pair`, `pair+1`), writing the result to
+/// `out`. Pairs are traced one at a time, each only where the previous ones
+/// left the line feasible.
 ///
-/// `g(t) = min_i D_i(q(t)) − D` is 1-Lipschitz in `t`, so from a point with
-/// value `g₀` no root lies within `|g₀|`, and a step `h` to a point of value
-/// `g₁` of the same sign is certified root-free when `|g₀| + |g₁| ≥ h`.
-/// Steps are predicted from the secant slope and accepted only with that
-/// certificate (otherwise the always-safe step `|g₀|` is taken); a sign change
-/// brackets a root, refined by bisection to `tol`.
-pub fn trace_interference(frame: &LegFrame, o: &Vector3<f64>, u: &Vector3<f64>, set: &IntervalSet, out: &mut IntervalSet, tol: f64) {
+/// `g(t) = D_pair(q(t)) − D` is 1-Lipschitz in `t` (moving the plate centre
+/// by `δ` moves every point of both legs by at most `|δ|`), so on `[a, b]`
+/// with `g(a)`, `g(b)` of one sign and `|g(a)| + |g(b)| ≥ b − a` the sign
+/// cannot change: `g` would have to reach 0 and come back, which takes more
+/// length than that. Intervals without this certificate are halved; a sign
+/// change is bisected to `tol`. No crossing wider than `tol` can be missed.
+#[allow(clippy::too_many_arguments)]
+pub fn trace_interference(frame: &LegFrame, pair: usize, o: &Vector3<f64>, u: &Vector3<f64>, set: &IntervalSet, out: &mut IntervalSet, tol: f64) {
     out.len = 0;
     out.overflowed = set.overflowed;
-    let g = |t: f64| frame.interference_margin(&(o + u * t));
+    let tracer = Tracer { frame, pair, o, u, tol };
     for (lo, hi) in set.iter() {
-        let mut t = lo.t;
-        let (mut gv, _, _, _) = g(t);
-        let mut start = if gv >= 0.0 { Some(lo) } else { None };
-        let mut slope = -1.0f64;
-        while t < hi.t {
-            let a = gv.abs().max(tol);
-            // predicted distance to the root (towards zero), at least the safe step
-            let predict = if gv * slope < 0.0 { 1.25 * (gv / slope).abs() + tol } else { 4.0 * a };
-            let mut h = predict.max(a).min(hi.t - t);
-            let mut t1 = t + h;
-            let (mut g1, mut pair, _, _) = g(t1);
-            if (g1 >= 0.0) == (gv >= 0.0) && a + g1.abs() < h && h > a {
-                // not certified: fall back to the safe step
-                h = a.min(hi.t - t);
-                t1 = t + h;
-                let r = g(t1);
-                g1 = r.0;
-                pair = r.1;
-            }
-            if (g1 >= 0.0) != (gv >= 0.0) {
-                // bracketed root in (t, t1)
-                let (mut x0, mut x1) = (t, t1);
-                let pos0 = gv >= 0.0;
-                while x1 - x0 > tol {
-                    let m = 0.5 * (x0 + x1);
-                    let (gm, pm, _, _) = g(m);
-                    if (gm >= 0.0) == pos0 {
-                        x0 = m;
-                    } else {
-                        x1 = m;
-                        pair = pm;
-                    }
-                }
-                let root = 0.5 * (x0 + x1);
-                let end = End {
-                    t: root,
-                    bound: frame.bound(ConstraintKind::Interference, pair as u8),
-                };
-                if pos0 {
-                    if let Some(s) = start.take() {
-                        out.push(s, end);
-                    }
-                } else {
-                    start = Some(end);
-                }
-            }
-            if h > 0.0 {
-                slope = (g1 - gv) / h;
-            }
-            t = t1;
-            gv = g1;
-        }
-        if let Some(s) = start {
+        let ga = tracer.g(lo.t);
+        let gb = tracer.g(hi.t);
+        let mut open = (ga >= 0.0).then_some(lo);
+        tracer.refine(lo.t, ga, hi.t, gb, &mut open, out);
+        if let Some(s) = open {
             out.push(s, hi);
         }
+    }
+}
+
+struct Tracer<'a> {
+    frame: &'a LegFrame,
+    pair: usize,
+    o: &'a Vector3<f64>,
+    u: &'a Vector3<f64>,
+    tol: f64,
+}
+
+impl Tracer<'_> {
+    #[inline]
+    fn g(&self, t: f64) -> f64 {
+        self.frame.pair_margin(self.pair, &(self.o + self.u * t))
+    }
+
+    /// Process `[a, b]` left to right: `open` holds the start of the feasible
+    /// interval in progress (`Some` exactly when `g(a) ≥ 0`).
+    fn refine(&self, a: f64, ga: f64, b: f64, gb: f64, open: &mut Option<End>, out: &mut IntervalSet) {
+        let same = (ga >= 0.0) == (gb >= 0.0);
+        if same && ga.abs() + gb.abs() >= b - a {
+            return;
+        }
+        if b - a <= self.tol {
+            if !same {
+                let root = End {
+                    t: 0.5 * (a + b),
+                    bound: self.frame.bound(ConstraintKind::Interference, self.pair as u8),
+                };
+                if ga >= 0.0 {
+                    if let Some(s) = open.take() {
+                        out.push(s, root);
+                    }
+                } else {
+                    *open = Some(root);
+                }
+            }
+            return;
+        }
+        let m = 0.5 * (a + b);
+        let gm = self.g(m);
+        self.refine(a, ga, m, gm, open, out);
+        self.refine(m, gm, b, gb, open, out);
     }
 }
 
@@ -640,17 +654,22 @@ mod tests {
     use rand_chacha::ChaCha8Rng;
 
     fn check_agreement(platform: &Platform, r: Rotation3<f64>, seed: u64) {
+        check_agreement_near(platform, r, seed, Vector3::new(0.0, 0.0, 5.0), 3.0);
+    }
+
+    fn check_agreement_near(platform: &Platform, r: Rotation3<f64>, seed: u64, c: Vector3<f64>, w: f64) {
         let frame = LegFrame::new(platform, &r);
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let opts = LineOptions::default();
         let (mut out, mut tmp) = (IntervalSet::empty(), IntervalSet::empty());
         let mut inside = 0;
         for _ in 0..300 {
-            let o = Vector3::new(rng.random_range(-3.0..3.0), rng.random_range(-3.0..3.0), rng.random_range(2.0..8.0));
+            let o = c + Vector3::new(rng.random_range(-w..w), rng.random_range(-w..w), rng.random_range(-w..w));
             let u = Vector3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)).normalize();
-            feasible_on_line(&frame, &o, &u, 0.0, 8.0, &opts, &mut out, &mut tmp);
+            let len = 2.0 * w;
+            feasible_on_line(&frame, &o, &u, 0.0, len, &opts, &mut out, &mut tmp);
             for k in 0..200 {
-                let t = 8.0 * (k as f64 + 0.5) / 200.0;
+                let t = len * (k as f64 + 0.5) / 200.0;
                 let near = out.iter().any(|(a, b)| (a.t - t).abs() < 1e-7 || (b.t - t).abs() < 1e-7);
                 if near {
                     continue;
@@ -682,17 +701,19 @@ mod tests {
     #[test]
     fn agrees_with_is_feasible_when_interference_binds() {
         // thick links and a large rotation about z make the legs collide
+        // near (0, 0, 5) (Fig. 2.14: min D_i = 0.18 there at 150°)
         let p = Platform::standard();
-        let lim = Limits { link_diameter: 0.6, theta_b_max: 80f64.to_radians(), theta_p_max: 80f64.to_radians(), ..p.limits };
+        let lim = Limits { link_diameter: 0.15, ..p.limits };
         let p = p.with_limits(lim).unwrap();
-        let r = rotation_from_rpy(2.2, 0.0, 0.0);
-        check_agreement(&p, r, 4);
-        // and the interference cut really removes something
+        let r = rotation_from_rpy(150f64.to_radians(), 0.0, 0.0);
+        check_agreement_near(&p, r, 4, Vector3::new(0.0, 0.0, 5.0), 1.0);
+        // and the interference cut really removes something (D = 0.2 > 0.18)
+        let p = p.with_limits(Limits { link_diameter: 0.2, ..p.limits }).unwrap();
         let frame = LegFrame::new(&p, &r);
         let (mut with, mut without, mut tmp) = (IntervalSet::empty(), IntervalSet::empty(), IntervalSet::empty());
-        let o = Vector3::new(0.0, 0.0, 2.0);
-        feasible_on_line(&frame, &o, &Vector3::z(), 0.0, 6.0, &LineOptions::default(), &mut with, &mut tmp);
-        feasible_on_line(&frame, &o, &Vector3::z(), 0.0, 6.0, &LineOptions { interference: false, ..Default::default() }, &mut without, &mut tmp);
+        let o = Vector3::new(0.0, 0.0, 5.0);
+        feasible_on_line(&frame, &o, &Vector3::x(), -3.0, 3.0, &LineOptions::default(), &mut with, &mut tmp);
+        feasible_on_line(&frame, &o, &Vector3::x(), -3.0, 3.0, &LineOptions { interference: false, ..Default::default() }, &mut without, &mut tmp);
         assert!(with.measure() < without.measure() - 1e-3, "{} vs {}", with.measure(), without.measure());
     }
 

@@ -40,7 +40,10 @@
 pub mod line;
 pub mod montecarlo;
 pub mod orientation;
+pub mod problem;
+pub mod sections;
 pub mod slice;
+pub mod sweep;
 
 pub use line::{feasible_on_line, Bound, End, IntervalSet, LegFrame, LineOptions};
 pub use orientation::{OrientationSet, RpyBox, SetMode};
@@ -63,6 +66,9 @@ pub enum WorkspaceError {
     /// The orientation set is empty.
     #[error("the orientation set has no orientation")]
     NoOrientation,
+    /// A varied platform (in a sweep) is invalid.
+    #[error(transparent)]
+    Platform(#[from] crate::platform::PlatformError),
 }
 
 /// Whether a volume was found.
@@ -104,7 +110,7 @@ pub struct VolumeOptions {
 impl Default for VolumeOptions {
     fn default() -> Self {
         VolumeOptions {
-            azimuth: 64,
+            azimuth: 32,
             tolerance: 1e-3,
             initial_panels: 4,
             max_panels: 64,
@@ -119,7 +125,7 @@ impl Default for VolumeOptions {
 
 impl VolumeOptions {
     fn validate(&self) -> Result<(), WorkspaceError> {
-        if self.azimuth < 8 || self.azimuth > MAX_AZIMUTH || self.azimuth % 2 != 0 {
+        if self.azimuth < 8 || self.azimuth > MAX_AZIMUTH || !self.azimuth.is_multiple_of(2) {
             return Err(WorkspaceError::InvalidOption {
                 field: "azimuth",
                 message: format!("must be even and in 8..={MAX_AZIMUTH} (got {})", self.azimuth),
@@ -230,7 +236,7 @@ pub struct VolumeResult {
     pub volume_error: f64,
     /// Azimuthal part: `Σ w |F_n − F_{n/2}|` over the rows.
     pub azimuth_error: f64,
-    /// Polar part: `POLAR_SAFETY · Σ |K15 − G7|` over the panels.
+    /// Polar part: `Σ (|K15 − G7| + kink bounds)` over the panels.
     pub polar_error: f64,
     /// Azimuths per row.
     pub azimuth: usize,
@@ -240,9 +246,10 @@ pub struct VolumeResult {
     pub rays: usize,
     /// Ray centre.
     pub centre: [f64; 3],
-    /// Lowest boundary point met by the rays.
+    /// Lowest point of the workspace: a compass search over vertical lines
+    /// (closed form along each) from the lowest boundary point the rays met.
     pub z_min: f64,
-    /// Highest boundary point met by the rays.
+    /// Highest point of the workspace, found the same way.
     pub z_max: f64,
     /// Share of the boundary area bound by each constraint kind.
     pub boundary_share: BoundaryShare,
@@ -416,6 +423,7 @@ pub fn find_centre(frames: &[LegFrame], mode: SetMode, grid: usize, opts: &LineO
 
 /// Gauss–Kronrod 7–15 nodes on `[−1, 1]` (QUADPACK `qk15`): the abscissae
 /// `x_k ≥ 0`, the Kronrod weights and, for odd `k`, the Gauss weights.
+#[allow(clippy::excessive_precision)]
 const XGK: [f64; 8] = [
     0.991455371120812639206854697526329,
     0.949107912342758524526189684047851,
@@ -426,6 +434,7 @@ const XGK: [f64; 8] = [
     0.207784955007898467600689403773245,
     0.0,
 ];
+#[allow(clippy::excessive_precision)]
 const WGK: [f64; 8] = [
     0.022935322010529224963732008058970,
     0.063092092629978553290700663189204,
@@ -436,6 +445,7 @@ const WGK: [f64; 8] = [
     0.204432940075298892414161999234649,
     0.209482141084727828012999174891714,
 ];
+#[allow(clippy::excessive_precision)]
 const WG: [f64; 4] = [
     0.129484966168869693270611432679082,
     0.279705391489276667901467771423780,
@@ -443,12 +453,13 @@ const WG: [f64; 4] = [
     0.417959183673469387755102040816327,
 ];
 
-/// Factor on `|K15 − G7|` in the polar error estimate. `|K15 − G7|`
-/// estimates the error of the Gauss rule; on a panel with a kink both rules
-/// are second order and their difference can be smaller than the Kronrod
-/// error for some kink positions. The factor 3 makes the estimate cover the
-/// true error in every closed-form case of `tests/workspace_volume.rs`.
-pub const POLAR_SAFETY: f64 = 3.0;
+#[inline]
+fn mix(x: u64) -> u64 {
+    let mut z = x.wrapping_add(0x9e3779b97f4a7c15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58476d1ce4e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d049bb133111eb);
+    z ^ (z >> 31)
+}
 
 /// The 15 Kronrod nodes of `[a, b]` with Kronrod and Gauss weights.
 fn kronrod_nodes(a: f64, b: f64) -> [(f64, f64, f64); 15] {
@@ -469,7 +480,7 @@ fn kronrod_nodes(a: f64, b: f64) -> [(f64, f64, f64); 15] {
 pub const MAX_AZIMUTH: usize = 1024;
 
 /// Bisection steps locating a kink inside an azimuthal panel.
-const KINK_BISECTIONS: usize = 10;
+const KINK_BISECTIONS: usize = 6;
 
 /// What one ray contributes, with a signature of the constraints that bound
 /// its intervals (a change of signature between neighbouring rays marks a
@@ -502,6 +513,12 @@ struct Sums {
     z_max: f64,
     overflowed: usize,
     rays: usize,
+    /// For one row: the unweighted row integral and a hash of the runs of
+    /// equal signature along it (a change between rows marks a polar kink).
+    row_value: f64,
+    row_runs: u64,
+    xy_min: [f64; 2],
+    xy_max: [f64; 2],
 }
 
 impl Sums {
@@ -515,6 +532,10 @@ impl Sums {
             z_max: f64::NEG_INFINITY,
             overflowed: 0,
             rays: 0,
+            row_value: 0.0,
+            row_runs: 0,
+            xy_min: [0.0; 2],
+            xy_max: [0.0; 2],
         }
     }
     fn merge(mut self, o: Sums) -> Self {
@@ -522,8 +543,14 @@ impl Sums {
         self.gauss += o.gauss;
         self.azimuth_error += o.azimuth_error;
         self.share.merge(&o.share);
-        self.z_min = self.z_min.min(o.z_min);
-        self.z_max = self.z_max.max(o.z_max);
+        if o.z_min < self.z_min {
+            self.z_min = o.z_min;
+            self.xy_min = o.xy_min;
+        }
+        if o.z_max > self.z_max {
+            self.z_max = o.z_max;
+            self.xy_max = o.xy_max;
+        }
         self.overflowed += o.overflowed;
         self.rays += o.rays;
         self
@@ -603,8 +630,14 @@ impl Rays<'_> {
                             continue;
                         };
                         let q = self.centre + u * e.t;
-                        out.z_min = out.z_min.min(q.z);
-                        out.z_max = out.z_max.max(q.z);
+                        if q.z < out.z_min {
+                            out.z_min = q.z;
+                            out.xy_min = [q.x, q.y];
+                        }
+                        if q.z > out.z_max {
+                            out.z_max = q.z;
+                            out.xy_max = [q.x, q.y];
+                        }
                         let fr = &self.frames[(orientation as usize).min(self.frames.len() - 1)];
                         let cos = fr
                             .outward_normal(e.bound, &q)
@@ -662,6 +695,11 @@ impl Rays<'_> {
                 coarse += 0.5 * hc * hc * (tc * tc - tc + 1.0 / 6.0) * jump;
             }
         }
+        out.row_runs = (0..n)
+            .filter(|&k| sig[k] != sig[m(k as isize - 1)] || k == 0 && sig.iter().take(n).all(|&x| x == sig[0]))
+            .map(|k| mix(sig[k]))
+            .fold(0u64, u64::wrapping_add);
+        out.row_value = fine;
         out.volume = wk * fine;
         out.gauss = wg * fine;
         out.azimuth_error = wk * (fine - coarse).abs();
@@ -669,18 +707,99 @@ impl Rays<'_> {
     }
 
     /// The 15 rows of the Kronrod panel `[a, b]` in `μ`.
+    ///
+    /// The panel error is `|K15 − G7|` plus, for every pair of neighbouring
+    /// rows whose runs of signatures differ (a kink or an edge of a kink
+    /// band of the row integral `G(μ)` between them), the bound
+    /// `|[G']| d²/8` on what a kink of slope jump `[G']` between nodes `d`
+    /// apart can hide from any rule that does not resolve it; `[G']` comes
+    /// from one-sided differences. `|K15 − G7|` alone can vanish for some
+    /// kink positions.
     fn panel(&self, a: f64, b: f64, with_boundary: bool) -> Panel {
         let nodes = kronrod_nodes(a, b);
-        let sums = nodes
+        let rows: Vec<(f64, Sums)> = nodes
             .par_iter()
-            .map(|&(mu, wk, wg)| self.row(mu, wk, wg, with_boundary))
-            .reduce(Sums::empty, Sums::merge);
+            .map(|&(mu, wk, wg)| (mu, self.row(mu, wk, wg, with_boundary)))
+            .collect();
+        let mut kink = 0.0;
+        for k in 0..rows.len() - 1 {
+            if rows[k].1.row_runs == rows[k + 1].1.row_runs {
+                continue;
+            }
+            let x = |i: usize| rows[i].0;
+            let g = |i: usize| rows[i].1.row_value;
+            let d = x(k + 1) - x(k);
+            let left = (k >= 1).then(|| (g(k) - g(k - 1)) / (x(k) - x(k - 1)));
+            let right = (k + 2 < rows.len()).then(|| (g(k + 2) - g(k + 1)) / (x(k + 2) - x(k + 1)));
+            let mid = (g(k + 1) - g(k)) / d;
+            let jump = match (left, right) {
+                (Some(l), Some(r)) => (r - l).abs(),
+                (Some(l), None) => 2.0 * (mid - l).abs(),
+                (None, Some(r)) => 2.0 * (r - mid).abs(),
+                (None, None) => mid.abs(),
+            };
+            kink += jump * d * d / 8.0;
+        }
+        let sums = rows.iter().fold(Sums::empty(), |acc, r| acc.merge(r.1));
         Panel {
             a,
             b,
-            error: POLAR_SAFETY * (sums.volume - sums.gauss).abs(),
+            error: (sums.volume - sums.gauss).abs() + kink,
             sums,
         }
+    }
+}
+
+/// Lowest (`lower`) or highest feasible height over vertical lines, by a
+/// compass search in `(x, y)` from `start` with steps halved down to
+/// `1e-12·Lmax`. The extreme point of a workspace is typically a vertex
+/// where several spheres meet, which the search handles (it needs no
+/// derivatives).
+#[allow(clippy::too_many_arguments)]
+fn extreme_z(frames: &[LegFrame], mode: SetMode, opts: &LineOptions, lo: &Vector3<f64>, hi: &Vector3<f64>, start: [f64; 2], lower: bool) -> f64 {
+    let mut set = IntervalSet::empty();
+    let height = hi.z - lo.z;
+    let mut f = |x: f64, y: f64| -> f64 {
+        set_on_line(frames, mode, &Vector3::new(x, y, lo.z), &Vector3::z(), 0.0, height, opts, &mut set);
+        if set.is_empty() {
+            return f64::INFINITY;
+        }
+        if lower {
+            lo.z + set.get(0).0.t
+        } else {
+            -(lo.z + set.get(set.len() - 1).1.t)
+        }
+    };
+    let (mut x, mut y) = (start[0], start[1]);
+    let mut best = f(x, y);
+    if !best.is_finite() {
+        return if lower { f64::INFINITY } else { f64::NEG_INFINITY };
+    }
+    let scale = frames.first().map(|f| f.scale).unwrap_or(1.0);
+    let mut h = 0.02 * scale;
+    for _ in 0..400 {
+        if h < 1e-12 * scale {
+            break;
+        }
+        let mut moved = false;
+        for (dx, dy) in [(h, 0.0), (-h, 0.0), (0.0, h), (0.0, -h)] {
+            let v = f(x + dx, y + dy);
+            if v < best {
+                best = v;
+                x += dx;
+                y += dy;
+                moved = true;
+                break;
+            }
+        }
+        if !moved {
+            h *= 0.5;
+        }
+    }
+    if lower {
+        best
+    } else {
+        -best
     }
 }
 
@@ -759,7 +878,13 @@ pub fn volume(platform: &Platform, set: &OrientationSet, opts: &VolumeOptions) -
         panels.push(l);
         panels.push(r);
     }
-    let sums = panels.iter().fold(Sums::empty(), |acc, q| acc.merge(q.sums));
+    let mut sums = panels.iter().fold(Sums::empty(), |acc, q| acc.merge(q.sums));
+    // refine the extreme heights: compass search over vertical lines, from
+    // the lowest (highest) boundary point the rays met
+    if sums.z_min.is_finite() {
+        sums.z_min = extreme_z(&frames, set.mode, &opts.line, &lo, &hi, sums.xy_min, true).min(sums.z_min);
+        sums.z_max = extreme_z(&frames, set.mode, &opts.line, &lo, &hi, sums.xy_max, false).max(sums.z_max);
+    }
     let polar_error: f64 = panels.iter().map(|q| q.error).sum();
     let area = sums.share.total();
     let status = if sums.volume > 0.0 { VolumeStatus::Solved } else { VolumeStatus::Empty };
@@ -858,26 +983,48 @@ mod tests {
         assert!(c.x.abs() < 0.2 && c.y.abs() < 1e-9, "{c:?}");
     }
 }
-#[cfg(test)]
-mod scratch {
-    use super::*;
-    use crate::platform::*;
-    #[test]
-    fn scratch_explore() {
-        for theta in [30.0f64, 45.0, 90.0, 120.0] {
-        let p = Platform::new("c", crate::Unit::In, JointSpec::Generated(Generator { rb: 2.0, rp: 2.0, alpha_b: 20f64.to_radians(), alpha_p: 20f64.to_radians() }),
-            Limits { l_min: 1.0, l_max: 3.0, theta_b_max: theta.to_radians(), theta_p_max: theta.to_radians(), link_diameter: 0.0 }, MountingSpec::Normal).unwrap();
-        let exact = 2.0 * PI / 3.0 * (1.0 - theta.to_radians().cos()) * 26.0;
-        for n in [32] { for tol in [1e-2, 1e-3, 1e-4, 1e-5, 1e-6] {
-            let r = volume(&p, &OrientationSet::identity(), &VolumeOptions { tolerance: tol, azimuth: n, max_panels: 300, ..Default::default() }).unwrap();
-            println!("theta {theta} n {n} tol {tol}: V {:.8} true err {:.2e} est {:.2e} ratio {:.2} panels {}", r.volume, r.volume - exact, r.volume_error, (r.volume - exact).abs() / r.volume_error, r.panels);
-        }}
-        }
-        let p = Platform::standard();
-        for n in [32, 48, 64] { for tol in [1e-3, 1e-4] {
-            let t = std::time::Instant::now();
-            let r = volume(&p, &OrientationSet::identity(), &VolumeOptions { tolerance: tol, azimuth: n, ..Default::default() }).unwrap();
-            println!("std n {n} tol {tol}: V {:.8} true err {:.2e} est {:.2e} rel {:.2e} panels {} rays {} {:?}", r.volume, r.volume - 52.43444, r.volume_error, r.volume_error / r.volume, r.panels, r.rays, t.elapsed());
-        }}
+
+/// One point of an orientation-sampling convergence study.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ConvergencePoint {
+    /// Samples per axis.
+    pub n: usize,
+    /// Orientations in the sampled set.
+    pub orientations: usize,
+    /// The volume and its quadrature error.
+    pub volume: f64,
+    /// Quadrature error estimate of `volume`.
+    pub volume_error: f64,
+    /// `|V_n − V_last| / V_last` against the densest sampling of the study.
+    pub relative_change: f64,
+}
+
+/// Volume of the box's workspace for each sampling `n` in `ns` (section 2.2):
+/// the dexterous volume decreases towards its limit as `n` grows, and the
+/// change against the densest sampling tells which `n` is enough.
+pub fn orientation_convergence(
+    platform: &Platform,
+    rpy: &RpyBox,
+    mode: SetMode,
+    ns: &[usize],
+    opts: &VolumeOptions,
+) -> Result<Vec<ConvergencePoint>, WorkspaceError> {
+    let mut out = Vec::with_capacity(ns.len());
+    for &n in ns {
+        let set = OrientationSet::sampled_box(rpy, n, mode);
+        let r = volume(platform, &set, opts)?;
+        out.push(ConvergencePoint {
+            n,
+            orientations: set.rotations.len(),
+            volume: r.volume,
+            volume_error: r.volume_error,
+            relative_change: 0.0,
+        });
     }
+    if let Some(last) = out.last().map(|p| p.volume) {
+        for p in &mut out {
+            p.relative_change = if last > 0.0 { (p.volume - last).abs() / last } else { 0.0 };
+        }
+    }
+    Ok(out)
 }

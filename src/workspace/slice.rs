@@ -232,7 +232,7 @@ pub fn seed_volume(platform: &Platform, set: &OrientationSet, opts: &SeedOptions
     };
     let z0 = opts.z0.unwrap_or(lo.z).max(lo.z);
     let z1 = opts.z1.unwrap_or(hi.z).min(hi.z);
-    if !(z0 < z1) {
+    if z0 >= z1 || z0.is_nan() || z1.is_nan() {
         return Err(WorkspaceError::InvalidOption {
             field: "z0",
             message: format!("the planes must satisfy z0 < z1 inside the bounding box (got {z0} and {z1})"),

@@ -18,7 +18,6 @@
 //! the plate centre, as in [`Pose::moved_by`].
 
 use super::dh::Frame;
-use super::lu6::Lu6;
 use crate::model::ModelError;
 use crate::pose::Pose;
 use nalgebra::{Matrix3, Matrix6, RowVector6, Vector3, Vector6};
@@ -311,14 +310,12 @@ fn dh_rotation(c: f64, s: f64, ca: f64, sa: f64) -> Matrix3<f64> {
     Matrix3::new(c, -s * ca, s * sa, s, c * ca, -c * sa, 0.0, sa, ca)
 }
 
-/// A converged solve in solver form: the state, the walk at it, the
-/// factorisation of the last Newton step's Jacobian and that step's size.
+/// A converged solve in solver form: the state and the walk at it.
 struct Solved {
     state: State,
     walk: Walk,
     iterations: usize,
     residual: f64,
-    last: Option<(Lu6, f64)>,
 }
 
 impl Leg {
@@ -472,10 +469,10 @@ impl Leg {
             iterations: 0,
             residual: f64::NAN,
         };
-        if !(d3 > 0.0) {
+        if d3.is_nan() || d3 <= 0.0 {
             return Err(singular("leg inverse kinematics: zero leg length"));
         }
-        if !(horiz > 1e-12 * d3) {
+        if horiz.is_nan() || horiz <= 1e-12 * d3 {
             return Err(singular("leg inverse kinematics: leg along the U-joint's first axis"));
         }
         let (c1, s1) = (q6.x / horiz, q6.y / horiz);
@@ -483,7 +480,7 @@ impl Leg {
         let r123 = dh_rotation(c1, s1, self.ca[0], self.sa[0]) * dh_rotation(c2, s2, self.ca[1], self.sa[1]) * self.r3;
         let m = r123.transpose() * (r0t * r);
         let s5 = (m[(0, 1)] * m[(0, 1)] + m[(1, 1)] * m[(1, 1)]).sqrt();
-        if !(s5 > 1e-12) {
+        if s5.is_nan() || s5 <= 1e-12 {
             return Err(singular("leg inverse kinematics: ball-joint axes aligned"));
         }
         let c5 = -m[(2, 1)];
@@ -519,7 +516,6 @@ impl Leg {
         let mut w = self.walk(&st);
         let (mut res, mut e) = self.error(pose, &w);
         let mut iterations = 0;
-        let mut last = None;
         loop {
             if res <= tol {
                 return Ok(Solved {
@@ -527,7 +523,6 @@ impl Leg {
                     walk: w,
                     iterations,
                     residual: res,
-                    last,
                 });
             }
             if iterations >= options.max_iterations || !res.is_finite() {
@@ -544,24 +539,20 @@ impl Leg {
                 iterations,
                 residual: res,
             };
-            let lu = Lu6::new(&Self::joint_jacobian(&w)).ok_or(singular.clone())?;
-            let step = lu.solve(&e);
-            if !step.iter().all(|x| x.is_finite()) {
-                return Err(singular);
-            }
+            let step = match Self::joint_jacobian(&w).lu().solve(&e) {
+                Some(d) if d.iter().all(|x| x.is_finite()) => d,
+                _ => return Err(singular),
+            };
             let mut alpha = 1.0;
             loop {
                 let sn = st.advanced(&(step * alpha));
                 let wn = self.walk(&sn);
                 let (rn, en) = self.error(pose, &wn);
                 if rn < res || alpha < 1.0 / 32.0 {
-                    let angles = [0, 1, 3, 4, 5].map(|k| step[k].abs()).into_iter().fold(0.0, f64::max);
-                    let size = alpha * angles.max(step[2].abs() / self.scale);
                     st = sn;
                     w = wn;
                     res = rn;
                     e = en;
-                    last = Some((lu, size));
                     break;
                 }
                 alpha *= 0.5;
@@ -633,40 +624,18 @@ impl Leg {
         Ok((s.state.d3 - self.params.off, row))
     }
 
-    /// `e₃ᵀ J⁻¹` at the solution. The last Newton step's factorisation is of
-    /// the Jacobian one (small) step earlier; when that step was below 1e-4
-    /// it is reused with two steps of iterative refinement against the
-    /// Jacobian at the solution (error of order step³), otherwise the
-    /// solution's Jacobian is factored.
+    /// `e₃ᵀ J⁻¹` at the solution, as `(J⁻ᵀ e₃)ᵀ`.
     #[inline]
     fn d3_row(s: &Solved) -> Result<RowVector6<f64>, ModelError> {
         let e3 = Vector6::new(0.0, 0.0, 1.0, 0.0, 0.0, 0.0);
         let j = Self::joint_jacobian(&s.walk);
-        let y = match s.last {
-            Some((lu, size)) if size <= 1e-4 => {
-                let mut y = lu.solve_transpose(&e3);
-                for _ in 0..2 {
-                    let r = e3 - j.tr_mul(&y);
-                    y += lu.solve_transpose(&r);
-                }
-                y
-            }
-            _ => Lu6::new(&j)
-                .ok_or(ModelError::Singular {
-                    what: "leg Jacobian (implicit differentiation)",
-                    iterations: s.iterations,
-                    residual: s.residual,
-                })?
-                .solve_transpose(&e3),
-        };
-        if y.iter().all(|x| x.is_finite()) {
-            Ok(y.transpose())
-        } else {
-            Err(ModelError::Singular {
+        match j.transpose().lu().solve(&e3) {
+            Some(y) if y.iter().all(|v| v.is_finite()) => Ok(y.transpose()),
+            _ => Err(ModelError::Singular {
                 what: "leg Jacobian (implicit differentiation)",
                 iterations: s.iterations,
                 residual: s.residual,
-            })
+            }),
         }
     }
 

@@ -38,13 +38,13 @@
 
 pub mod dh;
 pub mod leg;
-pub mod lu6;
 pub mod params;
 
 pub use leg::{Leg, LegIkOptions, LegParameters, LegSolution, LEG_PARAMETER_IS_ANGLE, LEG_PARAMETER_NAMES};
 pub use params::{ParamsError, ParamsFile, ParamsMode};
 
-use super::{KinematicModel, ModelError};
+use super::forward::forward_kinematics;
+use super::{ConventionalModel, FkOptions, KinematicModel, ModelError};
 use crate::platform::Platform;
 use crate::pose::Pose;
 use nalgebra::{DMatrix, DVector, Matrix6, Vector6};
@@ -164,10 +164,32 @@ impl AccurateModel {
     pub fn joint_solutions(&self, pose: &Pose) -> Result<[LegSolution; 6], ModelError> {
         let first = self.legs[0].inverse(pose, &self.ik)?;
         let mut out = [first; 6];
-        for i in 1..6 {
-            out[i] = self.legs[i].inverse(pose, &self.ik)?;
+        for (o, leg) in out.iter_mut().zip(&self.legs).skip(1) {
+            *o = leg.inverse(pose, &self.ik)?;
         }
         Ok(out)
+    }
+
+    /// The conventional model with this model's joint points: `b_i` the
+    /// origin of {0} of leg `i`, `p_i` its plate joint, `off_i` its offset.
+    /// It differs from this model only through the joint parameters of
+    /// `T1`…`T6`, so its forward kinematics is a close start for this one's.
+    pub fn conventional_equivalent(&self) -> ConventionalModel {
+        ConventionalModel {
+            base: self.legs.map(|l| l.base_joint()),
+            plate: self.legs.map(|l| l.parameters().p),
+            offsets: self.legs.map(|l| l.parameters().off),
+        }
+    }
+
+    /// The start [`KinematicModel::forward`] uses when none is given: the
+    /// forward kinematics of [`AccurateModel::conventional_equivalent`] from
+    /// the seed's start (falling back to the seed's start, eq. 4.2, if that
+    /// fails).
+    pub fn predicted_start(&self, readings: &Vector6<f64>) -> Pose {
+        forward_kinematics(&self.conventional_equivalent(), readings, None, &FkOptions::default())
+            .map(|s| s.pose)
+            .unwrap_or_else(|_| self.seed_start(readings))
     }
 
     /// Readings and manipulator Jacobian through the chain for every leg
@@ -255,6 +277,14 @@ impl KinematicModel for AccurateModel {
             nominal: self.nominal,
             ik: self.ik,
         })
+    }
+
+    /// The start of forward kinematics when none is given: the solution of
+    /// the conventional model with the same joint points
+    /// ([`AccurateModel::predicted_start`], about 2 µs), which saves two or
+    /// three iterations of the accurate model over the seed's start.
+    fn default_start(&self, readings: &Vector6<f64>) -> Pose {
+        self.predicted_start(readings)
     }
 
     /// Block diagonal: leg `i`'s reading depends only on its own 22

@@ -234,8 +234,8 @@ impl ParamsFile {
             given[e.leg][e.index] = true;
         }
         if self.mode == ParamsMode::Full {
-            for leg in 0..6 {
-                if let Some(k) = given[leg].iter().position(|g| !g) {
+            for (leg, g) in given.iter().enumerate() {
+                if let Some(k) = g.iter().position(|g| !g) {
                     return Err(self.invalid(
                         &format!("leg{}.{}", leg + 1, LEG_PARAMETER_NAMES[k]),
                         self.leg_lines[leg],

@@ -1,0 +1,50 @@
+//! Workspace volume of the standard platform (issue 3): the exact-line
+//! method at its default accuracy against the seed's method (section 2.2,
+//! eq. 2.15) at the same accuracy, measured in the same run, and the
+//! orientation-box workspace (roll, pitch, yaw each 0..10°, vertices only,
+//! which the convergence study shows is within 1e-5 of denser samplings).
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use std::hint::black_box;
+use stewart_opt::workspace::slice::{seed_volume, SeedOptions, SeedSearch};
+use stewart_opt::workspace::{volume, OrientationSet, RpyBox, SetMode, VolumeOptions};
+use stewart_opt::Platform;
+
+fn bench(c: &mut Criterion) {
+    let p = Platform::standard();
+    let set = OrientationSet::identity();
+
+    let line = volume(&p, &set, &VolumeOptions::default()).unwrap();
+    let seed_opts = SeedOptions { dz: 0.04, dr: 0.01, dgamma_deg: 2.0, search: SeedSearch::Full, r_max: Some(3.5), z0: Some(3.9), z1: Some(7.6) };
+    let seed = seed_volume(&p, &set, &seed_opts).unwrap();
+    eprintln!(
+        "exact-line V = {:.5} ± {:.1e} (rel {:.1e}, {} rays); seed V = {:.5} ± {:.1e} (rel {:.1e}, {} tests)",
+        line.volume,
+        line.volume_error,
+        line.volume_error / line.volume,
+        line.rays,
+        seed.volume,
+        seed.volume_error,
+        seed.volume_error / seed.volume,
+        seed.evaluations
+    );
+
+    let mut g = c.benchmark_group("workspace_standard_zero_rotation");
+    g.sample_size(20);
+    g.bench_function("exact_line_rel_1e-3", |b| b.iter(|| volume(black_box(&p), &set, &VolumeOptions::default()).unwrap()));
+    g.sample_size(10);
+    g.bench_function("seed_full_scan_rel_1e-3", |b| b.iter(|| seed_volume(black_box(&p), &set, &seed_opts).unwrap()));
+    g.finish();
+
+    let boxed = OrientationSet::sampled_box(&RpyBox::uniform(0.0, 10.0), 2, SetMode::All);
+    let opts = VolumeOptions { tolerance: 1e-2, ..Default::default() };
+    let r = volume(&p, &boxed, &opts).unwrap();
+    eprintln!("box 0..10°: V = {:.5} ± {:.1e} (rel {:.1e})", r.volume, r.volume_error, r.volume_error / r.volume);
+    let mut g = c.benchmark_group("workspace_orientation_box");
+    g.sample_size(10);
+    g.bench_function("rpy_0_10_vertices_rel_1e-2", |b| b.iter(|| volume(black_box(&p), &boxed, &opts).unwrap()));
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

@@ -1,0 +1,68 @@
+//! `stewart-opt sweep PROBLEM.toml`: the parameter studies of section 2.3
+//! defined in the problem file, each a figure plus its data.
+
+use super::{print_json, CliError, Global};
+use serde_json::json;
+use std::path::PathBuf;
+use stewart_opt::progress::{bar, Progress};
+use stewart_opt::report::workspace::write_sweep_report;
+use stewart_opt::workspace::problem::Problem;
+use stewart_opt::workspace::sweep::{run_sweep, sweep_points};
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Problem file (TOML) with [[sweep]] sections.
+    pub problem: PathBuf,
+    /// Report folder (default: reports/<problem name>/).
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Run only the sweep with this name.
+    #[arg(long, value_name = "NAME")]
+    pub only: Option<String>,
+}
+
+pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
+    let problem = Problem::from_file(&args.problem).map_err(|e| CliError::Input(e.to_string()))?;
+    let specs: Vec<_> = problem.sweeps.iter().filter(|s| args.only.as_ref().is_none_or(|n| &s.name == n)).collect();
+    if specs.is_empty() {
+        return Err(CliError::Input(match &args.only {
+            Some(n) => format!("{}: no sweep named `{n}` (have: {})", args.problem.display(), problem.sweeps.iter().map(|s| s.name.as_str()).collect::<Vec<_>>().join(", ")),
+            None => format!("{}: field `sweep`: the file defines no [[sweep]] section", args.problem.display()),
+        }));
+    }
+    let progress = bar(global.quiet, "sweep");
+    progress.set_total(specs.iter().map(|s| sweep_points(s)).sum());
+    let mut results = Vec::new();
+    for s in &specs {
+        results.push(run_sweep(&problem.platform, s, &progress).map_err(|e| CliError::Failed(format!("sweep {}: {e}", s.name)))?);
+    }
+    progress.finish_and_clear();
+    let out = args.out.clone().unwrap_or_else(|| PathBuf::from("reports").join(&problem.name));
+    let dir = write_sweep_report(&problem, &results, &out).map_err(|e| CliError::Failed(e.to_string()))?;
+    if global.json {
+        print_json(&json!({
+            "command": "sweep",
+            "problem": problem.name,
+            "platform": problem.platform.name,
+            "units": problem.platform.units.as_str(),
+            "sweeps": results,
+            "report_dir": dir.display().to_string(),
+        }));
+        return Ok(());
+    }
+    for r in &results {
+        println!("{} ({:?}):", r.name, r.kind);
+        for s in &r.series {
+            let pts: Vec<String> = s.points.iter().map(|p| format!("{}: {:.4}", p.x, p.y)).collect();
+            println!("  {}: {}", s.name, pts.join(", "));
+        }
+        if let Some(f) = r.fit {
+            println!("  fit: V = {:.4} * S^{:.3}", f.prefactor, f.exponent);
+        }
+        if let Some(v) = r.first_violation_deg {
+            println!("  first violation (deg): interference {:?}, leg length {:?}, joint angle {:?}", v[0], v[1], v[2]);
+        }
+    }
+    println!("report: {}", dir.display());
+    Ok(())
+}

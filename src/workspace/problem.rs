@@ -1,0 +1,401 @@
+//! The workspace / sweep problem file: which platform, which orientation
+//! set, which studies. Validated completely before any work; errors name
+//! the file, the field and its line.
+//!
+//! ```toml
+//! name = "standard"                 # report folder reports/<name>/
+//! platform = "standard.toml"        # relative to this file
+//! notes = "standard_notes.md"       # optional: included in the report README
+//!
+//! [workspace]                       # `stewart-opt workspace`
+//! mode = "all"                      # "all" (dexterous) or "any" (reachable)
+//! roll = [0.0, 0.0]                 # degrees; R = Rz(roll)·Ry(pitch)·Rx(yaw)
+//! pitch = [0.0, 0.0]
+//! yaw = [0.0, 0.0]
+//! samples = 2                       # per axis, end points included
+//! convergence = [2, 3, 4]           # optional sampling study
+//! azimuth = 32                      # quadrature options (see VolumeOptions)
+//! tolerance = 1e-3
+//! slices = [4.5, 5.5, 6.5]          # XY slice heights; default five across z
+//!
+//! [[sweep]]                         # `stewart-opt sweep`
+//! name = "fig_2_9"
+//! kind = "joint_angle"              # joint_angle | stroke | rotation_z | plate_angle | radius_ratio
+//! values = [20.0, 30.0, 40.0]
+//! orientations = [[0, 0, 0], [5, 5, 5]]   # roll, pitch, yaw in degrees
+//! mounting = "nominal"              # optional override
+//! C = 1.5                           # stroke sweeps: Lmin = S + C, Lmax = 2S + C
+//! position = [0.0, 0.0, 5.0]        # rotation_z sweeps
+//! ```
+
+use super::orientation::{RpyBox, SetMode};
+use super::sweep::{SweepKind, SweepSpec};
+use crate::platform::{line_of, parse_error, MountingKind, Platform, PlatformError};
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+use toml::Spanned;
+
+/// Errors reading or validating a problem file.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ProblemError {
+    /// The problem file could not be read.
+    #[error("{}: cannot read file: {source}", file.display())]
+    Io {
+        file: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// Invalid TOML or schema mismatch.
+    #[error("{0}")]
+    Parse(PlatformError),
+    /// A value out of range.
+    #[error("{}:{line}: field `{field}`: {message}", file.display())]
+    Invalid {
+        file: PathBuf,
+        field: String,
+        line: usize,
+        message: String,
+    },
+    /// The referenced platform file is invalid.
+    #[error("{0}")]
+    Platform(PlatformError),
+}
+
+/// The workspace section, validated.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WorkspaceSpec {
+    /// All or any.
+    pub mode: SetMode,
+    /// The orientation box.
+    pub rpy: RpyBox,
+    /// Samples per axis.
+    pub samples: usize,
+    /// Sampling study (may be empty).
+    pub convergence: Vec<usize>,
+    /// Azimuths per row.
+    pub azimuth: usize,
+    /// Relative tolerance.
+    pub tolerance: f64,
+    /// XY slice heights (`None`: five across the z-range).
+    pub slices: Option<Vec<f64>>,
+}
+
+impl Default for WorkspaceSpec {
+    fn default() -> Self {
+        WorkspaceSpec {
+            mode: SetMode::All,
+            rpy: RpyBox::point(0.0, 0.0, 0.0),
+            samples: 2,
+            convergence: Vec::new(),
+            azimuth: 32,
+            tolerance: 1e-3,
+            slices: None,
+        }
+    }
+}
+
+/// A validated problem.
+#[derive(Debug, Clone)]
+pub struct Problem {
+    /// Report folder name.
+    pub name: String,
+    /// The platform.
+    pub platform: Platform,
+    /// The platform file's path.
+    pub platform_file: PathBuf,
+    /// Markdown notes to include in the report README.
+    pub notes: Option<String>,
+    /// The workspace section.
+    pub workspace: WorkspaceSpec,
+    /// Sweeps, in file order.
+    pub sweeps: Vec<SweepSpec>,
+}
+
+type Sp<T> = Option<Spanned<T>>;
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawProblem {
+    name: Spanned<String>,
+    platform: Spanned<String>,
+    notes: Sp<String>,
+    workspace: Option<RawWorkspace>,
+    #[serde(default)]
+    sweep: Vec<RawSweep>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawWorkspace {
+    mode: Sp<SetMode>,
+    roll: Sp<[f64; 2]>,
+    pitch: Sp<[f64; 2]>,
+    yaw: Sp<[f64; 2]>,
+    samples: Sp<i64>,
+    convergence: Sp<Vec<i64>>,
+    azimuth: Sp<i64>,
+    tolerance: Sp<f64>,
+    slices: Sp<Vec<f64>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSweep {
+    name: Spanned<String>,
+    kind: Spanned<SweepKind>,
+    values: Spanned<Vec<f64>>,
+    orientations: Sp<Vec<[f64; 3]>>,
+    mounting: Sp<MountingKind>,
+    #[serde(rename = "C")]
+    constant: Sp<f64>,
+    position: Sp<[f64; 3]>,
+    azimuth: Sp<i64>,
+    tolerance: Sp<f64>,
+}
+
+struct Ctx<'a> {
+    file: &'a Path,
+    text: &'a str,
+}
+
+impl Ctx<'_> {
+    fn err<T>(&self, field: impl Into<String>, at: std::ops::Range<usize>, message: impl Into<String>) -> Result<T, ProblemError> {
+        Err(ProblemError::Invalid {
+            file: self.file.to_path_buf(),
+            field: field.into(),
+            line: line_of(self.text, at.start),
+            message: message.into(),
+        })
+    }
+
+    fn count(&self, field: &str, v: &Spanned<i64>, lo: i64, hi: i64) -> Result<usize, ProblemError> {
+        let x = *v.get_ref();
+        if x < lo || x > hi {
+            return self.err(field, v.span(), format!("must be an integer in {lo}..={hi} (got {x})"));
+        }
+        Ok(x as usize)
+    }
+
+    fn range(&self, field: &str, v: &Sp<[f64; 2]>) -> Result<[f64; 2], ProblemError> {
+        let Some(v) = v else { return Ok([0.0, 0.0]) };
+        let r = *v.get_ref();
+        if !r.iter().all(|x| x.is_finite() && x.abs() <= 180.0) || r[0] > r[1] {
+            return self.err(field, v.span(), format!("must be [lo, hi] in degrees with -180 <= lo <= hi <= 180 (got [{}, {}])", r[0], r[1]));
+        }
+        Ok(r)
+    }
+
+    fn tolerance(&self, field: &str, v: &Sp<f64>, default: f64) -> Result<f64, ProblemError> {
+        match v {
+            None => Ok(default),
+            Some(t) if *t.get_ref() > 0.0 && *t.get_ref() < 0.5 => Ok(*t.get_ref()),
+            Some(t) => self.err(field, t.span(), format!("must be in (0, 0.5) (got {})", t.get_ref())),
+        }
+    }
+
+    fn azimuth(&self, field: &str, v: &Sp<i64>, default: usize) -> Result<usize, ProblemError> {
+        match v {
+            None => Ok(default),
+            Some(a) => {
+                let n = self.count(field, a, 8, super::MAX_AZIMUTH as i64)?;
+                if n % 2 != 0 {
+                    return self.err(field, a.span(), format!("must be even (got {n})"));
+                }
+                Ok(n)
+            }
+        }
+    }
+}
+
+impl Problem {
+    /// Read and validate a problem file and the platform it references.
+    pub fn from_file(path: &Path) -> Result<Problem, ProblemError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ProblemError::Io { file: path.to_path_buf(), source })?;
+        Self::from_toml_str(&text, path)
+    }
+
+    /// Parse and validate problem TOML; `file` locates the platform file and
+    /// names errors.
+    pub fn from_toml_str(text: &str, file: &Path) -> Result<Problem, ProblemError> {
+        let raw: RawProblem = toml::from_str(text).map_err(|e| ProblemError::Parse(parse_error(text, file, &e)))?;
+        let c = Ctx { file, text };
+        let name = raw.name.get_ref().trim().to_string();
+        if name.is_empty() || name.contains(['/', '\\']) || name == "." || name == ".." {
+            return c.err("name", raw.name.span(), "must be a non-empty folder name (no '/', '\\', '.' or '..')");
+        }
+        let dir = file.parent().unwrap_or(Path::new("."));
+        let platform_file = dir.join(raw.platform.get_ref());
+        if !platform_file.is_file() {
+            return c.err("platform", raw.platform.span(), format!("no platform file at {}", platform_file.display()));
+        }
+        let notes = match &raw.notes {
+            None => None,
+            Some(n) => {
+                let p = dir.join(n.get_ref());
+                match std::fs::read_to_string(&p) {
+                    Ok(s) => Some(s),
+                    Err(e) => return c.err("notes", n.span(), format!("cannot read {}: {e}", p.display())),
+                }
+            }
+        };
+        let workspace = match &raw.workspace {
+            None => WorkspaceSpec::default(),
+            Some(w) => {
+                let samples = match &w.samples {
+                    None => 2,
+                    Some(s) => c.count("workspace.samples", s, 1, 64)?,
+                };
+                let convergence = match &w.convergence {
+                    None => Vec::new(),
+                    Some(v) => {
+                        let mut out = Vec::new();
+                        for &n in v.get_ref() {
+                            if !(1..=64).contains(&n) {
+                                return c.err("workspace.convergence", v.span(), format!("entries must be integers in 1..=64 (got {n})"));
+                            }
+                            out.push(n as usize);
+                        }
+                        out
+                    }
+                };
+                let slices = match &w.slices {
+                    None => None,
+                    Some(v) => {
+                        if v.get_ref().is_empty() || !v.get_ref().iter().all(|z| z.is_finite()) {
+                            return c.err("workspace.slices", v.span(), "must be a non-empty list of finite heights");
+                        }
+                        Some(v.get_ref().clone())
+                    }
+                };
+                WorkspaceSpec {
+                    mode: w.mode.as_ref().map(|m| *m.get_ref()).unwrap_or_default(),
+                    rpy: RpyBox {
+                        roll: c.range("workspace.roll", &w.roll)?,
+                        pitch: c.range("workspace.pitch", &w.pitch)?,
+                        yaw: c.range("workspace.yaw", &w.yaw)?,
+                    },
+                    samples,
+                    convergence,
+                    azimuth: c.azimuth("workspace.azimuth", &w.azimuth, 32)?,
+                    tolerance: c.tolerance("workspace.tolerance", &w.tolerance, 1e-3)?,
+                    slices,
+                }
+            }
+        };
+        let mut sweeps = Vec::new();
+        for (k, s) in raw.sweep.iter().enumerate() {
+            let f = |x: &str| format!("sweep[{k}].{x}");
+            let sname = s.name.get_ref().trim().to_string();
+            if sname.is_empty() || !sname.chars().all(|ch| ch.is_ascii_alphanumeric() || ch == '_' || ch == '-') {
+                return c.err(f("name"), s.name.span(), "must be non-empty and use only letters, digits, '_' and '-'");
+            }
+            if sweeps.iter().any(|x: &SweepSpec| x.name == sname) {
+                return c.err(f("name"), s.name.span(), format!("`{sname}` is used by another sweep"));
+            }
+            let kind = *s.kind.get_ref();
+            let values = s.values.get_ref().clone();
+            if values.is_empty() || !values.iter().all(|v| v.is_finite()) {
+                return c.err(f("values"), s.values.span(), "must be a non-empty list of finite numbers");
+            }
+            let bad = |msg: String| c.err::<()>(f("values"), s.values.span(), msg);
+            match kind {
+                SweepKind::JointAngle if values.iter().any(|&v| !(v > 0.0 && v <= 180.0)) => bad("joint-angle limits must be in (0, 180] degrees".into())?,
+                SweepKind::PlateAngle if values.iter().any(|&v| !(v > 0.0 && v < 60.0)) => bad("plate angles alpha_p must be in (0, 60) degrees".into())?,
+                SweepKind::RadiusRatio | SweepKind::Stroke if values.iter().any(|&v| v <= 0.0) => bad("values must be > 0".into())?,
+                SweepKind::RotationZ if values.iter().any(|&v| v.abs() > 360.0) => bad("rotations must be within ±360 degrees".into())?,
+                _ => {}
+            }
+            let orientations = match &s.orientations {
+                None => vec![[0.0, 0.0, 0.0]],
+                Some(o) => {
+                    if o.get_ref().is_empty() || !o.get_ref().iter().flatten().all(|x| x.is_finite() && x.abs() <= 180.0) {
+                        return c.err(f("orientations"), o.span(), "must be a non-empty list of [roll, pitch, yaw] in degrees within ±180");
+                    }
+                    o.get_ref().clone()
+                }
+            };
+            let constant = match (&s.constant, kind) {
+                (Some(v), SweepKind::Stroke) => *v.get_ref(),
+                (None, SweepKind::Stroke) => 1.5,
+                (Some(v), _) => return c.err(f("C"), v.span(), "is only used by kind = \"stroke\""),
+                (None, _) => 0.0,
+            };
+            if kind == SweepKind::Stroke && values.iter().any(|&sv| sv + constant <= 0.0) {
+                return c.err(f("C"), s.values.span(), "gives Lmin = S + C <= 0 for some S (eq. 2.16)");
+            }
+            let position = match (&s.position, kind) {
+                (Some(v), SweepKind::RotationZ) => {
+                    if !v.get_ref().iter().all(|x| x.is_finite()) {
+                        return c.err(f("position"), v.span(), "must be finite");
+                    }
+                    *v.get_ref()
+                }
+                (None, SweepKind::RotationZ) => [0.0, 0.0, 5.0],
+                (Some(v), _) => return c.err(f("position"), v.span(), "is only used by kind = \"rotation_z\""),
+                (None, _) => [0.0, 0.0, 0.0],
+            };
+            sweeps.push(SweepSpec {
+                name: sname,
+                kind,
+                values,
+                orientations,
+                mounting: s.mounting.as_ref().map(|m| *m.get_ref()),
+                constant,
+                position,
+                azimuth: c.azimuth(&f("azimuth"), &s.azimuth, 32)?,
+                tolerance: c.tolerance(&f("tolerance"), &s.tolerance, 1e-2)?,
+            });
+            if let Some(m) = &s.mounting {
+                if *m.get_ref() == MountingKind::Explicit {
+                    return c.err(f("mounting"), m.span(), "must be \"normal\" or \"nominal\" in a sweep");
+                }
+            }
+        }
+        let platform = Platform::from_file(&platform_file).map_err(ProblemError::Platform)?;
+        Ok(Problem {
+            name,
+            platform,
+            platform_file,
+            notes,
+            workspace,
+            sweeps,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(text: &str) -> Result<Problem, ProblemError> {
+        Problem::from_toml_str(text, Path::new("problems/test.toml"))
+    }
+
+    #[test]
+    fn shipped_problems_parse() {
+        for f in ["problems/standard_workspace.toml", "problems/standard_box10.toml", "problems/standard_sweeps.toml"] {
+            let p = Problem::from_file(Path::new(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
+            assert_eq!(p.platform.name, "standard");
+        }
+        let s = Problem::from_file(Path::new("problems/standard_sweeps.toml")).unwrap();
+        assert_eq!(s.sweeps.len(), 6);
+        assert!(s.notes.is_some());
+    }
+
+    #[test]
+    fn errors_name_file_field_and_line() {
+        let e = parse("name = \"a\"\nplatform = \"standard.toml\"\n[workspace]\nsamples = 0\n").unwrap_err().to_string();
+        assert!(e.contains("problems/test.toml:4") && e.contains("workspace.samples") && e.contains("1..=64"), "{e}");
+        let e = parse("name = \"a\"\nplatform = \"standard.toml\"\n[workspace]\nroll = [10.0, 0.0]\n").unwrap_err().to_string();
+        assert!(e.contains(":4") && e.contains("workspace.roll"), "{e}");
+        let e = parse("name = \"a\"\nplatform = \"standard.toml\"\nbogus = 1\n").unwrap_err().to_string();
+        assert!(e.contains("problems/test.toml:3") && e.contains("bogus"), "{e}");
+        let e = parse("name = \"a\"\nplatform = \"missing.toml\"\n").unwrap_err().to_string();
+        assert!(e.contains(":2") && e.contains("platform") && e.contains("missing.toml"), "{e}");
+        let e = parse("name = \"a\"\nplatform = \"standard.toml\"\n[[sweep]]\nname = \"s\"\nkind = \"joint_angle\"\nvalues = [30.0]\nC = 1.5\n").unwrap_err().to_string();
+        assert!(e.contains(":7") && e.contains("sweep[0].C"), "{e}");
+        let e = parse("name = \"a\"\nplatform = \"standard.toml\"\n[[sweep]]\nname = \"s\"\nkind = \"stroke\"\nvalues = [0.0]\n").unwrap_err().to_string();
+        assert!(e.contains(":6") && e.contains("sweep[0].values"), "{e}");
+    }
+}
