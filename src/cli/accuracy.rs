@@ -250,7 +250,8 @@ fn write_report(
         let all = src(ErrorSource::All);
         let values: Vec<f64> = (0..set.poses.len()).map(|k| rms_dl(all, g, k) * lf).collect();
         let vmax = values.iter().copied().fold(0.0, f64::max);
-        let bins = 5;
+        let vmin = values.iter().copied().fold(f64::INFINITY, f64::min).min(vmax);
+        let bins = 6;
         let mut map = Plot::new(
             format!("rms dl over the workspace slice z = {:.3} {unit} (all sources)", set.poses.first().map(|p| p.position.z).unwrap_or(0.0)),
             format!("x [{unit}]"),
@@ -258,7 +259,7 @@ fn write_report(
         );
         map.equal_aspect = true;
         for b in 0..bins {
-            let (lo, hi) = (vmax * b as f64 / bins as f64, vmax * (b + 1) as f64 / bins as f64);
+            let (lo, hi) = (vmin + (vmax - vmin) * b as f64 / bins as f64, vmin + (vmax - vmin) * (b + 1) as f64 / bins as f64);
             let pts: Vec<(f64, f64)> = (0..set.poses.len())
                 .filter(|&k| values[k] >= lo && (values[k] < hi || b == bins - 1))
                 .map(|k| (set.poses[k].position.x, set.poses[k].position.y))
@@ -267,7 +268,7 @@ fn write_report(
                 map = map.with(Series::new(format!("rms dl {lo:.3}-{hi:.3} {eu}"), pts).with_mark(Mark::Points));
             }
         }
-        report.plot("map_rms_dl.svg", &map, "Map of the rms translation error (all sources) over the workspace slice of the grid, in five bands of equal width (where it is largest: see the table above).")?;
+        report.plot("map_rms_dl.svg", &map, "Map of the rms translation error (all sources) over the workspace slice of the grid, in six bands of equal width between its smallest and largest value (where it is largest: see the table above).")?;
         let margins: Vec<f64> = set.poses.iter().map(|p| check(platform, p).binding.relative).collect();
         let scatter = Plot::new(
             "rms dl against the relative margin of the binding constraint (grid)",
