@@ -168,3 +168,33 @@ fn platform_command_shows_geometry_and_stations() {
     }
     assert!((v["limits"]["theta_b_max_deg"].as_f64().unwrap() - 45.0).abs() < 1e-12);
 }
+
+#[test]
+fn accurate_model_on_the_command_line() {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("problems");
+    let fau = root.join("fau.toml").display().to_string();
+    let params = root.join("fau_deviations.toml").display().to_string();
+    let pose = "0.3,-0.2,5.5,5,2,-3";
+    let acc = json(&["ik", &fau, "--pose", pose, "--model", "accurate", "--params", &params]);
+    let conv = json(&["ik", &fau, "--pose", pose]);
+    assert_eq!(acc["model"], "accurate");
+    assert!(conv["results"][0].get("joints").is_none());
+    let joints = acc["results"][0]["joints"].as_array().unwrap();
+    assert_eq!(joints.len(), 6);
+    for leg in 0..6 {
+        let r = acc["results"][0]["readings"][leg].as_f64().unwrap();
+        let c = conv["results"][0]["readings"][leg].as_f64().unwrap();
+        let d3 = joints[leg]["d3"].as_f64().unwrap();
+        // the deviations move each leg by well under an inch, but they move it
+        assert!((r - c).abs() < 0.1 && (r - c).abs() > 1e-6, "leg {leg}: {r} vs {c}");
+        // reading = d3 − off with |off| < 0.024 in = 0.002 ft
+        assert!((r - d3).abs() < 0.002, "leg {leg}");
+    }
+    // fk with the same parameters returns the pose
+    let legs: Vec<String> = acc["results"][0]["readings"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap().to_string()).collect();
+    let fk = json(&["fk", &fau, "--legs", &legs.join(","), "--model", "accurate", "--params", &params]);
+    let p = &fk["results"][0]["pose"];
+    for (k, want) in [("x", 0.3), ("y", -0.2), ("z", 5.5), ("roll_deg", 5.0), ("pitch_deg", 2.0), ("yaw_deg", -3.0)] {
+        assert!((p[k].as_f64().unwrap() - want).abs() < 1e-9, "{k}");
+    }
+}

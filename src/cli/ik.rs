@@ -29,18 +29,25 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         let j = model
             .readings_jacobian(pose)
             .map_err(|e| CliError::Failed(format!("{source}: manipulator Jacobian: {e}")))?;
-        results.push((source, pose, r, condition_number(&j, scale)));
+        let joints = model
+            .joint_variables(pose)
+            .map_err(|e| CliError::Failed(format!("{source}: joint variables: {e}")))?;
+        results.push((source, pose, r, condition_number(&j, scale), joints));
     }
     if global.json {
         let rows: Vec<_> = results
             .iter()
-            .map(|(source, pose, r, c)| {
-                json!({
+            .map(|(source, pose, r, c, joints)| {
+                let mut row = json!({
                     "source": source,
                     "pose": PoseRecord::from(*pose),
                     "readings": r.as_slice(),
                     "condition_number": if c.is_finite() { json!(c) } else { json!(null) },
-                })
+                });
+                if let Some(j) = joints {
+                    row["joints"] = json!(j.iter().map(joint_record).collect::<Vec<_>>());
+                }
+                row
             })
             .collect();
         print_json(&json!({
@@ -53,11 +60,33 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     } else {
         println!("# leg readings in {}; condition number of the manipulator Jacobian (rotations scaled by the plate radius)", platform.units);
         println!("x,y,z,roll_deg,pitch_deg,yaw_deg,l1,l2,l3,l4,l5,l6,condition");
-        for (_, pose, r, c) in &results {
+        for (_, pose, r, c, _) in &results {
             let a = pose.to_array_deg();
             let cells: Vec<String> = a.iter().chain(r.iter()).map(|v| io::fixed(*v)).collect();
             println!("{},{c:.6}", cells.join(","));
         }
+        if results.iter().any(|r| r.4.is_some()) {
+            println!("# joint variables of each leg (degrees; d3 in {})", platform.units);
+            println!("row,leg,theta1,theta2,d3,theta4,theta5,theta6");
+            for (k, (_, _, _, _, joints)) in results.iter().enumerate() {
+                for (leg, j) in joints.iter().flatten().enumerate() {
+                    let v = joint_record(j);
+                    let cells: Vec<String> = ["theta1", "theta2", "d3", "theta4", "theta5", "theta6"]
+                        .iter()
+                        .map(|n| io::fixed(v[n].as_f64().unwrap_or(f64::NAN)))
+                        .collect();
+                    println!("{},{},{}", k + 1, leg + 1, cells.join(","));
+                }
+            }
+        }
     }
     Ok(())
+}
+
+/// One leg's joint variables as JSON: angles in degrees, `d3` in length units.
+fn joint_record(j: &nalgebra::Vector6<f64>) -> serde_json::Value {
+    json!({
+        "theta1": j[0].to_degrees(), "theta2": j[1].to_degrees(), "d3": j[2],
+        "theta4": j[3].to_degrees(), "theta5": j[4].to_degrees(), "theta6": j[5].to_degrees(),
+    })
 }

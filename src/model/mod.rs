@@ -73,6 +73,13 @@ pub trait KinematicModel: Send + Sync {
         self.seed_start(readings)
     }
 
+    /// The joint variables `(θ1, θ2, d3, θ4, θ5, θ6)` of each leg at `pose`
+    /// (angles in radians), for models that describe the legs as joint
+    /// chains; `None` for models that do not (the conventional model).
+    fn joint_variables(&self, _pose: &Pose) -> Result<Option<[Vector6<f64>; 6]>, ModelError> {
+        Ok(None)
+    }
+
     /// Number of parameters.
     fn parameter_count(&self) -> usize;
 

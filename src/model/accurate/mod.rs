@@ -244,6 +244,11 @@ impl KinematicModel for AccurateModel {
         Pose::from_rpy(0.0, 0.0, d_ave, 0.0, 0.0, 0.0)
     }
 
+    /// `(θ1, θ2, d3, θ4, θ5, θ6)` of every train ([`AccurateModel::joint_solutions`]).
+    fn joint_variables(&self, pose: &Pose) -> Result<Option<[Vector6<f64>; 6]>, ModelError> {
+        Ok(Some(self.joint_solutions(pose)?.map(|s| s.joints)))
+    }
+
     fn parameter_count(&self) -> usize {
         PARAMETERS
     }
