@@ -34,6 +34,12 @@ fn bench(c: &mut Criterion) {
     g.bench_function("exact_line_rel_1e-3", |b| b.iter(|| volume(black_box(&p), &set, &VolumeOptions::default()).unwrap()));
     g.sample_size(10);
     g.bench_function("seed_full_scan_rel_1e-3", |b| b.iter(|| seed_volume(black_box(&p), &set, &seed_opts).unwrap()));
+    // the fast search of Fig. 2.6 at the same steps (biased: it misses the
+    // holes of the lower slices, see reports/standard/README.md)
+    let fast_opts = SeedOptions { search: SeedSearch::Fast, ..seed_opts };
+    let fast = seed_volume(&p, &set, &fast_opts).unwrap();
+    eprintln!("seed fast search V = {:.5} ± {:.1e} ({} tests)", fast.volume, fast.volume_error, fast.evaluations);
+    g.bench_function("seed_fast_search_same_steps", |b| b.iter(|| seed_volume(black_box(&p), &set, &fast_opts).unwrap()));
     g.finish();
 
     let boxed = OrientationSet::sampled_box(&RpyBox::uniform(0.0, 10.0), 2, SetMode::All);

@@ -141,3 +141,47 @@ fn empty_workspace_is_a_status_not_an_error() {
     assert_eq!(r.status, VolumeStatus::Empty);
     assert_eq!(r.volume, 0.0);
 }
+
+#[test]
+fn orientation_box_volumes_agree_with_monte_carlo() {
+    // Figs. 2.8c-d: roll, pitch, yaw in 0..10°, sampled at the 8 vertices;
+    // dexterous (all feasible) and reachable (some feasible) workspaces
+    use stewart_opt::workspace::{RpyBox, SetMode};
+    let p = Platform::standard();
+    let b = RpyBox::uniform(0.0, 10.0);
+    let mut vols = Vec::new();
+    for mode in [SetMode::All, SetMode::Any] {
+        let set = OrientationSet::sampled_box(&b, 2, mode);
+        let line = volume(&p, &set, &VolumeOptions::default()).unwrap();
+        let mc = monte_carlo_volume(&p, &set, &MonteCarloOptions { samples: 200_000, seed: 11 }).unwrap();
+        let d = (line.volume - mc.volume).abs();
+        assert!(d < 4.0 * mc.volume_error + line.volume_error, "{mode:?}: line {} ± {} vs MC {} ± {}", line.volume, line.volume_error, mc.volume, mc.volume_error);
+        vols.push(line.volume);
+    }
+    let zero = volume(&p, &OrientationSet::identity(), &VolumeOptions::default()).unwrap().volume;
+    // conclusion 3 of section 2.3.1: the dexterous workspace shrinks, the
+    // reachable one contains the zero-rotation workspace
+    assert!(vols[0] < 0.5 * zero && vols[1] > zero, "{vols:?} vs {zero}");
+}
+
+#[test]
+fn sections_are_exact_on_their_lines() {
+    // concentric legs, θ = 45°: the slice z = 1.5 is the disc ρ ≤ 1.5 cut by
+    // the joint cones (the shell 1 ≤ |q| ≤ 3 does not bind there)
+    use stewart_opt::constraints::ConstraintKind;
+    use stewart_opt::workspace::sections::{section, Plane};
+    use stewart_opt::workspace::LineOptions;
+    let p = concentric(1.0, 3.0, 45.0);
+    let (pts, area) = section(&p, &OrientationSet::identity(), Plane::Xy(1.5), 400, &LineOptions::default()).unwrap();
+    assert!(pts.len() > 500);
+    for q in &pts {
+        assert!((q.a.hypot(q.b) - 1.5).abs() < 1e-9, "{q:?}");
+        assert!(matches!(q.kind, ConstraintKind::BaseJoint | ConstraintKind::PlateJoint));
+    }
+    assert!(rel(area, PI * 2.25) < 2e-3, "{area}");
+    // the XZ section through the axis: the sector between the cone lines and
+    // the arcs of radius 1 and 3, area (π/4)(3² − 1²)
+    let (pts, area) = section(&p, &OrientationSet::identity(), Plane::Xz(0.0), 400, &LineOptions::default()).unwrap();
+    assert!(pts.iter().any(|q| q.kind == ConstraintKind::LegMax) && pts.iter().any(|q| q.kind == ConstraintKind::LegMin));
+    assert!(rel(area, PI / 4.0 * 8.0) < 2e-3, "{area}");
+}

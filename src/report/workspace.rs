@@ -224,5 +224,6 @@ fn kind_title(k: SweepKind) -> &'static str {
         SweepKind::RotationZ => "constraints vs rotation about Z at a fixed position (Fig. 2.14)",
         SweepKind::PlateAngle => "workspace volume vs plate joint angle (Fig. 2.15)",
         SweepKind::RadiusRatio => "workspace volume vs Rb/Rp (Fig. 2.16)",
+        SweepKind::OrientationBox => "dexterous workspace volume vs orientation box (Figs. 2.8c-f)",
     }
 }

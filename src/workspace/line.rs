@@ -104,7 +104,8 @@ impl IntervalSet {
     }
 
     /// Whether a cut ever exceeded [`INTERVAL_CAPACITY`] (then the smallest
-    /// gap was closed, over-estimating the set by that gap).
+    /// gap was closed, over-estimating the set by that gap), or the
+    /// interference search of a degenerate line ran out of its budget.
     pub fn overflowed(&self) -> bool {
         self.overflowed
     }
@@ -377,6 +378,10 @@ pub struct LegFrame {
     pub scale: f64,
     /// Number of this orientation in its set (written into the bounds).
     pub orientation: u16,
+    /// A point from which many lines start (the ray centre) and the pair
+    /// margins `D_i − D` there, so that rays do not recompute them.
+    origin: Vector3<f64>,
+    origin_margins: [f64; 6],
 }
 
 impl LegFrame {
@@ -398,7 +403,17 @@ impl LegFrame {
             link_diameter: lim.link_diameter,
             scale: lim.l_max,
             orientation: 0,
+            origin: Vector3::repeat(f64::NAN),
+            origin_margins: [f64::NAN; 6],
         }
+    }
+
+    /// The same frame with the interference margins at `o` cached (for
+    /// lines starting at `o`).
+    pub fn with_origin(mut self, o: Vector3<f64>) -> Self {
+        self.origin_margins = std::array::from_fn(|i| self.pair_margin(i, &o));
+        self.origin = o;
+        self
     }
 
     /// The same frame numbered `k` in an orientation set.
@@ -588,7 +603,7 @@ fn cone_set(a: &Vector3<f64>, u: &Vector3<f64>, b: f64, aa: f64, n: &Vector3<f64
 pub fn trace_interference(frame: &LegFrame, pair: usize, o: &Vector3<f64>, u: &Vector3<f64>, set: &IntervalSet, out: &mut IntervalSet, tol: f64) {
     out.len = 0;
     out.overflowed = set.overflowed;
-    let tracer = Tracer { frame, pair, o, u, tol };
+    let tracer = Tracer { frame, pair, o, u, tol, budget: std::cell::Cell::new(TRACE_BUDGET) };
     for (lo, hi) in set.iter() {
         let ga = tracer.g(lo.t);
         let gb = tracer.g(hi.t);
@@ -598,7 +613,17 @@ pub fn trace_interference(frame: &LegFrame, pair: usize, o: &Vector3<f64>, u: &V
             out.push(s, hi);
         }
     }
+    if tracer.budget.get() == 0 {
+        out.overflowed = true;
+    }
 }
+
+/// Evaluations allowed per pair and line. Only degenerate lines reach it:
+/// legs that stay within rounding of distance `D` over a stretch (e.g. base
+/// joints exactly `D` apart) leave every interval uncertified. The rest of
+/// such a line is then decided by the sign at the interval ends, and the
+/// set is flagged as [`IntervalSet::overflowed`].
+const TRACE_BUDGET: usize = 2048;
 
 struct Tracer<'a> {
     frame: &'a LegFrame,
@@ -606,11 +631,16 @@ struct Tracer<'a> {
     o: &'a Vector3<f64>,
     u: &'a Vector3<f64>,
     tol: f64,
+    budget: std::cell::Cell<usize>,
 }
 
 impl Tracer<'_> {
     #[inline]
     fn g(&self, t: f64) -> f64 {
+        if t == 0.0 && *self.o == self.frame.origin {
+            return self.frame.origin_margins[self.pair];
+        }
+        self.budget.set(self.budget.get().saturating_sub(1));
         self.frame.pair_margin(self.pair, &(self.o + self.u * t))
     }
 
@@ -618,10 +648,10 @@ impl Tracer<'_> {
     /// interval in progress (`Some` exactly when `g(a) ≥ 0`).
     fn refine(&self, a: f64, ga: f64, b: f64, gb: f64, open: &mut Option<End>, out: &mut IntervalSet) {
         let same = (ga >= 0.0) == (gb >= 0.0);
-        if same && ga.abs() + gb.abs() >= b - a {
+        if same && (ga.abs() + gb.abs() >= b - a || self.budget.get() == 0) {
             return;
         }
-        if b - a <= self.tol {
+        if b - a <= self.tol || self.budget.get() == 0 {
             if !same {
                 let root = End {
                     t: 0.5 * (a + b),

@@ -6,7 +6,7 @@
 //!
 //! The workspace `W` is the set of plate-centre positions at which every
 //! constraint of section 2.1.2 holds (section 2.2). Along any line the
-//! feasible set is a union of intervals found in closed form ([`line`]).
+//! feasible set is a union of intervals found in closed form ([`line`](mod@line)).
 //! Taking the lines as rays `o + t u` from a centre `o`,
 //!
 //! ```text
@@ -22,18 +22,31 @@
 //! along the edges of `W` (where the `L_max` dome meets the joint-angle
 //! cones, Fig. 2.8a–b).
 //!
-//! The quadrature is Gauss–Legendre in `μ = cos(polar angle)` with `n`
-//! nodes and the periodic trapezoidal rule in azimuth with `2n` nodes. It is
-//! exact for a ball about `o` and spectrally accurate for smooth integrands;
-//! across kinks its error is `O(n⁻²)` (order 2, tested in
-//! `tests/workspace_volume.rs`). Every volume is computed at `n/2` and `n`,
-//! and `volume_error = |V_n − V_{n/2}|/3`, the Richardson estimate of the
-//! error of `V_n` for order 2 (the reported volume is `V_n`, not
-//! extrapolated, so the estimate is conservative when convergence is faster).
+//! The quadrature over directions is nested. The polar variable
+//! `μ = cos(polar angle)` is integrated by adaptive Gauss–Kronrod 7–15
+//! panels (the panel with the largest error estimate is halved until the
+//! total is below `tolerance·V`). Each row of constant `μ` is integrated in
+//! azimuth by the periodic trapezoidal rule on `azimuth` nodes, corrected at
+//! every kink: where the constraints that bound neighbouring rays differ, the
+//! kink is located by bisection and the leading Euler–Maclaurin error term
+//! `−h²B₂(θ)[F']/2` of a slope jump `[F']` is added back. Orders: the
+//! corrected trapezoidal rule is exact for a constant row, spectrally
+//! accurate for smooth periodic rows and at least second order across kinks
+//! (observed third; tested in `tests/workspace_volume.rs`); the Kronrod rule
+//! is exact to degree 22 on smooth panels and the adaptive halving isolates
+//! polar kinks.
+//!
+//! The error estimate is `polar + azimuthal`: per panel `|K15 − G7|` plus a
+//! bound `|[G']|d²/8` for every pair of neighbouring rows whose runs of
+//! binding constraints differ (a kink of the row integral `G(μ)` that the
+//! panel does not resolve), and per row `|T_n − T_{n/2}|` (the same rule on
+//! every other azimuth). It is checked against closed forms (it covered the
+//! true error in every case of the tests, typically by a factor 3–10) and
+//! against the seed's method and Monte Carlo.
 //!
 //! # Reference methods
 //!
-//! [`slice`] is the seed's program (slices in `z`, polar search, eqs.
+//! [`slice`](mod@slice) is the seed's program (slices in `z`, polar search, eqs.
 //! 2.14–2.15, Appendix B) and [`montecarlo`] is a Monte Carlo estimate; both
 //! are used to test the default method.
 
@@ -82,7 +95,8 @@ pub enum VolumeStatus {
 }
 
 /// Options of [`volume`], in the style of solver settings: plain data with
-/// defaults that reach a relative error of about 1e-4 on the standard platform.
+/// defaults that state a relative error below 1e-3 on the standard platform
+/// (true error about 3e-4) in about 5 ms on two cores.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct VolumeOptions {
     /// Azimuths per row (even, 8..=[`MAX_AZIMUTH`]); the azimuthal error
@@ -112,7 +126,7 @@ impl Default for VolumeOptions {
         VolumeOptions {
             azimuth: 32,
             tolerance: 1e-3,
-            initial_panels: 4,
+            initial_panels: 2,
             max_panels: 64,
             boundary: true,
             line: LineOptions::default(),
@@ -259,33 +273,6 @@ pub struct VolumeResult {
     pub overflowed_rays: usize,
 }
 
-/// Gauss–Legendre nodes and weights on `[−1, 1]` (Newton on `P_n`).
-pub fn gauss_legendre(n: usize) -> Vec<(f64, f64)> {
-    let mut out = Vec::with_capacity(n);
-    for i in 0..n {
-        let mut x = (PI * (i as f64 + 0.75) / (n as f64 + 0.5)).cos();
-        let mut dp = 1.0;
-        for _ in 0..100 {
-            let (mut p0, mut p1) = (1.0, x);
-            for k in 2..=n {
-                let kf = k as f64;
-                let p2 = ((2.0 * kf - 1.0) * x * p1 - (kf - 1.0) * p0) / kf;
-                p0 = p1;
-                p1 = p2;
-            }
-            let p = if n == 0 { 1.0 } else { p1 };
-            dp = n as f64 * (x * p - p0) / (x * x - 1.0);
-            let dx = p / dp;
-            x -= dx;
-            if dx.abs() < 1e-16 {
-                break;
-            }
-        }
-        out.push((x, 2.0 / ((1.0 - x * x) * dp * dp)));
-    }
-    out
-}
-
 /// The per-orientation frames of a set, numbered.
 pub fn frames(platform: &Platform, set: &OrientationSet) -> Result<Vec<LegFrame>, WorkspaceError> {
     if set.rotations.is_empty() {
@@ -337,8 +324,12 @@ pub fn set_on_line(
     opts: &LineOptions,
     out: &mut IntervalSet,
 ) {
-    let mut one = IntervalSet::empty();
     let mut tmp = IntervalSet::empty();
+    if let [f] = frames {
+        feasible_on_line(f, o, u, t0, t1, opts, out, &mut tmp);
+        return;
+    }
+    let mut one = IntervalSet::empty();
     let mut first = true;
     for f in frames {
         match mode {
@@ -480,7 +471,7 @@ fn kronrod_nodes(a: f64, b: f64) -> [(f64, f64, f64); 15] {
 pub const MAX_AZIMUTH: usize = 1024;
 
 /// Bisection steps locating a kink inside an azimuthal panel.
-const KINK_BISECTIONS: usize = 6;
+const KINK_BISECTIONS: usize = 4;
 
 /// What one ray contributes, with a signature of the constraints that bound
 /// its intervals (a change of signature between neighbouring rays marks a
@@ -843,6 +834,7 @@ pub fn volume(platform: &Platform, set: &OrientationSet, opts: &VolumeOptions) -
             None => return Ok(empty(0.5 * (lo + hi))),
         },
     };
+    let frames: Vec<LegFrame> = frames.into_iter().map(|f| f.with_origin(centre)).collect();
     let rays = Rays {
         frames: &frames,
         mode: set.mode,
@@ -956,13 +948,13 @@ mod tests {
     use super::*;
 
     #[test]
-    fn gauss_legendre_integrates_polynomials_exactly() {
-        let nodes = gauss_legendre(6);
-        let w: f64 = nodes.iter().map(|p| p.1).sum();
-        assert!((w - 2.0).abs() < 1e-14);
-        // degree 10 <= 2n − 1 = 11: ∫ x^10 = 2/11
-        let i: f64 = nodes.iter().map(|&(x, w)| w * x.powi(10)).sum();
-        assert!((i - 2.0 / 11.0).abs() < 1e-14);
+    fn kronrod_rule_integrates_degree_22_exactly() {
+        let nodes = kronrod_nodes(-1.0, 3.0);
+        let k: f64 = nodes.iter().map(|&(x, wk, _)| wk * x.powi(22)).sum();
+        let g: f64 = nodes.iter().map(|&(x, _, wg)| wg * x.powi(12)).sum();
+        let exact = |p: i32| (3f64.powi(p + 1) + 1.0) / (p + 1) as f64;
+        assert!((k - exact(22)).abs() < 1e-12 * exact(22));
+        assert!((g - exact(12)).abs() < 1e-12 * exact(12), "7-point Gauss is exact to degree 13");
     }
 
     #[test]

@@ -50,10 +50,10 @@ pub fn section(platform: &Platform, set: &OrientationSet, plane: Plane, lines: u
         Plane::Xz(y) => (0, 2, 1, y),
         Plane::Yz(x) => (1, 2, 0, x),
     };
-    let fam: Vec<(usize, usize, usize)> = (0..lines).flat_map(|m| [(0usize, m, 0usize), (1, m, 0)]).collect();
+    let fam: Vec<(usize, usize)> = (0..lines).flat_map(|m| [(0usize, m), (1, m)]).collect();
     let per: Vec<(Vec<SectionPoint>, f64)> = fam
         .par_iter()
-        .map(|&(dir, m, _)| {
+        .map(|&(dir, m)| {
             // dir 0: lines along axis i at varying j; dir 1: along j at varying i
             let (along, across) = if dir == 0 { (i, j) } else { (j, i) };
             let h = (hi[across] - lo[across]) / lines as f64;

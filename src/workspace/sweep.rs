@@ -2,7 +2,7 @@
 //! of the standard platform changes (Figs. 2.9, 2.11, 2.13, 2.15, 2.16) and
 //! the constraint values along a rotation about Z (Fig. 2.14).
 
-use super::{volume, OrientationSet, VolumeOptions, VolumeStatus, WorkspaceError};
+use super::{volume, OrientationSet, RpyBox, SetMode, VolumeOptions, VolumeStatus, WorkspaceError};
 use crate::constraints::evaluate;
 use crate::platform::{Generator, JointSpec, Limits, MountingKind, MountingSpec, Platform};
 use crate::pose::Pose;
@@ -24,6 +24,9 @@ pub enum SweepKind {
     PlateAngle,
     /// `Rb/Rp` with `Rp` fixed (Fig. 2.16).
     RadiusRatio,
+    /// Dexterous volume for the box roll, pitch, yaw ∈ `[0, v]` and
+    /// `[−v, 0]` degrees (Figs. 2.8c–f).
+    OrientationBox,
 }
 
 impl SweepKind {
@@ -35,6 +38,7 @@ impl SweepKind {
             SweepKind::RotationZ => "rotation about Z, roll (deg)",
             SweepKind::PlateAngle => "plate joint angle αp (deg)",
             SweepKind::RadiusRatio => "Rb / Rp",
+            SweepKind::OrientationBox => "orientation box half-range v (deg): roll, pitch, yaw in [0, v] or [-v, 0]",
         }
     }
 }
@@ -60,6 +64,8 @@ pub struct SweepSpec {
     pub azimuth: usize,
     /// Relative tolerance of the volume quadrature.
     pub tolerance: f64,
+    /// Orientation samples per axis of box sweeps (end points included).
+    pub samples: usize,
 }
 
 /// One point of a series.
@@ -149,7 +155,7 @@ fn varied(base: &Platform, spec: &SweepSpec, v: f64) -> Result<Platform, Workspa
             let g = generated(&p)?;
             Platform::new(p.name.clone(), p.units, JointSpec::Generated(Generator { rb: v * g.rp, ..g }), p.limits, p.mounting_spec())?
         }
-        SweepKind::RotationZ => p,
+        SweepKind::RotationZ | SweepKind::OrientationBox => p,
     })
 }
 
@@ -178,6 +184,8 @@ pub fn fit_power(points: &[SweepPoint]) -> Option<PowerFit> {
 pub fn sweep_points(spec: &SweepSpec) -> u64 {
     if spec.kind == SweepKind::RotationZ {
         spec.values.len() as u64
+    } else if spec.kind == SweepKind::OrientationBox {
+        2 * spec.values.len() as u64
     } else {
         (spec.values.len() * spec.orientations.len()) as u64
     }
@@ -195,6 +203,9 @@ pub fn run_sweep(base: &Platform, spec: &SweepSpec, progress: &dyn Progress) -> 
         boundary: false,
         ..Default::default()
     };
+    if spec.kind == SweepKind::OrientationBox {
+        return box_sweep(base, spec, &opts, progress);
+    }
     let platforms: Vec<Platform> = spec.values.iter().map(|&v| varied(base, spec, v)).collect::<Result<_, _>>()?;
     let jobs: Vec<(usize, usize)> = (0..spec.orientations.len()).flat_map(|o| (0..spec.values.len()).map(move |v| (o, v))).collect();
     let results: Vec<((usize, usize), SweepPoint)> = jobs
@@ -231,6 +242,39 @@ pub fn run_sweep(base: &Platform, spec: &SweepSpec, progress: &dyn Progress) -> 
         y_label: format!("workspace volume V ({}³)", base.units.as_str()),
         series,
         fit,
+        first_violation_deg: None,
+    })
+}
+
+/// Figs. 2.8c–f: the dexterous volume of the boxes `[0, v]³` and `[−v, 0]³`.
+fn box_sweep(base: &Platform, spec: &SweepSpec, opts: &VolumeOptions, progress: &dyn Progress) -> Result<SweepResult, WorkspaceError> {
+    let p = with_mounting(base, spec.mounting)?;
+    let jobs: Vec<(usize, usize)> = (0..2).flat_map(|s| (0..spec.values.len()).map(move |v| (s, v))).collect();
+    let pts: Vec<((usize, usize), SweepPoint)> = jobs
+        .par_iter()
+        .map(|&(s, k)| {
+            let v = spec.values[k];
+            let b = if s == 0 { RpyBox::uniform(0.0, v) } else { RpyBox::uniform(-v, 0.0) };
+            let r = volume(&p, &OrientationSet::sampled_box(&b, spec.samples, SetMode::All), opts)?;
+            progress.advance(1);
+            let (y, error) = if r.status == VolumeStatus::Solved { (r.volume, r.volume_error) } else { (0.0, 0.0) };
+            Ok(((s, k), SweepPoint { x: v, y, error }))
+        })
+        .collect::<Result<_, WorkspaceError>>()?;
+    let mut series = vec![
+        SweepSeries { name: "roll, pitch, yaw in [0, v]".into(), points: Vec::new() },
+        SweepSeries { name: "roll, pitch, yaw in [-v, 0]".into(), points: Vec::new() },
+    ];
+    for ((s, _), pt) in pts {
+        series[s].points.push(pt);
+    }
+    Ok(SweepResult {
+        name: spec.name.clone(),
+        kind: spec.kind,
+        x_label: spec.kind.x_label().into(),
+        y_label: format!("dexterous workspace volume ({}³)", base.units.as_str()),
+        series,
+        fit: None,
         first_violation_deg: None,
     })
 }
@@ -317,6 +361,7 @@ mod tests {
             position: [0.0, 0.0, 5.0],
             azimuth: 32,
             tolerance: 1e-2,
+            samples: 2,
         };
         let r = run_sweep(&Platform::standard(), &spec, &()).unwrap();
         let f = r.first_violation_deg.unwrap();
