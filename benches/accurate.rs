@@ -13,7 +13,9 @@ use rand_chacha::ChaCha8Rng;
 use std::hint::black_box;
 use std::path::Path;
 use stewart_opt::constraints::is_feasible;
-use stewart_opt::model::accurate::{AccurateModel, LEG_PARAMETERS, LEG_PARAMETER_IS_ANGLE, PARAMETERS};
+use stewart_opt::model::accurate::{
+    AccurateModel, LEG_PARAMETERS, LEG_PARAMETER_IS_ANGLE, PARAMETERS,
+};
 use stewart_opt::model::forward::forward_kinematics;
 use stewart_opt::{ConventionalModel, FkMethod, FkOptions, KinematicModel, Platform, Pose};
 
@@ -24,7 +26,14 @@ fn poses(platform: &Platform) -> Vec<Pose> {
     while out.len() < 256 {
         k += 1;
         let f = |m: u32| ((k * m) % 997) as f64 / 997.0 * 2.0 - 1.0;
-        let p = Pose::from_rpy_deg(1.5 * f(17), 1.5 * f(31), 5.75 + 1.25 * f(47), 15.0 * f(59), 10.0 * f(71), 10.0 * f(89));
+        let p = Pose::from_rpy_deg(
+            1.5 * f(17),
+            1.5 * f(31),
+            5.75 + 1.25 * f(47),
+            15.0 * f(59),
+            10.0 * f(71),
+            10.0 * f(89),
+        );
         if is_feasible(platform, &p) {
             out.push(p);
         }
@@ -54,8 +63,12 @@ fn deviations(seed: u64) -> DVector<f64> {
 }
 
 fn bench(c: &mut Criterion) {
-    let platform = Platform::from_file(&Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/fau.toml")).unwrap();
-    let model = AccurateModel::new(&platform).with_deviations(&deviations(1)).unwrap();
+    let platform =
+        Platform::from_file(&Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/fau.toml"))
+            .unwrap();
+    let model = AccurateModel::new(&platform)
+        .with_deviations(&deviations(1))
+        .unwrap();
     let conventional = ConventionalModel::new(&platform);
     let ps = poses(&platform);
     let readings: Vec<Vector6<f64>> = ps.iter().map(|p| model.readings(p).unwrap()).collect();
@@ -91,23 +104,31 @@ fn bench(c: &mut Criterion) {
             b.iter(|| {
                 i = (i + 1) % readings.len();
                 let start = model.seed_start(&readings[i]);
-                black_box(forward_kinematics(&model, black_box(&readings[i]), Some(&start), &opts).unwrap())
+                black_box(
+                    forward_kinematics(&model, black_box(&readings[i]), Some(&start), &opts)
+                        .unwrap(),
+                )
             })
         });
     }
     let opts = FkOptions::default();
     let mut i = 0usize;
-    g.bench_function(BenchmarkId::from_parameter("newton-implicit-jacobian-predicted-start"), |b| {
-        b.iter(|| {
-            i = (i + 1) % readings.len();
-            black_box(model.forward(black_box(&readings[i]), None, &opts).unwrap())
-        })
-    });
+    g.bench_function(
+        BenchmarkId::from_parameter("newton-implicit-jacobian-predicted-start"),
+        |b| {
+            b.iter(|| {
+                i = (i + 1) % readings.len();
+                black_box(model.forward(black_box(&readings[i]), None, &opts).unwrap())
+            })
+        },
+    );
     let mut i = 0usize;
     g.bench_function(BenchmarkId::from_parameter("conventional-newton"), |b| {
         b.iter(|| {
             i = (i + 1) % readings.len();
-            black_box(forward_kinematics(&conventional, black_box(&readings[i]), None, &opts).unwrap())
+            black_box(
+                forward_kinematics(&conventional, black_box(&readings[i]), None, &opts).unwrap(),
+            )
         })
     });
     g.finish();

@@ -17,7 +17,14 @@ fn poses(platform: &Platform) -> Vec<Pose> {
     while out.len() < 256 {
         k += 1;
         let f = |m: u32| ((k * m) % 997) as f64 / 997.0 * 2.0 - 1.0;
-        let p = Pose::from_rpy_deg(2.0 * f(17), 2.0 * f(31), 5.5 + 1.5 * f(47), 15.0 * f(59), 10.0 * f(71), 10.0 * f(89));
+        let p = Pose::from_rpy_deg(
+            2.0 * f(17),
+            2.0 * f(31),
+            5.5 + 1.5 * f(47),
+            15.0 * f(59),
+            10.0 * f(71),
+            10.0 * f(89),
+        );
         if is_feasible(platform, &p) {
             out.push(p);
         }
@@ -29,7 +36,14 @@ fn trajectory(n: usize) -> Vec<Pose> {
     (0..n)
         .map(|k| {
             let t = k as f64 / n as f64 * std::f64::consts::TAU;
-            Pose::from_rpy(1.2 * t.cos(), 1.2 * t.sin(), 5.5 + 0.5 * (2.0 * t).sin(), 0.15 * t.sin(), 0.1 * t.cos(), 0.05 * (3.0 * t).sin())
+            Pose::from_rpy(
+                1.2 * t.cos(),
+                1.2 * t.sin(),
+                5.5 + 0.5 * (2.0 * t).sin(),
+                0.15 * t.sin(),
+                0.1 * t.cos(),
+                0.05 * (3.0 * t).sin(),
+            )
         })
         .collect()
 }
@@ -70,9 +84,13 @@ fn bench(c: &mut Criterion) {
     g.finish();
 
     let traj = trajectory(500);
-    let traj_readings: Vec<Vector6<f64>> = traj.iter().map(|p| model.readings(p).unwrap()).collect();
+    let traj_readings: Vec<Vector6<f64>> =
+        traj.iter().map(|p| model.readings(p).unwrap()).collect();
     let mut g = c.benchmark_group("fk/warm-start");
-    for (name, method) in [("newton", FkMethod::Newton), ("seed-finite-difference", FkMethod::SeedFiniteDifference)] {
+    for (name, method) in [
+        ("newton", FkMethod::Newton),
+        ("seed-finite-difference", FkMethod::SeedFiniteDifference),
+    ] {
         let opts = FkOptions {
             method,
             ..FkOptions::default()
@@ -81,7 +99,15 @@ fn bench(c: &mut Criterion) {
         g.bench_function(BenchmarkId::from_parameter(name), |b| {
             b.iter(|| {
                 k = k % (traj.len() - 1) + 1;
-                black_box(forward_kinematics(&model, black_box(&traj_readings[k]), Some(&traj[k - 1]), &opts).unwrap())
+                black_box(
+                    forward_kinematics(
+                        &model,
+                        black_box(&traj_readings[k]),
+                        Some(&traj[k - 1]),
+                        &opts,
+                    )
+                    .unwrap(),
+                )
             })
         });
     }

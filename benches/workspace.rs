@@ -15,7 +15,15 @@ fn bench(c: &mut Criterion) {
     let set = OrientationSet::identity();
 
     let line = volume(&p, &set, &VolumeOptions::default()).unwrap();
-    let seed_opts = SeedOptions { dz: 0.04, dr: 0.01, dgamma_deg: 2.0, search: SeedSearch::Full, r_max: Some(3.5), z0: Some(3.9), z1: Some(7.6) };
+    let seed_opts = SeedOptions {
+        dz: 0.04,
+        dr: 0.01,
+        dgamma_deg: 2.0,
+        search: SeedSearch::Full,
+        r_max: Some(3.5),
+        z0: Some(3.9),
+        z1: Some(7.6),
+    };
     let seed = seed_volume(&p, &set, &seed_opts).unwrap();
     eprintln!(
         "exact-line V = {:.5} ± {:.1e} (rel {:.1e}, {} rays); seed V = {:.5} ± {:.1e} (rel {:.1e}, {} tests)",
@@ -31,24 +39,46 @@ fn bench(c: &mut Criterion) {
 
     let mut g = c.benchmark_group("workspace_standard_zero_rotation");
     g.sample_size(20);
-    g.bench_function("exact_line_rel_1e-3", |b| b.iter(|| volume(black_box(&p), &set, &VolumeOptions::default()).unwrap()));
+    g.bench_function("exact_line_rel_1e-3", |b| {
+        b.iter(|| volume(black_box(&p), &set, &VolumeOptions::default()).unwrap())
+    });
     g.sample_size(10);
-    g.bench_function("seed_full_scan_rel_1e-3", |b| b.iter(|| seed_volume(black_box(&p), &set, &seed_opts).unwrap()));
+    g.bench_function("seed_full_scan_rel_1e-3", |b| {
+        b.iter(|| seed_volume(black_box(&p), &set, &seed_opts).unwrap())
+    });
     // the fast search of Fig. 2.6 at the same steps (biased: it misses the
     // holes of the lower slices, see reports/standard/README.md)
-    let fast_opts = SeedOptions { search: SeedSearch::Fast, ..seed_opts };
+    let fast_opts = SeedOptions {
+        search: SeedSearch::Fast,
+        ..seed_opts
+    };
     let fast = seed_volume(&p, &set, &fast_opts).unwrap();
-    eprintln!("seed fast search V = {:.5} ± {:.1e} ({} tests)", fast.volume, fast.volume_error, fast.evaluations);
-    g.bench_function("seed_fast_search_same_steps", |b| b.iter(|| seed_volume(black_box(&p), &set, &fast_opts).unwrap()));
+    eprintln!(
+        "seed fast search V = {:.5} ± {:.1e} ({} tests)",
+        fast.volume, fast.volume_error, fast.evaluations
+    );
+    g.bench_function("seed_fast_search_same_steps", |b| {
+        b.iter(|| seed_volume(black_box(&p), &set, &fast_opts).unwrap())
+    });
     g.finish();
 
     let boxed = OrientationSet::sampled_box(&RpyBox::uniform(0.0, 10.0), 2, SetMode::All);
-    let opts = VolumeOptions { tolerance: 1e-2, ..Default::default() };
+    let opts = VolumeOptions {
+        tolerance: 1e-2,
+        ..Default::default()
+    };
     let r = volume(&p, &boxed, &opts).unwrap();
-    eprintln!("box 0..10°: V = {:.5} ± {:.1e} (rel {:.1e})", r.volume, r.volume_error, r.volume_error / r.volume);
+    eprintln!(
+        "box 0..10°: V = {:.5} ± {:.1e} (rel {:.1e})",
+        r.volume,
+        r.volume_error,
+        r.volume_error / r.volume
+    );
     let mut g = c.benchmark_group("workspace_orientation_box");
     g.sample_size(10);
-    g.bench_function("rpy_0_10_vertices_rel_1e-2", |b| b.iter(|| volume(black_box(&p), &boxed, &opts).unwrap()));
+    g.bench_function("rpy_0_10_vertices_rel_1e-2", |b| {
+        b.iter(|| volume(black_box(&p), &boxed, &opts).unwrap())
+    });
     g.finish();
 }
 

@@ -26,14 +26,25 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         r.panels,
         t.elapsed().as_secs_f64() * 1e3
     );
-    println!("             z in [{:.4}, {:.4}], boundary shares {:?}", r.z_min, r.z_max, r.boundary_share);
+    println!(
+        "             z in [{:.4}, {:.4}], boundary shares {:?}",
+        r.z_min, r.z_max, r.boundary_share
+    );
 
     for (dz, dr, dg) in [(0.04, 0.01, 2.0), (0.02, 0.005, 1.0)] {
         let t = Instant::now();
         let s = seed_volume(
             &p,
             &set,
-            &SeedOptions { dz, dr, dgamma_deg: dg, search: SeedSearch::Fast, r_max: Some(3.5), z0: Some(3.9), z1: Some(7.6) },
+            &SeedOptions {
+                dz,
+                dr,
+                dgamma_deg: dg,
+                search: SeedSearch::Fast,
+                r_max: Some(3.5),
+                z0: Some(3.9),
+                z1: Some(7.6),
+            },
         )?;
         println!(
             "seed (ΔZ={dz}, ΔR={dr}, Δγ={dg}°): V = {:.6} ± {:.1e}  ({} tests, {:.1} ms)",
@@ -45,7 +56,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
 
     let t = Instant::now();
-    let m = monte_carlo_volume(&p, &set, &MonteCarloOptions { samples: 2_000_000, seed: 1 })?;
+    let m = monte_carlo_volume(
+        &p,
+        &set,
+        &MonteCarloOptions {
+            samples: 2_000_000,
+            seed: 1,
+        },
+    )?;
     println!(
         "Monte Carlo: V = {:.6} ± {:.1e}  ({} samples, {:.1} ms)",
         m.volume,

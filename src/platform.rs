@@ -214,7 +214,10 @@ impl Platform {
             JointSpec::Generated(g) => {
                 positive("geometry.Rb", g.rb)?;
                 positive("geometry.Rp", g.rp)?;
-                for (field, a) in [("geometry.alpha_b", g.alpha_b), ("geometry.alpha_p", g.alpha_p)] {
+                for (field, a) in [
+                    ("geometry.alpha_b", g.alpha_b),
+                    ("geometry.alpha_p", g.alpha_p),
+                ] {
                     finite(field, a)?;
                     if !(a > 0.0 && a < 60f64.to_radians()) {
                         return Err(PlatformError::invalid(
@@ -282,7 +285,11 @@ impl Platform {
                     unit_vec(&format!("joints.{}", leg_field("nb", i)), &nb[i])?;
                     unit_vec(&format!("joints.{}", leg_field("np", i)), &np[i])?;
                 }
-                (MountingKind::Explicit, nb.map(|v| v.normalize()), np.map(|v| v.normalize()))
+                (
+                    MountingKind::Explicit,
+                    nb.map(|v| v.normalize()),
+                    np.map(|v| v.normalize()),
+                )
             }
         };
         Ok(Platform {
@@ -356,7 +363,9 @@ impl Platform {
         match self.mounting {
             MountingKind::Normal => MountingSpec::Normal,
             MountingKind::Nominal => MountingSpec::Nominal,
-            MountingKind::Explicit => MountingSpec::Explicit(self.base_directions, self.plate_directions),
+            MountingKind::Explicit => {
+                MountingSpec::Explicit(self.base_directions, self.plate_directions)
+            }
         }
     }
 
@@ -383,7 +392,11 @@ impl Platform {
 
     /// Parse the platform part of a larger problem file: the same schema as a
     /// platform file, as a table (e.g. `[platform]`) already deserialised.
-    pub fn from_table_spanned(raw: PlatformFile, text: &str, file: &Path) -> Result<Self, PlatformError> {
+    pub fn from_table_spanned(
+        raw: PlatformFile,
+        text: &str,
+        file: &Path,
+    ) -> Result<Self, PlatformError> {
         raw.into_platform(text, file)
     }
 }
@@ -410,7 +423,10 @@ fn finite(field: &str, v: f64) -> Result<(), PlatformError> {
     if v.is_finite() {
         Ok(())
     } else {
-        Err(PlatformError::invalid(field, format!("must be a finite number (got {v})")))
+        Err(PlatformError::invalid(
+            field,
+            format!("must be a finite number (got {v})"),
+        ))
     }
 }
 
@@ -419,7 +435,10 @@ fn positive(field: &str, v: f64) -> Result<(), PlatformError> {
     if v > 0.0 {
         Ok(())
     } else {
-        Err(PlatformError::invalid(field, format!("must be > 0 (got {v})")))
+        Err(PlatformError::invalid(
+            field,
+            format!("must be > 0 (got {v})"),
+        ))
     }
 }
 
@@ -429,7 +448,10 @@ fn finite_vec(field: &str, v: &Vector3<f64>) -> Result<(), PlatformError> {
     } else {
         Err(PlatformError::invalid(
             field,
-            format!("must have finite coordinates (got [{}, {}, {}])", v.x, v.y, v.z),
+            format!(
+                "must have finite coordinates (got [{}, {}, {}])",
+                v.x, v.y, v.z
+            ),
         ))
     }
 }
@@ -438,7 +460,10 @@ fn unit_vec(field: &str, v: &Vector3<f64>) -> Result<(), PlatformError> {
     finite_vec(field, v)?;
     let n = v.norm();
     if n == 0.0 {
-        return Err(PlatformError::invalid(field, "is the zero vector; a unit direction is required"));
+        return Err(PlatformError::invalid(
+            field,
+            "is the zero vector; a unit direction is required",
+        ));
     }
     if (n - 1.0).abs() > 1e-6 {
         return Err(PlatformError::invalid(
@@ -456,7 +481,10 @@ fn distinct(prefix: &str, pts: &[Vector3<f64>; 6]) -> Result<(), PlatformError> 
             if (pts[i] - pts[j]).norm() <= 1e-9 * scale {
                 return Err(PlatformError::invalid(
                     format!("{prefix}{}", j + 1),
-                    format!("coincides with {prefix}{}; the six joints must be distinct", i + 1),
+                    format!(
+                        "coincides with {prefix}{}; the six joints must be distinct",
+                        i + 1
+                    ),
                 ));
             }
         }
@@ -577,13 +605,19 @@ struct Lines<'a> {
 
 impl<'a> Lines<'a> {
     fn take<T: Clone>(&mut self, field: &str, v: &Spanned<T>) -> T {
-        self.map.insert(field.to_string(), line_of(self.text, v.span().start));
+        self.map
+            .insert(field.to_string(), line_of(self.text, v.span().start));
         v.get_ref().clone()
     }
     fn opt<T: Clone>(&mut self, field: &str, v: &Sp<T>) -> Option<T> {
         v.as_ref().map(|s| self.take(field, s))
     }
-    fn vec6(&mut self, section: &str, prefix: &str, vs: [&Sp<[f64; 3]>; 6]) -> Result<Option<[Vector3<f64>; 6]>, PlatformError> {
+    fn vec6(
+        &mut self,
+        section: &str,
+        prefix: &str,
+        vs: [&Sp<[f64; 3]>; 6],
+    ) -> Result<Option<[Vector3<f64>; 6]>, PlatformError> {
         let got: Vec<Option<[f64; 3]>> = vs
             .iter()
             .enumerate()
@@ -608,19 +642,23 @@ impl<'a> Lines<'a> {
 
 impl PlatformFile {
     fn into_platform(self, text: &str, file: &Path) -> Result<Platform, PlatformError> {
-        let mut lines = Lines { text, map: HashMap::new() };
+        let mut lines = Lines {
+            text,
+            map: HashMap::new(),
+        };
         let result = self.build(&mut lines);
         result.map_err(|e| match e {
             PlatformError::Invalid { field, message, .. } => {
-                let line = lines
-                    .map
-                    .get(&field)
-                    .copied()
-                    .or_else(|| {
-                        // a field about a whole group (e.g. geometry.b2 from "geometry.b")
-                        let section = field.split('.').next().unwrap_or("");
-                        lines.map.iter().filter(|(k, _)| k.starts_with(section)).map(|(_, l)| *l).min()
-                    });
+                let line = lines.map.get(&field).copied().or_else(|| {
+                    // a field about a whole group (e.g. geometry.b2 from "geometry.b")
+                    let section = field.split('.').next().unwrap_or("");
+                    lines
+                        .map
+                        .iter()
+                        .filter(|(k, _)| k.starts_with(section))
+                        .map(|(_, l)| *l)
+                        .min()
+                });
                 PlatformError::Invalid {
                     file: file.to_path_buf(),
                     field,
@@ -694,44 +732,93 @@ impl PlatformFile {
                 if s + c <= 0.0 {
                     return Err(PlatformError::invalid(
                         "limits.C",
-                        format!("gives Lmin = S + C = {} <= 0 (eq. 2.16); Lmin must be > 0", s + c),
+                        format!(
+                            "gives Lmin = S + C = {} <= 0 (eq. 2.16); Lmin must be > 0",
+                            s + c
+                        ),
                     ));
                 }
                 (s + c, 2.0 * s + c) // eqs. (2.16)-(2.17)
             }
-            (Some(_), _, Some(_), _) | (Some(_), _, _, Some(_)) | (_, Some(_), Some(_), _) | (_, Some(_), _, Some(_)) => {
+            (Some(_), _, Some(_), _)
+            | (Some(_), _, _, Some(_))
+            | (_, Some(_), Some(_), _)
+            | (_, Some(_), _, Some(_)) => {
                 return Err(PlatformError::invalid(
                     "limits",
                     "give either Lmin and Lmax, or S and C (eqs. 2.16-2.17), not both",
                 ))
             }
-            (Some(_), None, _, _) => return Err(PlatformError::invalid("limits.Lmax", "is missing (Lmin is given)")),
-            (None, Some(_), _, _) => return Err(PlatformError::invalid("limits.Lmin", "is missing (Lmax is given)")),
-            (None, None, Some(_), None) => return Err(PlatformError::invalid("limits.C", "is missing (S is given)")),
-            (None, None, None, Some(_)) => return Err(PlatformError::invalid("limits.S", "is missing (C is given)")),
+            (Some(_), None, _, _) => {
+                return Err(PlatformError::invalid(
+                    "limits.Lmax",
+                    "is missing (Lmin is given)",
+                ))
+            }
+            (None, Some(_), _, _) => {
+                return Err(PlatformError::invalid(
+                    "limits.Lmin",
+                    "is missing (Lmax is given)",
+                ))
+            }
+            (None, None, Some(_), None) => {
+                return Err(PlatformError::invalid(
+                    "limits.C",
+                    "is missing (S is given)",
+                ))
+            }
+            (None, None, None, Some(_)) => {
+                return Err(PlatformError::invalid(
+                    "limits.S",
+                    "is missing (C is given)",
+                ))
+            }
             (None, None, None, None) => {
-                return Err(PlatformError::invalid("limits.Lmin", "is missing: give Lmin and Lmax, or S and C"))
+                return Err(PlatformError::invalid(
+                    "limits.Lmin",
+                    "is missing: give Lmin and Lmax, or S and C",
+                ))
             }
         };
         let limits = Limits {
             l_min,
             l_max,
-            theta_b_max: lines.take("limits.theta_b_max", &l.theta_b_max).to_radians(),
-            theta_p_max: lines.take("limits.theta_p_max", &l.theta_p_max).to_radians(),
+            theta_b_max: lines
+                .take("limits.theta_b_max", &l.theta_b_max)
+                .to_radians(),
+            theta_p_max: lines
+                .take("limits.theta_p_max", &l.theta_p_max)
+                .to_radians(),
             link_diameter: lines.take("limits.D", &l.link_diameter),
         };
 
         let j = &self.joints;
-        let kind = lines.opt("joints.mounting", &j.mounting).unwrap_or(MountingKind::Normal);
-        let nb = lines.vec6("joints", "nb", [&j.nb1, &j.nb2, &j.nb3, &j.nb4, &j.nb5, &j.nb6])?;
-        let np = lines.vec6("joints", "np", [&j.np1, &j.np2, &j.np3, &j.np4, &j.np5, &j.np6])?;
+        let kind = lines
+            .opt("joints.mounting", &j.mounting)
+            .unwrap_or(MountingKind::Normal);
+        let nb = lines.vec6(
+            "joints",
+            "nb",
+            [&j.nb1, &j.nb2, &j.nb3, &j.nb4, &j.nb5, &j.nb6],
+        )?;
+        let np = lines.vec6(
+            "joints",
+            "np",
+            [&j.np1, &j.np2, &j.np3, &j.np4, &j.np5, &j.np6],
+        )?;
         let mounting = match (kind, nb, np) {
             (MountingKind::Explicit, Some(nb), Some(np)) => MountingSpec::Explicit(nb, np),
             (MountingKind::Explicit, None, _) => {
-                return Err(PlatformError::invalid("joints.nb1", "is missing: mounting = \"explicit\" needs nb1..nb6 and np1..np6"))
+                return Err(PlatformError::invalid(
+                    "joints.nb1",
+                    "is missing: mounting = \"explicit\" needs nb1..nb6 and np1..np6",
+                ))
             }
             (MountingKind::Explicit, _, None) => {
-                return Err(PlatformError::invalid("joints.np1", "is missing: mounting = \"explicit\" needs nb1..nb6 and np1..np6"))
+                return Err(PlatformError::invalid(
+                    "joints.np1",
+                    "is missing: mounting = \"explicit\" needs nb1..nb6 and np1..np6",
+                ))
             }
             (_, Some(_), _) | (_, _, Some(_)) => {
                 return Err(PlatformError::invalid(
@@ -778,7 +865,9 @@ mod tests {
 
     #[test]
     fn nominal_direction_has_mid_length() {
-        let p = Platform::standard().with_mounting(MountingSpec::Nominal).unwrap();
+        let p = Platform::standard()
+            .with_mounting(MountingSpec::Nominal)
+            .unwrap();
         // The direction of leg 1 at zero rotation with length 6 lies along l_n1.
         let b = p.base_joints[0];
         let pp = p.plate_joints[0];

@@ -24,7 +24,10 @@ pub struct Pose {
 pub fn exp_so3(w: &Vector3<f64>) -> Matrix3<f64> {
     let t2 = w.norm_squared();
     let (a, b) = if t2 < 1e-8 {
-        (1.0 - t2 / 6.0 * (1.0 - t2 / 20.0), 0.5 - t2 / 24.0 * (1.0 - t2 / 30.0))
+        (
+            1.0 - t2 / 6.0 * (1.0 - t2 / 20.0),
+            0.5 - t2 / 24.0 * (1.0 - t2 / 30.0),
+        )
     } else {
         let t = t2.sqrt();
         (t.sin() / t, (1.0 - t.cos()) / t2)
@@ -38,7 +41,11 @@ pub fn exp_so3(w: &Vector3<f64>) -> Matrix3<f64> {
 /// (nalgebra's `scaled_axis` takes an `acos` of the trace and loses half the
 /// digits of small angles); near π the axis comes from the symmetric part.
 pub fn log_so3(m: &Matrix3<f64>) -> Vector3<f64> {
-    let sv = Vector3::new(m[(2, 1)] - m[(1, 2)], m[(0, 2)] - m[(2, 0)], m[(1, 0)] - m[(0, 1)]) * 0.5;
+    let sv = Vector3::new(
+        m[(2, 1)] - m[(1, 2)],
+        m[(0, 2)] - m[(2, 0)],
+        m[(1, 0)] - m[(0, 1)],
+    ) * 0.5;
     let s = sv.norm();
     let c = (m.trace() - 1.0) * 0.5;
     let theta = s.atan2(c);
@@ -50,7 +57,9 @@ pub fn log_so3(m: &Matrix3<f64>) -> Vector3<f64> {
     }
     // Near π: M + Mᵀ ≈ 2(1 − cos θ)aaᵀ + 2cos θ·I; take the best-conditioned column.
     let b = (m + m.transpose()) * 0.5 - Matrix3::identity() * c;
-    let k = (0..3).max_by(|&i, &j| b[(i, i)].total_cmp(&b[(j, j)])).unwrap_or(0);
+    let k = (0..3)
+        .max_by(|&i, &j| b[(i, i)].total_cmp(&b[(j, j)]))
+        .unwrap_or(0);
     let mut a = b.column(k).into_owned();
     a /= a.norm().max(f64::MIN_POSITIVE);
     if a.dot(&sv) < 0.0 {
@@ -84,7 +93,11 @@ pub fn rpy_from_rotation(r: &Rotation3<f64>) -> (f64, f64, f64) {
     let cb = m[(0, 0)].hypot(m[(1, 0)]);
     let pitch = (-m[(2, 0)]).atan2(cb);
     if cb > 1e-12 {
-        (m[(1, 0)].atan2(m[(0, 0)]), pitch, m[(2, 1)].atan2(m[(2, 2)]))
+        (
+            m[(1, 0)].atan2(m[(0, 0)]),
+            pitch,
+            m[(2, 1)].atan2(m[(2, 2)]),
+        )
     } else {
         // R = Rz(roll ∓ yaw)·Ry(±π/2): only the combination is defined.
         ((-m[(0, 1)]).atan2(m[(1, 1)]), pitch, 0.0)
@@ -124,7 +137,14 @@ impl Pose {
 
     /// Pose from position and roll (Z), pitch (Y), yaw (X) in degrees.
     pub fn from_rpy_deg(x: f64, y: f64, z: f64, roll: f64, pitch: f64, yaw: f64) -> Self {
-        Self::from_rpy(x, y, z, roll.to_radians(), pitch.to_radians(), yaw.to_radians())
+        Self::from_rpy(
+            x,
+            y,
+            z,
+            roll.to_radians(),
+            pitch.to_radians(),
+            yaw.to_radians(),
+        )
     }
 
     /// Pose from the 6-vector `[x, y, z, roll, pitch, yaw]` (radians).
@@ -177,7 +197,8 @@ impl Pose {
     /// The 4×4 homogeneous transform `X = [R q; 0 1]`.
     pub fn homogeneous(&self) -> Matrix4<f64> {
         let mut m = Matrix4::identity();
-        m.fixed_view_mut::<3, 3>(0, 0).copy_from(self.rotation.matrix());
+        m.fixed_view_mut::<3, 3>(0, 0)
+            .copy_from(self.rotation.matrix());
         m.fixed_view_mut::<3, 1>(0, 3).copy_from(&self.position);
         m
     }
@@ -235,7 +256,13 @@ impl Pose {
     /// tiny angles (the `acos` of the trace loses half the digits there).
     pub fn rotation_distance(&self, other: &Pose) -> f64 {
         let m = self.rotation.matrix().transpose() * other.rotation.matrix();
-        let s = Vector3::new(m[(2, 1)] - m[(1, 2)], m[(0, 2)] - m[(2, 0)], m[(1, 0)] - m[(0, 1)]).norm() * 0.5;
+        let s = Vector3::new(
+            m[(2, 1)] - m[(1, 2)],
+            m[(0, 2)] - m[(2, 0)],
+            m[(1, 0)] - m[(0, 1)],
+        )
+        .norm()
+            * 0.5;
         let c = (m.trace() - 1.0) * 0.5;
         s.atan2(c)
     }
@@ -320,7 +347,12 @@ mod tests {
 
     #[test]
     fn exp_so3_matches_axis_angle() {
-        for w in [Vector3::new(0.3, -0.2, 0.9), Vector3::new(1e-6, 2e-6, -3e-6), Vector3::new(1e-3, 0.0, 0.0), Vector3::zeros()] {
+        for w in [
+            Vector3::new(0.3, -0.2, 0.9),
+            Vector3::new(1e-6, 2e-6, -3e-6),
+            Vector3::new(1e-3, 0.0, 0.0),
+            Vector3::zeros(),
+        ] {
             let expect = Rotation3::new(w);
             assert!((exp_so3(&w) - expect.matrix()).norm() < 1e-15, "{w}");
         }
@@ -336,7 +368,10 @@ mod tests {
             Vector3::new(1.8, -1.8, 1.2),
         ] {
             let back = log_so3(&exp_so3(&w));
-            assert!((back - w).norm() < 1e-13 * w.norm().max(1e-3), "{w} -> {back}");
+            assert!(
+                (back - w).norm() < 1e-13 * w.norm().max(1e-3),
+                "{w} -> {back}"
+            );
         }
     }
 
@@ -346,9 +381,15 @@ mod tests {
         let q = p.quaternion();
         let p2 = Pose::from_quaternion(p.position, &q);
         assert!(p.rotation_distance(&p2) < 1e-14);
-        let turned = Pose::new(p.position, p.rotation * Rotation3::from_axis_angle(&Vector3::x_axis(), 1e-11));
+        let turned = Pose::new(
+            p.position,
+            p.rotation * Rotation3::from_axis_angle(&Vector3::x_axis(), 1e-11),
+        );
         assert!((p.rotation_distance(&turned) - 1e-11).abs() < 1e-15);
-        let far = Pose::new(p.position, p.rotation * Rotation3::from_axis_angle(&Vector3::y_axis(), 2.5));
+        let far = Pose::new(
+            p.position,
+            p.rotation * Rotation3::from_axis_angle(&Vector3::y_axis(), 2.5),
+        );
         assert!((p.rotation_distance(&far) - 2.5).abs() < 1e-12);
         assert!(q.w >= 0.0);
     }

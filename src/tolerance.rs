@@ -270,12 +270,23 @@ impl PoseError {
 
     /// `[dx, dy, dz, dl, dR, dP, dY]`.
     pub fn to_array(&self) -> [f64; 7] {
-        [self.dx, self.dy, self.dz, self.dl, self.d_roll, self.d_pitch, self.d_yaw]
+        [
+            self.dx,
+            self.dy,
+            self.dz,
+            self.dl,
+            self.d_roll,
+            self.d_pitch,
+            self.d_yaw,
+        ]
     }
 
     /// Largest of `|dR|, |dP|, |dY|` (radians).
     pub fn max_angle(&self) -> f64 {
-        self.d_roll.abs().max(self.d_pitch.abs()).max(self.d_yaw.abs())
+        self.d_roll
+            .abs()
+            .max(self.d_pitch.abs())
+            .max(self.d_yaw.abs())
     }
 }
 
@@ -290,13 +301,24 @@ pub fn draw_rng(seed: u64, draw: u64) -> ChaCha8Rng {
 
 /// Deviations uniform in `[−h_i, h_i]` (zero where `h_i = 0`).
 pub fn draw_deviations(half_widths: &DVector<f64>, rng: &mut impl Rng) -> DVector<f64> {
-    half_widths.map(|h| if h > 0.0 { rng.random_range(-h..h) } else { 0.0 })
+    half_widths.map(|h| {
+        if h > 0.0 {
+            rng.random_range(-h..h)
+        } else {
+            0.0
+        }
+    })
 }
 
 /// The reached pose for a commanded pose: readings by the nominal inverse
 /// kinematics, pose by the general forward kinematics of `actual` started
 /// at the commanded pose.
-pub fn reached_pose(nominal: &AccurateModel, actual: &AccurateModel, commanded: &Pose, fk: &FkOptions) -> Result<Pose, ModelError> {
+pub fn reached_pose(
+    nominal: &AccurateModel,
+    actual: &AccurateModel,
+    commanded: &Pose,
+    fk: &FkOptions,
+) -> Result<Pose, ModelError> {
     let readings = nominal.readings(commanded)?;
     Ok(actual.forward(&readings, Some(commanded), fk)?.pose)
 }
@@ -508,7 +530,12 @@ fn draw_errors(
             set.poses
                 .iter()
                 .zip(rs)
-                .map(|(x, r)| actual.forward(r, Some(x), fk).ok().map(|s| x.error_to(&s.pose)))
+                .map(|(x, r)| {
+                    actual
+                        .forward(r, Some(x), fk)
+                        .ok()
+                        .map(|s| x.error_to(&s.pose))
+                })
                 .collect()
         })
         .collect()
@@ -531,22 +558,46 @@ pub fn monte_carlo(
     let nominal = nominal.nominal_model();
     let readings: Vec<Vec<Vector6<f64>>> = sets
         .iter()
-        .map(|s| s.poses.iter().map(|x| nominal.readings(x)).collect::<Result<Vec<_>, _>>())
+        .map(|s| {
+            s.poses
+                .iter()
+                .map(|x| nominal.readings(x))
+                .collect::<Result<Vec<_>, _>>()
+        })
         .collect::<Result<_, _>>()?;
     let all = tolerances.half_widths(ErrorSource::All);
     let masks: Vec<DVector<f64>> = sources
         .iter()
-        .map(|s| DVector::from_fn(PARAMETERS, |i, _| if s.includes(i % LEG_PARAMETERS) { 1.0 } else { 0.0 }))
+        .map(|s| {
+            DVector::from_fn(PARAMETERS, |i, _| {
+                if s.includes(i % LEG_PARAMETERS) {
+                    1.0
+                } else {
+                    0.0
+                }
+            })
+        })
         .collect();
     let sizes: Vec<usize> = sets.iter().map(|s| s.poses.len()).collect();
-    let fresh = || -> Vec<Vec<Vec<Acc>>> { sources.iter().map(|_| sizes.iter().map(|&n| vec![Acc::new(); n]).collect()).collect() };
+    let fresh = || -> Vec<Vec<Vec<Acc>>> {
+        sources
+            .iter()
+            .map(|_| sizes.iter().map(|&n| vec![Acc::new(); n]).collect())
+            .collect()
+    };
     progress.set_total(options.draws as u64);
     let acc = (0..options.draws)
         .into_par_iter()
         .fold(fresh, |mut acc, k| {
             let delta = draw_deviations(&all, &mut draw_rng(options.seed, k as u64));
             for (si, mask) in masks.iter().enumerate() {
-                let errors = draw_errors(&nominal, &readings, sets, &delta.component_mul(mask), &options.fk);
+                let errors = draw_errors(
+                    &nominal,
+                    &readings,
+                    sets,
+                    &delta.component_mul(mask),
+                    &options.fk,
+                );
                 for (a_set, e_set) in acc[si].iter_mut().zip(&errors) {
                     for (a, e) in a_set.iter_mut().zip(e_set) {
                         a.add(e.as_ref());
@@ -570,7 +621,13 @@ pub fn monte_carlo(
     let mut out = Vec::with_capacity(sources.len());
     for (si, source) in sources.iter().enumerate() {
         let example = if options.draws > 0 {
-            draw_errors(&nominal, &readings, sets, &first.component_mul(&masks[si]), &options.fk)
+            draw_errors(
+                &nominal,
+                &readings,
+                sets,
+                &first.component_mul(&masks[si]),
+                &options.fk,
+            )
         } else {
             sizes.iter().map(|&n| vec![None; n]).collect()
         };
@@ -592,7 +649,10 @@ pub fn monte_carlo(
                     name: set.name.clone(),
                     poses: set.poses.iter().map(PoseRecord::from).collect(),
                     stats,
-                    example: ex.iter().map(|e| e.as_ref().map(PoseError::from_vector)).collect(),
+                    example: ex
+                        .iter()
+                        .map(|e| e.as_ref().map(PoseError::from_vector))
+                        .collect(),
                 }
             })
             .collect();
@@ -651,13 +711,25 @@ pub fn error_jacobian(model: &AccurateModel, pose: &Pose) -> Result<DMatrix<f64>
 
 /// First-order propagation of the tolerance covariance to the pose error
 /// at `pose`, linearised at the nominal parameters of `model`.
-pub fn first_order(model: &AccurateModel, pose: &Pose, half_widths: &DVector<f64>) -> Result<FirstOrder, ModelError> {
+pub fn first_order(
+    model: &AccurateModel,
+    pose: &Pose,
+    half_widths: &DVector<f64>,
+) -> Result<FirstOrder, ModelError> {
     let j = error_jacobian(&model.nominal_model(), pose)?;
     let var = half_widths.map(|h| h * h / 3.0);
     let js = &j * DMatrix::from_diagonal(&var);
     let cov = &js * j.transpose();
     let sd = |k: usize| cov[(k, k)].max(0.0).sqrt();
-    let std = [sd(3), sd(4), sd(5), (cov[(3, 3)] + cov[(4, 4)] + cov[(5, 5)]).max(0.0).sqrt(), sd(2), sd(1), sd(0)];
+    let std = [
+        sd(3),
+        sd(4),
+        sd(5),
+        (cov[(3, 3)] + cov[(4, 4)] + cov[(5, 5)]).max(0.0).sqrt(),
+        sd(2),
+        sd(1),
+        sd(0),
+    ];
     Ok(FirstOrder {
         covariance: std::array::from_fn(|a| std::array::from_fn(|b| cov[(a, b)])),
         std,
@@ -683,7 +755,8 @@ impl Trajectory {
         (0..self.points)
             .map(|k| {
                 let t = k as f64 / (self.points - 1) as f64;
-                let c: [f64; 6] = std::array::from_fn(|i| self.from[i] + t * (self.to[i] - self.from[i]));
+                let c: [f64; 6] =
+                    std::array::from_fn(|i| self.from[i] + t * (self.to[i] - self.from[i]));
                 Pose::from_rpy_deg(c[0], c[1], c[2], c[3], c[4], c[5])
             })
             .collect()
@@ -702,7 +775,13 @@ pub struct Grid {
 impl Grid {
     /// The grid poses (x fastest, then y, then z).
     pub fn poses(&self) -> Vec<Pose> {
-        let at = |(lo, hi, n): (f64, f64, usize), k: usize| if n == 1 { lo } else { lo + (hi - lo) * k as f64 / (n - 1) as f64 };
+        let at = |(lo, hi, n): (f64, f64, usize), k: usize| {
+            if n == 1 {
+                lo
+            } else {
+                lo + (hi - lo) * k as f64 / (n - 1) as f64
+            }
+        };
         let mut out = Vec::new();
         for iz in 0..self.axes[2].2 {
             for iy in 0..self.axes[1].2 {
@@ -744,7 +823,11 @@ impl ToleranceProblem {
     /// The commanded pose sets: the trajectories, then `"grid"`, each with
     /// its infeasible poses left out.
     pub fn pose_sets(&self) -> Vec<PoseSet> {
-        let mut named: Vec<(String, Vec<Pose>)> = self.trajectories.iter().map(|t| (t.name.clone(), t.poses())).collect();
+        let mut named: Vec<(String, Vec<Pose>)> = self
+            .trajectories
+            .iter()
+            .map(|t| (t.name.clone(), t.poses()))
+            .collect();
         if let Some(g) = &self.grid {
             named.push(("grid".to_string(), g.poses()));
         }
@@ -752,7 +835,10 @@ impl ToleranceProblem {
             .into_iter()
             .map(|(name, all)| {
                 let n = all.len();
-                let poses: Vec<Pose> = all.into_iter().filter(|p| is_feasible(&self.platform, p)).collect();
+                let poses: Vec<Pose> = all
+                    .into_iter()
+                    .filter(|p| is_feasible(&self.platform, p))
+                    .collect();
                 PoseSet {
                     name,
                     infeasible: n - poses.len(),
@@ -778,25 +864,35 @@ impl ToleranceProblem {
             line: e.span().map(|s| line_of(text, s.start)),
             message: e.message().trim().to_string(),
         })?;
-        let invalid = |field: &str, span: std::ops::Range<usize>, message: String| ToleranceError::Invalid {
-            file: file.to_path_buf(),
-            field: field.to_string(),
-            line: Some(line_of(text, span.start)),
-            message,
-        };
+        let invalid =
+            |field: &str, span: std::ops::Range<usize>, message: String| ToleranceError::Invalid {
+                file: file.to_path_buf(),
+                field: field.to_string(),
+                line: Some(line_of(text, span.start)),
+                message,
+            };
         let dir = file.parent().unwrap_or(Path::new(""));
         let platform = Platform::from_file(&dir.join(raw.platform.get_ref()))?;
-        let units = raw.units.as_ref().map(|u| *u.get_ref()).unwrap_or(platform.units);
+        let units = raw
+            .units
+            .as_ref()
+            .map(|u| *u.get_ref())
+            .unwrap_or(platform.units);
         let f = units.factor_to(platform.units);
         let t = &raw.tolerances;
-        let check = |field: &str, v: &Option<Spanned<f64>>, angle: bool| -> Result<f64, ToleranceError> {
-            let Some(v) = v else { return Ok(0.0) };
-            let x = *v.get_ref();
-            if !(x.is_finite() && x >= 0.0) {
-                return Err(invalid(&format!("tolerances.{field}"), v.span(), format!("must be a finite number >= 0 (got {x})")));
-            }
-            Ok(if angle { x.to_radians() } else { x * f })
-        };
+        let check =
+            |field: &str, v: &Option<Spanned<f64>>, angle: bool| -> Result<f64, ToleranceError> {
+                let Some(v) = v else { return Ok(0.0) };
+                let x = *v.get_ref();
+                if !(x.is_finite() && x >= 0.0) {
+                    return Err(invalid(
+                        &format!("tolerances.{field}"),
+                        v.span(),
+                        format!("must be a finite number >= 0 (got {x})"),
+                    ));
+                }
+                Ok(if angle { x.to_radians() } else { x * f })
+            };
         let tolerances = Tolerances {
             joint_length: check("joint_length", &t.joint_length, false)?,
             joint_angle: check("joint_angle", &t.joint_angle, true)?,
@@ -809,17 +905,29 @@ impl ToleranceProblem {
         };
         let draws = *raw.draws.get_ref();
         if draws == 0 || draws > 10_000_000 {
-            return Err(invalid("draws", raw.draws.span(), format!("must be in 1..=10000000 (got {draws})")));
+            return Err(invalid(
+                "draws",
+                raw.draws.span(),
+                format!("must be in 1..=10000000 (got {draws})"),
+            ));
         }
         let mut trajectories = Vec::new();
         for (i, tr) in raw.trajectory.iter().enumerate() {
             let points = *tr.points.get_ref();
             if !(2..=100_000).contains(&points) {
-                return Err(invalid(&format!("trajectory[{i}].points"), tr.points.span(), format!("must be in 2..=100000 (got {points})")));
+                return Err(invalid(
+                    &format!("trajectory[{i}].points"),
+                    tr.points.span(),
+                    format!("must be in 2..=100000 (got {points})"),
+                ));
             }
             for (name, v) in [("from", &tr.from), ("to", &tr.to)] {
                 if v.get_ref().iter().any(|x| !x.is_finite()) {
-                    return Err(invalid(&format!("trajectory[{i}].{name}"), v.span(), "must be finite".into()));
+                    return Err(invalid(
+                        &format!("trajectory[{i}].{name}"),
+                        v.span(),
+                        "must be finite".into(),
+                    ));
                 }
             }
             trajectories.push(Trajectory {
@@ -833,9 +941,17 @@ impl ToleranceProblem {
             None => None,
             Some(g) => {
                 let mut axes = [(0.0, 0.0, 1usize); 3];
-                for (k, (name, v)) in [("x", &g.x), ("y", &g.y), ("z", &g.z)].into_iter().enumerate() {
+                for (k, (name, v)) in [("x", &g.x), ("y", &g.y), ("z", &g.z)]
+                    .into_iter()
+                    .enumerate()
+                {
                     let [lo, hi, n] = *v.get_ref();
-                    if !(lo.is_finite() && hi.is_finite() && lo <= hi && (1.0..=1000.0).contains(&n) && n.fract() == 0.0) {
+                    if !(lo.is_finite()
+                        && hi.is_finite()
+                        && lo <= hi
+                        && (1.0..=1000.0).contains(&n)
+                        && n.fract() == 0.0)
+                    {
                         return Err(invalid(
                             &format!("grid.{name}"),
                             v.span(),
@@ -918,7 +1034,10 @@ mod tests {
     #[test]
     fn sources_partition_the_leg_parameters() {
         for k in 0..LEG_PARAMETERS {
-            let n = ErrorSource::EVERY[..4].iter().filter(|s| s.includes(k)).count();
+            let n = ErrorSource::EVERY[..4]
+                .iter()
+                .filter(|s| s.includes(k))
+                .count();
             assert_eq!(n, 1, "parameter {k}");
             assert!(ErrorSource::All.includes(k));
         }

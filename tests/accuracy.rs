@@ -6,8 +6,8 @@ use nalgebra::{DVector, Vector6};
 use std::path::Path;
 use stewart_opt::model::accurate::AccurateModel;
 use stewart_opt::tolerance::{
-    error_jacobian, first_order, monte_carlo, reached_pose, ErrorSource, MonteCarloOptions, PoseError, PoseSet,
-    ToleranceProblem, Tolerances,
+    error_jacobian, first_order, monte_carlo, reached_pose, ErrorSource, MonteCarloOptions,
+    PoseError, PoseSet, ToleranceProblem, Tolerances,
 };
 use stewart_opt::{KinematicModel, Platform, Pose, Unit};
 
@@ -64,8 +64,18 @@ fn monte_carlo_agrees_with_first_order_for_small_tolerances() {
                     "{source:?} component {k}: Monte Carlo {s2:e}, first order {f2:e}, standard error {se:e}"
                 );
                 // Mean error zero to sampling error (first-order theory).
-                let mean = [stats.mean[6], stats.mean[5], stats.mean[4], stats.mean[0], stats.mean[1], stats.mean[2]][k];
-                assert!(mean.abs() <= 5.0 * (f2 / 2000.0).sqrt() + 1e-12, "{source:?} mean {k}: {mean:e}");
+                let mean = [
+                    stats.mean[6],
+                    stats.mean[5],
+                    stats.mean[4],
+                    stats.mean[0],
+                    stats.mean[1],
+                    stats.mean[2],
+                ][k];
+                assert!(
+                    mean.abs() <= 5.0 * (f2 / 2000.0).sqrt() + 1e-12,
+                    "{source:?} mean {k}: {mean:e}"
+                );
             }
         }
     }
@@ -84,10 +94,16 @@ fn error_jacobian_matches_finite_differences() {
         let mut d = DVector::zeros(132);
         d[k] = h;
         let xp = reached_pose(&nominal, &nominal.with_deviations(&d).unwrap(), &pose, &fk).unwrap();
-        let xm = reached_pose(&nominal, &nominal.with_deviations(&-d).unwrap(), &pose, &fk).unwrap();
+        let xm =
+            reached_pose(&nominal, &nominal.with_deviations(&-d).unwrap(), &pose, &fk).unwrap();
         let fd = (pose.error_to(&xp) - pose.error_to(&xm)) / (2.0 * h);
         let col: Vector6<f64> = j.column(k).fixed_rows::<6>(0).into_owned();
-        assert!((fd - col).amax() < 1e-6, "{}: {}", nominal.parameter_names()[k], (fd - col).amax());
+        assert!(
+            (fd - col).amax() < 1e-6,
+            "{}: {}",
+            nominal.parameter_names()[k],
+            (fd - col).amax()
+        );
     }
 }
 
@@ -102,14 +118,26 @@ fn draws_do_not_depend_on_threads_and_follow_the_seed() {
         ..MonteCarloOptions::default()
     };
     let a = monte_carlo(&model, &tol, &sets, &[ErrorSource::All], &opts, &()).unwrap();
-    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
-    let b = one.install(|| monte_carlo(&model, &tol, &sets, &[ErrorSource::All], &opts, &()).unwrap());
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    let b =
+        one.install(|| monte_carlo(&model, &tol, &sets, &[ErrorSource::All], &opts, &()).unwrap());
     let sa = &a.sources[0].sets[0].stats[0];
     let sb = &b.sources[0].sets[0].stats[0];
     assert_eq!(sa.max_abs, sb.max_abs);
     assert!((sa.rms[3] - sb.rms[3]).abs() <= 1e-15 * sa.rms[3]);
     assert_eq!(a.sources[0].sets[0].example, b.sources[0].sets[0].example);
-    let c = monte_carlo(&model, &tol, &sets, &[ErrorSource::All], &MonteCarloOptions { seed: 4, ..opts }, &()).unwrap();
+    let c = monte_carlo(
+        &model,
+        &tol,
+        &sets,
+        &[ErrorSource::All],
+        &MonteCarloOptions { seed: 4, ..opts },
+        &(),
+    )
+    .unwrap();
     assert_ne!(c.sources[0].sets[0].stats[0].max_abs, sa.max_abs);
 }
 
@@ -121,11 +149,18 @@ fn draws_do_not_depend_on_threads_and_follow_the_seed() {
 fn shipped_problem_reproduces_the_seeds_ordering() {
     let problem = ToleranceProblem::from_file(&dir().join("problems/tolerances.toml")).unwrap();
     assert_eq!(problem.platform.name, "fau");
-    assert!((problem.tolerances.base_a - 0.02).abs() < 1e-15, "0.24 in = 0.02 ft");
+    assert!(
+        (problem.tolerances.base_a - 0.02).abs() < 1e-15,
+        "0.24 in = 0.02 ft"
+    );
     let sets = problem.pose_sets();
     assert_eq!(sets.len(), 4);
     for s in &sets[..3] {
-        assert_eq!(s.infeasible, 0, "trajectory {} leaves the workspace", s.name);
+        assert_eq!(
+            s.infeasible, 0,
+            "trajectory {} leaves the workspace",
+            s.name
+        );
     }
     assert!(sets[3].poses.len() > 300 && sets[3].infeasible > 0);
     let model = AccurateModel::new(&problem.platform);
@@ -134,7 +169,15 @@ fn shipped_problem_reproduces_the_seeds_ordering() {
         seed: problem.seed,
         ..MonteCarloOptions::default()
     };
-    let mc = monte_carlo(&model, &problem.tolerances, &sets[..3], &ErrorSource::EVERY, &opts, &()).unwrap();
+    let mc = monte_carlo(
+        &model,
+        &problem.tolerances,
+        &sets[..3],
+        &ErrorSource::EVERY,
+        &opts,
+        &(),
+    )
+    .unwrap();
     let max_dl = |s: ErrorSource| mc.source(s).unwrap().max_abs[3];
     for s in ErrorSource::EVERY {
         assert_eq!(mc.source(s).unwrap().failures, 0);
@@ -152,13 +195,25 @@ fn shipped_problem_reproduces_the_seeds_ordering() {
 fn bad_problem_files_name_the_field_and_line() {
     let file = dir().join("problems/bad.toml");
     let base = "platform = \"fau.toml\"\ndraws = 10\n[tolerances]\n";
-    let e = ToleranceProblem::from_toml_str(&format!("{base}plate = -1.0\n[grid]\nx = [0.0, 1.0, 2]\ny = [0.0, 1.0, 2]\nz = [5.0, 5.0, 1]\n"), &file)
+    let e = ToleranceProblem::from_toml_str(
+        &format!(
+            "{base}plate = -1.0\n[grid]\nx = [0.0, 1.0, 2]\ny = [0.0, 1.0, 2]\nz = [5.0, 5.0, 1]\n"
+        ),
+        &file,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("tolerances.plate") && e.contains("bad.toml:4"),
+        "{e}"
+    );
+    let e = ToleranceProblem::from_toml_str(&format!("{base}plates = 1.0\n"), &file)
         .unwrap_err()
         .to_string();
-    assert!(e.contains("tolerances.plate") && e.contains("bad.toml:4"), "{e}");
-    let e = ToleranceProblem::from_toml_str(&format!("{base}plates = 1.0\n"), &file).unwrap_err().to_string();
     assert!(e.contains("plates") && e.contains(":4"), "{e}");
-    let e = ToleranceProblem::from_toml_str(&format!("{base}plate = 1.0\n"), &file).unwrap_err().to_string();
+    let e = ToleranceProblem::from_toml_str(&format!("{base}plate = 1.0\n"), &file)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("trajectory"), "{e}");
     let e = ToleranceProblem::from_toml_str(
         &format!("{base}plate = 1.0\n[[trajectory]]\nname = \"a\"\nfrom = [0.0, 0.0, 5.0, 0.0, 0.0, 0.0]\nto = [1.0, 0.0, 5.0, 0.0, 0.0, 0.0]\npoints = 1\n"),
@@ -166,7 +221,10 @@ fn bad_problem_files_name_the_field_and_line() {
     )
     .unwrap_err()
     .to_string();
-    assert!(e.contains("trajectory[0].points") && e.contains(":9"), "{e}");
+    assert!(
+        e.contains("trajectory[0].points") && e.contains(":9"),
+        "{e}"
+    );
 }
 
 /// The command line: `accuracy` writes the report folder and its JSON
@@ -178,45 +236,109 @@ fn command_line_accuracy_and_accurate_ik() {
     let out = std::env::temp_dir().join(format!("stewart-accuracy-test-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
     let run = std::process::Command::new(exe)
-        .args(["accuracy", "problems/tolerances.toml", "--draws", "3", "--seed", "5", "--quiet", "--json", "--out"])
+        .args([
+            "accuracy",
+            "problems/tolerances.toml",
+            "--draws",
+            "3",
+            "--seed",
+            "5",
+            "--quiet",
+            "--json",
+            "--out",
+        ])
         .arg(&out)
         .current_dir(dir())
         .output()
         .unwrap();
-    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
     let v: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
     assert_eq!(v["draws"], 3);
     assert_eq!(v["seed"], 5);
     let sources = v["sources"].as_array().unwrap();
     assert_eq!(sources.len(), 5);
-    let dl = |name: &str| sources.iter().find(|s| s["source"] == name).unwrap()["max_dl"].as_f64().unwrap();
-    assert!(dl("base") > 5.0 * dl("joints"), "{} vs {}", dl("base"), dl("joints"));
+    let dl = |name: &str| {
+        sources.iter().find(|s| s["source"] == name).unwrap()["max_dl"]
+            .as_f64()
+            .unwrap()
+    };
+    assert!(
+        dl("base") > 5.0 * dl("joints"),
+        "{} vs {}",
+        dl("base"),
+        dl("joints")
+    );
     let readme = std::fs::read_to_string(out.join("README.md")).unwrap();
     assert!(readme.contains("Against the seed's conclusions"));
-    for f in ["fig4_2_sources_X.svg", "fig4_3_base_translation_Z.svg", "fig4_4_all_orientation_Y.svg", "map_rms_dl.svg", "errors.csv", "grid.csv"] {
+    for f in [
+        "fig4_2_sources_X.svg",
+        "fig4_3_base_translation_Z.svg",
+        "fig4_4_all_orientation_Y.svg",
+        "map_rms_dl.svg",
+        "errors.csv",
+        "grid.csv",
+    ] {
         assert!(readme.contains(f) && out.join(f).exists(), "{f}");
     }
     let _ = std::fs::remove_dir_all(&out);
 
     let pose = Pose::from_rpy_deg(0.5, -0.3, 5.8, 5.0, -3.0, 2.0);
-    let model = AccurateModel::from_params_file(&fau(), &dir().join("problems/fau_deviations.toml")).unwrap();
+    let model =
+        AccurateModel::from_params_file(&fau(), &dir().join("problems/fau_deviations.toml"))
+            .unwrap();
     let expect = model.readings(&pose).unwrap();
     let ik = std::process::Command::new(exe)
-        .args(["ik", "problems/fau.toml", "--model", "accurate", "--params", "problems/fau_deviations.toml", "--pose", "0.5,-0.3,5.8,5,-3,2", "--json"])
+        .args([
+            "ik",
+            "problems/fau.toml",
+            "--model",
+            "accurate",
+            "--params",
+            "problems/fau_deviations.toml",
+            "--pose",
+            "0.5,-0.3,5.8,5,-3,2",
+            "--json",
+        ])
         .current_dir(dir())
         .output()
         .unwrap();
-    assert!(ik.status.success(), "{}", String::from_utf8_lossy(&ik.stderr));
+    assert!(
+        ik.status.success(),
+        "{}",
+        String::from_utf8_lossy(&ik.stderr)
+    );
     let text = String::from_utf8_lossy(&ik.stdout);
     for r in expect.iter() {
-        assert!(text.contains(&format!("{:.9}", r)[..10]), "{r} not in {text}");
+        assert!(
+            text.contains(&format!("{:.9}", r)[..10]),
+            "{r} not in {text}"
+        );
     }
-    assert!((expect - stewart_opt::ConventionalModel::new(&fau()).readings(&pose).unwrap()).amax() > 1e-3);
+    assert!(
+        (expect
+            - stewart_opt::ConventionalModel::new(&fau())
+                .readings(&pose)
+                .unwrap())
+        .amax()
+            > 1e-3
+    );
 
     let bad = std::env::temp_dir().join(format!("stewart-bad-params-{}.toml", std::process::id()));
     std::fs::write(&bad, "[leg2]\nalpha7 = 1.0\n").unwrap();
     let e = std::process::Command::new(exe)
-        .args(["ik", "problems/fau.toml", "--model", "accurate", "--pose", "0,0,6,0,0,0", "--params"])
+        .args([
+            "ik",
+            "problems/fau.toml",
+            "--model",
+            "accurate",
+            "--pose",
+            "0,0,6,0,0,0",
+            "--params",
+        ])
         .arg(&bad)
         .current_dir(dir())
         .output()

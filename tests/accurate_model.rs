@@ -7,34 +7,19 @@
 use nalgebra::{DVector, Vector3, Vector6};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use std::path::Path;
 use stewart_opt::constraints::is_feasible;
-use stewart_opt::model::accurate::{AccurateModel, LegIkOptions, LEG_PARAMETERS, LEG_PARAMETER_IS_ANGLE, PARAMETERS};
+use stewart_opt::model::accurate::{
+    AccurateModel, LegIkOptions, LEG_PARAMETERS, LEG_PARAMETER_IS_ANGLE, PARAMETERS,
+};
 use stewart_opt::model::forward::forward_kinematics;
 use stewart_opt::platform::{JointSpec, MountingSpec};
-use stewart_opt::{ConventionalModel, FkMethod, FkOptions, KinematicModel, ModelError, Platform, Pose};
+use stewart_opt::{
+    ConventionalModel, FkMethod, FkOptions, KinematicModel, ModelError, Platform, Pose,
+};
 
-/// Counts heap allocations of the current thread (tests run in parallel).
-struct Counting;
-
-thread_local! {
-    static ALLOCS: Cell<usize> = const { Cell::new(0) };
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
+#[path = "common/counting_alloc.rs"]
+mod counting_alloc;
 
 fn fau() -> Platform {
     Platform::from_file(&Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/fau.toml")).unwrap()
@@ -51,7 +36,14 @@ fn explicit() -> Platform {
     b[4].x += 0.4;
     p[2].z = -0.1;
     p[3] *= 1.2;
-    Platform::new("explicit", s.units, JointSpec::Explicit(b, p), s.limits, MountingSpec::Normal).unwrap()
+    Platform::new(
+        "explicit",
+        s.units,
+        JointSpec::Explicit(b, p),
+        s.limits,
+        MountingSpec::Normal,
+    )
+    .unwrap()
 }
 
 /// Feasible poses: x, y within ±r, z in [z0, z1], angles within ±a degrees.
@@ -102,16 +94,35 @@ fn pose_distance(a: &Pose, b: &Pose) -> (f64, f64) {
 
 #[test]
 fn nominal_readings_equal_the_conventional_model() {
-    for (platform, r, z) in [(Platform::standard(), 2.0, (4.0, 7.5)), (fau(), 2.0, (4.0, 7.5)), (explicit(), 1.5, (4.5, 7.0))] {
+    for (platform, r, z) in [
+        (Platform::standard(), 2.0, (4.0, 7.5)),
+        (fau(), 2.0, (4.0, 7.5)),
+        (explicit(), 1.5, (4.5, 7.0)),
+    ] {
         let conv = ConventionalModel::new(&platform);
         let acc = AccurateModel::new(&platform);
         for pose in poses(&platform, 2000, 7, r, z, 20.0) {
             let (rc, jc) = conv.readings_and_jacobian(&pose).unwrap();
             let ra = acc.readings(&pose).unwrap();
             let (rg, jg) = acc.readings_and_jacobian_general(&pose).unwrap();
-            assert!((ra - rc).amax() <= 1e-12, "{}: readings differ by {}", platform.name, (ra - rc).amax());
-            assert!((rg - rc).amax() <= 1e-12, "{}: chain readings differ by {}", platform.name, (rg - rc).amax());
-            assert!((jg - jc).amax() <= 1e-10, "{}: chain Jacobian differs by {}", platform.name, (jg - jc).amax());
+            assert!(
+                (ra - rc).amax() <= 1e-12,
+                "{}: readings differ by {}",
+                platform.name,
+                (ra - rc).amax()
+            );
+            assert!(
+                (rg - rc).amax() <= 1e-12,
+                "{}: chain readings differ by {}",
+                platform.name,
+                (rg - rc).amax()
+            );
+            assert!(
+                (jg - jc).amax() <= 1e-10,
+                "{}: chain Jacobian differs by {}",
+                platform.name,
+                (jg - jc).amax()
+            );
         }
     }
 }
@@ -121,16 +132,30 @@ fn nominal_forward_kinematics_equals_the_conventional_model() {
     for platform in [fau(), explicit()] {
         let conv = ConventionalModel::new(&platform);
         let acc = AccurateModel::new(&platform);
-        for (k, pose) in poses(&platform, 300, 11, 1.5, (4.5, 7.0), 15.0).iter().enumerate() {
+        for (k, pose) in poses(&platform, 300, 11, 1.5, (4.5, 7.0), 15.0)
+            .iter()
+            .enumerate()
+        {
             let r = conv.readings(pose).unwrap();
             let method = [FkMethod::Newton, FkMethod::SeedFiniteDifference][k % 2];
-            let opt = FkOptions { method, ..FkOptions::default() };
+            let opt = FkOptions {
+                method,
+                ..FkOptions::default()
+            };
             let a = forward_kinematics(&acc, &r, None, &opt).unwrap();
             let c = forward_kinematics(&conv, &r, None, &opt).unwrap();
             let (dp, dr) = pose_distance(&a.pose, &c.pose);
-            assert!(dp <= 1e-12 && dr <= 1e-12, "{} {method:?}: FK differs by {dp:e}, {dr:e}", platform.name);
+            assert!(
+                dp <= 1e-12 && dr <= 1e-12,
+                "{} {method:?}: FK differs by {dp:e}, {dr:e}",
+                platform.name
+            );
             let (dp, dr) = pose_distance(&a.pose, pose);
-            assert!(dp <= 1e-10 && dr <= 1e-10, "{}: FK misses the commanded pose", platform.name);
+            assert!(
+                dp <= 1e-10 && dr <= 1e-10,
+                "{}: FK misses the commanded pose",
+                platform.name
+            );
         }
     }
 }
@@ -147,7 +172,12 @@ fn closed_form_inverts_the_nominal_train_on_the_seeds_branch() {
                 let v = leg.closed_form(&pose).unwrap();
                 let (dp, dr) = pose_distance(&leg.forward(&v), &pose);
                 assert!(dp < 1e-12 && dr < 1e-12, "leg {i}: {dp:e} {dr:e}");
-                for (name, t) in [("theta1", v[0]), ("theta2", v[1]), ("theta5", v[4]), ("theta6", v[5])] {
+                for (name, t) in [
+                    ("theta1", v[0]),
+                    ("theta2", v[1]),
+                    ("theta5", v[4]),
+                    ("theta6", v[5]),
+                ] {
                     assert!(t > 0.0 && t < std::f64::consts::PI, "leg {i} {name} = {t}");
                 }
                 let sol = leg.inverse(&pose, &LegIkOptions::default()).unwrap();
@@ -165,7 +195,9 @@ fn leg_round_trip_with_perturbed_parameters() {
     let mut max_iter = 0;
     for scale in [1.0, 10.0] {
         for draw in 0..5 {
-            let model = AccurateModel::new(&platform).with_deviations(&deviations(&mut rng, inch, scale)).unwrap();
+            let model = AccurateModel::new(&platform)
+                .with_deviations(&deviations(&mut rng, inch, scale))
+                .unwrap();
             for pose in poses(&platform, 100, 100 + draw, 1.5, (4.5, 7.0), 15.0) {
                 for i in 0..6 {
                     let leg = model.leg(i);
@@ -178,27 +210,42 @@ fn leg_round_trip_with_perturbed_parameters() {
                     // FK then IK gives the joints back.
                     let v = sol.joints + Vector6::new(0.01, -0.02, 0.05, 0.03, 0.02, -0.01);
                     let back = leg.inverse(&leg.forward(&v), &model.ik).unwrap();
-                    assert!((back.joints - v).amax() < 1e-10, "leg {i}: joints {}", (back.joints - v).amax());
+                    assert!(
+                        (back.joints - v).amax() < 1e-10,
+                        "leg {i}: joints {}",
+                        (back.joints - v).amax()
+                    );
                 }
             }
         }
     }
-    assert!((1..=6).contains(&max_iter), "Newton from the closed form took {max_iter} iterations");
+    assert!(
+        (1..=6).contains(&max_iter),
+        "Newton from the closed form took {max_iter} iterations"
+    );
 }
 
 #[test]
 fn implicit_manipulator_jacobian_matches_finite_differences() {
     let platform = fau();
     let mut rng = ChaCha8Rng::seed_from_u64(9);
-    let model = AccurateModel::new(&platform).with_deviations(&deviations(&mut rng, 1.0 / 12.0, 10.0)).unwrap();
+    let model = AccurateModel::new(&platform)
+        .with_deviations(&deviations(&mut rng, 1.0 / 12.0, 10.0))
+        .unwrap();
     let h = 1e-6;
     for pose in poses(&platform, 20, 21, 1.5, (4.5, 7.0), 15.0) {
         let j = model.readings_jacobian(&pose).unwrap();
         for k in 0..6 {
             let mut t = Vector6::zeros();
             t[k] = h;
-            let fd = (model.readings(&pose.moved_by(&t)).unwrap() - model.readings(&pose.moved_by(&-t)).unwrap()) / (2.0 * h);
-            assert!((fd - j.column(k)).amax() < 1e-7, "twist {k}: {}", (fd - j.column(k)).amax());
+            let fd = (model.readings(&pose.moved_by(&t)).unwrap()
+                - model.readings(&pose.moved_by(&-t)).unwrap())
+                / (2.0 * h);
+            assert!(
+                (fd - j.column(k)).amax() < 1e-7,
+                "twist {k}: {}",
+                (fd - j.column(k)).amax()
+            );
         }
     }
 }
@@ -209,23 +256,41 @@ fn implicit_manipulator_jacobian_matches_finite_differences() {
 fn forward_kinematics_jacobian_matches_finite_differences() {
     let platform = fau();
     let mut rng = ChaCha8Rng::seed_from_u64(10);
-    let model = AccurateModel::new(&platform).with_deviations(&deviations(&mut rng, 1.0 / 12.0, 1.0)).unwrap();
+    let model = AccurateModel::new(&platform)
+        .with_deviations(&deviations(&mut rng, 1.0 / 12.0, 1.0))
+        .unwrap();
     let opt = FkOptions::default();
     let h = 1e-6;
     for pose in poses(&platform, 10, 22, 1.5, (4.5, 7.0), 15.0) {
         let r = model.readings(&pose).unwrap();
-        let jinv = model.readings_jacobian(&pose).unwrap().try_inverse().unwrap();
+        let jinv = model
+            .readings_jacobian(&pose)
+            .unwrap()
+            .try_inverse()
+            .unwrap();
         for k in 0..6 {
             let mut d = Vector6::zeros();
             d[k] = h;
-            let xp = forward_kinematics(&model, &(r + d), Some(&pose), &opt).unwrap().pose;
-            let xm = forward_kinematics(&model, &(r - d), Some(&pose), &opt).unwrap().pose;
+            let xp = forward_kinematics(&model, &(r + d), Some(&pose), &opt)
+                .unwrap()
+                .pose;
+            let xm = forward_kinematics(&model, &(r - d), Some(&pose), &opt)
+                .unwrap()
+                .pose;
             let dq = (xp.position - xm.position) / (2.0 * h);
             let e = (xp.rotation * xm.rotation.inverse()).into_inner();
-            let dw = Vector3::new(e[(2, 1)] - e[(1, 2)], e[(0, 2)] - e[(2, 0)], e[(1, 0)] - e[(0, 1)]) / (4.0 * h);
+            let dw = Vector3::new(
+                e[(2, 1)] - e[(1, 2)],
+                e[(0, 2)] - e[(2, 0)],
+                e[(1, 0)] - e[(0, 1)],
+            ) / (4.0 * h);
             let fd = Vector6::new(dq.x, dq.y, dq.z, dw.x, dw.y, dw.z);
             let col = jinv.column(k);
-            assert!((fd - col).amax() < 1e-6 * col.amax().max(1.0), "reading {k}: {}", (fd - col).amax());
+            assert!(
+                (fd - col).amax() < 1e-6 * col.amax().max(1.0),
+                "reading {k}: {}",
+                (fd - col).amax()
+            );
         }
     }
 }
@@ -234,7 +299,9 @@ fn forward_kinematics_jacobian_matches_finite_differences() {
 fn parameter_jacobian_matches_finite_differences() {
     let platform = fau();
     let mut rng = ChaCha8Rng::seed_from_u64(12);
-    let model = AccurateModel::new(&platform).with_deviations(&deviations(&mut rng, 1.0 / 12.0, 10.0)).unwrap();
+    let model = AccurateModel::new(&platform)
+        .with_deviations(&deviations(&mut rng, 1.0 / 12.0, 10.0))
+        .unwrap();
     let u = model.parameters();
     let h = 1e-6;
     for pose in poses(&platform, 3, 23, 1.5, (4.5, 7.0), 15.0) {
@@ -248,7 +315,12 @@ fn parameter_jacobian_matches_finite_differences() {
                 - model.with_parameters(&um).unwrap().readings(&pose).unwrap())
                 / (2.0 * h);
             let col: Vector6<f64> = j.column(k).fixed_rows::<6>(0).into_owned();
-            assert!((fd - col).amax() < 1e-7, "{}: {}", model.parameter_names()[k], (fd - col).amax());
+            assert!(
+                (fd - col).amax() < 1e-7,
+                "{}: {}",
+                model.parameter_names()[k],
+                (fd - col).amax()
+            );
         }
         // Off-block entries are exactly zero; the offset derivative is −1.
         assert_eq!(j[(0, LEG_PARAMETERS)], 0.0);
@@ -260,12 +332,31 @@ fn parameter_jacobian_matches_finite_differences() {
 fn forward_kinematics_round_trip_with_perturbed_parameters_all_methods() {
     let platform = fau();
     let mut rng = ChaCha8Rng::seed_from_u64(13);
-    let model = AccurateModel::new(&platform).with_deviations(&deviations(&mut rng, 1.0 / 12.0, 1.0)).unwrap();
-    let methods = [FkMethod::Newton, FkMethod::GaussNewton, FkMethod::LevenbergMarquardt, FkMethod::SeedFiniteDifference];
-    for (k, pose) in poses(&platform, 200, 24, 1.5, (4.5, 7.0), 15.0).iter().enumerate() {
+    let model = AccurateModel::new(&platform)
+        .with_deviations(&deviations(&mut rng, 1.0 / 12.0, 1.0))
+        .unwrap();
+    let methods = [
+        FkMethod::Newton,
+        FkMethod::GaussNewton,
+        FkMethod::LevenbergMarquardt,
+        FkMethod::SeedFiniteDifference,
+    ];
+    for (k, pose) in poses(&platform, 200, 24, 1.5, (4.5, 7.0), 15.0)
+        .iter()
+        .enumerate()
+    {
         let r = model.readings(pose).unwrap();
         let method = methods[k % 4];
-        let sol = forward_kinematics(&model, &r, None, &FkOptions { method, ..FkOptions::default() }).unwrap();
+        let sol = forward_kinematics(
+            &model,
+            &r,
+            None,
+            &FkOptions {
+                method,
+                ..FkOptions::default()
+            },
+        )
+        .unwrap();
         let (dp, dr) = pose_distance(&sol.pose, pose);
         assert!(dp < 1e-9 && dr < 1e-9, "{method:?}: {dp:e} {dr:e}");
     }
@@ -275,11 +366,21 @@ fn forward_kinematics_round_trip_with_perturbed_parameters_all_methods() {
 fn non_convergence_is_an_error_with_its_residual() {
     let platform = fau();
     let mut rng = ChaCha8Rng::seed_from_u64(14);
-    let model = AccurateModel::new(&platform).with_deviations(&deviations(&mut rng, 1.0 / 12.0, 1.0)).unwrap();
+    let model = AccurateModel::new(&platform)
+        .with_deviations(&deviations(&mut rng, 1.0 / 12.0, 1.0))
+        .unwrap();
     let pose = Pose::from_rpy_deg(0.2, -0.1, 6.0, 5.0, 0.0, 2.0);
-    let stingy = model.clone().with_ik_options(LegIkOptions { max_iterations: 0, ..LegIkOptions::default() });
+    let stingy = model.clone().with_ik_options(LegIkOptions {
+        max_iterations: 0,
+        ..LegIkOptions::default()
+    });
     match stingy.readings(&pose) {
-        Err(ModelError::NotConverged { residual, tolerance, iterations, .. }) => {
+        Err(ModelError::NotConverged {
+            residual,
+            tolerance,
+            iterations,
+            ..
+        }) => {
             assert_eq!(iterations, 0);
             assert!(residual > tolerance && residual < 0.1, "{residual}");
         }
@@ -291,7 +392,10 @@ fn non_convergence_is_an_error_with_its_residual() {
     // Non-finite parameters are refused.
     let mut u = model.parameters();
     u[5] = f64::NAN;
-    assert!(matches!(model.with_parameters(&u), Err(ModelError::BadInput(_))));
+    assert!(matches!(
+        model.with_parameters(&u),
+        Err(ModelError::BadInput(_))
+    ));
     assert!(model.with_parameters(&DVector::zeros(3)).is_err());
 }
 
@@ -318,18 +422,29 @@ fn parameter_names_follow_the_issue() {
 fn predicted_start_gives_the_same_pose_in_fewer_iterations() {
     let platform = fau();
     let mut rng = ChaCha8Rng::seed_from_u64(15);
-    let model = AccurateModel::new(&platform).with_deviations(&deviations(&mut rng, 1.0 / 12.0, 1.0)).unwrap();
+    let model = AccurateModel::new(&platform)
+        .with_deviations(&deviations(&mut rng, 1.0 / 12.0, 1.0))
+        .unwrap();
     let (mut seed_iters, mut predicted_iters) = (0, 0);
     for pose in poses(&platform, 100, 25, 1.5, (4.5, 7.0), 15.0) {
         let r = model.readings(&pose).unwrap();
-        let a = forward_kinematics(&model, &r, Some(&model.seed_start(&r)), &FkOptions::default()).unwrap();
+        let a = forward_kinematics(
+            &model,
+            &r,
+            Some(&model.seed_start(&r)),
+            &FkOptions::default(),
+        )
+        .unwrap();
         let b = model.forward(&r, None, &FkOptions::default()).unwrap();
         let (dp, dr) = pose_distance(&a.pose, &b.pose);
         assert!(dp < 1e-11 && dr < 1e-11, "{dp:e} {dr:e}");
         seed_iters += a.iterations;
         predicted_iters += b.iterations;
     }
-    assert!(predicted_iters < seed_iters, "{predicted_iters} vs {seed_iters}");
+    assert!(
+        predicted_iters < seed_iters,
+        "{predicted_iters} vs {seed_iters}"
+    );
 }
 
 /// The hot paths (general leg IK, readings with the implicit Jacobian,
@@ -339,23 +454,32 @@ fn predicted_start_gives_the_same_pose_in_fewer_iterations() {
 fn hot_paths_do_not_allocate() {
     let platform = fau();
     let mut rng = ChaCha8Rng::seed_from_u64(16);
-    let model = AccurateModel::new(&platform).with_deviations(&deviations(&mut rng, 1.0 / 12.0, 1.0)).unwrap();
+    let model = AccurateModel::new(&platform)
+        .with_deviations(&deviations(&mut rng, 1.0 / 12.0, 1.0))
+        .unwrap();
     let ps = poses(&platform, 20, 26, 1.5, (4.5, 7.0), 15.0);
     let readings: Vec<Vector6<f64>> = ps.iter().map(|p| model.readings(p).unwrap()).collect();
     let options = FkOptions::default();
-    let before = ALLOCS.with(|c| c.get());
-    let mut sink = 0.0;
-    for (k, p) in ps.iter().enumerate() {
-        let (r, j) = model.readings_and_jacobian(p).unwrap();
-        let a = forward_kinematics(&model, &readings[k], None, &options).unwrap();
-        let b = forward_kinematics(&model, &readings[k], Some(&ps[k.saturating_sub(1)]), &options).unwrap();
-        let c = model.forward(&readings[k], None, &options).unwrap();
-        let leg = model.leg(k % 6).inverse(p, &model.ik).unwrap();
-        sink += r[0] + j[(0, 0)] + a.residual + b.pose.position.z + c.residual + leg.joints[2];
-    }
-    let after = ALLOCS.with(|c| c.get());
+    let (allocs, sink) = counting_alloc::allocations(|| {
+        let mut sink = 0.0;
+        for (k, p) in ps.iter().enumerate() {
+            let (r, j) = model.readings_and_jacobian(p).unwrap();
+            let a = forward_kinematics(&model, &readings[k], None, &options).unwrap();
+            let b = forward_kinematics(
+                &model,
+                &readings[k],
+                Some(&ps[k.saturating_sub(1)]),
+                &options,
+            )
+            .unwrap();
+            let c = model.forward(&readings[k], None, &options).unwrap();
+            let leg = model.leg(k % 6).inverse(p, &model.ik).unwrap();
+            sink += r[0] + j[(0, 0)] + a.residual + b.pose.position.z + c.residual + leg.joints[2];
+        }
+        sink
+    });
     assert!(sink.is_finite());
-    assert_eq!(after - before, 0, "heap allocations in the hot paths");
+    assert_eq!(allocs, 0, "heap allocations in the hot paths");
 }
 
 proptest::proptest! {

@@ -7,12 +7,20 @@ use std::process::Command;
 const BIN: &str = env!("CARGO_BIN_EXE_stewart-opt");
 
 fn standard() -> String {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("problems/standard.toml").display().to_string()
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("problems/standard.toml")
+        .display()
+        .to_string()
 }
 
 fn json(args: &[&str]) -> serde_json::Value {
     let out = Command::new(BIN).args(args).arg("--json").output().unwrap();
-    assert_eq!(out.status.code(), Some(0), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     serde_json::from_slice(&out.stdout).expect("stdout is one JSON object")
 }
 
@@ -20,12 +28,28 @@ fn json(args: &[&str]) -> serde_json::Value {
 fn ik_then_fk_returns_the_pose() {
     let ik = json(&["ik", &standard(), "--pose", "0.4,-0.3,5.6,12,-4,3"]);
     assert_eq!(ik["command"], "ik");
-    let r: Vec<String> = ik["results"][0]["readings"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap().to_string()).collect();
+    let r: Vec<String> = ik["results"][0]["readings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap().to_string())
+        .collect();
     let fk = json(&["fk", &standard(), "--legs", &r.join(",")]);
     let p = &fk["results"][0]["pose"];
     assert_eq!(fk["results"][0]["status"], "converged");
-    for (k, want) in [("x", 0.4), ("y", -0.3), ("z", 5.6), ("roll_deg", 12.0), ("pitch_deg", -4.0), ("yaw_deg", 3.0)] {
-        assert!((p[k].as_f64().unwrap() - want).abs() < 1e-9, "{k}: {}", p[k]);
+    for (k, want) in [
+        ("x", 0.4),
+        ("y", -0.3),
+        ("z", 5.6),
+        ("roll_deg", 12.0),
+        ("pitch_deg", -4.0),
+        ("yaw_deg", 3.0),
+    ] {
+        assert!(
+            (p[k].as_f64().unwrap() - want).abs() < 1e-9,
+            "{k}: {}",
+            p[k]
+        );
     }
     let q = p["quaternion_wxyz"].as_array().unwrap();
     let n: f64 = q.iter().map(|v| v.as_f64().unwrap().powi(2)).sum();
@@ -40,7 +64,15 @@ fn csv_batches_round_trip_with_warm_starts() {
     let mut text = String::from("x,y,z,roll_deg,pitch_deg,yaw_deg\n");
     for k in 0..20 {
         let t = k as f64 * 0.1;
-        text.push_str(&format!("{},{},{},{},{},{}\n", t.cos() - 1.0, t.sin(), 5.5 + 0.1 * t, 5.0 * t, 2.0, -1.0));
+        text.push_str(&format!(
+            "{},{},{},{},{},{}\n",
+            t.cos() - 1.0,
+            t.sin(),
+            5.5 + 0.1 * t,
+            5.0 * t,
+            2.0,
+            -1.0
+        ));
     }
     std::fs::write(&poses, &text).unwrap();
     let ik = json(&["ik", &standard(), "--poses", poses.to_str().unwrap()]);
@@ -49,7 +81,12 @@ fn csv_batches_round_trip_with_warm_starts() {
     let legs = dir.join("legs.csv");
     let mut lt = String::from("l1,l2,l3,l4,l5,l6\n");
     for r in rows {
-        let v: Vec<String> = r["readings"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap().to_string()).collect();
+        let v: Vec<String> = r["readings"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap().to_string())
+            .collect();
         lt.push_str(&v.join(","));
         lt.push('\n');
     }
@@ -65,7 +102,15 @@ fn csv_batches_round_trip_with_warm_starts() {
     }
     // every solver gives the same answer
     for m in ["gauss-newton", "levenberg-marquardt", "seed"] {
-        let other = json(&["fk", &standard(), "--lengths", legs.to_str().unwrap(), "--method", m, "--cold"]);
+        let other = json(&[
+            "fk",
+            &standard(),
+            "--lengths",
+            legs.to_str().unwrap(),
+            "--method",
+            m,
+            "--cold",
+        ]);
         assert_eq!(other["method"], m.replace("seed", "seed-finite-difference"));
         let a = other["results"][7]["pose"]["z"].as_f64().unwrap();
         let b = fk["results"][7]["pose"]["z"].as_f64().unwrap();
@@ -84,7 +129,13 @@ fn check_reports_every_margin_and_the_binding_one() {
     assert_eq!(v["results"][0]["feasible"], false);
     assert!(v["results"][0]["binding"]["margin"].as_f64().unwrap() < 0.0);
     // angles are reported in degrees
-    let m = v["results"][0]["margins"].as_array().unwrap().iter().find(|m| m["name"] == "base_joint[1]").unwrap().clone();
+    let m = v["results"][0]["margins"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|m| m["name"] == "base_joint[1]")
+        .unwrap()
+        .clone();
     assert_eq!(m["unit"], "deg");
     assert!((m["limit"].as_f64().unwrap() - 45.0).abs() < 1e-12);
 }
@@ -117,7 +168,12 @@ fn condition_number_does_not_depend_on_the_unit() {
     let f = dir.join("mm.toml");
     std::fs::write(&f, mm).unwrap();
     let a = json(&["ik", &standard(), "--pose", "0.2,0.1,5.5,10,3,-2"]);
-    let b = json(&["ik", f.to_str().unwrap(), "--pose", "5.08,2.54,139.7,10,3,-2"]);
+    let b = json(&[
+        "ik",
+        f.to_str().unwrap(),
+        "--pose",
+        "5.08,2.54,139.7,10,3,-2",
+    ]);
     let ca = a["results"][0]["condition_number"].as_f64().unwrap();
     let cb = b["results"][0]["condition_number"].as_f64().unwrap();
     assert!((ca - cb).abs() < 1e-9 * ca);
@@ -135,11 +191,20 @@ fn a_jump_between_rows_still_finds_the_commanded_pose() {
     let dir = std::env::temp_dir().join(format!("stewart-opt-cli-jump-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let poses = dir.join("jump.csv");
-    std::fs::write(&poses, "x,y,z,roll_deg,pitch_deg,yaw_deg\n1.5,0,5,0,0,0\n0,0,6,30,0,0\n").unwrap();
+    std::fs::write(
+        &poses,
+        "x,y,z,roll_deg,pitch_deg,yaw_deg\n1.5,0,5,0,0,0\n0,0,6,30,0,0\n",
+    )
+    .unwrap();
     let ik = json(&["ik", &standard(), "--poses", poses.to_str().unwrap()]);
     let mut text = String::from("l1,l2,l3,l4,l5,l6\n");
     for r in ik["results"].as_array().unwrap() {
-        let v: Vec<String> = r["readings"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap().to_string()).collect();
+        let v: Vec<String> = r["readings"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap().to_string())
+            .collect();
         text.push_str(&v.join(","));
         text.push('\n');
     }
@@ -175,7 +240,9 @@ fn accurate_model_on_the_command_line() {
     let fau = root.join("fau.toml").display().to_string();
     let params = root.join("fau_deviations.toml").display().to_string();
     let pose = "0.3,-0.2,5.5,5,2,-3";
-    let acc = json(&["ik", &fau, "--pose", pose, "--model", "accurate", "--params", &params]);
+    let acc = json(&[
+        "ik", &fau, "--pose", pose, "--model", "accurate", "--params", &params,
+    ]);
     let conv = json(&["ik", &fau, "--pose", pose]);
     assert_eq!(acc["model"], "accurate");
     assert!(conv["results"][0].get("joints").is_none());
@@ -186,15 +253,39 @@ fn accurate_model_on_the_command_line() {
         let c = conv["results"][0]["readings"][leg].as_f64().unwrap();
         let d3 = joints[leg]["d3"].as_f64().unwrap();
         // the deviations move each leg by well under an inch, but they move it
-        assert!((r - c).abs() < 0.1 && (r - c).abs() > 1e-6, "leg {leg}: {r} vs {c}");
+        assert!(
+            (r - c).abs() < 0.1 && (r - c).abs() > 1e-6,
+            "leg {leg}: {r} vs {c}"
+        );
         // reading = d3 − off with |off| < 0.024 in = 0.002 ft
         assert!((r - d3).abs() < 0.002, "leg {leg}");
     }
     // fk with the same parameters returns the pose
-    let legs: Vec<String> = acc["results"][0]["readings"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap().to_string()).collect();
-    let fk = json(&["fk", &fau, "--legs", &legs.join(","), "--model", "accurate", "--params", &params]);
+    let legs: Vec<String> = acc["results"][0]["readings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap().to_string())
+        .collect();
+    let fk = json(&[
+        "fk",
+        &fau,
+        "--legs",
+        &legs.join(","),
+        "--model",
+        "accurate",
+        "--params",
+        &params,
+    ]);
     let p = &fk["results"][0]["pose"];
-    for (k, want) in [("x", 0.3), ("y", -0.2), ("z", 5.5), ("roll_deg", 5.0), ("pitch_deg", 2.0), ("yaw_deg", -3.0)] {
+    for (k, want) in [
+        ("x", 0.3),
+        ("y", -0.2),
+        ("z", 5.5),
+        ("roll_deg", 5.0),
+        ("pitch_deg", 2.0),
+        ("yaw_deg", -3.0),
+    ] {
         assert!((p[k].as_f64().unwrap() - want).abs() < 1e-9, "{k}");
     }
 }

@@ -6,7 +6,9 @@ mod common;
 use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use stewart_opt::constraints::{check, evaluate, is_feasible, segment_distance, seed_link_distance, ConstraintKind, SeedCase};
+use stewart_opt::constraints::{
+    check, evaluate, is_feasible, seed_link_distance, segment_distance, ConstraintKind, SeedCase,
+};
 use stewart_opt::platform::MountingSpec;
 use stewart_opt::{Platform, Pose};
 
@@ -16,34 +18,72 @@ fn v(x: f64, y: f64, z: f64) -> Vector3<f64> {
 
 /// Assert the seed's case analysis picks `case` and agrees with the exact
 /// segment distance `expect`.
-fn assert_case(b1: Vector3<f64>, p1: Vector3<f64>, b2: Vector3<f64>, p2: Vector3<f64>, case: SeedCase, expect: f64) {
+fn assert_case(
+    b1: Vector3<f64>,
+    p1: Vector3<f64>,
+    b2: Vector3<f64>,
+    p2: Vector3<f64>,
+    case: SeedCase,
+    expect: f64,
+) {
     let (d_seed, c) = seed_link_distance(&b1, &p1, &b2, &p2);
     let (d_exact, _, _) = segment_distance(&b1, &p1, &b2, &p2);
     assert_eq!(c, case);
     assert!((d_seed - expect).abs() < 1e-12, "seed {d_seed} vs {expect}");
-    assert!((d_exact - expect).abs() < 1e-12, "exact {d_exact} vs {expect}");
+    assert!(
+        (d_exact - expect).abs() < 1e-12,
+        "exact {d_exact} vs {expect}"
+    );
 }
 
 #[test]
 fn case_1_both_feet_on_the_links() {
     // link 1 on the Z axis, link 2 along X at height 1, 0.5 away in Y: Δ = 0.5 (eq. 2.9)
-    assert_case(v(0., 0., 0.), v(0., 0., 2.), v(-1., 0.5, 1.), v(1., 0.5, 1.), SeedCase::BothOnLinks, 0.5);
+    assert_case(
+        v(0., 0., 0.),
+        v(0., 0., 2.),
+        v(-1., 0.5, 1.),
+        v(1., 0.5, 1.),
+        SeedCase::BothOnLinks,
+        0.5,
+    );
 }
 
 #[test]
 fn case_2_one_foot_beyond_a_plate_joint() {
     // the common normal meets line 1 at z = 2, beyond P1 = (0,0,1): D = |P1 − (0, 0.5, 2)| (eq. 2.12)
     let d = (0.25f64 + 1.0).sqrt();
-    assert_case(v(0., 0., 0.), v(0., 0., 1.), v(-1., 0.5, 2.), v(1., 0.5, 2.), SeedCase::FirstBeyond, d);
+    assert_case(
+        v(0., 0., 0.),
+        v(0., 0., 1.),
+        v(-1., 0.5, 2.),
+        v(1., 0.5, 2.),
+        SeedCase::FirstBeyond,
+        d,
+    );
     // the same pair in the other order is Fig. 2.4b2 (eq. 2.13)
-    assert_case(v(-1., 0.5, 2.), v(1., 0.5, 2.), v(0., 0., 0.), v(0., 0., 1.), SeedCase::SecondBeyond, d);
+    assert_case(
+        v(-1., 0.5, 2.),
+        v(1., 0.5, 2.),
+        v(0., 0., 0.),
+        v(0., 0., 1.),
+        SeedCase::SecondBeyond,
+        d,
+    );
 }
 
 #[test]
 fn case_3_both_feet_beyond_neither_foot_of_a_joint_on_a_link() {
     // Fig. 2.4c3: D = |P1 − P2|
     let d = (1.0f64 + 0.25 + 1.0).sqrt();
-    assert_case(v(0., 0., 0.), v(0., 0., 1.), v(-3., 0.5, 2.), v(-1., 0.5, 2.), SeedCase::BothBeyondJoints, d);
+    assert_case(
+        v(0., 0., 0.),
+        v(0., 0., 1.),
+        v(-3., 0.5, 2.),
+        v(-1., 0.5, 2.),
+        SeedCase::BothBeyondJoints,
+        d,
+    );
 }
 
 #[test]
@@ -57,17 +97,41 @@ fn case_3_both_feet_beyond_foot_of_a_joint_on_the_other_link() {
     let b2 = x + u * 1.0;
     let in_plane = 0.5 * (0.5f64).sqrt(); // |X P1|·sin 45°
     let d = (in_plane * in_plane + 0.25).sqrt();
-    assert_case(v(0., 0., 0.), v(0., 0., 1.), b2, p2, SeedCase::BothBeyondFootOfFirst, d);
+    assert_case(
+        v(0., 0., 0.),
+        v(0., 0., 1.),
+        b2,
+        p2,
+        SeedCase::BothBeyondFootOfFirst,
+        d,
+    );
     // and Fig. 2.4c2 with the roles swapped
-    assert_case(b2, p2, v(0., 0., 0.), v(0., 0., 1.), SeedCase::BothBeyondFootOfSecond, d);
+    assert_case(
+        b2,
+        p2,
+        v(0., 0., 0.),
+        v(0., 0., 1.),
+        SeedCase::BothBeyondFootOfSecond,
+        d,
+    );
 }
 
 #[test]
 fn parallel_legs_are_handled() {
-    let (d, c) = seed_link_distance(&v(0., 0., 0.), &v(0., 0., 1.), &v(0.3, 0.4, 0.), &v(0.3, 0.4, 1.));
+    let (d, c) = seed_link_distance(
+        &v(0., 0., 0.),
+        &v(0., 0., 1.),
+        &v(0.3, 0.4, 0.),
+        &v(0.3, 0.4, 1.),
+    );
     assert_eq!(c, SeedCase::Parallel);
     assert!((d - 0.5).abs() < 1e-14);
-    let (e, _, _) = segment_distance(&v(0., 0., 0.), &v(0., 0., 1.), &v(0.3, 0.4, 0.5), &v(0.3, 0.4, 3.));
+    let (e, _, _) = segment_distance(
+        &v(0., 0., 0.),
+        &v(0., 0., 1.),
+        &v(0.3, 0.4, 0.5),
+        &v(0.3, 0.4, 3.),
+    );
     assert!((e - 0.5).abs() < 1e-14);
 }
 
@@ -75,7 +139,13 @@ fn parallel_legs_are_handled() {
 fn segment_distance_matches_brute_force() {
     let mut rng = ChaCha8Rng::seed_from_u64(3);
     for _ in 0..300 {
-        let mut r = || v(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
+        let mut r = || {
+            v(
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+            )
+        };
         let (b1, p1, b2, p2) = (r(), r(), r(), r());
         let (d, s, t) = segment_distance(&b1, &p1, &b2, &p2);
         let mut best = f64::INFINITY;
@@ -114,8 +184,14 @@ fn seed_analysis_agrees_with_exact_distance_on_the_standard_platform() {
             let j = (i + 1) % 6;
             let pi = pose.rotation * platform.plate_joints[i] + pose.position;
             let pj = pose.rotation * platform.plate_joints[j] + pose.position;
-            let (d, _) = seed_link_distance(&platform.base_joints[i], &pi, &platform.base_joints[j], &pj);
-            assert!((d - vals.distances[i]).abs() < 1e-9, "pair {}: seed {d} exact {}", i + 1, vals.distances[i]);
+            let (d, _) =
+                seed_link_distance(&platform.base_joints[i], &pi, &platform.base_joints[j], &pj);
+            assert!(
+                (d - vals.distances[i]).abs() < 1e-9,
+                "pair {}: seed {d} exact {}",
+                i + 1,
+                vals.distances[i]
+            );
         }
         checked += 1;
     }
@@ -153,7 +229,11 @@ fn joint_angles_normal_mounting() {
             assert!((vals.theta_p[i] - expect).abs() < 1e-13);
         }
         let rep = check(&platform, &pose);
-        let m = rep.margins.iter().find(|m| m.kind == ConstraintKind::BaseJoint && m.index == 3).unwrap();
+        let m = rep
+            .margins
+            .iter()
+            .find(|m| m.kind == ConstraintKind::BaseJoint && m.index == 3)
+            .unwrap();
         assert!((m.margin - (45f64.to_radians() - expect)).abs() < 1e-13);
         assert!((m.relative - m.margin / 45f64.to_radians()).abs() < 1e-15);
     }
@@ -169,9 +249,14 @@ fn joint_angles_normal_mounting() {
 #[test]
 fn joint_angles_nominal_mounting() {
     // eqs. (2.6a/b): zero at mid-stroke with no rotation, |atan(run/z) − atan(run/z_mid)| elsewhere.
-    let platform = Platform::standard().with_mounting(MountingSpec::Nominal).unwrap();
+    let platform = Platform::standard()
+        .with_mounting(MountingSpec::Nominal)
+        .unwrap();
     let z_mid = (36.0 - run() * run()).sqrt();
-    let vals = evaluate(&platform, &Pose::from_rpy_deg(0.0, 0.0, z_mid, 0.0, 0.0, 0.0));
+    let vals = evaluate(
+        &platform,
+        &Pose::from_rpy_deg(0.0, 0.0, z_mid, 0.0, 0.0, 0.0),
+    );
     for i in 0..6 {
         assert!((vals.lengths[i] - 6.0).abs() < 1e-12);
         assert!(vals.theta_b[i].abs() < 1e-7 && vals.theta_p[i].abs() < 1e-7);
@@ -180,7 +265,11 @@ fn joint_angles_nominal_mounting() {
         let vals = evaluate(&platform, &Pose::from_rpy_deg(0.0, 0.0, z, 0.0, 0.0, 0.0));
         let expect = ((run() / z).atan() - (run() / z_mid).atan()).abs();
         for i in 0..6 {
-            assert!((vals.theta_b[i] - expect).abs() < 1e-12, "{} vs {expect}", vals.theta_b[i]);
+            assert!(
+                (vals.theta_b[i] - expect).abs() < 1e-12,
+                "{} vs {expect}",
+                vals.theta_b[i]
+            );
             assert!((vals.theta_p[i] - expect).abs() < 1e-12);
         }
     }
@@ -193,7 +282,10 @@ fn joint_angles_nominal_mounting() {
     assert!((vals.theta_p[1] - l.normalize().dot(&(pose.rotation * ln)).acos()).abs() < 1e-13);
     // Explicit directions equal to the nominal ones reproduce it.
     let explicit = platform
-        .with_mounting(MountingSpec::Explicit(platform.base_directions, platform.plate_directions))
+        .with_mounting(MountingSpec::Explicit(
+            platform.base_directions,
+            platform.plate_directions,
+        ))
         .unwrap();
     let e = evaluate(&explicit, &pose);
     assert_eq!(e.theta_b, vals.theta_b);
@@ -217,7 +309,10 @@ fn nominal_mounting_enlarges_the_feasible_range() {
     assert!(is_feasible(&nominal, &pose));
     let rep = check(&normal, &pose);
     assert!(!rep.feasible);
-    assert!(matches!(rep.binding.kind, ConstraintKind::BaseJoint | ConstraintKind::PlateJoint));
+    assert!(matches!(
+        rep.binding.kind,
+        ConstraintKind::BaseJoint | ConstraintKind::PlateJoint
+    ));
 }
 
 #[test]

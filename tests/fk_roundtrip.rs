@@ -10,7 +10,9 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use stewart_opt::constraints::is_feasible;
 use stewart_opt::model::forward::forward_kinematics;
-use stewart_opt::{ConventionalModel, FkMethod, FkOptions, KinematicModel, ModelError, Platform, Pose};
+use stewart_opt::{
+    ConventionalModel, FkMethod, FkOptions, KinematicModel, ModelError, Platform, Pose,
+};
 
 fn feasible_poses(n: usize, seed: u64) -> Vec<Pose> {
     common::feasible_poses(&Platform::standard(), n, 20.0, seed)
@@ -72,13 +74,18 @@ fn warm_start_along_a_smooth_trajectory() {
         assert!(s.pose.position_distance(&pose) < 1e-9);
         assert!(s.pose.rotation_distance(&pose) < 1e-9);
         total += s.iterations;
-        total_cold += forward_kinematics(&model, &r, None, &options).unwrap().iterations;
+        total_cold += forward_kinematics(&model, &r, None, &options)
+            .unwrap()
+            .iterations;
         previous = Some(s.pose);
     }
     // A warm start from the previous pose (steps of about 0.015) needs fewer
     // iterations than the seed's start: quadratic convergence from 1e-2 takes three.
     let (warm, cold) = (total as f64 / n as f64, total_cold as f64 / n as f64);
-    assert!(warm <= 3.05 && warm < cold, "mean iterations warm {warm}, cold {cold}");
+    assert!(
+        warm <= 3.05 && warm < cold,
+        "mean iterations warm {warm}, cold {cold}"
+    );
 }
 
 #[test]
@@ -87,12 +94,17 @@ fn argmin_and_seed_methods_agree_with_the_fast_solver() {
     for pose in feasible_poses(200, 7) {
         let r = model.readings(&pose).unwrap();
         let fast = forward_kinematics(&model, &r, None, &FkOptions::default()).unwrap();
-        for method in [FkMethod::GaussNewton, FkMethod::LevenbergMarquardt, FkMethod::SeedFiniteDifference] {
+        for method in [
+            FkMethod::GaussNewton,
+            FkMethod::LevenbergMarquardt,
+            FkMethod::SeedFiniteDifference,
+        ] {
             let opts = FkOptions {
                 method,
                 ..FkOptions::default()
             };
-            let s = forward_kinematics(&model, &r, None, &opts).unwrap_or_else(|e| panic!("{method:?}: {e}"));
+            let s = forward_kinematics(&model, &r, None, &opts)
+                .unwrap_or_else(|e| panic!("{method:?}: {e}"));
             assert!(s.pose.position_distance(&fast.pose) < 1e-9, "{method:?}");
             assert!(s.pose.rotation_distance(&fast.pose) < 1e-9, "{method:?}");
             assert_eq!(s.method, method);
@@ -105,13 +117,20 @@ fn unreachable_readings_are_an_error_with_residual() {
     let model = ConventionalModel::new(&Platform::standard());
     // Leg 1 far longer than the others can ever be with rigid plates.
     let r = Vector6::new(40.0, 5.0, 5.0, 5.0, 5.0, 5.0);
-    for method in [FkMethod::Newton, FkMethod::GaussNewton, FkMethod::LevenbergMarquardt, FkMethod::SeedFiniteDifference] {
+    for method in [
+        FkMethod::Newton,
+        FkMethod::GaussNewton,
+        FkMethod::LevenbergMarquardt,
+        FkMethod::SeedFiniteDifference,
+    ] {
         let opts = FkOptions {
             method,
             ..FkOptions::default()
         };
         match forward_kinematics(&model, &r, None, &opts) {
-            Err(ModelError::NotConverged { residual, .. }) => assert!(residual > 1e-3, "{method:?}: {residual}"),
+            Err(ModelError::NotConverged { residual, .. }) => {
+                assert!(residual > 1e-3, "{method:?}: {residual}")
+            }
             Err(ModelError::Singular { .. }) => {}
             other => panic!("{method:?}: expected a failure, got {other:?}"),
         }
@@ -168,8 +187,14 @@ fn assembly_mode_near_the_rotation_singularity() {
             if s.pose.position_distance(&pose) > 1e-9 || s.pose.rotation_distance(&pose) > 1e-9 {
                 other += 1;
                 let (roll, _, _) = pose.rpy();
-                let cond = stewart_opt::model::condition_number(&model.readings_jacobian(&pose).unwrap(), scale);
-                assert!(roll.to_degrees().abs() > 80.0 && cond > 30.0, "other mode away from the singularity: {pose:?}");
+                let cond = stewart_opt::model::condition_number(
+                    &model.readings_jacobian(&pose).unwrap(),
+                    scale,
+                );
+                assert!(
+                    roll.to_degrees().abs() > 80.0 && cond > 30.0,
+                    "other mode away from the singularity: {pose:?}"
+                );
                 assert!((model.readings(&s.pose).unwrap() - r).amax() < 1e-11);
             }
         }

@@ -7,14 +7,22 @@ use stewart_opt::model::forward::FkProblem;
 use stewart_opt::{ConventionalModel, KinematicModel, Platform, Pose};
 
 fn pose_strategy() -> impl Strategy<Value = Pose> {
-    (-2.0..2.0f64, -2.0..2.0f64, 4.0..7.0f64, -40.0..40.0f64, -30.0..30.0f64, -30.0..30.0f64)
+    (
+        -2.0..2.0f64,
+        -2.0..2.0f64,
+        4.0..7.0f64,
+        -40.0..40.0f64,
+        -30.0..30.0f64,
+        -30.0..30.0f64,
+    )
         .prop_map(|(x, y, z, r, p, w)| Pose::from_rpy_deg(x, y, z, r, p, w))
 }
 
 fn model_strategy() -> impl Strategy<Value = ConventionalModel> {
     proptest::collection::vec(-0.05..0.05f64, 42).prop_map(|d| {
         let m = ConventionalModel::new(&Platform::standard());
-        m.with_parameters(&(m.parameters() + DVector::from_vec(d))).unwrap()
+        m.with_parameters(&(m.parameters() + DVector::from_vec(d)))
+            .unwrap()
     })
 }
 

@@ -9,7 +9,12 @@ use stewart_opt::platform::MountingKind;
 use stewart_opt::{Platform, Unit};
 
 fn load(name: &str) -> Platform {
-    Platform::from_file(&PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("problems").join(name)).unwrap()
+    Platform::from_file(
+        &PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .join("problems")
+            .join(name),
+    )
+    .unwrap()
 }
 
 #[test]

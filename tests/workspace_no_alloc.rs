@@ -4,61 +4,59 @@
 //! thread only (the harness may allocate on others meanwhile).
 
 use nalgebra::{Rotation3, Vector3};
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-use std::sync::atomic::{AtomicUsize, Ordering};
 use stewart_opt::pose::rotation_from_rpy;
-use stewart_opt::workspace::{feasible_on_line, set_on_line, IntervalSet, LegFrame, LineOptions, SetMode};
+use stewart_opt::workspace::{
+    feasible_on_line, set_on_line, IntervalSet, LegFrame, LineOptions, SetMode,
+};
 use stewart_opt::Platform;
 
-struct Counting;
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
-
-thread_local! {
-    static COUNTING: Cell<bool> = const { Cell::new(false) };
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if COUNTING.with(|c| c.get()) {
-            ALLOCS.fetch_add(1, Ordering::SeqCst);
-        }
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
+#[path = "common/counting_alloc.rs"]
+mod counting_alloc;
 
 #[test]
 fn line_code_does_not_allocate() {
     let p = Platform::standard();
     // an orientation set and a frame where interference binds (Fig. 2.14)
-    let frames: Vec<LegFrame> = (0..8).map(|k| LegFrame::new(&p, &rotation_from_rpy(0.02 * k as f64, 0.01 * k as f64, -0.01 * k as f64))).collect();
-    let twisted = LegFrame::new(&p, &Rotation3::from_axis_angle(&Vector3::z_axis(), 170f64.to_radians()));
+    let frames: Vec<LegFrame> = (0..8)
+        .map(|k| {
+            LegFrame::new(
+                &p,
+                &rotation_from_rpy(0.02 * k as f64, 0.01 * k as f64, -0.01 * k as f64),
+            )
+        })
+        .collect();
+    let twisted = LegFrame::new(
+        &p,
+        &Rotation3::from_axis_angle(&Vector3::z_axis(), 170f64.to_radians()),
+    );
     let opts = LineOptions::default();
     let (mut out, mut tmp) = (IntervalSet::empty(), IntervalSet::empty());
-    let before = ALLOCS.load(Ordering::SeqCst);
-    COUNTING.with(|c| c.set(true));
-    let mut sink = 0.0;
-    for k in 0..200 {
-        let a = k as f64 * 0.0314;
-        let u = Vector3::new(a.cos() * 0.6, a.sin() * 0.6, 0.8).normalize();
-        let o = Vector3::new(0.0, 0.0, 5.4);
-        feasible_on_line(&frames[0], &o, &u, 0.0, 8.0, &opts, &mut out, &mut tmp);
-        sink += out.moment(2);
-        feasible_on_line(&twisted, &Vector3::new(-2.0, 0.0, 5.0), &Vector3::x(), 0.0, 4.0, &opts, &mut out, &mut tmp);
-        sink += out.measure();
-        for mode in [SetMode::All, SetMode::Any] {
-            set_on_line(&frames, mode, &o, &u, 0.0, 8.0, &opts, &mut out);
+    let (allocs, sink) = counting_alloc::allocations(|| {
+        let mut sink = 0.0;
+        for k in 0..200 {
+            let a = k as f64 * 0.0314;
+            let u = Vector3::new(a.cos() * 0.6, a.sin() * 0.6, 0.8).normalize();
+            let o = Vector3::new(0.0, 0.0, 5.4);
+            feasible_on_line(&frames[0], &o, &u, 0.0, 8.0, &opts, &mut out, &mut tmp);
             sink += out.moment(2);
+            feasible_on_line(
+                &twisted,
+                &Vector3::new(-2.0, 0.0, 5.0),
+                &Vector3::x(),
+                0.0,
+                4.0,
+                &opts,
+                &mut out,
+                &mut tmp,
+            );
+            sink += out.measure();
+            for mode in [SetMode::All, SetMode::Any] {
+                set_on_line(&frames, mode, &o, &u, 0.0, 8.0, &opts, &mut out);
+                sink += out.moment(2);
+            }
         }
-    }
-    COUNTING.with(|c| c.set(false));
-    let after = ALLOCS.load(Ordering::SeqCst);
+        sink
+    });
     assert!(sink.is_finite() && sink > 0.0);
-    assert_eq!(after - before, 0, "heap allocations in the per-line code");
+    assert_eq!(allocs, 0, "heap allocations in the per-line code");
 }

@@ -11,22 +11,47 @@ use stewart_opt::Platform;
 
 fn sets_along(frame: &LegFrame, o: &Vector3<f64>, u: &Vector3<f64>) -> Vec<(f64, f64)> {
     let (mut out, mut tmp) = (IntervalSet::empty(), IntervalSet::empty());
-    feasible_on_line(frame, o, u, 0.0, 8.0, &LineOptions::default(), &mut out, &mut tmp);
+    feasible_on_line(
+        frame,
+        o,
+        u,
+        0.0,
+        8.0,
+        &LineOptions::default(),
+        &mut out,
+        &mut tmp,
+    );
     out.iter().map(|(a, b)| (a.t, b.t)).collect()
 }
 
 fn same(a: &[(f64, f64)], b: &[(f64, f64)]) -> bool {
-    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| (x.0 - y.0).abs() < 1e-9 && (x.1 - y.1).abs() < 1e-9)
+    a.len() == b.len()
+        && a.iter()
+            .zip(b)
+            .all(|(x, y)| (x.0 - y.0).abs() < 1e-9 && (x.1 - y.1).abs() < 1e-9)
 }
 
 /// Lines through the workspace region, each with its image under `map`;
 /// returns (lines with a non-empty set, lines whose image set differs).
-fn compare(frame: &LegFrame, map: impl Fn(&Vector3<f64>) -> Vector3<f64>, seed: u64) -> (usize, usize) {
+fn compare(
+    frame: &LegFrame,
+    map: impl Fn(&Vector3<f64>) -> Vector3<f64>,
+    seed: u64,
+) -> (usize, usize) {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let (mut nonempty, mut differ) = (0, 0);
     for _ in 0..400 {
-        let o = Vector3::new(rng.random_range(-2.5..2.5), rng.random_range(-2.5..2.5), rng.random_range(3.0..8.0));
-        let u = Vector3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)).normalize();
+        let o = Vector3::new(
+            rng.random_range(-2.5..2.5),
+            rng.random_range(-2.5..2.5),
+            rng.random_range(3.0..8.0),
+        );
+        let u = Vector3::new(
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+        )
+        .normalize();
         let a = sets_along(frame, &o, &u);
         let b = sets_along(frame, &map(&o), &map(&u));
         nonempty += !a.is_empty() as usize;

@@ -14,8 +14,8 @@ use stewart_opt::progress::bar;
 use stewart_opt::report::svg::{Mark, Plot, Series};
 use stewart_opt::report::Report;
 use stewart_opt::tolerance::{
-    first_order, monte_carlo, ErrorSource, FirstOrder, MonteCarloOptions, MonteCarloResult, PoseError, PoseSet,
-    SourceResult, ToleranceProblem,
+    first_order, monte_carlo, ErrorSource, FirstOrder, MonteCarloOptions, MonteCarloResult,
+    PoseError, PoseSet, SourceResult, ToleranceProblem,
 };
 use stewart_opt::Unit;
 
@@ -48,21 +48,29 @@ fn along(set: &PoseSet, k: usize) -> f64 {
     let a = set.poses[0].position;
     let b = set.poses[set.poses.len() - 1].position;
     let d = b - a;
-    let axis = (0..3).max_by(|&i, &j| d[i].abs().total_cmp(&d[j].abs())).unwrap_or(0);
+    let axis = (0..3)
+        .max_by(|&i, &j| d[i].abs().total_cmp(&d[j].abs()))
+        .unwrap_or(0);
     set.poses[k].position[axis]
 }
 
 fn axis_label(set: &PoseSet, unit: Unit) -> String {
-    format!("end-effector position along the {} trajectory [{unit}]", set.name)
+    format!(
+        "end-effector position along the {} trajectory [{unit}]",
+        set.name
+    )
 }
 
 fn sign_changes(v: &[f64]) -> usize {
     let s: Vec<f64> = v.iter().copied().filter(|x| x.abs() > 1e-12).collect();
-    s.windows(2).filter(|w| w[0].signum() != w[1].signum()).count()
+    s.windows(2)
+        .filter(|w| w[0].signum() != w[1].signum())
+        .count()
 }
 
 pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
-    let problem = ToleranceProblem::from_file(&args.problem).map_err(|e| CliError::Input(e.to_string()))?;
+    let problem =
+        ToleranceProblem::from_file(&args.problem).map_err(|e| CliError::Input(e.to_string()))?;
     let platform = &problem.platform;
     let unit = platform.units;
     let eu = error_unit(unit);
@@ -86,21 +94,35 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         ..MonteCarloOptions::default()
     };
     let progress = bar(global.quiet, "accuracy");
-    let mc = monte_carlo(&model, &problem.tolerances, &sets, &ErrorSource::EVERY, &options, &progress)
-        .map_err(|e| CliError::Failed(e.to_string()))?;
+    let mc = monte_carlo(
+        &model,
+        &problem.tolerances,
+        &sets,
+        &ErrorSource::EVERY,
+        &options,
+        &progress,
+    )
+    .map_err(|e| CliError::Failed(e.to_string()))?;
     progress.finish_and_clear();
     let half_all = problem.tolerances.half_widths(ErrorSource::All);
     let first: Vec<Vec<FirstOrder>> = sets
         .iter()
-        .map(|s| s.poses.iter().map(|p| first_order(&model, p, &half_all)).collect::<Result<Vec<_>, _>>())
+        .map(|s| {
+            s.poses
+                .iter()
+                .map(|p| first_order(&model, p, &half_all))
+                .collect::<Result<Vec<_>, _>>()
+        })
         .collect::<Result<_, _>>()
         .map_err(|e| CliError::Failed(e.to_string()))?;
 
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("reports").join(&platform.name).join("accuracy"));
-    let dir = write_report(&problem, &sets, &mc, &first, &out, eu, lf).map_err(|e| CliError::Failed(e.to_string()))?;
+    let out = args.out.clone().unwrap_or_else(|| {
+        PathBuf::from("reports")
+            .join(&platform.name)
+            .join("accuracy")
+    });
+    let dir = write_report(&problem, &sets, &mc, &first, &out, eu, lf)
+        .map_err(|e| CliError::Failed(e.to_string()))?;
 
     let summary: Vec<_> = mc
         .sources
@@ -132,9 +154,23 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     println!(
         "platform {} ({unit}), {draws} draws, seed {seed}; poses: {}",
         platform.name,
-        sets.iter().map(|s| format!("{} {} (+{} outside)", s.name, s.poses.len(), s.infeasible)).collect::<Vec<_>>().join(", ")
+        sets.iter()
+            .map(|s| format!("{} {} (+{} outside)", s.name, s.poses.len(), s.infeasible))
+            .collect::<Vec<_>>()
+            .join(", ")
     );
-    println!("{:<8} {:>12} {:>12} {:>12} {:>12} {:>10} {:>10} {:>10} {:>8}", "source", "max dl", "max |dx|", "max |dy|", "max |dz|", "max |dR|", "max |dP|", "max |dY|", "failed");
+    println!(
+        "{:<8} {:>12} {:>12} {:>12} {:>12} {:>10} {:>10} {:>10} {:>8}",
+        "source",
+        "max dl",
+        "max |dx|",
+        "max |dy|",
+        "max |dz|",
+        "max |dR|",
+        "max |dP|",
+        "max |dY|",
+        "failed"
+    );
     for s in &mc.sources {
         println!(
             "{:<8} {:>9.5} {eu} {:>9.5} {eu} {:>9.5} {eu} {:>9.5} {eu} {:>6.4} deg {:>6.4} deg {:>6.4} deg {:>8}",
@@ -169,21 +205,34 @@ fn write_report(
 ) -> Result<PathBuf, stewart_opt::report::ReportError> {
     let platform = &problem.platform;
     let unit = platform.units;
-    let mut report = Report::new(out, "accuracy", "Accuracy under manufacturing tolerances (section 4.2)")?;
+    let mut report = Report::new(
+        out,
+        "accuracy",
+        "Accuracy under manufacturing tolerances (section 4.2)",
+    )?;
     let src = |s: ErrorSource| mc.source(s).expect("every source was run");
-    let trajectories: Vec<usize> = (0..sets.len()).filter(|&i| sets[i].name != "grid" && sets[i].poses.len() >= 2).collect();
-    let grid = sets.iter().position(|s| s.name == "grid" && !s.poses.is_empty());
+    let trajectories: Vec<usize> = (0..sets.len())
+        .filter(|&i| sets[i].name != "grid" && sets[i].poses.len() >= 2)
+        .collect();
+    let grid = sets
+        .iter()
+        .position(|s| s.name == "grid" && !s.poses.is_empty());
 
     // Figure 4.2: maximum position error over the draws, per source, along each trajectory.
     for &i in &trajectories {
         let set = &sets[i];
         let mut plot = Plot::new(
-            format!("max translation error dl over {} draws, per source ({} trajectory)", mc.draws, set.name),
+            format!(
+                "max translation error dl over {} draws, per source ({} trajectory)",
+                mc.draws, set.name
+            ),
             axis_label(set, unit),
             format!("max dl [{eu}]"),
         );
         for s in &mc.sources {
-            let pts = (0..set.poses.len()).map(|k| (along(set, k), s.sets[i].stats[k].max_abs[3] * lf)).collect();
+            let pts = (0..set.poses.len())
+                .map(|k| (along(set, k), s.sets[i].stats[k].max_abs[3] * lf))
+                .collect();
             plot = plot.with(Series::new(s.source.name(), pts));
         }
         report.plot(
@@ -193,16 +242,25 @@ fn write_report(
         )?;
     }
     // Figures 4.3 (base) and 4.4 (all): one realisation (draw 0) along each trajectory.
-    for (fig, source) in [("fig4_3_base", ErrorSource::Base), ("fig4_4_all", ErrorSource::All)] {
+    for (fig, source) in [
+        ("fig4_3_base", ErrorSource::Base),
+        ("fig4_4_all", ErrorSource::All),
+    ] {
         let s = src(source);
         for &i in &trajectories {
             let set = &sets[i];
             let ex = &s.sets[i].example;
             let comp = |f: &dyn Fn(&PoseError) -> f64| -> Vec<(f64, f64)> {
-                (0..set.poses.len()).filter_map(|k| ex[k].as_ref().map(|e| (along(set, k), f(e)))).collect()
+                (0..set.poses.len())
+                    .filter_map(|k| ex[k].as_ref().map(|e| (along(set, k), f(e))))
+                    .collect()
             };
             let t = Plot::new(
-                format!("translation error, {} tolerances, draw 0 ({} trajectory)", source.name(), set.name),
+                format!(
+                    "translation error, {} tolerances, draw 0 ({} trajectory)",
+                    source.name(),
+                    set.name
+                ),
                 axis_label(set, unit),
                 format!("error [{eu}]"),
             )
@@ -216,17 +274,35 @@ fn write_report(
                 &format!("Like the seed's Fig. {}: dx, dy, dz, dl of one draw ({} tolerances) along the {} trajectory.", if source == ErrorSource::Base { "4.3" } else { "4.4" }, source.name(), set.name),
             )?;
             let r = Plot::new(
-                format!("orientation error, {} tolerances, draw 0 ({} trajectory)", source.name(), set.name),
+                format!(
+                    "orientation error, {} tolerances, draw 0 ({} trajectory)",
+                    source.name(),
+                    set.name
+                ),
                 axis_label(set, unit),
                 "error [deg]",
             )
-            .with(Series::new("dR (about Z)", comp(&|e| e.d_roll.to_degrees())))
-            .with(Series::new("dP (about Y)", comp(&|e| e.d_pitch.to_degrees())))
+            .with(Series::new(
+                "dR (about Z)",
+                comp(&|e| e.d_roll.to_degrees()),
+            ))
+            .with(Series::new(
+                "dP (about Y)",
+                comp(&|e| e.d_pitch.to_degrees()),
+            ))
             .with(Series::new("dY (about X)", comp(&|e| e.d_yaw.to_degrees())));
             report.plot(
                 &format!("{fig}_orientation_{}.svg", set.name),
                 &r,
-                &format!("Like the seed's Fig. {}: dR, dP, dY of the same draw along the {} trajectory.", if source == ErrorSource::Base { "4.3" } else { "4.4" }, set.name),
+                &format!(
+                    "Like the seed's Fig. {}: dR, dP, dY of the same draw along the {} trajectory.",
+                    if source == ErrorSource::Base {
+                        "4.3"
+                    } else {
+                        "4.4"
+                    },
+                    set.name
+                ),
             )?;
         }
     }
@@ -235,12 +311,28 @@ fn write_report(
         let set = &sets[i];
         let all = src(ErrorSource::All);
         let plot = Plot::new(
-            format!("rms dl: Monte Carlo vs first order, all sources ({} trajectory)", set.name),
+            format!(
+                "rms dl: Monte Carlo vs first order, all sources ({} trajectory)",
+                set.name
+            ),
             axis_label(set, unit),
             format!("rms dl [{eu}]"),
         )
-        .with(Series::new(format!("Monte Carlo ({} draws)", mc.draws), (0..set.poses.len()).map(|k| (along(set, k), rms_dl(all, i, k) * lf)).collect()))
-        .with(Series::new("first order", (0..set.poses.len()).map(|k| (along(set, k), first[i][k].std[3] * lf)).collect()).with_mark(Mark::Line));
+        .with(Series::new(
+            format!("Monte Carlo ({} draws)", mc.draws),
+            (0..set.poses.len())
+                .map(|k| (along(set, k), rms_dl(all, i, k) * lf))
+                .collect(),
+        ))
+        .with(
+            Series::new(
+                "first order",
+                (0..set.poses.len())
+                    .map(|k| (along(set, k), first[i][k].std[3] * lf))
+                    .collect(),
+            )
+            .with_mark(Mark::Line),
+        );
         report.plot(&format!("first_order_{}.svg", set.name), &plot, &format!("rms translation error over the draws against the first-order propagation J Σ Jᵀ, along the {} trajectory.", set.name))?;
     }
     // The map over the workspace slice, and error against the distance to the boundary.
@@ -248,43 +340,77 @@ fn write_report(
     if let Some(g) = grid {
         let set = &sets[g];
         let all = src(ErrorSource::All);
-        let values: Vec<f64> = (0..set.poses.len()).map(|k| rms_dl(all, g, k) * lf).collect();
+        let values: Vec<f64> = (0..set.poses.len())
+            .map(|k| rms_dl(all, g, k) * lf)
+            .collect();
         let vmax = values.iter().copied().fold(0.0, f64::max);
-        let vmin = values.iter().copied().fold(f64::INFINITY, f64::min).min(vmax);
+        let vmin = values
+            .iter()
+            .copied()
+            .fold(f64::INFINITY, f64::min)
+            .min(vmax);
         let bins = 6;
         let mut map = Plot::new(
-            format!("rms dl over the workspace slice z = {:.3} {unit} (all sources)", set.poses.first().map(|p| p.position.z).unwrap_or(0.0)),
+            format!(
+                "rms dl over the workspace slice z = {:.3} {unit} (all sources)",
+                set.poses.first().map(|p| p.position.z).unwrap_or(0.0)
+            ),
             format!("x [{unit}]"),
             format!("y [{unit}]"),
         );
         map.equal_aspect = true;
         for b in 0..bins {
-            let (lo, hi) = (vmin + (vmax - vmin) * b as f64 / bins as f64, vmin + (vmax - vmin) * (b + 1) as f64 / bins as f64);
+            let (lo, hi) = (
+                vmin + (vmax - vmin) * b as f64 / bins as f64,
+                vmin + (vmax - vmin) * (b + 1) as f64 / bins as f64,
+            );
             let pts: Vec<(f64, f64)> = (0..set.poses.len())
                 .filter(|&k| values[k] >= lo && (values[k] < hi || b == bins - 1))
                 .map(|k| (set.poses[k].position.x, set.poses[k].position.y))
                 .collect();
             if !pts.is_empty() {
-                map = map.with(Series::new(format!("rms dl {lo:.3}-{hi:.3} {eu}"), pts).with_mark(Mark::Points));
+                map = map.with(
+                    Series::new(format!("rms dl {lo:.3}-{hi:.3} {eu}"), pts)
+                        .with_mark(Mark::Points),
+                );
             }
         }
         report.plot("map_rms_dl.svg", &map, "Map of the rms translation error (all sources) over the workspace slice of the grid, in six bands of equal width between its smallest and largest value (where it is largest: see the table above).")?;
-        let margins: Vec<f64> = set.poses.iter().map(|p| check(platform, p).binding.relative).collect();
+        let margins: Vec<f64> = set
+            .poses
+            .iter()
+            .map(|p| check(platform, p).binding.relative)
+            .collect();
         let scatter = Plot::new(
             "rms dl against the relative margin of the binding constraint (grid)",
             "relative margin of the binding constraint (0 = workspace boundary)",
             format!("rms dl [{eu}]"),
         )
-        .with(Series::new("grid poses", margins.iter().copied().zip(values.iter().copied()).collect()).with_mark(Mark::Points));
+        .with(
+            Series::new(
+                "grid poses",
+                margins
+                    .iter()
+                    .copied()
+                    .zip(values.iter().copied())
+                    .collect(),
+            )
+            .with_mark(Mark::Points),
+        );
         report.plot("map_margin.svg", &scatter, "The same errors against the distance to the workspace boundary (relative margin of the binding constraint).")?;
         let mut order: Vec<usize> = (0..values.len()).collect();
         order.sort_by(|&a, &b| margins[a].total_cmp(&margins[b]));
         let q = (values.len() / 5).max(1);
-        let mean = |ix: &[usize]| ix.iter().map(|&k| values[k]).sum::<f64>() / ix.len().max(1) as f64;
+        let mean =
+            |ix: &[usize]| ix.iter().map(|&k| values[k]).sum::<f64>() / ix.len().max(1) as f64;
         let near = mean(&order[..q.min(order.len())]);
         let far = mean(&order[order.len().saturating_sub(q)..]);
-        let kmax = (0..values.len()).max_by(|&a, &b| values[a].total_cmp(&values[b])).unwrap_or(0);
-        let kmin = (0..values.len()).min_by(|&a, &b| values[a].total_cmp(&values[b])).unwrap_or(0);
+        let kmax = (0..values.len())
+            .max_by(|&a, &b| values[a].total_cmp(&values[b]))
+            .unwrap_or(0);
+        let kmin = (0..values.len())
+            .min_by(|&a, &b| values[a].total_cmp(&values[b]))
+            .unwrap_or(0);
         let _ = writeln!(
             boundary_text,
             "| largest errors at the workspace boundary (conclusion 3) | \"always occur at the workspace boundary\" | grid of {} poses: mean rms dl {:.4} {eu} in the fifth nearest the boundary vs {:.4} {eu} in the fifth farthest from it; largest rms dl {:.4} {eu} at ({:.2}, {:.2}) {unit} (margin {:.3}), smallest {:.4} {eu} at ({:.2}, {:.2}) (margin {:.3}) |",
@@ -339,16 +465,34 @@ fn write_report(
             }
         }
     }
-    let mut header = vec!["source", "set", "index", "x", "y", "z", "roll_deg", "pitch_deg", "yaw_deg"];
+    let mut header = vec![
+        "source",
+        "set",
+        "index",
+        "x",
+        "y",
+        "z",
+        "roll_deg",
+        "pitch_deg",
+        "yaw_deg",
+    ];
     let names = ["dx", "dy", "dz", "dl", "dR_deg", "dP_deg", "dY_deg"];
-    let cols: Vec<String> = names.iter().flat_map(|n| [format!("rms_{n}"), format!("max_abs_{n}")]).collect();
+    let cols: Vec<String> = names
+        .iter()
+        .flat_map(|n| [format!("rms_{n}"), format!("max_abs_{n}")])
+        .collect();
     header.extend(cols.iter().map(|s| s.as_str()));
     header.push("failures");
     report.csv("errors.csv", &header, rows, &format!("Every source, pose set and pose: rms and largest |error| over the draws (lengths in {eu}, angles in degrees) and FK failures."))?;
 
     // Summary and comparison with the seed.
     let max_dl = |s: ErrorSource| src(s).max_abs[3] * lf;
-    let max_ang = |s: ErrorSource| src(s).max_abs[4..].iter().fold(0f64, |m, v| m.max(*v)).to_degrees();
+    let max_ang = |s: ErrorSource| {
+        src(s).max_abs[4..]
+            .iter()
+            .fold(0f64, |m, v| m.max(*v))
+            .to_degrees()
+    };
     let traj_only = |s: ErrorSource, f: &dyn Fn(&PoseError) -> f64| -> f64 {
         trajectories
             .iter()
@@ -358,7 +502,13 @@ fn write_report(
     let on_trajectories = |s: ErrorSource, c: std::ops::Range<usize>| -> f64 {
         trajectories
             .iter()
-            .flat_map(|&i| src(s).sets[i].stats.iter().flat_map(|st| st.max_abs[c.clone()].iter().copied()).collect::<Vec<_>>())
+            .flat_map(|&i| {
+                src(s).sets[i]
+                    .stats
+                    .iter()
+                    .flat_map(|st| st.max_abs[c.clone()].iter().copied())
+                    .collect::<Vec<_>>()
+            })
             .fold(0.0, f64::max)
     };
     let mut text = String::new();
@@ -402,7 +552,11 @@ fn write_report(
         );
     }
     let _ = writeln!(text, "\n\"all poses\" covers the trajectories and the grid over every draw; draw 0 is one realisation, as in each of the seed's figures.");
-    let others = [ErrorSource::Joints, ErrorSource::Plate, ErrorSource::Offsets];
+    let others = [
+        ErrorSource::Joints,
+        ErrorSource::Plate,
+        ErrorSource::Offsets,
+    ];
     let second = others.iter().map(|&s| max_dl(s)).fold(0.0, f64::max);
     let rocking: Vec<String> = trajectories
         .iter()
@@ -411,7 +565,11 @@ fn write_report(
             let changes: usize = [0usize, 1, 2]
                 .iter()
                 .map(|&c| {
-                    let v: Vec<f64> = ex.iter().flatten().map(|e| [e.d_roll, e.d_pitch, e.d_yaw][c]).collect();
+                    let v: Vec<f64> = ex
+                        .iter()
+                        .flatten()
+                        .map(|e| [e.d_roll, e.d_pitch, e.d_yaw][c])
+                        .collect();
                     sign_changes(&v)
                 })
                 .sum();
@@ -423,8 +581,13 @@ fn write_report(
         .flat_map(|&i| (0..sets[i].poses.len()).map(move |k| (i, k)))
         .map(|(i, k)| rms_dl(src(ErrorSource::All), i, k) / first[i][k].std[3])
         .collect();
-    let (rmin, rmax) = fo_ratio.iter().fold((f64::INFINITY, 0f64), |(a, b), r| (a.min(*r), b.max(*r)));
-    let _ = writeln!(text, "\n### Against the seed's conclusions\n\n| finding | seed | this run |\n|---|---|---|");
+    let (rmin, rmax) = fo_ratio
+        .iter()
+        .fold((f64::INFINITY, 0f64), |(a, b), r| (a.min(*r), b.max(*r)));
+    let _ = writeln!(
+        text,
+        "\n### Against the seed's conclusions\n\n| finding | seed | this run |\n|---|---|---|"
+    );
     let _ = writeln!(
         text,
         "| base tolerance dominates (Fig. 4.2) | base errors \"significantly larger\" than the other sources | max dl: base {:.4} {eu}; next largest source {:.4} {eu} (ratio {:.1}) |",
@@ -501,7 +664,10 @@ mod tests {
     fn along_picks_the_axis_of_travel() {
         let set = PoseSet {
             name: "Y".into(),
-            poses: vec![Pose::from_rpy_deg(0.1, -1.0, 5.0, 0.0, 0.0, 0.0), Pose::from_rpy_deg(0.1, 1.0, 5.0, 0.0, 0.0, 0.0)],
+            poses: vec![
+                Pose::from_rpy_deg(0.1, -1.0, 5.0, 0.0, 0.0, 0.0),
+                Pose::from_rpy_deg(0.1, 1.0, 5.0, 0.0, 0.0, 0.0),
+            ],
             infeasible: 0,
         };
         assert_eq!(along(&set, 1), 1.0);

@@ -17,13 +17,20 @@ pub struct Args {
 }
 
 fn is_angle(m: &Margin) -> bool {
-    matches!(m.kind, ConstraintKind::BaseJoint | ConstraintKind::PlateJoint)
+    matches!(
+        m.kind,
+        ConstraintKind::BaseJoint | ConstraintKind::PlateJoint
+    )
 }
 
 /// Value, limit and margin in output units (degrees for angles).
 fn shown(m: &Margin) -> (f64, f64, f64) {
     if is_angle(m) {
-        (m.value.to_degrees(), m.limit.to_degrees(), m.margin.to_degrees())
+        (
+            m.value.to_degrees(),
+            m.limit.to_degrees(),
+            m.margin.to_degrees(),
+        )
     } else {
         (m.value, m.limit, m.margin)
     }
@@ -92,7 +99,10 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
             if is_angle(&r.binding) { "deg" } else { unit },
             r.binding.relative
         );
-        println!("{:<18} {:>14} {:>14} {:>14} {:>10}  unit", "constraint", "value", "limit", "margin", "relative");
+        println!(
+            "{:<18} {:>14} {:>14} {:>14} {:>10}  unit",
+            "constraint", "value", "limit", "margin", "relative"
+        );
         for m in &r.margins {
             let (v, l, g) = shown(m);
             println!(

@@ -60,10 +60,16 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         )));
     }
     if args.max_iterations == 0 {
-        return Err(CliError::Input("--max-iterations must be at least 1".into()));
+        return Err(CliError::Input(
+            "--max-iterations must be at least 1".into(),
+        ));
     }
     let start = match &args.start {
-        Some(s) => Some(io::pose_from(io::parse_six("--start", s, &io::POSE_COLUMNS)?)),
+        Some(s) => Some(io::pose_from(io::parse_six(
+            "--start",
+            s,
+            &io::POSE_COLUMNS,
+        )?)),
         None => None,
     };
     let model = build_model(&platform, &args.model)?;
@@ -123,7 +129,12 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
                 Ok(s) => {
                     let a = s.pose.to_array_deg();
                     let cells: Vec<String> = a.iter().map(|v| io::fixed(*v)).collect();
-                    println!("{source},converged,{},{},{:.3e}", cells.join(","), s.iterations, s.residual);
+                    println!(
+                        "{source},converged,{},{},{:.3e}",
+                        cells.join(","),
+                        s.iterations,
+                        s.residual
+                    );
                 }
                 Err(e) => println!("{source},failed,,,,,,,,\"{e}\""),
             }

@@ -66,15 +66,19 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
             println!("{},{c:.6}", cells.join(","));
         }
         if results.iter().any(|r| r.4.is_some()) {
-            println!("# joint variables of each leg (degrees; d3 in {})", platform.units);
+            println!(
+                "# joint variables of each leg (degrees; d3 in {})",
+                platform.units
+            );
             println!("row,leg,theta1,theta2,d3,theta4,theta5,theta6");
             for (k, (_, _, _, _, joints)) in results.iter().enumerate() {
                 for (leg, j) in joints.iter().flatten().enumerate() {
                     let v = joint_record(j);
-                    let cells: Vec<String> = ["theta1", "theta2", "d3", "theta4", "theta5", "theta6"]
-                        .iter()
-                        .map(|n| io::fixed(v[n].as_f64().unwrap_or(f64::NAN)))
-                        .collect();
+                    let cells: Vec<String> =
+                        ["theta1", "theta2", "d3", "theta4", "theta5", "theta6"]
+                            .iter()
+                            .map(|n| io::fixed(v[n].as_f64().unwrap_or(f64::NAN)))
+                            .collect();
                     println!("{},{},{}", k + 1, leg + 1, cells.join(","));
                 }
             }

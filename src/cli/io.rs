@@ -26,7 +26,10 @@ pub fn parse_six(flag: &str, text: &str, names: &[&str; 6]) -> Result<[f64; 6], 
             CliError::Input(format!("{flag}: `{}` is not a number ('{p}')", names[k]))
         })?;
         if !v.is_finite() {
-            return Err(CliError::Input(format!("{flag}: `{}` must be finite (got {p})", names[k])));
+            return Err(CliError::Input(format!(
+                "{flag}: `{}` must be finite (got {p})",
+                names[k]
+            )));
         }
         out[k] = v;
     }
@@ -55,7 +58,11 @@ pub fn read_csv(path: &Path, columns: &[&str; 6]) -> Result<Vec<(usize, [f64; 6]
     for (k, h) in headers.iter().enumerate() {
         match columns.iter().position(|c| *c == h) {
             Some(c) if index[c] == usize::MAX => index[c] = k,
-            Some(_) => return Err(CliError::Input(format!("{file}:1: column `{h}` appears twice"))),
+            Some(_) => {
+                return Err(CliError::Input(format!(
+                    "{file}:1: column `{h}` appears twice"
+                )))
+            }
             None => {
                 return Err(CliError::Input(format!(
                     "{file}:1: unknown column `{h}`; the columns are {}",
@@ -82,7 +89,10 @@ pub fn read_csv(path: &Path, columns: &[&str; 6]) -> Result<Vec<(usize, [f64; 6]
         for c in 0..6 {
             let s = rec.get(index[c]).unwrap_or("");
             let x: f64 = s.parse().map_err(|_| {
-                CliError::Input(format!("{file}:{line}: column `{}`: '{s}' is not a number", columns[c]))
+                CliError::Input(format!(
+                    "{file}:{line}: column `{}`: '{s}' is not a number",
+                    columns[c]
+                ))
             })?;
             if !x.is_finite() {
                 return Err(CliError::Input(format!(
@@ -103,7 +113,9 @@ pub fn read_csv(path: &Path, columns: &[&str; 6]) -> Result<Vec<(usize, [f64; 6]
 fn csv_message(e: &csv::Error) -> String {
     match e.kind() {
         csv::ErrorKind::Io(io) => io.to_string(),
-        csv::ErrorKind::UnequalLengths { expected_len, len, .. } => {
+        csv::ErrorKind::UnequalLengths {
+            expected_len, len, ..
+        } => {
             format!("row has {len} fields, the header has {expected_len}")
         }
         csv::ErrorKind::Utf8 { .. } => "not valid UTF-8".to_string(),
@@ -112,27 +124,43 @@ fn csv_message(e: &csv::Error) -> String {
 }
 
 /// Poses from `--pose` or `--poses FILE`, with a label for each.
-pub fn poses(pose: &Option<String>, file: &Option<std::path::PathBuf>) -> Result<Vec<(String, Pose)>, CliError> {
+pub fn poses(
+    pose: &Option<String>,
+    file: &Option<std::path::PathBuf>,
+) -> Result<Vec<(String, Pose)>, CliError> {
     match (pose, file) {
-        (Some(p), None) => Ok(vec![("--pose".into(), pose_from(parse_six("--pose", p, &POSE_COLUMNS)?))]),
+        (Some(p), None) => Ok(vec![(
+            "--pose".into(),
+            pose_from(parse_six("--pose", p, &POSE_COLUMNS)?),
+        )]),
         (None, Some(f)) => Ok(read_csv(f, &POSE_COLUMNS)?
             .into_iter()
             .map(|(line, a)| (format!("{}:{line}", f.display()), pose_from(a)))
             .collect()),
-        _ => Err(CliError::Input("give exactly one of --pose x,y,z,roll,pitch,yaw or --poses FILE.csv".into())),
+        _ => Err(CliError::Input(
+            "give exactly one of --pose x,y,z,roll,pitch,yaw or --poses FILE.csv".into(),
+        )),
     }
 }
 
 /// Leg readings from `--legs` or `--lengths FILE`.
-pub fn legs(legs: &Option<String>, file: &Option<std::path::PathBuf>) -> Result<Vec<(String, Vector6<f64>)>, CliError> {
+pub fn legs(
+    legs: &Option<String>,
+    file: &Option<std::path::PathBuf>,
+) -> Result<Vec<(String, Vector6<f64>)>, CliError> {
     let v = |a: [f64; 6]| Vector6::from_column_slice(&a);
     match (legs, file) {
-        (Some(l), None) => Ok(vec![("--legs".into(), v(parse_six("--legs", l, &LEG_COLUMNS)?))]),
+        (Some(l), None) => Ok(vec![(
+            "--legs".into(),
+            v(parse_six("--legs", l, &LEG_COLUMNS)?),
+        )]),
         (None, Some(f)) => Ok(read_csv(f, &LEG_COLUMNS)?
             .into_iter()
             .map(|(line, a)| (format!("{}:{line}", f.display()), v(a)))
             .collect()),
-        _ => Err(CliError::Input("give exactly one of --legs l1,...,l6 or --lengths FILE.csv".into())),
+        _ => Err(CliError::Input(
+            "give exactly one of --legs l1,...,l6 or --lengths FILE.csv".into(),
+        )),
     }
 }
 

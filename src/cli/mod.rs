@@ -114,7 +114,10 @@ impl PoseArgs {
 }
 
 /// Build the kinematic model chosen on the command line.
-pub fn build_model(platform: &Platform, args: &ModelArgs) -> Result<Box<dyn KinematicModel>, CliError> {
+pub fn build_model(
+    platform: &Platform,
+    args: &ModelArgs,
+) -> Result<Box<dyn KinematicModel>, CliError> {
     match args.model {
         ModelKind::Conventional => {
             if let Some(p) = &args.params {
@@ -130,7 +133,9 @@ pub fn build_model(platform: &Platform, args: &ModelArgs) -> Result<Box<dyn Kine
                 stewart_opt::model::accurate::AccurateModel::from_params_file(platform, p)
                     .map_err(|e| CliError::Input(e.to_string()))?,
             )),
-            None => Ok(Box::new(stewart_opt::model::accurate::AccurateModel::new(platform))),
+            None => Ok(Box::new(stewart_opt::model::accurate::AccurateModel::new(
+                platform,
+            ))),
         },
     }
 }
@@ -142,7 +147,10 @@ pub fn load_platform(path: &Path) -> Result<Platform, CliError> {
 
 /// Print a JSON value as the single object on stdout.
 pub fn print_json(value: &serde_json::Value) {
-    println!("{}", serde_json::to_string_pretty(value).unwrap_or_else(|_| "{}".into()));
+    println!(
+        "{}",
+        serde_json::to_string_pretty(value).unwrap_or_else(|_| "{}".into())
+    );
 }
 
 /// Parse arguments, run the command, map the outcome to an exit code.

@@ -25,12 +25,23 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     let lim = platform.limits;
     let scale = platform.plate_radius();
     let mut stations = Vec::new();
-    for (name, l) in [("all legs at Lmin", lim.l_min), ("mid-stroke", 0.5 * (lim.l_min + lim.l_max)), ("all legs at Lmax", lim.l_max)] {
+    for (name, l) in [
+        ("all legs at Lmin", lim.l_min),
+        ("mid-stroke", 0.5 * (lim.l_min + lim.l_max)),
+        ("all legs at Lmax", lim.l_max),
+    ] {
         let r = nalgebra::Vector6::repeat(l);
         let fk = model
             .forward(&r, None, &FkOptions::default())
-            .map_err(|e| CliError::Failed(format!("forward kinematics with all legs at {l}: {e}")))?;
-        let cond = condition_number(&model.readings_jacobian(&fk.pose).map_err(|e| CliError::Failed(e.to_string()))?, scale);
+            .map_err(|e| {
+                CliError::Failed(format!("forward kinematics with all legs at {l}: {e}"))
+            })?;
+        let cond = condition_number(
+            &model
+                .readings_jacobian(&fk.pose)
+                .map_err(|e| CliError::Failed(e.to_string()))?,
+            scale,
+        );
         stations.push((name, l, fk.pose, cond));
     }
     if global.json {
@@ -59,7 +70,10 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         return Ok(());
     }
     let u = platform.units;
-    println!("platform `{}` (lengths in {u}, angles in degrees)", platform.name);
+    println!(
+        "platform `{}` (lengths in {u}, angles in degrees)",
+        platform.name
+    );
     if let Some(g) = platform.generator {
         println!(
             "joints by eq. (2.1): Rb = {}, Rp = {}, alpha_b = {}, alpha_p = {}",
@@ -70,14 +84,37 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         );
     }
     println!("mounting: {}", platform.mounting);
-    println!("{:<4} {:>36} {:>36}", "leg", "base joint b_i (in {B})", "plate joint p_i (in {P})");
-    let f = |v: &nalgebra::Vector3<f64>| format!("({}, {}, {})", io::fixed6(v.x), io::fixed6(v.y), io::fixed6(v.z));
+    println!(
+        "{:<4} {:>36} {:>36}",
+        "leg", "base joint b_i (in {B})", "plate joint p_i (in {P})"
+    );
+    let f = |v: &nalgebra::Vector3<f64>| {
+        format!(
+            "({}, {}, {})",
+            io::fixed6(v.x),
+            io::fixed6(v.y),
+            io::fixed6(v.z)
+        )
+    };
     for i in 0..6 {
-        println!("{:<4} {:>36} {:>36}", i + 1, f(&platform.base_joints[i]), f(&platform.plate_joints[i]));
+        println!(
+            "{:<4} {:>36} {:>36}",
+            i + 1,
+            f(&platform.base_joints[i]),
+            f(&platform.plate_joints[i])
+        );
     }
-    println!("{:<4} {:>36} {:>36}", "leg", "base socket n_b_i (in {B})", "plate socket n_p_i (in {P})");
+    println!(
+        "{:<4} {:>36} {:>36}",
+        "leg", "base socket n_b_i (in {B})", "plate socket n_p_i (in {P})"
+    );
     for i in 0..6 {
-        println!("{:<4} {:>36} {:>36}", i + 1, f(&platform.base_directions[i]), f(&platform.plate_directions[i]));
+        println!(
+            "{:<4} {:>36} {:>36}",
+            i + 1,
+            f(&platform.base_directions[i]),
+            f(&platform.plate_directions[i])
+        );
     }
     println!(
         "limits: Lmin = {}, Lmax = {}, theta_b_max = {}, theta_p_max = {}, D = {}",

@@ -23,22 +23,45 @@ pub struct Args {
 
 pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     let problem = Problem::from_file(&args.problem).map_err(|e| CliError::Input(e.to_string()))?;
-    let specs: Vec<_> = problem.sweeps.iter().filter(|s| args.only.as_ref().is_none_or(|n| &s.name == n)).collect();
+    let specs: Vec<_> = problem
+        .sweeps
+        .iter()
+        .filter(|s| args.only.as_ref().is_none_or(|n| &s.name == n))
+        .collect();
     if specs.is_empty() {
         return Err(CliError::Input(match &args.only {
-            Some(n) => format!("{}: no sweep named `{n}` (have: {})", args.problem.display(), problem.sweeps.iter().map(|s| s.name.as_str()).collect::<Vec<_>>().join(", ")),
-            None => format!("{}: field `sweep`: the file defines no [[sweep]] section", args.problem.display()),
+            Some(n) => format!(
+                "{}: no sweep named `{n}` (have: {})",
+                args.problem.display(),
+                problem
+                    .sweeps
+                    .iter()
+                    .map(|s| s.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+            None => format!(
+                "{}: field `sweep`: the file defines no [[sweep]] section",
+                args.problem.display()
+            ),
         }));
     }
     let progress = bar(global.quiet, "sweep");
     progress.set_total(specs.iter().map(|s| sweep_points(s)).sum());
     let mut results = Vec::new();
     for s in &specs {
-        results.push(run_sweep(&problem.platform, s, &progress).map_err(|e| CliError::Failed(format!("sweep {}: {e}", s.name)))?);
+        results.push(
+            run_sweep(&problem.platform, s, &progress)
+                .map_err(|e| CliError::Failed(format!("sweep {}: {e}", s.name)))?,
+        );
     }
     progress.finish_and_clear();
-    let out = args.out.clone().unwrap_or_else(|| PathBuf::from("reports").join(&problem.name));
-    let dir = write_sweep_report(&problem, &results, &out).map_err(|e| CliError::Failed(e.to_string()))?;
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("reports").join(&problem.name));
+    let dir = write_sweep_report(&problem, &results, &out)
+        .map_err(|e| CliError::Failed(e.to_string()))?;
     if global.json {
         print_json(&json!({
             "command": "sweep",
@@ -53,14 +76,21 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     for r in &results {
         println!("{} ({:?}):", r.name, r.kind);
         for s in &r.series {
-            let pts: Vec<String> = s.points.iter().map(|p| format!("{}: {:.4}", p.x, p.y)).collect();
+            let pts: Vec<String> = s
+                .points
+                .iter()
+                .map(|p| format!("{}: {:.4}", p.x, p.y))
+                .collect();
             println!("  {}: {}", s.name, pts.join(", "));
         }
         if let Some(f) = r.fit {
             println!("  fit: V = {:.4} * S^{:.3}", f.prefactor, f.exponent);
         }
         if let Some(v) = r.first_violation_deg {
-            println!("  first violation (deg): interference {:?}, leg length {:?}, joint angle {:?}", v[0], v[1], v[2]);
+            println!(
+                "  first violation (deg): interference {:?}, leg length {:?}, joint angle {:?}",
+                v[0], v[1], v[2]
+            );
         }
     }
     println!("report: {}", dir.display());

@@ -22,19 +22,34 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     let problem = Problem::from_file(&args.problem).map_err(|e| CliError::Input(e.to_string()))?;
     let w = &problem.workspace;
     let set = OrientationSet::sampled_box(&w.rpy, w.samples, w.mode);
-    let opts = VolumeOptions { azimuth: w.azimuth, tolerance: w.tolerance, ..Default::default() };
+    let opts = VolumeOptions {
+        azimuth: w.azimuth,
+        tolerance: w.tolerance,
+        ..Default::default()
+    };
     let progress = bar(global.quiet, "workspace");
     progress.set_total(2 + w.convergence.len() as u64);
-    let result = volume(&problem.platform, &set, &opts).map_err(|e| CliError::Failed(e.to_string()))?;
+    let result =
+        volume(&problem.platform, &set, &opts).map_err(|e| CliError::Failed(e.to_string()))?;
     progress.advance(1);
     let mut convergence = Vec::new();
     if !w.convergence.is_empty() {
-        convergence = orientation_convergence(&problem.platform, &w.rpy, w.mode, &w.convergence, &opts).map_err(|e| CliError::Failed(e.to_string()))?;
+        convergence =
+            orientation_convergence(&problem.platform, &w.rpy, w.mode, &w.convergence, &opts)
+                .map_err(|e| CliError::Failed(e.to_string()))?;
         progress.advance(w.convergence.len() as u64);
     }
-    let out = args.out.clone().unwrap_or_else(|| PathBuf::from("reports").join(&problem.name));
-    let run = WorkspaceRun { set: set.clone(), result: result.clone(), convergence };
-    let dir = write_workspace_report(&problem, &run, &out).map_err(|e| CliError::Failed(e.to_string()))?;
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("reports").join(&problem.name));
+    let run = WorkspaceRun {
+        set: set.clone(),
+        result: result.clone(),
+        convergence,
+    };
+    let dir = write_workspace_report(&problem, &run, &out)
+        .map_err(|e| CliError::Failed(e.to_string()))?;
     progress.advance(1);
     progress.finish_and_clear();
     let u = problem.platform.units.as_str();
@@ -60,12 +75,21 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         return Ok(());
     }
     let s = result.boundary_share;
-    println!("problem {} (platform {}), {} orientation(s)", problem.name, problem.platform.name, set.rotations.len());
+    println!(
+        "problem {} (platform {}), {} orientation(s)",
+        problem.name,
+        problem.platform.name,
+        set.rotations.len()
+    );
     println!(
         "volume: {:.6} ± {:.2e} {u}^3 (relative {:.1e}; {} rays)",
         result.volume,
         result.volume_error,
-        if result.volume > 0.0 { result.volume_error / result.volume } else { 0.0 },
+        if result.volume > 0.0 {
+            result.volume_error / result.volume
+        } else {
+            0.0
+        },
         result.rays
     );
     println!("z range: {:.4} .. {:.4} {u}", result.z_min, result.z_max);
@@ -78,7 +102,10 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         100.0 * s.interference
     );
     for c in &run.convergence {
-        println!("  n = {:>2} ({:>5} orientations): V = {:.6} ± {:.1e}, change vs densest {:.1e}", c.n, c.orientations, c.volume, c.volume_error, c.relative_change);
+        println!(
+            "  n = {:>2} ({:>5} orientations): V = {:.6} ± {:.1e}, change vs densest {:.1e}",
+            c.n, c.orientations, c.volume, c.volume_error, c.relative_change
+        );
     }
     println!("report: {}", dir.display());
     Ok(())

@@ -15,7 +15,12 @@ use serde::Serialize;
 /// for which eq. (2.8) is undefined. Closest points of two segments as in
 /// Ericson, *Real-Time Collision Detection*, section 5.1.9.
 #[inline]
-pub fn segment_distance(b1: &Vector3<f64>, p1: &Vector3<f64>, b2: &Vector3<f64>, p2: &Vector3<f64>) -> (f64, f64, f64) {
+pub fn segment_distance(
+    b1: &Vector3<f64>,
+    p1: &Vector3<f64>,
+    b2: &Vector3<f64>,
+    p2: &Vector3<f64>,
+) -> (f64, f64, f64) {
     let d1 = p1 - b1;
     let d2 = p2 - b2;
     let r = b1 - b2;
@@ -86,7 +91,12 @@ pub enum SeedCase {
 /// (`M_i`, the foot of `P_i`, lies on line `i+1`); when both feet lie on the
 /// links the smaller of (2.12) and (2.13) is taken. The library uses
 /// [`segment_distance`]; this function is the reference it is tested against.
-pub fn seed_link_distance(b1: &Vector3<f64>, p1: &Vector3<f64>, b2: &Vector3<f64>, p2: &Vector3<f64>) -> (f64, SeedCase) {
+pub fn seed_link_distance(
+    b1: &Vector3<f64>,
+    p1: &Vector3<f64>,
+    b2: &Vector3<f64>,
+    p2: &Vector3<f64>,
+) -> (f64, SeedCase) {
     let l1 = p1 - b1;
     let l2 = p2 - b2;
     let cross = l1.cross(&l2);

@@ -11,7 +11,7 @@
 
 pub mod interference;
 
-pub use interference::{segment_distance, seed_link_distance, SeedCase};
+pub use interference::{seed_link_distance, segment_distance, SeedCase};
 
 use crate::platform::Platform;
 use crate::pose::Pose;
@@ -36,7 +36,8 @@ pub struct ConstraintValues {
 #[inline]
 fn legs(platform: &Platform, pose: &Pose) -> ([Vector3<f64>; 6], [Vector3<f64>; 6]) {
     let r = pose.rotation.matrix();
-    let bp: [Vector3<f64>; 6] = std::array::from_fn(|i| r * platform.plate_joints[i] + pose.position);
+    let bp: [Vector3<f64>; 6] =
+        std::array::from_fn(|i| r * platform.plate_joints[i] + pose.position);
     let l = std::array::from_fn(|i| bp[i] - platform.base_joints[i]);
     (l, bp)
 }
@@ -51,11 +52,19 @@ pub fn evaluate(platform: &Platform, pose: &Pose) -> ConstraintValues {
     let (l, bp) = legs(platform, pose);
     let r = pose.rotation.matrix();
     let lengths: [f64; 6] = std::array::from_fn(|i| l[i].norm());
-    let theta_b = std::array::from_fn(|i| angle(l[i].dot(&platform.base_directions[i]) / lengths[i]));
-    let theta_p = std::array::from_fn(|i| angle(l[i].dot(&(r * platform.plate_directions[i])) / lengths[i]));
+    let theta_b =
+        std::array::from_fn(|i| angle(l[i].dot(&platform.base_directions[i]) / lengths[i]));
+    let theta_p =
+        std::array::from_fn(|i| angle(l[i].dot(&(r * platform.plate_directions[i])) / lengths[i]));
     let distances = std::array::from_fn(|i| {
         let j = (i + 1) % 6;
-        segment_distance(&platform.base_joints[i], &bp[i], &platform.base_joints[j], &bp[j]).0
+        segment_distance(
+            &platform.base_joints[i],
+            &bp[i],
+            &platform.base_joints[j],
+            &bp[j],
+        )
+        .0
     });
     ConstraintValues {
         lengths,
@@ -74,7 +83,11 @@ pub fn is_feasible(platform: &Platform, pose: &Pose) -> bool {
     let r = pose.rotation.matrix();
     let (lo2, hi2) = (lim.l_min * lim.l_min, lim.l_max * lim.l_max);
     let (cb, cp) = (lim.theta_b_max.cos(), lim.theta_p_max.cos());
-    for ((li, nb), np) in l.iter().zip(&platform.base_directions).zip(&platform.plate_directions) {
+    for ((li, nb), np) in l
+        .iter()
+        .zip(&platform.base_directions)
+        .zip(&platform.plate_directions)
+    {
         let n2 = li.norm_squared();
         if n2 < lo2 || n2 > hi2 {
             return false;
@@ -87,7 +100,13 @@ pub fn is_feasible(platform: &Platform, pose: &Pose) -> bool {
     if lim.link_diameter > 0.0 {
         for i in 0..6 {
             let j = (i + 1) % 6;
-            let d = segment_distance(&platform.base_joints[i], &bp[i], &platform.base_joints[j], &bp[j]).0;
+            let d = segment_distance(
+                &platform.base_joints[i],
+                &bp[i],
+                &platform.base_joints[j],
+                &bp[j],
+            )
+            .0;
             if d < lim.link_diameter {
                 return false;
             }
@@ -191,16 +210,44 @@ pub fn margins(platform: &Platform, v: &ConstraintValues) -> Vec<Margin> {
         })
     };
     for i in 0..6 {
-        push(ConstraintKind::LegMin, i + 1, v.lengths[i], lim.l_min, v.lengths[i] - lim.l_min, stroke);
+        push(
+            ConstraintKind::LegMin,
+            i + 1,
+            v.lengths[i],
+            lim.l_min,
+            v.lengths[i] - lim.l_min,
+            stroke,
+        );
     }
     for i in 0..6 {
-        push(ConstraintKind::LegMax, i + 1, v.lengths[i], lim.l_max, lim.l_max - v.lengths[i], stroke);
+        push(
+            ConstraintKind::LegMax,
+            i + 1,
+            v.lengths[i],
+            lim.l_max,
+            lim.l_max - v.lengths[i],
+            stroke,
+        );
     }
     for i in 0..6 {
-        push(ConstraintKind::BaseJoint, i + 1, v.theta_b[i], lim.theta_b_max, lim.theta_b_max - v.theta_b[i], lim.theta_b_max);
+        push(
+            ConstraintKind::BaseJoint,
+            i + 1,
+            v.theta_b[i],
+            lim.theta_b_max,
+            lim.theta_b_max - v.theta_b[i],
+            lim.theta_b_max,
+        );
     }
     for i in 0..6 {
-        push(ConstraintKind::PlateJoint, i + 1, v.theta_p[i], lim.theta_p_max, lim.theta_p_max - v.theta_p[i], lim.theta_p_max);
+        push(
+            ConstraintKind::PlateJoint,
+            i + 1,
+            v.theta_p[i],
+            lim.theta_p_max,
+            lim.theta_p_max - v.theta_p[i],
+            lim.theta_p_max,
+        );
     }
     if lim.link_diameter > 0.0 {
         for i in 0..6 {

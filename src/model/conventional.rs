@@ -83,7 +83,10 @@ impl KinematicModel for ConventionalModel {
     }
 
     #[inline]
-    fn readings_and_jacobian(&self, pose: &Pose) -> Result<(Vector6<f64>, Matrix6<f64>), ModelError> {
+    fn readings_and_jacobian(
+        &self,
+        pose: &Pose,
+    ) -> Result<(Vector6<f64>, Matrix6<f64>), ModelError> {
         Ok(self.readings_and_jacobian_impl(pose))
     }
 
@@ -136,7 +139,9 @@ impl KinematicModel for ConventionalModel {
         }
         Ok(ConventionalModel {
             base: std::array::from_fn(|i| Vector3::new(u[3 * i], u[3 * i + 1], u[3 * i + 2])),
-            plate: std::array::from_fn(|i| Vector3::new(u[18 + 3 * i], u[19 + 3 * i], u[20 + 3 * i])),
+            plate: std::array::from_fn(|i| {
+                Vector3::new(u[18 + 3 * i], u[19 + 3 * i], u[20 + 3 * i])
+            }),
             offsets: std::array::from_fn(|i| u[36 + i]),
         })
     }
@@ -172,7 +177,9 @@ mod tests {
         for k in 0..6 {
             let mut t = Vector6::zeros();
             t[k] = h;
-            let fd = (m.readings(&pose.moved_by(&t)).unwrap() - m.readings(&pose.moved_by(&-t)).unwrap()) / (2.0 * h);
+            let fd = (m.readings(&pose.moved_by(&t)).unwrap()
+                - m.readings(&pose.moved_by(&-t)).unwrap())
+                / (2.0 * h);
             assert!((fd - j.column(k)).norm() < 1e-8, "pose column {k}");
         }
         let ju = m.parameter_jacobian(&pose).unwrap();

@@ -106,7 +106,12 @@ pub fn forward_kinematics<M: KinematicModel + ?Sized>(
         FkMethod::SeedFiniteDifference => model.seed_start(readings),
         _ => model.default_start(readings),
     });
-    let scale = model.seed_start(readings).position.z.abs().max(f64::MIN_POSITIVE);
+    let scale = model
+        .seed_start(readings)
+        .position
+        .z
+        .abs()
+        .max(f64::MIN_POSITIVE);
     let tol = options.tolerance * scale;
     let (pose, iterations) = match options.method {
         FkMethod::Newton => {
@@ -116,7 +121,9 @@ pub fn forward_kinematics<M: KinematicModel + ?Sized>(
         FkMethod::GaussNewton | FkMethod::LevenbergMarquardt => {
             solve_with_argmin(model, readings, &start, options)?
         }
-        FkMethod::SeedFiniteDifference => seed_finite_difference(model, readings, &start, options.max_iterations, tol)?,
+        FkMethod::SeedFiniteDifference => {
+            seed_finite_difference(model, readings, &start, options.max_iterations, tol)?
+        }
     };
     let residual = (model.readings(&pose)? - readings).amax();
     if residual.is_nan() || residual > tol {
@@ -215,7 +222,10 @@ fn solve_with_argmin<M: KinematicModel + ?Sized>(
                 }
             })?;
         let st = res.state();
-        (st.get_best_param().cloned().unwrap_or_default(), st.get_iter() as usize)
+        (
+            st.get_best_param().cloned().unwrap_or_default(),
+            st.get_iter() as usize,
+        )
     } else {
         let res = Executor::new(problem, LevenbergMarquardt::default())
             .configure(|s| s.param(x0).max_iters(iters))
@@ -224,7 +234,10 @@ fn solve_with_argmin<M: KinematicModel + ?Sized>(
             .run()
             .map_err(map_err)?;
         let st = res.state();
-        (st.get_best_param().cloned().unwrap_or_default(), st.get_iter() as usize)
+        (
+            st.get_best_param().cloned().unwrap_or_default(),
+            st.get_iter() as usize,
+        )
     };
     if x.len() != 6 {
         return Err(ModelError::BadInput("argmin returned no parameter".into()));

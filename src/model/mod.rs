@@ -57,7 +57,10 @@ pub trait KinematicModel: Send + Sync {
     fn readings_jacobian(&self, pose: &Pose) -> Result<Matrix6<f64>, ModelError>;
 
     /// Readings and Jacobian together (models may share work between them).
-    fn readings_and_jacobian(&self, pose: &Pose) -> Result<(Vector6<f64>, Matrix6<f64>), ModelError> {
+    fn readings_and_jacobian(
+        &self,
+        pose: &Pose,
+    ) -> Result<(Vector6<f64>, Matrix6<f64>), ModelError> {
         Ok((self.readings(pose)?, self.readings_jacobian(pose)?))
     }
 
@@ -99,7 +102,12 @@ pub trait KinematicModel: Send + Sync {
     fn parameter_jacobian(&self, pose: &Pose) -> Result<DMatrix<f64>, ModelError>;
 
     /// Forward kinematics from readings: see [`forward::forward_kinematics`].
-    fn forward(&self, readings: &Vector6<f64>, start: Option<&Pose>, options: &FkOptions) -> Result<FkSolution, ModelError> {
+    fn forward(
+        &self,
+        readings: &Vector6<f64>,
+        start: Option<&Pose>,
+        options: &FkOptions,
+    ) -> Result<FkSolution, ModelError> {
         forward::forward_kinematics(self, readings, start, options)
     }
 }

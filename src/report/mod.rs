@@ -70,8 +70,14 @@ pub struct Report {
 
 /// Write `bytes` to `path` through a temporary file and a rename.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
-    let io = |source| ReportError::Io { path: path.to_path_buf(), source };
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let io = |source| ReportError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
     let tmp = path.with_file_name(format!(".{name}.tmp{}", std::process::id()));
     std::fs::write(&tmp, bytes).map_err(io)?;
     std::fs::rename(&tmp, path).map_err(|e| {
@@ -81,26 +87,43 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
 }
 
 /// CSV text from a header and rows of numbers.
-pub fn csv_text(header: &[&str], rows: impl IntoIterator<Item = Vec<String>>) -> Result<String, ReportError> {
+pub fn csv_text(
+    header: &[&str],
+    rows: impl IntoIterator<Item = Vec<String>>,
+) -> Result<String, ReportError> {
     let mut w = csv::Writer::from_writer(Vec::new());
-    w.write_record(header).map_err(|e| ReportError::Data(e.to_string()))?;
+    w.write_record(header)
+        .map_err(|e| ReportError::Data(e.to_string()))?;
     for r in rows {
-        w.write_record(&r).map_err(|e| ReportError::Data(e.to_string()))?;
+        w.write_record(&r)
+            .map_err(|e| ReportError::Data(e.to_string()))?;
     }
-    let bytes = w.into_inner().map_err(|e| ReportError::Data(e.to_string()))?;
+    let bytes = w
+        .into_inner()
+        .map_err(|e| ReportError::Data(e.to_string()))?;
     String::from_utf8(bytes).map_err(|e| ReportError::Data(e.to_string()))
 }
 
 impl Report {
     /// Start the section `key` (e.g. `"workspace"`) titled `title` of the
     /// report in `dir` (created if needed).
-    pub fn new(dir: impl Into<PathBuf>, key: impl Into<String>, title: impl Into<String>) -> Result<Self, ReportError> {
+    pub fn new(
+        dir: impl Into<PathBuf>,
+        key: impl Into<String>,
+        title: impl Into<String>,
+    ) -> Result<Self, ReportError> {
         let dir = dir.into();
-        std::fs::create_dir_all(&dir).map_err(|source| ReportError::Io { path: dir.clone(), source })?;
+        std::fs::create_dir_all(&dir).map_err(|source| ReportError::Io {
+            path: dir.clone(),
+            source,
+        })?;
         Ok(Report {
             dir,
             key: key.into(),
-            section: Section { title: title.into(), ..Default::default() },
+            section: Section {
+                title: title.into(),
+                ..Default::default()
+            },
         })
     }
 
@@ -121,25 +144,45 @@ impl Report {
     pub fn file(&mut self, name: &str, bytes: &[u8], description: &str) -> Result<(), ReportError> {
         write_atomic(&self.dir.join(name), bytes)?;
         self.section.entries.retain(|e| e.file != name);
-        self.section.entries.push(Entry { file: name.into(), description: description.into() });
+        self.section.entries.push(Entry {
+            file: name.into(),
+            description: description.into(),
+        });
         Ok(())
     }
 
     /// Draw a plot to `name` (SVG) and list it.
-    pub fn plot(&mut self, name: &str, plot: &svg::Plot, description: &str) -> Result<(), ReportError> {
+    pub fn plot(
+        &mut self,
+        name: &str,
+        plot: &svg::Plot,
+        description: &str,
+    ) -> Result<(), ReportError> {
         let s = svg::render(plot)?;
         self.file(name, s.as_bytes(), description)
     }
 
     /// Write CSV data and list it.
-    pub fn csv(&mut self, name: &str, header: &[&str], rows: impl IntoIterator<Item = Vec<String>>, description: &str) -> Result<(), ReportError> {
+    pub fn csv(
+        &mut self,
+        name: &str,
+        header: &[&str],
+        rows: impl IntoIterator<Item = Vec<String>>,
+        description: &str,
+    ) -> Result<(), ReportError> {
         let text = csv_text(header, rows)?;
         self.file(name, text.as_bytes(), description)
     }
 
     /// Write a JSON value and list it.
-    pub fn json(&mut self, name: &str, value: &serde_json::Value, description: &str) -> Result<(), ReportError> {
-        let text = serde_json::to_string_pretty(value).map_err(|e| ReportError::Data(e.to_string()))?;
+    pub fn json(
+        &mut self,
+        name: &str,
+        value: &serde_json::Value,
+        description: &str,
+    ) -> Result<(), ReportError> {
+        let text =
+            serde_json::to_string_pretty(value).map_err(|e| ReportError::Data(e.to_string()))?;
         self.file(name, text.as_bytes(), description)
     }
 
@@ -156,7 +199,8 @@ impl Report {
             index.notes = Some(n.into());
         }
         index.sections.insert(self.key.clone(), self.section);
-        let text = serde_json::to_string_pretty(&index).map_err(|e| ReportError::Data(e.to_string()))?;
+        let text =
+            serde_json::to_string_pretty(&index).map_err(|e| ReportError::Data(e.to_string()))?;
         write_atomic(&index_path, text.as_bytes())?;
         let mut md = format!("# {}\n\n", index.title);
         if let Some(n) = &index.notes {
@@ -172,7 +216,11 @@ impl Report {
             }
             md.push_str("| file | what it shows |\n|---|---|\n");
             for e in &s.entries {
-                md.push_str(&format!("| [{0}]({0}) | {1} |\n", e.file, e.description.replace('|', "\\|")));
+                md.push_str(&format!(
+                    "| [{0}]({0}) | {1} |\n",
+                    e.file,
+                    e.description.replace('|', "\\|")
+                ));
             }
         }
         write_atomic(&self.dir.join("README.md"), md.as_bytes())?;
@@ -189,15 +237,33 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("stewart-report-test-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         let mut a = Report::new(&dir, "a", "First").unwrap();
-        a.csv("a.csv", &["x", "y"], vec![vec!["1".into(), "2".into()]], "numbers").unwrap();
+        a.csv(
+            "a.csv",
+            &["x", "y"],
+            vec![vec!["1".into(), "2".into()]],
+            "numbers",
+        )
+        .unwrap();
         a.finish("Title", Some("Notes here.")).unwrap();
         let mut b = Report::new(&dir, "b", "Second").unwrap();
         b.file("b.txt", b"hi", "greeting").unwrap();
         b.finish("Title", None).unwrap();
         let md = std::fs::read_to_string(dir.join("README.md")).unwrap();
-        assert!(md.contains("## First") && md.contains("[a.csv](a.csv)") && md.contains("## Second") && md.contains("Notes here."));
-        assert_eq!(std::fs::read_to_string(dir.join("a.csv")).unwrap(), "x,y\n1,2\n");
-        assert!(std::fs::read_dir(&dir).unwrap().all(|e| !e.unwrap().file_name().to_string_lossy().contains(".tmp")));
+        assert!(
+            md.contains("## First")
+                && md.contains("[a.csv](a.csv)")
+                && md.contains("## Second")
+                && md.contains("Notes here.")
+        );
+        assert_eq!(
+            std::fs::read_to_string(dir.join("a.csv")).unwrap(),
+            "x,y\n1,2\n"
+        );
+        assert!(std::fs::read_dir(&dir).unwrap().all(|e| !e
+            .unwrap()
+            .file_name()
+            .to_string_lossy()
+            .contains(".tmp")));
         let _ = std::fs::remove_dir_all(&dir);
     }
 }

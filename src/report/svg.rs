@@ -45,7 +45,11 @@ pub struct Series {
 impl Series {
     /// A line with dots.
     pub fn new(name: impl Into<String>, points: Vec<(f64, f64)>) -> Self {
-        Series { name: name.into(), points, mark: Mark::LinePoints }
+        Series {
+            name: name.into(),
+            points,
+            mark: Mark::LinePoints,
+        }
     }
 
     /// The same series drawn another way.
@@ -72,7 +76,11 @@ pub struct Plot {
 
 impl Plot {
     /// A plot without series.
-    pub fn new(title: impl Into<String>, x_label: impl Into<String>, y_label: impl Into<String>) -> Self {
+    pub fn new(
+        title: impl Into<String>,
+        x_label: impl Into<String>,
+        y_label: impl Into<String>,
+    ) -> Self {
         Plot {
             title: title.into(),
             x_label: x_label.into(),
@@ -94,7 +102,12 @@ fn err<E: std::fmt::Display>(e: E) -> ReportError {
 }
 
 fn bounds(plot: &Plot) -> (f64, f64, f64, f64) {
-    let mut b = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    let mut b = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
     for s in &plot.series {
         for &(x, y) in &s.points {
             if x.is_finite() && y.is_finite() {
@@ -151,16 +164,25 @@ pub fn render(plot: &Plot) -> Result<String, ReportError> {
             .map_err(err)?;
         for (k, s) in plot.series.iter().enumerate() {
             let colour = COLOURS[k % COLOURS.len()];
-            let pts: Vec<(f64, f64)> = s.points.iter().copied().filter(|p| p.0.is_finite() && p.1.is_finite()).collect();
+            let pts: Vec<(f64, f64)> = s
+                .points
+                .iter()
+                .copied()
+                .filter(|p| p.0.is_finite() && p.1.is_finite())
+                .collect();
             match s.mark {
                 Mark::Line | Mark::LinePoints => {
                     chart
                         .draw_series(LineSeries::new(pts.clone(), colour.stroke_width(2)))
                         .map_err(err)?
                         .label(s.name.as_str())
-                        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2)));
+                        .legend(move |(x, y)| {
+                            PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
+                        });
                     if s.mark == Mark::LinePoints {
-                        chart.draw_series(pts.iter().map(|&p| Circle::new(p, 3, colour.filled()))).map_err(err)?;
+                        chart
+                            .draw_series(pts.iter().map(|&p| Circle::new(p, 3, colour.filled())))
+                            .map_err(err)?;
                     }
                 }
                 Mark::Points => {
@@ -199,7 +221,13 @@ pub struct Cloud {
 /// A simple 3-D view: points projected orthographically after turning by
 /// `azimuth_deg` about Z and tilting by `elevation_deg`, drawn as a scatter
 /// plot coloured by category (no hidden-surface removal).
-pub fn view_3d(title: &str, clouds: &[Cloud], azimuth_deg: f64, elevation_deg: f64, unit: &str) -> Result<String, ReportError> {
+pub fn view_3d(
+    title: &str,
+    clouds: &[Cloud],
+    azimuth_deg: f64,
+    elevation_deg: f64,
+    unit: &str,
+) -> Result<String, ReportError> {
     let (sa, ca) = azimuth_deg.to_radians().sin_cos();
     let (se, ce) = elevation_deg.to_radians().sin_cos();
     let project = |p: &[f64; 3]| {
@@ -215,7 +243,10 @@ pub fn view_3d(title: &str, clouds: &[Cloud], azimuth_deg: f64, elevation_deg: f
     );
     plot.equal_aspect = true;
     for c in clouds {
-        plot.series.push(Series::new(c.name.clone(), c.points.iter().map(project).collect()).with_mark(Mark::Points));
+        plot.series.push(
+            Series::new(c.name.clone(), c.points.iter().map(project).collect())
+                .with_mark(Mark::Points),
+        );
     }
     render(&plot)
 }
@@ -231,14 +262,33 @@ mod tests {
             .with(Series::new("b", vec![(0.0, 0.0), (1.0, 3.0)]).with_mark(Mark::Points));
         let svg = render(&plot).unwrap();
         assert!(svg.starts_with("<svg") && svg.contains("x (in)") && svg.contains("V (in³)"));
-        let texts: Vec<String> = svg.split("<text").skip(1).map(|t| t.split('>').nth(1).unwrap_or("").split('<').next().unwrap_or("").trim().to_string()).collect();
-        assert!(texts.iter().any(|t| t == "a") && texts.iter().any(|t| t == "b"), "legend entries: {texts:?}");
+        let texts: Vec<String> = svg
+            .split("<text")
+            .skip(1)
+            .map(|t| {
+                t.split('>')
+                    .nth(1)
+                    .unwrap_or("")
+                    .split('<')
+                    .next()
+                    .unwrap_or("")
+                    .trim()
+                    .to_string()
+            })
+            .collect();
+        assert!(
+            texts.iter().any(|t| t == "a") && texts.iter().any(|t| t == "b"),
+            "legend entries: {texts:?}"
+        );
         assert!(svg.contains("<polyline") && svg.contains("<circle"));
     }
 
     #[test]
     fn view_3d_projects_every_point() {
-        let c = Cloud { name: "dome".into(), points: vec![[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]] };
+        let c = Cloud {
+            name: "dome".into(),
+            points: vec![[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
+        };
         let svg = view_3d("v", &[c], 30.0, 20.0, "in").unwrap();
         assert!(svg.matches("<circle").count() >= 3);
     }

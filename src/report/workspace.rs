@@ -8,7 +8,10 @@ use crate::constraints::ConstraintKind;
 use crate::workspace::problem::Problem;
 use crate::workspace::sections::{section, Plane, SectionPoint};
 use crate::workspace::sweep::{SweepKind, SweepResult};
-use crate::workspace::{boundary_points, BoundaryPoint, ConvergencePoint, LineOptions, OrientationSet, VolumeResult, WorkspaceError};
+use crate::workspace::{
+    boundary_points, BoundaryPoint, ConvergencePoint, LineOptions, OrientationSet, VolumeResult,
+    WorkspaceError,
+};
 use nalgebra::Vector3;
 use std::path::{Path, PathBuf};
 
@@ -47,7 +50,11 @@ fn categorised(points: &[SectionPoint]) -> Vec<Series> {
     KINDS
         .iter()
         .filter_map(|&(k, name)| {
-            let pts: Vec<(f64, f64)> = points.iter().filter(|p| p.kind == k).map(|p| (p.a, p.b)).collect();
+            let pts: Vec<(f64, f64)> = points
+                .iter()
+                .filter(|p| p.kind == k)
+                .map(|p| (p.a, p.b))
+                .collect();
             (!pts.is_empty()).then(|| Series::new(name, pts).with_mark(Mark::Points))
         })
         .collect()
@@ -70,7 +77,11 @@ pub struct WorkspaceRun {
 
 /// Write the workspace section of `reports/<name>/` (or `out`): XY slices,
 /// XZ and YZ sections, a 3-D view, the sampling convergence, with CSV data.
-pub fn write_workspace_report(problem: &Problem, run: &WorkspaceRun, out: &Path) -> Result<PathBuf, WorkspaceReportError> {
+pub fn write_workspace_report(
+    problem: &Problem,
+    run: &WorkspaceRun,
+    out: &Path,
+) -> Result<PathBuf, WorkspaceReportError> {
     let p = &problem.platform;
     let u = p.units.as_str();
     let r = &run.result;
@@ -105,42 +116,105 @@ pub fn write_workspace_report(problem: &Problem, run: &WorkspaceRun, out: &Path)
         100.0 * s.leg_min,
         100.0 * s.interference
     ));
-    rep.json("workspace.json", &serde_json::to_value(r).map_err(|e| ReportError::Data(e.to_string()))?, "the volume result: volume, error estimate, z-range, boundary shares, resolution")?;
+    rep.json(
+        "workspace.json",
+        &serde_json::to_value(r).map_err(|e| ReportError::Data(e.to_string()))?,
+        "the volume result: volume, error estimate, z-range, boundary shares, resolution",
+    )?;
     let lines = LineOptions::default();
     let c = Vector3::from(r.centre);
     if r.volume > 0.0 {
         let heights = match &w.slices {
             Some(h) => h.clone(),
-            None => (1..=5).map(|k| r.z_min + (r.z_max - r.z_min) * k as f64 / 6.0).collect(),
+            None => (1..=5)
+                .map(|k| r.z_min + (r.z_max - r.z_min) * k as f64 / 6.0)
+                .collect(),
         };
         let mut rows = Vec::new();
-        let mut slice_plot = Plot::new(format!("XY slices of the workspace of {}", p.name), format!("x ({u})"), format!("y ({u})"));
+        let mut slice_plot = Plot::new(
+            format!("XY slices of the workspace of {}", p.name),
+            format!("x ({u})"),
+            format!("y ({u})"),
+        );
         slice_plot.equal_aspect = true;
         for (k, &z) in heights.iter().enumerate() {
             let (pts, area) = section(p, &run.set, Plane::Xy(z), 160, &lines)?;
-            let mut plot = Plot::new(format!("XY slice at z = {z:.3} {u} (area {area:.4} {u}²)"), format!("x ({u})"), format!("y ({u})"));
+            let mut plot = Plot::new(
+                format!("XY slice at z = {z:.3} {u} (area {area:.4} {u}²)"),
+                format!("x ({u})"),
+                format!("y ({u})"),
+            );
             plot.equal_aspect = true;
             plot.series = categorised(&pts);
             let name = format!("slice_xy_{k}.svg");
             rep.plot(&name, &plot, &format!("boundary of the XY slice at z = {z:.4} {u}, coloured by the binding constraint (data: slices_xy.csv)"))?;
-            slice_plot.series.push(Series::new(format!("z = {z:.3}"), pts.iter().map(|q| (q.a, q.b)).collect()).with_mark(Mark::Points));
-            rows.extend(pts.iter().map(|q| vec![fmt(z), fmt(q.a), fmt(q.b), kind_name(q.kind).into(), q.index.to_string()]));
+            slice_plot.series.push(
+                Series::new(
+                    format!("z = {z:.3}"),
+                    pts.iter().map(|q| (q.a, q.b)).collect(),
+                )
+                .with_mark(Mark::Points),
+            );
+            rows.extend(pts.iter().map(|q| {
+                vec![
+                    fmt(z),
+                    fmt(q.a),
+                    fmt(q.b),
+                    kind_name(q.kind).into(),
+                    q.index.to_string(),
+                ]
+            }));
         }
-        rep.plot("slices_xy.svg", &slice_plot, "all XY slices on one plot, coloured by height (Fig. 2.8b style)")?;
-        rep.csv("slices_xy.csv", &["z", "x", "y", "constraint", "leg"], rows, "boundary points of the XY slices with the binding constraint and leg")?;
+        rep.plot(
+            "slices_xy.svg",
+            &slice_plot,
+            "all XY slices on one plot, coloured by height (Fig. 2.8b style)",
+        )?;
+        rep.csv(
+            "slices_xy.csv",
+            &["z", "x", "y", "constraint", "leg"],
+            rows,
+            "boundary points of the XY slices with the binding constraint and leg",
+        )?;
         for (plane, name, a, b, what) in [
-            (Plane::Xz(c.y), "section_xz", "x", "z", format!("y = {:.4}", c.y)),
-            (Plane::Yz(c.x), "section_yz", "y", "z", format!("x = {:.4}", c.x)),
+            (
+                Plane::Xz(c.y),
+                "section_xz",
+                "x",
+                "z",
+                format!("y = {:.4}", c.y),
+            ),
+            (
+                Plane::Yz(c.x),
+                "section_yz",
+                "y",
+                "z",
+                format!("x = {:.4}", c.x),
+            ),
         ] {
             let (pts, area) = section(p, &run.set, plane, 200, &lines)?;
-            let mut plot = Plot::new(format!("{} section at {what} {u} (area {area:.4} {u}²)", name[8..].to_uppercase()), format!("{a} ({u})"), format!("{b} ({u})"));
+            let mut plot = Plot::new(
+                format!(
+                    "{} section at {what} {u} (area {area:.4} {u}²)",
+                    name[8..].to_uppercase()
+                ),
+                format!("{a} ({u})"),
+                format!("{b} ({u})"),
+            );
             plot.equal_aspect = true;
             plot.series = categorised(&pts);
             rep.plot(&format!("{name}.svg"), &plot, &format!("boundary of the section at {what} {u} through the ray centre, coloured by the binding constraint (Fig. 2.8a style)"))?;
             rep.csv(
                 &format!("{name}.csv"),
                 &[a, b, "constraint", "leg"],
-                pts.iter().map(|q| vec![fmt(q.a), fmt(q.b), kind_name(q.kind).into(), q.index.to_string()]),
+                pts.iter().map(|q| {
+                    vec![
+                        fmt(q.a),
+                        fmt(q.b),
+                        kind_name(q.kind).into(),
+                        q.index.to_string(),
+                    ]
+                }),
                 &format!("boundary points of the {what} section"),
             )?;
         }
@@ -148,73 +222,186 @@ pub fn write_workspace_report(problem: &Problem, run: &WorkspaceRun, out: &Path)
         let clouds: Vec<Cloud> = KINDS
             .iter()
             .filter_map(|&(k, name)| {
-                let v: Vec<[f64; 3]> = pts.iter().filter(|q| q.kind == k).map(|q| q.position).collect();
-                (!v.is_empty()).then(|| Cloud { name: name.into(), points: v })
+                let v: Vec<[f64; 3]> = pts
+                    .iter()
+                    .filter(|q| q.kind == k)
+                    .map(|q| q.position)
+                    .collect();
+                (!v.is_empty()).then(|| Cloud {
+                    name: name.into(),
+                    points: v,
+                })
             })
             .collect();
-        let s3 = svg::view_3d(&format!("Workspace boundary of {} (3-D view)", p.name), &clouds, 30.0, 20.0, u)?;
+        let s3 = svg::view_3d(
+            &format!("Workspace boundary of {} (3-D view)", p.name),
+            &clouds,
+            30.0,
+            20.0,
+            u,
+        )?;
         rep.file("boundary_3d.svg", s3.as_bytes(), "3-D view of the boundary points met by rays from the centre, coloured by the binding constraint (Fig. 2.8a/c style)")?;
         rep.csv(
             "boundary_3d.csv",
             &["x", "y", "z", "constraint", "leg"],
-            pts.iter().map(|q| vec![fmt(q.position[0]), fmt(q.position[1]), fmt(q.position[2]), kind_name(q.kind).into(), q.index.to_string()]),
+            pts.iter().map(|q| {
+                vec![
+                    fmt(q.position[0]),
+                    fmt(q.position[1]),
+                    fmt(q.position[2]),
+                    kind_name(q.kind).into(),
+                    q.index.to_string(),
+                ]
+            }),
             "boundary points of the 3-D view",
         )?;
     }
     if !run.convergence.is_empty() {
-        let pts: Vec<(f64, f64)> = run.convergence.iter().map(|c| (c.n as f64, c.volume)).collect();
-        let plot = Plot::new("Volume vs orientation samples per axis", "samples per axis n (n³ orientations)", format!("volume ({u}³)")).with(Series::new("dexterous volume", pts));
-        rep.plot("convergence.svg", &plot, "workspace volume of the orientation box against the sampling n per axis")?;
+        let pts: Vec<(f64, f64)> = run
+            .convergence
+            .iter()
+            .map(|c| (c.n as f64, c.volume))
+            .collect();
+        let plot = Plot::new(
+            "Volume vs orientation samples per axis",
+            "samples per axis n (n³ orientations)",
+            format!("volume ({u}³)"),
+        )
+        .with(Series::new("dexterous volume", pts));
+        rep.plot(
+            "convergence.svg",
+            &plot,
+            "workspace volume of the orientation box against the sampling n per axis",
+        )?;
         rep.csv(
             "convergence.csv",
-            &["n", "orientations", "volume", "volume_error", "relative_change"],
-            run.convergence.iter().map(|c| vec![c.n.to_string(), c.orientations.to_string(), fmt(c.volume), fmt(c.volume_error), fmt(c.relative_change)]),
+            &[
+                "n",
+                "orientations",
+                "volume",
+                "volume_error",
+                "relative_change",
+            ],
+            run.convergence.iter().map(|c| {
+                vec![
+                    c.n.to_string(),
+                    c.orientations.to_string(),
+                    fmt(c.volume),
+                    fmt(c.volume_error),
+                    fmt(c.relative_change),
+                ]
+            }),
             "the sampling convergence study; relative_change is against the densest sampling",
         )?;
         let mut t = String::from("\nOrientation sampling study (end points included, so n = 2 is the box's eight vertices):\n\n| n | orientations | volume | error | change vs densest |\n|---|---|---|---|---|\n");
         for c in &run.convergence {
-            t.push_str(&format!("| {} | {} | {:.6} | {:.1e} | {:.1e} |\n", c.n, c.orientations, c.volume, c.volume_error, c.relative_change));
+            t.push_str(&format!(
+                "| {} | {} | {:.6} | {:.1e} | {:.1e} |\n",
+                c.n, c.orientations, c.volume, c.volume_error, c.relative_change
+            ));
         }
         rep.text(&t);
     }
-    Ok(rep.finish(&format!("Reports of problem `{}`", problem.name), problem.notes.as_deref())?)
+    Ok(rep.finish(
+        &format!("Reports of problem `{}`", problem.name),
+        problem.notes.as_deref(),
+    )?)
 }
 
 /// Write one sweep (figure, CSV, JSON) into the sweep section of the report.
-pub fn write_sweep_report(problem: &Problem, results: &[SweepResult], out: &Path) -> Result<PathBuf, WorkspaceReportError> {
+pub fn write_sweep_report(
+    problem: &Problem,
+    results: &[SweepResult],
+    out: &Path,
+) -> Result<PathBuf, WorkspaceReportError> {
     let mut rep = Report::new(out, "sweep", "Parameter studies (stewart-opt sweep)")?;
     let mut text = String::new();
     for r in results {
-        let mut plot = Plot::new(format!("{} ({})", r.name, kind_title(r.kind)), r.x_label.clone(), r.y_label.clone());
+        let mut plot = Plot::new(
+            format!("{} ({})", r.name, kind_title(r.kind)),
+            r.x_label.clone(),
+            r.y_label.clone(),
+        );
         for s in &r.series {
-            let mark = if s.name.contains('=') && r.kind == SweepKind::RotationZ { Mark::Line } else { Mark::LinePoints };
-            plot.series.push(Series::new(s.name.clone(), s.points.iter().map(|p| (p.x, p.y)).collect()).with_mark(mark));
+            let mark = if s.name.contains('=') && r.kind == SweepKind::RotationZ {
+                Mark::Line
+            } else {
+                Mark::LinePoints
+            };
+            plot.series.push(
+                Series::new(
+                    s.name.clone(),
+                    s.points.iter().map(|p| (p.x, p.y)).collect(),
+                )
+                .with_mark(mark),
+            );
         }
         if let Some(f) = r.fit {
-            let xs: Vec<f64> = r.series[0].points.iter().map(|p| p.x).filter(|&x| x > 0.0).collect();
-            plot.series.push(Series::new(format!("fit {:.3}·S^{:.3}", f.prefactor, f.exponent), xs.iter().map(|&x| (x, f.prefactor * x.powf(f.exponent))).collect()).with_mark(Mark::Line));
+            let xs: Vec<f64> = r.series[0]
+                .points
+                .iter()
+                .map(|p| p.x)
+                .filter(|&x| x > 0.0)
+                .collect();
+            plot.series.push(
+                Series::new(
+                    format!("fit {:.3}·S^{:.3}", f.prefactor, f.exponent),
+                    xs.iter()
+                        .map(|&x| (x, f.prefactor * x.powf(f.exponent)))
+                        .collect(),
+                )
+                .with_mark(Mark::Line),
+            );
         }
-        rep.plot(&format!("{}.svg", r.name), &plot, &format!("{} (data: {}.csv)", kind_title(r.kind), r.name))?;
+        rep.plot(
+            &format!("{}.svg", r.name),
+            &plot,
+            &format!("{} (data: {}.csv)", kind_title(r.kind), r.name),
+        )?;
         let mut rows = Vec::new();
         for s in &r.series {
             for p in &s.points {
                 rows.push(vec![s.name.clone(), fmt(p.x), fmt(p.y), fmt(p.error)]);
             }
         }
-        rep.csv(&format!("{}.csv", r.name), &["series", "x", "y", "error"], rows, &format!("data of {}.svg: {} against {}", r.name, r.y_label, r.x_label))?;
-        rep.json(&format!("{}.json", r.name), &serde_json::to_value(r).map_err(|e| ReportError::Data(e.to_string()))?, &format!("the full result of sweep {}", r.name))?;
+        rep.csv(
+            &format!("{}.csv", r.name),
+            &["series", "x", "y", "error"],
+            rows,
+            &format!(
+                "data of {}.svg: {} against {}",
+                r.name, r.y_label, r.x_label
+            ),
+        )?;
+        rep.json(
+            &format!("{}.json", r.name),
+            &serde_json::to_value(r).map_err(|e| ReportError::Data(e.to_string()))?,
+            &format!("the full result of sweep {}", r.name),
+        )?;
         text.push_str(&format!("* `{}`: {}", r.name, kind_title(r.kind)));
         if let Some(f) = r.fit {
-            text.push_str(&format!("; fitted V ≈ {:.4}·S^{:.3}", f.prefactor, f.exponent));
+            text.push_str(&format!(
+                "; fitted V ≈ {:.4}·S^{:.3}",
+                f.prefactor, f.exponent
+            ));
         }
         if let Some(v) = r.first_violation_deg {
-            let show = |x: Option<f64>| x.map(|d| format!("{d}°")).unwrap_or_else(|| "never".into());
-            text.push_str(&format!("; first violation: interference {}, leg length {}, joint angle {}", show(v[0]), show(v[1]), show(v[2])));
+            let show =
+                |x: Option<f64>| x.map(|d| format!("{d}°")).unwrap_or_else(|| "never".into());
+            text.push_str(&format!(
+                "; first violation: interference {}, leg length {}, joint angle {}",
+                show(v[0]),
+                show(v[1]),
+                show(v[2])
+            ));
         }
         text.push('\n');
     }
     rep.text(&text);
-    Ok(rep.finish(&format!("Reports of problem `{}`", problem.name), problem.notes.as_deref())?)
+    Ok(rep.finish(
+        &format!("Reports of problem `{}`", problem.name),
+        problem.notes.as_deref(),
+    )?)
 }
 
 fn kind_title(k: SweepKind) -> &'static str {

@@ -9,7 +9,8 @@
 //! parameters) still give a regularised step instead of failing.
 
 use argmin::core::{
-    Error, IterState, Jacobian, Operator, Problem, Solver, State, TerminationReason, TerminationStatus, KV,
+    Error, IterState, Jacobian, Operator, Problem, Solver, State, TerminationReason,
+    TerminationStatus, KV,
 };
 use nalgebra::{DMatrix, DVector};
 
@@ -60,13 +61,18 @@ impl LevenbergMarquardt {
 
 impl<O> Solver<O, LmState> for LevenbergMarquardt
 where
-    O: Operator<Param = DVector<f64>, Output = DVector<f64>> + Jacobian<Param = DVector<f64>, Jacobian = DMatrix<f64>>,
+    O: Operator<Param = DVector<f64>, Output = DVector<f64>>
+        + Jacobian<Param = DVector<f64>, Jacobian = DMatrix<f64>>,
 {
     fn name(&self) -> &str {
         "Levenberg-Marquardt"
     }
 
-    fn init(&mut self, problem: &mut Problem<O>, mut state: LmState) -> Result<(LmState, Option<KV>), Error> {
+    fn init(
+        &mut self,
+        problem: &mut Problem<O>,
+        mut state: LmState,
+    ) -> Result<(LmState, Option<KV>), Error> {
         let x = state
             .take_param()
             .ok_or_else(|| Error::msg("Levenberg-Marquardt needs an initial parameter vector"))?;
@@ -78,9 +84,17 @@ where
         Ok((state.param(x).residuals(r).cost(cost), None))
     }
 
-    fn next_iter(&mut self, problem: &mut Problem<O>, mut state: LmState) -> Result<(LmState, Option<KV>), Error> {
-        let x = state.take_param().ok_or_else(|| Error::msg("param not set"))?;
-        let r = state.take_residuals().ok_or_else(|| Error::msg("residuals not set"))?;
+    fn next_iter(
+        &mut self,
+        problem: &mut Problem<O>,
+        mut state: LmState,
+    ) -> Result<(LmState, Option<KV>), Error> {
+        let x = state
+            .take_param()
+            .ok_or_else(|| Error::msg("param not set"))?;
+        let r = state
+            .take_residuals()
+            .ok_or_else(|| Error::msg("residuals not set"))?;
         let cost = r.norm();
         let j = problem.jacobian(&x)?;
         let a = j.transpose() * &j;
@@ -151,14 +165,21 @@ mod tests {
         type Param = DVector<f64>;
         type Output = DVector<f64>;
         fn apply(&self, p: &DVector<f64>) -> Result<DVector<f64>, Error> {
-            Ok(DVector::from_vec(vec![10.0 * (p[1] - p[0] * p[0]), 1.0 - p[0]]))
+            Ok(DVector::from_vec(vec![
+                10.0 * (p[1] - p[0] * p[0]),
+                1.0 - p[0],
+            ]))
         }
     }
     impl Jacobian for Rosen {
         type Param = DVector<f64>;
         type Jacobian = DMatrix<f64>;
         fn jacobian(&self, p: &DVector<f64>) -> Result<DMatrix<f64>, Error> {
-            Ok(DMatrix::from_row_slice(2, 2, &[-20.0 * p[0], 10.0, -1.0, 0.0]))
+            Ok(DMatrix::from_row_slice(
+                2,
+                2,
+                &[-20.0 * p[0], 10.0, -1.0, 0.0],
+            ))
         }
     }
 
@@ -169,7 +190,10 @@ mod tests {
             .run()
             .unwrap();
         let x = res.state().get_best_param().unwrap();
-        assert!((x[0] - 1.0).abs() < 1e-10 && (x[1] - 1.0).abs() < 1e-10, "{x}");
+        assert!(
+            (x[0] - 1.0).abs() < 1e-10 && (x[1] - 1.0).abs() < 1e-10,
+            "{x}"
+        );
     }
 
     /// A rank-deficient linear problem: r = A x − b with a repeated column.
@@ -178,14 +202,22 @@ mod tests {
         type Param = DVector<f64>;
         type Output = DVector<f64>;
         fn apply(&self, p: &DVector<f64>) -> Result<DVector<f64>, Error> {
-            Ok(DVector::from_vec(vec![p[0] + p[1] - 2.0, 2.0 * p[0] + 2.0 * p[1] - 4.0, p[2] - 1.0]))
+            Ok(DVector::from_vec(vec![
+                p[0] + p[1] - 2.0,
+                2.0 * p[0] + 2.0 * p[1] - 4.0,
+                p[2] - 1.0,
+            ]))
         }
     }
     impl Jacobian for Deficient {
         type Param = DVector<f64>;
         type Jacobian = DMatrix<f64>;
         fn jacobian(&self, _: &DVector<f64>) -> Result<DMatrix<f64>, Error> {
-            Ok(DMatrix::from_row_slice(3, 3, &[1.0, 1.0, 0.0, 2.0, 2.0, 0.0, 0.0, 0.0, 1.0]))
+            Ok(DMatrix::from_row_slice(
+                3,
+                3,
+                &[1.0, 1.0, 0.0, 2.0, 2.0, 0.0, 0.0, 0.0, 1.0],
+            ))
         }
     }
 

@@ -40,7 +40,11 @@ pub enum Bound {
     Domain,
     /// A constraint of leg (or, for interference, leg pair `index`, `index+1`)
     /// `index` (0-based), at orientation number `orientation` of the set.
-    Constraint { kind: ConstraintKind, index: u8, orientation: u16 },
+    Constraint {
+        kind: ConstraintKind,
+        index: u8,
+        orientation: u16,
+    },
 }
 
 /// An interval end: line parameter and what bounds it.
@@ -54,7 +58,10 @@ pub struct End {
 
 impl End {
     const fn domain(t: f64) -> Self {
-        End { t, bound: Bound::Domain }
+        End {
+            t,
+            bound: Bound::Domain,
+        }
     }
 }
 
@@ -133,7 +140,9 @@ impl IntervalSet {
     /// `Σ (hi^{k+1} − lo^{k+1})/(k+1)`: `∫ t^k dt` over the set.
     pub fn moment(&self, k: i32) -> f64 {
         let kp = (k + 1) as f64;
-        self.iter().map(|(a, b)| (b.t.powi(k + 1) - a.t.powi(k + 1)) / kp).sum()
+        self.iter()
+            .map(|(a, b)| (b.t.powi(k + 1) - a.t.powi(k + 1)) / kp)
+            .sum()
     }
 
     /// Append an interval after the last one (ignored when empty or reversed).
@@ -196,8 +205,16 @@ impl IntervalSet {
         out.overflowed = self.overflowed || other.overflowed;
         let (mut i, mut j) = (0, 0);
         while i < self.len && j < other.len {
-            let lo = if self.lo[i].t >= other.lo[j].t { self.lo[i] } else { other.lo[j] };
-            let hi = if self.hi[i].t <= other.hi[j].t { self.hi[i] } else { other.hi[j] };
+            let lo = if self.lo[i].t >= other.lo[j].t {
+                self.lo[i]
+            } else {
+                other.lo[j]
+            };
+            let hi = if self.hi[i].t <= other.hi[j].t {
+                self.hi[i]
+            } else {
+                other.hi[j]
+            };
             if lo.t <= hi.t {
                 out.push(lo, hi);
             }
@@ -303,7 +320,15 @@ impl Pieces {
 /// the finite roots tagged with `bound`. Roots by the cancellation-free form
 /// `t₁ = q/A, t₂ = C/q`, `q = −(B + sgn(B)√(B² − AC))`.
 #[inline]
-fn quadratic_set(a: f64, b: f64, c: f64, nonneg: bool, t_min: f64, t_max: f64, bound: Bound) -> Pieces {
+fn quadratic_set(
+    a: f64,
+    b: f64,
+    c: f64,
+    nonneg: bool,
+    t_min: f64,
+    t_max: f64,
+    bound: Bound,
+) -> Pieces {
     let (a, b, c) = if nonneg { (a, b, c) } else { (-a, -b, -c) };
     let lo = End::domain(t_min);
     let hi = End::domain(t_max);
@@ -311,7 +336,11 @@ fn quadratic_set(a: f64, b: f64, c: f64, nonneg: bool, t_min: f64, t_max: f64, b
     if a == 0.0 {
         // linear 2B t + C ≥ 0
         if b == 0.0 {
-            return if c >= 0.0 { Pieces::one(lo, hi) } else { Pieces::NONE };
+            return if c >= 0.0 {
+                Pieces::one(lo, hi)
+            } else {
+                Pieces::NONE
+            };
         }
         let r = -c / (2.0 * b);
         return if b > 0.0 {
@@ -328,7 +357,11 @@ fn quadratic_set(a: f64, b: f64, c: f64, nonneg: bool, t_min: f64, t_max: f64, b
     }
     let disc = b * b - a * c;
     if disc <= 0.0 {
-        return if a > 0.0 { Pieces::one(lo, hi) } else { Pieces::NONE };
+        return if a > 0.0 {
+            Pieces::one(lo, hi)
+        } else {
+            Pieces::NONE
+        };
     }
     let s = disc.sqrt();
     let q = -(b + if b >= 0.0 { s } else { -s });
@@ -388,7 +421,8 @@ impl LegFrame {
     /// The frame of `platform` at rotation `r`.
     pub fn new(platform: &Platform, r: &Rotation3<f64>) -> Self {
         let rm = r.matrix();
-        let plate_offsets: [Vector3<f64>; 6] = std::array::from_fn(|i| rm * platform.plate_joints[i]);
+        let plate_offsets: [Vector3<f64>; 6] =
+            std::array::from_fn(|i| rm * platform.plate_joints[i]);
         let lim = &platform.limits;
         LegFrame {
             centres: std::array::from_fn(|i| platform.base_joints[i] - plate_offsets[i]),
@@ -423,7 +457,11 @@ impl LegFrame {
     }
 
     fn bound(&self, kind: ConstraintKind, index: u8) -> Bound {
-        Bound::Constraint { kind, index, orientation: self.orientation }
+        Bound::Constraint {
+            kind,
+            index,
+            orientation: self.orientation,
+        }
     }
 
     /// Axis-aligned box containing the workspace of this orientation: the
@@ -446,7 +484,8 @@ impl LegFrame {
         let j = (i + 1) % 6;
         let pi = q + self.plate_offsets[i];
         let pj = q + self.plate_offsets[j];
-        segment_distance(&self.base_joints[i], &pi, &self.base_joints[j], &pj).0 - self.link_diameter
+        segment_distance(&self.base_joints[i], &pi, &self.base_joints[j], &pj).0
+            - self.link_diameter
     }
 
     /// Minimum over adjacent leg pairs of `D_i − D` at plate centre `q`, with
@@ -486,7 +525,8 @@ impl LegFrame {
                 let j = (i + 1) % 6;
                 let pi = q + self.plate_offsets[i];
                 let pj = q + self.plate_offsets[j];
-                let (_, s, t) = segment_distance(&self.base_joints[i], &pi, &self.base_joints[j], &pj);
+                let (_, s, t) =
+                    segment_distance(&self.base_joints[i], &pi, &self.base_joints[j], &pj);
                 let a = self.base_joints[i] + (pi - self.base_joints[i]) * s;
                 let b = self.base_joints[j] + (pj - self.base_joints[j]) * t;
                 -(a - b) * (s - t)
@@ -539,10 +579,44 @@ pub fn feasible_on_line(
         let idx = i as u8;
         // |l|² = t² + 2 b t + |a|²
         let conds = [
-            quadratic_set(1.0, b, aa - frame.l_max2, false, t_min, t_max, frame.bound(ConstraintKind::LegMax, idx)),
-            quadratic_set(1.0, b, aa - frame.l_min2, true, t_min, t_max, frame.bound(ConstraintKind::LegMin, idx)),
-            cone_set(&a, u, b, aa, &frame.base_axes[i], frame.cos_b, (t_min, t_max), frame.bound(ConstraintKind::BaseJoint, idx)),
-            cone_set(&a, u, b, aa, &frame.plate_axes[i], frame.cos_p, (t_min, t_max), frame.bound(ConstraintKind::PlateJoint, idx)),
+            quadratic_set(
+                1.0,
+                b,
+                aa - frame.l_max2,
+                false,
+                t_min,
+                t_max,
+                frame.bound(ConstraintKind::LegMax, idx),
+            ),
+            quadratic_set(
+                1.0,
+                b,
+                aa - frame.l_min2,
+                true,
+                t_min,
+                t_max,
+                frame.bound(ConstraintKind::LegMin, idx),
+            ),
+            cone_set(
+                &a,
+                u,
+                b,
+                aa,
+                &frame.base_axes[i],
+                frame.cos_b,
+                (t_min, t_max),
+                frame.bound(ConstraintKind::BaseJoint, idx),
+            ),
+            cone_set(
+                &a,
+                u,
+                b,
+                aa,
+                &frame.plate_axes[i],
+                frame.cos_p,
+                (t_min, t_max),
+                frame.bound(ConstraintKind::PlateJoint, idx),
+            ),
         ];
         for p in &conds {
             cur.intersect_into(p, nxt);
@@ -559,7 +633,15 @@ pub fn feasible_on_line(
             if cur.is_empty() {
                 break;
             }
-            trace_interference(frame, pair, o, u, cur, nxt, opts.root_tolerance * frame.scale);
+            trace_interference(
+                frame,
+                pair,
+                o,
+                u,
+                cur,
+                nxt,
+                opts.root_tolerance * frame.scale,
+            );
             std::mem::swap(&mut cur, &mut nxt);
             swapped = !swapped;
         }
@@ -572,7 +654,16 @@ pub fn feasible_on_line(
 /// The joint cone `l·n ≥ k|l|` along `a + t u` (`k = cos θmax`).
 #[inline]
 #[allow(clippy::too_many_arguments)]
-fn cone_set(a: &Vector3<f64>, u: &Vector3<f64>, b: f64, aa: f64, n: &Vector3<f64>, k: f64, range: (f64, f64), bound: Bound) -> Pieces {
+fn cone_set(
+    a: &Vector3<f64>,
+    u: &Vector3<f64>,
+    b: f64,
+    aa: f64,
+    n: &Vector3<f64>,
+    k: f64,
+    range: (f64, f64),
+    bound: Bound,
+) -> Pieces {
     let alpha = a.dot(n);
     let beta = u.dot(n);
     let k2 = k * k;
@@ -600,10 +691,25 @@ fn cone_set(a: &Vector3<f64>, u: &Vector3<f64>, b: f64, aa: f64, n: &Vector3<f64
 /// length than that. Intervals without this certificate are halved; a sign
 /// change is bisected to `tol`. No crossing wider than `tol` can be missed.
 #[allow(clippy::too_many_arguments)]
-pub fn trace_interference(frame: &LegFrame, pair: usize, o: &Vector3<f64>, u: &Vector3<f64>, set: &IntervalSet, out: &mut IntervalSet, tol: f64) {
+pub fn trace_interference(
+    frame: &LegFrame,
+    pair: usize,
+    o: &Vector3<f64>,
+    u: &Vector3<f64>,
+    set: &IntervalSet,
+    out: &mut IntervalSet,
+    tol: f64,
+) {
     out.len = 0;
     out.overflowed = set.overflowed;
-    let tracer = Tracer { frame, pair, o, u, tol, budget: std::cell::Cell::new(TRACE_BUDGET) };
+    let tracer = Tracer {
+        frame,
+        pair,
+        o,
+        u,
+        tol,
+        budget: std::cell::Cell::new(TRACE_BUDGET),
+    };
     for (lo, hi) in set.iter() {
         let ga = tracer.g(lo.t);
         let gb = tracer.g(hi.t);
@@ -646,7 +752,15 @@ impl Tracer<'_> {
 
     /// Process `[a, b]` left to right: `open` holds the start of the feasible
     /// interval in progress (`Some` exactly when `g(a) ≥ 0`).
-    fn refine(&self, a: f64, ga: f64, b: f64, gb: f64, open: &mut Option<End>, out: &mut IntervalSet) {
+    fn refine(
+        &self,
+        a: f64,
+        ga: f64,
+        b: f64,
+        gb: f64,
+        open: &mut Option<End>,
+        out: &mut IntervalSet,
+    ) {
         let same = (ga >= 0.0) == (gb >= 0.0);
         if same && (ga.abs() + gb.abs() >= b - a || self.budget.get() == 0) {
             return;
@@ -655,7 +769,9 @@ impl Tracer<'_> {
             if !same {
                 let root = End {
                     t: 0.5 * (a + b),
-                    bound: self.frame.bound(ConstraintKind::Interference, self.pair as u8),
+                    bound: self
+                        .frame
+                        .bound(ConstraintKind::Interference, self.pair as u8),
                 };
                 if ga >= 0.0 {
                     if let Some(s) = open.take() {
@@ -687,31 +803,56 @@ mod tests {
         check_agreement_near(platform, r, seed, Vector3::new(0.0, 0.0, 5.0), 3.0);
     }
 
-    fn check_agreement_near(platform: &Platform, r: Rotation3<f64>, seed: u64, c: Vector3<f64>, w: f64) {
+    fn check_agreement_near(
+        platform: &Platform,
+        r: Rotation3<f64>,
+        seed: u64,
+        c: Vector3<f64>,
+        w: f64,
+    ) {
         let frame = LegFrame::new(platform, &r);
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let opts = LineOptions::default();
         let (mut out, mut tmp) = (IntervalSet::empty(), IntervalSet::empty());
         let mut inside = 0;
         for _ in 0..300 {
-            let o = c + Vector3::new(rng.random_range(-w..w), rng.random_range(-w..w), rng.random_range(-w..w));
-            let u = Vector3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)).normalize();
+            let o = c + Vector3::new(
+                rng.random_range(-w..w),
+                rng.random_range(-w..w),
+                rng.random_range(-w..w),
+            );
+            let u = Vector3::new(
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+            )
+            .normalize();
             let len = 2.0 * w;
             feasible_on_line(&frame, &o, &u, 0.0, len, &opts, &mut out, &mut tmp);
             for k in 0..200 {
                 let t = len * (k as f64 + 0.5) / 200.0;
-                let near = out.iter().any(|(a, b)| (a.t - t).abs() < 1e-7 || (b.t - t).abs() < 1e-7);
+                let near = out
+                    .iter()
+                    .any(|(a, b)| (a.t - t).abs() < 1e-7 || (b.t - t).abs() < 1e-7);
                 if near {
                     continue;
                 }
                 let q = o + u * t;
                 let pose = Pose::new(q, r);
                 let f = is_feasible(platform, &pose);
-                assert_eq!(f, out.contains(t), "q = {q:?}, set = {:?}", out.iter().collect::<Vec<_>>());
+                assert_eq!(
+                    f,
+                    out.contains(t),
+                    "q = {q:?}, set = {:?}",
+                    out.iter().collect::<Vec<_>>()
+                );
                 inside += f as usize;
             }
         }
-        assert!(inside > 100, "the test must sample feasible points ({inside})");
+        assert!(
+            inside > 100,
+            "the test must sample feasible points ({inside})"
+        );
     }
 
     #[test]
@@ -721,11 +862,21 @@ mod tests {
 
     #[test]
     fn agrees_with_is_feasible_rotated_nominal_and_wide_joints() {
-        let p = Platform::standard().with_mounting(MountingSpec::Nominal).unwrap();
+        let p = Platform::standard()
+            .with_mounting(MountingSpec::Nominal)
+            .unwrap();
         check_agreement(&p, rotation_from_rpy(0.2, -0.1, 0.15), 2);
         // joint limits above 90° use the union form of the cone condition
-        let lim = Limits { theta_b_max: 100f64.to_radians(), theta_p_max: 120f64.to_radians(), ..p.limits };
-        check_agreement(&p.with_limits(lim).unwrap(), rotation_from_rpy(-0.3, 0.2, 0.1), 3);
+        let lim = Limits {
+            theta_b_max: 100f64.to_radians(),
+            theta_p_max: 120f64.to_radians(),
+            ..p.limits
+        };
+        check_agreement(
+            &p.with_limits(lim).unwrap(),
+            rotation_from_rpy(-0.3, 0.2, 0.1),
+            3,
+        );
     }
 
     #[test]
@@ -733,18 +884,56 @@ mod tests {
         // thick links and a large rotation about z make the legs collide
         // near (0, 0, 5) (Fig. 2.14: min D_i = 0.18 there at 150°)
         let p = Platform::standard();
-        let lim = Limits { link_diameter: 0.15, ..p.limits };
+        let lim = Limits {
+            link_diameter: 0.15,
+            ..p.limits
+        };
         let p = p.with_limits(lim).unwrap();
         let r = rotation_from_rpy(150f64.to_radians(), 0.0, 0.0);
         check_agreement_near(&p, r, 4, Vector3::new(0.0, 0.0, 5.0), 1.0);
         // and the interference cut really removes something (D = 0.2 > 0.18)
-        let p = p.with_limits(Limits { link_diameter: 0.2, ..p.limits }).unwrap();
+        let p = p
+            .with_limits(Limits {
+                link_diameter: 0.2,
+                ..p.limits
+            })
+            .unwrap();
         let frame = LegFrame::new(&p, &r);
-        let (mut with, mut without, mut tmp) = (IntervalSet::empty(), IntervalSet::empty(), IntervalSet::empty());
+        let (mut with, mut without, mut tmp) = (
+            IntervalSet::empty(),
+            IntervalSet::empty(),
+            IntervalSet::empty(),
+        );
         let o = Vector3::new(0.0, 0.0, 5.0);
-        feasible_on_line(&frame, &o, &Vector3::x(), -3.0, 3.0, &LineOptions::default(), &mut with, &mut tmp);
-        feasible_on_line(&frame, &o, &Vector3::x(), -3.0, 3.0, &LineOptions { interference: false, ..Default::default() }, &mut without, &mut tmp);
-        assert!(with.measure() < without.measure() - 1e-3, "{} vs {}", with.measure(), without.measure());
+        feasible_on_line(
+            &frame,
+            &o,
+            &Vector3::x(),
+            -3.0,
+            3.0,
+            &LineOptions::default(),
+            &mut with,
+            &mut tmp,
+        );
+        feasible_on_line(
+            &frame,
+            &o,
+            &Vector3::x(),
+            -3.0,
+            3.0,
+            &LineOptions {
+                interference: false,
+                ..Default::default()
+            },
+            &mut without,
+            &mut tmp,
+        );
+        assert!(
+            with.measure() < without.measure() - 1e-3,
+            "{} vs {}",
+            with.measure(),
+            without.measure()
+        );
     }
 
     #[test]

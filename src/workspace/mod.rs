@@ -75,7 +75,10 @@ use std::f64::consts::PI;
 pub enum WorkspaceError {
     /// An option is out of range.
     #[error("workspace option `{field}`: {message}")]
-    InvalidOption { field: &'static str, message: String },
+    InvalidOption {
+        field: &'static str,
+        message: String,
+    },
     /// The orientation set is empty.
     #[error("the orientation set has no orientation")]
     NoOrientation,
@@ -142,7 +145,10 @@ impl VolumeOptions {
         if self.azimuth < 8 || self.azimuth > MAX_AZIMUTH || !self.azimuth.is_multiple_of(2) {
             return Err(WorkspaceError::InvalidOption {
                 field: "azimuth",
-                message: format!("must be even and in 8..={MAX_AZIMUTH} (got {})", self.azimuth),
+                message: format!(
+                    "must be even and in 8..={MAX_AZIMUTH} (got {})",
+                    self.azimuth
+                ),
             });
         }
         if !(self.tolerance > 0.0 && self.tolerance < 1.0) {
@@ -288,7 +294,10 @@ pub fn frames(platform: &Platform, set: &OrientationSet) -> Result<Vec<LegFrame>
 
 /// Box containing the workspace of the set: the intersection (mode All) or
 /// the union (mode Any) of the per-orientation boxes. `None` if empty.
-pub fn set_bounding_box(frames: &[LegFrame], mode: SetMode) -> Option<(Vector3<f64>, Vector3<f64>)> {
+pub fn set_bounding_box(
+    frames: &[LegFrame],
+    mode: SetMode,
+) -> Option<(Vector3<f64>, Vector3<f64>)> {
     let mut acc: Option<(Vector3<f64>, Vector3<f64>)> = None;
     for f in frames {
         let b = f.bounding_box();
@@ -366,7 +375,12 @@ pub fn set_on_line(
 /// segments of a coarse grid of vertical lines, moved onto the nearest
 /// feasible point of the vertical line through it (or, if that line misses
 /// the workspace, the midpoint of the longest coarse segment).
-pub fn find_centre(frames: &[LegFrame], mode: SetMode, grid: usize, opts: &LineOptions) -> Option<Vector3<f64>> {
+pub fn find_centre(
+    frames: &[LegFrame],
+    mode: SetMode,
+    grid: usize,
+    opts: &LineOptions,
+) -> Option<Vector3<f64>> {
     let (lo, hi) = set_bounding_box(frames, mode)?;
     let len_z = hi.z - lo.z;
     let u = Vector3::z();
@@ -400,7 +414,11 @@ pub fn find_centre(frames: &[LegFrame], mode: SetMode, grid: usize, opts: &LineO
     let mut best: Option<(f64, f64)> = None;
     for (a, b) in set.iter() {
         let (za, zb) = (lo.z + a.t, lo.z + b.t);
-        let z = if (za..=zb).contains(&cz) { cz } else { 0.5 * (za + zb) };
+        let z = if (za..=zb).contains(&cz) {
+            cz
+        } else {
+            0.5 * (za + zb)
+        };
         let d = (z - cz).abs();
         if best.is_none_or(|(bd, _)| d < bd) {
             best = Some((d, z));
@@ -483,9 +501,11 @@ fn signature(set: &IntervalSet) -> u64 {
         for e in [a, b] {
             let code = match e.bound {
                 Bound::Domain => 0u64,
-                Bound::Constraint { kind, index, orientation } => {
-                    1 + kind as u64 + 8 * (index as u64 + 8 * orientation as u64)
-                }
+                Bound::Constraint {
+                    kind,
+                    index,
+                    orientation,
+                } => 1 + kind as u64 + 8 * (index as u64 + 8 * orientation as u64),
             };
             h = h.wrapping_mul(0x100000001b3).wrapping_add(code);
         }
@@ -583,7 +603,16 @@ impl Rays<'_> {
     #[inline]
     fn cast(&self, mu: f64, phi: f64, set: &mut IntervalSet) {
         let u = direction(mu, phi);
-        set_on_line(self.frames, self.mode, &self.centre, &u, 0.0, self.t_max, &self.opts.line, set);
+        set_on_line(
+            self.frames,
+            self.mode,
+            &self.centre,
+            &u,
+            0.0,
+            self.t_max,
+            &self.opts.line,
+            set,
+        );
     }
 
     /// `∫ dφ Σ (t_hi³ − t_lo³)/3` over one row of constant `μ`: periodic
@@ -617,7 +646,10 @@ impl Rays<'_> {
                 let u = direction(mu, phi);
                 for (a, b) in set.iter() {
                     for e in [a, b] {
-                        let Bound::Constraint { kind, orientation, .. } = e.bound else {
+                        let Bound::Constraint {
+                            kind, orientation, ..
+                        } = e.bound
+                        else {
                             continue;
                         };
                         let q = self.centre + u * e.t;
@@ -679,7 +711,8 @@ impl Rays<'_> {
             let ke = k - k % 2;
             let (c0, c1) = (ke, m(ke as isize + 2));
             let (cm, c2) = (m(ke as isize - 2), m(ke as isize + 4));
-            if sig[cm] == sig[c0] && sig[c2] == sig[c1] && (sig[c0] == sig[k] && sig[c1] == sig[k1]) {
+            if sig[cm] == sig[c0] && sig[c2] == sig[c1] && (sig[c0] == sig[k] && sig[c1] == sig[k1])
+            {
                 let hc = 2.0 * h;
                 let tc = ((k - ke) as f64 + 0.5 + theta - 0.5) / 2.0;
                 let jump = (f[c2] - f[c1]) / hc - (f[c0] - f[cm]) / hc;
@@ -687,7 +720,10 @@ impl Rays<'_> {
             }
         }
         out.row_runs = (0..n)
-            .filter(|&k| sig[k] != sig[m(k as isize - 1)] || k == 0 && sig.iter().take(n).all(|&x| x == sig[0]))
+            .filter(|&k| {
+                sig[k] != sig[m(k as isize - 1)]
+                    || k == 0 && sig.iter().take(n).all(|&x| x == sig[0])
+            })
             .map(|k| mix(sig[k]))
             .fold(0u64, u64::wrapping_add);
         out.row_value = fine;
@@ -747,11 +783,28 @@ impl Rays<'_> {
 /// where several spheres meet, which the search handles (it needs no
 /// derivatives).
 #[allow(clippy::too_many_arguments)]
-fn extreme_z(frames: &[LegFrame], mode: SetMode, opts: &LineOptions, lo: &Vector3<f64>, hi: &Vector3<f64>, start: [f64; 2], lower: bool) -> f64 {
+fn extreme_z(
+    frames: &[LegFrame],
+    mode: SetMode,
+    opts: &LineOptions,
+    lo: &Vector3<f64>,
+    hi: &Vector3<f64>,
+    start: [f64; 2],
+    lower: bool,
+) -> f64 {
     let mut set = IntervalSet::empty();
     let height = hi.z - lo.z;
     let mut f = |x: f64, y: f64| -> f64 {
-        set_on_line(frames, mode, &Vector3::new(x, y, lo.z), &Vector3::z(), 0.0, height, opts, &mut set);
+        set_on_line(
+            frames,
+            mode,
+            &Vector3::new(x, y, lo.z),
+            &Vector3::z(),
+            0.0,
+            height,
+            opts,
+            &mut set,
+        );
         if set.is_empty() {
             return f64::INFINITY;
         }
@@ -764,7 +817,11 @@ fn extreme_z(frames: &[LegFrame], mode: SetMode, opts: &LineOptions, lo: &Vector
     let (mut x, mut y) = (start[0], start[1]);
     let mut best = f(x, y);
     if !best.is_finite() {
-        return if lower { f64::INFINITY } else { f64::NEG_INFINITY };
+        return if lower {
+            f64::INFINITY
+        } else {
+            f64::NEG_INFINITY
+        };
     }
     let scale = frames.first().map(|f| f.scale).unwrap_or(1.0);
     let mut h = 0.02 * scale;
@@ -805,7 +862,11 @@ struct Panel {
 
 /// Workspace volume of `platform` for the orientation set `set`, with its
 /// error estimate, z-range and boundary shares (see the module docs).
-pub fn volume(platform: &Platform, set: &OrientationSet, opts: &VolumeOptions) -> Result<VolumeResult, WorkspaceError> {
+pub fn volume(
+    platform: &Platform,
+    set: &OrientationSet,
+    opts: &VolumeOptions,
+) -> Result<VolumeResult, WorkspaceError> {
     opts.validate()?;
     let frames = frames(platform, set)?;
     let empty = |centre: Vector3<f64>| VolumeResult {
@@ -870,16 +931,24 @@ pub fn volume(platform: &Platform, set: &OrientationSet, opts: &VolumeOptions) -
         panels.push(l);
         panels.push(r);
     }
-    let mut sums = panels.iter().fold(Sums::empty(), |acc, q| acc.merge(q.sums));
+    let mut sums = panels
+        .iter()
+        .fold(Sums::empty(), |acc, q| acc.merge(q.sums));
     // refine the extreme heights: compass search over vertical lines, from
     // the lowest (highest) boundary point the rays met
     if sums.z_min.is_finite() {
-        sums.z_min = extreme_z(&frames, set.mode, &opts.line, &lo, &hi, sums.xy_min, true).min(sums.z_min);
-        sums.z_max = extreme_z(&frames, set.mode, &opts.line, &lo, &hi, sums.xy_max, false).max(sums.z_max);
+        sums.z_min =
+            extreme_z(&frames, set.mode, &opts.line, &lo, &hi, sums.xy_min, true).min(sums.z_min);
+        sums.z_max =
+            extreme_z(&frames, set.mode, &opts.line, &lo, &hi, sums.xy_max, false).max(sums.z_max);
     }
     let polar_error: f64 = panels.iter().map(|q| q.error).sum();
     let area = sums.share.total();
-    let status = if sums.volume > 0.0 { VolumeStatus::Solved } else { VolumeStatus::Empty };
+    let status = if sums.volume > 0.0 {
+        VolumeStatus::Solved
+    } else {
+        VolumeStatus::Empty
+    };
     Ok(VolumeResult {
         status,
         volume: sums.volume,
@@ -911,7 +980,13 @@ pub struct BoundaryPoint {
 
 /// Boundary points of the workspace seen along rays from `centre`
 /// (`n` polar × `2n` azimuthal directions), for the 3-D view.
-pub fn boundary_points(platform: &Platform, set: &OrientationSet, centre: &Vector3<f64>, n: usize, opts: &LineOptions) -> Result<Vec<BoundaryPoint>, WorkspaceError> {
+pub fn boundary_points(
+    platform: &Platform,
+    set: &OrientationSet,
+    centre: &Vector3<f64>,
+    n: usize,
+    opts: &LineOptions,
+) -> Result<Vec<BoundaryPoint>, WorkspaceError> {
     let frames = frames(platform, set)?;
     let Some((lo, hi)) = set_bounding_box(&frames, set.mode) else {
         return Ok(Vec::new());
@@ -932,7 +1007,11 @@ pub fn boundary_points(platform: &Platform, set: &OrientationSet, centre: &Vecto
                     for e in [a, b] {
                         if let Bound::Constraint { kind, index, .. } = e.bound {
                             let q = centre + u * e.t;
-                            pts.push(BoundaryPoint { position: q.into(), kind, index: index + 1 });
+                            pts.push(BoundaryPoint {
+                                position: q.into(),
+                                kind,
+                                index: index + 1,
+                            });
                         }
                     }
                 }
@@ -954,16 +1033,34 @@ mod tests {
         let g: f64 = nodes.iter().map(|&(x, _, wg)| wg * x.powi(12)).sum();
         let exact = |p: i32| (3f64.powi(p + 1) + 1.0) / (p + 1) as f64;
         assert!((k - exact(22)).abs() < 1e-12 * exact(22));
-        assert!((g - exact(12)).abs() < 1e-12 * exact(12), "7-point Gauss is exact to degree 13");
+        assert!(
+            (g - exact(12)).abs() < 1e-12 * exact(12),
+            "7-point Gauss is exact to degree 13"
+        );
     }
 
     #[test]
     fn bad_options_are_errors() {
         let p = Platform::standard();
-        let o = VolumeOptions { azimuth: 7, ..Default::default() };
-        assert!(matches!(volume(&p, &OrientationSet::identity(), &o), Err(WorkspaceError::InvalidOption { field: "azimuth", .. })));
-        let empty = OrientationSet { rotations: vec![], mode: SetMode::All };
-        assert!(matches!(volume(&p, &empty, &VolumeOptions::default()), Err(WorkspaceError::NoOrientation)));
+        let o = VolumeOptions {
+            azimuth: 7,
+            ..Default::default()
+        };
+        assert!(matches!(
+            volume(&p, &OrientationSet::identity(), &o),
+            Err(WorkspaceError::InvalidOption {
+                field: "azimuth",
+                ..
+            })
+        ));
+        let empty = OrientationSet {
+            rotations: vec![],
+            mode: SetMode::All,
+        };
+        assert!(matches!(
+            volume(&p, &empty, &VolumeOptions::default()),
+            Err(WorkspaceError::NoOrientation)
+        ));
     }
 
     #[test]
@@ -971,7 +1068,10 @@ mod tests {
         let p = Platform::standard();
         let f = frames(&p, &OrientationSet::identity()).unwrap();
         let c = find_centre(&f, SetMode::All, 12, &LineOptions::default()).unwrap();
-        assert!(crate::constraints::is_feasible(&p, &crate::pose::Pose::new(c, nalgebra::Rotation3::identity())));
+        assert!(crate::constraints::is_feasible(
+            &p,
+            &crate::pose::Pose::new(c, nalgebra::Rotation3::identity())
+        ));
         assert!(c.x.abs() < 0.2 && c.y.abs() < 1e-9, "{c:?}");
     }
 }
@@ -1015,7 +1115,11 @@ pub fn orientation_convergence(
     }
     if let Some(last) = out.last().map(|p| p.volume) {
         for p in &mut out {
-            p.relative_change = if last > 0.0 { (p.volume - last).abs() / last } else { 0.0 };
+            p.relative_change = if last > 0.0 {
+                (p.volume - last).abs() / last
+            } else {
+                0.0
+            };
         }
     }
     Ok(out)

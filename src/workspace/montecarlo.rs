@@ -25,7 +25,10 @@ pub struct MonteCarloOptions {
 
 impl Default for MonteCarloOptions {
     fn default() -> Self {
-        MonteCarloOptions { samples: 1_000_000, seed: 1 }
+        MonteCarloOptions {
+            samples: 1_000_000,
+            seed: 1,
+        }
     }
 }
 
@@ -47,7 +50,11 @@ pub struct MonteCarloResult {
 const CHUNK: usize = 4096;
 
 /// Monte Carlo estimate of the workspace volume of the orientation set.
-pub fn monte_carlo_volume(platform: &Platform, set: &OrientationSet, opts: &MonteCarloOptions) -> Result<MonteCarloResult, WorkspaceError> {
+pub fn monte_carlo_volume(
+    platform: &Platform,
+    set: &OrientationSet,
+    opts: &MonteCarloOptions,
+) -> Result<MonteCarloResult, WorkspaceError> {
     if opts.samples == 0 {
         return Err(WorkspaceError::InvalidOption {
             field: "samples",
@@ -80,8 +87,14 @@ pub fn monte_carlo_volume(platform: &Platform, set: &OrientationSet, opts: &Mont
                     lo.z + ext.z * rng.random::<f64>(),
                 );
                 let ok = match set.mode {
-                    SetMode::All => set.rotations.iter().all(|r| is_feasible(platform, &Pose::new(q, *r))),
-                    SetMode::Any => set.rotations.iter().any(|r| is_feasible(platform, &Pose::new(q, *r))),
+                    SetMode::All => set
+                        .rotations
+                        .iter()
+                        .all(|r| is_feasible(platform, &Pose::new(q, *r))),
+                    SetMode::Any => set
+                        .rotations
+                        .iter()
+                        .any(|r| is_feasible(platform, &Pose::new(q, *r))),
                 };
                 h += ok as usize;
             }

@@ -67,7 +67,9 @@ impl RpyBox {
             if r[0] == r[1] || n <= 1 {
                 vec![r[0]]
             } else {
-                (0..n).map(|k| r[0] + (r[1] - r[0]) * k as f64 / (n - 1) as f64).collect()
+                (0..n)
+                    .map(|k| r[0] + (r[1] - r[0]) * k as f64 / (n - 1) as f64)
+                    .collect()
             }
         };
         let (rs, ps, ys) = (axis(self.roll), axis(self.pitch), axis(self.yaw));
@@ -75,7 +77,11 @@ impl RpyBox {
         for &r in &rs {
             for &p in &ps {
                 for &y in &ys {
-                    out.push(rotation_from_rpy(r.to_radians(), p.to_radians(), y.to_radians()));
+                    out.push(rotation_from_rpy(
+                        r.to_radians(),
+                        p.to_radians(),
+                        y.to_radians(),
+                    ));
                 }
             }
         }
@@ -108,7 +114,11 @@ impl OrientationSet {
 
     /// One orientation from roll, pitch, yaw in degrees.
     pub fn rpy_deg(roll: f64, pitch: f64, yaw: f64) -> Self {
-        Self::single(rotation_from_rpy(roll.to_radians(), pitch.to_radians(), yaw.to_radians()))
+        Self::single(rotation_from_rpy(
+            roll.to_radians(),
+            pitch.to_radians(),
+            yaw.to_radians(),
+        ))
     }
 
     /// A box sampled with `n` values per axis.
@@ -133,7 +143,11 @@ mod tests {
         let far = rotation_from_rpy(10f64.to_radians(), 10f64.to_radians(), 10f64.to_radians());
         assert!(s.iter().any(|r| (r.matrix() - far.matrix()).norm() < 1e-14));
         assert_eq!(RpyBox::point(1.0, 2.0, 3.0).sample(5).len(), 1);
-        let mixed = RpyBox { roll: [0.0, 10.0], pitch: [0.0, 0.0], yaw: [-5.0, 5.0] };
+        let mixed = RpyBox {
+            roll: [0.0, 10.0],
+            pitch: [0.0, 0.0],
+            yaw: [-5.0, 5.0],
+        };
         assert_eq!(mixed.sample(3).len(), 9);
     }
 }

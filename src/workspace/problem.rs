@@ -162,7 +162,12 @@ struct Ctx<'a> {
 }
 
 impl Ctx<'_> {
-    fn err<T>(&self, field: impl Into<String>, at: std::ops::Range<usize>, message: impl Into<String>) -> Result<T, ProblemError> {
+    fn err<T>(
+        &self,
+        field: impl Into<String>,
+        at: std::ops::Range<usize>,
+        message: impl Into<String>,
+    ) -> Result<T, ProblemError> {
         Err(ProblemError::Invalid {
             file: self.file.to_path_buf(),
             field: field.into(),
@@ -171,10 +176,20 @@ impl Ctx<'_> {
         })
     }
 
-    fn count(&self, field: &str, v: &Spanned<i64>, lo: i64, hi: i64) -> Result<usize, ProblemError> {
+    fn count(
+        &self,
+        field: &str,
+        v: &Spanned<i64>,
+        lo: i64,
+        hi: i64,
+    ) -> Result<usize, ProblemError> {
         let x = *v.get_ref();
         if x < lo || x > hi {
-            return self.err(field, v.span(), format!("must be an integer in {lo}..={hi} (got {x})"));
+            return self.err(
+                field,
+                v.span(),
+                format!("must be an integer in {lo}..={hi} (got {x})"),
+            );
         }
         Ok(x as usize)
     }
@@ -183,7 +198,14 @@ impl Ctx<'_> {
         let Some(v) = v else { return Ok([0.0, 0.0]) };
         let r = *v.get_ref();
         if !r.iter().all(|x| x.is_finite() && x.abs() <= 180.0) || r[0] > r[1] {
-            return self.err(field, v.span(), format!("must be [lo, hi] in degrees with -180 <= lo <= hi <= 180 (got [{}, {}])", r[0], r[1]));
+            return self.err(
+                field,
+                v.span(),
+                format!(
+                    "must be [lo, hi] in degrees with -180 <= lo <= hi <= 180 (got [{}, {}])",
+                    r[0], r[1]
+                ),
+            );
         }
         Ok(r)
     }
@@ -192,7 +214,11 @@ impl Ctx<'_> {
         match v {
             None => Ok(default),
             Some(t) if *t.get_ref() > 0.0 && *t.get_ref() < 0.5 => Ok(*t.get_ref()),
-            Some(t) => self.err(field, t.span(), format!("must be in (0, 0.5) (got {})", t.get_ref())),
+            Some(t) => self.err(
+                field,
+                t.span(),
+                format!("must be in (0, 0.5) (got {})", t.get_ref()),
+            ),
         }
     }
 
@@ -213,23 +239,35 @@ impl Ctx<'_> {
 impl Problem {
     /// Read and validate a problem file and the platform it references.
     pub fn from_file(path: &Path) -> Result<Problem, ProblemError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ProblemError::Io { file: path.to_path_buf(), source })?;
+        let text = std::fs::read_to_string(path).map_err(|source| ProblemError::Io {
+            file: path.to_path_buf(),
+            source,
+        })?;
         Self::from_toml_str(&text, path)
     }
 
     /// Parse and validate problem TOML; `file` locates the platform file and
     /// names errors.
     pub fn from_toml_str(text: &str, file: &Path) -> Result<Problem, ProblemError> {
-        let raw: RawProblem = toml::from_str(text).map_err(|e| ProblemError::Parse(parse_error(text, file, &e)))?;
+        let raw: RawProblem =
+            toml::from_str(text).map_err(|e| ProblemError::Parse(parse_error(text, file, &e)))?;
         let c = Ctx { file, text };
         let name = raw.name.get_ref().trim().to_string();
         if name.is_empty() || name.contains(['/', '\\']) || name == "." || name == ".." {
-            return c.err("name", raw.name.span(), "must be a non-empty folder name (no '/', '\\', '.' or '..')");
+            return c.err(
+                "name",
+                raw.name.span(),
+                "must be a non-empty folder name (no '/', '\\', '.' or '..')",
+            );
         }
         let dir = file.parent().unwrap_or(Path::new("."));
         let platform_file = dir.join(raw.platform.get_ref());
         if !platform_file.is_file() {
-            return c.err("platform", raw.platform.span(), format!("no platform file at {}", platform_file.display()));
+            return c.err(
+                "platform",
+                raw.platform.span(),
+                format!("no platform file at {}", platform_file.display()),
+            );
         }
         let notes = match &raw.notes {
             None => None,
@@ -237,7 +275,13 @@ impl Problem {
                 let p = dir.join(n.get_ref());
                 match std::fs::read_to_string(&p) {
                     Ok(s) => Some(s),
-                    Err(e) => return c.err("notes", n.span(), format!("cannot read {}: {e}", p.display())),
+                    Err(e) => {
+                        return c.err(
+                            "notes",
+                            n.span(),
+                            format!("cannot read {}: {e}", p.display()),
+                        )
+                    }
                 }
             }
         };
@@ -254,7 +298,11 @@ impl Problem {
                         let mut out = Vec::new();
                         for &n in v.get_ref() {
                             if !(1..=64).contains(&n) {
-                                return c.err("workspace.convergence", v.span(), format!("entries must be integers in 1..=64 (got {n})"));
+                                return c.err(
+                                    "workspace.convergence",
+                                    v.span(),
+                                    format!("entries must be integers in 1..=64 (got {n})"),
+                                );
                             }
                             out.push(n as usize);
                         }
@@ -265,7 +313,11 @@ impl Problem {
                     None => None,
                     Some(v) => {
                         if v.get_ref().is_empty() || !v.get_ref().iter().all(|z| z.is_finite()) {
-                            return c.err("workspace.slices", v.span(), "must be a non-empty list of finite heights");
+                            return c.err(
+                                "workspace.slices",
+                                v.span(),
+                                "must be a non-empty list of finite heights",
+                            );
                         }
                         Some(v.get_ref().clone())
                     }
@@ -289,31 +341,67 @@ impl Problem {
         for (k, s) in raw.sweep.iter().enumerate() {
             let f = |x: &str| format!("sweep[{k}].{x}");
             let sname = s.name.get_ref().trim().to_string();
-            if sname.is_empty() || !sname.chars().all(|ch| ch.is_ascii_alphanumeric() || ch == '_' || ch == '-') {
-                return c.err(f("name"), s.name.span(), "must be non-empty and use only letters, digits, '_' and '-'");
+            if sname.is_empty()
+                || !sname
+                    .chars()
+                    .all(|ch| ch.is_ascii_alphanumeric() || ch == '_' || ch == '-')
+            {
+                return c.err(
+                    f("name"),
+                    s.name.span(),
+                    "must be non-empty and use only letters, digits, '_' and '-'",
+                );
             }
             if sweeps.iter().any(|x: &SweepSpec| x.name == sname) {
-                return c.err(f("name"), s.name.span(), format!("`{sname}` is used by another sweep"));
+                return c.err(
+                    f("name"),
+                    s.name.span(),
+                    format!("`{sname}` is used by another sweep"),
+                );
             }
             let kind = *s.kind.get_ref();
             let values = s.values.get_ref().clone();
             if values.is_empty() || !values.iter().all(|v| v.is_finite()) {
-                return c.err(f("values"), s.values.span(), "must be a non-empty list of finite numbers");
+                return c.err(
+                    f("values"),
+                    s.values.span(),
+                    "must be a non-empty list of finite numbers",
+                );
             }
             let bad = |msg: String| c.err::<()>(f("values"), s.values.span(), msg);
             match kind {
-                SweepKind::JointAngle if values.iter().any(|&v| !(v > 0.0 && v <= 180.0)) => bad("joint-angle limits must be in (0, 180] degrees".into())?,
-                SweepKind::PlateAngle if values.iter().any(|&v| !(v > 0.0 && v < 60.0)) => bad("plate angles alpha_p must be in (0, 60) degrees".into())?,
-                SweepKind::RadiusRatio | SweepKind::Stroke if values.iter().any(|&v| v <= 0.0) => bad("values must be > 0".into())?,
-                SweepKind::RotationZ if values.iter().any(|&v| v.abs() > 360.0) => bad("rotations must be within ±360 degrees".into())?,
-                SweepKind::OrientationBox if values.iter().any(|&v| !(0.0..=90.0).contains(&v)) => bad("box half-ranges must be in [0, 90] degrees".into())?,
+                SweepKind::JointAngle if values.iter().any(|&v| !(v > 0.0 && v <= 180.0)) => {
+                    bad("joint-angle limits must be in (0, 180] degrees".into())?
+                }
+                SweepKind::PlateAngle if values.iter().any(|&v| !(v > 0.0 && v < 60.0)) => {
+                    bad("plate angles alpha_p must be in (0, 60) degrees".into())?
+                }
+                SweepKind::RadiusRatio | SweepKind::Stroke if values.iter().any(|&v| v <= 0.0) => {
+                    bad("values must be > 0".into())?
+                }
+                SweepKind::RotationZ if values.iter().any(|&v| v.abs() > 360.0) => {
+                    bad("rotations must be within ±360 degrees".into())?
+                }
+                SweepKind::OrientationBox if values.iter().any(|&v| !(0.0..=90.0).contains(&v)) => {
+                    bad("box half-ranges must be in [0, 90] degrees".into())?
+                }
                 _ => {}
             }
             let orientations = match &s.orientations {
                 None => vec![[0.0, 0.0, 0.0]],
                 Some(o) => {
-                    if o.get_ref().is_empty() || !o.get_ref().iter().flatten().all(|x| x.is_finite() && x.abs() <= 180.0) {
-                        return c.err(f("orientations"), o.span(), "must be a non-empty list of [roll, pitch, yaw] in degrees within ±180");
+                    if o.get_ref().is_empty()
+                        || !o
+                            .get_ref()
+                            .iter()
+                            .flatten()
+                            .all(|x| x.is_finite() && x.abs() <= 180.0)
+                    {
+                        return c.err(
+                            f("orientations"),
+                            o.span(),
+                            "must be a non-empty list of [roll, pitch, yaw] in degrees within ±180",
+                        );
                     }
                     o.get_ref().clone()
                 }
@@ -321,11 +409,17 @@ impl Problem {
             let constant = match (&s.constant, kind) {
                 (Some(v), SweepKind::Stroke) => *v.get_ref(),
                 (None, SweepKind::Stroke) => 1.5,
-                (Some(v), _) => return c.err(f("C"), v.span(), "is only used by kind = \"stroke\""),
+                (Some(v), _) => {
+                    return c.err(f("C"), v.span(), "is only used by kind = \"stroke\"")
+                }
                 (None, _) => 0.0,
             };
             if kind == SweepKind::Stroke && values.iter().any(|&sv| sv + constant <= 0.0) {
-                return c.err(f("C"), s.values.span(), "gives Lmin = S + C <= 0 for some S (eq. 2.16)");
+                return c.err(
+                    f("C"),
+                    s.values.span(),
+                    "gives Lmin = S + C <= 0 for some S (eq. 2.16)",
+                );
             }
             let position = match (&s.position, kind) {
                 (Some(v), SweepKind::RotationZ) => {
@@ -335,13 +429,25 @@ impl Problem {
                     *v.get_ref()
                 }
                 (None, SweepKind::RotationZ) => [0.0, 0.0, 5.0],
-                (Some(v), _) => return c.err(f("position"), v.span(), "is only used by kind = \"rotation_z\""),
+                (Some(v), _) => {
+                    return c.err(
+                        f("position"),
+                        v.span(),
+                        "is only used by kind = \"rotation_z\"",
+                    )
+                }
                 (None, _) => [0.0, 0.0, 0.0],
             };
             let samples = match (&s.samples, kind) {
                 (Some(n), SweepKind::OrientationBox) => c.count(&f("samples"), n, 1, 64)?,
                 (None, _) => 2,
-                (Some(n), _) => return c.err(f("samples"), n.span(), "is only used by kind = \"orientation_box\""),
+                (Some(n), _) => {
+                    return c.err(
+                        f("samples"),
+                        n.span(),
+                        "is only used by kind = \"orientation_box\"",
+                    )
+                }
             };
             sweeps.push(SweepSpec {
                 name: sname,
@@ -357,13 +463,21 @@ impl Problem {
             });
             if let Some(m) = &s.mounting {
                 if *m.get_ref() == MountingKind::Explicit {
-                    return c.err(f("mounting"), m.span(), "must be \"normal\" or \"nominal\" in a sweep");
+                    return c.err(
+                        f("mounting"),
+                        m.span(),
+                        "must be \"normal\" or \"nominal\" in a sweep",
+                    );
                 }
             }
         }
         let platform = Platform::from_file(&platform_file).map_err(ProblemError::Platform)?;
         for (k, s) in raw.sweep.iter().enumerate() {
-            if matches!(s.kind.get_ref(), SweepKind::PlateAngle | SweepKind::RadiusRatio) && platform.generator.is_none() {
+            if matches!(
+                s.kind.get_ref(),
+                SweepKind::PlateAngle | SweepKind::RadiusRatio
+            ) && platform.generator.is_none()
+            {
                 return c.err(
                     format!("sweep[{k}].kind"),
                     s.kind.span(),
@@ -392,7 +506,11 @@ mod tests {
 
     #[test]
     fn shipped_problems_parse() {
-        for f in ["problems/standard_workspace.toml", "problems/standard_box10.toml", "problems/standard_sweeps.toml"] {
+        for f in [
+            "problems/standard_workspace.toml",
+            "problems/standard_box10.toml",
+            "problems/standard_sweeps.toml",
+        ] {
             let p = Problem::from_file(Path::new(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
             assert_eq!(p.platform.name, "standard");
         }
@@ -403,14 +521,34 @@ mod tests {
 
     #[test]
     fn errors_name_file_field_and_line() {
-        let e = parse("name = \"a\"\nplatform = \"standard.toml\"\n[workspace]\nsamples = 0\n").unwrap_err().to_string();
-        assert!(e.contains("problems/test.toml:4") && e.contains("workspace.samples") && e.contains("1..=64"), "{e}");
-        let e = parse("name = \"a\"\nplatform = \"standard.toml\"\n[workspace]\nroll = [10.0, 0.0]\n").unwrap_err().to_string();
+        let e = parse("name = \"a\"\nplatform = \"standard.toml\"\n[workspace]\nsamples = 0\n")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("problems/test.toml:4")
+                && e.contains("workspace.samples")
+                && e.contains("1..=64"),
+            "{e}"
+        );
+        let e =
+            parse("name = \"a\"\nplatform = \"standard.toml\"\n[workspace]\nroll = [10.0, 0.0]\n")
+                .unwrap_err()
+                .to_string();
         assert!(e.contains(":4") && e.contains("workspace.roll"), "{e}");
-        let e = parse("name = \"a\"\nplatform = \"standard.toml\"\nbogus = 1\n").unwrap_err().to_string();
-        assert!(e.contains("problems/test.toml:3") && e.contains("bogus"), "{e}");
-        let e = parse("name = \"a\"\nplatform = \"missing.toml\"\n").unwrap_err().to_string();
-        assert!(e.contains(":2") && e.contains("platform") && e.contains("missing.toml"), "{e}");
+        let e = parse("name = \"a\"\nplatform = \"standard.toml\"\nbogus = 1\n")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("problems/test.toml:3") && e.contains("bogus"),
+            "{e}"
+        );
+        let e = parse("name = \"a\"\nplatform = \"missing.toml\"\n")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains(":2") && e.contains("platform") && e.contains("missing.toml"),
+            "{e}"
+        );
         let e = parse("name = \"a\"\nplatform = \"standard.toml\"\n[[sweep]]\nname = \"s\"\nkind = \"joint_angle\"\nvalues = [30.0]\nC = 1.5\n").unwrap_err().to_string();
         assert!(e.contains(":7") && e.contains("sweep[0].C"), "{e}");
         let e = parse("name = \"a\"\nplatform = \"standard.toml\"\n[[sweep]]\nname = \"s\"\nkind = \"stroke\"\nvalues = [0.0]\n").unwrap_err().to_string();

@@ -3,7 +3,10 @@
 //! constraint that binds there, from closed-form lines in both directions of
 //! the plane.
 
-use super::{frames, set_bounding_box, set_on_line, Bound, IntervalSet, LineOptions, OrientationSet, WorkspaceError};
+use super::{
+    frames, set_bounding_box, set_on_line, Bound, IntervalSet, LineOptions, OrientationSet,
+    WorkspaceError,
+};
 use crate::constraints::ConstraintKind;
 use crate::platform::Platform;
 use nalgebra::Vector3;
@@ -38,7 +41,13 @@ pub struct SectionPoint {
 /// Boundary points of the section by `plane`, from `lines` lines in each of
 /// the plane's two directions across the workspace's bounding box; also the
 /// area of the section (from the first family of lines, midpoint rule).
-pub fn section(platform: &Platform, set: &OrientationSet, plane: Plane, lines: usize, opts: &LineOptions) -> Result<(Vec<SectionPoint>, f64), WorkspaceError> {
+pub fn section(
+    platform: &Platform,
+    set: &OrientationSet,
+    plane: Plane,
+    lines: usize,
+    opts: &LineOptions,
+) -> Result<(Vec<SectionPoint>, f64), WorkspaceError> {
     let fr = frames(platform, set)?;
     let Some((lo, hi)) = set_bounding_box(&fr, set.mode) else {
         return Ok((Vec::new(), 0.0));
@@ -65,13 +74,27 @@ pub fn section(platform: &Platform, set: &OrientationSet, plane: Plane, lines: u
             let mut u = Vector3::zeros();
             u[along] = 1.0;
             let mut out = IntervalSet::empty();
-            set_on_line(&fr, set.mode, &o, &u, 0.0, hi[along] - lo[along], opts, &mut out);
+            set_on_line(
+                &fr,
+                set.mode,
+                &o,
+                &u,
+                0.0,
+                hi[along] - lo[along],
+                opts,
+                &mut out,
+            );
             let mut pts = Vec::new();
             for (a, b) in out.iter() {
                 for e in [a, b] {
                     if let Bound::Constraint { kind, index, .. } = e.bound {
                         let q = o + u * e.t;
-                        pts.push(SectionPoint { a: q[i], b: q[j], kind, index: index + 1 });
+                        pts.push(SectionPoint {
+                            a: q[i],
+                            b: q[j],
+                            kind,
+                            index: index + 1,
+                        });
                     }
                 }
             }

@@ -99,15 +99,34 @@ struct Run {
     slices: usize,
 }
 
-fn feasible_all(platform: &Platform, rotations: &[Rotation3<f64>], mode: SetMode, q: Vector3<f64>) -> bool {
+fn feasible_all(
+    platform: &Platform,
+    rotations: &[Rotation3<f64>],
+    mode: SetMode,
+    q: Vector3<f64>,
+) -> bool {
     match mode {
-        SetMode::All => rotations.iter().all(|r| is_feasible(platform, &Pose::new(q, *r))),
-        SetMode::Any => rotations.iter().any(|r| is_feasible(platform, &Pose::new(q, *r))),
+        SetMode::All => rotations
+            .iter()
+            .all(|r| is_feasible(platform, &Pose::new(q, *r))),
+        SetMode::Any => rotations
+            .iter()
+            .any(|r| is_feasible(platform, &Pose::new(q, *r))),
     }
 }
 
 #[allow(clippy::too_many_arguments)]
-fn run(platform: &Platform, set: &OrientationSet, z0: f64, z1: f64, r_max: f64, dz: f64, dr: f64, dgamma: f64, search: SeedSearch) -> Run {
+fn run(
+    platform: &Platform,
+    set: &OrientationSet,
+    z0: f64,
+    z1: f64,
+    r_max: f64,
+    dz: f64,
+    dr: f64,
+    dgamma: f64,
+    search: SeedSearch,
+) -> Run {
     let nz = ((z1 - z0) / dz).ceil().max(1.0) as usize;
     let ng = (2.0 * std::f64::consts::PI / dgamma).round().max(3.0) as usize;
     let dgamma = 2.0 * std::f64::consts::PI / ng as f64;
@@ -141,7 +160,11 @@ fn run(platform: &Platform, set: &OrientationSet, z0: f64, z1: f64, r_max: f64, 
                             }
                         }
                     }
-                    let rho = if m >= nr { m as f64 * dr } else { (m as f64 + 0.5) * dr };
+                    let rho = if m >= nr {
+                        m as f64 * dr
+                    } else {
+                        (m as f64 + 0.5) * dr
+                    };
                     sum += 0.5 * rho * rho;
                 }
             } else {
@@ -190,8 +213,16 @@ impl CosSin for f64 {
 
 /// Workspace volume by the seed's method, with the error estimate from a
 /// second run at doubled steps.
-pub fn seed_volume(platform: &Platform, set: &OrientationSet, opts: &SeedOptions) -> Result<SeedResult, WorkspaceError> {
-    for (field, v) in [("dz", opts.dz), ("dr", opts.dr), ("dgamma_deg", opts.dgamma_deg)] {
+pub fn seed_volume(
+    platform: &Platform,
+    set: &OrientationSet,
+    opts: &SeedOptions,
+) -> Result<SeedResult, WorkspaceError> {
+    for (field, v) in [
+        ("dz", opts.dz),
+        ("dr", opts.dr),
+        ("dgamma_deg", opts.dgamma_deg),
+    ] {
         if !(v.is_finite() && v > 0.0) {
             return Err(WorkspaceError::InvalidOption {
                 field,
@@ -235,12 +266,34 @@ pub fn seed_volume(platform: &Platform, set: &OrientationSet, opts: &SeedOptions
     if z0 >= z1 || z0.is_nan() || z1.is_nan() {
         return Err(WorkspaceError::InvalidOption {
             field: "z0",
-            message: format!("the planes must satisfy z0 < z1 inside the bounding box (got {z0} and {z1})"),
+            message: format!(
+                "the planes must satisfy z0 < z1 inside the bounding box (got {z0} and {z1})"
+            ),
         });
     }
     let g = opts.dgamma_deg.to_radians();
-    let fine = run(platform, set, z0, z1, r_max, opts.dz, opts.dr, g, opts.search);
-    let coarse = run(platform, set, z0, z1, r_max, 2.0 * opts.dz, 2.0 * opts.dr, 2.0 * g, opts.search);
+    let fine = run(
+        platform,
+        set,
+        z0,
+        z1,
+        r_max,
+        opts.dz,
+        opts.dr,
+        g,
+        opts.search,
+    );
+    let coarse = run(
+        platform,
+        set,
+        z0,
+        z1,
+        r_max,
+        2.0 * opts.dz,
+        2.0 * opts.dr,
+        2.0 * g,
+        opts.search,
+    );
     Ok(SeedResult {
         volume: fine.volume,
         volume_error: (fine.volume - coarse.volume).abs() / 3.0,

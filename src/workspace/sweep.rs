@@ -38,7 +38,9 @@ impl SweepKind {
             SweepKind::RotationZ => "rotation about Z, roll (deg)",
             SweepKind::PlateAngle => "plate joint angle αp (deg)",
             SweepKind::RadiusRatio => "Rb / Rp",
-            SweepKind::OrientationBox => "orientation box half-range v (deg): roll, pitch, yaw in [0, v] or [-v, 0]",
+            SweepKind::OrientationBox => {
+                "orientation box half-range v (deg): roll, pitch, yaw in [0, v] or [-v, 0]"
+            }
         }
     }
 }
@@ -149,11 +151,26 @@ fn varied(base: &Platform, spec: &SweepSpec, v: f64) -> Result<Platform, Workspa
         })?,
         SweepKind::PlateAngle => {
             let g = generated(&p)?;
-            Platform::new(p.name.clone(), p.units, JointSpec::Generated(Generator { alpha_p: v.to_radians(), ..g }), p.limits, p.mounting_spec())?
+            Platform::new(
+                p.name.clone(),
+                p.units,
+                JointSpec::Generated(Generator {
+                    alpha_p: v.to_radians(),
+                    ..g
+                }),
+                p.limits,
+                p.mounting_spec(),
+            )?
         }
         SweepKind::RadiusRatio => {
             let g = generated(&p)?;
-            Platform::new(p.name.clone(), p.units, JointSpec::Generated(Generator { rb: v * g.rp, ..g }), p.limits, p.mounting_spec())?
+            Platform::new(
+                p.name.clone(),
+                p.units,
+                JointSpec::Generated(Generator { rb: v * g.rp, ..g }),
+                p.limits,
+                p.mounting_spec(),
+            )?
         }
         SweepKind::RotationZ | SweepKind::OrientationBox => p,
     })
@@ -161,7 +178,11 @@ fn varied(base: &Platform, spec: &SweepSpec, v: f64) -> Result<Platform, Workspa
 
 /// Least-squares power law through the points with `x, y > 0`.
 pub fn fit_power(points: &[SweepPoint]) -> Option<PowerFit> {
-    let pts: Vec<(f64, f64)> = points.iter().filter(|p| p.x > 0.0 && p.y > 0.0).map(|p| (p.x.ln(), p.y.ln())).collect();
+    let pts: Vec<(f64, f64)> = points
+        .iter()
+        .filter(|p| p.x > 0.0 && p.y > 0.0)
+        .map(|p| (p.x.ln(), p.y.ln()))
+        .collect();
     if pts.len() < 2 {
         return None;
     }
@@ -193,7 +214,11 @@ pub fn sweep_points(spec: &SweepSpec) -> u64 {
 
 /// Run one sweep; `progress` advances once per finished point (from any
 /// thread).
-pub fn run_sweep(base: &Platform, spec: &SweepSpec, progress: &dyn Progress) -> Result<SweepResult, WorkspaceError> {
+pub fn run_sweep(
+    base: &Platform,
+    spec: &SweepSpec,
+    progress: &dyn Progress,
+) -> Result<SweepResult, WorkspaceError> {
     if spec.kind == SweepKind::RotationZ {
         return rotation_sweep(base, spec, progress);
     }
@@ -206,8 +231,14 @@ pub fn run_sweep(base: &Platform, spec: &SweepSpec, progress: &dyn Progress) -> 
     if spec.kind == SweepKind::OrientationBox {
         return box_sweep(base, spec, &opts, progress);
     }
-    let platforms: Vec<Platform> = spec.values.iter().map(|&v| varied(base, spec, v)).collect::<Result<_, _>>()?;
-    let jobs: Vec<(usize, usize)> = (0..spec.orientations.len()).flat_map(|o| (0..spec.values.len()).map(move |v| (o, v))).collect();
+    let platforms: Vec<Platform> = spec
+        .values
+        .iter()
+        .map(|&v| varied(base, spec, v))
+        .collect::<Result<_, _>>()?;
+    let jobs: Vec<(usize, usize)> = (0..spec.orientations.len())
+        .flat_map(|o| (0..spec.values.len()).map(move |v| (o, v)))
+        .collect();
     let results: Vec<((usize, usize), SweepPoint)> = jobs
         .par_iter()
         .map(|&(o, v)| {
@@ -215,8 +246,19 @@ pub fn run_sweep(base: &Platform, spec: &SweepSpec, progress: &dyn Progress) -> 
             let set = OrientationSet::rpy_deg(r, p, y);
             let res = volume(&platforms[v], &set, &opts)?;
             progress.advance(1);
-            let (vol, err) = if res.status == VolumeStatus::Solved { (res.volume, res.volume_error) } else { (0.0, 0.0) };
-            Ok(((o, v), SweepPoint { x: spec.values[v], y: vol, error: err }))
+            let (vol, err) = if res.status == VolumeStatus::Solved {
+                (res.volume, res.volume_error)
+            } else {
+                (0.0, 0.0)
+            };
+            Ok((
+                (o, v),
+                SweepPoint {
+                    x: spec.values[v],
+                    y: vol,
+                    error: err,
+                },
+            ))
         })
         .collect::<Result<_, WorkspaceError>>()?;
     let mut series: Vec<SweepSeries> = spec
@@ -234,7 +276,9 @@ pub fn run_sweep(base: &Platform, spec: &SweepSpec, progress: &dyn Progress) -> 
     for ((o, _), pt) in results {
         series[o].points.push(pt);
     }
-    let fit = (spec.kind == SweepKind::Stroke).then(|| fit_power(&series[0].points)).flatten();
+    let fit = (spec.kind == SweepKind::Stroke)
+        .then(|| fit_power(&series[0].points))
+        .flatten();
     Ok(SweepResult {
         name: spec.name.clone(),
         kind: spec.kind,
@@ -247,23 +291,48 @@ pub fn run_sweep(base: &Platform, spec: &SweepSpec, progress: &dyn Progress) -> 
 }
 
 /// Figs. 2.8c–f: the dexterous volume of the boxes `[0, v]³` and `[−v, 0]³`.
-fn box_sweep(base: &Platform, spec: &SweepSpec, opts: &VolumeOptions, progress: &dyn Progress) -> Result<SweepResult, WorkspaceError> {
+fn box_sweep(
+    base: &Platform,
+    spec: &SweepSpec,
+    opts: &VolumeOptions,
+    progress: &dyn Progress,
+) -> Result<SweepResult, WorkspaceError> {
     let p = with_mounting(base, spec.mounting)?;
-    let jobs: Vec<(usize, usize)> = (0..2).flat_map(|s| (0..spec.values.len()).map(move |v| (s, v))).collect();
+    let jobs: Vec<(usize, usize)> = (0..2)
+        .flat_map(|s| (0..spec.values.len()).map(move |v| (s, v)))
+        .collect();
     let pts: Vec<((usize, usize), SweepPoint)> = jobs
         .par_iter()
         .map(|&(s, k)| {
             let v = spec.values[k];
-            let b = if s == 0 { RpyBox::uniform(0.0, v) } else { RpyBox::uniform(-v, 0.0) };
-            let r = volume(&p, &OrientationSet::sampled_box(&b, spec.samples, SetMode::All), opts)?;
+            let b = if s == 0 {
+                RpyBox::uniform(0.0, v)
+            } else {
+                RpyBox::uniform(-v, 0.0)
+            };
+            let r = volume(
+                &p,
+                &OrientationSet::sampled_box(&b, spec.samples, SetMode::All),
+                opts,
+            )?;
             progress.advance(1);
-            let (y, error) = if r.status == VolumeStatus::Solved { (r.volume, r.volume_error) } else { (0.0, 0.0) };
+            let (y, error) = if r.status == VolumeStatus::Solved {
+                (r.volume, r.volume_error)
+            } else {
+                (0.0, 0.0)
+            };
             Ok(((s, k), SweepPoint { x: v, y, error }))
         })
         .collect::<Result<_, WorkspaceError>>()?;
     let mut series = vec![
-        SweepSeries { name: "roll, pitch, yaw in [0, v]".into(), points: Vec::new() },
-        SweepSeries { name: "roll, pitch, yaw in [-v, 0]".into(), points: Vec::new() },
+        SweepSeries {
+            name: "roll, pitch, yaw in [0, v]".into(),
+            points: Vec::new(),
+        },
+        SweepSeries {
+            name: "roll, pitch, yaw in [-v, 0]".into(),
+            points: Vec::new(),
+        },
     ];
     for ((s, _), pt) in pts {
         series[s].points.push(pt);
@@ -281,7 +350,11 @@ fn box_sweep(base: &Platform, spec: &SweepSpec, opts: &VolumeOptions, progress: 
 
 /// Fig. 2.14: `min D_i`, `max L_i` and the largest joint angle along a
 /// rotation about Z at a fixed position, with the limits as flat lines.
-fn rotation_sweep(base: &Platform, spec: &SweepSpec, progress: &dyn Progress) -> Result<SweepResult, WorkspaceError> {
+fn rotation_sweep(
+    base: &Platform,
+    spec: &SweepSpec,
+    progress: &dyn Progress,
+) -> Result<SweepResult, WorkspaceError> {
     let p = with_mounting(base, spec.mounting)?;
     let [x, y, z] = spec.position;
     let mut d = Vec::new();
@@ -297,7 +370,11 @@ fn rotation_sweep(base: &Platform, spec: &SweepSpec, progress: &dyn Progress) ->
         let lmin = c.lengths.iter().copied().fold(f64::INFINITY, f64::min);
         let tb = c.theta_b.iter().copied().fold(0.0, f64::max);
         let tp = c.theta_p.iter().copied().fold(0.0, f64::max);
-        let point = |y| SweepPoint { x: v, y, error: 0.0 };
+        let point = |y| SweepPoint {
+            x: v,
+            y,
+            error: 0.0,
+        };
         d.push(point(dmin));
         l.push(point(lmax));
         t.push(point(tb.max(tp).to_degrees()));
@@ -313,16 +390,45 @@ fn rotation_sweep(base: &Platform, spec: &SweepSpec, progress: &dyn Progress) ->
         }
         progress.advance(1);
     }
-    let flat = |y: f64| spec.values.iter().map(|&x| SweepPoint { x, y, error: 0.0 }).collect::<Vec<_>>();
+    let flat = |y: f64| {
+        spec.values
+            .iter()
+            .map(|&x| SweepPoint { x, y, error: 0.0 })
+            .collect::<Vec<_>>()
+    };
     let u = base.units.as_str();
     let series = vec![
-        SweepSeries { name: format!("min D_i ({u})"), points: d },
-        SweepSeries { name: format!("D = {} ({u})", lim.link_diameter), points: flat(lim.link_diameter) },
-        SweepSeries { name: format!("max L_i ({u})"), points: l },
-        SweepSeries { name: format!("Lmax = {} ({u})", lim.l_max), points: flat(lim.l_max) },
-        SweepSeries { name: "max joint angle / 10 (deg)".into(), points: t.iter().map(|p| SweepPoint { y: p.y / 10.0, ..*p }).collect() },
         SweepSeries {
-            name: format!("θmax / 10 = {:.1} (deg)", lim.theta_b_max.min(lim.theta_p_max).to_degrees() / 10.0),
+            name: format!("min D_i ({u})"),
+            points: d,
+        },
+        SweepSeries {
+            name: format!("D = {} ({u})", lim.link_diameter),
+            points: flat(lim.link_diameter),
+        },
+        SweepSeries {
+            name: format!("max L_i ({u})"),
+            points: l,
+        },
+        SweepSeries {
+            name: format!("Lmax = {} ({u})", lim.l_max),
+            points: flat(lim.l_max),
+        },
+        SweepSeries {
+            name: "max joint angle / 10 (deg)".into(),
+            points: t
+                .iter()
+                .map(|p| SweepPoint {
+                    y: p.y / 10.0,
+                    ..*p
+                })
+                .collect(),
+        },
+        SweepSeries {
+            name: format!(
+                "θmax / 10 = {:.1} (deg)",
+                lim.theta_b_max.min(lim.theta_p_max).to_degrees() / 10.0
+            ),
             points: flat(lim.theta_b_max.min(lim.theta_p_max).to_degrees() / 10.0),
         },
     ];
@@ -343,7 +449,14 @@ mod tests {
 
     #[test]
     fn power_fit_recovers_a_cube() {
-        let pts: Vec<SweepPoint> = [1.0, 2.0, 3.0, 5.0].iter().map(|&x: &f64| SweepPoint { x, y: 2.5 * x.powi(3), error: 0.0 }).collect();
+        let pts: Vec<SweepPoint> = [1.0, 2.0, 3.0, 5.0]
+            .iter()
+            .map(|&x: &f64| SweepPoint {
+                x,
+                y: 2.5 * x.powi(3),
+                error: 0.0,
+            })
+            .collect();
         let f = fit_power(&pts).unwrap();
         assert!((f.exponent - 3.0).abs() < 1e-12 && (f.prefactor - 2.5).abs() < 1e-12);
     }

@@ -45,7 +45,8 @@ impl Dh {
     pub fn matrix(&self) -> Matrix4<f64> {
         let mut m = Matrix4::identity();
         m.fixed_view_mut::<3, 3>(0, 0).copy_from(&self.rotation());
-        m.fixed_view_mut::<3, 1>(0, 3).copy_from(&self.translation());
+        m.fixed_view_mut::<3, 1>(0, 3)
+            .copy_from(&self.translation());
         m
     }
 }

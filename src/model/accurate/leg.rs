@@ -27,15 +27,15 @@ use std::f64::consts::FRAC_PI_2;
 /// the order of [`LegParameters::to_array`]. The model's parameter names are
 /// these prefixed by `leg<j>.`.
 pub const LEG_PARAMETER_NAMES: [&str; 22] = [
-    "a0", "d0", "alpha0", "theta0", "a1", "d1", "alpha1", "a2", "d2", "alpha2", "alpha3", "theta3", "a4", "alpha4",
-    "a5", "d5", "alpha5", "alpha6", "px", "py", "pz", "off",
+    "a0", "d0", "alpha0", "theta0", "a1", "d1", "alpha1", "a2", "d2", "alpha2", "alpha3", "theta3",
+    "a4", "alpha4", "a5", "d5", "alpha5", "alpha6", "px", "py", "pz", "off",
 ];
 
 /// Whether each parameter of [`LEG_PARAMETER_NAMES`] is an angle (radians in
 /// code, degrees in files) rather than a length.
 pub const LEG_PARAMETER_IS_ANGLE: [bool; 22] = [
-    false, false, true, true, false, false, true, false, false, true, true, true, false, true, false, false, true, true,
-    false, false, false, false,
+    false, false, true, true, false, false, true, false, false, true, true, true, false, true,
+    false, false, true, true, false, false, false, false,
 ];
 
 /// The 22 geometric parameters of one joint-link train (Table 3.2 and the
@@ -121,9 +121,28 @@ impl LegParameters {
     /// The parameters in the order of [`LEG_PARAMETER_NAMES`].
     pub fn to_array(&self) -> [f64; 22] {
         [
-            self.a0, self.d0, self.alpha0, self.theta0, self.a1, self.d1, self.alpha1, self.a2, self.d2, self.alpha2,
-            self.alpha3, self.theta3, self.a4, self.alpha4, self.a5, self.d5, self.alpha5, self.alpha6, self.p.x,
-            self.p.y, self.p.z, self.off,
+            self.a0,
+            self.d0,
+            self.alpha0,
+            self.theta0,
+            self.a1,
+            self.d1,
+            self.alpha1,
+            self.a2,
+            self.d2,
+            self.alpha2,
+            self.alpha3,
+            self.theta3,
+            self.a4,
+            self.alpha4,
+            self.a5,
+            self.d5,
+            self.alpha5,
+            self.alpha6,
+            self.p.x,
+            self.p.y,
+            self.p.z,
+            self.off,
         ]
     }
 
@@ -164,8 +183,16 @@ impl LegParameters {
     /// that the closed form of eqs. (4.5)–(4.17) is exact. `T0`, `p` and the
     /// offset may take any value: the closed form handles them exactly.
     pub fn joints_nominal(&self, scale: f64) -> bool {
-        let len = [self.a1, self.d1, self.a2, self.d2, self.a4, self.a5, self.d5];
-        let right = [self.alpha1, self.alpha2, self.alpha4, self.alpha5, self.alpha6];
+        let len = [
+            self.a1, self.d1, self.a2, self.d2, self.a4, self.a5, self.d5,
+        ];
+        let right = [
+            self.alpha1,
+            self.alpha2,
+            self.alpha4,
+            self.alpha5,
+            self.alpha6,
+        ];
         len.iter().all(|v| v.abs() <= 1e-15 * scale)
             && right.iter().all(|v| (v - FRAC_PI_2).abs() <= 1e-15)
             && self.alpha3.abs() <= 1e-15
@@ -328,7 +355,14 @@ impl Leg {
         let (st0, ct0) = params.theta0.sin_cos();
         let (sa0, ca0) = params.alpha0.sin_cos();
         f0.step(ct0, st0, params.d0, params.a0, ca0, sa0);
-        let alphas = [params.alpha1, params.alpha2, params.alpha3, params.alpha4, params.alpha5, params.alpha6];
+        let alphas = [
+            params.alpha1,
+            params.alpha2,
+            params.alpha3,
+            params.alpha4,
+            params.alpha5,
+            params.alpha6,
+        ];
         let ca = alphas.map(f64::cos);
         let sa = alphas.map(f64::sin);
         let (st3, ct3) = params.theta3.sin_cos();
@@ -421,7 +455,10 @@ impl Leg {
     pub fn forward_and_jacobian(&self, v: &Vector6<f64>) -> (Pose, Matrix6<f64>) {
         let w = self.walk(&State::from_vector(v));
         (
-            Pose::new(w.centre, nalgebra::Rotation3::from_matrix_unchecked(w.rotation)),
+            Pose::new(
+                w.centre,
+                nalgebra::Rotation3::from_matrix_unchecked(w.rotation),
+            ),
             Self::joint_jacobian(&w),
         )
     }
@@ -473,11 +510,15 @@ impl Leg {
             return Err(singular("leg inverse kinematics: zero leg length"));
         }
         if horiz.is_nan() || horiz <= 1e-12 * d3 {
-            return Err(singular("leg inverse kinematics: leg along the U-joint's first axis"));
+            return Err(singular(
+                "leg inverse kinematics: leg along the U-joint's first axis",
+            ));
         }
         let (c1, s1) = (q6.x / horiz, q6.y / horiz);
         let (c2, s2) = (-q6.z / d3, horiz / d3);
-        let r123 = dh_rotation(c1, s1, self.ca[0], self.sa[0]) * dh_rotation(c2, s2, self.ca[1], self.sa[1]) * self.r3;
+        let r123 = dh_rotation(c1, s1, self.ca[0], self.sa[0])
+            * dh_rotation(c2, s2, self.ca[1], self.sa[1])
+            * self.r3;
         let m = r123.transpose() * (r0t * r);
         let s5 = (m[(0, 1)] * m[(0, 1)] + m[(1, 1)] * m[(1, 1)]).sqrt();
         if s5.is_nan() || s5 <= 1e-12 {
@@ -597,7 +638,11 @@ impl Leg {
     /// leg vector (the conventional row), which is used directly;
     /// [`Leg::reading_and_gradient_general`] always goes through the chain.
     #[inline]
-    pub fn reading_and_gradient(&self, pose: &Pose, options: &LegIkOptions) -> Result<(f64, RowVector6<f64>), ModelError> {
+    pub fn reading_and_gradient(
+        &self,
+        pose: &Pose,
+        options: &LegIkOptions,
+    ) -> Result<(f64, RowVector6<f64>), ModelError> {
         if self.joints_nominal {
             let r = pose.rotation.matrix();
             let rp = r * self.params.p;
@@ -605,7 +650,10 @@ impl Leg {
             let len = l.norm();
             let u = l / len;
             let m = rp.cross(&u);
-            Ok((len - self.params.off, RowVector6::new(u.x, u.y, u.z, m.x, m.y, m.z)))
+            Ok((
+                len - self.params.off,
+                RowVector6::new(u.x, u.y, u.z, m.x, m.y, m.z),
+            ))
         } else {
             self.reading_and_gradient_general(pose, options)
         }
@@ -647,7 +695,11 @@ impl Leg {
     /// about `z_{k−1}` through `o_{k−1}`; `d_k` translates along `z_{k−1}`;
     /// `a_k` along `x_k`; `α_k` rotates about `x_k` through `o_k`; `p`
     /// moves the plate centre by `−R δp`.
-    pub fn parameter_gradient(&self, pose: &Pose, options: &LegIkOptions) -> Result<[f64; 22], ModelError> {
+    pub fn parameter_gradient(
+        &self,
+        pose: &Pose,
+        options: &LegIkOptions,
+    ) -> Result<[f64; 22], ModelError> {
         let s = self.solve(pose, options)?;
         let y = Self::d3_row(&s)?;
         let w = &s.walk;
@@ -657,24 +709,24 @@ impl Leg {
         let rot_x = |k: usize| revolute(&f[k].x(), &f[k].o, q);
         let along_x = |k: usize| prismatic(&f[k].x());
         let twists: [Vector6<f64>; 21] = [
-            along_x(0), // a0
-            prismatic(&base.z()), // d0
-            rot_x(0), // alpha0
-            revolute(&base.z(), &base.o, q), // theta0
-            along_x(1), // a1
-            prismatic(&f[0].z()), // d1
-            rot_x(1), // alpha1
-            along_x(2), // a2
-            prismatic(&f[1].z()), // d2
-            rot_x(2), // alpha2
-            rot_x(3), // alpha3
-            revolute(&f[2].z(), &f[2].o, q), // theta3
-            along_x(4), // a4
-            rot_x(4), // alpha4
-            along_x(5), // a5
-            prismatic(&f[4].z()), // d5
-            rot_x(5), // alpha5
-            rot_x(6), // alpha6
+            along_x(0),                                     // a0
+            prismatic(&base.z()),                           // d0
+            rot_x(0),                                       // alpha0
+            revolute(&base.z(), &base.o, q),                // theta0
+            along_x(1),                                     // a1
+            prismatic(&f[0].z()),                           // d1
+            rot_x(1),                                       // alpha1
+            along_x(2),                                     // a2
+            prismatic(&f[1].z()),                           // d2
+            rot_x(2),                                       // alpha2
+            rot_x(3),                                       // alpha3
+            revolute(&f[2].z(), &f[2].o, q),                // theta3
+            along_x(4),                                     // a4
+            rot_x(4),                                       // alpha4
+            along_x(5),                                     // a5
+            prismatic(&f[4].z()),                           // d5
+            rot_x(5),                                       // alpha5
+            rot_x(6),                                       // alpha6
             prismatic(&-w.rotation.column(0).into_owned()), // px
             prismatic(&-w.rotation.column(1).into_owned()), // py
             prismatic(&-w.rotation.column(2).into_owned()), // pz
@@ -695,7 +747,8 @@ mod tests {
     use nalgebra::Matrix4;
 
     fn perturbed() -> LegParameters {
-        let mut p = LegParameters::nominal(&Vector3::new(2.6, 1.5, 0.0), &Vector3::new(0.96, 0.26, 0.0));
+        let mut p =
+            LegParameters::nominal(&Vector3::new(2.6, 1.5, 0.0), &Vector3::new(0.96, 0.26, 0.0));
         let u = p.to_array();
         let mut v = u;
         for (k, x) in v.iter_mut().enumerate() {
@@ -745,10 +798,20 @@ mod tests {
             let (xp, xm) = (leg.forward(&vp), leg.forward(&vm));
             let dq = (xp.position - xm.position) / (2.0 * h);
             let e = (xp.rotation * xm.rotation.inverse()).into_inner();
-            let dw = Vector3::new(e[(2, 1)] - e[(1, 2)], e[(0, 2)] - e[(2, 0)], e[(1, 0)] - e[(0, 1)]) / (4.0 * h);
+            let dw = Vector3::new(
+                e[(2, 1)] - e[(1, 2)],
+                e[(0, 2)] - e[(2, 0)],
+                e[(1, 0)] - e[(0, 1)],
+            ) / (4.0 * h);
             let col = j.column(k);
-            assert!((dq - col.fixed_rows::<3>(0)).norm() < 1e-8, "joint {k} position");
-            assert!((dw - col.fixed_rows::<3>(3)).norm() < 1e-8, "joint {k} rotation");
+            assert!(
+                (dq - col.fixed_rows::<3>(0)).norm() < 1e-8,
+                "joint {k} position"
+            );
+            assert!(
+                (dw - col.fixed_rows::<3>(3)).norm() < 1e-8,
+                "joint {k} rotation"
+            );
         }
     }
 
@@ -763,13 +826,21 @@ mod tests {
         assert_eq!(a[17], p.alpha6);
         assert_eq!(a[20], p.p.z);
         for (n, is_angle) in LEG_PARAMETER_NAMES.iter().zip(LEG_PARAMETER_IS_ANGLE) {
-            assert_eq!(is_angle, n.starts_with("alpha") || n.starts_with("theta"), "{n}");
+            assert_eq!(
+                is_angle,
+                n.starts_with("alpha") || n.starts_with("theta"),
+                "{n}"
+            );
         }
     }
 
     #[test]
     fn nominal_base_frame_is_table_3_3() {
-        let b = Vector3::new(3.0 * 30f64.to_radians().cos(), 3.0 * 30f64.to_radians().sin(), 0.0);
+        let b = Vector3::new(
+            3.0 * 30f64.to_radians().cos(),
+            3.0 * 30f64.to_radians().sin(),
+            0.0,
+        );
         let p = LegParameters::nominal(&b, &Vector3::new(1.0, 0.0, 0.0));
         assert!((p.a0 - 3.0).abs() < 1e-15);
         assert!((p.theta0 - 30f64.to_radians()).abs() < 1e-15);

@@ -40,7 +40,9 @@ pub mod dh;
 pub mod leg;
 pub mod params;
 
-pub use leg::{Leg, LegIkOptions, LegParameters, LegSolution, LEG_PARAMETER_IS_ANGLE, LEG_PARAMETER_NAMES};
+pub use leg::{
+    Leg, LegIkOptions, LegParameters, LegSolution, LEG_PARAMETER_IS_ANGLE, LEG_PARAMETER_NAMES,
+};
 pub use params::{ParamsError, ParamsFile, ParamsMode};
 
 use super::forward::forward_kinematics;
@@ -71,9 +73,13 @@ impl AccurateModel {
         let nominal: [LegParameters; 6] = match platform.generator {
             Some(g) => {
                 let angles = crate::platform::Generator::joint_angles(g.alpha_b);
-                std::array::from_fn(|i| LegParameters::nominal_dh(g.rb, 0.0, angles[i], platform.plate_joints[i]))
+                std::array::from_fn(|i| {
+                    LegParameters::nominal_dh(g.rb, 0.0, angles[i], platform.plate_joints[i])
+                })
             }
-            None => std::array::from_fn(|i| LegParameters::nominal(&platform.base_joints[i], &platform.plate_joints[i])),
+            None => std::array::from_fn(|i| {
+                LegParameters::nominal(&platform.base_joints[i], &platform.plate_joints[i])
+            }),
         };
         let legs = nominal.map(|p| Leg::new(p).expect("a validated platform has finite joints"));
         AccurateModel {
@@ -84,7 +90,10 @@ impl AccurateModel {
     }
 
     /// A model from nominal and actual leg parameters.
-    pub fn from_legs(nominal: [LegParameters; 6], actual: [LegParameters; 6]) -> Result<Self, ModelError> {
+    pub fn from_legs(
+        nominal: [LegParameters; 6],
+        actual: [LegParameters; 6],
+    ) -> Result<Self, ModelError> {
         for n in &nominal {
             Leg::new(*n)?;
         }
@@ -123,7 +132,9 @@ impl AccurateModel {
     /// The nominal model (actual parameters set to the nominal ones).
     pub fn nominal_model(&self) -> AccurateModel {
         AccurateModel {
-            legs: self.nominal.map(|p| Leg::new(p).expect("nominal parameters were checked")),
+            legs: self
+                .nominal
+                .map(|p| Leg::new(p).expect("nominal parameters were checked")),
             nominal: self.nominal,
             ik: self.ik,
         }
@@ -154,7 +165,8 @@ impl AccurateModel {
     fn vector_of(legs: &[LegParameters; 6]) -> DVector<f64> {
         let mut v = DVector::zeros(PARAMETERS);
         for (i, l) in legs.iter().enumerate() {
-            v.rows_mut(i * LEG_PARAMETERS, LEG_PARAMETERS).copy_from_slice(&l.to_array());
+            v.rows_mut(i * LEG_PARAMETERS, LEG_PARAMETERS)
+                .copy_from_slice(&l.to_array());
         }
         v
     }
@@ -187,15 +199,23 @@ impl AccurateModel {
     /// the seed's start (falling back to the seed's start, eq. 4.2, if that
     /// fails).
     pub fn predicted_start(&self, readings: &Vector6<f64>) -> Pose {
-        forward_kinematics(&self.conventional_equivalent(), readings, None, &FkOptions::default())
-            .map(|s| s.pose)
-            .unwrap_or_else(|_| self.seed_start(readings))
+        forward_kinematics(
+            &self.conventional_equivalent(),
+            readings,
+            None,
+            &FkOptions::default(),
+        )
+        .map(|s| s.pose)
+        .unwrap_or_else(|_| self.seed_start(readings))
     }
 
     /// Readings and manipulator Jacobian through the chain for every leg
     /// ([`Leg::reading_and_gradient_general`]), even legs whose closed form
     /// is exact: the reference for the fast path.
-    pub fn readings_and_jacobian_general(&self, pose: &Pose) -> Result<(Vector6<f64>, Matrix6<f64>), ModelError> {
+    pub fn readings_and_jacobian_general(
+        &self,
+        pose: &Pose,
+    ) -> Result<(Vector6<f64>, Matrix6<f64>), ModelError> {
         let mut r = Vector6::zeros();
         let mut j = Matrix6::zeros();
         for (i, leg) in self.legs.iter().enumerate() {
@@ -226,7 +246,10 @@ impl KinematicModel for AccurateModel {
     }
 
     #[inline]
-    fn readings_and_jacobian(&self, pose: &Pose) -> Result<(Vector6<f64>, Matrix6<f64>), ModelError> {
+    fn readings_and_jacobian(
+        &self,
+        pose: &Pose,
+    ) -> Result<(Vector6<f64>, Matrix6<f64>), ModelError> {
         let mut r = Vector6::zeros();
         let mut j = Matrix6::zeros();
         for (i, leg) in self.legs.iter().enumerate() {
@@ -240,7 +263,10 @@ impl KinematicModel for AccurateModel {
     /// Eq. (4.2): unrotated, centre at `(0, 0, d_ave)`, `d_ave` the mean of
     /// `reading + off`.
     fn seed_start(&self, readings: &Vector6<f64>) -> Pose {
-        let d_ave = (0..6).map(|i| readings[i] + self.legs[i].parameters().off).sum::<f64>() / 6.0;
+        let d_ave = (0..6)
+            .map(|i| readings[i] + self.legs[i].parameters().off)
+            .sum::<f64>()
+            / 6.0;
         Pose::from_rpy(0.0, 0.0, d_ave, 0.0, 0.0, 0.0)
     }
 
@@ -256,7 +282,11 @@ impl KinematicModel for AccurateModel {
     /// `leg<j>.<name>` for `j = 1..6` and the names of [`LEG_PARAMETER_NAMES`].
     fn parameter_names(&self) -> Vec<String> {
         (1..=6)
-            .flat_map(|j| LEG_PARAMETER_NAMES.iter().map(move |n| format!("leg{j}.{n}")))
+            .flat_map(|j| {
+                LEG_PARAMETER_NAMES
+                    .iter()
+                    .map(move |n| format!("leg{j}.{n}"))
+            })
             .collect()
     }
 

@@ -106,9 +106,28 @@ struct LegTable {
 impl LegTable {
     fn values(&self) -> [&Sp; LEG_PARAMETERS] {
         [
-            &self.a0, &self.d0, &self.alpha0, &self.theta0, &self.a1, &self.d1, &self.alpha1, &self.a2, &self.d2,
-            &self.alpha2, &self.alpha3, &self.theta3, &self.a4, &self.alpha4, &self.a5, &self.d5, &self.alpha5,
-            &self.alpha6, &self.px, &self.py, &self.pz, &self.off,
+            &self.a0,
+            &self.d0,
+            &self.alpha0,
+            &self.theta0,
+            &self.a1,
+            &self.d1,
+            &self.alpha1,
+            &self.a2,
+            &self.d2,
+            &self.alpha2,
+            &self.alpha3,
+            &self.theta3,
+            &self.a4,
+            &self.alpha4,
+            &self.a5,
+            &self.d5,
+            &self.alpha5,
+            &self.alpha6,
+            &self.px,
+            &self.py,
+            &self.pz,
+            &self.off,
         ]
     }
 }
@@ -166,7 +185,9 @@ impl ParamsFile {
             line: e.span().map(|s| line_of(text, s.start)),
             message: e.message().trim().to_string(),
         })?;
-        let tables = [&raw.leg1, &raw.leg2, &raw.leg3, &raw.leg4, &raw.leg5, &raw.leg6];
+        let tables = [
+            &raw.leg1, &raw.leg2, &raw.leg3, &raw.leg4, &raw.leg5, &raw.leg6,
+        ];
         let mut entries = Vec::new();
         let mut leg_lines = [None; 6];
         for (leg, t) in tables.iter().enumerate() {
@@ -210,7 +231,11 @@ impl ParamsFile {
     /// Apply the file to a model whose lengths are in `model_units`: in
     /// deviations mode to its nominal parameters, in full mode replacing
     /// them. The nominal parameters of the result are the model's.
-    pub fn apply_to(&self, model: &AccurateModel, model_units: Unit) -> Result<AccurateModel, ParamsError> {
+    pub fn apply_to(
+        &self,
+        model: &AccurateModel,
+        model_units: Unit,
+    ) -> Result<AccurateModel, ParamsError> {
         let length = self.units.unwrap_or(model_units).factor_to(model_units);
         let mut given = [[false; LEG_PARAMETERS]; 6];
         let mut values: [[f64; LEG_PARAMETERS]; 6] = match self.mode {
@@ -220,7 +245,11 @@ impl ParamsFile {
         for e in &self.entries {
             let field = format!("leg{}.{}", e.leg + 1, LEG_PARAMETER_NAMES[e.index]);
             if !e.value.is_finite() {
-                return Err(self.invalid(&field, Some(e.line), format!("must be a finite number (got {})", e.value)));
+                return Err(self.invalid(
+                    &field,
+                    Some(e.line),
+                    format!("must be a finite number (got {})", e.value),
+                ));
             }
             let v = if LEG_PARAMETER_IS_ANGLE[e.index] {
                 e.value.to_radians()
@@ -247,7 +276,13 @@ impl ParamsFile {
         let mut legs = [LegParameters::from_array(&values[0]); 6];
         for (leg, v) in values.iter().enumerate() {
             legs[leg] = LegParameters::from_array(v);
-            Leg::new(legs[leg]).map_err(|e| self.invalid(&format!("leg{}", leg + 1), self.leg_lines[leg], e.to_string()))?;
+            Leg::new(legs[leg]).map_err(|e| {
+                self.invalid(
+                    &format!("leg{}", leg + 1),
+                    self.leg_lines[leg],
+                    e.to_string(),
+                )
+            })?;
         }
         AccurateModel::from_legs(*model.nominal_parameters(), legs)
             .map(|m| m.with_ik_options(model.ik))
@@ -283,7 +318,10 @@ impl AccurateModel {
             ParamsMode::Deviations => "deviations",
             ParamsMode::Full => "full",
         };
-        let _ = writeln!(s, "# Accurate-model parameters (22 a leg); lengths in {file_units}, angles in degrees.");
+        let _ = writeln!(
+            s,
+            "# Accurate-model parameters (22 a leg); lengths in {file_units}, angles in degrees."
+        );
         let _ = writeln!(s, "mode = \"{mode_name}\"");
         let _ = writeln!(s, "units = \"{file_units}\"");
         for leg in 0..6 {
@@ -297,7 +335,11 @@ impl AccurateModel {
                 if mode == ParamsMode::Deviations && v == 0.0 {
                     continue;
                 }
-                let shown = if LEG_PARAMETER_IS_ANGLE[k] { v.to_degrees() } else { v * f };
+                let shown = if LEG_PARAMETER_IS_ANGLE[k] {
+                    v.to_degrees()
+                } else {
+                    v * f
+                };
                 let _ = writeln!(body, "{name} = {shown:?}");
             }
             if !body.is_empty() {
@@ -319,7 +361,8 @@ mod tests {
     #[test]
     fn deviations_are_added_in_file_units_and_degrees() {
         let platform = Platform::standard(); // inches
-        let f = parse("mode = \"deviations\"\nunits = \"ft\"\n[leg2]\na0 = 0.5\nalpha3 = 1.0\n").unwrap();
+        let f = parse("mode = \"deviations\"\nunits = \"ft\"\n[leg2]\na0 = 0.5\nalpha3 = 1.0\n")
+            .unwrap();
         assert_eq!(f.len(), 2);
         let m = f.apply(&platform).unwrap();
         let d = m.deviations();
@@ -340,14 +383,20 @@ mod tests {
 
     #[test]
     fn full_mode_requires_every_parameter() {
-        let e = parse("mode = \"full\"\n[leg1]\na0 = 3.0\n").unwrap().apply(&Platform::standard()).unwrap_err();
+        let e = parse("mode = \"full\"\n[leg1]\na0 = 3.0\n")
+            .unwrap()
+            .apply(&Platform::standard())
+            .unwrap_err();
         let s = e.to_string();
         assert!(s.contains("leg1.d0") && s.contains("p.toml:2"), "{s}");
     }
 
     #[test]
     fn non_finite_value_is_rejected() {
-        let e = parse("[leg3]\n\npx = inf\n").unwrap().apply(&Platform::standard()).unwrap_err();
+        let e = parse("[leg3]\n\npx = inf\n")
+            .unwrap()
+            .apply(&Platform::standard())
+            .unwrap_err();
         let s = e.to_string();
         assert!(s.contains("leg3.px") && s.contains(":3:"), "{s}");
     }
