@@ -24,57 +24,18 @@
 //! mounting = "normal" # "normal" (eq. 2.5), "nominal" (eq. 2.6) or "explicit" (nb1..nb6, np1..np6)
 //! ```
 
+use crate::input::{self, FileError};
+pub use crate::input::{line_of, parse_error};
 use crate::units::Unit;
 use nalgebra::Vector3;
 use serde::Deserialize;
 use std::collections::HashMap;
 use std::fmt;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use toml::Spanned;
 
 /// Errors reading or validating a platform description.
-#[derive(Debug, thiserror::Error)]
-#[non_exhaustive]
-pub enum PlatformError {
-    /// The file could not be read.
-    #[error("{}: cannot read file: {source}", file.display())]
-    Io {
-        file: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
-    /// The file is not valid TOML or does not match the schema
-    /// (unknown field, wrong type, missing field).
-    #[error("{}{}: {message}", file.display(), line_suffix(*line))]
-    Parse {
-        file: PathBuf,
-        line: Option<usize>,
-        message: String,
-    },
-    /// A value is out of its allowed range.
-    #[error("{}{}: field `{field}`: {message}", file.display(), line_suffix(*line))]
-    Invalid {
-        file: PathBuf,
-        field: String,
-        line: Option<usize>,
-        message: String,
-    },
-}
-
-fn line_suffix(line: Option<usize>) -> String {
-    line.map(|l| format!(":{l}")).unwrap_or_default()
-}
-
-impl PlatformError {
-    fn invalid(field: impl Into<String>, message: impl Into<String>) -> Self {
-        PlatformError::Invalid {
-            file: PathBuf::new(),
-            field: field.into(),
-            line: None,
-            message: message.into(),
-        }
-    }
-}
+pub type PlatformError = FileError;
 
 /// How the joint sockets are mounted, which fixes the reference direction
 /// from which each joint's rotation angle is measured (section 2.1.2.2).
@@ -202,10 +163,10 @@ impl Platform {
     ) -> Result<Self, PlatformError> {
         let name = name.into();
         if name.trim().is_empty() {
-            return Err(PlatformError::invalid("name", "must not be empty"));
+            return Err(FileError::invalid("name", "must not be empty"));
         }
         if name.contains(['/', '\\']) || name == "." || name == ".." {
-            return Err(PlatformError::invalid(
+            return Err(FileError::invalid(
                 "name",
                 "must be usable as a folder name (no '/', '\\', '.' or '..')",
             ));
@@ -220,7 +181,7 @@ impl Platform {
                 ] {
                     finite(field, a)?;
                     if !(a > 0.0 && a < 60f64.to_radians()) {
-                        return Err(PlatformError::invalid(
+                        return Err(FileError::invalid(
                             field,
                             format!(
                                 "must be strictly between 0 and 60 degrees, or joints coincide (got {})",
@@ -246,7 +207,7 @@ impl Platform {
         positive("limits.Lmin", limits.l_min)?;
         positive("limits.Lmax", limits.l_max)?;
         if limits.l_min >= limits.l_max {
-            return Err(PlatformError::invalid(
+            return Err(FileError::invalid(
                 "limits.Lmin",
                 format!(
                     "must be less than limits.Lmax (got Lmin = {} >= Lmax = {})",
@@ -260,7 +221,7 @@ impl Platform {
         ] {
             finite(field, t)?;
             if !(t > 0.0 && t <= std::f64::consts::PI) {
-                return Err(PlatformError::invalid(
+                return Err(FileError::invalid(
                     field,
                     format!("must be in (0, 180] degrees (got {})", t.to_degrees()),
                 ));
@@ -268,7 +229,7 @@ impl Platform {
         }
         finite("limits.D", limits.link_diameter)?;
         if limits.link_diameter < 0.0 {
-            return Err(PlatformError::invalid(
+            return Err(FileError::invalid(
                 "limits.D",
                 format!("must be >= 0 (got {})", limits.link_diameter),
             ));
@@ -377,53 +338,21 @@ impl Platform {
 
     /// Read and validate a platform file.
     pub fn from_file(path: &Path) -> Result<Self, PlatformError> {
-        let text = std::fs::read_to_string(path).map_err(|source| PlatformError::Io {
-            file: path.to_path_buf(),
-            source,
-        })?;
-        Self::from_toml_str(&text, path)
+        Self::from_toml_str(&input::read_text(path)?, path)
     }
 
     /// Parse and validate platform TOML; `file` is used in error messages.
     pub fn from_toml_str(text: &str, file: &Path) -> Result<Self, PlatformError> {
-        let raw: PlatformFile = toml::from_str(text).map_err(|e| parse_error(text, file, &e))?;
+        let raw: PlatformFile = input::from_toml(text, file)?;
         raw.into_platform(text, file)
     }
-
-    /// Parse the platform part of a larger problem file: the same schema as a
-    /// platform file, as a table (e.g. `[platform]`) already deserialised.
-    pub fn from_table_spanned(
-        raw: PlatformFile,
-        text: &str,
-        file: &Path,
-    ) -> Result<Self, PlatformError> {
-        raw.into_platform(text, file)
-    }
-}
-
-/// Convert a toml error into a [`PlatformError::Parse`] with its line.
-pub fn parse_error(text: &str, file: &Path, e: &toml::de::Error) -> PlatformError {
-    PlatformError::Parse {
-        file: file.to_path_buf(),
-        line: e.span().map(|s| line_of(text, s.start)),
-        message: e.message().trim().to_string(),
-    }
-}
-
-/// 1-based line number of a byte offset.
-pub fn line_of(text: &str, offset: usize) -> usize {
-    text.as_bytes()[..offset.min(text.len())]
-        .iter()
-        .filter(|&&c| c == b'\n')
-        .count()
-        + 1
 }
 
 fn finite(field: &str, v: f64) -> Result<(), PlatformError> {
     if v.is_finite() {
         Ok(())
     } else {
-        Err(PlatformError::invalid(
+        Err(FileError::invalid(
             field,
             format!("must be a finite number (got {v})"),
         ))
@@ -435,10 +364,7 @@ fn positive(field: &str, v: f64) -> Result<(), PlatformError> {
     if v > 0.0 {
         Ok(())
     } else {
-        Err(PlatformError::invalid(
-            field,
-            format!("must be > 0 (got {v})"),
-        ))
+        Err(FileError::invalid(field, format!("must be > 0 (got {v})")))
     }
 }
 
@@ -446,7 +372,7 @@ fn finite_vec(field: &str, v: &Vector3<f64>) -> Result<(), PlatformError> {
     if v.iter().all(|x| x.is_finite()) {
         Ok(())
     } else {
-        Err(PlatformError::invalid(
+        Err(FileError::invalid(
             field,
             format!(
                 "must have finite coordinates (got [{}, {}, {}])",
@@ -460,13 +386,13 @@ fn unit_vec(field: &str, v: &Vector3<f64>) -> Result<(), PlatformError> {
     finite_vec(field, v)?;
     let n = v.norm();
     if n == 0.0 {
-        return Err(PlatformError::invalid(
+        return Err(FileError::invalid(
             field,
             "is the zero vector; a unit direction is required",
         ));
     }
     if (n - 1.0).abs() > 1e-6 {
-        return Err(PlatformError::invalid(
+        return Err(FileError::invalid(
             field,
             format!("must be a unit vector (norm {n:.6}, allowed 1 ± 1e-6)"),
         ));
@@ -479,7 +405,7 @@ fn distinct(prefix: &str, pts: &[Vector3<f64>; 6]) -> Result<(), PlatformError> 
     for i in 0..6 {
         for j in i + 1..6 {
             if (pts[i] - pts[j]).norm() <= 1e-9 * scale {
-                return Err(PlatformError::invalid(
+                return Err(FileError::invalid(
                     format!("{prefix}{}", j + 1),
                     format!(
                         "coincides with {prefix}{}; the six joints must be distinct",
@@ -509,7 +435,7 @@ pub fn nominal_directions(
         let run2 = d.x * d.x + d.y * d.y;
         let h2 = l_mid * l_mid - run2;
         if h2 <= 0.0 {
-            return Err(PlatformError::invalid(
+            return Err(FileError::invalid(
                 "joints.mounting",
                 format!(
                     "\"nominal\" needs leg {} to reach mid-stroke length {l_mid} above its base joint, but its horizontal run is {:.6}",
@@ -529,7 +455,7 @@ type Sp<T> = Option<Spanned<T>>;
 /// The platform TOML schema (see the module docs).
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct PlatformFile {
+struct PlatformFile {
     name: Spanned<String>,
     units: Spanned<Unit>,
     geometry: GeometrySection,
@@ -628,7 +554,7 @@ impl<'a> Lines<'a> {
             return Ok(None);
         }
         if let Some(i) = got.iter().position(|g| g.is_none()) {
-            return Err(PlatformError::invalid(
+            return Err(FileError::invalid(
                 format!("{section}.{prefix}{}", i + 1),
                 format!("is missing: give all six of {prefix}1..{prefix}6 or none"),
             ));
@@ -685,7 +611,7 @@ impl PlatformFile {
             (true, None, None) => {
                 let need = |f: &str, v: Option<f64>| {
                     v.ok_or_else(|| {
-                        PlatformError::invalid(
+                        FileError::invalid(
                             format!("geometry.{f}"),
                             "is missing: eq. (2.1) needs Rb, Rp, alpha_b and alpha_p",
                         )
@@ -700,19 +626,19 @@ impl PlatformFile {
             }
             (false, Some(b), Some(p)) => JointSpec::Explicit(b, p),
             (true, _, _) => {
-                return Err(PlatformError::invalid(
+                return Err(FileError::invalid(
                     "geometry",
                     "give either Rb, Rp, alpha_b, alpha_p (eq. 2.1) or explicit b1..b6 and p1..p6, not both",
                 ))
             }
             (false, None, _) => {
-                return Err(PlatformError::invalid(
+                return Err(FileError::invalid(
                     "geometry.b1",
                     "is missing: give Rb, Rp, alpha_b, alpha_p (eq. 2.1) or explicit b1..b6 and p1..p6",
                 ))
             }
             (false, Some(_), None) => {
-                return Err(PlatformError::invalid(
+                return Err(FileError::invalid(
                     "geometry.p1",
                     "is missing: explicit joints need all of p1..p6 as well as b1..b6",
                 ))
@@ -730,7 +656,7 @@ impl PlatformFile {
                 positive("limits.S", s)?;
                 finite("limits.C", c)?;
                 if s + c <= 0.0 {
-                    return Err(PlatformError::invalid(
+                    return Err(FileError::invalid(
                         "limits.C",
                         format!(
                             "gives Lmin = S + C = {} <= 0 (eq. 2.16); Lmin must be > 0",
@@ -744,37 +670,31 @@ impl PlatformFile {
             | (Some(_), _, _, Some(_))
             | (_, Some(_), Some(_), _)
             | (_, Some(_), _, Some(_)) => {
-                return Err(PlatformError::invalid(
+                return Err(FileError::invalid(
                     "limits",
                     "give either Lmin and Lmax, or S and C (eqs. 2.16-2.17), not both",
                 ))
             }
             (Some(_), None, _, _) => {
-                return Err(PlatformError::invalid(
+                return Err(FileError::invalid(
                     "limits.Lmax",
                     "is missing (Lmin is given)",
                 ))
             }
             (None, Some(_), _, _) => {
-                return Err(PlatformError::invalid(
+                return Err(FileError::invalid(
                     "limits.Lmin",
                     "is missing (Lmax is given)",
                 ))
             }
             (None, None, Some(_), None) => {
-                return Err(PlatformError::invalid(
-                    "limits.C",
-                    "is missing (S is given)",
-                ))
+                return Err(FileError::invalid("limits.C", "is missing (S is given)"))
             }
             (None, None, None, Some(_)) => {
-                return Err(PlatformError::invalid(
-                    "limits.S",
-                    "is missing (C is given)",
-                ))
+                return Err(FileError::invalid("limits.S", "is missing (C is given)"))
             }
             (None, None, None, None) => {
-                return Err(PlatformError::invalid(
+                return Err(FileError::invalid(
                     "limits.Lmin",
                     "is missing: give Lmin and Lmax, or S and C",
                 ))
@@ -809,19 +729,19 @@ impl PlatformFile {
         let mounting = match (kind, nb, np) {
             (MountingKind::Explicit, Some(nb), Some(np)) => MountingSpec::Explicit(nb, np),
             (MountingKind::Explicit, None, _) => {
-                return Err(PlatformError::invalid(
+                return Err(FileError::invalid(
                     "joints.nb1",
                     "is missing: mounting = \"explicit\" needs nb1..nb6 and np1..np6",
                 ))
             }
             (MountingKind::Explicit, _, None) => {
-                return Err(PlatformError::invalid(
+                return Err(FileError::invalid(
                     "joints.np1",
                     "is missing: mounting = \"explicit\" needs nb1..nb6 and np1..np6",
                 ))
             }
             (_, Some(_), _) | (_, _, Some(_)) => {
-                return Err(PlatformError::invalid(
+                return Err(FileError::invalid(
                     "joints.mounting",
                     "explicit directions nb*/np* are only allowed with mounting = \"explicit\"",
                 ))
@@ -876,12 +796,5 @@ mod tests {
         let l = pp + Vector3::new(0.0, 0.0, z) - b;
         assert!((l.norm() - 6.0).abs() < 1e-12);
         assert!((l.normalize() - p.base_directions[0]).norm() < 1e-14);
-    }
-
-    #[test]
-    fn line_numbers() {
-        assert_eq!(line_of("a\nb\nc", 0), 1);
-        assert_eq!(line_of("a\nb\nc", 2), 2);
-        assert_eq!(line_of("a\nb\nc", 4), 3);
     }
 }

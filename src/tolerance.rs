@@ -54,9 +54,10 @@
 //! out (and counted).
 
 use crate::constraints::is_feasible;
+use crate::input::{line_of, FileError};
 use crate::model::accurate::{AccurateModel, LEG_PARAMETERS, PARAMETERS};
 use crate::model::{FkOptions, KinematicModel, ModelError};
-use crate::platform::{line_of, Platform, PlatformError};
+use crate::platform::Platform;
 use crate::pose::{Pose, PoseRecord};
 use crate::progress::Progress;
 use crate::units::Unit;
@@ -65,45 +66,19 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use toml::Spanned;
 
 /// Errors of the accuracy analysis.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum ToleranceError {
-    /// The file could not be read.
-    #[error("{}: cannot read file: {source}", file.display())]
-    Io {
-        file: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
-    /// Not valid TOML or not the schema.
-    #[error("{}{}: {message}", file.display(), line_suffix(*line))]
-    Parse {
-        file: PathBuf,
-        line: Option<usize>,
-        message: String,
-    },
-    /// A value out of range.
-    #[error("{}{}: field `{field}`: {message}", file.display(), line_suffix(*line))]
-    Invalid {
-        file: PathBuf,
-        field: String,
-        line: Option<usize>,
-        message: String,
-    },
-    /// The platform file named by the problem.
+    /// The problem file, or the platform file it names, cannot be used.
     #[error(transparent)]
-    Platform(#[from] PlatformError),
+    File(#[from] FileError),
     /// A kinematic computation failed (e.g. a commanded pose at a singularity).
     #[error(transparent)]
     Model(#[from] ModelError),
-}
-
-fn line_suffix(line: Option<usize>) -> String {
-    line.map(|l| format!(":{l}")).unwrap_or_default()
 }
 
 /// Half-widths of the uniform tolerance distributions, in the platform's
@@ -850,27 +825,20 @@ impl ToleranceProblem {
 
     /// Read and validate a problem file; the platform path is relative to it.
     pub fn from_file(path: &Path) -> Result<Self, ToleranceError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ToleranceError::Io {
-            file: path.to_path_buf(),
-            source,
-        })?;
-        Self::from_toml_str(&text, path)
+        Self::from_toml_str(&crate::input::read_text(path)?, path)
     }
 
     /// Parse a problem; `file` names it in errors and locates the platform.
     pub fn from_toml_str(text: &str, file: &Path) -> Result<Self, ToleranceError> {
-        let raw: RawProblem = toml::from_str(text).map_err(|e| ToleranceError::Parse {
-            file: file.to_path_buf(),
-            line: e.span().map(|s| line_of(text, s.start)),
-            message: e.message().trim().to_string(),
-        })?;
-        let invalid =
-            |field: &str, span: std::ops::Range<usize>, message: String| ToleranceError::Invalid {
+        let raw: RawProblem = crate::input::from_toml(text, file)?;
+        let invalid = |field: &str, span: std::ops::Range<usize>, message: String| {
+            ToleranceError::File(FileError::Invalid {
                 file: file.to_path_buf(),
                 field: field.to_string(),
                 line: Some(line_of(text, span.start)),
                 message,
-            };
+            })
+        };
         let dir = file.parent().unwrap_or(Path::new(""));
         let platform = Platform::from_file(&dir.join(raw.platform.get_ref()))?;
         let units = raw
@@ -965,12 +933,13 @@ impl ToleranceProblem {
             }
         };
         if trajectories.is_empty() && grid.is_none() {
-            return Err(ToleranceError::Invalid {
+            return Err(FileError::Invalid {
                 file: file.to_path_buf(),
                 field: "trajectory".into(),
                 line: None,
                 message: "give at least one [[trajectory]] or a [grid]".into(),
-            });
+            }
+            .into());
         }
         Ok(ToleranceProblem {
             platform,

@@ -31,37 +31,14 @@
 
 use super::orientation::{RpyBox, SetMode};
 use super::sweep::{SweepKind, SweepSpec};
-use crate::platform::{line_of, parse_error, MountingKind, Platform, PlatformError};
+use crate::input::{line_of, FileError};
+use crate::platform::{MountingKind, Platform};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 use toml::Spanned;
 
-/// Errors reading or validating a problem file.
-#[derive(Debug, thiserror::Error)]
-#[non_exhaustive]
-pub enum ProblemError {
-    /// The problem file could not be read.
-    #[error("{}: cannot read file: {source}", file.display())]
-    Io {
-        file: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
-    /// Invalid TOML or schema mismatch.
-    #[error("{0}")]
-    Parse(PlatformError),
-    /// A value out of range.
-    #[error("{}:{line}: field `{field}`: {message}", file.display())]
-    Invalid {
-        file: PathBuf,
-        field: String,
-        line: usize,
-        message: String,
-    },
-    /// The referenced platform file is invalid.
-    #[error("{0}")]
-    Platform(PlatformError),
-}
+/// Errors reading or validating a problem file (or the platform file it names).
+pub type ProblemError = FileError;
 
 /// The workspace section, validated.
 #[derive(Debug, Clone, PartialEq)]
@@ -171,7 +148,7 @@ impl Ctx<'_> {
         Err(ProblemError::Invalid {
             file: self.file.to_path_buf(),
             field: field.into(),
-            line: line_of(self.text, at.start),
+            line: Some(line_of(self.text, at.start)),
             message: message.into(),
         })
     }
@@ -239,18 +216,13 @@ impl Ctx<'_> {
 impl Problem {
     /// Read and validate a problem file and the platform it references.
     pub fn from_file(path: &Path) -> Result<Problem, ProblemError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ProblemError::Io {
-            file: path.to_path_buf(),
-            source,
-        })?;
-        Self::from_toml_str(&text, path)
+        Self::from_toml_str(&crate::input::read_text(path)?, path)
     }
 
     /// Parse and validate problem TOML; `file` locates the platform file and
     /// names errors.
     pub fn from_toml_str(text: &str, file: &Path) -> Result<Problem, ProblemError> {
-        let raw: RawProblem =
-            toml::from_str(text).map_err(|e| ProblemError::Parse(parse_error(text, file, &e)))?;
+        let raw: RawProblem = crate::input::from_toml(text, file)?;
         let c = Ctx { file, text };
         let name = raw.name.get_ref().trim().to_string();
         if name.is_empty() || name.contains(['/', '\\']) || name == "." || name == ".." {
@@ -471,7 +443,7 @@ impl Problem {
                 }
             }
         }
-        let platform = Platform::from_file(&platform_file).map_err(ProblemError::Platform)?;
+        let platform = Platform::from_file(&platform_file)?;
         for (k, s) in raw.sweep.iter().enumerate() {
             if matches!(
                 s.kind.get_ref(),

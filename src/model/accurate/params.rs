@@ -32,36 +32,7 @@ use std::path::{Path, PathBuf};
 use toml::Spanned;
 
 /// Errors reading or applying a parameter file.
-#[derive(Debug, thiserror::Error)]
-#[non_exhaustive]
-pub enum ParamsError {
-    /// The file could not be read.
-    #[error("{}: cannot read file: {source}", file.display())]
-    Io {
-        file: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
-    /// Not valid TOML, or not the schema (unknown parameter name, wrong type).
-    #[error("{}{}: {message}", file.display(), line_suffix(*line))]
-    Parse {
-        file: PathBuf,
-        line: Option<usize>,
-        message: String,
-    },
-    /// A value that cannot be used (missing in full mode, not finite).
-    #[error("{}{}: field `{field}`: {message}", file.display(), line_suffix(*line))]
-    Invalid {
-        file: PathBuf,
-        field: String,
-        line: Option<usize>,
-        message: String,
-    },
-}
-
-fn line_suffix(line: Option<usize>) -> String {
-    line.map(|l| format!(":{l}")).unwrap_or_default()
-}
+pub type ParamsError = crate::input::FileError;
 
 /// How the values of a parameter file are read.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize, Default)]
@@ -171,20 +142,12 @@ pub struct ParamsFile {
 impl ParamsFile {
     /// Read and parse a parameter file.
     pub fn from_file(path: &Path) -> Result<Self, ParamsError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ParamsError::Io {
-            file: path.to_path_buf(),
-            source,
-        })?;
-        Self::from_toml_str(&text, path)
+        Self::from_toml_str(&crate::input::read_text(path)?, path)
     }
 
     /// Parse parameter TOML; `file` is used in error messages.
     pub fn from_toml_str(text: &str, file: &Path) -> Result<Self, ParamsError> {
-        let raw: RawFile = toml::from_str(text).map_err(|e| ParamsError::Parse {
-            file: file.to_path_buf(),
-            line: e.span().map(|s| line_of(text, s.start)),
-            message: e.message().trim().to_string(),
-        })?;
+        let raw: RawFile = crate::input::from_toml(text, file)?;
         let tables = [
             &raw.leg1, &raw.leg2, &raw.leg3, &raw.leg4, &raw.leg5, &raw.leg6,
         ];
