@@ -1,0 +1,11 @@
+#!/usr/bin/env bash
+# Regenerates every report under reports/ from the shipped problems.
+# (reports/BENCHMARKS.md comes from `cargo bench`; see that file.)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+cargo build --release --quiet
+bin=target/release/stewart-opt
+"$bin" workspace problems/standard_workspace.toml --quiet
+"$bin" sweep problems/standard_sweeps.toml --quiet
+"$bin" workspace problems/standard_box10.toml --quiet
+"$bin" accuracy problems/tolerances.toml --quiet
