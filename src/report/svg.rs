@@ -40,6 +40,9 @@ pub struct Series {
     pub points: Vec<(f64, f64)>,
     /// How to draw it.
     pub mark: Mark,
+    /// Index into [`COLOURS`]; `None` takes the series' position in the plot.
+    /// Fixed colours keep one meaning across figures (e.g. one per constraint).
+    pub colour: Option<usize>,
 }
 
 impl Series {
@@ -49,7 +52,14 @@ impl Series {
             name: name.into(),
             points,
             mark: Mark::LinePoints,
+            colour: None,
         }
+    }
+
+    /// The same series in colour `COLOURS[k % 8]`.
+    pub fn with_colour(mut self, k: usize) -> Self {
+        self.colour = Some(k);
+        self
     }
 
     /// The same series drawn another way.
@@ -163,7 +173,7 @@ pub fn render(plot: &Plot) -> Result<String, ReportError> {
             .draw()
             .map_err(err)?;
         for (k, s) in plot.series.iter().enumerate() {
-            let colour = COLOURS[k % COLOURS.len()];
+            let colour = COLOURS[s.colour.unwrap_or(k) % COLOURS.len()];
             let pts: Vec<(f64, f64)> = s
                 .points
                 .iter()
@@ -216,6 +226,8 @@ pub struct Cloud {
     pub name: String,
     /// The points.
     pub points: Vec<[f64; 3]>,
+    /// Index into [`COLOURS`] (see [`Series::colour`]).
+    pub colour: Option<usize>,
 }
 
 /// A simple 3-D view: points projected orthographically after turning by
@@ -243,10 +255,11 @@ pub fn view_3d(
     );
     plot.equal_aspect = true;
     for c in clouds {
-        plot.series.push(
-            Series::new(c.name.clone(), c.points.iter().map(project).collect())
-                .with_mark(Mark::Points),
-        );
+        plot.series.push(Series {
+            colour: c.colour,
+            ..Series::new(c.name.clone(), c.points.iter().map(project).collect())
+                .with_mark(Mark::Points)
+        });
     }
     render(&plot)
 }
@@ -288,8 +301,15 @@ mod tests {
         let c = Cloud {
             name: "dome".into(),
             points: vec![[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
+            colour: Some(3),
         };
         let svg = view_3d("v", &[c], 30.0, 20.0, "in").unwrap();
         assert!(svg.matches("<circle").count() >= 3);
+        // the fixed colour (COLOURS[3] = #FF7F0E) is used, not the first one
+        assert!(
+            svg.to_uppercase().contains("#FF7F0E"),
+            "fixed colour missing"
+        );
+        assert!(!svg.to_uppercase().contains("#1F77B4"));
     }
 }

@@ -49,13 +49,18 @@ fn kind_name(k: ConstraintKind) -> &'static str {
 fn categorised(points: &[SectionPoint]) -> Vec<Series> {
     KINDS
         .iter()
-        .filter_map(|&(k, name)| {
+        .enumerate()
+        .filter_map(|(c, &(k, name))| {
             let pts: Vec<(f64, f64)> = points
                 .iter()
                 .filter(|p| p.kind == k)
                 .map(|p| (p.a, p.b))
                 .collect();
-            (!pts.is_empty()).then(|| Series::new(name, pts).with_mark(Mark::Points))
+            (!pts.is_empty()).then(|| {
+                Series::new(name, pts)
+                    .with_mark(Mark::Points)
+                    .with_colour(c)
+            })
         })
         .collect()
 }
@@ -221,7 +226,8 @@ pub fn write_workspace_report(
         let pts: Vec<BoundaryPoint> = boundary_points(p, &run.set, &c, 48, &lines)?;
         let clouds: Vec<Cloud> = KINDS
             .iter()
-            .filter_map(|&(k, name)| {
+            .enumerate()
+            .filter_map(|(c, &(k, name))| {
                 let v: Vec<[f64; 3]> = pts
                     .iter()
                     .filter(|q| q.kind == k)
@@ -230,6 +236,7 @@ pub fn write_workspace_report(
                 (!v.is_empty()).then(|| Cloud {
                     name: name.into(),
                     points: v,
+                    colour: Some(c),
                 })
             })
             .collect();

@@ -39,8 +39,11 @@ pub struct SectionPoint {
 }
 
 /// Boundary points of the section by `plane`, from `lines` lines in each of
-/// the plane's two directions across the workspace's bounding box; also the
-/// area of the section (from the first family of lines, midpoint rule).
+/// the plane's two directions; also the area of the section (from the first
+/// family of lines, midpoint rule). A first scan across the workspace's
+/// bounding box finds the section's extent, and the lines are then laid
+/// across that extent, so that a small section (a slice near the top or the
+/// bottom of the workspace) gets as many boundary points as a large one.
 pub fn section(
     platform: &Platform,
     set: &OrientationSet,
@@ -59,6 +62,43 @@ pub fn section(
         Plane::Xz(y) => (0, 2, 1, y),
         Plane::Yz(x) => (1, 2, 0, x),
     };
+    let axes = Axes { i, j, k, c };
+    let (first, area) = scan(&fr, set, &axes, (lo, hi), lines, opts);
+    if first.is_empty() {
+        return Ok((first, area));
+    }
+    // The extent of the section, widened by one line spacing of the first scan.
+    let (mut lo2, mut hi2) = (lo, hi);
+    for (ax, get) in [(i, 0usize), (j, 1)] {
+        let vals = first.iter().map(|p| if get == 0 { p.a } else { p.b });
+        let (mn, mx) = vals.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        });
+        let h = (hi[ax] - lo[ax]) / lines as f64;
+        lo2[ax] = (mn - h).max(lo[ax]);
+        hi2[ax] = (mx + h).min(hi[ax]);
+    }
+    Ok(scan(&fr, set, &axes, (lo2, hi2), lines, opts))
+}
+
+/// The plane's in-plane axes `i`, `j`, its normal axis `k` and offset `c`.
+struct Axes {
+    i: usize,
+    j: usize,
+    k: usize,
+    c: f64,
+}
+
+/// Lines across the box `lo..hi` of the plane in both directions: boundary points and area.
+fn scan(
+    fr: &[super::LegFrame],
+    set: &OrientationSet,
+    ax: &Axes,
+    (lo, hi): (Vector3<f64>, Vector3<f64>),
+    lines: usize,
+    opts: &LineOptions,
+) -> (Vec<SectionPoint>, f64) {
+    let Axes { i, j, k, c } = *ax;
     let fam: Vec<(usize, usize)> = (0..lines).flat_map(|m| [(0usize, m), (1, m)]).collect();
     let per: Vec<(Vec<SectionPoint>, f64)> = fam
         .par_iter()
@@ -75,7 +115,7 @@ pub fn section(
             u[along] = 1.0;
             let mut out = IntervalSet::empty();
             set_on_line(
-                &fr,
+                fr,
                 set.mode,
                 &o,
                 &u,
@@ -103,5 +143,5 @@ pub fn section(
         })
         .collect();
     let area = per.iter().map(|p| p.1).sum();
-    Ok((per.into_iter().flat_map(|p| p.0).collect(), area))
+    (per.into_iter().flat_map(|p| p.0).collect(), area)
 }
