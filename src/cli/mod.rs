@@ -54,7 +54,6 @@ pub enum Command {
 #[derive(Debug, Clone, Copy)]
 pub struct Global {
     pub json: bool,
-    #[allow(dead_code)]
     pub quiet: bool,
 }
 
