@@ -6,39 +6,22 @@
 //! (section 4.1.1: finite-difference gradient from 36 perturbed general
 //! inverse solutions an iteration) and argmin-based solvers in the same run.
 
+mod common;
+
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use nalgebra::{DVector, Vector6};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::hint::black_box;
 use std::path::Path;
-use stewart_opt::constraints::is_feasible;
 use stewart_opt::model::accurate::{
     AccurateModel, LEG_PARAMETERS, LEG_PARAMETER_IS_ANGLE, PARAMETERS,
 };
 use stewart_opt::model::forward::forward_kinematics;
 use stewart_opt::{ConventionalModel, FkMethod, FkOptions, KinematicModel, Platform, Pose};
 
-/// Feasible poses on a deterministic grid through the FAU workspace (ft).
 fn poses(platform: &Platform) -> Vec<Pose> {
-    let mut out = Vec::new();
-    let mut k = 0u32;
-    while out.len() < 256 {
-        k += 1;
-        let f = |m: u32| ((k * m) % 997) as f64 / 997.0 * 2.0 - 1.0;
-        let p = Pose::from_rpy_deg(
-            1.5 * f(17),
-            1.5 * f(31),
-            5.75 + 1.25 * f(47),
-            15.0 * f(59),
-            10.0 * f(71),
-            10.0 * f(89),
-        );
-        if is_feasible(platform, &p) {
-            out.push(p);
-        }
-    }
-    out
+    common::feasible_poses(platform, 1.5, (5.75, 1.25))
 }
 
 /// Deviations uniform within the seed's tolerances (inches converted to ft):

@@ -3,33 +3,16 @@
 //! (argmin Gauss–Newton, Levenberg–Marquardt, the seed's finite-difference
 //! procedure) in the same run.
 
+mod common;
+
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use nalgebra::Vector6;
 use std::hint::black_box;
-use stewart_opt::constraints::is_feasible;
 use stewart_opt::model::forward::forward_kinematics;
 use stewart_opt::{ConventionalModel, FkMethod, FkOptions, KinematicModel, Platform, Pose};
 
-/// Feasible poses on a deterministic grid through the workspace.
 fn poses(platform: &Platform) -> Vec<Pose> {
-    let mut out = Vec::new();
-    let mut k = 0u32;
-    while out.len() < 256 {
-        k += 1;
-        let f = |m: u32| ((k * m) % 997) as f64 / 997.0 * 2.0 - 1.0;
-        let p = Pose::from_rpy_deg(
-            2.0 * f(17),
-            2.0 * f(31),
-            5.5 + 1.5 * f(47),
-            15.0 * f(59),
-            10.0 * f(71),
-            10.0 * f(89),
-        );
-        if is_feasible(platform, &p) {
-            out.push(p);
-        }
-    }
-    out
+    common::feasible_poses(platform, 2.0, (5.5, 1.5))
 }
 
 fn trajectory(n: usize) -> Vec<Pose> {
