@@ -24,6 +24,22 @@ fn json(args: &[&str]) -> serde_json::Value {
     serde_json::from_slice(&out.stdout).expect("stdout is one JSON object")
 }
 
+/// The readings of an `ik --json` result as a leg CSV file (columns l1..l6).
+fn readings_csv(ik: &serde_json::Value) -> String {
+    let mut text = String::from("l1,l2,l3,l4,l5,l6\n");
+    for r in ik["results"].as_array().unwrap() {
+        let v: Vec<String> = r["readings"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap().to_string())
+            .collect();
+        text.push_str(&v.join(","));
+        text.push('\n');
+    }
+    text
+}
+
 #[test]
 fn ik_then_fk_returns_the_pose() {
     let ik = json(&["ik", &standard(), "--pose", "0.4,-0.3,5.6,12,-4,3"]);
@@ -79,18 +95,7 @@ fn csv_batches_round_trip_with_warm_starts() {
     let rows = ik["results"].as_array().unwrap();
     assert_eq!(rows.len(), 20);
     let legs = dir.join("legs.csv");
-    let mut lt = String::from("l1,l2,l3,l4,l5,l6\n");
-    for r in rows {
-        let v: Vec<String> = r["readings"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|x| x.as_f64().unwrap().to_string())
-            .collect();
-        lt.push_str(&v.join(","));
-        lt.push('\n');
-    }
-    std::fs::write(&legs, lt).unwrap();
+    std::fs::write(&legs, readings_csv(&ik)).unwrap();
     let fk = json(&["fk", &standard(), "--lengths", legs.to_str().unwrap()]);
     assert_eq!(fk["failures"], 0);
     for (k, r) in fk["results"].as_array().unwrap().iter().enumerate() {
@@ -197,19 +202,8 @@ fn a_jump_between_rows_still_finds_the_commanded_pose() {
     )
     .unwrap();
     let ik = json(&["ik", &standard(), "--poses", poses.to_str().unwrap()]);
-    let mut text = String::from("l1,l2,l3,l4,l5,l6\n");
-    for r in ik["results"].as_array().unwrap() {
-        let v: Vec<String> = r["readings"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|x| x.as_f64().unwrap().to_string())
-            .collect();
-        text.push_str(&v.join(","));
-        text.push('\n');
-    }
     let legs = dir.join("jump_legs.csv");
-    std::fs::write(&legs, text).unwrap();
+    std::fs::write(&legs, readings_csv(&ik)).unwrap();
     let fk = json(&["fk", &standard(), "--lengths", legs.to_str().unwrap()]);
     assert_eq!(fk["failures"], 0);
     let p = &fk["results"][1]["pose"];
