@@ -111,6 +111,58 @@ fn err<E: std::fmt::Display>(e: E) -> ReportError {
     ReportError::Plot(e.to_string())
 }
 
+/// Fraction of the plot height the legend box takes.
+fn legend_height(plot: &Plot) -> f64 {
+    (0.045 + 0.038 * plot.series.len() as f64).min(0.6)
+}
+
+/// The corner of the plotting area where the legend covers the least data:
+/// the one whose box (40 % of the width, [`legend_height`] high) holds the
+/// fewest points and segment quarter points; upper right on a tie. Also
+/// returns how many it covers there.
+fn legend_corner(
+    plot: &Plot,
+    (x0, x1, y0, y1): (f64, f64, f64, f64),
+) -> (SeriesLabelPosition, usize) {
+    let fw = 0.4;
+    let fh = legend_height(plot);
+    let corners = [
+        (SeriesLabelPosition::UpperRight, true, true),
+        (SeriesLabelPosition::UpperLeft, false, true),
+        (SeriesLabelPosition::LowerRight, true, false),
+        (SeriesLabelPosition::LowerLeft, false, false),
+    ];
+    let inside = |(x, y): (f64, f64), right: bool, upper: bool| {
+        let u = (x - x0) / (x1 - x0);
+        let v = (y - y0) / (y1 - y0);
+        (if right { u >= 1.0 - fw } else { u <= fw })
+            && (if upper { v >= 1.0 - fh } else { v <= fh })
+    };
+    let mut best = (usize::MAX, SeriesLabelPosition::UpperRight);
+    for (pos, right, upper) in corners {
+        let mut n = 0;
+        for s in &plot.series {
+            let pts = &s.points;
+            n += pts.iter().filter(|&&p| inside(p, right, upper)).count();
+            if s.mark != Mark::Points {
+                for w in pts.windows(2) {
+                    for f in [0.25, 0.5, 0.75] {
+                        let p = (
+                            w[0].0 + f * (w[1].0 - w[0].0),
+                            w[0].1 + f * (w[1].1 - w[0].1),
+                        );
+                        n += inside(p, right, upper) as usize;
+                    }
+                }
+            }
+        }
+        if n < best.0 {
+            best = (n, pos);
+        }
+    }
+    (best.1, best.0)
+}
+
 fn bounds(plot: &Plot) -> (f64, f64, f64, f64) {
     let mut b = (
         f64::INFINITY,
@@ -155,7 +207,13 @@ pub fn render(plot: &Plot) -> Result<String, ReportError> {
     {
         let root = SVGBackend::with_string(&mut out, SIZE).into_drawing_area();
         root.fill(&WHITE).map_err(err)?;
-        let (x0, x1, y0, y1) = bounds(plot);
+        let (x0, x1, y0, mut y1) = bounds(plot);
+        let (mut corner, covered) = legend_corner(plot, (x0, x1, y0, y1));
+        if covered > 0 && !plot.equal_aspect && !plot.series.is_empty() {
+            // Every corner holds data: raise the top so the legend sits above it.
+            y1 = y0 + (y1 - y0) / (1.0 - legend_height(plot));
+            corner = SeriesLabelPosition::UpperRight;
+        }
         let mut chart = ChartBuilder::on(&root)
             .caption(&plot.title, ("sans-serif", 22))
             .margin(15)
@@ -210,7 +268,7 @@ pub fn render(plot: &Plot) -> Result<String, ReportError> {
                 .background_style(WHITE.mix(0.85))
                 .border_style(BLACK)
                 .label_font(("sans-serif", 14))
-                .position(SeriesLabelPosition::UpperRight)
+                .position(corner)
                 .draw()
                 .map_err(err)?;
         }
@@ -294,6 +352,41 @@ mod tests {
             "legend entries: {texts:?}"
         );
         assert!(svg.contains("<polyline") && svg.contains("<circle"));
+    }
+
+    #[test]
+    fn legend_goes_where_the_data_is_not() {
+        // a line rising to the upper right leaves the upper left free
+        let rising = Plot::new("t", "x", "y").with(Series::new(
+            "a",
+            (0..=20).map(|k| (k as f64, k as f64)).collect(),
+        ));
+        let b = bounds(&rising);
+        assert!(matches!(
+            legend_corner(&rising, b).0,
+            SeriesLabelPosition::UpperLeft | SeriesLabelPosition::LowerRight
+        ));
+        // a flat line high up leaves the lower corners free
+        let high = Plot::new("t", "x", "y")
+            .with(Series::new(
+                "a",
+                (0..=20).map(|k| (k as f64, 10.0)).collect(),
+            ))
+            .with(Series::new("b", vec![(0.0, 0.0), (20.0, 0.5)]).with_mark(Mark::Points));
+        let b = bounds(&high);
+        // both lower corners hold one point: the first of them in the order of preference
+        assert!(matches!(
+            legend_corner(&high, b).0,
+            SeriesLabelPosition::LowerRight
+        ));
+        let empty_upper_left = Plot::new("t", "x", "y").with(
+            Series::new("a", vec![(0.0, 0.0), (10.0, 0.0), (10.0, 10.0)]).with_mark(Mark::Points),
+        );
+        let b = bounds(&empty_upper_left);
+        assert!(matches!(
+            legend_corner(&empty_upper_left, b).0,
+            SeriesLabelPosition::UpperLeft
+        ));
     }
 
     #[test]
