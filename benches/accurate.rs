@@ -2,7 +2,7 @@
 //! perturbed within the seed's tolerances (section 4.2): general leg inverse
 //! kinematics, readings with the implicit-differentiation Jacobian, and
 //! general forward kinematics by Newton with that Jacobian from the seed's
-//! start (eq. 4.2) and from the conventional prediction (`AccurateModel::forward`), against the seed's nested perturbation procedure
+//! start (eq. 4.2) and from the conventional prediction (`default_start`, used by `forward` without a start), against the seed's nested perturbation procedure
 //! (section 4.1.1: finite-difference gradient from 36 perturbed general
 //! inverse solutions an iteration) and argmin-based solvers in the same run.
 

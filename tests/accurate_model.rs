@@ -416,7 +416,7 @@ fn parameter_names_follow_the_issue() {
     assert_eq!(u[22], 3.0);
 }
 
-/// `AccurateModel::forward` starts from the conventional solution with the
+/// `forward` without a start (the model's `default_start`) starts from the conventional solution with the
 /// same joint points: same pose as from the seed's start, fewer iterations.
 #[test]
 fn predicted_start_gives_the_same_pose_in_fewer_iterations() {
