@@ -84,38 +84,18 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         );
     }
     println!("mounting: {}", platform.mounting);
-    println!(
-        "{:<4} {:>36} {:>36}",
-        "leg", "base joint b_i (in {B})", "plate joint p_i (in {P})"
+    table(
+        "base joint b_i (in {B})",
+        &platform.base_joints,
+        "plate joint p_i (in {P})",
+        &platform.plate_joints,
     );
-    let f = |v: &nalgebra::Vector3<f64>| {
-        format!(
-            "({}, {}, {})",
-            io::fixed6(v.x),
-            io::fixed6(v.y),
-            io::fixed6(v.z)
-        )
-    };
-    for i in 0..6 {
-        println!(
-            "{:<4} {:>36} {:>36}",
-            i + 1,
-            f(&platform.base_joints[i]),
-            f(&platform.plate_joints[i])
-        );
-    }
-    println!(
-        "{:<4} {:>36} {:>36}",
-        "leg", "base socket n_b_i (in {B})", "plate socket n_p_i (in {P})"
+    table(
+        "base socket n_b_i (in {B})",
+        &platform.base_directions,
+        "plate socket n_p_i (in {P})",
+        &platform.plate_directions,
     );
-    for i in 0..6 {
-        println!(
-            "{:<4} {:>36} {:>36}",
-            i + 1,
-            f(&platform.base_directions[i]),
-            f(&platform.plate_directions[i])
-        );
-    }
     println!(
         "limits: Lmin = {}, Lmax = {}, theta_b_max = {}, theta_p_max = {}, D = {}",
         io::short(lim.l_min),
@@ -137,4 +117,25 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         );
     }
     Ok(())
+}
+
+/// Two columns of six vectors, one row a leg.
+fn table(
+    left: &str,
+    a: &[nalgebra::Vector3<f64>; 6],
+    right: &str,
+    b: &[nalgebra::Vector3<f64>; 6],
+) {
+    let f = |v: &nalgebra::Vector3<f64>| {
+        format!(
+            "({}, {}, {})",
+            io::fixed6(v.x),
+            io::fixed6(v.y),
+            io::fixed6(v.z)
+        )
+    };
+    println!("{:<4} {left:>36} {right:>36}", "leg");
+    for i in 0..6 {
+        println!("{:<4} {:>36} {:>36}", i + 1, f(&a[i]), f(&b[i]));
+    }
 }
