@@ -7,9 +7,8 @@
 
 use std::path::Path;
 use stewart_opt::model::accurate::{AccurateModel, ParamsMode};
-use stewart_opt::tolerance::{
-    draw_deviations, draw_rng, reached_pose, ErrorSource, PoseError, Tolerances,
-};
+use stewart_opt::pose::PoseDeviation;
+use stewart_opt::tolerance::{draw_deviations, draw_rng, reached_pose, ErrorSource, Tolerances};
 use stewart_opt::{ConventionalModel, FkOptions, KinematicModel, Platform, Pose, Unit};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -34,14 +33,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     );
 
     // Actual parameters drawn within the seed's tolerances (in inches, converted to ft).
-    let tolerances = Tolerances::seed(Unit::Ft);
+    let tolerances = Tolerances::dissertation(Unit::Ft);
     let delta = draw_deviations(
         &tolerances.half_widths(ErrorSource::All),
         &mut draw_rng(1, 0),
     );
     let actual = nominal.with_deviations(&delta)?;
     let reached = reached_pose(&nominal, &actual, &pose, &FkOptions::default())?;
-    let e = PoseError::from_vector(&pose.error_to(&reached));
+    let e = PoseDeviation::between(&pose, &reached);
     println!(
         "pose error: dl = {:.4} in, dR = {:.3} deg, dP = {:.3} deg, dY = {:.3} deg",
         e.dl * 12.0,

@@ -1,5 +1,10 @@
 //! Poses of the moving plate: position of the plate centre and orientation,
-//! with the seed's roll/pitch/yaw convention and the pose error of eqs. (5.5)–(5.7).
+//! with the dissertation's roll/pitch/yaw convention and the pose deviation
+//! of eqs. (5.5)–(5.7) ([`Pose::deviation_to`], [`PoseDeviation`]).
+//!
+//! One order for every 6-vector of the crate: translation first. Twists are
+//! `(v, ω)`, pose deviations `(δp, δr)`, pose vectors
+//! `[x, y, z, roll, pitch, yaw]`.
 
 use nalgebra::{Matrix3, Matrix4, Rotation3, UnitQuaternion, Vector3, Vector6};
 use serde::{Deserialize, Serialize};
@@ -16,24 +21,11 @@ pub struct Pose {
     pub rotation: Rotation3<f64>,
 }
 
-/// `exp([ω]×)` by Rodrigues' formula, `I + (sin θ/θ)K + ((1 − cos θ)/θ²)K²`
-/// with `K = [ω]×`, `θ = |ω|` (Taylor series below θ = 1e-4). The result is
-/// orthonormal to rounding, so products of a few dozen of them need no
-/// re-orthonormalisation.
+/// `exp([ω]×)`, the rotation by `|ω|` about `ω/|ω|`: a named wrapper over
+/// nalgebra's `Rotation3::new` (Rodrigues' formula; identity for `ω = 0`).
 #[inline]
 pub fn exp_so3(w: &Vector3<f64>) -> Matrix3<f64> {
-    let t2 = w.norm_squared();
-    let (a, b) = if t2 < 1e-8 {
-        (
-            1.0 - t2 / 6.0 * (1.0 - t2 / 20.0),
-            0.5 - t2 / 24.0 * (1.0 - t2 / 30.0),
-        )
-    } else {
-        let t = t2.sqrt();
-        (t.sin() / t, (1.0 - t.cos()) / t2)
-    };
-    let k = w.cross_matrix();
-    Matrix3::identity() + k * a + k * k * b
+    Rotation3::new(*w).into_inner()
 }
 
 /// The rotation vector `ω` with `exp([ω]×) = M`, `|ω| ≤ π`, accurate to
@@ -68,26 +60,23 @@ pub fn log_so3(m: &Matrix3<f64>) -> Vector3<f64> {
     a * theta
 }
 
-/// `Rz(a)·Ry(b)·Rx(c)`, the seed's roll (Z), pitch (Y), yaw (X) in radians.
+/// `Rz(roll)·Ry(pitch)·Rx(yaw)`, the dissertation's roll (about Z), pitch
+/// (about Y), yaw (about X) in radians: a named wrapper over nalgebra's
+/// `Rotation3::from_euler_angles`, whose own names run the other way round
+/// (its "roll" is about X), hence the swapped arguments.
+#[inline]
 pub fn rotation_from_rpy(roll: f64, pitch: f64, yaw: f64) -> Rotation3<f64> {
-    let (sa, ca) = roll.sin_cos();
-    let (sb, cb) = pitch.sin_cos();
-    let (sc, cc) = yaw.sin_cos();
-    Rotation3::from_matrix_unchecked(Matrix3::new(
-        ca * cb,
-        ca * sb * sc - sa * cc,
-        ca * sb * cc + sa * sc,
-        sa * cb,
-        sa * sb * sc + ca * cc,
-        sa * sb * cc - ca * sc,
-        -sb,
-        cb * sc,
-        cb * cc,
-    ))
+    Rotation3::from_euler_angles(yaw, pitch, roll)
 }
 
 /// Inverse of [`rotation_from_rpy`]: `(roll, pitch, yaw)` in radians with
 /// pitch in [−π/2, π/2]. At gimbal lock (|pitch| = π/2) yaw is set to 0.
+///
+/// Not nalgebra's `Rotation3::euler_angles`, on purpose: that takes
+/// `pitch = −asin(m₂₀)`, which loses digits as |pitch| nears 90° (the
+/// derivative of `asin` grows without bound; at 89.9999° it is already
+/// about 1e-11 rad off), while `atan2(−m₂₀, hypot(m₀₀, m₁₀))` stays
+/// accurate to rounding (test `rpy_is_accurate_near_gimbal_lock`).
 pub fn rpy_from_rotation(r: &Rotation3<f64>) -> (f64, f64, f64) {
     let m = r.matrix();
     let cb = m[(0, 0)].hypot(m[(1, 0)]);
@@ -216,34 +205,40 @@ impl Pose {
         }
     }
 
-    /// Pose error of eqs. (5.5)–(5.7), `δx = (δr, δp)`, from this (computed)
-    /// pose `X` to a `measured` pose `Xᵐ`.
+    /// Pose deviation of eqs. (5.5)–(5.7) from this (commanded or computed)
+    /// pose `X` to a `measured` (or reached) pose `Xᵐ`, as the 6-vector
+    /// `(δp, δr)`: **translation first**, the order of every 6-vector of
+    /// this crate (twists `(v, ω)`, poses `[x, y, z, roll, pitch, yaw]`).
+    /// The dissertation writes `δx = (δr, δp)` (eq. 5.5); swap the halves to
+    /// compare with it.
     ///
     /// `ΔX = X⁻¹(Xᵐ − X)` gives `ΔR = RᵀRᵐ − I` and `δp = Rᵀ(qᵐ − q)`;
     /// `δr` is read from the skew-symmetric part of `ΔR` (eq. 5.6, with `S`
     /// of eq. 5.7). Both parts are expressed in the plate frame of `X`.
-    /// The result is first order in the error, as in the seed; see
-    /// [`Pose::exact_error`] for the exact rotation vector.
-    pub fn error_to(&self, measured: &Pose) -> Vector6<f64> {
+    /// The result is first order in the deviation, as in the dissertation;
+    /// see [`Pose::exact_deviation_to`] for the exact rotation vector and
+    /// [`PoseDeviation`] for the named components.
+    pub fn deviation_to(&self, measured: &Pose) -> Vector6<f64> {
         let rt = self.rotation.matrix().transpose();
         let dr = rt * measured.rotation.matrix();
         let dp = rt * (measured.position - self.position);
         Vector6::new(
-            0.5 * (dr[(2, 1)] - dr[(1, 2)]),
-            0.5 * (dr[(0, 2)] - dr[(2, 0)]),
-            0.5 * (dr[(1, 0)] - dr[(0, 1)]),
             dp.x,
             dp.y,
             dp.z,
+            0.5 * (dr[(2, 1)] - dr[(1, 2)]),
+            0.5 * (dr[(0, 2)] - dr[(2, 0)]),
+            0.5 * (dr[(1, 0)] - dr[(0, 1)]),
         )
     }
 
-    /// Exact pose error `(log(RᵀRᵐ), Rᵀ(qᵐ − q))` in the plate frame of this
-    /// pose: the rotation vector instead of the first-order skew part.
-    pub fn exact_error(&self, measured: &Pose) -> Vector6<f64> {
+    /// Exact pose deviation `(Rᵀ(qᵐ − q), log(RᵀRᵐ))` in the plate frame of
+    /// this pose, in the order of [`Pose::deviation_to`]: the rotation
+    /// vector instead of the first-order skew part.
+    pub fn exact_deviation_to(&self, measured: &Pose) -> Vector6<f64> {
         let w = log_so3(&(self.rotation.matrix().transpose() * measured.rotation.matrix()));
         let dp = self.rotation.inverse() * (measured.position - self.position);
-        Vector6::new(w.x, w.y, w.z, dp.x, dp.y, dp.z)
+        Vector6::new(dp.x, dp.y, dp.z, w.x, w.y, w.z)
     }
 
     /// Distance between positions.
@@ -294,6 +289,72 @@ impl From<&Pose> for PoseRecord {
             yaw_deg: a[5],
             quaternion_wxyz: [q.w, q.i, q.j, q.k],
         }
+    }
+}
+
+/// The named components of a pose deviation (eqs. 5.5–5.7) from a
+/// commanded pose `x_n` to the reached pose `x_a`, in the plate frame of
+/// `x_n`, named as in the dissertation's figures (not an error type: a
+/// measured quantity).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct PoseDeviation {
+    /// `δp_x` (length unit).
+    pub dx: f64,
+    /// `δp_y`.
+    pub dy: f64,
+    /// `δp_z`.
+    pub dz: f64,
+    /// `dl = |δp|`.
+    pub dl: f64,
+    /// `dR`: rotation about Z (radians), `δr_z`.
+    pub d_roll: f64,
+    /// `dP`: about Y, `δr_y`.
+    pub d_pitch: f64,
+    /// `dY`: about X, `δr_x`.
+    pub d_yaw: f64,
+}
+
+impl PoseDeviation {
+    /// Names of the components in the order of [`PoseDeviation::to_array`].
+    pub const NAMES: [&'static str; 7] = ["dx", "dy", "dz", "dl", "dR", "dP", "dY"];
+
+    /// From `(δp, δr)` as returned by [`Pose::deviation_to`].
+    pub fn from_vector(e: &Vector6<f64>) -> Self {
+        PoseDeviation {
+            dx: e[0],
+            dy: e[1],
+            dz: e[2],
+            dl: (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt(),
+            d_roll: e[5],
+            d_pitch: e[4],
+            d_yaw: e[3],
+        }
+    }
+
+    /// The deviation from `commanded` to `reached`.
+    pub fn between(commanded: &Pose, reached: &Pose) -> Self {
+        Self::from_vector(&commanded.deviation_to(reached))
+    }
+
+    /// `[dx, dy, dz, dl, dR, dP, dY]`.
+    pub fn to_array(&self) -> [f64; 7] {
+        [
+            self.dx,
+            self.dy,
+            self.dz,
+            self.dl,
+            self.d_roll,
+            self.d_pitch,
+            self.d_yaw,
+        ]
+    }
+
+    /// Largest of `|dR|, |dP|, |dY|` (radians).
+    pub fn max_angle(&self) -> f64 {
+        self.d_roll
+            .abs()
+            .max(self.d_pitch.abs())
+            .max(self.d_yaw.abs())
     }
 }
 
@@ -376,6 +437,34 @@ mod tests {
     }
 
     #[test]
+    fn rpy_is_accurate_near_gimbal_lock() {
+        let (a, c) = (0.3, -0.2);
+        for b in [89.9999f64.to_radians(), -89.99999f64.to_radians(), 0.7] {
+            let r = rotation_from_rpy(a, b, c);
+            let (a2, b2, c2) = rpy_from_rotation(&r);
+            assert!((b2 - b).abs() < 1e-15, "pitch {b}: {b2}");
+            assert!((a2 - a).abs() < 1e-9 && (c2 - c).abs() < 1e-9);
+        }
+        // nalgebra's asin-based pitch is measurably worse there, which is why
+        // rpy_from_rotation keeps its own formula.
+        let b = 89.9999f64.to_radians();
+        let r = rotation_from_rpy(a, b, c);
+        let worst = (r.euler_angles().1 - b).abs();
+        assert!(worst > 1e-13, "{worst}");
+    }
+
+    #[test]
+    fn pose_deviation_names_follow_the_dissertation() {
+        let e = PoseDeviation::from_vector(&Vector6::new(3.0, 4.0, 0.0, 0.1, 0.2, 0.3));
+        assert_eq!((e.d_yaw, e.d_pitch, e.d_roll), (0.1, 0.2, 0.3));
+        assert_eq!(e.dl, 5.0);
+        assert_eq!(e.to_array()[3], 5.0);
+        let x = Pose::from_rpy_deg(0.0, 0.0, 5.0, 0.0, 0.0, 0.0);
+        let y = Pose::from_rpy_deg(0.1, 0.0, 5.0, 0.0, 0.0, 0.0);
+        assert_eq!(PoseDeviation::between(&x, &y).dx, 0.1);
+    }
+
+    #[test]
     fn quaternion_roundtrip() {
         let p = Pose::from_rpy_deg(1.0, 2.0, 3.0, 10.0, -20.0, 30.0);
         let q = p.quaternion();
@@ -398,16 +487,16 @@ mod tests {
     fn pose_error_first_order_matches_exact_for_small_errors() {
         let x = Pose::from_rpy_deg(0.1, -0.2, 5.0, 5.0, 3.0, -2.0);
         let d = Vector6::new(1e-5, -2e-5, 3e-5, 1e-4, 2e-4, -1e-4);
-        // perturb in the plate frame: Xm = X·exp(d)
-        let w = Vector3::new(d[0], d[1], d[2]);
-        let v = Vector3::new(d[3], d[4], d[5]);
+        // perturb in the plate frame: Xm = X·exp(d), d = (δp, δr)
+        let v = Vector3::new(d[0], d[1], d[2]);
+        let w = Vector3::new(d[3], d[4], d[5]);
         let m = Pose::new(x.position + x.rotation * v, x.rotation * Rotation3::new(w));
-        let e1 = x.error_to(&m);
-        let e2 = x.exact_error(&m);
+        let e1 = x.deviation_to(&m);
+        let e2 = x.exact_deviation_to(&m);
         assert!((e2 - d).norm() < 1e-12);
         assert!((e1 - d).norm() < 1e-9);
         // zero error for identical poses
-        assert!(x.error_to(&x).norm() < 1e-15);
+        assert!(x.deviation_to(&x).norm() < 1e-15);
     }
 
     #[test]
@@ -415,8 +504,8 @@ mod tests {
         let x = Pose::from_rpy_deg(0.5, 0.1, 4.0, 12.0, 1.0, -3.0);
         let m = Pose::from_rpy_deg(0.5001, 0.0999, 4.0002, 12.01, 1.0, -3.02);
         let dx = x.homogeneous().try_inverse().unwrap() * (m.homogeneous() - x.homogeneous());
-        let e = x.error_to(&m);
-        assert!((dx[(0, 3)] - e[3]).abs() < 1e-14);
-        assert!((dx[(2, 1)] - dx[(1, 2)] - 2.0 * e[0]).abs() < 1e-14);
+        let e = x.deviation_to(&m);
+        assert!((dx[(0, 3)] - e[0]).abs() < 1e-14);
+        assert!((dx[(2, 1)] - dx[(1, 2)] - 2.0 * e[3]).abs() < 1e-14);
     }
 }

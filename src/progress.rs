@@ -1,7 +1,8 @@
 //! Progress reporting for long computations, without tying the library to a
 //! terminal: long-running functions take a `&dyn Progress` and call
 //! [`Progress::advance`] as units of work finish (from any rayon thread).
-//! The command line passes an indicatif bar; tests and library users pass `&()`.
+//! The command line passes its progress bar (`src/cli/progress.rs`); tests
+//! and library users pass `&()`.
 
 /// Receives progress from a long computation.
 pub trait Progress: Sync {
@@ -13,31 +14,6 @@ pub trait Progress: Sync {
 
 /// No progress reporting.
 impl Progress for () {}
-
-impl Progress for indicatif::ProgressBar {
-    fn set_total(&self, total: u64) {
-        self.set_length(total);
-    }
-    fn advance(&self, n: u64) {
-        self.inc(n);
-    }
-}
-
-/// A progress bar on stderr, hidden when `quiet` or when stderr is not a terminal.
-pub fn bar(quiet: bool, message: &str) -> indicatif::ProgressBar {
-    use std::io::IsTerminal;
-    if quiet || !std::io::stderr().is_terminal() {
-        return indicatif::ProgressBar::hidden();
-    }
-    let bar = indicatif::ProgressBar::new(0);
-    if let Ok(style) =
-        indicatif::ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} ({eta})")
-    {
-        bar.set_style(style.progress_chars("=> "));
-    }
-    bar.set_message(message.to_string());
-    bar
-}
 
 #[cfg(test)]
 mod tests {
@@ -58,7 +34,5 @@ mod tests {
         let p: &dyn Progress = &c;
         (0..1000).into_par_iter().for_each(|_| p.advance(1));
         assert_eq!(c.0.load(Ordering::Relaxed), 1000);
-        let hidden = bar(true, "x");
-        assert!(hidden.is_hidden());
     }
 }

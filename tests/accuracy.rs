@@ -6,8 +6,8 @@ use nalgebra::{DVector, Vector6};
 use std::path::Path;
 use stewart_opt::model::accurate::AccurateModel;
 use stewart_opt::tolerance::{
-    error_jacobian, first_order, monte_carlo, reached_pose, ErrorSource, MonteCarloOptions,
-    PoseError, PoseSet, ToleranceProblem, Tolerances,
+    error_jacobian, first_order, monte_carlo, reached_pose, AccuracyOptions, ErrorSource,
+    PoseDeviation, PoseSet, PoseSetKind, ToleranceProblem, Tolerances,
 };
 use stewart_opt::{KinematicModel, Platform, Pose, Unit};
 
@@ -20,11 +20,7 @@ fn fau() -> Platform {
 }
 
 fn set(poses: Vec<Pose>) -> Vec<PoseSet> {
-    vec![PoseSet {
-        name: "test".into(),
-        poses,
-        infeasible: 0,
-    }]
+    vec![PoseSet::new("test", PoseSetKind::Listed, poses)]
 }
 
 /// With tolerances a hundredth of the seed's the error is linear in the
@@ -35,17 +31,17 @@ fn set(poses: Vec<Pose>) -> Vec<PoseSet> {
 fn monte_carlo_agrees_with_first_order_for_small_tolerances() {
     let platform = fau();
     let model = AccurateModel::new(&platform);
-    let tol = Tolerances::seed(Unit::Ft).scaled(0.01);
+    let tol = Tolerances::dissertation(Unit::Ft).scaled(0.01);
     let poses = vec![
         Pose::from_rpy_deg(0.0, 0.0, 5.5, 0.0, 0.0, 0.0),
         Pose::from_rpy_deg(2.0, -1.0, 5.0, 10.0, -5.0, 5.0),
         Pose::from_rpy_deg(-0.5, 1.5, 6.5, -8.0, 6.0, 0.0),
     ];
     let sets = set(poses.clone());
-    let opts = MonteCarloOptions {
+    let opts = AccuracyOptions {
         draws: 2000,
-        seed: 99,
-        ..MonteCarloOptions::default()
+        rng_seed: 99,
+        ..AccuracyOptions::default()
     };
     let sources = [ErrorSource::All, ErrorSource::Base, ErrorSource::Joints];
     let mc = monte_carlo(&model, &tol, &sets, &sources, &opts, &()).unwrap();
@@ -55,22 +51,20 @@ fn monte_carlo_agrees_with_first_order_for_small_tolerances() {
         for (pose, stats) in poses.iter().zip(&res.sets[0].stats) {
             let fo = first_order(&model, pose, &tol.half_widths(source)).unwrap();
             assert_eq!(stats.count, 2000);
+            let e = stats.errors.as_ref().unwrap();
+            let cov = e.covariance.unwrap();
             for k in 0..6 {
-                let s2 = stats.covariance[k][k];
+                let s2 = cov[k][k];
                 let f2 = fo.covariance[k][k];
-                let se = stats.variance_standard_error[k];
+                let se = e.variance_standard_error[k];
                 assert!(
                     (s2 - f2).abs() <= 5.0 * se + 1e-3 * f2,
                     "{source:?} component {k}: Monte Carlo {s2:e}, first order {f2:e}, standard error {se:e}"
                 );
-                // Mean error zero to sampling error (first-order theory).
+                // Mean error zero to sampling error (first-order theory);
+                // (δp, δr) against [dx, dy, dz, dl, dR, dP, dY].
                 let mean = [
-                    stats.mean[6],
-                    stats.mean[5],
-                    stats.mean[4],
-                    stats.mean[0],
-                    stats.mean[1],
-                    stats.mean[2],
+                    e.mean[0], e.mean[1], e.mean[2], e.mean[6], e.mean[5], e.mean[4],
                 ][k];
                 assert!(
                     mean.abs() <= 5.0 * (f2 / 2000.0).sqrt() + 1e-12,
@@ -96,7 +90,7 @@ fn error_jacobian_matches_finite_differences() {
         let xp = reached_pose(&nominal, &nominal.with_deviations(&d).unwrap(), &pose, &fk).unwrap();
         let xm =
             reached_pose(&nominal, &nominal.with_deviations(&-d).unwrap(), &pose, &fk).unwrap();
-        let fd = (pose.error_to(&xp) - pose.error_to(&xm)) / (2.0 * h);
+        let fd = (pose.deviation_to(&xp) - pose.deviation_to(&xm)) / (2.0 * h);
         let col: Vector6<f64> = j.column(k).fixed_rows::<6>(0).into_owned();
         assert!(
             (fd - col).amax() < 1e-6,
@@ -110,12 +104,12 @@ fn error_jacobian_matches_finite_differences() {
 #[test]
 fn draws_do_not_depend_on_threads_and_follow_the_seed() {
     let model = AccurateModel::new(&fau());
-    let tol = Tolerances::seed(Unit::Ft);
+    let tol = Tolerances::dissertation(Unit::Ft);
     let sets = set(vec![Pose::from_rpy_deg(0.5, 0.0, 5.5, 0.0, 0.0, 0.0)]);
-    let opts = MonteCarloOptions {
+    let opts = AccuracyOptions {
         draws: 16,
-        seed: 3,
-        ..MonteCarloOptions::default()
+        rng_seed: 3,
+        ..AccuracyOptions::default()
     };
     let a = monte_carlo(&model, &tol, &sets, &[ErrorSource::All], &opts, &()).unwrap();
     let one = rayon::ThreadPoolBuilder::new()
@@ -126,19 +120,30 @@ fn draws_do_not_depend_on_threads_and_follow_the_seed() {
         one.install(|| monte_carlo(&model, &tol, &sets, &[ErrorSource::All], &opts, &()).unwrap());
     let sa = &a.sources[0].sets[0].stats[0];
     let sb = &b.sources[0].sets[0].stats[0];
-    assert_eq!(sa.max_abs, sb.max_abs);
-    assert!((sa.rms[3] - sb.rms[3]).abs() <= 1e-15 * sa.rms[3]);
+    let (ea, eb) = (sa.errors.as_ref().unwrap(), sb.errors.as_ref().unwrap());
+    assert_eq!(ea.max_abs, eb.max_abs);
+    assert!((ea.rms[3] - eb.rms[3]).abs() <= 1e-15 * ea.rms[3]);
     assert_eq!(a.sources[0].sets[0].example, b.sources[0].sets[0].example);
     let c = monte_carlo(
         &model,
         &tol,
         &sets,
         &[ErrorSource::All],
-        &MonteCarloOptions { seed: 4, ..opts },
+        &AccuracyOptions {
+            rng_seed: 4,
+            ..opts
+        },
         &(),
     )
     .unwrap();
-    assert_ne!(c.sources[0].sets[0].stats[0].max_abs, sa.max_abs);
+    assert_ne!(
+        c.sources[0].sets[0].stats[0]
+            .errors
+            .as_ref()
+            .unwrap()
+            .max_abs,
+        ea.max_abs
+    );
 }
 
 /// The shipped problem parses, its trajectories lie in the workspace, and
@@ -164,10 +169,10 @@ fn shipped_problem_reproduces_the_seeds_ordering() {
     }
     assert!(sets[3].poses.len() > 300 && sets[3].infeasible > 0);
     let model = AccurateModel::new(&problem.platform);
-    let opts = MonteCarloOptions {
+    let opts = AccuracyOptions {
         draws: 8,
-        seed: problem.seed,
-        ..MonteCarloOptions::default()
+        rng_seed: problem.rng_seed,
+        ..AccuracyOptions::default()
     };
     let mc = monte_carlo(
         &model,
@@ -178,7 +183,7 @@ fn shipped_problem_reproduces_the_seeds_ordering() {
         &(),
     )
     .unwrap();
-    let max_dl = |s: ErrorSource| mc.source(s).unwrap().max_abs[3];
+    let max_dl = |s: ErrorSource| mc.source(s).unwrap().max_abs.unwrap()[3];
     for s in ErrorSource::EVERY {
         assert_eq!(mc.source(s).unwrap().failures, 0);
     }
@@ -187,7 +192,7 @@ fn shipped_problem_reproduces_the_seeds_ordering() {
     assert!(max_dl(ErrorSource::Base) > 2.0 * max_dl(ErrorSource::Offsets));
     assert!(max_dl(ErrorSource::All) > 0.5 * max_dl(ErrorSource::Base));
     assert!(max_dl(ErrorSource::All) < 2.0 * max_dl(ErrorSource::Base));
-    let e: PoseError = mc.sources[0].sets[0].example[0].unwrap();
+    let e: PoseDeviation = mc.sources[0].sets[0].example[0].unwrap();
     assert!(e.dl > 0.0 && e.dl < 0.1);
 }
 

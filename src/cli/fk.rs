@@ -5,7 +5,8 @@ use clap::ValueEnum;
 use serde_json::json;
 use std::path::PathBuf;
 use stewart_opt::pose::PoseRecord;
-use stewart_opt::{FkMethod, FkOptions, Pose};
+use stewart_opt::poses::{forward_track, TrackOptions};
+use stewart_opt::{FkMethod, FkOptions};
 
 /// Forward kinematics solver.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -83,22 +84,22 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         max_iterations: args.max_iterations,
         tolerance: args.tolerance,
     };
-    let mut previous: Option<Pose> = start;
-    let mut out = Vec::with_capacity(rows.len());
-    let mut failures = 0;
-    for (source, r) in &rows {
-        let from = if args.cold { start } else { previous };
-        let mut res = model.forward(r, from.as_ref(), &options);
-        if res.is_err() && from.is_some() {
-            // A warm start that fails (e.g. a jump in the readings) is retried from the seed's start.
-            res = model.forward(r, None, &options);
-        }
-        match &res {
-            Ok(s) => previous = Some(s.pose),
-            Err(_) => failures += 1,
-        }
-        out.push((source, r, res));
-    }
+    let readings: Vec<_> = rows.iter().map(|(_, r)| *r).collect();
+    let track = forward_track(
+        model.as_ref(),
+        &readings,
+        start,
+        &TrackOptions {
+            fk: options,
+            cold: args.cold,
+        },
+    );
+    let failures = track.iter().filter(|t| t.result.is_err()).count();
+    let out: Vec<_> = rows
+        .iter()
+        .zip(track)
+        .map(|((source, r), t)| (source, r, t.result))
+        .collect();
     if global.json {
         let results: Vec<_> = out
             .iter()

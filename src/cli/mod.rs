@@ -10,6 +10,7 @@ mod fk;
 mod ik;
 mod io;
 mod platform;
+mod progress;
 mod sweep;
 mod workspace;
 

@@ -1,10 +1,11 @@
 //! `stewart-opt sweep PROBLEM.toml`: the parameter studies of section 2.3
 //! defined in the problem file, each a figure plus its data.
 
+use super::progress::bar;
 use super::{print_json, CliError, Global};
 use serde_json::json;
 use std::path::PathBuf;
-use stewart_opt::progress::{bar, Progress};
+use stewart_opt::progress::Progress;
 use stewart_opt::report::workspace::write_sweep_report;
 use stewart_opt::workspace::problem::Problem;
 use stewart_opt::workspace::sweep::{run_sweep, sweep_points};

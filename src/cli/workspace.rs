@@ -1,10 +1,11 @@
 //! `stewart-opt workspace PROBLEM.toml`: workspace volume ± estimate, z-range,
 //! boundary shares per constraint, and the report folder (section 2.2).
 
+use super::progress::bar;
 use super::{print_json, CliError, Global};
 use serde_json::json;
 use std::path::PathBuf;
-use stewart_opt::progress::{bar, Progress};
+use stewart_opt::progress::Progress;
 use stewart_opt::report::workspace::{write_workspace_report, WorkspaceRun};
 use stewart_opt::workspace::problem::Problem;
 use stewart_opt::workspace::{orientation_convergence, volume, OrientationSet, VolumeOptions};

@@ -1,0 +1,47 @@
+//! Seeded random draws shared by every study that perturbs a model: the
+//! accuracy analysis under tolerances (section 4.2) and the simulated
+//! calibration campaigns. Every draw has its own reproducible stream, so a
+//! result depends on the RNG seed only, not on the order of the draws or on
+//! the number of threads.
+
+use nalgebra::DVector;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// The random number generator of draw `draw`: ChaCha8 seeded with the RNG
+/// seed `rng_seed`, stream `draw`.
+pub fn draw_rng(rng_seed: u64, draw: u64) -> ChaCha8Rng {
+    let mut rng = ChaCha8Rng::seed_from_u64(rng_seed);
+    rng.set_stream(draw);
+    rng
+}
+
+/// Deviations uniform in `[−h_i, h_i]` (exactly zero where `h_i = 0`, and no
+/// number drawn for it, so adding a zero tolerance does not shift the
+/// stream of the others).
+pub fn uniform_deviations(half_widths: &DVector<f64>, rng: &mut impl Rng) -> DVector<f64> {
+    half_widths.map(|h| {
+        if h > 0.0 {
+            rng.random_range(-h..h)
+        } else {
+            0.0
+        }
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn draws_are_reproducible_and_within_their_half_widths() {
+        let h = DVector::from_vec(vec![0.1, 0.0, 2.0, 1e-6]);
+        let a = uniform_deviations(&h, &mut draw_rng(7, 3));
+        let b = uniform_deviations(&h, &mut draw_rng(7, 3));
+        let c = uniform_deviations(&h, &mut draw_rng(7, 4));
+        assert_eq!(a, b);
+        assert_ne!(a, c);
+        assert_eq!(a[1], 0.0);
+        assert!(a.iter().zip(h.iter()).all(|(x, h)| x.abs() <= *h));
+    }
+}
