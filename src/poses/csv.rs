@@ -5,14 +5,16 @@
 //! never hold more than [`CsvLimits`] allow: a line longer than
 //! `max_line_bytes` (e.g. `/dev/zero`, which has no line end) or more than
 //! `max_rows` lines after the header end the read with an error naming the
-//! file, the line and the cap. Quoting is off (the fields are numbers), so
-//! a record is exactly one line and the line cap bounds each record.
+//! file, the line and the cap. Lines are read one at a time with a bounded
+//! read (not through the `csv` crate, whose comment lines do not count in
+//! its line numbers and whose buffers grow with a record), so line numbers
+//! are those of the file and memory stays within one line.
 //! Errors echo at most [`ECHO_CHARS`] characters of what the file holds.
 
 use crate::input::FileError;
 use crate::pose::Pose;
 use nalgebra::Vector6;
-use std::io::Read;
+use std::io::{BufRead, BufReader, Read};
 use std::path::Path;
 
 /// CSV columns of a pose file: position in the platform's unit, the
@@ -62,61 +64,6 @@ pub fn echo(s: &str) -> String {
     out
 }
 
-/// Why the bounded reader stopped.
-#[derive(Debug)]
-struct Overrun(String);
-
-impl std::fmt::Display for Overrun {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
-    }
-}
-
-impl std::error::Error for Overrun {}
-
-/// A reader that fails as soon as a line grows past the line cap or the
-/// line count past the row cap (the header line not counted).
-struct Bounded<R> {
-    inner: R,
-    limits: CsvLimits,
-    line: usize,
-    column: usize,
-}
-
-impl<R: Read> Read for Bounded<R> {
-    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
-        let n = self.inner.read(buf)?;
-        for &b in &buf[..n] {
-            if b == b'\n' {
-                self.line += 1;
-                self.column = 0;
-                if self.line > self.limits.max_rows + 1 {
-                    return Err(std::io::Error::new(
-                        std::io::ErrorKind::InvalidData,
-                        Overrun(format!(
-                            "more than {} lines after the header (the cap of a CSV file)",
-                            self.limits.max_rows
-                        )),
-                    ));
-                }
-            } else {
-                self.column += 1;
-                if self.column > self.limits.max_line_bytes {
-                    return Err(std::io::Error::new(
-                        std::io::ErrorKind::InvalidData,
-                        Overrun(format!(
-                            "line {} is longer than {} bytes (the cap of a CSV line)",
-                            self.line + 1,
-                            self.limits.max_line_bytes
-                        )),
-                    ));
-                }
-            }
-        }
-        Ok(n)
-    }
-}
-
 fn parse(file: &Path, line: Option<usize>, message: String) -> FileError {
     FileError::Parse {
         file: file.to_path_buf(),
@@ -125,25 +72,29 @@ fn parse(file: &Path, line: Option<usize>, message: String) -> FileError {
     }
 }
 
-fn csv_error(file: &Path, e: &csv::Error) -> FileError {
-    let line = e.position().map(|p| p.line() as usize);
-    let message = match e.kind() {
-        csv::ErrorKind::Io(io) => match io.get_ref().and_then(|x| x.downcast_ref::<Overrun>()) {
-            Some(o) => return parse(file, None, o.0.clone()),
-            None => {
-                return FileError::Io {
-                    file: file.to_path_buf(),
-                    source: std::io::Error::new(io.kind(), io.to_string()),
-                }
-            }
-        },
-        csv::ErrorKind::UnequalLengths {
-            expected_len, len, ..
-        } => format!("row has {len} fields, the header has {expected_len}"),
-        csv::ErrorKind::Utf8 { .. } => "not valid UTF-8".to_string(),
-        _ => echo(&e.to_string()),
-    };
-    parse(file, line, message)
+/// Reads one line of at most `max` bytes (line end not included) into
+/// `buf`; `Ok(false)` at the end of the input. Reads at most `max + 1`
+/// bytes, so a stream without line ends cannot grow `buf` further.
+fn next_line(
+    reader: &mut impl BufRead,
+    buf: &mut Vec<u8>,
+    max: usize,
+) -> std::io::Result<Option<bool>> {
+    buf.clear();
+    let n = reader
+        .by_ref()
+        .take(max as u64 + 2)
+        .read_until(b'\n', buf)?;
+    if n == 0 {
+        return Ok(None);
+    }
+    if buf.last() == Some(&b'\n') {
+        buf.pop();
+        if buf.last() == Some(&b'\r') {
+            buf.pop();
+        }
+    }
+    Ok(Some(buf.len() <= max))
 }
 
 /// Read a CSV file with exactly the given columns (any order, header
@@ -163,80 +114,110 @@ pub fn read_rows(
 }
 
 /// [`read_rows`] from any reader; `path` names it in errors.
+///
+/// The format is deliberately simple (the fields are numbers): fields are
+/// separated by commas and trimmed, there is no quoting, blank lines and
+/// lines whose first non-blank character is `#` are skipped, and the first
+/// other line is the header.
 pub fn read_rows_from(
     reader: impl Read,
     path: &Path,
     columns: &[&str; 6],
     limits: &CsvLimits,
 ) -> Result<Vec<(usize, [f64; 6])>, FileError> {
-    let bounded = Bounded {
-        inner: reader,
-        limits: *limits,
-        line: 0,
-        column: 0,
-    };
-    let mut rdr = csv::ReaderBuilder::new()
-        .trim(csv::Trim::All)
-        .comment(Some(b'#'))
-        .quoting(false)
-        .from_reader(bounded);
-    let headers = rdr
-        .headers()
-        .map_err(|e| match csv_error(path, &e) {
-            FileError::Parse {
-                file,
-                line: None,
-                message,
-            } if !message.starts_with("line ") => FileError::Parse {
-                file,
-                line: Some(1),
-                message,
-            },
-            other => other,
-        })?
-        .clone();
-    let mut index = [usize::MAX; 6];
-    for (k, h) in headers.iter().enumerate() {
-        match columns.iter().position(|c| *c == h) {
-            Some(c) if index[c] == usize::MAX => index[c] = k,
-            Some(_) => {
-                return Err(parse(
-                    path,
-                    Some(1),
-                    format!("column `{}` appears twice", echo(h)),
-                ))
+    limits.validate().map_err(|m| parse(path, None, m))?;
+    let mut reader = BufReader::new(reader);
+    let mut buf = Vec::new();
+    let mut line = 0usize;
+    let mut index: Option<[usize; 6]> = None;
+    let mut width = 0usize;
+    let mut rows = Vec::new();
+    loop {
+        let fits = next_line(&mut reader, &mut buf, limits.max_line_bytes).map_err(|source| {
+            FileError::Io {
+                file: path.to_path_buf(),
+                source,
             }
-            None => {
+        })?;
+        let Some(fits) = fits else { break };
+        line += 1;
+        if !fits {
+            return Err(parse(
+                path,
+                Some(line),
+                format!(
+                    "line {line} is longer than {} bytes (the cap of a CSV line)",
+                    limits.max_line_bytes
+                ),
+            ));
+        }
+        if line > limits.max_rows + 1 {
+            return Err(parse(
+                path,
+                Some(line),
+                format!(
+                    "more than {} lines after the header (the cap of a CSV file)",
+                    limits.max_rows
+                ),
+            ));
+        }
+        let text = std::str::from_utf8(&buf)
+            .map_err(|_| parse(path, Some(line), "not valid UTF-8".into()))?;
+        let t = text.trim();
+        if t.is_empty() || t.starts_with('#') {
+            continue;
+        }
+        let fields: Vec<&str> = t.split(',').map(str::trim).collect();
+        let Some(ix) = index else {
+            let mut ix = [usize::MAX; 6];
+            for (k, h) in fields.iter().enumerate() {
+                match columns.iter().position(|c| c == h) {
+                    Some(c) if ix[c] == usize::MAX => ix[c] = k,
+                    Some(_) => {
+                        return Err(parse(
+                            path,
+                            Some(line),
+                            format!("column `{}` appears twice", echo(h)),
+                        ))
+                    }
+                    None => {
+                        return Err(parse(
+                            path,
+                            Some(line),
+                            format!(
+                                "unknown column `{}`; the columns are {}",
+                                echo(h),
+                                columns.join(",")
+                            ),
+                        ))
+                    }
+                }
+            }
+            if let Some(c) = ix.iter().position(|&i| i == usize::MAX) {
                 return Err(parse(
                     path,
-                    Some(1),
+                    Some(line),
                     format!(
-                        "unknown column `{}`; the columns are {}",
-                        echo(h),
+                        "missing column `{}`; the columns are {}",
+                        columns[c],
                         columns.join(",")
                     ),
-                ))
+                ));
             }
+            index = Some(ix);
+            width = fields.len();
+            continue;
+        };
+        if fields.len() != width {
+            return Err(parse(
+                path,
+                Some(line),
+                format!("row has {} fields, the header has {width}", fields.len()),
+            ));
         }
-    }
-    if let Some(c) = index.iter().position(|&i| i == usize::MAX) {
-        return Err(parse(
-            path,
-            Some(1),
-            format!(
-                "missing column `{}`; the columns are {}",
-                columns[c],
-                columns.join(",")
-            ),
-        ));
-    }
-    let mut rows = Vec::new();
-    for rec in rdr.records() {
-        let rec = rec.map_err(|e| csv_error(path, &e))?;
-        let line = rec.position().map(|p| p.line() as usize).unwrap_or(0);
         let mut v = [0.0; 6];
         for c in 0..6 {
-            let s = rec.get(index[c]).unwrap_or("");
+            let s = fields[ix[c]];
             let x: f64 = s.parse().map_err(|_| {
                 parse(
                     path,
@@ -254,6 +235,13 @@ pub fn read_rows_from(
             v[c] = x;
         }
         rows.push((line, v));
+    }
+    if index.is_none() {
+        return Err(parse(
+            path,
+            None,
+            format!("no header line; the columns are {}", columns.join(",")),
+        ));
     }
     if rows.is_empty() {
         return Err(parse(path, None, "no data rows".into()));
