@@ -353,3 +353,69 @@ fn command_line_accuracy_and_accurate_ik() {
     let msg = String::from_utf8_lossy(&e.stderr);
     assert!(msg.contains(":2:") && msg.contains("alpha7"), "{msg}");
 }
+
+/// The propagation is generic over the model: on the conventional model
+/// (42 parameters) the error Jacobian matches central differences of the
+/// reached pose under `with_parameters`, and the first-order covariance
+/// (columns scaled by `h/√3`) equals `J diag(h²/3) Jᵀ` formed densely.
+#[test]
+fn propagation_is_generic_over_the_model() {
+    use stewart_opt::ConventionalModel;
+    let platform = fau();
+    let model = ConventionalModel::new(&platform);
+    let pose = Pose::from_rpy_deg(0.8, -0.4, 5.6, 6.0, 3.0, -4.0);
+    let j = error_jacobian(&model, &pose).unwrap();
+    let m = model.parameter_count();
+    assert_eq!(j.shape(), (6, m));
+    let u0 = model.parameters();
+    let h = 1e-6;
+    let fk = Default::default();
+    for k in 0..m {
+        let mut d = DVector::zeros(m);
+        d[k] = h;
+        let plus = model.with_parameters(&(&u0 + &d)).unwrap();
+        let minus = model.with_parameters(&(&u0 - &d)).unwrap();
+        let xp = reached_pose(&model, &plus, &pose, &fk).unwrap();
+        let xm = reached_pose(&model, &minus, &pose, &fk).unwrap();
+        let fd = (pose.deviation_to(&xp) - pose.deviation_to(&xm)) / (2.0 * h);
+        let col: Vector6<f64> = j.column(k).fixed_rows::<6>(0).into_owned();
+        assert!(
+            (fd - col).amax() < 1e-6,
+            "{}: {}",
+            model.parameter_names()[k],
+            (fd - col).amax()
+        );
+    }
+    let half = DVector::from_fn(m, |i, _| 1e-3 * (1.0 + (i % 5) as f64));
+    let fo = first_order(&model, &pose, &half).unwrap();
+    let dense = &j * nalgebra::DMatrix::from_diagonal(&half.map(|x| x * x / 3.0)) * j.transpose();
+    for a in 0..6 {
+        for b in 0..6 {
+            assert!(
+                (fo.covariance[a][b] - dense[(a, b)]).abs() <= 1e-14 * dense.amax(),
+                "({a}, {b})"
+            );
+        }
+    }
+    // dl stands for the root of the trace of the translation block.
+    let tr = dense[(0, 0)] + dense[(1, 1)] + dense[(2, 2)];
+    assert!((fo.std[3] - tr.sqrt()).abs() <= 1e-14 * tr.sqrt());
+    assert!(first_order(&model, &pose, &DVector::zeros(3)).is_err());
+    // The Monte Carlo driver runs on it too; the section 4.2 tolerances
+    // name the accurate model's parameters only, so nothing moves.
+    let sets = set(vec![pose]);
+    let mc = monte_carlo(
+        &model,
+        &Tolerances::dissertation(Unit::Ft),
+        &sets,
+        &[ErrorSource::All],
+        &AccuracyOptions {
+            draws: 3,
+            ..AccuracyOptions::default()
+        },
+        &(),
+    )
+    .unwrap();
+    assert_eq!(mc.sources[0].failures, 0);
+    assert!(mc.sources[0].max_abs.unwrap()[3] < 1e-12);
+}

@@ -138,6 +138,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
             "seed": rng_seed,
             "sets": sets.iter().map(|s| json!({"name": s.name, "kind": s.kind, "poses": s.poses.len(), "infeasible": s.infeasible})).collect::<Vec<_>>(),
             "sources": summary,
+            "findings": findings,
             "report_dir": dir.display().to_string(),
         }));
     } else {
