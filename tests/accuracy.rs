@@ -419,3 +419,66 @@ fn propagation_is_generic_over_the_model() {
     assert_eq!(mc.sources[0].failures, 0);
     assert!(mc.sources[0].max_abs.unwrap()[3] < 1e-12);
 }
+
+/// The statistics of the parallel Monte Carlo (Welford per draw, Chan merge
+/// across threads) against a two-pass computation over the same draws made
+/// one by one with `reached_pose`.
+#[test]
+fn monte_carlo_statistics_match_a_two_pass_reference() {
+    use stewart_opt::sampling::{draw_rng, uniform_deviations};
+    let platform = fau();
+    let model = AccurateModel::new(&platform);
+    let tol = Tolerances::dissertation(Unit::Ft);
+    let pose = Pose::from_rpy_deg(0.7, -0.3, 5.7, 4.0, -2.0, 3.0);
+    let draws = 40;
+    let opts = AccuracyOptions {
+        draws,
+        rng_seed: 11,
+        ..AccuracyOptions::default()
+    };
+    let mc = monte_carlo(
+        &model,
+        &tol,
+        &set(vec![pose]),
+        &[ErrorSource::All],
+        &opts,
+        &(),
+    )
+    .unwrap();
+    let half = tol.half_widths(ErrorSource::All);
+    let fk = Default::default();
+    let e: Vec<Vector6<f64>> = (0..draws as u64)
+        .map(|k| {
+            let d = uniform_deviations(&half, &mut draw_rng(11, k));
+            let actual = model.with_deviations(&d).unwrap();
+            pose.deviation_to(&reached_pose(&model, &actual, &pose, &fk).unwrap())
+        })
+        .collect();
+    let n = draws as f64;
+    let mean = e.iter().fold(Vector6::zeros(), |a, x| a + x) / n;
+    let cov = e.iter().fold(nalgebra::Matrix6::zeros(), |a, x| {
+        a + (x - mean) * (x - mean).transpose()
+    }) / (n - 1.0);
+    let st = &mc.sources[0].sets[0].stats[0];
+    assert_eq!((st.count, st.failures), (draws, 0));
+    let s = st.errors.as_ref().unwrap();
+    let c = s.covariance.unwrap();
+    for a in 0..6 {
+        for b in 0..6 {
+            assert!(
+                (c[a][b] - cov[(a, b)]).abs() <= 1e-12 * cov.amax(),
+                "({a}, {b}): {} vs {}",
+                c[a][b],
+                cov[(a, b)]
+            );
+        }
+    }
+    let dl_rms = (e
+        .iter()
+        .map(|x| x.fixed_rows::<3>(0).norm_squared())
+        .sum::<f64>()
+        / n)
+        .sqrt();
+    assert!((s.rms[3] - dl_rms).abs() <= 1e-12 * dl_rms);
+    assert!((s.mean[0] - mean[0]).abs() <= 1e-9 * cov.amax().sqrt());
+}
