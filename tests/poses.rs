@@ -124,7 +124,7 @@ fn track_follows_a_trajectory_and_survives_jumps_and_failures() {
     // an impossible row in the middle, then the last pose again
     readings.insert(2, Vector6::new(40.0, 5.0, 5.0, 5.0, 5.0, 5.0));
     readings.push(readings[3]);
-    let track = forward_track(&model, &readings, None, &TrackOptions::default());
+    let track = forward_track(&model, &readings, None, &TrackOptions::default()).unwrap();
     assert_eq!(track.len(), 5);
     assert!(track[2].result.is_err(), "40 against 5 has no pose");
     for (k, expect) in [(0, 0), (1, 1), (3, 2), (4, 2)] {
@@ -147,8 +147,16 @@ fn track_follows_a_trajectory_and_survives_jumps_and_failures() {
             cold: true,
             ..TrackOptions::default()
         },
-    );
+    )
+    .unwrap();
     assert!(cold.iter().all(|t| !t.retried));
+    // Options are checked before any solve.
+    let mut bad = TrackOptions::default();
+    bad.fk.tolerance = f64::NAN;
+    assert!(forward_track(&model, &readings, None, &bad).is_err());
+    bad = TrackOptions::default();
+    bad.fk.max_iterations = 0;
+    assert!(forward_track(&model, &readings, None, &bad).is_err());
     let a = cold[3].result.as_ref().unwrap();
     assert!(a.pose.position_distance(&poses[2]) < 1e-9);
 }

@@ -93,7 +93,8 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
             fk: options,
             cold: args.cold,
         },
-    );
+    )
+    .map_err(|e| CliError::Input(format!("--tolerance / --max-iterations: {e}")))?;
     let failures = track.iter().filter(|t| t.result.is_err()).count();
     let out: Vec<_> = rows
         .iter()

@@ -28,6 +28,30 @@ impl Default for TrackOptions {
     }
 }
 
+impl TrackOptions {
+    /// Largest iteration limit of one row.
+    pub const MAX_ITERATIONS: usize = 10_000;
+
+    /// The forward kinematics tolerance in (0, 1) and the iteration limit in
+    /// 1 ..= [`TrackOptions::MAX_ITERATIONS`].
+    pub fn validate(&self) -> Result<(), ModelError> {
+        let t = self.fk.tolerance;
+        if !(t > 0.0 && t < 1.0) {
+            return Err(ModelError::BadInput(format!(
+                "forward kinematics tolerance must be in (0, 1) (got {t})"
+            )));
+        }
+        if !(1..=Self::MAX_ITERATIONS).contains(&self.fk.max_iterations) {
+            return Err(ModelError::BadInput(format!(
+                "forward kinematics iteration limit must be in 1..={} (got {})",
+                Self::MAX_ITERATIONS,
+                self.fk.max_iterations
+            )));
+        }
+        Ok(())
+    }
+}
+
 /// The outcome of one row.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrackPoint {
@@ -43,13 +67,15 @@ pub struct TrackPoint {
 /// the last solution found (or at `start` again with `options.cold`). A
 /// row that fails from a given start is retried once from the model's
 /// default start. A failed row does not stop the track: every row has its
-/// outcome, in order.
+/// outcome, in order. `Err` only for options that fail
+/// [`TrackOptions::validate`] (checked before any solve).
 pub fn forward_track<M: KinematicModel + ?Sized>(
     model: &M,
     readings: &[Vector6<f64>],
     start: Option<Pose>,
     options: &TrackOptions,
-) -> Vec<TrackPoint> {
+) -> Result<Vec<TrackPoint>, ModelError> {
+    options.validate()?;
     let mut previous = start;
     let mut out = Vec::with_capacity(readings.len());
     for r in readings {
@@ -64,5 +90,5 @@ pub fn forward_track<M: KinematicModel + ?Sized>(
         }
         out.push(TrackPoint { result, retried });
     }
-    out
+    Ok(out)
 }
