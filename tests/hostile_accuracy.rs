@@ -23,7 +23,11 @@ fn dir() -> &'static Path {
 fn work() -> PathBuf {
     let d = std::env::temp_dir().join(format!("stewart-hostile-accuracy-{}", std::process::id()));
     std::fs::create_dir_all(&d).unwrap();
-    std::fs::copy(dir().join("problems/fau.toml"), d.join("fau.toml")).unwrap();
+    // Tests run in parallel: copy under a unique name and rename into
+    // place, so no test reads a half-copied platform file.
+    let tmp = d.join(format!("fau.toml.{:?}", std::thread::current().id()));
+    std::fs::copy(dir().join("problems/fau.toml"), &tmp).unwrap();
+    std::fs::rename(&tmp, d.join("fau.toml")).unwrap();
     d
 }
 
@@ -295,4 +299,49 @@ fn names_that_become_file_names_are_checked() {
         e.contains("trajectory[1].name") && e.contains("is taken"),
         "{e}"
     );
+}
+
+/// Bad problem files: exit code 2, the field and the line named, no panic.
+#[test]
+fn bad_problem_files_exit_2_naming_the_field() {
+    let t = "[tolerances]\nplate = 0.01\n";
+    let many: String = (0..1001)
+        .map(|i| format!("[[trajectory]]\nname = \"t{i}\"\nfrom = [-1.0, 0.0, 5.5, 0.0, 0.0, 0.0]\nto = [1.0, 0.0, 5.5, 0.0, 0.0, 0.0]\npoints = 2\n"))
+        .collect();
+    let cases: Vec<(String, &str)> = vec![
+        (format!("draws = 0\n{t}{X}"), "draws"),
+        (format!("draws = 10000001\n{t}{X}"), "draws"),
+        (format!("draws = -3\n{t}{X}"), ":4: invalid value: integer `-3`"),
+        (format!("draws = 2\n[tolerances]\nplate = -0.01\n{X}"), "tolerances.plate"),
+        (format!("draws = 2\n[tolerances]\noffset = nan\n{X}"), "tolerances.offset"),
+        (format!("draws = 2\n[tolerances]\nbase_a = inf\n{X}"), "tolerances.base_a"),
+        (format!("draws = 2\n[tolerances]\njoint_angle = 720.0\n{X}"), "tolerances.joint_angle"),
+        (format!("draws = 2\n[tolerances]\nbase_alpha = 91.0\n{X}"), "tolerances.base_alpha"),
+        (format!("draws = 2\n[tolerances]\nplates = 0.01\n{X}"), "plates"),
+        (format!("draws = 2\n{t}[[trajectory]]\nname = \"X\"\nfrom = [-1.0, 0.0, 5.5, 0.0, 0.0, 0.0]\nto = [1.0, 0.0, 5.5, 0.0, 0.0, 0.0]\npoints = 1\n"), "trajectory[0].points"),
+        (format!("draws = 2\n{t}[[trajectory]]\nname = \"X\"\nfrom = [-1.0, 0.0, 5.5, 0.0, 0.0, 0.0]\nto = [1.0, 0.0, 5.5, 0.0, 0.0, 0.0]\npoints = 100001\n"), "trajectory[0].points"),
+        (format!("draws = 2\n{t}[[trajectory]]\nname = \"X\"\nfrom = [-1.0, 0.0, nan, 0.0, 0.0, 0.0]\nto = [1.0, 0.0, 5.5, 0.0, 0.0, 0.0]\npoints = 3\n"), "trajectory[0].from"),
+        (format!("draws = 2\n{t}[[trajectory]]\nname = \"X\"\nfrom = [-1.0, 0.0, 5.5, 0.0, 0.0]\nto = [1.0, 0.0, 5.5, 0.0, 0.0, 0.0]\npoints = 3\n"), ":9: invalid length 5"),
+        (format!("draws = 2\n{t}[[trajectory]]\nname = \"X\\u0000\"\nfrom = [-1.0, 0.0, 5.5, 0.0, 0.0, 0.0]\nto = [1.0, 0.0, 5.5, 0.0, 0.0, 0.0]\npoints = 3\n"), "trajectory[0].name"),
+        (format!("draws = 2\n{t}[grid]\nx = [1.0, -1.0, 3]\ny = [0.0, 0.0, 1]\nz = [5.5, 5.5, 1]\n"), "grid.x"),
+        (format!("draws = 2\n{t}[grid]\nx = [-1.0, 1.0, 2.5]\ny = [0.0, 0.0, 1]\nz = [5.5, 5.5, 1]\n"), "grid.x"),
+        (format!("draws = 2\n{t}[grid]\nx = [-1.0, 1.0, 3]\ny = [0.0, 0.0, 0]\nz = [5.5, 5.5, 1]\n"), "grid.y"),
+        (format!("draws = 2\n{t}[grid]\nx = [-1.0, 1.0, 3]\ny = [0.0, 0.0, 1]\nz = [5.5, 1e400, 1]\n"), ":10: floating-point number overflowed"),
+        (format!("draws = 2\n{t}[grid]\nx = [-1.0, 1.0, 3]\ny = [0.0, 0.0, 1]\nz = [5.5, 5.5, 1]\nrpy = [0.0, 1000.0, 0.0]\n"), "grid.rpy"),
+        (format!("draws = 2\n{t}[grid]\nx = [-1.0, 1.0, 300]\ny = [-1.0, 1.0, 300]\nz = [5.0, 6.0, 300]\n"), "`grid`"),
+        (format!("draws = 2\n{t}"), "trajectory"),
+        (format!("draws = 2\n{t}{many}"), "at most 1000 trajectories"),
+        (format!("draws = 2\n{t}{X}[extra]\nfoo = 1\n"), "unknown field `extra`"),
+    ];
+    for (i, (body, needle)) in cases.iter().enumerate() {
+        let p = problem(&format!("bad{i}.toml"), body);
+        let (code, stdout, stderr) = run(&["accuracy", p.to_str().unwrap(), "--quiet"]);
+        assert_eq!(code, Some(2), "case {i} ({needle}): {stderr}");
+        assert!(
+            stderr.contains(needle) && stderr.contains(&format!("bad{i}.toml")),
+            "case {i}: {stderr}"
+        );
+        assert!(!stderr.contains("panicked"), "case {i}: {stderr}");
+        assert!(stdout.is_empty(), "case {i}: {stdout}");
+    }
 }
