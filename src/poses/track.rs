@@ -9,23 +9,14 @@ use crate::model::{FkOptions, FkSolution, KinematicModel, ModelError};
 use crate::pose::Pose;
 use nalgebra::Vector6;
 
-/// Settings of [`forward_track`].
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Settings of [`forward_track`] (default: warm starts, default FK settings).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct TrackOptions {
     /// Forward kinematics settings of every row.
     pub fk: FkOptions,
     /// Start every row from the given start (or the model's default start)
     /// instead of the previous row's solution.
     pub cold: bool,
-}
-
-impl Default for TrackOptions {
-    fn default() -> Self {
-        TrackOptions {
-            fk: FkOptions::default(),
-            cold: false,
-        }
-    }
 }
 
 impl TrackOptions {
