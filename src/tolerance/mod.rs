@@ -15,7 +15,7 @@
 //!    `x_n` to `x_a`, ordered `(δp, δr)` like every 6-vector of the crate).
 //!
 //! [`monte_carlo`] repeats this over many draws (rayon over draws, the
-//! statistics merged stably: [`statistics`]); [`first_order`] propagates
+//! statistics merged stably: [`statistics`]); [`first_order()`] propagates
 //! the tolerance covariance through the identification-type Jacobian
 //! `∂δx/∂u = −T·J_m⁻¹·∂r/∂u` instead ([`error_jacobian`]). The two agree to
 //! sampling error for small tolerances (`tests/accuracy.rs`). Both are

@@ -31,7 +31,7 @@
 //! ```
 //!
 //! Caps, each checked with the field named: `draws` ≤
-//! [`MAX_DRAWS`](super::montecarlo::MAX_DRAWS), at most
+//! [`MAX_DRAWS`], at most
 //! [`MAX_TRAJECTORIES`] trajectories of at most
 //! [`MAX_TRAJECTORY_POINTS`] points, a grid of at most [`MAX_GRID_POSES`]
 //! poses (the product of its counts, checked before any pose is made).
