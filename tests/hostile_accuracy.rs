@@ -94,6 +94,14 @@ fn library_counts_failures_and_gives_no_statistic_of_an_empty_set() {
         assert!(st.errors.is_none());
     }
     assert!(off.sets[0].example.iter().all(Option::is_none));
+    let first = off.first_failure.as_ref().unwrap();
+    assert_eq!((first.draw, first.pose, first.set.as_str()), (0, 0, "p"));
+    assert!(!first.reason.is_empty());
+    assert!(mc
+        .source(ErrorSource::Joints)
+        .unwrap()
+        .first_failure
+        .is_none());
     // The joints source has zero tolerance here: every solve converges, to
     // the commanded pose.
     let j = mc.source(ErrorSource::Joints).unwrap();

@@ -126,6 +126,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
                     "failures": s.failures,
                     "failed_draws": s.failed_draws,
                     "empty_poses": s.empty_poses,
+                    "first_failure": s.first_failure,
                 })
             })
             .collect();
@@ -182,12 +183,16 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     }
     for s in mc.sources.iter().filter(|s| s.failures > 0) {
         eprintln!(
-            "warning: {}: forward kinematics failed in {} of {} solves ({} of {draws} draws, {} poses without a converged draw); statistics are over the converged solves only",
+            "warning: {}: forward kinematics failed in {} of {} solves ({} of {draws} draws, {} poses without a converged draw); statistics are over the converged solves only{}",
             s.source.name(),
             s.failures,
             s.evaluations,
             s.failed_draws,
-            s.empty_poses
+            s.empty_poses,
+            s.first_failure
+                .as_ref()
+                .map(|f| format!("; first: draw {}, {} pose {}: {}", f.draw, f.set, f.pose, f.reason))
+                .unwrap_or_default()
         );
     }
     if mc.some_source_empty() {

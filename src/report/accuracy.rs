@@ -371,6 +371,7 @@ pub fn write_accuracy_report(run: &AccuracyRun, out: &Path) -> Result<PathBuf, R
                 "failures": s.failures,
                 "failed_draws": s.failed_draws,
                 "empty_poses": s.empty_poses,
+                "first_failure": s.first_failure,
             })).collect::<Vec<_>>(),
             "findings": findings,
         }),
@@ -443,13 +444,17 @@ fn markdown(run: &AccuracyRun, eu: Unit, lf: f64) -> String {
             failing
                 .iter()
                 .map(|x| format!(
-                    "{}: {} of {} solves failed, in {} of {} draws; {} poses without a converged draw",
+                    "{}: {} of {} solves failed, in {} of {} draws; {} poses without a converged draw{}",
                     x.source.name(),
                     x.failures,
                     x.evaluations,
                     x.failed_draws,
                     mc.draws,
-                    x.empty_poses
+                    x.empty_poses,
+                    mc.source(x.source)
+                        .and_then(|s| s.first_failure.as_ref())
+                        .map(|f| format!(" (first: draw {}, {} pose {}: {})", f.draw, f.set, f.pose, f.reason.replace('|', "/")))
+                        .unwrap_or_default()
                 ))
                 .collect::<Vec<_>>()
                 .join("; ")

@@ -90,6 +90,23 @@ pub struct SourceResult {
     pub failed_draws: usize,
     /// Poses at which no draw converged (their statistics are empty).
     pub empty_poses: usize,
+    /// The first failure in draw order (with its residual where the solver
+    /// gave one), so a count of failures comes with a reason.
+    pub first_failure: Option<FirstFailure>,
+}
+
+/// One failed solve: where and why.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FirstFailure {
+    /// Draw index.
+    pub draw: usize,
+    /// Pose set.
+    pub set: String,
+    /// Pose index in the set.
+    pub pose: usize,
+    /// The solver's message (e.g. "did not converge after 50 iterations
+    /// (residual …)").
+    pub reason: String,
 }
 
 impl SourceResult {
@@ -139,7 +156,8 @@ pub fn reached_pose<N: KinematicModel + ?Sized, A: KinematicModel + ?Sized>(
 }
 
 /// Deviations `(δp, δr)` of one draw at every pose of every set: the model
-/// with parameters `nominal + delta`, started at each commanded pose.
+/// with parameters `nominal + delta`, started at each commanded pose; for
+/// a failed solve, why it failed.
 fn draw_deviations_at<M: KinematicModel>(
     nominal: &M,
     nominal_parameters: &DVector<f64>,
@@ -147,10 +165,16 @@ fn draw_deviations_at<M: KinematicModel>(
     sets: &[PoseSet],
     delta: &DVector<f64>,
     fk: &FkOptions,
-) -> Vec<Vec<Option<Vector6<f64>>>> {
+) -> Vec<Vec<Result<Vector6<f64>, String>>> {
     let actual = match nominal.with_parameters(&(nominal_parameters + delta)) {
         Ok(m) => m,
-        Err(_) => return sets.iter().map(|s| vec![None; s.poses.len()]).collect(),
+        Err(e) => {
+            let why = format!("the drawn model is invalid: {e}");
+            return sets
+                .iter()
+                .map(|s| vec![Err(why.clone()); s.poses.len()])
+                .collect();
+        }
     };
     sets.iter()
         .zip(readings)
@@ -159,12 +183,13 @@ fn draw_deviations_at<M: KinematicModel>(
                 .iter()
                 .zip(rs)
                 .map(|(x, r)| {
-                    actual
-                        .forward(r, Some(x), fk)
-                        .ok()
-                        .filter(|s| s.residual.is_finite())
-                        .map(|s| x.deviation_to(&s.pose))
-                        .filter(|e| e.iter().all(|v| v.is_finite()))
+                    let s = actual.forward(r, Some(x), fk).map_err(|e| e.to_string())?;
+                    let e = x.deviation_to(&s.pose);
+                    if s.residual.is_finite() && e.iter().all(|v| v.is_finite()) {
+                        Ok(e)
+                    } else {
+                        Err("forward kinematics returned a non-finite pose".to_string())
+                    }
                 })
                 .collect()
         })
@@ -176,6 +201,9 @@ fn draw_deviations_at<M: KinematicModel>(
 struct SourceAcc {
     sets: Vec<Vec<Accumulator>>,
     failed_draws: usize,
+    /// The failure of the lowest draw index (deterministic whatever the
+    /// threads): draw, set, pose, reason.
+    first_failure: Option<FirstFailure>,
 }
 
 /// The Monte Carlo study: `options.draws` draws of the actual parameters
@@ -228,6 +256,7 @@ pub fn monte_carlo<M: KinematicModel>(
             .map(|_| SourceAcc {
                 sets: sizes.iter().map(|&n| vec![Accumulator::new(); n]).collect(),
                 failed_draws: 0,
+                first_failure: None,
             })
             .collect()
     };
@@ -246,13 +275,29 @@ pub fn monte_carlo<M: KinematicModel>(
                     &options.fk,
                 );
                 let mut failed = false;
-                for (a_set, e_set) in acc[si].sets.iter_mut().zip(&errors) {
-                    for (a, e) in a_set.iter_mut().zip(e_set) {
-                        failed |= e.is_none();
-                        a.add_outcome(e.as_ref());
+                let a_src = &mut acc[si];
+                for (i, (a_set, e_set)) in a_src.sets.iter_mut().zip(&errors).enumerate() {
+                    for (j, (a, e)) in a_set.iter_mut().zip(e_set).enumerate() {
+                        match e {
+                            Ok(e) => a.add(e),
+                            Err(why) => {
+                                a.add_failure();
+                                if !failed
+                                    && a_src.first_failure.as_ref().is_none_or(|f| k < f.draw)
+                                {
+                                    a_src.first_failure = Some(FirstFailure {
+                                        draw: k,
+                                        set: sets[i].name.clone(),
+                                        pose: j,
+                                        reason: why.clone(),
+                                    });
+                                }
+                                failed = true;
+                            }
+                        }
                     }
                 }
-                acc[si].failed_draws += failed as usize;
+                a_src.failed_draws += failed as usize;
             }
             progress.advance(1);
             acc
@@ -260,6 +305,11 @@ pub fn monte_carlo<M: KinematicModel>(
         .reduce(fresh, |mut a, b| {
             for (x, y) in a.iter_mut().zip(&b) {
                 x.failed_draws += y.failed_draws;
+                if let Some(f) = &y.first_failure {
+                    if x.first_failure.as_ref().is_none_or(|g| f.draw < g.draw) {
+                        x.first_failure = Some(f.clone());
+                    }
+                }
                 for (xs, ys) in x.sets.iter_mut().zip(&y.sets) {
                     for (p, q) in xs.iter_mut().zip(ys) {
                         p.merge(q);
@@ -307,7 +357,7 @@ pub fn monte_carlo<M: KinematicModel>(
                     stats,
                     example: ex
                         .iter()
-                        .map(|e| e.as_ref().map(PoseDeviation::from_vector))
+                        .map(|e| e.as_ref().ok().map(PoseDeviation::from_vector))
                         .collect(),
                 }
             })
@@ -320,6 +370,7 @@ pub fn monte_carlo<M: KinematicModel>(
             failures,
             failed_draws: acc[si].failed_draws,
             empty_poses,
+            first_failure: acc[si].first_failure.clone(),
         });
     }
     Ok(AccuracyResult {
