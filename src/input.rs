@@ -1,7 +1,24 @@
 //! Reading input files (TOML problem, platform and parameter files): the one
-//! error type they all return, naming the file, the field and the line.
+//! error type they all return, naming the file, the field and the line, and
+//! the numeric checks every value read goes through.
+//!
+//! Every TOML error — syntax, unknown field, wrong type, bad enum value,
+//! wrong array length, duplicate key, missing field — becomes a
+//! [`FileError::Parse`] that names the key path as it is spelt in the file
+//! (`geometry.Rb`, `sweep[2].name` for the second `[[sweep]]` table) as well
+//! as the file and the line. Echoes of the user's text in messages are cut
+//! to [`ECHO_LIMIT`] characters, so a 50 MB line is never printed back whole.
 
 use std::path::{Path, PathBuf};
+
+/// Longest echo of user text in a message (characters); longer text is cut
+/// and marked with `…`.
+pub const ECHO_LIMIT: usize = 120;
+
+/// Largest input file read (bytes). Problem and platform files are a few
+/// kilobytes; this bound keeps a mistaken `/dev/zero` or a log file from
+/// filling memory.
+pub const MAX_FILE_BYTES: u64 = 4 << 20;
 
 /// An input file that cannot be used.
 #[derive(Debug, thiserror::Error)]
@@ -15,11 +32,13 @@ pub enum FileError {
         source: std::io::Error,
     },
     /// The file is not valid TOML or does not match the schema
-    /// (unknown field, wrong type, missing field).
-    #[error("{}{}: {message}", file.display(), line_suffix(*line))]
+    /// (unknown field, wrong type, missing field, duplicate key).
+    #[error("{}{}: {}{message}", file.display(), line_suffix(*line), field_prefix(field.as_deref()))]
     Parse {
         file: PathBuf,
         line: Option<usize>,
+        /// Key path of the offending value (`geometry.Rb`), when known.
+        field: Option<String>,
         message: String,
     },
     /// A value is out of its allowed range.
@@ -36,6 +55,10 @@ fn line_suffix(line: Option<usize>) -> String {
     line.map(|l| format!(":{l}")).unwrap_or_default()
 }
 
+fn field_prefix(field: Option<&str>) -> String {
+    field.map(|f| format!("field `{f}`: ")).unwrap_or_default()
+}
+
 impl FileError {
     /// A bad value whose file and line are filled in by the caller that knows them.
     pub fn invalid(field: impl Into<String>, message: impl Into<String>) -> Self {
@@ -46,42 +69,356 @@ impl FileError {
             message: message.into(),
         }
     }
-}
 
-/// The text of a file.
-pub fn read_text(path: &Path) -> Result<String, FileError> {
-    std::fs::read_to_string(path).map_err(|source| FileError::Io {
-        file: path.to_path_buf(),
-        source,
-    })
-}
+    /// The file the error is about.
+    pub fn file(&self) -> &Path {
+        match self {
+            FileError::Io { file, .. }
+            | FileError::Parse { file, .. }
+            | FileError::Invalid { file, .. } => file,
+        }
+    }
 
-/// Deserialise TOML `text` read from `file`, with the line of any error.
-pub fn from_toml<T: serde::de::DeserializeOwned>(text: &str, file: &Path) -> Result<T, FileError> {
-    toml::from_str(text).map_err(|e| parse_error(text, file, &e))
-}
+    /// The 1-based line, when known.
+    pub fn line(&self) -> Option<usize> {
+        match self {
+            FileError::Io { .. } => None,
+            FileError::Parse { line, .. } | FileError::Invalid { line, .. } => *line,
+        }
+    }
 
-/// Convert a toml error into a [`FileError::Parse`] with its line.
-pub fn parse_error(text: &str, file: &Path, e: &toml::de::Error) -> FileError {
-    FileError::Parse {
-        file: file.to_path_buf(),
-        line: e.span().map(|s| line_of(text, s.start)),
-        message: e.message().trim().to_string(),
+    /// The key path of the field (`geometry.Rb`), when known.
+    pub fn field(&self) -> Option<&str> {
+        match self {
+            FileError::Io { .. } => None,
+            FileError::Parse { field, .. } => field.as_deref(),
+            FileError::Invalid { field, .. } => Some(field),
+        }
+    }
+
+    /// The message without file, line and field.
+    pub fn message(&self) -> String {
+        match self {
+            FileError::Io { source, .. } => format!("cannot read file: {source}"),
+            FileError::Parse { message, .. } | FileError::Invalid { message, .. } => {
+                message.clone()
+            }
+        }
+    }
+
+    /// The same error about `file` (for errors raised before the file was known).
+    pub fn in_file(self, path: &Path) -> Self {
+        match self {
+            FileError::Invalid {
+                file,
+                field,
+                line,
+                message,
+            } if file.as_os_str().is_empty() => FileError::Invalid {
+                file: path.to_path_buf(),
+                field,
+                line,
+                message,
+            },
+            other => other,
+        }
     }
 }
 
-/// 1-based line number of a byte offset.
-pub fn line_of(text: &str, offset: usize) -> usize {
-    text.as_bytes()[..offset.min(text.len())]
+/// The text of a file (at most [`MAX_FILE_BYTES`]; a longer file, or one that
+/// never ends such as `/dev/zero`, is refused without reading it whole).
+pub fn read_text(path: &Path) -> Result<String, FileError> {
+    use std::io::Read;
+    let io = |source| FileError::Io {
+        file: path.to_path_buf(),
+        source,
+    };
+    let f = std::fs::File::open(path).map_err(io)?;
+    let mut bytes = Vec::new();
+    f.take(MAX_FILE_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(io)?;
+    if bytes.len() as u64 > MAX_FILE_BYTES {
+        return Err(FileError::Parse {
+            file: path.to_path_buf(),
+            line: None,
+            field: None,
+            message: format!(
+                "file is larger than {} MiB; problem and platform files are small TOML files",
+                MAX_FILE_BYTES >> 20
+            ),
+        });
+    }
+    String::from_utf8(bytes).map_err(|e| FileError::Parse {
+        file: path.to_path_buf(),
+        line: Some(line_of_bytes(e.as_bytes(), e.utf8_error().valid_up_to())),
+        field: None,
+        message: "not valid UTF-8 text".into(),
+    })
+}
+
+fn line_of_bytes(b: &[u8], offset: usize) -> usize {
+    b[..offset.min(b.len())]
         .iter()
         .filter(|&&c| c == b'\n')
         .count()
         + 1
 }
 
+/// Deserialise TOML `text` read from `file`, with the line and key path of any error.
+pub fn from_toml<T: serde::de::DeserializeOwned>(text: &str, file: &Path) -> Result<T, FileError> {
+    toml::from_str(text).map_err(|e| parse_error(text, file, &e))
+}
+
+/// Convert a toml error into a [`FileError::Parse`] with its line and key path.
+pub fn parse_error(text: &str, file: &Path, e: &toml::de::Error) -> FileError {
+    let message = truncate_echo(e.message().trim());
+    let (line, field) = match e.span() {
+        Some(s) => {
+            let mut field = key_path(text, s.start);
+            // A missing field is reported on its table: add the field's name.
+            if let Some(name) = backticked(&message, "missing field `") {
+                field = Some(match field {
+                    Some(t) if !t.is_empty() => format!("{t}.{name}"),
+                    _ => name,
+                });
+            }
+            (
+                Some(line_of(text, s.start)),
+                field.filter(|f| !f.is_empty()),
+            )
+        }
+        None => (None, backticked(&message, "missing field `")),
+    };
+    FileError::Parse {
+        file: file.to_path_buf(),
+        line,
+        field,
+        message,
+    }
+}
+
+fn backticked(message: &str, prefix: &str) -> Option<String> {
+    let rest = message.strip_prefix(prefix)?;
+    Some(rest.split('`').next()?.to_string())
+}
+
+/// `text` cut to [`ECHO_LIMIT`] characters (marked with `…` and the full length).
+pub fn truncate_echo(text: &str) -> String {
+    let n = text.chars().count();
+    if n <= ECHO_LIMIT {
+        return text.to_string();
+    }
+    let cut: String = text.chars().take(ECHO_LIMIT).collect();
+    format!("{cut}… ({n} characters)")
+}
+
+/// The key path (`geometry.Rb`, `sweep[2].name`) of the TOML key or value at
+/// byte `offset`, read from the table headers and `key =` lines above it.
+/// Documented choice: this reads the text line by line rather than building
+/// a second parse tree, so it handles the layout of this program's files
+/// (headers, `key = value`, values continued over several lines) and gives
+/// the table alone for a key inside an inline table.
+pub fn key_path(text: &str, offset: usize) -> Option<String> {
+    let offset = offset.min(text.len());
+    let mut table = String::new();
+    let mut counts: std::collections::HashMap<String, usize> = Default::default();
+    let mut last_key: Option<String> = None;
+    let mut pos = 0;
+    for raw in text.split_inclusive('\n') {
+        let start = pos;
+        pos += raw.len();
+        let line = raw.trim();
+        if start > offset {
+            break;
+        }
+        if let Some(h) = line.strip_prefix("[[") {
+            let name = unquote(h.split("]]").next().unwrap_or(""));
+            let k = counts.entry(name.clone()).or_insert(0);
+            *k += 1;
+            table = format!("{name}[{k}]");
+            last_key = None;
+        } else if let Some(h) = line.strip_prefix('[') {
+            table = unquote(h.split(']').next().unwrap_or(""));
+            last_key = None;
+        } else if let Some(eq) = line.find('=') {
+            let key = &line[..eq];
+            if !key.is_empty() && !key.starts_with('#') && !key.contains(['"', '\''])
+                || is_quoted_key(key)
+            {
+                last_key = Some(unquote(key));
+            }
+        }
+    }
+    let path = match (table.is_empty(), last_key) {
+        (true, Some(k)) => k,
+        (false, Some(k)) => format!("{table}.{k}"),
+        (_, None) => table,
+    };
+    Some(path)
+}
+
+fn is_quoted_key(k: &str) -> bool {
+    let k = k.trim();
+    (k.starts_with('"') && k.ends_with('"')) || (k.starts_with('\'') && k.ends_with('\''))
+}
+
+fn unquote(k: &str) -> String {
+    k.split('.')
+        .map(|p| p.trim().trim_matches(['"', '\'']))
+        .collect::<Vec<_>>()
+        .join(".")
+}
+
+/// 1-based line number of a byte offset.
+pub fn line_of(text: &str, offset: usize) -> usize {
+    line_of_bytes(text.as_bytes(), offset)
+}
+
+// ---------------------------------------------------------------------------
+// Numeric checks. Each names the field and says the allowed range; the
+// platform validation, the problem files and the command line's number
+// arguments all use them, so one quantity has one rule and one message.
+// ---------------------------------------------------------------------------
+
+/// A finite number.
+pub fn finite(field: &str, v: f64) -> Result<f64, FileError> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(FileError::invalid(
+            field,
+            format!("must be a finite number (got {v})"),
+        ))
+    }
+}
+
+/// A finite number `> 0`.
+pub fn positive(field: &str, v: f64) -> Result<f64, FileError> {
+    finite(field, v)?;
+    if v > 0.0 {
+        Ok(v)
+    } else {
+        Err(FileError::invalid(
+            field,
+            format!("must be positive (> 0; got {v})"),
+        ))
+    }
+}
+
+/// A finite number in `[lo, hi]`; `what` says why the bounds (e.g. "degrees").
+pub fn in_range(field: &str, v: f64, lo: f64, hi: f64, what: &str) -> Result<f64, FileError> {
+    finite(field, v)?;
+    if v >= lo && v <= hi {
+        Ok(v)
+    } else {
+        Err(FileError::invalid(
+            field,
+            format!("must be in [{lo}, {hi}]{} (got {v})", suffix(what)),
+        ))
+    }
+}
+
+/// A finite number in `(lo, hi)` (both ends excluded).
+pub fn in_open_range(field: &str, v: f64, lo: f64, hi: f64, what: &str) -> Result<f64, FileError> {
+    finite(field, v)?;
+    if v > lo && v < hi {
+        Ok(v)
+    } else {
+        Err(FileError::invalid(
+            field,
+            format!(
+                "must be strictly between {lo} and {hi}{} (got {v})",
+                suffix(what)
+            ),
+        ))
+    }
+}
+
+/// A length `> 0` and at most `max` (e.g. a multiple of the platform's size).
+pub fn length(field: &str, v: f64, max: f64, what: &str) -> Result<f64, FileError> {
+    positive(field, v)?;
+    if v <= max {
+        Ok(v)
+    } else {
+        Err(FileError::invalid(
+            field,
+            format!("must be at most {max}{} (got {v})", suffix(what)),
+        ))
+    }
+}
+
+/// A count in `[lo, hi]` (list lengths, draws, grid points): the cap is in the message.
+pub fn count(field: &str, n: u64, lo: u64, hi: u64) -> Result<u64, FileError> {
+    if n >= lo && n <= hi {
+        Ok(n)
+    } else {
+        Err(FileError::invalid(
+            field,
+            format!("must be between {lo} and {hi} (got {n})"),
+        ))
+    }
+}
+
+fn suffix(what: &str) -> String {
+    if what.is_empty() {
+        String::new()
+    } else {
+        format!(" {what}")
+    }
+}
+
+/// The largest magnitude of a length anywhere in a file (joint coordinates,
+/// radii, leg limits), in the platform's unit. A bound on magnitudes keeps
+/// every product and square of the kinematics finite (1e6² = 1e12); it is far
+/// beyond any real platform in any of the supported units.
+pub const MAX_LENGTH: f64 = 1e6;
+
+/// The smallest characteristic size of a platform (largest joint radius) in
+/// its unit: below this, round-off dominates every geometric test.
+pub const MIN_SIZE: f64 = 1e-6;
+
+/// The largest pose angle accepted on input, degrees. Angles beyond one turn
+/// are refused rather than silently wrapped to another pose.
+pub const MAX_ANGLE_DEG: f64 = 360.0;
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[derive(Debug, serde::Deserialize)]
+    #[serde(deny_unknown_fields)]
+    #[allow(dead_code)]
+    struct G {
+        #[serde(rename = "Rb")]
+        rb: f64,
+        mode: Option<Mode>,
+        v: Option<[f64; 3]>,
+    }
+    #[derive(Debug, serde::Deserialize)]
+    #[serde(rename_all = "lowercase")]
+    enum Mode {
+        A,
+    }
+    #[derive(Debug, serde::Deserialize)]
+    #[serde(deny_unknown_fields)]
+    #[allow(dead_code)]
+    struct T {
+        name: String,
+        geometry: G,
+        #[serde(default)]
+        sweep: Vec<S>,
+    }
+    #[derive(Debug, serde::Deserialize)]
+    #[serde(deny_unknown_fields)]
+    #[allow(dead_code)]
+    struct S {
+        n: u32,
+    }
+
+    fn err(text: &str) -> FileError {
+        from_toml::<T>(text, Path::new("f.toml")).unwrap_err()
+    }
 
     #[test]
     fn line_numbers() {
@@ -101,6 +438,89 @@ mod tests {
         }
         let e = from_toml::<T>("a = 1.0\nb = 2\n", Path::new("f.toml")).unwrap_err();
         let text = e.to_string();
-        assert!(text.starts_with("f.toml:2: unknown field `b`"), "{text}");
+        assert!(
+            text.starts_with("f.toml:2: field `b`: unknown field `b`"),
+            "{text}"
+        );
+    }
+
+    #[test]
+    fn every_kind_of_toml_error_names_the_key() {
+        let cases = [
+            ("name = \"t\"\n[geometry]\nRb = \"3.0\"\n", "geometry.Rb", 3),
+            (
+                "name = \"t\"\n[geometry]\nRb = 3.0\nmode = \"b\"\n",
+                "geometry.mode",
+                4,
+            ),
+            (
+                "name = \"t\"\n[geometry]\nRb = 3.0\nv = [1.0, 2.0]\n",
+                "geometry.v",
+                4,
+            ),
+            (
+                "name = \"t\"\n[geometry]\nRb = 3.0\nRb = 4.0\n",
+                "geometry.Rb",
+                4,
+            ),
+            ("name = \"t\"\n[geometry]\nmode = \"a\"\n", "geometry.Rb", 2),
+            ("name = 3\n[geometry]\nRb = 3.0\n", "name", 1),
+            (
+                "name = \"t\"\n[geometry]\nRb = 3.0\n[[sweep]]\nn = 1\n[[sweep]]\nn = -1\n",
+                "sweep[2].n",
+                7,
+            ),
+            (
+                "name = \"t\"\n[geometry]\nRb = 3.0\nv = [\n 1.0,\n 2.0,\n \"x\"]\n",
+                "geometry.v",
+                7,
+            ),
+        ];
+        for (text, field, line) in cases {
+            let e = err(text);
+            assert_eq!(e.field(), Some(field), "{text}: {e}");
+            assert_eq!(e.line(), Some(line), "{text}: {e}");
+            assert!(e.to_string().contains(&format!("field `{field}`")), "{e}");
+        }
+    }
+
+    #[test]
+    fn long_echoes_are_cut() {
+        let long = "x".repeat(100_000);
+        let e = err(&format!("name = \"t\"\n[geometry]\nRb = \"{long}\"\n"));
+        let s = e.to_string();
+        assert!(s.len() < 400, "{}", s.len());
+        assert!(
+            s.contains("100002 characters") || s.contains("characters)"),
+            "{s}"
+        );
+    }
+
+    #[test]
+    fn numeric_checks_name_the_field_and_range() {
+        assert!(finite("a.b", f64::NAN)
+            .unwrap_err()
+            .to_string()
+            .contains("`a.b`"));
+        assert!(positive("x", -1.0)
+            .unwrap_err()
+            .to_string()
+            .contains("must be positive"));
+        assert!(positive("x", 0.0).is_err());
+        assert_eq!(positive("x", 2.0).unwrap(), 2.0);
+        let e = in_range("r", 400.0, -360.0, 360.0, "degrees").unwrap_err();
+        assert!(e.to_string().contains("[-360, 360] degrees"), "{e}");
+        assert!(in_open_range("r", 0.0, 0.0, 1.0, "").is_err());
+        assert!(length("l", 1e308, 100.0, "(100 × the platform size)").is_err());
+        assert!(count("n", 10_000_000, 1, 1_000_000)
+            .unwrap_err()
+            .to_string()
+            .contains("1000000"));
+    }
+
+    #[test]
+    fn read_text_is_bounded() {
+        let e = read_text(Path::new("/dev/zero")).unwrap_err();
+        assert!(e.to_string().contains("larger than"), "{e}");
     }
 }
