@@ -24,7 +24,7 @@
 //! mounting = "normal" # "normal" (eq. 2.5), "nominal" (eq. 2.6) or "explicit" (nb1..nb6, np1..np6)
 //! ```
 
-use crate::input::{self, FileError};
+use crate::input::{self, finite, FileError, MAX_LENGTH, MIN_SIZE};
 pub use crate::input::{line_of, parse_error};
 use crate::units::Unit;
 use nalgebra::Vector3;
@@ -162,19 +162,11 @@ impl Platform {
         mounting: MountingSpec,
     ) -> Result<Self, PlatformError> {
         let name = name.into();
-        if name.trim().is_empty() {
-            return Err(FileError::invalid("name", "must not be empty"));
-        }
-        if name.contains(['/', '\\']) || name == "." || name == ".." {
-            return Err(FileError::invalid(
-                "name",
-                "must be usable as a folder name (no '/', '\\', '.' or '..')",
-            ));
-        }
+        input::file_name("name", &name, &[])?;
         let (generator, b, p) = match joints {
             JointSpec::Generated(g) => {
-                positive("geometry.Rb", g.rb)?;
-                positive("geometry.Rp", g.rp)?;
+                input::length("geometry.Rb", g.rb, MAX_LENGTH, "")?;
+                input::length("geometry.Rp", g.rp, MAX_LENGTH, "")?;
                 for (field, a) in [
                     ("geometry.alpha_b", g.alpha_b),
                     ("geometry.alpha_p", g.alpha_p),
@@ -203,9 +195,26 @@ impl Platform {
         };
         distinct("geometry.b", &b)?;
         distinct("geometry.p", &p)?;
+        let size = platform_size(&b, &p);
+        if size < MIN_SIZE {
+            return Err(FileError::invalid(
+                "geometry",
+                format!("the joints lie within {size:e} of the origin; the platform must be larger than {MIN_SIZE:e} in its unit"),
+            ));
+        }
+        let max_leg = MAX_LEG_PER_SIZE * size;
 
-        positive("limits.Lmin", limits.l_min)?;
-        positive("limits.Lmax", limits.l_max)?;
+        for (field, l) in [("limits.Lmin", limits.l_min), ("limits.Lmax", limits.l_max)] {
+            input::length(
+                field,
+                l,
+                max_leg.min(MAX_LENGTH),
+                &format!(
+                    "({MAX_LEG_PER_SIZE} × the platform size {}, the largest joint radius)",
+                    short(size)
+                ),
+            )?;
+        }
         if limits.l_min >= limits.l_max {
             return Err(FileError::invalid(
                 "limits.Lmin",
@@ -227,13 +236,13 @@ impl Platform {
                 ));
             }
         }
-        finite("limits.D", limits.link_diameter)?;
-        if limits.link_diameter < 0.0 {
-            return Err(FileError::invalid(
-                "limits.D",
-                format!("must be >= 0 (got {})", limits.link_diameter),
-            ));
-        }
+        input::in_range(
+            "limits.D",
+            limits.link_diameter,
+            0.0,
+            size,
+            &format!("(0 disables the interference check; at most the platform size {}, the largest joint radius)", short(size)),
+        )?;
 
         let (kind, nb, np) = match mounting {
             MountingSpec::Normal => (MountingKind::Normal, [Vector3::z(); 6], [Vector3::z(); 6]),
@@ -348,34 +357,33 @@ impl Platform {
     }
 }
 
-fn finite(field: &str, v: f64) -> Result<(), PlatformError> {
-    if v.is_finite() {
-        Ok(())
-    } else {
-        Err(FileError::invalid(
-            field,
-            format!("must be a finite number (got {v})"),
-        ))
-    }
+/// Legs longer than this multiple of the platform size (largest joint radius)
+/// are refused: no real hexapod has legs a thousand times its plate, and the
+/// bound keeps every iterative search over leg lengths finite.
+pub const MAX_LEG_PER_SIZE: f64 = 1000.0;
+
+/// The platform's characteristic size: the largest joint distance from its
+/// frame's origin, base or plate.
+fn platform_size(b: &[Vector3<f64>; 6], p: &[Vector3<f64>; 6]) -> f64 {
+    b.iter()
+        .chain(p.iter())
+        .map(|v| v.norm())
+        .fold(0.0, f64::max)
 }
 
-fn positive(field: &str, v: f64) -> Result<(), PlatformError> {
-    finite(field, v)?;
-    if v > 0.0 {
-        Ok(())
-    } else {
-        Err(FileError::invalid(field, format!("must be > 0 (got {v})")))
-    }
+/// A number printed short (for limits in messages).
+fn short(v: f64) -> String {
+    format!("{}", (v * 1e9).round() / 1e9)
 }
 
 fn finite_vec(field: &str, v: &Vector3<f64>) -> Result<(), PlatformError> {
-    if v.iter().all(|x| x.is_finite()) {
+    if v.iter().all(|x| x.is_finite() && x.abs() <= MAX_LENGTH) {
         Ok(())
     } else {
         Err(FileError::invalid(
             field,
             format!(
-                "must have finite coordinates (got [{}, {}, {}])",
+                "must have finite coordinates of magnitude at most {MAX_LENGTH:e} (got [{}, {}, {}])",
                 v.x, v.y, v.z
             ),
         ))
@@ -653,8 +661,8 @@ impl PlatformFile {
         let (l_min, l_max) = match (lmin, lmax, s, c) {
             (Some(a), Some(b), None, None) => (a, b),
             (None, None, Some(s), Some(c)) => {
-                positive("limits.S", s)?;
-                finite("limits.C", c)?;
+                input::length("limits.S", s, MAX_LENGTH, "")?;
+                input::in_range("limits.C", c, -MAX_LENGTH, MAX_LENGTH, "")?;
                 if s + c <= 0.0 {
                     return Err(FileError::invalid(
                         "limits.C",

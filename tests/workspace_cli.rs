@@ -106,7 +106,10 @@ fn bad_problem_is_exit_code_2_with_file_field_and_line() {
         .output()
         .unwrap();
     assert_eq!(o.status.code(), Some(2));
-    assert!(o.stdout.is_empty());
+    // With --json the error is one JSON object on stdout (issue 8, class 7).
+    let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(j["error"]["field"], "workspace.tolerance");
+    assert_eq!(j["error"]["line"], 5);
     let e = String::from_utf8_lossy(&o.stderr);
     assert!(
         e.contains("bad.toml:5") && e.contains("workspace.tolerance") && e.contains("(0, 0.5)"),

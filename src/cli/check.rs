@@ -1,6 +1,6 @@
 //! `stewart-opt check`: every constraint's margin at poses, and which binds.
 
-use super::{load_platform, print_json, CliError, Global, PoseArgs};
+use super::{finite_or, load_platform, print_json, CliError, Global, PoseArgs};
 use serde_json::json;
 use std::path::PathBuf;
 use stewart_opt::constraints::{check, ConstraintKind, Margin};
@@ -47,7 +47,7 @@ fn margin_json(m: &Margin, unit: &str) -> serde_json::Value {
 
 pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     let platform = load_platform(&args.platform)?;
-    let poses = args.poses.read()?;
+    let poses = args.poses.read_for(&platform)?;
     let model = ConventionalModel::new(&platform);
     let unit = platform.units.as_str();
     let scale = platform.plate_radius();
@@ -92,12 +92,13 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         );
         let (_, _, g) = shown(&r.binding);
         println!(
-            "feasible: {}   binding: {} ({}, margin {g:.6} {}, relative {:.4})   condition number: {cond:.3}",
+            "feasible: {}   binding: {} ({}, margin {g:.6} {}, relative {:.4})   condition number: {}",
             if r.feasible { "yes" } else { "no" },
             r.binding.name(),
             r.binding.kind,
             if is_angle(&r.binding) { "deg" } else { unit },
-            r.binding.relative
+            r.binding.relative,
+            finite_or(*cond, |c| format!("{c:.3}"), "singular")
         );
         println!(
             "{:<18} {:>14} {:>14} {:>14} {:>10}  unit",

@@ -1,9 +1,13 @@
 //! `stewart-opt fk`: poses from leg readings.
 
-use super::{build_model, io, load_platform, print_json, CliError, Global, ModelArgs};
+use super::{
+    build_model, check_rows, io, leg_checks, leg_offsets, legs_out_of_limits, load_platform,
+    out_of_limits_json, pose_checks, print_json, warn, CliError, Global, ModelArgs,
+};
 use clap::ValueEnum;
 use serde_json::json;
 use std::path::PathBuf;
+use stewart_opt::input;
 use stewart_opt::pose::PoseRecord;
 use stewart_opt::{FkMethod, FkOptions, Pose};
 
@@ -50,29 +54,85 @@ pub struct Args {
     pub model: ModelArgs,
 }
 
+/// Largest `--max-iterations`: forward kinematics converges in a handful of
+/// iterations or not at all; the cap bounds the work of a bad request.
+const MAX_ITERATIONS: u64 = 10_000;
+
 pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     let platform = load_platform(&args.platform)?;
-    let rows = io::legs(&args.legs, &args.lengths)?;
-    if !(args.tolerance > 0.0 && args.tolerance < 1.0) {
-        return Err(CliError::Input(format!(
-            "--tolerance must be in (0, 1) (got {})",
-            args.tolerance
-        )));
-    }
-    if args.max_iterations == 0 {
-        return Err(CliError::Input(
-            "--max-iterations must be at least 1".into(),
-        ));
-    }
+    input::positive("--tolerance", args.tolerance)?;
+    input::in_open_range(
+        "--tolerance",
+        args.tolerance,
+        0.0,
+        1.0,
+        "(relative to the mean leg length)",
+    )?;
+    input::count(
+        "--max-iterations",
+        args.max_iterations as u64,
+        1,
+        MAX_ITERATIONS,
+    )?;
     let start = match &args.start {
-        Some(s) => Some(io::pose_from(io::parse_six(
-            "--start",
-            s,
-            &io::POSE_COLUMNS,
-        )?)),
+        Some(s) => {
+            let a = io::parse_six("--start", s, &io::POSE_COLUMNS)?;
+            pose_checks(&platform, &a).map_err(|(c, message)| CliError::Arg {
+                arg: "--start".into(),
+                message: format!("`{}` {message}", io::POSE_COLUMNS[c]),
+            })?;
+            Some(io::pose_from(a))
+        }
         None => None,
     };
     let model = build_model(&platform, &args.model)?;
+    let off = leg_offsets(model.as_ref());
+    let rows = match (&args.legs, &args.lengths) {
+        (Some(l), None) => {
+            let a = io::parse_six("--legs", l, &io::LEG_COLUMNS)?;
+            leg_checks(&platform, &off, &a).map_err(|(c, message)| CliError::Arg {
+                arg: "--legs".into(),
+                message: format!("`{}` {message}", io::LEG_COLUMNS[c]),
+            })?;
+            vec![(
+                "--legs".to_string(),
+                nalgebra::Vector6::from_column_slice(&a),
+            )]
+        }
+        (None, Some(f)) => {
+            let rows = io::read_csv(f, &io::LEG_COLUMNS)?;
+            check_rows(f, &rows, &io::LEG_COLUMNS, |a| {
+                leg_checks(&platform, &off, a)
+            })?;
+            rows.into_iter()
+                .map(|(line, a)| {
+                    (
+                        format!("{}:{line}", f.display()),
+                        nalgebra::Vector6::from_column_slice(&a),
+                    )
+                })
+                .collect()
+        }
+        _ => io::legs(&args.legs, &args.lengths)?,
+    };
+    let outside: Vec<Vec<(usize, f64)>> = rows
+        .iter()
+        .map(|(_, r)| legs_out_of_limits(&platform, &off, r.as_slice()))
+        .collect();
+    let n_outside = outside.iter().filter(|o| !o.is_empty()).count();
+    if n_outside > 0 {
+        let first = rows.iter().zip(&outside).find(|(_, o)| !o.is_empty());
+        if let Some(((source, _), o)) = first {
+            warn(&format!(
+                "{n_outside} of {} row(s) have legs outside the limits [{}, {}] {} (first: {source}, {}); the poses found are not reachable by this platform",
+                rows.len(),
+                io::short(platform.limits.l_min),
+                io::short(platform.limits.l_max),
+                platform.units,
+                o.iter().map(|(i, l)| format!("leg {i} = {}", io::short(*l))).collect::<Vec<_>>().join(", ")
+            ));
+        }
+    }
     let options = FkOptions {
         method: match args.method {
             Method::Newton => FkMethod::Newton,
@@ -102,13 +162,16 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     if global.json {
         let results: Vec<_> = out
             .iter()
-            .map(|(source, r, res)| match res {
+            .zip(&outside)
+            .map(|((source, r, res), o)| match res {
                 Ok(s) => json!({
                     "source": source, "readings": r.as_slice(), "status": "converged",
                     "pose": PoseRecord::from(&s.pose), "iterations": s.iterations, "residual": s.residual,
+                    "within_limits": o.is_empty(), "out_of_limits": out_of_limits_json(o),
                 }),
                 Err(e) => json!({
                     "source": source, "readings": r.as_slice(), "status": "failed", "error": e.to_string(),
+                    "within_limits": o.is_empty(), "out_of_limits": out_of_limits_json(o),
                 }),
             })
             .collect();
@@ -120,6 +183,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
             "method": options.method,
             "results": results,
             "failures": failures,
+            "rows_outside_limits": n_outside,
         }));
     } else {
         println!("# poses in {} and degrees (roll about Z, pitch about Y, yaw about X); residual = max leg error", platform.units);

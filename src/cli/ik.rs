@@ -1,6 +1,9 @@
 //! `stewart-opt ik`: leg readings for poses.
 
-use super::{build_model, io, load_platform, print_json, CliError, Global, ModelArgs, PoseArgs};
+use super::{
+    build_model, finite_or, io, leg_offsets, legs_out_of_limits, load_platform, out_of_limits_json,
+    print_json, warn, CliError, Global, ModelArgs, PoseArgs,
+};
 use serde_json::json;
 use std::path::PathBuf;
 use stewart_opt::model::condition_number;
@@ -18,8 +21,9 @@ pub struct Args {
 
 pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     let platform = load_platform(&args.platform)?;
-    let poses = args.poses.read()?;
+    let poses = args.poses.read_for(&platform)?;
     let model = build_model(&platform, &args.model)?;
+    let off = leg_offsets(model.as_ref());
     let scale = platform.plate_radius();
     let mut results = Vec::with_capacity(poses.len());
     for (source, pose) in &poses {
@@ -32,16 +36,44 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         let joints = model
             .joint_variables(pose)
             .map_err(|e| CliError::Failed(format!("{source}: joint variables: {e}")))?;
-        results.push((source, pose, r, condition_number(&j, scale), joints));
+        if r.iter().any(|v| !v.is_finite()) {
+            return Err(CliError::Failed(format!(
+                "{source}: inverse kinematics gave a non-finite leg reading"
+            )));
+        }
+        let outside = legs_out_of_limits(&platform, &off, r.as_slice());
+        if !outside.is_empty() {
+            let legs: Vec<String> = outside
+                .iter()
+                .map(|(i, l)| format!("leg {i} = {}", io::short(*l)))
+                .collect();
+            warn(&format!(
+                "{source}: {} outside the leg limits [{}, {}] {}",
+                legs.join(", "),
+                io::short(platform.limits.l_min),
+                io::short(platform.limits.l_max),
+                platform.units
+            ));
+        }
+        results.push((
+            source,
+            pose,
+            r,
+            condition_number(&j, scale),
+            joints,
+            outside,
+        ));
     }
     if global.json {
         let rows: Vec<_> = results
             .iter()
-            .map(|(source, pose, r, c, joints)| {
+            .map(|(source, pose, r, c, joints, outside)| {
                 let mut row = json!({
                     "source": source,
                     "pose": PoseRecord::from(*pose),
                     "readings": r.as_slice(),
+                    "within_limits": outside.is_empty(),
+                    "out_of_limits": out_of_limits_json(outside),
                     "condition_number": if c.is_finite() { json!(c) } else { json!(null) },
                 });
                 if let Some(j) = joints {
@@ -59,11 +91,25 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         }));
     } else {
         println!("# leg readings in {}; condition number of the manipulator Jacobian (rotations scaled by the plate radius)", platform.units);
-        println!("x,y,z,roll_deg,pitch_deg,yaw_deg,l1,l2,l3,l4,l5,l6,condition");
-        for (_, pose, r, c, _) in &results {
+        println!("# `condition` is empty at a singular pose; `limits` says which legs are outside [Lmin, Lmax]");
+        println!("x,y,z,roll_deg,pitch_deg,yaw_deg,l1,l2,l3,l4,l5,l6,condition,limits");
+        for (_, pose, r, c, _, outside) in &results {
             let a = pose.to_array_deg();
             let cells: Vec<String> = a.iter().chain(r.iter()).map(|v| io::fixed(*v)).collect();
-            println!("{},{c:.6}", cells.join(","));
+            let limits = if outside.is_empty() {
+                "ok".to_string()
+            } else {
+                outside
+                    .iter()
+                    .map(|(i, _)| format!("l{i}"))
+                    .collect::<Vec<_>>()
+                    .join(" ")
+            };
+            println!(
+                "{},{},{limits}",
+                cells.join(","),
+                finite_or(*c, |c| format!("{c:.6}"), "")
+            );
         }
         if results.iter().any(|r| r.4.is_some()) {
             println!(
@@ -71,13 +117,13 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
                 platform.units
             );
             println!("row,leg,theta1,theta2,d3,theta4,theta5,theta6");
-            for (k, (_, _, _, _, joints)) in results.iter().enumerate() {
+            for (k, (_, _, _, _, joints, _)) in results.iter().enumerate() {
                 for (leg, j) in joints.iter().flatten().enumerate() {
                     let v = joint_record(j);
                     let cells: Vec<String> =
                         ["theta1", "theta2", "d3", "theta4", "theta5", "theta6"]
                             .iter()
-                            .map(|n| io::fixed(v[n].as_f64().unwrap_or(f64::NAN)))
+                            .map(|n| v[n].as_f64().map(io::fixed).unwrap_or_default())
                             .collect();
                     println!("{},{},{}", k + 1, leg + 1, cells.join(","));
                 }

@@ -28,6 +28,10 @@ pub struct Cli {
     /// Hide progress bars.
     #[arg(long, short, global = true)]
     pub quiet: bool,
+    /// Commands that write a report folder: write into a folder that holds
+    /// files this program did not write (files of the same names are replaced).
+    #[arg(long, global = true)]
+    pub force: bool,
     #[command(subcommand)]
     pub command: Command,
 }
@@ -55,23 +59,99 @@ pub enum Command {
 pub struct Global {
     pub json: bool,
     pub quiet: bool,
+    /// `--force`: write reports into a folder with files this program did not write.
+    pub force: bool,
 }
 
-/// A command's failure, mapped to the exit code.
+/// A command's failure, mapped to the exit code: 1 for a computation that
+/// failed, 2 for bad input of any kind (arguments, files, values, output
+/// paths). With `--json` it is printed as one JSON object on stdout,
+/// `{"error": {"kind", "message", "file", "line", "field"}}` (see [`CliError::to_json`]).
 #[derive(Debug, thiserror::Error)]
 pub enum CliError {
-    /// Bad input: exit code 2.
+    /// Bad input described by a message only: exit code 2.
     #[error("{0}")]
     Input(String),
     /// A computation failed: exit code 1.
     #[error("{0}")]
     Failed(String),
+    /// A bad command-line argument (`arg` is its flag, e.g. `--tolerance`): exit code 2.
+    #[error("{arg}: {message}")]
+    Arg { arg: String, message: String },
+    /// A bad input file (file, line and field are known): exit code 2.
+    #[error("{0}")]
+    File(stewart_opt::input::FileError),
+    /// An output path that cannot be used, found before any work: exit code 2.
+    #[error("{0}")]
+    Output(stewart_opt::report::ReportError),
 }
 
-impl From<stewart_opt::PlatformError> for CliError {
-    fn from(e: stewart_opt::PlatformError) -> Self {
-        CliError::Input(e.to_string())
+impl CliError {
+    /// The process exit code.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            CliError::Failed(_) => 1,
+            _ => 2,
+        }
     }
+
+    /// The kind named in the JSON error object.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            CliError::Input(_) => "input",
+            CliError::Failed(_) => "failed",
+            CliError::Arg { .. } => "argument",
+            CliError::File(_) => "file",
+            CliError::Output(_) => "output",
+        }
+    }
+
+    /// `{"error": {"kind", "message", "file", "line", "field"}}`; absent
+    /// parts are `null`. `message` is the full text also printed on stderr.
+    pub fn to_json(&self) -> serde_json::Value {
+        let (file, line, field) = match self {
+            CliError::File(e) => (
+                Some(e.file().display().to_string()),
+                e.line(),
+                e.field().map(str::to_string),
+            ),
+            CliError::Arg { arg, .. } => (None, None, Some(arg.clone())),
+            CliError::Output(e) => (e.path().map(|p| p.display().to_string()), None, None),
+            _ => (None, None, None),
+        };
+        serde_json::json!({ "error": {
+            "kind": self.kind(),
+            "message": self.to_string(),
+            "file": file,
+            "line": line,
+            "field": field,
+        }})
+    }
+}
+
+impl From<stewart_opt::input::FileError> for CliError {
+    /// A file error without a file is a bad command-line value whose
+    /// "field" is the flag (the numeric checks of [`stewart_opt::input`]
+    /// are used for both).
+    fn from(e: stewart_opt::input::FileError) -> Self {
+        match e {
+            stewart_opt::input::FileError::Invalid {
+                file,
+                field,
+                message,
+                ..
+            } if file.as_os_str().is_empty() => CliError::Arg {
+                arg: field,
+                message,
+            },
+            e => CliError::File(e),
+        }
+    }
+}
+
+/// Print a warning on stderr (also with `--json`: stdout keeps its one object).
+pub fn warn(message: &str) {
+    eprintln!("warning: {message}");
 }
 
 /// Which kinematic model to use.
@@ -110,6 +190,181 @@ impl PoseArgs {
     pub fn read(&self) -> Result<Vec<(String, stewart_opt::Pose)>, CliError> {
         io::poses(&self.pose, &self.poses)
     }
+
+    /// The poses, each value checked against the platform before any work
+    /// ([`pose_checks`]): a bad value names `--pose` and the column, or the
+    /// file, its line and the column.
+    pub fn read_for(
+        &self,
+        platform: &Platform,
+    ) -> Result<Vec<(String, stewart_opt::Pose)>, CliError> {
+        match (&self.pose, &self.poses) {
+            (Some(p), None) => {
+                let a = io::parse_six("--pose", p, &io::POSE_COLUMNS)?;
+                pose_checks(platform, &a).map_err(|(c, message)| CliError::Arg {
+                    arg: "--pose".into(),
+                    message: format!("`{}` {message}", io::POSE_COLUMNS[c]),
+                })?;
+                Ok(vec![("--pose".into(), io::pose_from(a))])
+            }
+            (None, Some(f)) => {
+                let rows = io::read_csv(f, &io::POSE_COLUMNS)?;
+                check_rows(f, &rows, &io::POSE_COLUMNS, |a| pose_checks(platform, a))?;
+                Ok(rows
+                    .into_iter()
+                    .map(|(line, a)| (format!("{}:{line}", f.display()), io::pose_from(a)))
+                    .collect())
+            }
+            _ => self.read(),
+        }
+    }
+}
+
+/// Apply `check` to every CSV row; the first bad value becomes a file
+/// error naming the file, the line and the column.
+pub fn check_rows(
+    file: &Path,
+    rows: &[(usize, [f64; 6])],
+    columns: &[&str; 6],
+    check: impl Fn(&[f64; 6]) -> Result<(), (usize, String)>,
+) -> Result<(), CliError> {
+    for (line, a) in rows {
+        check(a).map_err(|(c, message)| {
+            CliError::File(stewart_opt::input::FileError::Invalid {
+                file: file.to_path_buf(),
+                field: columns[c].to_string(),
+                line: Some(*line),
+                message,
+            })
+        })?;
+    }
+    Ok(())
+}
+
+/// The platform's size for range checks: the largest joint radius, base or plate.
+pub fn platform_size(platform: &Platform) -> f64 {
+    platform
+        .base_joints
+        .iter()
+        .chain(platform.plate_joints.iter())
+        .map(|v| v.norm())
+        .fold(0.0, f64::max)
+}
+
+/// Range checks of a pose `x, y, z, roll, pitch, yaw` (degrees) given for
+/// `platform`: positions within [`stewart_opt::platform::MAX_LEG_PER_SIZE`]
+/// × the platform size of the base origin (no leg reaches further), angles
+/// within ±[`stewart_opt::input::MAX_ANGLE_DEG`] (larger angles are refused,
+/// not wrapped to another pose). Returns the column and the message.
+pub fn pose_checks(platform: &Platform, a: &[f64; 6]) -> Result<(), (usize, String)> {
+    let size = platform_size(platform);
+    let reach = stewart_opt::platform::MAX_LEG_PER_SIZE * size;
+    for (c, v) in a.iter().enumerate() {
+        let (lo, hi, what) = if c < 3 {
+            (
+                -reach,
+                reach,
+                format!(
+                    "{} (± {} × the platform size)",
+                    platform.units,
+                    stewart_opt::platform::MAX_LEG_PER_SIZE
+                ),
+            )
+        } else {
+            let m = stewart_opt::input::MAX_ANGLE_DEG;
+            (-m, m, "degrees".to_string())
+        };
+        if !v.is_finite() {
+            return Err((c, format!("must be a finite number (got {v})")));
+        }
+        if !(*v >= lo && *v <= hi) {
+            return Err((c, format!("must be in [{lo}, {hi}] {what} (got {v})")));
+        }
+    }
+    Ok(())
+}
+
+/// Leg offsets `off_i` of a model (parameters `off<i>` or `leg<i>.off`; 0 when absent),
+/// so that actual length = reading + off.
+pub fn leg_offsets(model: &dyn KinematicModel) -> [f64; 6] {
+    let names = model.parameter_names();
+    let values = model.parameters();
+    let mut off = [0.0; 6];
+    for (i, o) in off.iter_mut().enumerate() {
+        let a = format!("off{}", i + 1);
+        let b = format!("leg{}.off", i + 1);
+        if let Some(k) = names.iter().position(|n| *n == a || *n == b) {
+            *o = values[k];
+        }
+    }
+    off
+}
+
+/// Range checks of six leg readings: each actual length (reading + off)
+/// must be positive (a length of zero or less is not a leg) and at most
+/// [`stewart_opt::platform::MAX_LEG_PER_SIZE`] × the platform size.
+pub fn leg_checks(
+    platform: &Platform,
+    off: &[f64; 6],
+    r: &[f64; 6],
+) -> Result<(), (usize, String)> {
+    let max = stewart_opt::platform::MAX_LEG_PER_SIZE * platform_size(platform);
+    for c in 0..6 {
+        let actual = r[c] + off[c];
+        if !actual.is_finite() {
+            return Err((c, format!("must be a finite number (got {})", r[c])));
+        }
+        if actual <= 0.0 {
+            return Err((
+                c,
+                format!(
+                    "gives actual leg length {} (reading {} + offset {}); leg lengths must be positive",
+                    actual, r[c], off[c]
+                ),
+            ));
+        }
+        if actual > max {
+            return Err((
+                c,
+                format!(
+                    "gives actual leg length {actual}, beyond {max} {} ({} × the platform size)",
+                    platform.units,
+                    stewart_opt::platform::MAX_LEG_PER_SIZE
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The legs (1-based) whose actual length `reading + off` lies outside
+/// `[Lmin, Lmax]`, with the actual length.
+pub fn legs_out_of_limits(platform: &Platform, off: &[f64; 6], r: &[f64]) -> Vec<(usize, f64)> {
+    let lim = platform.limits;
+    (0..6)
+        .filter_map(|i| {
+            let l = r[i] + off[i];
+            (!(l >= lim.l_min && l <= lim.l_max)).then_some((i + 1, l))
+        })
+        .collect()
+}
+
+/// The JSON record of legs outside the limits.
+pub fn out_of_limits_json(legs: &[(usize, f64)]) -> serde_json::Value {
+    serde_json::Value::Array(
+        legs.iter()
+            .map(|(i, l)| serde_json::json!({ "leg": i, "length": l }))
+            .collect(),
+    )
+}
+
+/// A number for text output: `v` formatted by `f`, or `n/a` when it is not finite.
+pub fn finite_or(v: f64, f: impl Fn(f64) -> String, otherwise: &str) -> String {
+    if v.is_finite() {
+        f(v)
+    } else {
+        otherwise.to_string()
+    }
 }
 
 /// Build the kinematic model chosen on the command line.
@@ -130,7 +385,9 @@ pub fn build_model(
         ModelKind::Accurate => match &args.params {
             Some(p) => Ok(Box::new(
                 stewart_opt::model::accurate::AccurateModel::from_params_file(platform, p)
-                    .map_err(|e| CliError::Input(e.to_string()))?,
+                    .map_err(|e| {
+                        CliError::Input(stewart_opt::input::truncate_echo(&e.to_string()))
+                    })?,
             )),
             None => Ok(Box::new(stewart_opt::model::accurate::AccurateModel::new(
                 platform,
@@ -139,25 +396,103 @@ pub fn build_model(
     }
 }
 
+/// Check a report folder before any work (see [`stewart_opt::report`]):
+/// a bad path, or a folder with a user's files without `--force`, is bad
+/// input (exit 2) found before the computation starts.
+pub fn output_dir(dir: &Path, global: Global) -> Result<stewart_opt::report::OutputDir, CliError> {
+    stewart_opt::report::OutputDir::check(dir, global.force).map_err(CliError::Output)
+}
+
 /// Read and validate a platform file.
 pub fn load_platform(path: &Path) -> Result<Platform, CliError> {
     Ok(Platform::from_file(path)?)
 }
 
+/// Set once a command has printed its JSON object: stdout then holds
+/// exactly that object, and a later failure (exit 1, e.g. some rows did not
+/// converge, which the object reports) adds no second one.
+static JSON_PRINTED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
 /// Print a JSON value as the single object on stdout.
 pub fn print_json(value: &serde_json::Value) {
+    JSON_PRINTED.store(true, std::sync::atomic::Ordering::SeqCst);
     println!(
         "{}",
         serde_json::to_string_pretty(value).unwrap_or_else(|_| "{}".into())
     );
 }
 
+/// The command line as clap sees it: every argument that takes a value
+/// accepts a negative number (`--tolerance -1` reaches the command's check,
+/// which says "must be positive", instead of being taken for a flag).
+fn command() -> clap::Command {
+    use clap::CommandFactory;
+    fn negative_ok(c: clap::Command) -> clap::Command {
+        c.mut_args(|a| {
+            if a.get_action().takes_values() {
+                a.allow_negative_numbers(true)
+            } else {
+                a
+            }
+        })
+        .mut_subcommands(negative_ok)
+    }
+    negative_ok(Cli::command())
+}
+
+/// Report an argument error of clap: text on stderr as clap prints it, and
+/// with `--json` also one error object on stdout; exit code 2 (0 for
+/// `--help` and `--version`, printed as clap prints them).
+fn argument_error(e: clap::Error, json: bool) -> ExitCode {
+    use clap::error::{ContextKind, ContextValue, ErrorKind};
+    if matches!(
+        e.kind(),
+        ErrorKind::DisplayHelp
+            | ErrorKind::DisplayVersion
+            | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
+    ) || !json
+    {
+        let code = e.exit_code();
+        let _ = e.print();
+        return ExitCode::from(code.clamp(0, 255) as u8);
+    }
+    let field = match e.get(ContextKind::InvalidArg) {
+        Some(ContextValue::String(s)) => Some(s.clone()),
+        Some(ContextValue::Strings(v)) => v.first().cloned(),
+        _ => None,
+    };
+    let rendered = e.render().to_string();
+    let message = rendered
+        .lines()
+        .next()
+        .unwrap_or("invalid arguments")
+        .trim_start_matches("error: ")
+        .to_string();
+    eprintln!("{}", rendered.trim_end());
+    print_json(&serde_json::json!({ "error": {
+        "kind": "argument",
+        "message": stewart_opt::input::truncate_echo(&message),
+        "file": null, "line": null, "field": field,
+    }}));
+    ExitCode::from(2)
+}
+
 /// Parse arguments, run the command, map the outcome to an exit code.
 pub fn main() -> ExitCode {
-    let cli = Cli::parse();
+    use clap::FromArgMatches;
+    let args: Vec<std::ffi::OsString> = std::env::args_os().collect();
+    let json_requested = args.iter().any(|a| a == "--json");
+    let cli = match command()
+        .try_get_matches_from(&args)
+        .and_then(|m| Cli::from_arg_matches(&m))
+    {
+        Ok(c) => c,
+        Err(e) => return argument_error(e, json_requested),
+    };
     let global = Global {
         json: cli.json,
         quiet: cli.quiet,
+        force: cli.force,
     };
     let result = match &cli.command {
         Command::Ik(a) => ik::run(a, global),
@@ -172,10 +507,10 @@ pub fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e}");
-            match e {
-                CliError::Input(_) => ExitCode::from(2),
-                CliError::Failed(_) => ExitCode::from(1),
+            if global.json && !JSON_PRINTED.load(std::sync::atomic::Ordering::SeqCst) {
+                print_json(&e.to_json());
             }
+            ExitCode::from(e.exit_code())
         }
     }
 }

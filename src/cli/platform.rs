@@ -2,7 +2,7 @@
 //! joints, mounting directions, limits, and the poses with all legs at
 //! Lmin, mid-stroke and Lmax.
 
-use super::{io, load_platform, print_json, CliError, Global};
+use super::{finite_or, io, load_platform, print_json, CliError, Global};
 use serde_json::json;
 use std::path::PathBuf;
 use stewart_opt::model::condition_number;
@@ -107,13 +107,14 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     for (name, l, pose, cond) in &stations {
         let a = pose.to_array_deg();
         println!(
-            "{name:<17} (legs {l}): x = {}, y = {}, z = {}, roll = {}, pitch = {}, yaw = {}; condition number {cond:.3}",
+            "{name:<17} (legs {l}): x = {}, y = {}, z = {}, roll = {}, pitch = {}, yaw = {}; condition number {}",
             io::fixed6(a[0]),
             io::fixed6(a[1]),
             io::fixed6(a[2]),
             io::fixed6(a[3]),
             io::fixed6(a[4]),
-            io::fixed6(a[5])
+            io::fixed6(a[5]),
+            finite_or(*cond, |c| format!("{c:.3}"), "singular")
         );
     }
     Ok(())

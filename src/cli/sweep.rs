@@ -1,13 +1,26 @@
 //! `stewart-opt sweep PROBLEM.toml`: the parameter studies of section 2.3
 //! defined in the problem file, each a figure plus its data.
 
-use super::{print_json, CliError, Global};
+use super::{output_dir, print_json, CliError, Global};
 use serde_json::json;
 use std::path::PathBuf;
 use stewart_opt::progress::{bar, Progress};
 use stewart_opt::report::workspace::write_sweep_report;
 use stewart_opt::workspace::problem::Problem;
 use stewart_opt::workspace::sweep::{run_sweep, sweep_points};
+
+/// File stems the workspace report writes into the same folder, which a
+/// sweep's name may not take (with the report's own `README`/`index`).
+const WORKSPACE_FILE_STEMS: [&str; 8] = [
+    "workspace",
+    "slices_xy",
+    "boundary_3d",
+    "convergence",
+    "README",
+    "index",
+    "section_xz",
+    "section_yz",
+];
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -22,7 +35,20 @@ pub struct Args {
 }
 
 pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
-    let problem = Problem::from_file(&args.problem).map_err(|e| CliError::Input(e.to_string()))?;
+    let problem = Problem::from_file(&args.problem)?;
+    // Sweep names become file names (`<name>.svg/.csv/.json`) beside the
+    // workspace report's figures: checked, with no duplicates, before work.
+    stewart_opt::input::distinct_file_names(
+        |k| format!("sweep[{k}].name"),
+        problem.sweeps.iter().map(|s| s.name.as_str()),
+        &WORKSPACE_FILE_STEMS,
+    )
+    .map_err(|e| CliError::File(e.in_file(&args.problem)))?;
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("reports").join(&problem.name));
+    let out = output_dir(&out, global)?;
     let specs: Vec<_> = problem
         .sweeps
         .iter()
@@ -56,11 +82,8 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         );
     }
     progress.finish_and_clear();
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("reports").join(&problem.name));
-    let dir = write_sweep_report(&problem, &results, &out)
+    out.create().map_err(|e| CliError::Failed(e.to_string()))?;
+    let dir = write_sweep_report(&problem, &results, out.path())
         .map_err(|e| CliError::Failed(e.to_string()))?;
     if global.json {
         print_json(&json!({

@@ -1,7 +1,7 @@
 //! `stewart-opt workspace PROBLEM.toml`: workspace volume ± estimate, z-range,
 //! boundary shares per constraint, and the report folder (section 2.2).
 
-use super::{print_json, CliError, Global};
+use super::{output_dir, print_json, CliError, Global};
 use serde_json::json;
 use std::path::PathBuf;
 use stewart_opt::progress::{bar, Progress};
@@ -19,7 +19,12 @@ pub struct Args {
 }
 
 pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
-    let problem = Problem::from_file(&args.problem).map_err(|e| CliError::Input(e.to_string()))?;
+    let problem = Problem::from_file(&args.problem)?;
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("reports").join(&problem.name));
+    let out = output_dir(&out, global)?;
     let w = &problem.workspace;
     let set = OrientationSet::sampled_box(&w.rpy, w.samples, w.mode);
     let opts = VolumeOptions {
@@ -39,16 +44,13 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
                 .map_err(|e| CliError::Failed(e.to_string()))?;
         progress.advance(w.convergence.len() as u64);
     }
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("reports").join(&problem.name));
     let run = WorkspaceRun {
         set: set.clone(),
         result: result.clone(),
         convergence,
     };
-    let dir = write_workspace_report(&problem, &run, &out)
+    out.create().map_err(|e| CliError::Failed(e.to_string()))?;
+    let dir = write_workspace_report(&problem, &run, out.path())
         .map_err(|e| CliError::Failed(e.to_string()))?;
     progress.advance(1);
     progress.finish_and_clear();

@@ -34,7 +34,8 @@
 
 use super::{KinematicModel, ModelError};
 use crate::pose::{rpy_rate_matrix, Pose};
-use crate::solve::{newton, LevenbergMarquardt};
+use crate::solve::newton::{self, NewtonStatus, SquareSystem};
+use crate::solve::LevenbergMarquardt;
 use argmin::core::{Executor, Jacobian, Operator, State};
 use argmin::solver::gaussnewton::GaussNewton;
 use nalgebra::{DMatrix, DVector, Matrix6, Vector6};
@@ -113,20 +114,56 @@ pub fn forward_kinematics<M: KinematicModel + ?Sized>(
         .abs()
         .max(f64::MIN_POSITIVE);
     let tol = options.tolerance * scale;
+    if !(tol.is_finite() && tol > 0.0) {
+        return Err(ModelError::BadInput(format!(
+            "forward kinematics: tolerance {} × leg scale {scale} is not a positive finite number",
+            options.tolerance
+        )));
+    }
     let (pose, iterations) = match options.method {
         FkMethod::Newton => {
-            let o = newton::solve(model, readings, start, options.max_iterations, tol)?;
-            (o.pose, o.iterations)
+            let system = FkSystem {
+                model,
+                target: *readings,
+            };
+            let newton_options = newton::NewtonOptions {
+                max_iterations: options.max_iterations,
+                tolerance: tol,
+                ..Default::default()
+            };
+            let o = newton::solve(&system, start, &newton_options)?;
+            let what = "forward kinematics (Newton)";
+            match o.status {
+                NewtonStatus::Converged => (o.point, o.iterations),
+                NewtonStatus::Singular => {
+                    return Err(ModelError::Singular {
+                        what,
+                        iterations: o.iterations,
+                        residual: o.residual,
+                    })
+                }
+                NewtonStatus::MaxIterations | NewtonStatus::NonFinite => {
+                    return Err(ModelError::NotConverged {
+                        what,
+                        iterations: o.iterations,
+                        residual: o.residual,
+                        tolerance: tol,
+                    })
+                }
+            }
         }
         FkMethod::GaussNewton | FkMethod::LevenbergMarquardt => {
-            solve_with_argmin(model, readings, &start, options)?
+            solve_with_argmin(model, readings, &start, options, tol)?
         }
         FkMethod::SeedFiniteDifference => {
             seed_finite_difference(model, readings, &start, options.max_iterations, tol)?
         }
     };
     let residual = (model.readings(&pose)? - readings).amax();
-    if residual.is_nan() || residual > tol {
+    // Never report convergence with a non-finite state or residual.
+    let finite_pose = pose.position.iter().all(|v| v.is_finite())
+        && pose.rotation.matrix().iter().all(|v| v.is_finite());
+    if !finite_pose || !residual.is_finite() || residual > tol {
         return Err(ModelError::NotConverged {
             what: "forward kinematics",
             iterations,
@@ -140,6 +177,29 @@ pub fn forward_kinematics<M: KinematicModel + ?Sized>(
         residual,
         method: options.method,
     })
+}
+
+/// Eq. (4.1) as a square system for [`newton::solve`]: `f(x) = φ(x) − d`
+/// (readings at pose `x` minus the measured ones), Jacobian the manipulator
+/// Jacobian with respect to the base-frame twist, retraction
+/// [`Pose::moved_by`].
+struct FkSystem<'a, M: ?Sized> {
+    model: &'a M,
+    target: Vector6<f64>,
+}
+
+impl<M: KinematicModel + ?Sized> SquareSystem for FkSystem<'_, M> {
+    type Point = Pose;
+    type Error = ModelError;
+    #[inline]
+    fn residual_and_jacobian(&self, x: &Pose) -> Result<(Vector6<f64>, Matrix6<f64>), ModelError> {
+        let (r, j) = self.model.readings_and_jacobian(x)?;
+        Ok((r - self.target, j))
+    }
+    #[inline]
+    fn retract(&self, x: &Pose, xi: &Vector6<f64>) -> Pose {
+        x.moved_by(xi)
+    }
 }
 
 /// Eq. (4.1) as an argmin problem over `x = [x, y, z, roll, pitch, yaw]`
@@ -182,9 +242,31 @@ impl<M: KinematicModel + ?Sized> Operator for FkProblem<'_, M> {
 impl<M: KinematicModel + ?Sized> Jacobian for FkProblem<'_, M> {
     type Param = DVector<f64>;
     type Jacobian = DMatrix<f64>;
+    /// Fails with [`ModelError::Singular`] where `JᵀJ` has no inverse, the
+    /// case in which argmin's Gauss–Newton would fail with its own
+    /// (private) error type: the model's error then reaches the caller.
     fn jacobian(&self, x: &DVector<f64>) -> Result<DMatrix<f64>, argmin::core::Error> {
         let j = self.jacobian6(&Vector6::from_column_slice(x.as_slice()))?;
+        if (j.transpose() * j).try_inverse().is_none() {
+            let r = self.model.readings(&Self::pose(x))? - self.readings;
+            return Err(ModelError::Singular {
+                what: "forward kinematics (argmin)",
+                iterations: 0,
+                residual: r.amax(),
+            }
+            .into());
+        }
         Ok(DMatrix::from_column_slice(6, 6, j.as_slice()))
+    }
+}
+
+/// An argmin error as a model error: the model's own errors (raised in
+/// [`FkProblem`], e.g. [`ModelError::Singular`]) come back as they were;
+/// anything else is argmin's and becomes [`ModelError::Solver`].
+fn from_argmin(e: argmin::core::Error) -> ModelError {
+    match e.downcast::<ModelError>() {
+        Ok(m) => m,
+        Err(e) => ModelError::Solver(format!("argmin: {e}")),
     }
 }
 
@@ -193,56 +275,71 @@ fn solve_with_argmin<M: KinematicModel + ?Sized>(
     readings: &Vector6<f64>,
     start: &Pose,
     options: &FkOptions,
+    tolerance: f64,
 ) -> Result<(Pose, usize), ModelError> {
     let problem = FkProblem {
         model,
         readings: *readings,
     };
     let x0 = DVector::from_column_slice(start.to_vector().as_slice());
-    let start_residual = (model.readings(start)? - readings).amax();
     let iters = options.max_iterations as u64;
-    let map_err = |e: argmin::core::Error| ModelError::BadInput(format!("argmin: {e}"));
-    let (x, n) = if options.method == FkMethod::GaussNewton {
-        let solver = GaussNewton::new().with_tolerance(1e-30).map_err(map_err)?;
+    // Both solvers stop when ‖r‖₂ ≤ tolerance (which implies max |r_i| ≤
+    // tolerance), so the iteration count is the number of steps needed.
+    let (x, n, reason) = if options.method == FkMethod::GaussNewton {
+        let solver = GaussNewton::new()
+            .with_tolerance(1e-30)
+            .map_err(from_argmin)?;
         let res = Executor::new(problem, solver)
-            .configure(|s| s.param(x0).max_iters(iters))
+            .configure(|s| s.param(x0).max_iters(iters).target_cost(tolerance))
             .ctrlc(false)
             .timer(false)
             .run()
-            .map_err(|e| {
-                // argmin's Gauss–Newton inverts JᵀJ outright and fails at a singular pose.
-                if e.to_string().contains("invertible") {
-                    ModelError::Singular {
-                        what: "forward kinematics (argmin Gauss-Newton)",
-                        iterations: 0,
-                        residual: start_residual,
-                    }
-                } else {
-                    map_err(e)
-                }
-            })?;
+            .map_err(from_argmin)?;
         let st = res.state();
         (
             st.get_best_param().cloned().unwrap_or_default(),
             st.get_iter() as usize,
+            st.get_termination_reason().cloned(),
         )
     } else {
-        let res = Executor::new(problem, LevenbergMarquardt::default())
+        let mut lm = LevenbergMarquardt::default();
+        lm.cost_tolerance = tolerance;
+        let res = Executor::new(problem, lm)
             .configure(|s| s.param(x0).max_iters(iters))
             .ctrlc(false)
             .timer(false)
             .run()
-            .map_err(map_err)?;
+            .map_err(from_argmin)?;
         let st = res.state();
         (
             st.get_best_param().cloned().unwrap_or_default(),
             st.get_iter() as usize,
+            st.get_termination_reason().cloned(),
         )
     };
-    if x.len() != 6 {
-        return Err(ModelError::BadInput("argmin returned no parameter".into()));
+    if x.len() != 6 || x.iter().any(|v| !v.is_finite()) {
+        return Err(ModelError::NotConverged {
+            what: "forward kinematics (argmin): no finite solution",
+            iterations: n,
+            residual: f64::INFINITY,
+            tolerance,
+        });
     }
-    Ok((Pose::from_rpy(x[0], x[1], x[2], x[3], x[4], x[5]), n))
+    let pose = Pose::from_rpy(x[0], x[1], x[2], x[3], x[4], x[5]);
+    if let Some(argmin::core::TerminationReason::SolverExit(why)) = &reason {
+        if why.starts_with(crate::solve::lm::STALLED) {
+            let residual = (model.readings(&pose)? - readings).amax();
+            if !(residual <= tolerance) {
+                return Err(ModelError::NotConverged {
+                    what: "forward kinematics (Levenberg-Marquardt stalled: no damping gave a lower residual)",
+                    iterations: n,
+                    residual,
+                    tolerance,
+                });
+            }
+        }
+    }
+    Ok((pose, n))
 }
 
 /// The seed's procedure, section 4.1.1 steps 1–7: Newton on the pose vector

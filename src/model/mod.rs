@@ -39,6 +39,9 @@ pub enum ModelError {
     /// The input had the wrong size or a non-finite value.
     #[error("{0}")]
     BadInput(String),
+    /// A solver library failed for a reason of its own (not the model's).
+    #[error("{0}")]
+    Solver(String),
 }
 
 /// A kinematic model of a six-legged platform.

@@ -4,8 +4,31 @@
 //! Several commands can write into one folder (`reports/<problem name>/`):
 //! each writes its own *section*; the index of sections is kept in
 //! `index.json` and the README is regenerated from it, so a later command
-//! does not drop what an earlier one wrote. Every file is written to a
-//! temporary file in the same folder and renamed into place.
+//! does not drop what an earlier one wrote.
+//!
+//! # Output safety: one mechanism for every command
+//!
+//! 1. **Check before work.** A command calls [`OutputDir::check`] on its
+//!    output folder right after reading its input and before computing
+//!    anything; a path that cannot be used is a [`ReportError::Refused`]
+//!    (the CLI exits 2), and nothing is written.
+//! 2. **Never overwrite a user's file.** A folder is used only when it does
+//!    not exist yet, is empty, or holds the marker file [`MARKER`] that this
+//!    program leaves in every folder it writes; anything else is refused
+//!    unless the user passes `--force` ([`OutputDir::check`] with `force`).
+//! 3. **Atomic files.** Every file is written to a temporary name in the
+//!    same folder and renamed into place ([`write_atomic`]), so a reader
+//!    never sees half a file and a crash leaves the old file intact.
+//!
+//! ```no_run
+//! # use stewart_opt::report::{OutputDir, Report};
+//! let out = OutputDir::check("reports/my-problem", false)?; // before the work
+//! // ... compute ...
+//! let mut r = Report::in_dir(&out, "workspace", "Workspace")?;
+//! r.file("data.csv", b"x,y\n1,2\n", "numbers")?;
+//! r.finish("My problem", None)?;
+//! # Ok::<(), stewart_opt::report::ReportError>(())
+//! ```
 
 pub mod svg;
 pub mod workspace;
@@ -13,6 +36,15 @@ pub mod workspace;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+
+/// The marker file this program leaves in every report folder it writes;
+/// a folder holding it may be written again without `--force`.
+pub const MARKER: &str = ".stewart-opt-report";
+
+/// File names every report folder reserves for itself (the index, the
+/// README and the marker): a figure, data file or name from a problem
+/// file may not take them.
+pub const RESERVED: [&str; 3] = ["README.md", "index.json", MARKER];
 
 /// Errors writing a report.
 #[derive(Debug, thiserror::Error)]
@@ -25,12 +57,148 @@ pub enum ReportError {
         #[source]
         source: std::io::Error,
     },
+    /// The output path cannot be used (found before any work).
+    #[error("{}: {reason}", path.display())]
+    Refused { path: PathBuf, reason: String },
     /// A figure could not be drawn.
     #[error("plot: {0}")]
     Plot(String),
     /// Data could not be serialised.
     #[error("data: {0}")]
     Data(String),
+}
+
+impl ReportError {
+    /// The path the error is about, when there is one.
+    pub fn path(&self) -> Option<&Path> {
+        match self {
+            ReportError::Io { path, .. } | ReportError::Refused { path, .. } => Some(path),
+            _ => None,
+        }
+    }
+}
+
+/// A report folder that has been checked to be usable (see the module docs).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct OutputDir {
+    dir: PathBuf,
+}
+
+impl OutputDir {
+    /// Check that `dir` can receive a report, without writing anything in
+    /// it: it must be a folder (or not exist, with its nearest existing
+    /// ancestor a writable folder), be writable, and be empty or hold
+    /// [`MARKER`] — unless `force`, which allows a folder with other files
+    /// (files of the same names are then replaced).
+    pub fn check(dir: impl Into<PathBuf>, force: bool) -> Result<Self, ReportError> {
+        let dir: PathBuf = dir.into();
+        let refuse = |reason: String| ReportError::Refused {
+            path: dir.clone(),
+            reason,
+        };
+        if dir.as_os_str().is_empty() {
+            return Err(refuse("the output folder name is empty".into()));
+        }
+        match std::fs::metadata(&dir) {
+            Ok(m) if !m.is_dir() => {
+                return Err(refuse(
+                    "exists and is not a folder; give --out a folder".into(),
+                ))
+            }
+            Ok(_) => {
+                let entries: Vec<String> = std::fs::read_dir(&dir)
+                    .map_err(|e| refuse(format!("cannot list the folder: {e}")))?
+                    .filter_map(|e| e.ok())
+                    .map(|e| e.file_name().to_string_lossy().into_owned())
+                    .collect();
+                if !entries.is_empty() && !entries.iter().any(|e| e == MARKER) && !force {
+                    let mut shown: Vec<&str> = entries.iter().map(String::as_str).take(3).collect();
+                    shown.sort();
+                    return Err(refuse(format!(
+                        "the folder holds files this program did not write ({}{}); choose an empty or new folder, or pass --force to write into it (files of the same names are replaced)",
+                        shown.join(", "),
+                        if entries.len() > 3 { ", …" } else { "" }
+                    )));
+                }
+                probe_writable(&dir)
+                    .map_err(|e| refuse(format!("cannot write in the folder: {e}")))?;
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                let mut up = dir.parent();
+                loop {
+                    match up {
+                        Some(p) if p.as_os_str().is_empty() => {
+                            up = Some(Path::new("."));
+                        }
+                        Some(p) => match std::fs::metadata(p) {
+                            Ok(m) if m.is_dir() => {
+                                probe_writable(p).map_err(|e| {
+                                    refuse(format!(
+                                        "cannot create the folder in {}: {e}",
+                                        p.display()
+                                    ))
+                                })?;
+                                break;
+                            }
+                            Ok(_) => {
+                                return Err(refuse(format!(
+                                    "cannot create the folder: {} is a file",
+                                    p.display()
+                                )))
+                            }
+                            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                                up = p.parent();
+                            }
+                            Err(e) => {
+                                return Err(refuse(format!(
+                                    "cannot create the folder: {}: {e}",
+                                    p.display()
+                                )))
+                            }
+                        },
+                        None => return Err(refuse("no existing parent folder".into())),
+                    }
+                }
+            }
+            Err(e) => return Err(refuse(format!("cannot use the path: {e}"))),
+        }
+        Ok(OutputDir { dir })
+    }
+
+    /// The folder.
+    pub fn path(&self) -> &Path {
+        &self.dir
+    }
+
+    /// Create the folder (and its parents) and leave the marker in it.
+    pub fn create(&self) -> Result<&Path, ReportError> {
+        std::fs::create_dir_all(&self.dir).map_err(|source| ReportError::Io {
+            path: self.dir.clone(),
+            source,
+        })?;
+        let marker = self.dir.join(MARKER);
+        if !marker.exists() {
+            write_atomic(
+                &marker,
+                b"This folder is written by stewart-opt; it may be rewritten by later runs without --force.\n",
+            )?;
+        }
+        Ok(&self.dir)
+    }
+}
+
+/// Create and remove a probe file in `dir`: the one sure test of writing.
+fn probe_writable(dir: &Path) -> std::io::Result<()> {
+    let p = dir.join(format!(".stewart-opt-probe{}", std::process::id()));
+    std::fs::write(&p, b"")?;
+    std::fs::remove_file(&p)
+}
+
+/// Check a file name a report writes: a plain name (no folder part, no
+/// leading `.`), not one of [`RESERVED`] unless `allow_reserved`.
+fn check_entry_name(name: &str) -> Result<(), ReportError> {
+    crate::input::file_name("file", name, &[])
+        .map_err(|e| ReportError::Data(format!("report file name: {}", e.message())))
 }
 
 /// One file of a report.
@@ -68,8 +236,10 @@ pub struct Report {
     section: Section,
 }
 
-/// Write `bytes` to `path` through a temporary file and a rename.
+/// Write `bytes` to `path` through a temporary file in the same folder,
+/// flushed to disk, and a rename: the file is replaced whole or not at all.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
+    use std::io::Write;
     let io = |source| ReportError::Io {
         path: path.to_path_buf(),
         source,
@@ -79,7 +249,15 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
     let tmp = path.with_file_name(format!(".{name}.tmp{}", std::process::id()));
-    std::fs::write(&tmp, bytes).map_err(io)?;
+    let written = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()
+    })();
+    if let Err(e) = written {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(io(e));
+    }
     std::fs::rename(&tmp, path).map_err(|e| {
         let _ = std::fs::remove_file(&tmp);
         io(e)
@@ -106,17 +284,25 @@ pub fn csv_text(
 
 impl Report {
     /// Start the section `key` (e.g. `"workspace"`) titled `title` of the
-    /// report in `dir` (created if needed).
+    /// report in `dir`, after the check of [`OutputDir::check`] without
+    /// `--force` (a folder with a user's files is refused). Commands check
+    /// the folder before their work and use [`Report::in_dir`].
     pub fn new(
         dir: impl Into<PathBuf>,
         key: impl Into<String>,
         title: impl Into<String>,
     ) -> Result<Self, ReportError> {
-        let dir = dir.into();
-        std::fs::create_dir_all(&dir).map_err(|source| ReportError::Io {
-            path: dir.clone(),
-            source,
-        })?;
+        Self::in_dir(&OutputDir::check(dir, false)?, key, title)
+    }
+
+    /// Start the section `key` of the report in the checked folder `out`
+    /// (created, with its marker, now).
+    pub fn in_dir(
+        out: &OutputDir,
+        key: impl Into<String>,
+        title: impl Into<String>,
+    ) -> Result<Self, ReportError> {
+        let dir = out.create()?.to_path_buf();
         Ok(Report {
             dir,
             key: key.into(),
@@ -142,6 +328,12 @@ impl Report {
 
     /// Write a file and list it.
     pub fn file(&mut self, name: &str, bytes: &[u8], description: &str) -> Result<(), ReportError> {
+        check_entry_name(name)?;
+        if RESERVED.iter().any(|r| r.eq_ignore_ascii_case(name)) {
+            return Err(ReportError::Data(format!(
+                "report file name `{name}` is reserved for the report's own index"
+            )));
+        }
         write_atomic(&self.dir.join(name), bytes)?;
         self.section.entries.retain(|e| e.file != name);
         self.section.entries.push(Entry {

@@ -14,6 +14,12 @@ use argmin::core::{
 };
 use nalgebra::{DMatrix, DVector};
 
+/// The start of the [`TerminationReason::SolverExit`] text with which the
+/// solver stops when no damping in [`LevenbergMarquardt::max_damping_tries`]
+/// lowers the cost: a *stall*, not a convergence (the point is the best
+/// found, the gradient and step tests were not met).
+pub const STALLED: &str = "stalled";
+
 /// Levenberg–Marquardt settings (plain data with [`Default`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct LevenbergMarquardt {
@@ -29,7 +35,10 @@ pub struct LevenbergMarquardt {
     pub gradient_tolerance: f64,
     /// Stop when an accepted step has `‖δ‖ ≤ step_tolerance·(‖x‖ + step_tolerance)`.
     pub step_tolerance: f64,
+    /// Damping increases tried in one iteration before the solver stalls.
+    pub max_damping_tries: usize,
     lambda: f64,
+    stalled: bool,
     last_step: f64,
     last_gradient: f64,
 }
@@ -43,7 +52,9 @@ impl Default for LevenbergMarquardt {
             cost_tolerance: 0.0,
             gradient_tolerance: 1e-14,
             step_tolerance: 1e-15,
+            max_damping_tries: 30,
             lambda: f64::NAN,
+            stalled: false,
             last_step: f64::INFINITY,
             last_gradient: f64::INFINITY,
         }
@@ -81,6 +92,12 @@ where
         self.lambda = self.lambda_initial;
         self.last_step = f64::INFINITY;
         self.last_gradient = f64::INFINITY;
+        self.stalled = false;
+        if !cost.is_finite() {
+            return Err(Error::msg(format!(
+                "Levenberg-Marquardt: the residual at the start is not finite ({cost})"
+            )));
+        }
         Ok((state.param(x).residuals(r).cost(cost), None))
     }
 
@@ -103,7 +120,7 @@ where
         let dmax = a.diagonal().max().max(f64::MIN_POSITIVE);
         let mut accepted = None;
         // Try increasing damping until a step lowers the cost (bounded).
-        for _ in 0..30 {
+        for _ in 0..self.max_damping_tries {
             let mut m = a.clone();
             for k in 0..m.nrows() {
                 m[(k, k)] += self.lambda * a[(k, k)].max(1e-12 * dmax);
@@ -125,7 +142,8 @@ where
                 break;
             }
             if step.norm() <= self.step_tolerance * (x.norm() + self.step_tolerance) {
-                self.last_step = 0.0;
+                // The damped step is below the step tolerance and still does
+                // not lower the cost: no progress is possible (a stall).
                 break;
             }
             self.lambda *= self.lambda_increase;
@@ -133,7 +151,7 @@ where
         match accepted {
             Some((xn, rn, cn)) => Ok((state.param(xn).residuals(rn).cost(cn).jacobian(j), None)),
             None => {
-                self.last_step = 0.0;
+                self.stalled = true;
                 Ok((state.param(x).residuals(r).cost(cost).jacobian(j), None))
             }
         }
@@ -142,6 +160,13 @@ where
     fn terminate(&mut self, state: &LmState) -> TerminationStatus {
         if state.get_cost() <= self.cost_tolerance {
             return TerminationStatus::Terminated(TerminationReason::TargetCostReached);
+        }
+        if self.stalled {
+            return TerminationStatus::Terminated(TerminationReason::SolverExit(format!(
+                "{STALLED}: no damping up to λ = {:.1e} lowered the cost {:.3e}",
+                self.lambda,
+                state.get_cost()
+            )));
         }
         if self.last_gradient <= self.gradient_tolerance {
             return TerminationStatus::Terminated(TerminationReason::SolverConverged);
@@ -219,6 +244,40 @@ mod tests {
                 &[1.0, 1.0, 0.0, 2.0, 2.0, 0.0, 0.0, 0.0, 1.0],
             ))
         }
+    }
+
+    /// `r(x) = (x² + 1)`: the cost has its minimum 1 at 0, where the
+    /// gradient vanishes; a Jacobian with the wrong sign makes every step
+    /// go uphill, so no damping helps: the solver must say "stalled".
+    struct Uphill;
+    impl Operator for Uphill {
+        type Param = DVector<f64>;
+        type Output = DVector<f64>;
+        fn apply(&self, p: &DVector<f64>) -> Result<DVector<f64>, Error> {
+            Ok(DVector::from_vec(vec![p[0] * p[0] + 1.0]))
+        }
+    }
+    impl Jacobian for Uphill {
+        type Param = DVector<f64>;
+        type Jacobian = DMatrix<f64>;
+        fn jacobian(&self, p: &DVector<f64>) -> Result<DMatrix<f64>, Error> {
+            Ok(DMatrix::from_row_slice(1, 1, &[-2.0 * p[0]]))
+        }
+    }
+
+    #[test]
+    fn a_stall_is_reported_as_a_stall() {
+        let res = Executor::new(Uphill, LevenbergMarquardt::default())
+            .configure(|s| s.param(DVector::from_vec(vec![1.0])).max_iters(50))
+            .run()
+            .unwrap();
+        let st = res.state();
+        match st.get_termination_reason() {
+            Some(TerminationReason::SolverExit(s)) => assert!(s.starts_with(STALLED), "{s}"),
+            other => panic!("expected a stall, got {other:?}"),
+        }
+        assert!(st.get_iter() <= 2, "{}", st.get_iter());
+        assert!((st.get_best_cost() - 2.0).abs() < 1e-12);
     }
 
     #[test]
