@@ -288,7 +288,7 @@ pub fn finite(field: &str, v: f64) -> Result<f64, FileError> {
     } else {
         Err(FileError::invalid(
             field,
-            format!("must be a finite number (got {v})"),
+            format!("must be a finite number (got {})", show(v)),
         ))
     }
 }
@@ -301,7 +301,7 @@ pub fn positive(field: &str, v: f64) -> Result<f64, FileError> {
     } else {
         Err(FileError::invalid(
             field,
-            format!("must be positive (> 0; got {v})"),
+            format!("must be positive (> 0; got {})", show(v)),
         ))
     }
 }
@@ -314,7 +314,13 @@ pub fn in_range(field: &str, v: f64, lo: f64, hi: f64, what: &str) -> Result<f64
     } else {
         Err(FileError::invalid(
             field,
-            format!("must be in [{lo}, {hi}]{} (got {v})", suffix(what)),
+            format!(
+                "must be in [{}, {}]{} (got {})",
+                show(lo),
+                show(hi),
+                suffix(what),
+                show(v)
+            ),
         ))
     }
 }
@@ -328,8 +334,11 @@ pub fn in_open_range(field: &str, v: f64, lo: f64, hi: f64, what: &str) -> Resul
         Err(FileError::invalid(
             field,
             format!(
-                "must be strictly between {lo} and {hi}{} (got {v})",
-                suffix(what)
+                "must be strictly between {} and {}{} (got {})",
+                show(lo),
+                show(hi),
+                suffix(what),
+                show(v)
             ),
         ))
     }
@@ -343,7 +352,12 @@ pub fn length(field: &str, v: f64, max: f64, what: &str) -> Result<f64, FileErro
     } else {
         Err(FileError::invalid(
             field,
-            format!("must be at most {max}{} (got {v})", suffix(what)),
+            format!(
+                "must be at most {}{} (got {})",
+                show(max),
+                suffix(what),
+                show(v)
+            ),
         ))
     }
 }
@@ -357,6 +371,17 @@ pub fn count(field: &str, n: u64, lo: u64, hi: u64) -> Result<u64, FileError> {
             field,
             format!("must be between {lo} and {hi} (got {n})"),
         ))
+    }
+}
+
+/// A number for a message: plain when moderate, in exponent form when huge
+/// or tiny (so `1e308` prints as `1e308`, not as 309 digits).
+pub fn show(v: f64) -> String {
+    let a = v.abs();
+    if v.is_finite() && a != 0.0 && !(1e-4..1e9).contains(&a) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
     }
 }
 

@@ -177,7 +177,7 @@ impl Platform {
                             field,
                             format!(
                                 "must be strictly between 0 and 60 degrees, or joints coincide (got {})",
-                                a.to_degrees()
+                                input::show(a.to_degrees())
                             ),
                         ));
                     }
@@ -220,7 +220,8 @@ impl Platform {
                 "limits.Lmin",
                 format!(
                     "must be less than limits.Lmax (got Lmin = {} >= Lmax = {})",
-                    limits.l_min, limits.l_max
+                    input::show(limits.l_min),
+                    input::show(limits.l_max)
                 ),
             ));
         }
@@ -232,7 +233,10 @@ impl Platform {
             if !(t > 0.0 && t <= std::f64::consts::PI) {
                 return Err(FileError::invalid(
                     field,
-                    format!("must be in (0, 180] degrees (got {})", t.to_degrees()),
+                    format!(
+                        "must be in (0, 180] degrees (got {})",
+                        input::show(t.to_degrees())
+                    ),
                 ));
             }
         }
@@ -384,7 +388,9 @@ fn finite_vec(field: &str, v: &Vector3<f64>) -> Result<(), PlatformError> {
             field,
             format!(
                 "must have finite coordinates of magnitude at most {MAX_LENGTH:e} (got [{}, {}, {}])",
-                v.x, v.y, v.z
+                input::show(v.x),
+                input::show(v.y),
+                input::show(v.z)
             ),
         ))
     }

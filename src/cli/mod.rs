@@ -16,6 +16,7 @@ mod workspace;
 use clap::{Parser, Subcommand, ValueEnum};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use stewart_opt::input::show;
 use stewart_opt::{ConventionalModel, KinematicModel, Platform};
 
 /// Design, workspace evaluation and kinematic calibration of Stewart–Gough platforms.
@@ -278,7 +279,15 @@ pub fn pose_checks(platform: &Platform, a: &[f64; 6]) -> Result<(), (usize, Stri
             return Err((c, format!("must be a finite number (got {v})")));
         }
         if !(*v >= lo && *v <= hi) {
-            return Err((c, format!("must be in [{lo}, {hi}] {what} (got {v})")));
+            return Err((
+                c,
+                format!(
+                    "must be in [{}, {}] {what} (got {})",
+                    show(lo),
+                    show(hi),
+                    show(*v)
+                ),
+            ));
         }
     }
     Ok(())
@@ -319,7 +328,9 @@ pub fn leg_checks(
                 c,
                 format!(
                     "gives actual leg length {} (reading {} + offset {}); leg lengths must be positive",
-                    actual, r[c], off[c]
+                    show(actual),
+                    show(r[c]),
+                    show(off[c])
                 ),
             ));
         }
@@ -327,7 +338,9 @@ pub fn leg_checks(
             return Err((
                 c,
                 format!(
-                    "gives actual leg length {actual}, beyond {max} {} ({} × the platform size)",
+                    "gives actual leg length {}, beyond {} {} ({} × the platform size)",
+                    show(actual),
+                    show(max),
                     platform.units,
                     stewart_opt::platform::MAX_LEG_PER_SIZE
                 ),
@@ -460,7 +473,9 @@ fn argument_error(e: clap::Error, json: bool) -> ExitCode {
         Some(ContextValue::String(s)) => Some(s.clone()),
         Some(ContextValue::Strings(v)) => v.first().cloned(),
         _ => None,
-    };
+    }
+    // `--max-iterations <MAX_ITERATIONS>` → `--max-iterations`
+    .map(|f| f.split_whitespace().next().unwrap_or("").to_string());
     let rendered = e.render().to_string();
     let message = rendered
         .lines()
