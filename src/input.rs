@@ -213,7 +213,7 @@ pub fn truncate_echo(text: &str) -> String {
     format!("{cut}… ({n} characters)")
 }
 
-/// The key path (`geometry.Rb`, `sweep[2].name`) of the TOML key or value at
+/// The key path (`geometry.Rb`, `sweep[1].name`) of the TOML key or value at
 /// byte `offset`, read from the table headers and `key =` lines above it.
 /// Documented choice: this reads the text line by line rather than building
 /// a second parse tree, so it handles the layout of this program's files
@@ -235,8 +235,8 @@ pub fn key_path(text: &str, offset: usize) -> Option<String> {
         if let Some(h) = line.strip_prefix("[[") {
             let name = unquote(h.split("]]").next().unwrap_or(""));
             let k = counts.entry(name.clone()).or_insert(0);
-            *k += 1;
             table = format!("{name}[{k}]");
+            *k += 1;
             last_key = None;
         } else if let Some(h) = line.strip_prefix('[') {
             table = unquote(h.split(']').next().unwrap_or(""));
@@ -449,7 +449,7 @@ pub fn file_name(field: &str, name: &str, reserved: &[&str]) -> Result<(), FileE
 }
 
 /// Check a list of names for [`file_name`] and for duplicates (`field` is
-/// given the 1-based index: `trajectory[2].name`).
+/// given the 0-based index: `trajectory[1].name` for the second).
 pub fn distinct_file_names<'a>(
     field: impl Fn(usize) -> String,
     names: impl IntoIterator<Item = &'a str>,
@@ -457,14 +457,13 @@ pub fn distinct_file_names<'a>(
 ) -> Result<(), FileError> {
     let mut seen: Vec<&str> = Vec::new();
     for (k, n) in names.into_iter().enumerate() {
-        file_name(&field(k + 1), n, reserved)?;
+        file_name(&field(k), n, reserved)?;
         if let Some(j) = seen.iter().position(|s| s.eq_ignore_ascii_case(n)) {
             return Err(FileError::invalid(
-                field(k + 1),
+                field(k),
                 format!(
-                    "`{}` is the name of entry {} too; names must be distinct",
-                    truncate_echo(n),
-                    j + 1
+                    "`{}` is also the name of entry {j}; names must be distinct",
+                    truncate_echo(n)
                 ),
             ));
         }
@@ -558,7 +557,7 @@ mod tests {
             ("name = 3\n[geometry]\nRb = 3.0\n", "name", 1),
             (
                 "name = \"t\"\n[geometry]\nRb = 3.0\n[[sweep]]\nn = 1\n[[sweep]]\nn = -1\n",
-                "sweep[2].n",
+                "sweep[1].n",
                 7,
             ),
             (
@@ -620,7 +619,7 @@ mod tests {
         assert!(e.to_string().contains("reserved"), "{e}");
         let e = distinct_file_names(|k| format!("trajectory[{k}].name"), ["a", "b", "a"], &[])
             .unwrap_err();
-        assert_eq!(e.field(), Some("trajectory[3].name"));
+        assert_eq!(e.field(), Some("trajectory[2].name"));
     }
 
     #[test]

@@ -453,6 +453,53 @@ fn command() -> clap::Command {
     negative_ok(Cli::command())
 }
 
+/// `--flag -1e-300` → `--flag=-1e-300` for every long option that takes a
+/// value when the next word is a number with a minus sign that clap would
+/// take for a flag (clap recognises `-1` and `-1.5e3`, not `-1e-300`,
+/// `-inf` or `-nan`); so every negative number reaches the command's own
+/// check, which names the real problem.
+fn join_negative_values(
+    cmd: &clap::Command,
+    args: Vec<std::ffi::OsString>,
+) -> Vec<std::ffi::OsString> {
+    fn longs(c: &clap::Command, out: &mut Vec<String>) {
+        for a in c.get_arguments() {
+            if a.get_action().takes_values() {
+                if let Some(l) = a.get_long() {
+                    out.push(format!("--{l}"));
+                }
+            }
+        }
+        for s in c.get_subcommands() {
+            longs(s, out);
+        }
+    }
+    let mut flags = Vec::new();
+    longs(cmd, &mut flags);
+    let mut out = Vec::with_capacity(args.len());
+    let mut it = args.into_iter().peekable();
+    while let Some(a) = it.next() {
+        let is_flag = a.to_str().is_some_and(|s| flags.iter().any(|f| f == s));
+        let next_negative = it.peek().and_then(|n| n.to_str()).is_some_and(|n| {
+            n.starts_with('-')
+                && n.len() > 1
+                && n[1..]
+                    .split(',')
+                    .next()
+                    .is_some_and(|v| v.parse::<f64>().is_ok())
+        });
+        if is_flag && next_negative {
+            let mut joined = a;
+            joined.push("=");
+            joined.push(it.next().unwrap_or_default());
+            out.push(joined);
+        } else {
+            out.push(a);
+        }
+    }
+    out
+}
+
 /// Report an argument error of clap: text on stderr as clap prints it, and
 /// with `--json` also one error object on stdout; exit code 2 (0 for
 /// `--help` and `--version`, printed as clap prints them).
@@ -495,9 +542,10 @@ fn argument_error(e: clap::Error, json: bool) -> ExitCode {
 /// Parse arguments, run the command, map the outcome to an exit code.
 pub fn main() -> ExitCode {
     use clap::FromArgMatches;
-    let args: Vec<std::ffi::OsString> = std::env::args_os().collect();
+    let cmd = command();
+    let args = join_negative_values(&cmd, std::env::args_os().collect());
     let json_requested = args.iter().any(|a| a == "--json");
-    let cli = match command()
+    let cli = match cmd
         .try_get_matches_from(&args)
         .and_then(|m| Cli::from_arg_matches(&m))
     {
