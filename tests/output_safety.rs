@@ -56,12 +56,22 @@ fn a_folder_with_a_users_file_is_refused_without_force() {
     std::fs::write(out.join("README.md"), "my own notes").unwrap();
     let before = listing(&out);
     for json in [false, true] {
-        let mut args = vec!["workspace", p.to_str().unwrap(), "--out", out.to_str().unwrap()];
+        let mut args = vec![
+            "workspace",
+            p.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ];
         if json {
             args.push("--json");
         }
         let o = run(&args);
-        assert_eq!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stderr));
+        assert_eq!(
+            o.status.code(),
+            Some(2),
+            "{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
         let err = String::from_utf8_lossy(&o.stderr);
         assert!(err.contains("--force") && err.contains("mine"), "{err}");
         if json {
@@ -78,9 +88,24 @@ fn a_folder_with_a_users_file_is_refused_without_force() {
 
     // With --force the report is written and the user's other files stay.
     std::fs::write(out.join("keep.txt"), "keep me").unwrap();
-    let o = run(&["workspace", p.to_str().unwrap(), "--out", out.to_str().unwrap(), "--force", "--quiet"]);
-    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
-    assert_eq!(std::fs::read_to_string(out.join("keep.txt")).unwrap(), "keep me");
+    let o = run(&[
+        "workspace",
+        p.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--force",
+        "--quiet",
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert_eq!(
+        std::fs::read_to_string(out.join("keep.txt")).unwrap(),
+        "keep me"
+    );
     assert!(out.join("workspace.json").exists());
     assert!(out.join(".stewart-opt-report").exists());
     let _ = std::fs::remove_dir_all(&dir);
@@ -92,13 +117,26 @@ fn a_folder_this_program_wrote_is_written_again() {
     let p = problem(&dir);
     let out = dir.join("report");
     for _ in 0..2 {
-        let o = run(&["workspace", p.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"]);
-        assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+        let o = run(&[
+            "workspace",
+            p.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ]);
+        assert_eq!(
+            o.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
     }
     let names: Vec<String> = listing(&out).into_iter().map(|(n, _)| n).collect();
     assert!(names.iter().any(|n| n == "README.md") && names.iter().any(|n| n == "index.json"));
     assert!(
-        names.iter().all(|n| !n.contains(".tmp") && !n.contains("probe")),
+        names
+            .iter()
+            .all(|n| !n.contains(".tmp") && !n.contains("probe")),
         "temporary files left: {names:?}"
     );
     let _ = std::fs::remove_dir_all(&dir);
@@ -120,7 +158,11 @@ fn nothing_is_written_when_the_output_path_is_bad() {
     // root can write anywhere: the read-only case only counts when the probe fails
     let root = std::fs::write(ro.join("probe"), b"").is_ok();
     let _ = std::fs::remove_file(ro.join("probe"));
-    let mut bad = vec![file.clone(), under_file, PathBuf::from("/proc/stewart-opt/x")];
+    let mut bad = vec![
+        file.clone(),
+        under_file,
+        PathBuf::from("/proc/stewart-opt/x"),
+    ];
     if !root {
         bad.push(ro.join("new"));
     }
@@ -128,8 +170,20 @@ fn nothing_is_written_when_the_output_path_is_bad() {
     for out in &bad {
         for cmd in ["workspace", "sweep"] {
             let t = std::time::Instant::now();
-            let o = run(&[cmd, p.to_str().unwrap(), "--out", out.to_str().unwrap(), "--json"]);
-            assert_eq!(o.status.code(), Some(2), "{cmd} {}: {}", out.display(), String::from_utf8_lossy(&o.stderr));
+            let o = run(&[
+                cmd,
+                p.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+                "--json",
+            ]);
+            assert_eq!(
+                o.status.code(),
+                Some(2),
+                "{cmd} {}: {}",
+                out.display(),
+                String::from_utf8_lossy(&o.stderr)
+            );
             let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
             assert_eq!(v["error"]["kind"], "output", "{v}");
             // found before the work: well under the time of the computation

@@ -4,7 +4,9 @@
 //! non-finite pose or residual.
 
 use nalgebra::Vector6;
-use stewart_opt::{ConventionalModel, FkMethod, FkOptions, KinematicModel, ModelError, Platform, Pose};
+use stewart_opt::{
+    ConventionalModel, FkMethod, FkOptions, KinematicModel, ModelError, Platform, Pose,
+};
 
 fn readings(model: &ConventionalModel, pose: &Pose) -> Vector6<f64> {
     model.readings(pose).unwrap()
@@ -17,10 +19,20 @@ fn iteration_counts_are_the_steps_needed() {
     let pose = Pose::from_rpy_deg(0.3, -0.2, 5.6, 4.0, -3.0, 2.0);
     let r = readings(&m, &pose);
     let mut counts = Vec::new();
-    for method in [FkMethod::Newton, FkMethod::GaussNewton, FkMethod::LevenbergMarquardt] {
-        let o = FkOptions { method, ..Default::default() };
+    for method in [
+        FkMethod::Newton,
+        FkMethod::GaussNewton,
+        FkMethod::LevenbergMarquardt,
+    ] {
+        let o = FkOptions {
+            method,
+            ..Default::default()
+        };
         let s = m.forward(&r, None, &o).unwrap();
-        assert!((s.pose.position - pose.position).norm() < 1e-9, "{method:?}");
+        assert!(
+            (s.pose.position - pose.position).norm() < 1e-9,
+            "{method:?}"
+        );
         assert!(s.residual <= 1e-12 * 6.0, "{method:?}: {}", s.residual);
         counts.push(s.iterations);
     }
@@ -28,10 +40,20 @@ fn iteration_counts_are_the_steps_needed() {
     // the residual meets the tolerance, not at the iteration limit (50).
     assert!(counts[0] <= 8, "{counts:?}");
     assert!(counts[1] <= counts[0] + 2, "Gauss-Newton: {counts:?}");
-    assert!(counts[2] <= counts[0] + 4, "Levenberg-Marquardt: {counts:?}");
+    assert!(
+        counts[2] <= counts[0] + 4,
+        "Levenberg-Marquardt: {counts:?}"
+    );
     // With an iteration limit of one, a solve that needs more is not converged.
-    let o = FkOptions { method: FkMethod::GaussNewton, max_iterations: 1, ..Default::default() };
-    assert!(matches!(m.forward(&r, None, &o), Err(ModelError::NotConverged { .. })));
+    let o = FkOptions {
+        method: FkMethod::GaussNewton,
+        max_iterations: 1,
+        ..Default::default()
+    };
+    assert!(matches!(
+        m.forward(&r, None, &o),
+        Err(ModelError::NotConverged { .. })
+    ));
 }
 
 #[test]
@@ -44,7 +66,10 @@ fn no_convergence_on_absurd_or_non_finite_readings() {
         FkMethod::LevenbergMarquardt,
         FkMethod::SeedFiniteDifference,
     ] {
-        let o = FkOptions { method, ..Default::default() };
+        let o = FkOptions {
+            method,
+            ..Default::default()
+        };
         for legs in [1e308, f64::INFINITY, f64::NAN, -1e308] {
             let r = Vector6::repeat(legs);
             match m.forward(&r, None, &o) {
@@ -61,10 +86,18 @@ fn unreachable_readings_stall_or_fail_with_their_residual() {
     let p = Platform::standard();
     let m = ConventionalModel::new(&p);
     let r = Vector6::new(40.0, 5.0, 5.0, 5.0, 5.0, 5.0);
-    for method in [FkMethod::Newton, FkMethod::GaussNewton, FkMethod::LevenbergMarquardt] {
-        let o = FkOptions { method, ..Default::default() };
+    for method in [
+        FkMethod::Newton,
+        FkMethod::GaussNewton,
+        FkMethod::LevenbergMarquardt,
+    ] {
+        let o = FkOptions {
+            method,
+            ..Default::default()
+        };
         match m.forward(&r, None, &o) {
-            Err(ModelError::NotConverged { residual, .. }) | Err(ModelError::Singular { residual, .. }) => {
+            Err(ModelError::NotConverged { residual, .. })
+            | Err(ModelError::Singular { residual, .. }) => {
                 assert!(residual > 1e-6, "{method:?}: {residual}")
             }
             other => panic!("{method:?}: {other:?}"),

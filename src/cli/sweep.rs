@@ -97,7 +97,11 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         return Ok(());
     }
     for r in &results {
-        println!("{} ({:?}):", r.name, r.kind);
+        let kind = serde_json::to_value(r.kind)
+            .ok()
+            .and_then(|v| v.as_str().map(str::to_string))
+            .unwrap_or_default();
+        println!("{} ({kind}):", r.name);
         for s in &r.series {
             let pts: Vec<String> = s
                 .points
@@ -111,11 +115,21 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         }
         if let Some(v) = r.first_violation_deg {
             println!(
-                "  first violation (deg): interference {:?}, leg length {:?}, joint angle {:?}",
-                v[0], v[1], v[2]
+                "  first violation (deg): interference {}, leg length {}, joint angle {}",
+                angle(v[0]),
+                angle(v[1]),
+                angle(v[2])
             );
         }
     }
     println!("report: {}", dir.display());
     Ok(())
+}
+
+/// An angle of first violation, or "none" when the sweep never violated it.
+fn angle(v: Option<f64>) -> String {
+    match v {
+        Some(a) if a.is_finite() => format!("{a}"),
+        _ => "none".into(),
+    }
 }

@@ -95,7 +95,7 @@ pub fn write_workspace_report(
     let s = &r.boundary_share;
     rep.text(&format!(
         "Platform `{}` ({} mounting), orientation box roll {:?}°, pitch {:?}°, yaw {:?}° sampled with {} value(s) per axis \
-         ({} orientation(s), mode `{:?}`).\n\n\
+         ({} orientation(s), mode `{}`).\n\n\
          * volume **{:.6} ± {:.2e} {u}³** (relative {:.1e}; exact-line method, {} rays, {} polar panels, {} azimuths)\n\
          * z from {:.4} to {:.4} {u}\n\
          * boundary area bound by: Lmax dome {:.1}%, base joint cones {:.1}%, plate joint cones {:.1}%, Lmin dome {:.1}%, interference {:.1}%\n",
@@ -106,7 +106,10 @@ pub fn write_workspace_report(
         w.rpy.yaw,
         w.samples,
         run.set.rotations.len(),
-        run.set.mode,
+        serde_json::to_value(run.set.mode)
+            .ok()
+            .and_then(|v| v.as_str().map(str::to_string))
+            .unwrap_or_default(),
         r.volume,
         r.volume_error,
         if r.volume > 0.0 { r.volume_error / r.volume } else { 0.0 },
