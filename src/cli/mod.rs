@@ -557,6 +557,24 @@ pub fn main() -> ExitCode {
         quiet: cli.quiet,
         force: cli.force,
     };
+    if global.json {
+        // A bug must still leave one JSON object on stdout for scripts
+        // (exit code 101, Rust's for a panic); the text goes to stderr.
+        let default = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            default(info);
+            if !JSON_PRINTED.swap(true, std::sync::atomic::Ordering::SeqCst) {
+                println!(
+                    "{}",
+                    serde_json::json!({ "error": {
+                        "kind": "internal",
+                        "message": format!("internal error (please report it): {info}"),
+                        "file": null, "line": null, "field": null,
+                    }})
+                );
+            }
+        }));
+    }
     let result = match &cli.command {
         Command::Ik(a) => ik::run(a, global),
         Command::Fk(a) => fk::run(a, global),

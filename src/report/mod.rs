@@ -195,7 +195,7 @@ fn probe_writable(dir: &Path) -> std::io::Result<()> {
 }
 
 /// Check a file name a report writes: a plain name (no folder part, no
-/// leading `.`), not one of [`RESERVED`] unless `allow_reserved`.
+/// leading `.`, no control characters).
 fn check_entry_name(name: &str) -> Result<(), ReportError> {
     crate::input::file_name("file", name, &[])
         .map_err(|e| ReportError::Data(format!("report file name: {}", e.message())))
@@ -264,7 +264,9 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
     })
 }
 
-/// CSV text from a header and rows of numbers.
+/// CSV text from a header and rows of numbers. A cell that is a non-finite
+/// number (`NaN`, `inf`, `-inf`) is written empty: a report never carries
+/// NaN or infinity (a missing value reads as empty in every CSV reader).
 pub fn csv_text(
     header: &[&str],
     rows: impl IntoIterator<Item = Vec<String>>,
@@ -272,7 +274,12 @@ pub fn csv_text(
     let mut w = csv::Writer::from_writer(Vec::new());
     w.write_record(header)
         .map_err(|e| ReportError::Data(e.to_string()))?;
-    for r in rows {
+    for mut r in rows {
+        for cell in r.iter_mut() {
+            if cell.parse::<f64>().is_ok_and(|v| !v.is_finite()) {
+                cell.clear();
+            }
+        }
         w.write_record(&r)
             .map_err(|e| ReportError::Data(e.to_string()))?;
     }
@@ -425,6 +432,48 @@ mod tests {
     use super::*;
 
     #[test]
+    fn output_dir_rules() {
+        let base = std::env::temp_dir().join(format!("stewart-outdir-test-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&base);
+        std::fs::create_dir_all(&base).unwrap();
+        // new, empty: fine; nothing is created by the check
+        let new = base.join("a/b");
+        OutputDir::check(&new, false).unwrap();
+        assert!(!base.join("a").exists());
+        // a file, or under a file: refused
+        std::fs::write(base.join("f"), "x").unwrap();
+        assert!(matches!(
+            OutputDir::check(base.join("f"), true),
+            Err(ReportError::Refused { .. })
+        ));
+        assert!(matches!(
+            OutputDir::check(base.join("f/sub"), true),
+            Err(ReportError::Refused { .. })
+        ));
+        // a user's folder: refused unless forced
+        let user = base.join("user");
+        std::fs::create_dir_all(&user).unwrap();
+        std::fs::write(user.join("notes.txt"), "mine").unwrap();
+        let e = OutputDir::check(&user, false).unwrap_err().to_string();
+        assert!(e.contains("--force") && e.contains("notes.txt"), "{e}");
+        assert!(Report::new(&user, "k", "t").is_err());
+        let forced = OutputDir::check(&user, true).unwrap();
+        forced.create().unwrap();
+        // now marked: accepted without force, and the user's file is intact
+        OutputDir::check(&user, false).unwrap();
+        assert_eq!(
+            std::fs::read_to_string(user.join("notes.txt")).unwrap(),
+            "mine"
+        );
+        // reserved and path-like entry names are refused
+        let mut r = Report::in_dir(&forced, "k", "t").unwrap();
+        for bad in ["README.md", "index.json", "../x.csv", "a/b.csv", ".hidden"] {
+            assert!(r.file(bad, b"x", "d").is_err(), "{bad}");
+        }
+        let _ = std::fs::remove_dir_all(&base);
+    }
+
+    #[test]
     fn sections_accumulate_in_the_readme() {
         let dir = std::env::temp_dir().join(format!("stewart-report-test-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
@@ -450,6 +499,17 @@ mod tests {
         assert_eq!(
             std::fs::read_to_string(dir.join("a.csv")).unwrap(),
             "x,y\n1,2\n"
+        );
+        assert_eq!(
+            csv_text(
+                &["a", "b"],
+                vec![
+                    vec!["NaN".into(), "-inf".into()],
+                    vec!["1".into(), "x".into()]
+                ]
+            )
+            .unwrap(),
+            "a,b\n,\n1,x\n"
         );
         assert!(std::fs::read_dir(&dir).unwrap().all(|e| !e
             .unwrap()
