@@ -329,7 +329,7 @@ fn solve_with_argmin<M: KinematicModel + ?Sized>(
     if let Some(argmin::core::TerminationReason::SolverExit(why)) = &reason {
         if why.starts_with(crate::solve::lm::STALLED) {
             let residual = (model.readings(&pose)? - readings).amax();
-            if !(residual <= tolerance) {
+            if residual.is_nan() || residual > tolerance {
                 return Err(ModelError::NotConverged {
                     what: "forward kinematics (Levenberg-Marquardt stalled: no damping gave a lower residual)",
                     iterations: n,
