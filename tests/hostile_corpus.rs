@@ -227,6 +227,35 @@ fn argument_cases(dir: &std::path::Path, cases: &mut Vec<Case>) {
             &["--max-iterations"],
         ));
     }
+    // Parameter files of the accurate model (`--params`).
+    let params: [(&str, &str); 6] = [
+        ("mode = \"deviations\"\n[leg1]\noff = \"x\"\n", "leg1.off"),
+        ("mode = \"deviations\"\n[leg1]\nbogus = 1.0\n", "leg1.bogus"),
+        ("mode = \"sideways\"\n", "mode"),
+        ("mode = \"deviations\"\n[leg9]\noff = 0.1\n", "leg9"),
+        (
+            "mode = \"deviations\"\n[leg1]\noff = 0.1\noff = 0.2\n",
+            "leg1.off",
+        ),
+        ("mode = \"deviations\"\nunits = \"cubit\"\n", "units"),
+    ];
+    for (k, (text, field)) in params.iter().enumerate() {
+        let name = format!("params{k}.toml");
+        let f = write(dir, &name, text);
+        for cmd in ["ik", "fk"] {
+            let (flag, value) = if cmd == "ik" {
+                ("--pose", "0,0,5,0,0,0")
+            } else {
+                ("--legs", "6,6,6,6,6,6")
+            };
+            cases.push(case(
+                format!("{cmd} --params {field}"),
+                &[cmd, &p, flag, value, "--model", "accurate", "--params", &f],
+                2,
+                &[&name, field],
+            ));
+        }
+    }
     cases.push(case(
         "fk --method bogus",
         &["fk", &p, "--legs", "6,6,6,6,6,6", "--method", "bogus"],

@@ -398,9 +398,7 @@ pub fn build_model(
         ModelKind::Accurate => match &args.params {
             Some(p) => Ok(Box::new(
                 stewart_opt::model::accurate::AccurateModel::from_params_file(platform, p)
-                    .map_err(|e| {
-                        CliError::Input(stewart_opt::input::truncate_echo(&e.to_string()))
-                    })?,
+                    .map_err(|e| CliError::File(e.in_file(p)))?,
             )),
             None => Ok(Box::new(stewart_opt::model::accurate::AccurateModel::new(
                 platform,
