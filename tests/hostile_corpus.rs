@@ -227,6 +227,69 @@ fn argument_cases(dir: &std::path::Path, cases: &mut Vec<Case>) {
             &["--max-iterations"],
         ));
     }
+    // Out-of-range requests answered with a flag and a warning (exit 0),
+    // and valid requests whose output must hold no NaN or inf.
+    let warned: [(&[&str], &str); 6] = [
+        (
+            &["ik", &p, "--pose", "0,0,20,0,0,0"],
+            "outside the leg limits",
+        ),
+        (
+            &["ik", &p, "--pose", "0,0,2,0,0,0"],
+            "outside the leg limits",
+        ),
+        (
+            &["fk", &p, "--legs", "20,20,20,20,20,20"],
+            "outside the limits",
+        ),
+        (&["fk", &p, "--legs", "4,4,4,4,4,4"], "outside the limits"),
+        (&["fk", &p, "--legs", "7.6,7.6,7.6,7.6,7.6,7.6"], "leg 6"),
+        (
+            &["ik", &p, "--pose", "0,0,5,0,0,0", "--model", "accurate"],
+            "",
+        ),
+    ];
+    for (args, needle) in warned {
+        let needles: &[&str] = if needle.is_empty() { &[] } else { &[needle] };
+        cases.push(case(
+            format!("warned: {}", args.join(" ")),
+            args,
+            0,
+            needles,
+        ));
+    }
+    for args in [
+        &["ik", &p, "--pose", "0,0,5,90,0,0"][..],
+        &["check", &p, "--pose", "0,0,5,90,0,0"],
+        &["check", &p, "--pose", "3,3,9,30,30,30"],
+        &["platform", &p],
+        &["fk", &p, "--legs", "6,6,6,6,6,6", "--method", "seed"],
+        &[
+            "fk",
+            &p,
+            "--legs",
+            "6,6,6,6,6,6",
+            "--method",
+            "gauss-newton",
+        ],
+        &[
+            "fk",
+            &p,
+            "--legs",
+            "6,6,6,6,6,6",
+            "--method",
+            "levenberg-marquardt",
+        ],
+    ] {
+        cases.push(case(format!("valid: {}", args.join(" ")), args, 0, &[]));
+    }
+    // Requests that fail to compute: exit 1, the residual said.
+    cases.push(case(
+        "fk unreachable",
+        &["fk", &p, "--legs", "40,5,5,5,5,5"],
+        1,
+        &["failed for 1 of 1 row"],
+    ));
     // Parameter files of the accurate model (`--params`).
     let params: [(&str, &str); 6] = [
         ("mode = \"deviations\"\n[leg1]\noff = \"x\"\n", "leg1.off"),
