@@ -205,6 +205,17 @@ impl Platform {
         let max_leg = MAX_LEG_PER_SIZE * size;
 
         for (field, l) in [("limits.Lmin", limits.l_min), ("limits.Lmax", limits.l_max)] {
+            if l > 0.0 && l < MIN_LEG_PER_SIZE * size {
+                return Err(FileError::invalid(
+                    field,
+                    format!(
+                        "must be at least {} ({MIN_LEG_PER_SIZE} × the platform size {}, the largest joint radius; got {})",
+                        input::show(MIN_LEG_PER_SIZE * size),
+                        short(size),
+                        input::show(l)
+                    ),
+                ));
+            }
             input::length(
                 field,
                 l,
@@ -365,6 +376,10 @@ impl Platform {
 /// are refused: no real hexapod has legs a thousand times its plate, and the
 /// bound keeps every iterative search over leg lengths finite.
 pub const MAX_LEG_PER_SIZE: f64 = 1000.0;
+
+/// Legs shorter than this fraction of the platform size are refused: such a
+/// leg cannot span its joints' horizontal offsets, and round-off dominates.
+pub const MIN_LEG_PER_SIZE: f64 = 1e-3;
 
 /// The platform's characteristic size: the largest joint distance from its
 /// frame's origin, base or plate.

@@ -90,6 +90,7 @@ fn platform_cases(dir: &std::path::Path, cases: &mut Vec<Case>) {
             "alpha_b" | "alpha_p" => &["0.0", "60.0", "1e5"],
             "theta_b_max" | "theta_p_max" => &["0.0", "181.0"],
             "Lmax" => &["0.0", "4.0", "1e7"],
+            "Lmin" => &["0.0", "1e-300", "8.0"],
             _ => &["0.0"],
         };
         for v in BAD_NUMBERS.iter().chain(extra) {

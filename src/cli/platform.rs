@@ -34,7 +34,10 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         let fk = model
             .forward(&r, None, &FkOptions::default())
             .map_err(|e| {
-                CliError::Failed(format!("forward kinematics with all legs at {l}: {e}"))
+                CliError::Failed(format!(
+                    "forward kinematics with all legs at {}: {e}",
+                    stewart_opt::input::show(l)
+                ))
             })?;
         let cond = condition_number(
             &model

@@ -142,7 +142,13 @@ pub fn forward_kinematics<M: KinematicModel + ?Sized>(
                         residual: o.residual,
                     })
                 }
-                NewtonStatus::MaxIterations | NewtonStatus::NonFinite => {
+                NewtonStatus::NonFinite => {
+                    return Err(ModelError::Solver(format!(
+                        "{what}: the leg residual became non-finite after {} iterations (no pose near the start has these readings)",
+                        o.iterations
+                    )))
+                }
+                NewtonStatus::MaxIterations => {
                     return Err(ModelError::NotConverged {
                         what,
                         iterations: o.iterations,
