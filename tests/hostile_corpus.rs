@@ -466,10 +466,11 @@ fn problem_cases(dir: &std::path::Path, cases: &mut Vec<Case>) {
     }
     let sweep =
         |body: &str| format!("name = \"w\"\nplatform = \"standard.toml\"\n\n[[sweep]]\n{body}\n");
-    let sweeps: [(&str, &str); 6] = [
+    let sweeps: [(&str, &str); 7] = [
         ("name = \"a/b\"\nkind = \"stroke\"\nC = 1.5\nvalues = [1.0]", "sweep[0].name"),
         ("name = \"workspace\"\nkind = \"stroke\"\nC = 1.5\nvalues = [1.0]", "sweep[0].name"),
         ("name = \"README\"\nkind = \"stroke\"\nC = 1.5\nvalues = [1.0]", "sweep[0].name"),
+        ("name = \"slice_xy_0\"\nkind = \"stroke\"\nC = 1.5\nvalues = [1.0]", "sweep[0].name"),
         ("name = \"s\"\nkind = \"stroke\"\nC = 1.5\nvalues = [1.0]\n[[sweep]]\nname = \"s\"\nkind = \"stroke\"\nC = 1.5\nvalues = [2.0]", "sweep[1].name"),
         ("name = \"s\"\nkind = \"stroke\"\nC = 1.5\nvalues = [1.0]\nfoo = 2", "sweep[0].foo"),
         ("name = \"s\"\nkind = \"stroke\"\nC = \"x\"\nvalues = [1.0]", "sweep[0].C"),

@@ -44,6 +44,23 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         &WORKSPACE_FILE_STEMS,
     )
     .map_err(|e| CliError::File(e.in_file(&args.problem)))?;
+    if let Some((k, s)) = problem
+        .sweeps
+        .iter()
+        .enumerate()
+        .find(|(_, s)| s.name.to_ascii_lowercase().starts_with("slice_xy_"))
+    {
+        return Err(CliError::File(
+            stewart_opt::input::FileError::invalid(
+                format!("sweep[{k}].name"),
+                format!(
+                    "`{}`: names starting with `slice_xy_` are reserved for the workspace report's slice figures",
+                    s.name
+                ),
+            )
+            .in_file(&args.problem),
+        ));
+    }
     let out = args
         .out
         .clone()
