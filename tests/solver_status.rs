@@ -104,3 +104,41 @@ fn unreachable_readings_stall_or_fail_with_their_residual() {
         }
     }
 }
+
+#[test]
+fn a_singular_start_is_reported_as_singular_by_every_method() {
+    // Base and plate joints one above the other: from the seed's start every
+    // leg is vertical, so the Jacobian has zero columns for x and y.
+    use stewart_opt::platform::{Generator, JointSpec, Limits, MountingSpec};
+    let p = Platform::new(
+        "vertical",
+        stewart_opt::Unit::In,
+        JointSpec::Generated(Generator {
+            rb: 2.0,
+            rp: 2.0,
+            alpha_b: 20f64.to_radians(),
+            alpha_p: 20f64.to_radians(),
+        }),
+        Limits {
+            l_min: 4.5,
+            l_max: 7.5,
+            theta_b_max: 45f64.to_radians(),
+            theta_p_max: 45f64.to_radians(),
+            link_diameter: 0.1,
+        },
+        MountingSpec::Normal,
+    )
+    .unwrap();
+    let m = ConventionalModel::new(&p);
+    let r = Vector6::new(6.0, 6.1, 6.0, 6.1, 6.0, 6.1);
+    for method in [FkMethod::Newton, FkMethod::GaussNewton] {
+        let o = FkOptions {
+            method,
+            ..Default::default()
+        };
+        match m.forward(&r, None, &o) {
+            Err(ModelError::Singular { .. }) => {}
+            other => panic!("{method:?}: expected a singular Jacobian, got {other:?}"),
+        }
+    }
+}
