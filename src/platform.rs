@@ -782,6 +782,101 @@ impl PlatformFile {
     }
 }
 
+/// Range checks of values given for a platform (poses, leg lengths), used
+/// by every command before any work: each returns the index of the first
+/// bad value (the column) and a message saying the allowed range.
+impl Platform {
+    /// The platform's size for range checks: the largest joint radius,
+    /// base or plate.
+    pub fn size(&self) -> f64 {
+        platform_size(&self.base_joints, &self.plate_joints)
+    }
+
+    /// Range checks of a pose `x, y, z, roll, pitch, yaw` (lengths in the
+    /// platform's unit, angles in degrees): positions within
+    /// [`MAX_LEG_PER_SIZE`] × [`Platform::size`] of the base origin (no leg
+    /// reaches further), angles within ±[`input::MAX_ANGLE_DEG`] (larger
+    /// angles are refused, not wrapped to another pose).
+    pub fn check_pose_values(&self, a: &[f64; 6]) -> Result<(), (usize, String)> {
+        let reach = MAX_LEG_PER_SIZE * self.size();
+        for (c, v) in a.iter().enumerate() {
+            let (lo, hi, what) = if c < 3 {
+                (
+                    -reach,
+                    reach,
+                    format!("{} (± {MAX_LEG_PER_SIZE} × the platform size)", self.units),
+                )
+            } else {
+                let m = input::MAX_ANGLE_DEG;
+                (-m, m, "degrees".to_string())
+            };
+            if !v.is_finite() {
+                return Err((c, format!("must be a finite number (got {v})")));
+            }
+            if !(*v >= lo && *v <= hi) {
+                return Err((
+                    c,
+                    format!(
+                        "must be in [{}, {}] {what} (got {})",
+                        input::show(lo),
+                        input::show(hi),
+                        input::show(*v)
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Range checks of six leg readings with offsets `off` (actual length =
+    /// reading + off): each actual length must be positive (a length of zero
+    /// or less is not a leg) and at most [`MAX_LEG_PER_SIZE`] × the size.
+    pub fn check_readings(&self, off: &[f64; 6], r: &[f64; 6]) -> Result<(), (usize, String)> {
+        let max = MAX_LEG_PER_SIZE * self.size();
+        for c in 0..6 {
+            let actual = r[c] + off[c];
+            if !actual.is_finite() {
+                return Err((c, format!("must be a finite number (got {})", r[c])));
+            }
+            if actual <= 0.0 {
+                return Err((
+                    c,
+                    format!(
+                        "gives actual leg length {} (reading {} + offset {}); leg lengths must be positive",
+                        input::show(actual),
+                        input::show(r[c]),
+                        input::show(off[c])
+                    ),
+                ));
+            }
+            if actual > max {
+                return Err((
+                    c,
+                    format!(
+                        "gives actual leg length {}, beyond {} {} ({MAX_LEG_PER_SIZE} × the platform size)",
+                        input::show(actual),
+                        input::show(max),
+                        self.units,
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The legs (1-based) whose actual length `reading + off` lies outside
+    /// `[Lmin, Lmax]`, with that length.
+    pub fn legs_out_of_limits(&self, off: &[f64; 6], r: &[f64]) -> Vec<(usize, f64)> {
+        let lim = self.limits;
+        (0..6.min(r.len()))
+            .filter_map(|i| {
+                let l = r[i] + off[i];
+                (!(l >= lim.l_min && l <= lim.l_max)).then_some((i + 1, l))
+            })
+            .collect()
+    }
+}
+
 impl fmt::Display for MountingKind {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(match self {
@@ -810,6 +905,52 @@ mod tests {
         let p = Platform::standard();
         assert!((p.base_joints[0] - Vector3::new(3.0 * 0.75f64.sqrt(), 1.5, 0.0)).norm() < 1e-14);
         assert!((p.plate_joints[5].y + 15f64.to_radians().sin()).abs() < 1e-14);
+    }
+
+    #[test]
+    fn range_checks_of_poses_and_readings() {
+        let p = Platform::standard();
+        assert_eq!(p.size(), 3.0);
+        assert!(p
+            .check_pose_values(&[0.0, 0.0, 5.0, 10.0, -20.0, 359.0])
+            .is_ok());
+        assert_eq!(
+            p.check_pose_values(&[0.0, 0.0, 5.0, 0.0, 1e308, 0.0])
+                .unwrap_err()
+                .0,
+            4
+        );
+        assert_eq!(
+            p.check_pose_values(&[3001.0, 0.0, 5.0, 0.0, 0.0, 0.0])
+                .unwrap_err()
+                .0,
+            0
+        );
+        assert_eq!(
+            p.check_pose_values(&[0.0, f64::NAN, 5.0, 0.0, 0.0, 0.0])
+                .unwrap_err()
+                .0,
+            1
+        );
+        let off = [0.0; 6];
+        assert!(p.check_readings(&off, &[6.0; 6]).is_ok());
+        let e = p
+            .check_readings(&off, &[6.0, 6.0, -1.0, 6.0, 6.0, 6.0])
+            .unwrap_err();
+        assert_eq!(e.0, 2);
+        assert!(e.1.contains("must be positive"), "{}", e.1);
+        assert_eq!(
+            p.check_readings(&off, &[6.0, 6.0, 6.0, 6.0, 6.0, 1e308])
+                .unwrap_err()
+                .0,
+            5
+        );
+        // an offset makes a negative reading a positive length
+        assert!(p.check_readings(&[7.0; 6], &[-1.0; 6]).is_ok());
+        assert_eq!(
+            p.legs_out_of_limits(&off, &[4.0, 6.0, 7.5, 7.6, 4.5, 6.0]),
+            vec![(1, 4.0), (4, 7.6)]
+        );
     }
 
     #[test]

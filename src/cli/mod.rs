@@ -16,7 +16,6 @@ mod workspace;
 use clap::{Parser, Subcommand, ValueEnum};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use stewart_opt::input::show;
 use stewart_opt::{ConventionalModel, KinematicModel, Platform};
 
 /// Design, workspace evaluation and kinematic calibration of Stewart–Gough platforms.
@@ -242,55 +241,9 @@ pub fn check_rows(
     Ok(())
 }
 
-/// The platform's size for range checks: the largest joint radius, base or plate.
-pub fn platform_size(platform: &Platform) -> f64 {
-    platform
-        .base_joints
-        .iter()
-        .chain(platform.plate_joints.iter())
-        .map(|v| v.norm())
-        .fold(0.0, f64::max)
-}
-
-/// Range checks of a pose `x, y, z, roll, pitch, yaw` (degrees) given for
-/// `platform`: positions within [`stewart_opt::platform::MAX_LEG_PER_SIZE`]
-/// × the platform size of the base origin (no leg reaches further), angles
-/// within ±[`stewart_opt::input::MAX_ANGLE_DEG`] (larger angles are refused,
-/// not wrapped to another pose). Returns the column and the message.
+/// Range checks of a pose for `platform`: see [`Platform::check_pose_values`].
 pub fn pose_checks(platform: &Platform, a: &[f64; 6]) -> Result<(), (usize, String)> {
-    let size = platform_size(platform);
-    let reach = stewart_opt::platform::MAX_LEG_PER_SIZE * size;
-    for (c, v) in a.iter().enumerate() {
-        let (lo, hi, what) = if c < 3 {
-            (
-                -reach,
-                reach,
-                format!(
-                    "{} (± {} × the platform size)",
-                    platform.units,
-                    stewart_opt::platform::MAX_LEG_PER_SIZE
-                ),
-            )
-        } else {
-            let m = stewart_opt::input::MAX_ANGLE_DEG;
-            (-m, m, "degrees".to_string())
-        };
-        if !v.is_finite() {
-            return Err((c, format!("must be a finite number (got {v})")));
-        }
-        if !(*v >= lo && *v <= hi) {
-            return Err((
-                c,
-                format!(
-                    "must be in [{}, {}] {what} (got {})",
-                    show(lo),
-                    show(hi),
-                    show(*v)
-                ),
-            ));
-        }
-    }
-    Ok(())
+    platform.check_pose_values(a)
 }
 
 /// Leg offsets `off_i` of a model (parameters `off<i>` or `leg<i>.off`; 0 when absent),
@@ -309,57 +262,18 @@ pub fn leg_offsets(model: &dyn KinematicModel) -> [f64; 6] {
     off
 }
 
-/// Range checks of six leg readings: each actual length (reading + off)
-/// must be positive (a length of zero or less is not a leg) and at most
-/// [`stewart_opt::platform::MAX_LEG_PER_SIZE`] × the platform size.
+/// Range checks of six leg readings: see [`Platform::check_readings`].
 pub fn leg_checks(
     platform: &Platform,
     off: &[f64; 6],
     r: &[f64; 6],
 ) -> Result<(), (usize, String)> {
-    let max = stewart_opt::platform::MAX_LEG_PER_SIZE * platform_size(platform);
-    for c in 0..6 {
-        let actual = r[c] + off[c];
-        if !actual.is_finite() {
-            return Err((c, format!("must be a finite number (got {})", r[c])));
-        }
-        if actual <= 0.0 {
-            return Err((
-                c,
-                format!(
-                    "gives actual leg length {} (reading {} + offset {}); leg lengths must be positive",
-                    show(actual),
-                    show(r[c]),
-                    show(off[c])
-                ),
-            ));
-        }
-        if actual > max {
-            return Err((
-                c,
-                format!(
-                    "gives actual leg length {}, beyond {} {} ({} × the platform size)",
-                    show(actual),
-                    show(max),
-                    platform.units,
-                    stewart_opt::platform::MAX_LEG_PER_SIZE
-                ),
-            ));
-        }
-    }
-    Ok(())
+    platform.check_readings(off, r)
 }
 
-/// The legs (1-based) whose actual length `reading + off` lies outside
-/// `[Lmin, Lmax]`, with the actual length.
+/// The legs outside `[Lmin, Lmax]`: see [`Platform::legs_out_of_limits`].
 pub fn legs_out_of_limits(platform: &Platform, off: &[f64; 6], r: &[f64]) -> Vec<(usize, f64)> {
-    let lim = platform.limits;
-    (0..6)
-        .filter_map(|i| {
-            let l = r[i] + off[i];
-            (!(l >= lim.l_min && l <= lim.l_max)).then_some((i + 1, l))
-        })
-        .collect()
+    platform.legs_out_of_limits(off, r)
 }
 
 /// The JSON record of legs outside the limits.
