@@ -377,9 +377,10 @@ impl Platform {
 /// bound keeps every iterative search over leg lengths finite.
 pub const MAX_LEG_PER_SIZE: f64 = 1000.0;
 
-/// Legs shorter than this fraction of the platform size are refused: such a
-/// leg cannot span its joints' horizontal offsets, and round-off dominates.
-pub const MIN_LEG_PER_SIZE: f64 = 1e-3;
+/// Legs shorter than this fraction of the platform size are refused: below
+/// it round-off dominates every length test. (A tiny `Lmin` is meaningful:
+/// with the joints one above the other it makes the workspace a ball.)
+pub const MIN_LEG_PER_SIZE: f64 = 1e-6;
 
 /// The platform's characteristic size: the largest joint distance from its
 /// frame's origin, base or plate.
