@@ -630,6 +630,7 @@ fn hostile_corpus() {
     problem_cases(&dir, &mut cases);
     accuracy_cases(&dir, &mut cases);
     assert!(cases.len() >= 300, "the corpus has {} cases", cases.len());
+    eprintln!("hostile corpus: {} cases", cases.len());
     run_all(&cases, &dir);
     let _ = std::fs::remove_dir_all(&dir);
 }
