@@ -24,7 +24,7 @@
 //! mounting = "normal" # "normal" (eq. 2.5), "nominal" (eq. 2.6) or "explicit" (nb1..nb6, np1..np6)
 //! ```
 
-use crate::input::{self, FileError};
+use crate::input::{self, finite, FileError, MAX_LENGTH, MIN_SIZE};
 pub use crate::input::{line_of, parse_error};
 use crate::units::Unit;
 use nalgebra::Vector3;
@@ -162,19 +162,11 @@ impl Platform {
         mounting: MountingSpec,
     ) -> Result<Self, PlatformError> {
         let name = name.into();
-        if name.trim().is_empty() {
-            return Err(FileError::invalid("name", "must not be empty"));
-        }
-        if name.contains(['/', '\\']) || name == "." || name == ".." {
-            return Err(FileError::invalid(
-                "name",
-                "must be usable as a folder name (no '/', '\\', '.' or '..')",
-            ));
-        }
+        input::file_name("name", &name, &[])?;
         let (generator, b, p) = match joints {
             JointSpec::Generated(g) => {
-                positive("geometry.Rb", g.rb)?;
-                positive("geometry.Rp", g.rp)?;
+                input::length("geometry.Rb", g.rb, MAX_LENGTH, "")?;
+                input::length("geometry.Rp", g.rp, MAX_LENGTH, "")?;
                 for (field, a) in [
                     ("geometry.alpha_b", g.alpha_b),
                     ("geometry.alpha_p", g.alpha_p),
@@ -185,7 +177,7 @@ impl Platform {
                             field,
                             format!(
                                 "must be strictly between 0 and 60 degrees, or joints coincide (got {})",
-                                a.to_degrees()
+                                input::show(a.to_degrees())
                             ),
                         ));
                     }
@@ -203,15 +195,44 @@ impl Platform {
         };
         distinct("geometry.b", &b)?;
         distinct("geometry.p", &p)?;
+        let size = platform_size(&b, &p);
+        if size < MIN_SIZE {
+            return Err(FileError::invalid(
+                "geometry",
+                format!("the joints lie within {size:e} of the origin; the platform must be larger than {MIN_SIZE:e} in its unit"),
+            ));
+        }
+        let max_leg = MAX_LEG_PER_SIZE * size;
 
-        positive("limits.Lmin", limits.l_min)?;
-        positive("limits.Lmax", limits.l_max)?;
+        for (field, l) in [("limits.Lmin", limits.l_min), ("limits.Lmax", limits.l_max)] {
+            if l > 0.0 && l < MIN_LEG_PER_SIZE * size {
+                return Err(FileError::invalid(
+                    field,
+                    format!(
+                        "must be at least {} ({MIN_LEG_PER_SIZE} × the platform size {}, the largest joint radius; got {})",
+                        input::show(MIN_LEG_PER_SIZE * size),
+                        short(size),
+                        input::show(l)
+                    ),
+                ));
+            }
+            input::length(
+                field,
+                l,
+                max_leg.min(MAX_LENGTH),
+                &format!(
+                    "({MAX_LEG_PER_SIZE} × the platform size {}, the largest joint radius)",
+                    short(size)
+                ),
+            )?;
+        }
         if limits.l_min >= limits.l_max {
             return Err(FileError::invalid(
                 "limits.Lmin",
                 format!(
                     "must be less than limits.Lmax (got Lmin = {} >= Lmax = {})",
-                    limits.l_min, limits.l_max
+                    input::show(limits.l_min),
+                    input::show(limits.l_max)
                 ),
             ));
         }
@@ -223,17 +244,20 @@ impl Platform {
             if !(t > 0.0 && t <= std::f64::consts::PI) {
                 return Err(FileError::invalid(
                     field,
-                    format!("must be in (0, 180] degrees (got {})", t.to_degrees()),
+                    format!(
+                        "must be in (0, 180] degrees (got {})",
+                        input::show(t.to_degrees())
+                    ),
                 ));
             }
         }
-        finite("limits.D", limits.link_diameter)?;
-        if limits.link_diameter < 0.0 {
-            return Err(FileError::invalid(
-                "limits.D",
-                format!("must be >= 0 (got {})", limits.link_diameter),
-            ));
-        }
+        input::in_range(
+            "limits.D",
+            limits.link_diameter,
+            0.0,
+            size,
+            &format!("(0 disables the interference check; at most the platform size {}, the largest joint radius)", short(size)),
+        )?;
 
         let (kind, nb, np) = match mounting {
             MountingSpec::Normal => (MountingKind::Normal, [Vector3::z(); 6], [Vector3::z(); 6]),
@@ -348,35 +372,41 @@ impl Platform {
     }
 }
 
-fn finite(field: &str, v: f64) -> Result<(), PlatformError> {
-    if v.is_finite() {
-        Ok(())
-    } else {
-        Err(FileError::invalid(
-            field,
-            format!("must be a finite number (got {v})"),
-        ))
-    }
+/// Legs longer than this multiple of the platform size (largest joint radius)
+/// are refused: no real hexapod has legs a thousand times its plate, and the
+/// bound keeps every iterative search over leg lengths finite.
+pub const MAX_LEG_PER_SIZE: f64 = 1000.0;
+
+/// Legs shorter than this fraction of the platform size are refused: below
+/// it round-off dominates every length test. (A tiny `Lmin` is meaningful:
+/// with the joints one above the other it makes the workspace a ball.)
+pub const MIN_LEG_PER_SIZE: f64 = 1e-6;
+
+/// The platform's characteristic size: the largest joint distance from its
+/// frame's origin, base or plate.
+fn platform_size(b: &[Vector3<f64>; 6], p: &[Vector3<f64>; 6]) -> f64 {
+    b.iter()
+        .chain(p.iter())
+        .map(|v| v.norm())
+        .fold(0.0, f64::max)
 }
 
-fn positive(field: &str, v: f64) -> Result<(), PlatformError> {
-    finite(field, v)?;
-    if v > 0.0 {
-        Ok(())
-    } else {
-        Err(FileError::invalid(field, format!("must be > 0 (got {v})")))
-    }
+/// A number printed short (for limits in messages).
+fn short(v: f64) -> String {
+    format!("{}", (v * 1e9).round() / 1e9)
 }
 
 fn finite_vec(field: &str, v: &Vector3<f64>) -> Result<(), PlatformError> {
-    if v.iter().all(|x| x.is_finite()) {
+    if v.iter().all(|x| x.is_finite() && x.abs() <= MAX_LENGTH) {
         Ok(())
     } else {
         Err(FileError::invalid(
             field,
             format!(
-                "must have finite coordinates (got [{}, {}, {}])",
-                v.x, v.y, v.z
+                "must have finite coordinates of magnitude at most {MAX_LENGTH:e} (got [{}, {}, {}])",
+                input::show(v.x),
+                input::show(v.y),
+                input::show(v.z)
             ),
         ))
     }
@@ -653,8 +683,8 @@ impl PlatformFile {
         let (l_min, l_max) = match (lmin, lmax, s, c) {
             (Some(a), Some(b), None, None) => (a, b),
             (None, None, Some(s), Some(c)) => {
-                positive("limits.S", s)?;
-                finite("limits.C", c)?;
+                input::length("limits.S", s, MAX_LENGTH, "")?;
+                input::in_range("limits.C", c, -MAX_LENGTH, MAX_LENGTH, "")?;
                 if s + c <= 0.0 {
                     return Err(FileError::invalid(
                         "limits.C",
@@ -753,6 +783,101 @@ impl PlatformFile {
     }
 }
 
+/// Range checks of values given for a platform (poses, leg lengths), used
+/// by every command before any work: each returns the index of the first
+/// bad value (the column) and a message saying the allowed range.
+impl Platform {
+    /// The platform's size for range checks: the largest joint radius,
+    /// base or plate.
+    pub fn size(&self) -> f64 {
+        platform_size(&self.base_joints, &self.plate_joints)
+    }
+
+    /// Range checks of a pose `x, y, z, roll, pitch, yaw` (lengths in the
+    /// platform's unit, angles in degrees): positions within
+    /// [`MAX_LEG_PER_SIZE`] × [`Platform::size`] of the base origin (no leg
+    /// reaches further), angles within ±[`input::MAX_ANGLE_DEG`] (larger
+    /// angles are refused, not wrapped to another pose).
+    pub fn check_pose_values(&self, a: &[f64; 6]) -> Result<(), (usize, String)> {
+        let reach = MAX_LEG_PER_SIZE * self.size();
+        for (c, v) in a.iter().enumerate() {
+            let (lo, hi, what) = if c < 3 {
+                (
+                    -reach,
+                    reach,
+                    format!("{} (± {MAX_LEG_PER_SIZE} × the platform size)", self.units),
+                )
+            } else {
+                let m = input::MAX_ANGLE_DEG;
+                (-m, m, "degrees".to_string())
+            };
+            if !v.is_finite() {
+                return Err((c, format!("must be a finite number (got {v})")));
+            }
+            if !(*v >= lo && *v <= hi) {
+                return Err((
+                    c,
+                    format!(
+                        "must be in [{}, {}] {what} (got {})",
+                        input::show(lo),
+                        input::show(hi),
+                        input::show(*v)
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Range checks of six leg readings with offsets `off` (actual length =
+    /// reading + off): each actual length must be positive (a length of zero
+    /// or less is not a leg) and at most [`MAX_LEG_PER_SIZE`] × the size.
+    pub fn check_readings(&self, off: &[f64; 6], r: &[f64; 6]) -> Result<(), (usize, String)> {
+        let max = MAX_LEG_PER_SIZE * self.size();
+        for c in 0..6 {
+            let actual = r[c] + off[c];
+            if !actual.is_finite() {
+                return Err((c, format!("must be a finite number (got {})", r[c])));
+            }
+            if actual <= 0.0 {
+                return Err((
+                    c,
+                    format!(
+                        "gives actual leg length {} (reading {} + offset {}); leg lengths must be positive",
+                        input::show(actual),
+                        input::show(r[c]),
+                        input::show(off[c])
+                    ),
+                ));
+            }
+            if actual > max {
+                return Err((
+                    c,
+                    format!(
+                        "gives actual leg length {}, beyond {} {} ({MAX_LEG_PER_SIZE} × the platform size)",
+                        input::show(actual),
+                        input::show(max),
+                        self.units,
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The legs (1-based) whose actual length `reading + off` lies outside
+    /// `[Lmin, Lmax]`, with that length.
+    pub fn legs_out_of_limits(&self, off: &[f64; 6], r: &[f64]) -> Vec<(usize, f64)> {
+        let lim = self.limits;
+        (0..6.min(r.len()))
+            .filter_map(|i| {
+                let l = r[i] + off[i];
+                (!(l >= lim.l_min && l <= lim.l_max)).then_some((i + 1, l))
+            })
+            .collect()
+    }
+}
+
 impl fmt::Display for MountingKind {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(match self {
@@ -781,6 +906,52 @@ mod tests {
         let p = Platform::standard();
         assert!((p.base_joints[0] - Vector3::new(3.0 * 0.75f64.sqrt(), 1.5, 0.0)).norm() < 1e-14);
         assert!((p.plate_joints[5].y + 15f64.to_radians().sin()).abs() < 1e-14);
+    }
+
+    #[test]
+    fn range_checks_of_poses_and_readings() {
+        let p = Platform::standard();
+        assert_eq!(p.size(), 3.0);
+        assert!(p
+            .check_pose_values(&[0.0, 0.0, 5.0, 10.0, -20.0, 359.0])
+            .is_ok());
+        assert_eq!(
+            p.check_pose_values(&[0.0, 0.0, 5.0, 0.0, 1e308, 0.0])
+                .unwrap_err()
+                .0,
+            4
+        );
+        assert_eq!(
+            p.check_pose_values(&[3001.0, 0.0, 5.0, 0.0, 0.0, 0.0])
+                .unwrap_err()
+                .0,
+            0
+        );
+        assert_eq!(
+            p.check_pose_values(&[0.0, f64::NAN, 5.0, 0.0, 0.0, 0.0])
+                .unwrap_err()
+                .0,
+            1
+        );
+        let off = [0.0; 6];
+        assert!(p.check_readings(&off, &[6.0; 6]).is_ok());
+        let e = p
+            .check_readings(&off, &[6.0, 6.0, -1.0, 6.0, 6.0, 6.0])
+            .unwrap_err();
+        assert_eq!(e.0, 2);
+        assert!(e.1.contains("must be positive"), "{}", e.1);
+        assert_eq!(
+            p.check_readings(&off, &[6.0, 6.0, 6.0, 6.0, 6.0, 1e308])
+                .unwrap_err()
+                .0,
+            5
+        );
+        // an offset makes a negative reading a positive length
+        assert!(p.check_readings(&[7.0; 6], &[-1.0; 6]).is_ok());
+        assert_eq!(
+            p.legs_out_of_limits(&off, &[4.0, 6.0, 7.5, 7.6, 4.5, 6.0]),
+            vec![(1, 4.0), (4, 7.6)]
+        );
     }
 
     #[test]

@@ -64,6 +64,14 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
             args.problem.display()
         )));
     }
+    // The output folder is checked before any work (nothing is computed
+    // for a report that could not be written).
+    let out = args.out.clone().unwrap_or_else(|| {
+        PathBuf::from("reports")
+            .join(&platform.name)
+            .join("accuracy")
+    });
+    let out = super::output_dir(&out, global)?;
     let model = AccurateModel::new(platform);
     let options = AccuracyOptions {
         draws,
@@ -95,11 +103,6 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         .map_err(|e| CliError::Failed(e.to_string()))?;
     let findings = AccuracyFindings::new(platform, &sets, &mc, &first);
 
-    let out = args.out.clone().unwrap_or_else(|| {
-        PathBuf::from("reports")
-            .join(&platform.name)
-            .join("accuracy")
-    });
     let run = AccuracyRun {
         problem: &problem,
         sets: &sets,

@@ -111,3 +111,16 @@ fn fixed_to(v: f64, decimals: usize) -> String {
         s
     }
 }
+
+/// Rows of a CSV file with exactly `columns`, each with its 1-based line
+/// (the library's bounded reader, [`stewart_opt::poses::read_rows`]).
+pub fn read_csv(
+    file: &std::path::Path,
+    columns: &[&str; 6],
+) -> Result<Vec<(usize, [f64; 6])>, CliError> {
+    Ok(stewart_opt::poses::read_rows(
+        file,
+        columns,
+        &CsvLimits::default(),
+    )?)
+}

@@ -2,13 +2,26 @@
 //! defined in the problem file, each a figure plus its data.
 
 use super::progress::bar;
-use super::{print_json, CliError, Global};
+use super::{output_dir, print_json, CliError, Global};
 use serde_json::json;
 use std::path::PathBuf;
 use stewart_opt::progress::Progress;
 use stewart_opt::report::workspace::write_sweep_report;
 use stewart_opt::workspace::problem::Problem;
 use stewart_opt::workspace::sweep::{run_sweep, sweep_points};
+
+/// File stems the workspace report writes into the same folder, which a
+/// sweep's name may not take (with the report's own `README`/`index`).
+const WORKSPACE_FILE_STEMS: [&str; 8] = [
+    "workspace",
+    "slices_xy",
+    "boundary_3d",
+    "convergence",
+    "README",
+    "index",
+    "section_xz",
+    "section_yz",
+];
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -23,7 +36,37 @@ pub struct Args {
 }
 
 pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
-    let problem = Problem::from_file(&args.problem).map_err(|e| CliError::Input(e.to_string()))?;
+    let problem = Problem::from_file(&args.problem)?;
+    // Sweep names become file names (`<name>.svg/.csv/.json`) beside the
+    // workspace report's figures: checked, with no duplicates, before work.
+    stewart_opt::input::distinct_file_names(
+        |k| format!("sweep[{k}].name"),
+        problem.sweeps.iter().map(|s| s.name.as_str()),
+        &WORKSPACE_FILE_STEMS,
+    )
+    .map_err(|e| CliError::File(e.in_file(&args.problem)))?;
+    if let Some((k, s)) = problem
+        .sweeps
+        .iter()
+        .enumerate()
+        .find(|(_, s)| s.name.to_ascii_lowercase().starts_with("slice_xy_"))
+    {
+        return Err(CliError::File(
+            stewart_opt::input::FileError::invalid(
+                format!("sweep[{k}].name"),
+                format!(
+                    "`{}`: names starting with `slice_xy_` are reserved for the workspace report's slice figures",
+                    s.name
+                ),
+            )
+            .in_file(&args.problem),
+        ));
+    }
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("reports").join(&problem.name));
+    let out = output_dir(&out, global)?;
     let specs: Vec<_> = problem
         .sweeps
         .iter()
@@ -57,11 +100,8 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         );
     }
     progress.finish_and_clear();
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("reports").join(&problem.name));
-    let dir = write_sweep_report(&problem, &results, &out)
+    out.create().map_err(|e| CliError::Failed(e.to_string()))?;
+    let dir = write_sweep_report(&problem, &results, out.path())
         .map_err(|e| CliError::Failed(e.to_string()))?;
     if global.json {
         print_json(&json!({
@@ -75,7 +115,11 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         return Ok(());
     }
     for r in &results {
-        println!("{} ({:?}):", r.name, r.kind);
+        let kind = serde_json::to_value(r.kind)
+            .ok()
+            .and_then(|v| v.as_str().map(str::to_string))
+            .unwrap_or_default();
+        println!("{} ({kind}):", r.name);
         for s in &r.series {
             let pts: Vec<String> = s
                 .points
@@ -89,11 +133,21 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         }
         if let Some(v) = r.first_violation_deg {
             println!(
-                "  first violation (deg): interference {:?}, leg length {:?}, joint angle {:?}",
-                v[0], v[1], v[2]
+                "  first violation (deg): interference {}, leg length {}, joint angle {}",
+                angle(v[0]),
+                angle(v[1]),
+                angle(v[2])
             );
         }
     }
     println!("report: {}", dir.display());
     Ok(())
+}
+
+/// An angle of first violation, or "none" when the sweep never violated it.
+fn angle(v: Option<f64>) -> String {
+    match v {
+        Some(a) if a.is_finite() => format!("{a}"),
+        _ => "none".into(),
+    }
 }

@@ -68,6 +68,7 @@ fn parse(file: &Path, line: Option<usize>, message: String) -> FileError {
     FileError::Parse {
         file: file.to_path_buf(),
         line,
+        field: None,
         message,
     }
 }

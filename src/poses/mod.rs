@@ -8,7 +8,9 @@
 pub mod csv;
 pub mod track;
 
-pub use self::csv::{read_poses, read_readings, CsvLimits, POSE_COLUMNS, READING_COLUMNS};
+pub use self::csv::{
+    read_poses, read_readings, read_rows, CsvLimits, POSE_COLUMNS, READING_COLUMNS,
+};
 pub use track::{forward_track, TrackOptions, TrackPoint};
 
 use crate::constraints::is_feasible;

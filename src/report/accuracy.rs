@@ -77,8 +77,12 @@ fn rms_dl(s: &SourceResult, i: usize, k: usize) -> Option<f64> {
     s.sets[i].stats[k].rms(3)
 }
 
-/// Write the report into `out`; returns the folder.
-pub fn write_accuracy_report(run: &AccuracyRun, out: &Path) -> Result<PathBuf, ReportError> {
+/// Write the report into `out` (checked before the computation, see
+/// [`super::OutputDir::check`]); returns the folder.
+pub fn write_accuracy_report(
+    run: &AccuracyRun,
+    out: &super::OutputDir,
+) -> Result<PathBuf, ReportError> {
     let AccuracyRun {
         problem,
         sets,
@@ -90,7 +94,7 @@ pub fn write_accuracy_report(run: &AccuracyRun, out: &Path) -> Result<PathBuf, R
     let unit = platform.units;
     let eu = error_unit(unit);
     let lf = unit.factor_to(eu);
-    let mut report = Report::new(
+    let mut report = Report::in_dir(
         out,
         "accuracy",
         "Accuracy under manufacturing tolerances (section 4.2)",
