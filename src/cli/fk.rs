@@ -5,6 +5,7 @@ use clap::ValueEnum;
 use serde_json::json;
 use std::path::PathBuf;
 use stewart_opt::pose::PoseRecord;
+use stewart_opt::KinematicModel;
 use stewart_opt::{FkMethod, FkOptions, Pose};
 
 /// Forward kinematics solver.

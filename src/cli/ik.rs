@@ -5,6 +5,7 @@ use serde_json::json;
 use std::path::PathBuf;
 use stewart_opt::model::condition_number;
 use stewart_opt::pose::PoseRecord;
+use stewart_opt::KinematicModel;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {

@@ -16,7 +16,8 @@ mod workspace;
 use clap::{Parser, Subcommand, ValueEnum};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use stewart_opt::{ConventionalModel, KinematicModel, Platform};
+use stewart_opt::model::Model;
+use stewart_opt::{ConventionalModel, Platform};
 
 /// Design, workspace evaluation and kinematic calibration of Stewart–Gough platforms.
 #[derive(Debug, Parser)]
@@ -112,31 +113,31 @@ impl PoseArgs {
     }
 }
 
-/// Build the kinematic model chosen on the command line.
-pub fn build_model(
-    platform: &Platform,
-    args: &ModelArgs,
-) -> Result<Box<dyn KinematicModel>, CliError> {
-    match args.model {
+/// Build the kinematic model chosen on the command line, with the values of
+/// `--params` (conventional names for `--model conventional`, `leg<j>.<name>`
+/// for `--model accurate`).
+pub fn build_model(platform: &Platform, args: &ModelArgs) -> Result<Model, CliError> {
+    use stewart_opt::model::accurate::{AccurateModel, ParamsFile};
+    let file = match &args.params {
+        Some(p) => Some(ParamsFile::from_file(p).map_err(|e| CliError::Input(e.to_string()))?),
+        None => None,
+    };
+    let input = |e: stewart_opt::input::FileError| CliError::Input(e.to_string());
+    Ok(match args.model {
         ModelKind::Conventional => {
-            if let Some(p) = &args.params {
-                return Err(CliError::Input(format!(
-                    "{}: --params is only used with --model accurate",
-                    p.display()
-                )));
+            let m = ConventionalModel::new(platform);
+            match &file {
+                Some(f) => {
+                    Model::Conventional(f.apply_conventional(&m, platform.units).map_err(input)?)
+                }
+                None => Model::Conventional(m),
             }
-            Ok(Box::new(ConventionalModel::new(platform)))
         }
-        ModelKind::Accurate => match &args.params {
-            Some(p) => Ok(Box::new(
-                stewart_opt::model::accurate::AccurateModel::from_params_file(platform, p)
-                    .map_err(|e| CliError::Input(e.to_string()))?,
-            )),
-            None => Ok(Box::new(stewart_opt::model::accurate::AccurateModel::new(
-                platform,
-            ))),
+        ModelKind::Accurate => match &file {
+            Some(f) => Model::Accurate(f.apply(platform).map_err(input)?),
+            None => Model::Accurate(AccurateModel::new(platform)),
         },
-    }
+    })
 }
 
 /// Read and validate a platform file.

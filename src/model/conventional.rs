@@ -1,6 +1,6 @@
 //! The conventional model: joints as points, chapter 2 and section 4.1.
 
-use super::{KinematicModel, ModelError};
+use super::{KinematicModel, ModelError, ParameterKind};
 use crate::platform::Platform;
 use crate::pose::Pose;
 use nalgebra::{DMatrix, DVector, Matrix6, Vector3, Vector6};
@@ -17,16 +17,43 @@ pub struct ConventionalModel {
     pub plate: [Vector3<f64>; 6],
     /// Leg offsets: actual length = reading + `offsets[i]`.
     pub offsets: [f64; 6],
+    /// The nominal parameters (42, model order) the actual ones deviate from.
+    nominal: [f64; 42],
 }
 
 impl ConventionalModel {
     /// The nominal model of a platform (zero offsets).
     pub fn new(platform: &Platform) -> Self {
-        ConventionalModel {
-            base: platform.base_joints,
-            plate: platform.plate_joints,
-            offsets: [0.0; 6],
+        Self::from_parts(platform.base_joints, platform.plate_joints, [0.0; 6])
+    }
+
+    /// A model from joint centres and offsets, which are also its nominal
+    /// parameters.
+    pub fn from_parts(
+        base: [Vector3<f64>; 6],
+        plate: [Vector3<f64>; 6],
+        offsets: [f64; 6],
+    ) -> Self {
+        let mut m = ConventionalModel {
+            base,
+            plate,
+            offsets,
+            nominal: [0.0; 42],
+        };
+        let u = m.parameters();
+        m.nominal.copy_from_slice(u.as_slice());
+        m
+    }
+
+    /// The same actual parameters with other nominal ones (42, model order).
+    pub fn with_nominal(mut self, nominal: &DVector<f64>) -> Result<Self, ModelError> {
+        if nominal.len() != 42 || nominal.iter().any(|v| !v.is_finite()) {
+            return Err(ModelError::BadInput(
+                "the conventional model needs 42 finite nominal parameters".into(),
+            ));
         }
+        self.nominal.copy_from_slice(nominal.as_slice());
+        Ok(self)
     }
 
     /// Leg vectors `l_i = R p_i + q − b_i`, eq. (2.2).
@@ -143,7 +170,37 @@ impl KinematicModel for ConventionalModel {
                 Vector3::new(u[18 + 3 * i], u[19 + 3 * i], u[20 + 3 * i])
             }),
             offsets: std::array::from_fn(|i| u[36 + i]),
+            nominal: self.nominal,
         })
+    }
+
+    fn nominal_parameters(&self) -> DVector<f64> {
+        DVector::from_column_slice(&self.nominal)
+    }
+
+    /// `b*`, `p*` lengths, `off*` offsets.
+    fn parameter_kinds(&self) -> Vec<ParameterKind> {
+        (0..42)
+            .map(|k| {
+                if k < 36 {
+                    ParameterKind::Length
+                } else {
+                    ParameterKind::Offset
+                }
+            })
+            .collect()
+    }
+
+    fn characteristic_length(&self) -> f64 {
+        let n = &self.nominal;
+        let s: f64 = (0..12)
+            .map(|i| Vector3::new(n[3 * i], n[3 * i + 1], n[3 * i + 2]).norm())
+            .sum();
+        (s / 12.0).max(f64::MIN_POSITIVE)
+    }
+
+    fn model_name(&self) -> &'static str {
+        "conventional"
     }
 
     /// `∂r_i/∂b_i = −u_i`, `∂r_i/∂p_i = Rᵀu_i`, `∂r_i/∂off_i = −1`.

@@ -8,11 +8,17 @@
 //! compensation are written once against the trait.
 
 pub mod accurate;
+pub mod check;
+pub mod choice;
 pub mod conventional;
 pub mod forward;
+pub mod params;
+pub mod sensitivity;
 
+pub use choice::Model;
 pub use conventional::ConventionalModel;
 pub use forward::{FkMethod, FkOptions, FkSolution};
+pub use params::{ParameterKind, SelectionError};
 
 use crate::pose::Pose;
 use nalgebra::{DMatrix, DVector, Matrix6, Vector6};
@@ -91,6 +97,40 @@ pub trait KinematicModel: Send + Sync {
 
     /// The parameter vector.
     fn parameters(&self) -> DVector<f64>;
+
+    /// The nominal parameter vector (the design the actual one deviates from).
+    fn nominal_parameters(&self) -> DVector<f64>;
+
+    /// Actual minus nominal parameters.
+    fn deviations(&self) -> DVector<f64> {
+        self.parameters() - self.nominal_parameters()
+    }
+
+    /// The kind of each parameter, in the order of [`KinematicModel::parameters`].
+    fn parameter_kinds(&self) -> Vec<ParameterKind>;
+
+    /// A characteristic length of the model (platform unit): the mean
+    /// distance of the nominal joint centres from the frame origins,
+    /// `(Σ|b_i| + Σ|p_i|)/12`. Sets the default scales and the weight of
+    /// rotation errors against position errors.
+    fn characteristic_length(&self) -> f64;
+
+    /// Short name of the model (`conventional`, `accurate`), for messages.
+    fn model_name(&self) -> &'static str;
+
+    /// Default scale of each parameter ([`ParameterKind::default_scale`]
+    /// at [`KinematicModel::characteristic_length`]).
+    fn default_scales(&self) -> DVector<f64> {
+        let l = self.characteristic_length();
+        let kinds = self.parameter_kinds();
+        DVector::from_fn(kinds.len(), |i, _| kinds[i].default_scale(l))
+    }
+
+    /// The indices of the parameters named by `spec` (comma-separated names
+    /// and globs, [`params::select`]).
+    fn select_parameters(&self, spec: &str) -> Result<Vec<usize>, SelectionError> {
+        params::select(&self.parameter_names(), spec, self.model_name())
+    }
 
     /// A copy of the model with another parameter vector.
     fn with_parameters(&self, parameters: &DVector<f64>) -> Result<Self, ModelError>

@@ -46,7 +46,7 @@ pub use leg::{
 pub use params::{ParamsError, ParamsFile, ParamsMode};
 
 use super::forward::forward_kinematics;
-use super::{ConventionalModel, FkOptions, KinematicModel, ModelError};
+use super::{ConventionalModel, FkOptions, KinematicModel, ModelError, ParameterKind};
 use crate::platform::Platform;
 use crate::pose::Pose;
 use nalgebra::{DMatrix, DVector, Matrix6, Vector6};
@@ -187,11 +187,11 @@ impl AccurateModel {
     /// It differs from this model only through the joint parameters of
     /// `T1`…`T6`, so its forward kinematics is a close start for this one's.
     pub fn conventional_equivalent(&self) -> ConventionalModel {
-        ConventionalModel {
-            base: self.legs.map(|l| l.base_joint()),
-            plate: self.legs.map(|l| l.parameters().p),
-            offsets: self.legs.map(|l| l.parameters().off),
-        }
+        ConventionalModel::from_parts(
+            self.legs.map(|l| l.base_joint()),
+            self.legs.map(|l| l.parameters().p),
+            self.legs.map(|l| l.parameters().off),
+        )
     }
 
     /// The start [`KinematicModel::forward`] uses when none is given: the
@@ -292,6 +292,40 @@ impl KinematicModel for AccurateModel {
 
     fn parameters(&self) -> DVector<f64> {
         Self::vector_of(&self.leg_parameters())
+    }
+
+    fn nominal_parameters(&self) -> DVector<f64> {
+        self.nominal_vector()
+    }
+
+    /// Angles where [`LEG_PARAMETER_IS_ANGLE`], `off` an offset, the rest lengths.
+    fn parameter_kinds(&self) -> Vec<ParameterKind> {
+        (0..PARAMETERS)
+            .map(|i| {
+                let k = i % LEG_PARAMETERS;
+                if LEG_PARAMETER_IS_ANGLE[k] {
+                    ParameterKind::Angle
+                } else if k == LEG_PARAMETERS - 1 {
+                    ParameterKind::Offset
+                } else {
+                    ParameterKind::Length
+                }
+            })
+            .collect()
+    }
+
+    /// Mean of `|o0_i|` (the nominal U-joint centres) and `|p_i|`.
+    fn characteristic_length(&self) -> f64 {
+        let s: f64 = self
+            .nominal
+            .iter()
+            .map(|p| p.base_joint().norm() + p.p.norm())
+            .sum();
+        (s / 12.0).max(f64::MIN_POSITIVE)
+    }
+
+    fn model_name(&self) -> &'static str {
+        "accurate"
     }
 
     fn with_parameters(&self, u: &DVector<f64>) -> Result<Self, ModelError> {

@@ -14,6 +14,11 @@
 //! off = 0.01
 //! ```
 //!
+//! The conventional model's parameters are top-level keys with the names
+//! of Table C.1, `b1x … b6z`, `p1x … p6z`, `off1 … off6` (lengths), e.g.
+//! `b2y = 0.01`; a file holds the names of one model, and the other
+//! model's names are an error naming the model they belong to.
+//!
 //! Each `[leg<j>]` table takes the names of [`LEG_PARAMETER_NAMES`]
 //! (`a0, d0, alpha0, theta0, a1, d1, alpha1, a2, d2, alpha2, alpha3, theta3,
 //! a4, alpha4, a5, d5, alpha5, alpha6, px, py, pz, off`); dotted keys
@@ -23,7 +28,7 @@
 
 use super::leg::{Leg, LegParameters, LEG_PARAMETER_IS_ANGLE, LEG_PARAMETER_NAMES};
 use super::{AccurateModel, LEG_PARAMETERS};
-use crate::model::KinematicModel;
+use crate::model::{ConventionalModel, KinematicModel};
 use crate::platform::{line_of, Platform};
 use crate::units::Unit;
 use serde::Deserialize;
@@ -108,6 +113,49 @@ impl LegTable {
 struct RawFile {
     mode: Option<Spanned<ParamsMode>>,
     units: Option<Spanned<Unit>>,
+    // The conventional model's 42 names, Table C.1 order.
+    b1x: Sp,
+    b1y: Sp,
+    b1z: Sp,
+    b2x: Sp,
+    b2y: Sp,
+    b2z: Sp,
+    b3x: Sp,
+    b3y: Sp,
+    b3z: Sp,
+    b4x: Sp,
+    b4y: Sp,
+    b4z: Sp,
+    b5x: Sp,
+    b5y: Sp,
+    b5z: Sp,
+    b6x: Sp,
+    b6y: Sp,
+    b6z: Sp,
+    p1x: Sp,
+    p1y: Sp,
+    p1z: Sp,
+    p2x: Sp,
+    p2y: Sp,
+    p2z: Sp,
+    p3x: Sp,
+    p3y: Sp,
+    p3z: Sp,
+    p4x: Sp,
+    p4y: Sp,
+    p4z: Sp,
+    p5x: Sp,
+    p5y: Sp,
+    p5z: Sp,
+    p6x: Sp,
+    p6y: Sp,
+    p6z: Sp,
+    off1: Sp,
+    off2: Sp,
+    off3: Sp,
+    off4: Sp,
+    off5: Sp,
+    off6: Sp,
     leg1: Option<Spanned<LegTable>>,
     leg2: Option<Spanned<LegTable>>,
     leg3: Option<Spanned<LegTable>>,
@@ -135,6 +183,8 @@ pub struct ParamsFile {
     pub units: Option<Unit>,
     file: PathBuf,
     entries: Vec<Entry>,
+    /// Values given by conventional names (`index` in Table C.1 order).
+    conventional: Vec<Entry>,
     /// Line of each `[leg<j>]` table, for "missing" errors in full mode.
     leg_lines: [Option<usize>; 6],
 }
@@ -152,6 +202,25 @@ impl ParamsFile {
             &raw.leg1, &raw.leg2, &raw.leg3, &raw.leg4, &raw.leg5, &raw.leg6,
         ];
         let mut entries = Vec::new();
+        let conventional: [&Sp; 42] = [
+            &raw.b1x, &raw.b1y, &raw.b1z, &raw.b2x, &raw.b2y, &raw.b2z, &raw.b3x, &raw.b3y,
+            &raw.b3z, &raw.b4x, &raw.b4y, &raw.b4z, &raw.b5x, &raw.b5y, &raw.b5z, &raw.b6x,
+            &raw.b6y, &raw.b6z, &raw.p1x, &raw.p1y, &raw.p1z, &raw.p2x, &raw.p2y, &raw.p2z,
+            &raw.p3x, &raw.p3y, &raw.p3z, &raw.p4x, &raw.p4y, &raw.p4z, &raw.p5x, &raw.p5y,
+            &raw.p5z, &raw.p6x, &raw.p6y, &raw.p6z, &raw.off1, &raw.off2, &raw.off3, &raw.off4,
+            &raw.off5, &raw.off6,
+        ];
+        let mut conventional_entries = Vec::new();
+        for (index, v) in conventional.iter().enumerate() {
+            if let Some(v) = v {
+                conventional_entries.push(Entry {
+                    leg: 0,
+                    index,
+                    value: *v.get_ref(),
+                    line: line_of(text, v.span().start),
+                });
+            }
+        }
         let mut leg_lines = [None; 6];
         for (leg, t) in tables.iter().enumerate() {
             let Some(t) = t else { continue };
@@ -172,18 +241,70 @@ impl ParamsFile {
             units: raw.units.map(|u| u.into_inner()),
             file: file.to_path_buf(),
             entries,
+            conventional: conventional_entries,
             leg_lines,
         })
     }
 
     /// Number of values given in the file.
     pub fn len(&self) -> usize {
-        self.entries.len()
+        self.entries.len() + self.conventional.len()
     }
 
     /// Whether the file gives no value.
     pub fn is_empty(&self) -> bool {
-        self.entries.is_empty()
+        self.entries.is_empty() && self.conventional.is_empty()
+    }
+
+    /// Apply the file to the conventional model `model` (lengths in
+    /// `model_units`): only the conventional names `b1x … p6z, off1 … off6`
+    /// are allowed; in deviations mode they are added to the model's nominal
+    /// parameters, in full mode all 42 must be given.
+    pub fn apply_conventional(
+        &self,
+        model: &ConventionalModel,
+        model_units: Unit,
+    ) -> Result<ConventionalModel, ParamsError> {
+        if let Some(e) = self.entries.first() {
+            return Err(self.invalid(
+                &format!("leg{}.{}", e.leg + 1, LEG_PARAMETER_NAMES[e.index]),
+                Some(e.line),
+                "is a parameter of the accurate model; use --model accurate, or the conventional names b1x … p6z, off1 … off6".into(),
+            ));
+        }
+        let names = model.parameter_names();
+        let length = self.units.unwrap_or(model_units).factor_to(model_units);
+        let mut values = match self.mode {
+            ParamsMode::Deviations => KinematicModel::nominal_parameters(model),
+            ParamsMode::Full => nalgebra::DVector::zeros(42),
+        };
+        let mut given = [false; 42];
+        for e in &self.conventional {
+            if !e.value.is_finite() {
+                return Err(self.invalid(
+                    &names[e.index],
+                    Some(e.line),
+                    format!("must be a finite number (got {})", e.value),
+                ));
+            }
+            match self.mode {
+                ParamsMode::Deviations => values[e.index] += e.value * length,
+                ParamsMode::Full => values[e.index] = e.value * length,
+            }
+            given[e.index] = true;
+        }
+        if self.mode == ParamsMode::Full {
+            if let Some(k) = given.iter().position(|g| !g) {
+                return Err(self.invalid(
+                    &names[k],
+                    None,
+                    "is missing: mode = \"full\" needs all 42 conventional parameters".into(),
+                ));
+            }
+        }
+        model
+            .with_parameters(&values)
+            .map_err(|e| self.invalid("parameters", None, e.to_string()))
     }
 
     /// The accurate model of `platform` with this file's parameters.
@@ -199,6 +320,14 @@ impl ParamsFile {
         model: &AccurateModel,
         model_units: Unit,
     ) -> Result<AccurateModel, ParamsError> {
+        if let Some(e) = self.conventional.first() {
+            return Err(self.invalid(
+                &ConventionalModel::from_parts(Default::default(), Default::default(), [0.0; 6])
+                    .parameter_names()[e.index],
+                Some(e.line),
+                "is a parameter of the conventional model; use --model conventional, or the accurate names leg<j>.<name>".into(),
+            ));
+        }
         let length = self.units.unwrap_or(model_units).factor_to(model_units);
         let mut given = [[false; LEG_PARAMETERS]; 6];
         let mut values: [[f64; LEG_PARAMETERS]; 6] = match self.mode {
@@ -313,6 +442,42 @@ impl AccurateModel {
     }
 }
 
+impl ConventionalModel {
+    /// This model as a parameter file with the conventional names (lengths
+    /// converted from `model_units` to `file_units`). In deviations mode
+    /// only parameters that differ from nominal are written.
+    pub fn to_params_toml(&self, mode: ParamsMode, model_units: Unit, file_units: Unit) -> String {
+        let f = model_units.factor_to(file_units);
+        let actual = self.parameters();
+        let nominal = KinematicModel::nominal_parameters(self);
+        let mut s = String::new();
+        let _ = writeln!(
+            s,
+            "# Conventional-model parameters (Table C.1 names); lengths in {file_units}."
+        );
+        let _ = writeln!(
+            s,
+            "mode = \"{}\"",
+            match mode {
+                ParamsMode::Deviations => "deviations",
+                ParamsMode::Full => "full",
+            }
+        );
+        let _ = writeln!(s, "units = \"{file_units}\"");
+        for (k, name) in self.parameter_names().iter().enumerate() {
+            let v = match mode {
+                ParamsMode::Full => actual[k],
+                ParamsMode::Deviations => actual[k] - nominal[k],
+            };
+            if mode == ParamsMode::Deviations && v == 0.0 {
+                continue;
+            }
+            let _ = writeln!(s, "{name} = {:?}", v * f);
+        }
+        s
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -362,6 +527,42 @@ mod tests {
             .unwrap_err();
         let s = e.to_string();
         assert!(s.contains("leg3.px") && s.contains(":3:"), "{s}");
+    }
+
+    #[test]
+    fn conventional_names_read_and_write_back() {
+        let platform = Platform::standard();
+        let nominal = ConventionalModel::new(&platform);
+        let f = parse("units = \"ft\"\nb2y = 0.5\noff6 = -0.25\n").unwrap();
+        let m = f.apply_conventional(&nominal, Unit::In).unwrap();
+        let d = m.deviations();
+        assert!((d[4] - 6.0).abs() < 1e-12 && (d[41] + 3.0).abs() < 1e-12);
+        assert_eq!(d.iter().filter(|v| **v != 0.0).count(), 2);
+        for mode in [ParamsMode::Deviations, ParamsMode::Full] {
+            let text = m.to_params_toml(mode, Unit::In, Unit::Mm);
+            let back = parse(&text)
+                .unwrap()
+                .apply_conventional(&nominal, Unit::In)
+                .unwrap();
+            assert!(
+                (back.parameters() - m.parameters()).amax() < 1e-12,
+                "{mode:?}"
+            );
+        }
+        // Names of the other model are errors that say which model they belong to.
+        let e = f.apply(&platform).unwrap_err().to_string();
+        assert!(
+            e.contains("b2y") && e.contains("p.toml:2") && e.contains("conventional"),
+            "{e}"
+        );
+        let e = parse("[leg1]\na0 = 1.0\n")
+            .unwrap()
+            .apply_conventional(&nominal, Unit::In)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("leg1.a0") && e.contains("accurate"), "{e}");
+        let e = parse("b7x = 1.0\n").unwrap_err().to_string();
+        assert!(e.contains("b7x"), "{e}");
     }
 
     #[test]
