@@ -16,3 +16,4 @@ pub use model::{ConventionalModel, FkMethod, FkOptions, FkSolution, KinematicMod
 pub use platform::{Platform, PlatformError};
 pub use pose::Pose;
 pub use units::Unit;
+pub mod calibration;

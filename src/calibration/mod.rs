@@ -1,0 +1,53 @@
+//! Kinematic calibration (chapter 5): measurements, parameter
+//! identification, observability.
+//!
+//! Written once against [`crate::KinematicModel`], so it runs on either
+//! model ([`crate::model::Model`] at run time). Parameters are chosen by
+//! name ([`crate::KinematicModel::select_parameters`]) and scaled by their
+//! tolerances or default scales ([`scales`]).
+
+pub mod identify;
+pub mod measurements;
+pub mod observability;
+pub mod scales;
+pub mod simulate;
+pub mod tsvd;
+
+pub use identify::{
+    identification_jacobian, identify, Identification, IdentifyOptions, IdentifyStatus, Method,
+    Regularisation, ResidualKind,
+};
+pub use measurements::{Measurement, MeasurementLimits, Measurements, Observation};
+pub use observability::{analyse, Observability, ObservabilityOptions};
+
+use crate::model::{ModelError, SelectionError};
+
+/// Errors of calibration (bad input or a failed linear algebra step); a
+/// solve that runs but does not converge is a status, not an error.
+#[derive(Debug, Clone, thiserror::Error)]
+#[non_exhaustive]
+pub enum CalibrationError {
+    /// A model evaluation failed (e.g. forward kinematics did not converge).
+    #[error(transparent)]
+    Model(#[from] ModelError),
+    /// A bad parameter selection.
+    #[error(transparent)]
+    Selection(#[from] SelectionError),
+    /// Fewer residuals than free parameters.
+    #[error("{parameters} free parameters need at least {needed} measured poses ({per_pose} residuals each), got {got}; with {got} poses at most {rows} combinations are determined, and these {missing} are not: {unobservable}")]
+    TooFewMeasurements {
+        parameters: usize,
+        needed: usize,
+        per_pose: usize,
+        got: usize,
+        rows: usize,
+        missing: usize,
+        unobservable: String,
+    },
+    /// Inconsistent or out-of-range input.
+    #[error("{0}")]
+    BadInput(String),
+    /// A linear algebra step failed.
+    #[error("{0}")]
+    Linear(String),
+}

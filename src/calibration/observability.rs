@@ -1,0 +1,413 @@
+//! Observability of a parameter set from a pose set (chapter 7, item 3):
+//! the singular values of the scaled identification Jacobian (faer SVD),
+//! its numerical rank, the classical observability indices, the parameter
+//! combinations the data cannot determine (named null space) and a base set
+//! of identifiable parameters (faer column-pivoted QR).
+//!
+//! The Jacobian analysed is `J·S`, the identification Jacobian of eq. (5.12)
+//! with column `c` multiplied by the scale `s_c` of its parameter, so the
+//! unknowns are `z = u/s` (dimensionless: one unit is one tolerance or one
+//! default scale) and the numbers below do not depend on the length unit.
+//! Rows are those of the identification residual (pose residual rows
+//! `(L·δr, δp)`, see [`super::identify`]).
+//!
+//! Indices, for `m` parameters, `s` poses and singular values
+//! `σ_1 ≥ … ≥ σ_m` (`σ_i = 0` for `i > rows`):
+//! - **O1** (Borm–Menq): `(σ_1·σ_2·…·σ_m)^{1/m} / √s`, the geometric mean of
+//!   the singular values per pose; larger is better.
+//! - **O2**: `σ_m/σ_1`, the inverse condition number (0 when rank-deficient).
+//! - **O3**: `σ_m`, the minimum singular value: the worst-determined
+//!   direction's sensitivity.
+//! - **O4** (noise amplification index): `σ_m²/σ_1`.
+//! - **O5**: `1/Σ_i 1/σ_i` (0 when any `σ_i` is 0).
+//!
+//! Rank: the number of `σ_i > threshold = rank_tolerance·σ_1` (relative,
+//! default 1e-9: round-off singular values are about 1e-16·σ_1, the smallest
+//! physically meaningful ones of these problems about 1e-4·σ_1).
+
+use super::CalibrationError;
+use faer::Mat;
+use nalgebra::DMatrix;
+use serde::Serialize;
+
+/// Settings of the analysis (plain data with [`Default`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ObservabilityOptions {
+    /// Relative rank threshold: `σ_i` counts if `σ_i > rank_tolerance·σ_1`.
+    pub rank_tolerance: f64,
+    /// Null-space coefficients below this magnitude are left out of the
+    /// named combinations.
+    pub coefficient_cutoff: f64,
+}
+
+impl Default for ObservabilityOptions {
+    fn default() -> Self {
+        ObservabilityOptions {
+            rank_tolerance: 1e-9,
+            coefficient_cutoff: 1e-6,
+        }
+    }
+}
+
+impl ObservabilityOptions {
+    /// Check the settings.
+    pub fn validate(&self) -> Result<(), CalibrationError> {
+        if !(self.rank_tolerance > 0.0 && self.rank_tolerance < 1.0) {
+            return Err(CalibrationError::BadInput(format!(
+                "rank tolerance must be in (0, 1), got {}",
+                self.rank_tolerance
+            )));
+        }
+        if !(self.coefficient_cutoff >= 0.0 && self.coefficient_cutoff < 1.0) {
+            return Err(CalibrationError::BadInput(format!(
+                "coefficient cutoff must be in [0, 1), got {}",
+                self.coefficient_cutoff
+            )));
+        }
+        Ok(())
+    }
+}
+
+/// The observability indices O1–O5 (see the module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[allow(non_snake_case)]
+pub struct Indices {
+    pub O1: f64,
+    pub O2: f64,
+    pub O3: f64,
+    pub O4: f64,
+    pub O5: f64,
+}
+
+/// One unidentifiable combination: a unit null-space vector of `J·S`, as
+/// (parameter name, coefficient) pairs, largest first. Moving the scaled
+/// parameters `z` along it changes no residual to first order.
+pub type Combination = Vec<(String, f64)>;
+
+/// The result of [`analyse`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Observability {
+    /// Parameter names, in column order.
+    pub names: Vec<String>,
+    /// Rows of the Jacobian.
+    pub rows: usize,
+    /// Number of poses.
+    pub poses: usize,
+    /// All `m` singular values, descending (zeros appended when rows < m).
+    pub singular_values: Vec<f64>,
+    /// Absolute rank threshold `rank_tolerance·σ_1`.
+    pub threshold: f64,
+    /// Numerical rank.
+    pub rank: usize,
+    /// `σ_1/σ_m`; `None` when rank-deficient (infinite).
+    pub condition_number: Option<f64>,
+    /// `σ_1/σ_rank`: the condition number of the identifiable part.
+    pub condition_number_determined: Option<f64>,
+    /// O1–O5.
+    pub indices: Indices,
+    /// The null space, one named combination per missing rank (a basis in
+    /// reduced echelon form: each combination has a leading parameter that
+    /// appears in no other).
+    pub null_space: Vec<Combination>,
+    /// A base set: `rank` parameters whose columns are independent, chosen
+    /// by column-pivoted QR (`J·S·Pᵀ = Q·R`, the first `rank` of `P`).
+    pub base_set: Vec<String>,
+    /// Indices (columns) of the base set.
+    pub base_columns: Vec<usize>,
+    /// The null-space basis as column indices and coefficients.
+    #[serde(skip)]
+    pub null_vectors: Vec<Vec<f64>>,
+}
+
+impl Observability {
+    /// Whether every parameter is determined.
+    pub fn full_rank(&self) -> bool {
+        self.rank == self.names.len()
+    }
+
+    /// Parameters that appear in some null-space combination (not
+    /// individually determined).
+    pub fn undetermined(&self) -> Vec<String> {
+        let mut out: Vec<String> = Vec::new();
+        for c in &self.null_space {
+            for (n, _) in c {
+                if !out.contains(n) {
+                    out.push(n.clone());
+                }
+            }
+        }
+        out
+    }
+
+    /// A combination as text, `0.71·leg2.d1 − 0.71·leg2.off`.
+    pub fn combination_text(c: &Combination) -> String {
+        let mut s = String::new();
+        for (k, (n, v)) in c.iter().enumerate() {
+            let sign = if *v < 0.0 { "−" } else { "+" };
+            if k == 0 {
+                if *v < 0.0 {
+                    s.push('−');
+                }
+            } else {
+                s.push_str(&format!(" {sign} "));
+            }
+            s.push_str(&format!("{:.3}·{n}", v.abs()));
+        }
+        s
+    }
+}
+
+fn to_faer(j: &DMatrix<f64>) -> Mat<f64> {
+    Mat::from_fn(j.nrows(), j.ncols(), |r, c| j[(r, c)])
+}
+
+/// Singular values (descending, `min(n, m)` of them) and the right singular
+/// vectors as the columns of an `m × m` matrix (all of them, so the null
+/// space is included also when `n < m`).
+pub fn svd(j: &DMatrix<f64>) -> Result<(Vec<f64>, DMatrix<f64>), CalibrationError> {
+    let (n, m) = (j.nrows(), j.ncols());
+    if n == 0 || m == 0 {
+        return Err(CalibrationError::BadInput("empty Jacobian".into()));
+    }
+    if j.iter().any(|v| !v.is_finite()) {
+        return Err(CalibrationError::BadInput(
+            "the identification Jacobian has non-finite entries".into(),
+        ));
+    }
+    let a = to_faer(j);
+    let s = if n >= m { a.thin_svd() } else { a.svd() }
+        .map_err(|e| CalibrationError::Linear(format!("SVD did not converge: {e:?}")))?;
+    let sv = s.S().column_vector();
+    let v = s.V();
+    let k = sv.nrows();
+    let mut order: Vec<usize> = (0..k).collect();
+    order.sort_by(|&a, &b| {
+        sv[b]
+            .partial_cmp(&sv[a])
+            .unwrap_or(std::cmp::Ordering::Equal)
+    });
+    let values: Vec<f64> = order.iter().map(|&i| sv[i].abs()).collect();
+    let mut vm = DMatrix::zeros(m, v.ncols());
+    for (c, &i) in order.iter().enumerate() {
+        for r in 0..m {
+            vm[(r, c)] = v[(r, i)];
+        }
+    }
+    for c in k..v.ncols() {
+        for r in 0..m {
+            vm[(r, c)] = v[(r, c)];
+        }
+    }
+    Ok((values, vm))
+}
+
+/// The column order of the column-pivoted QR `J·Pᵀ = Q·R` (faer): the
+/// first columns are the best-conditioned independent ones.
+pub fn pivot_order(j: &DMatrix<f64>) -> Vec<usize> {
+    let qr = to_faer(j).col_piv_qr();
+    let (fwd, _) = qr.P().arrays();
+    fwd.to_vec()
+}
+
+/// Analyse the scaled identification Jacobian `j` (rows × m, columns named
+/// by `names`) of `poses` poses.
+pub fn analyse(
+    j: &DMatrix<f64>,
+    names: &[String],
+    poses: usize,
+    options: &ObservabilityOptions,
+) -> Result<Observability, CalibrationError> {
+    options.validate()?;
+    let m = j.ncols();
+    if names.len() != m {
+        return Err(CalibrationError::BadInput(format!(
+            "{} names for {m} columns",
+            names.len()
+        )));
+    }
+    let (mut sv, v) = svd(j)?;
+    sv.resize(m, 0.0);
+    let s1 = sv[0];
+    let threshold = options.rank_tolerance * s1;
+    let rank = sv.iter().filter(|&&s| s > threshold).count();
+    let smin = sv[m - 1];
+    let full = rank == m && smin > 0.0;
+    let o1 = if full {
+        (sv.iter().map(|s| s.ln()).sum::<f64>() / m as f64).exp() / (poses.max(1) as f64).sqrt()
+    } else {
+        0.0
+    };
+    let indices = if full {
+        Indices {
+            O1: o1,
+            O2: smin / s1,
+            O3: smin,
+            O4: smin * smin / s1,
+            O5: 1.0 / sv.iter().map(|s| 1.0 / s).sum::<f64>(),
+        }
+    } else {
+        Indices {
+            O1: 0.0,
+            O2: 0.0,
+            O3: smin,
+            O4: 0.0,
+            O5: 0.0,
+        }
+    };
+    // Null space: columns rank.. of V, turned into reduced echelon form.
+    let k = m - rank;
+    let mut basis = DMatrix::zeros(k, m);
+    for i in 0..k {
+        for r in 0..m {
+            basis[(i, r)] = v[(r, rank + i)];
+        }
+    }
+    let vectors = echelon(basis);
+    let null_space: Vec<Combination> = vectors
+        .iter()
+        .map(|vec| {
+            let mut c: Combination = vec
+                .iter()
+                .enumerate()
+                .filter(|(_, x)| x.abs() >= options.coefficient_cutoff)
+                .map(|(i, x)| (names[i].clone(), *x))
+                .collect();
+            c.sort_by(|a, b| {
+                b.1.abs()
+                    .partial_cmp(&a.1.abs())
+                    .unwrap_or(std::cmp::Ordering::Equal)
+            });
+            c
+        })
+        .collect();
+    let order = pivot_order(j);
+    let base_columns: Vec<usize> = {
+        let mut b: Vec<usize> = order.into_iter().take(rank).collect();
+        b.sort_unstable();
+        b
+    };
+    Ok(Observability {
+        names: names.to_vec(),
+        rows: j.nrows(),
+        poses,
+        singular_values: sv.clone(),
+        threshold,
+        rank,
+        condition_number: full.then(|| s1 / smin),
+        condition_number_determined: (rank > 0).then(|| s1 / sv[rank - 1]),
+        indices,
+        null_space,
+        base_set: base_columns.iter().map(|&c| names[c].clone()).collect(),
+        base_columns,
+        null_vectors: vectors,
+    })
+}
+
+/// Reduced row echelon form of the rows of `b` (k × m, orthonormal rows)
+/// with pivots chosen by largest magnitude, each row then scaled to unit
+/// norm with its pivot positive: a basis of the same space in which every
+/// vector has a parameter (its pivot) no other vector involves.
+fn echelon(mut b: DMatrix<f64>) -> Vec<Vec<f64>> {
+    let (k, m) = (b.nrows(), b.ncols());
+    let mut used = vec![false; m];
+    for i in 0..k {
+        // Pivot: the largest entry of rows i.. over unused columns.
+        let mut best = (i, 0usize, 0.0f64);
+        for r in i..k {
+            for c in 0..m {
+                if !used[c] && b[(r, c)].abs() > best.2 {
+                    best = (r, c, b[(r, c)].abs());
+                }
+            }
+        }
+        if best.2 <= 1e-14 {
+            break;
+        }
+        let (r, c, _) = best;
+        b.swap_rows(i, r);
+        used[c] = true;
+        let p = b[(i, c)];
+        for x in 0..m {
+            b[(i, x)] /= p;
+        }
+        for r2 in 0..k {
+            if r2 != i {
+                let f = b[(r2, c)];
+                if f != 0.0 {
+                    for x in 0..m {
+                        b[(r2, x)] -= f * b[(i, x)];
+                    }
+                }
+            }
+        }
+    }
+    (0..k)
+        .map(|i| {
+            let row: Vec<f64> = (0..m).map(|c| b[(i, c)]).collect();
+            let n = row
+                .iter()
+                .map(|x| x * x)
+                .sum::<f64>()
+                .sqrt()
+                .max(f64::MIN_POSITIVE);
+            row.iter().map(|x| x / n).collect()
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn dependent_columns_are_named_and_left_out_of_the_base_set() {
+        // Column 2 = column 0 + column 1 (scaled), column 3 independent.
+        let j = DMatrix::from_row_slice(
+            4,
+            4,
+            &[
+                1.0, 0.0, 1.0, 0.0, //
+                0.0, 2.0, 2.0, 0.0, //
+                1.0, 1.0, 2.0, 1.0, //
+                0.0, 0.0, 0.0, 3.0,
+            ],
+        );
+        let names: Vec<String> = ["a", "b", "c", "d"].map(String::from).to_vec();
+        let o = analyse(&j, &names, 1, &Default::default()).unwrap();
+        assert_eq!(o.rank, 3);
+        assert_eq!(o.condition_number, None);
+        assert_eq!(o.null_space.len(), 1);
+        // Null vector ∝ (1, 1, −1, 0).
+        let v = &o.null_vectors[0];
+        let r = (j.clone() * nalgebra::DVector::from_column_slice(v)).norm();
+        assert!(r < 1e-12, "{r}");
+        assert!((v[0].abs() - 3f64.sqrt().recip()).abs() < 1e-12 && v[3].abs() < 1e-12);
+        assert_eq!(o.null_space[0].len(), 3);
+        assert_eq!(o.base_set.len(), 3);
+        assert!(o.base_set.contains(&"d".to_string()));
+        // Singular values descending and matching nalgebra's.
+        let mut s: Vec<f64> = j.singular_values().iter().copied().collect();
+        s.sort_by(|a, b| b.partial_cmp(a).unwrap());
+        for (a, b) in s.iter().zip(&o.singular_values) {
+            assert!((a - b).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn indices_of_a_diagonal_matrix() {
+        let j = DMatrix::from_diagonal(&nalgebra::DVector::from_vec(vec![4.0, 2.0, 1.0]));
+        let names: Vec<String> = ["a", "b", "c"].map(String::from).to_vec();
+        let o = analyse(&j, &names, 4, &Default::default()).unwrap();
+        assert_eq!(o.rank, 3);
+        assert!((o.indices.O1 - 2.0 / 2.0).abs() < 1e-12); // (8)^(1/3)/√4
+        assert!((o.indices.O2 - 0.25).abs() < 1e-15);
+        assert!((o.indices.O3 - 1.0).abs() < 1e-15);
+        assert!((o.indices.O4 - 0.25).abs() < 1e-15);
+        assert!((o.indices.O5 - 1.0 / 1.75).abs() < 1e-15);
+        assert_eq!(o.condition_number, Some(4.0));
+        // A wide matrix: the null space comes from the full SVD.
+        let w = DMatrix::from_row_slice(1, 3, &[1.0, 1.0, 0.0]);
+        let o = analyse(&w, &names, 1, &Default::default()).unwrap();
+        assert_eq!((o.rank, o.null_space.len()), (1, 2));
+    }
+}

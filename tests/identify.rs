@@ -1,0 +1,230 @@
+//! Parameter identification on simulated data (section 5.3): the seed's
+//! Cases 1, 2/3 and 4, both residuals, the analytic identification Jacobian
+//! against the seed's perturbation method (eq. 5.11), and bad inputs.
+
+use nalgebra::DVector;
+use std::path::Path;
+use stewart_opt::calibration::simulate::{measure, perturbed_parameters, spread_poses, Noise};
+use stewart_opt::calibration::{
+    identify, scales, CalibrationError, IdentifyOptions, IdentifyStatus, Measurements, Method,
+    ResidualKind,
+};
+use stewart_opt::model::accurate::AccurateModel;
+use stewart_opt::model::check::perturbation_pose_error_jacobian;
+use stewart_opt::model::sensitivity::pose_error_jacobian;
+use stewart_opt::model::Model;
+use stewart_opt::tolerance::Tolerances;
+use stewart_opt::units::Unit;
+use stewart_opt::{ConventionalModel, FkOptions, KinematicModel, Platform, Pose};
+
+fn fau() -> Platform {
+    Platform::from_file(Path::new("problems/fau.toml")).unwrap()
+}
+
+fn poses(n: usize, seed: u64) -> Vec<Pose> {
+    spread_poses(n, 5.8, 1.2, 0.7, 12.0, seed)
+}
+
+/// The seed's section 5.3 error magnitudes (inches, converted to feet).
+fn seed_scales<M: KinematicModel>(m: &M) -> DVector<f64> {
+    scales::from_tolerances(m, &Tolerances::seed(Unit::Ft))
+}
+
+/// The conventional model with the seed's random errors on all 42 parameters.
+fn case_conventional(seed: u64) -> (ConventionalModel, ConventionalModel) {
+    let nominal = ConventionalModel::new(&fau());
+    let u = perturbed_parameters(&nominal.parameters(), &seed_scales(&nominal), seed);
+    let truth = nominal.with_parameters(&u).unwrap();
+    (nominal, truth)
+}
+
+#[test]
+fn case1_42_parameters_from_8_poses_both_residuals() {
+    let (nominal, truth) = case_conventional(1);
+    let data = measure(&truth, &poses(8, 11), None, &Noise::default(), 0).unwrap();
+    let all: Vec<usize> = (0..42).collect();
+    for residual in [ResidualKind::Pose, ResidualKind::Inverse] {
+        for method in [Method::GaussNewton, Method::LevenbergMarquardt] {
+            let options = IdentifyOptions {
+                residual,
+                method,
+                scales: Some(seed_scales(&nominal)),
+                ..Default::default()
+            };
+            let r = identify(&nominal, &data, &all, &options).unwrap();
+            let err = (r.model.parameters() - truth.parameters()).amax();
+            assert_eq!(
+                r.status,
+                IdentifyStatus::Converged,
+                "{residual:?} {method:?}"
+            );
+            assert!(err < 1e-9, "{residual:?} {method:?}: max error {err:e} ft");
+            assert_eq!(r.rank, 42);
+            assert!(r.residual_rms_after < 1e-11 && r.residual_rms_before > 1e-4);
+            assert!(
+                r.iterations <= 10,
+                "{residual:?} {method:?}: {} iterations",
+                r.iterations
+            );
+            // Errors before identification were of the size of the tolerances.
+            assert!((nominal.parameters() - truth.parameters()).amax() > 1e-3);
+            // The history starts at the start and ends at the answer.
+            assert_eq!(r.history[0].residual_rms, r.residual_rms_before);
+        }
+    }
+}
+
+#[test]
+fn case4_42_conventional_equivalent_parameters_inside_the_132_model() {
+    let platform = fau();
+    let nominal = AccurateModel::new(&platform);
+    let free = nominal
+        .select_parameters("leg*.a0,leg*.d0,leg*.theta0,leg*.px,leg*.py,leg*.pz,leg*.off")
+        .unwrap();
+    assert_eq!(free.len(), 42);
+    // Only those 42 deviate (the seed: "assuming that the other parameters are accurate").
+    let mut half = DVector::zeros(132);
+    let s = seed_scales(&nominal);
+    for &k in &free {
+        half[k] = s[k];
+    }
+    for leg in 0..6 {
+        half[leg * 22 + 3] = 0.24 / 12.0 / 3.0; // θ0: 0.24 in at Rb = 3 ft
+    }
+    let u = perturbed_parameters(&nominal.parameters(), &half, 4);
+    let truth = nominal.with_parameters(&u).unwrap();
+    let data = measure(&truth, &poses(8, 12), None, &Noise::default(), 0).unwrap();
+    let options = IdentifyOptions {
+        scales: Some(s),
+        ..Default::default()
+    };
+    let r = identify(&nominal, &data, &free, &options).unwrap();
+    let err = (r.model.parameters() - truth.parameters()).amax();
+    assert_eq!(r.status, IdentifyStatus::Converged);
+    assert!(err < 1e-9, "max error {err:e}");
+    assert!(r.iterations <= 8, "{}", r.iterations);
+}
+
+#[test]
+fn analytic_identification_jacobian_matches_the_seed_perturbation_method() {
+    let (_, truth) = case_conventional(2);
+    let platform = fau();
+    let accurate = {
+        let n = AccurateModel::new(&platform);
+        let u = perturbed_parameters(&n.parameters(), &seed_scales(&n), 3);
+        n.with_parameters(&u).unwrap()
+    };
+    let fk = FkOptions {
+        tolerance: 1e-15,
+        ..Default::default()
+    };
+    for model in [Model::Conventional(truth), Model::Accurate(accurate)] {
+        let scales = seed_scales(&model);
+        let cols: Vec<usize> = (0..model.parameter_count()).collect();
+        let s: Vec<f64> = cols.iter().map(|&k| scales[k]).collect();
+        for pose in poses(3, 5) {
+            let d = model.readings(&pose).unwrap();
+            let x = model.forward(&d, Some(&pose), &fk).unwrap().pose;
+            let a = pose_error_jacobian(&model, &x, Some(&cols), Some(&s)).unwrap();
+            let p = perturbation_pose_error_jacobian(&model, &x, &d, &cols, &s, 1e-3, &fk).unwrap();
+            let scale = a.amax();
+            let diff = (&a - &p).amax();
+            assert!(
+                diff < 1e-6 * scale,
+                "{}: {diff:e} of {scale:e}",
+                model.model_name()
+            );
+        }
+    }
+}
+
+#[test]
+fn with_noise_parameter_errors_shrink_as_poses_are_added() {
+    // Case 2's theodolite noise: ±0.0024 in, ±0.0285°.
+    let noise = Noise {
+        position: 0.0024 / 12.0,
+        angle: 0.0285f64.to_radians(),
+        reading: 0.0,
+    };
+    let all: Vec<usize> = (0..42).collect();
+    let mut means = Vec::new();
+    for n in [10, 20, 40] {
+        let mut total = 0.0;
+        for trial in 0..3u64 {
+            let (nominal, truth) = case_conventional(10 + trial);
+            let data = measure(&truth, &poses(n, 100 + trial), None, &noise, 7 + trial).unwrap();
+            let options = IdentifyOptions {
+                scales: Some(seed_scales(&nominal)),
+                history: false,
+                ..Default::default()
+            };
+            let r = identify(&nominal, &data, &all, &options).unwrap();
+            assert_eq!(r.status, IdentifyStatus::Converged);
+            // Standard errors cover the errors (within 5 σ for every parameter).
+            for (k, (v, se)) in r.values.iter().zip(&r.std_errors).enumerate() {
+                let e = (v - truth.parameters()[k]).abs();
+                let se = se.expect("determined");
+                assert!(
+                    e < 5.0 * se + 1e-12,
+                    "{n} poses, {}: error {e:e} > 5·{se:e}",
+                    r.names[k]
+                );
+            }
+            total += (r.model.parameters() - truth.parameters()).norm();
+        }
+        means.push(total / 3.0);
+    }
+    assert!(means[1] < means[0] && means[2] < means[1], "{means:?}");
+}
+
+#[test]
+fn too_few_poses_say_how_many_and_what_is_unobservable() {
+    let (nominal, truth) = case_conventional(1);
+    let data = measure(&truth, &poses(6, 11), None, &Noise::default(), 0).unwrap();
+    let all: Vec<usize> = (0..42).collect();
+    let e = identify(&nominal, &data, &all, &IdentifyOptions::default()).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            CalibrationError::TooFewMeasurements {
+                needed: 7,
+                got: 6,
+                missing: 6,
+                ..
+            }
+        ),
+        "{e}"
+    );
+    let s = e.to_string();
+    assert!(s.contains("at least 7") && s.contains('·'), "{s}");
+}
+
+#[test]
+fn unknown_names_and_inconsistent_readings_are_errors() {
+    let (nominal, truth) = case_conventional(1);
+    let e = nominal
+        .select_parameters("b*z,q1x")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("`q1x`") && e.contains("conventional"), "{e}");
+    let mut data = measure(&truth, &poses(8, 11), None, &Noise::default(), 0).unwrap();
+    data.rows[3].line = 5;
+    data.rows[3].readings[0] += 4.0; // a leg 4 ft longer than the pose allows
+    let all: Vec<usize> = (0..42).collect();
+    let e = identify(&nominal, &data, &all, &IdentifyOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("line 5") && e.contains("inconsistent"), "{e}");
+}
+
+#[test]
+fn measurements_written_and_read_identify_the_same() {
+    let (nominal, truth) = case_conventional(1);
+    let data = measure(&truth, &poses(8, 11), None, &Noise::default(), 0).unwrap();
+    let text = data.to_csv();
+    let back = Measurements::from_csv_str(&text, Path::new("m.csv"), &Default::default()).unwrap();
+    let all: Vec<usize> = (0..42).collect();
+    let r = identify(&nominal, &back, &all, &IdentifyOptions::default()).unwrap();
+    assert_eq!(r.status, IdentifyStatus::Converged);
+    assert!((r.model.parameters() - truth.parameters()).amax() < 1e-9);
+}
