@@ -7,8 +7,10 @@
 mod accuracy;
 mod check;
 mod fk;
+mod identify;
 mod ik;
 mod io;
+mod observe;
 mod platform;
 mod sweep;
 mod workspace;
@@ -49,6 +51,10 @@ pub enum Command {
     Sweep(sweep::Args),
     /// Pose accuracy under manufacturing tolerances (section 4.2): Monte Carlo, first order, figures.
     Accuracy(accuracy::Args),
+    /// Observability of a parameter set from a pose set: singular values, rank, O1-O5, null space, base set.
+    Observe(observe::Args),
+    /// Parameter identification from measured poses and readings (chapter 5).
+    Identify(identify::Args),
 }
 
 /// Global flags every command sees.
@@ -168,6 +174,8 @@ pub fn main() -> ExitCode {
         Command::Workspace(a) => workspace::run(a, global),
         Command::Sweep(a) => sweep::run(a, global),
         Command::Accuracy(a) => accuracy::run(a, global),
+        Command::Observe(a) => observe::run(a, global),
+        Command::Identify(a) => identify::run(a, global),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,0 +1,567 @@
+//! `stewart-opt identify`: parameter identification from measurements
+//! (chapter 5), and the helpers `observe` shares with it.
+
+use super::{build_model, load_platform, print_json, CliError, Global, ModelArgs, ModelKind};
+use clap::ValueEnum;
+use serde_json::{json, Map, Value};
+use std::path::{Path, PathBuf};
+use stewart_opt::calibration::{
+    identify, scales, Identification, IdentifyOptions, MeasurementLimits, Measurements, Method,
+    Observability, Regularisation, ResidualKind,
+};
+use stewart_opt::model::accurate::ParamsMode;
+use stewart_opt::model::{Model, ParameterKind};
+use stewart_opt::report::svg::{Plot, Series};
+use stewart_opt::report::Report;
+use stewart_opt::tolerance::ToleranceProblem;
+use stewart_opt::{KinematicModel, Platform};
+
+/// The default free set of the accurate model: its 42 conventional-equivalent
+/// parameters (U-joint centre, ball-joint centre, offset of each leg; the
+/// seed's Case 4).
+pub const ACCURATE_DEFAULT_FREE: &str =
+    "leg*.a0,leg*.d0,leg*.theta0,leg*.px,leg*.py,leg*.pz,leg*.off";
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ResidualArg {
+    /// Measured pose against forward kinematics of the readings (eqs. 5.3-5.12); right when the pose measurement is noisy.
+    Pose,
+    /// Readings against inverse kinematics of the measured pose; right when the readings are noisy.
+    Inverse,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum MethodArg {
+    GaussNewton,
+    LevenbergMarquardt,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum RegulariseArg {
+    None,
+    /// Truncated-SVD Gauss-Newton (undetermined directions stay at their start values).
+    Tsvd,
+    /// Tikhonov toward nominal, the tolerances (or default scales) as prior widths.
+    Tikhonov,
+}
+
+/// Flags shared by `identify` and `observe`: parameters and scales.
+#[derive(Debug, clap::Args)]
+pub struct FreeArgs {
+    /// Parameters to identify: comma-separated names and globs (`b*z,off*`, `leg*.off`; a leading `-` removes). Default: all 42 for --model conventional, the 42 conventional-equivalent ones for --model accurate.
+    #[arg(long, value_name = "SET")]
+    pub free: Option<String>,
+    /// Accuracy problem file (e.g. problems/tolerances.toml) whose tolerances scale the parameters and are the Tikhonov prior; default: the model's default scales.
+    #[arg(long, value_name = "FILE")]
+    pub tolerances: Option<PathBuf>,
+}
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Platform file (TOML).
+    pub platform: PathBuf,
+    /// Measurements CSV: x,y,z,roll_deg,pitch_deg,yaw_deg,l1..l6 (or qw,qx,qy,qz for the angles, or x,y,z of a target only).
+    pub measurements: PathBuf,
+    #[command(flatten)]
+    pub model: ModelArgs,
+    #[command(flatten)]
+    pub free: FreeArgs,
+    /// Residual.
+    #[arg(long, value_enum, default_value = "pose")]
+    pub residual: ResidualArg,
+    /// Least-squares solver.
+    #[arg(long, value_enum, default_value = "levenberg-marquardt")]
+    pub method: MethodArg,
+    /// Regularisation for rank-deficient parameter sets.
+    #[arg(long, value_enum, default_value = "none")]
+    pub regularise: RegulariseArg,
+    /// Tikhonov weight (prior rows √w·(u − nominal)/scale).
+    #[arg(long, default_value_t = 1e-6)]
+    pub tikhonov_weight: f64,
+    /// Relative singular value threshold of --regularise tsvd.
+    #[arg(long, default_value_t = 1e-6)]
+    pub tsvd_tolerance: f64,
+    /// Iteration limit (1..=1000).
+    #[arg(long, default_value_t = 50)]
+    pub max_iterations: u64,
+    /// True parameters (a parameter file) for simulated data: parameter errors before and after, per iteration.
+    #[arg(long, value_name = "FILE")]
+    pub truth: Option<PathBuf>,
+    /// Report folder (default: reports/<platform name>_calibration/).
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Write the identified parameters as a parameter file (never overwrites).
+    #[arg(long, value_name = "FILE")]
+    pub out_params: Option<PathBuf>,
+}
+
+/// Refuse a report folder that exists, is not empty and was not made by
+/// this program (no `index.json`).
+pub fn check_out_dir(dir: &Path) -> Result<(), CliError> {
+    if dir.exists() {
+        if !dir.is_dir() {
+            return Err(CliError::Input(format!(
+                "{}: --out exists and is not a folder",
+                dir.display()
+            )));
+        }
+        let empty = std::fs::read_dir(dir)
+            .map(|mut d| d.next().is_none())
+            .unwrap_or(false);
+        if !empty && !dir.join("index.json").exists() {
+            return Err(CliError::Input(format!(
+                "{}: the folder is not empty and was not written by stewart-opt (no index.json); choose another --out",
+                dir.display()
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// Refuse an output file that exists or whose folder does not.
+pub fn check_new_file(path: &Path, flag: &str) -> Result<(), CliError> {
+    if path.exists() {
+        return Err(CliError::Input(format!(
+            "{}: {flag} exists; it is never overwritten",
+            path.display()
+        )));
+    }
+    if let Some(parent) = path.parent() {
+        if !parent.as_os_str().is_empty() && !parent.is_dir() {
+            return Err(CliError::Input(format!(
+                "{}: {flag}: folder {} does not exist",
+                path.display(),
+                parent.display()
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// Write `text` to the new file `path` (temporary name, then a link that
+/// fails if `path` appeared meanwhile).
+pub fn write_new(path: &Path, text: &str) -> Result<(), CliError> {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let tmp = path.with_file_name(format!(".{name}.tmp{}", std::process::id()));
+    std::fs::write(&tmp, text).map_err(|e| CliError::Failed(format!("{}: {e}", tmp.display())))?;
+    let r = std::fs::hard_link(&tmp, path);
+    let _ = std::fs::remove_file(&tmp);
+    r.map_err(|e| CliError::Failed(format!("{}: {e} (not overwritten)", path.display())))
+}
+
+/// The free parameter indices of `--free` (or the model's default).
+pub fn free_set(model: &Model, args: &FreeArgs, kind: ModelKind) -> Result<Vec<usize>, CliError> {
+    let spec = args.free.clone().unwrap_or_else(|| match kind {
+        ModelKind::Conventional => "*".into(),
+        ModelKind::Accurate => ACCURATE_DEFAULT_FREE.into(),
+    });
+    model
+        .select_parameters(&spec)
+        .map_err(|e| CliError::Input(format!("--free: {e}")))
+}
+
+/// Scales of all parameters: tolerances of `--tolerances` or default scales.
+pub fn parameter_scales(
+    model: &Model,
+    args: &FreeArgs,
+) -> Result<nalgebra::DVector<f64>, CliError> {
+    Ok(match &args.tolerances {
+        Some(p) => {
+            let t = ToleranceProblem::from_file(p).map_err(|e| CliError::Input(e.to_string()))?;
+            scales::from_tolerances(model, &t.tolerances)
+        }
+        None => model.default_scales(),
+    })
+}
+
+/// A value in file units: degrees for angles.
+pub fn shown(kind: ParameterKind, v: f64) -> f64 {
+    match kind {
+        ParameterKind::Angle => v.to_degrees(),
+        _ => v,
+    }
+}
+
+/// The observability part of the JSON (keys of the issue).
+pub fn observability_json(o: &Observability) -> Value {
+    let combos: Vec<Value> = o
+        .null_space
+        .iter()
+        .map(|c| {
+            let mut m = Map::new();
+            for (n, v) in c {
+                m.insert(n.clone(), json!(v));
+            }
+            Value::Object(m)
+        })
+        .collect();
+    json!({
+        "rank": o.rank,
+        "parameters": o.names.len(),
+        "singular_values": o.singular_values,
+        "threshold": o.threshold,
+        "condition_number": o.condition_number,
+        "condition_number_determined": o.condition_number_determined,
+        "indices": o.indices,
+        "null_space": combos,
+        "null_space_text": o.null_space.iter().map(Observability::combination_text).collect::<Vec<_>>(),
+        "base_set": o.base_set,
+    })
+}
+
+/// Markdown definitions of the indices, for the report.
+pub const INDEX_DEFINITIONS: &str = "Indices of the scaled identification Jacobian J·S (S = parameter scales, so the unknowns are dimensionless), with m parameters, s poses and singular values σ1 ≥ … ≥ σm:\n\n- O1 (Borm–Menq): (σ1·…·σm)^(1/m)/√s — larger is better;\n- O2: σm/σ1, the inverse condition number;\n- O3: σm, the minimum singular value;\n- O4 (noise amplification): σm²/σ1;\n- O5: 1/Σ(1/σi).\n\nRank: number of σi above the threshold (relative tolerance × σ1). Null-space combinations are in scaled units (z = u/scale): moving the parameters along one changes no residual to first order.\n";
+
+/// The singular value spectrum figure.
+pub fn spectrum_plot(o: &Observability) -> Plot {
+    let pts: Vec<(f64, f64)> = o
+        .singular_values
+        .iter()
+        .enumerate()
+        .map(|(i, s)| ((i + 1) as f64, s.max(1e-300).log10().max(-20.0)))
+        .collect();
+    let n = o.singular_values.len() as f64;
+    let t = o.threshold.max(1e-300).log10().max(-20.0);
+    Plot::new(
+        "Singular values of the scaled identification Jacobian",
+        "index",
+        "log10 singular value",
+    )
+    .with(Series::new("singular values", pts))
+    .with(Series::new("rank threshold", vec![(1.0, t), (n, t)]))
+}
+
+pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
+    let platform = load_platform(&args.platform)?;
+    if !(1..=1000).contains(&args.max_iterations) {
+        return Err(CliError::Input(format!(
+            "--max-iterations must be in 1..=1000, got {}",
+            args.max_iterations
+        )));
+    }
+    for (flag, v) in [
+        ("--tikhonov-weight", args.tikhonov_weight),
+        ("--tsvd-tolerance", args.tsvd_tolerance),
+    ] {
+        if !(v.is_finite() && v > 0.0 && v < 1e12) {
+            return Err(CliError::Input(format!(
+                "{flag} must be a positive number, got {v}"
+            )));
+        }
+    }
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("reports").join(format!("{}_calibration", platform.name)));
+    check_out_dir(&out)?;
+    if let Some(p) = &args.out_params {
+        check_new_file(p, "--out-params")?;
+    }
+    let model = build_model(&platform, &args.model)?;
+    let truth = match &args.truth {
+        Some(p) => Some(build_model(
+            &platform,
+            &ModelArgs {
+                model: args.model.model,
+                params: Some(p.clone()),
+            },
+        )?),
+        None => None,
+    };
+    let free = free_set(&model, &args.free, args.model.model)?;
+    let scales = parameter_scales(&model, &args.free)?;
+    let (lmin, lmax) = (platform.limits.l_min, platform.limits.l_max);
+    let span = lmax - lmin;
+    let limits = MeasurementLimits {
+        readings: Some((lmin - 0.5 * span, lmax + 0.5 * span)),
+        max_coordinate: 100.0 * (lmax + model.characteristic_length()),
+        ..Default::default()
+    };
+    let data = Measurements::from_file(&args.measurements, &limits)
+        .map_err(|e| CliError::Input(e.to_string()))?;
+    let options = IdentifyOptions {
+        residual: match args.residual {
+            ResidualArg::Pose => ResidualKind::Pose,
+            ResidualArg::Inverse => ResidualKind::Inverse,
+        },
+        method: match args.method {
+            MethodArg::GaussNewton => Method::GaussNewton,
+            MethodArg::LevenbergMarquardt => Method::LevenbergMarquardt,
+        },
+        regularisation: match args.regularise {
+            RegulariseArg::None => Regularisation::None,
+            RegulariseArg::Tsvd => Regularisation::TruncatedSvd {
+                tolerance: args.tsvd_tolerance,
+            },
+            RegulariseArg::Tikhonov => Regularisation::Tikhonov {
+                weight: args.tikhonov_weight,
+            },
+        },
+        max_iterations: args.max_iterations,
+        scales: Some(scales.clone()),
+        ..Default::default()
+    };
+    let r = identify(&model, &data, &free, &options)
+        .map_err(|e| CliError::Input(format!("{}: {e}", args.measurements.display())))?;
+    let units = platform.units.as_str();
+    let kinds = model.parameter_kinds();
+    let kind_of = |c: usize| {
+        if c < r.free.len() {
+            kinds[r.free[c]]
+        } else {
+            ParameterKind::Length
+        }
+    };
+    let start = model.parameters();
+    let mut params = Map::new();
+    let mut errs = Map::new();
+    for (c, name) in r.names.iter().enumerate() {
+        params.insert(name.clone(), json!(shown(kind_of(c), r.values[c])));
+        errs.insert(
+            name.clone(),
+            json!(r.std_errors[c].map(|s| shown(kind_of(c), s))),
+        );
+    }
+    let truth_u = truth.as_ref().map(|t| t.parameters());
+    let free_error = |vals: &[f64]| -> Option<f64> {
+        truth_u.as_ref().map(|t| {
+            vals.iter()
+                .zip(&r.free)
+                .map(|(v, &k)| ((v - t[k]) / scales[k]).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        })
+    };
+    let history: Vec<Value> = r
+        .history
+        .iter()
+        .map(|h| json!({"iteration": h.iteration, "residual_rms": h.residual_rms, "parameter_error_scaled": free_error(&h.free_values)}))
+        .collect();
+    let determined = r.observability.base_set.clone();
+    let undetermined = r.observability.undetermined();
+    let doc = json!({
+        "command": "identify",
+        "platform": platform.name,
+        "units": units,
+        "angle_unit": "deg",
+        "model": model.model_name(),
+        "measurements": args.measurements.display().to_string(),
+        "poses": data.rows.len(),
+        "residual": options.residual,
+        "method": options.method,
+        "regularisation": options.regularisation,
+        "status": r.status.name(),
+        "status_detail": r.status,
+        "parameters": params,
+        "std_errors": errs,
+        "rank": r.rank,
+        "condition_number": r.condition_number,
+        "iterations": r.iterations,
+        "residual_rms_before": r.residual_rms_before,
+        "residual_rms_after": r.residual_rms_after,
+        "final_step_scaled": r.final_step,
+        "determined": determined,
+        "undetermined": undetermined,
+        "null_space": observability_json(&r.observability)["null_space"],
+        "history": history,
+        "out_params": args.out_params.as_ref().map(|p| p.display().to_string()),
+    });
+    // Report folder.
+    let mut rep = Report::new(&out, "identify", "Parameter identification")
+        .map_err(|e| CliError::Failed(e.to_string()))?;
+    rep.text(&format!(
+        "Model `{}`, {} free parameters, {} measurements from `{}`, residual `{}` ({}), solver `{:?}`, regularisation `{:?}`.\n\nStatus: **{}**; rank {} of {}; {} iterations; residual RMS {:.4e} → {:.4e} {units} (rotation residuals weighted by the characteristic length).\n\nThe pose residual is the right choice when the pose measurement carries the noise; the inverse residual when the leg readings do. Lengths in {units}, angles in degrees; standard errors from the residual variance.\n",
+        model.model_name(), r.names.len(), data.rows.len(), args.measurements.display(),
+        match options.residual { ResidualKind::Pose => "pose", ResidualKind::Inverse => "inverse" },
+        match options.residual { ResidualKind::Pose => "measured pose vs forward kinematics, eqs. 5.3-5.12", ResidualKind::Inverse => "readings vs inverse kinematics of the measured pose" },
+        options.method, options.regularisation, r.status.name(), r.rank, r.names.len(), r.iterations, r.residual_rms_before, r.residual_rms_after,
+    ));
+    if !undetermined.is_empty() {
+        rep.text(&format!(
+            "Not determined by the data (null-space combinations, scaled units): {}\n",
+            r.observability
+                .null_space
+                .iter()
+                .map(Observability::combination_text)
+                .collect::<Vec<_>>()
+                .join("; ")
+        ));
+    }
+    let fail = |e: stewart_opt::report::ReportError| CliError::Failed(e.to_string());
+    let mut conv = Plot::new("Convergence", "iteration", "log10 value").with(Series::new(
+        format!("residual RMS [{units}]"),
+        r.history
+            .iter()
+            .map(|h| {
+                (
+                    h.iteration as f64,
+                    h.residual_rms.max(1e-300).log10().max(-20.0),
+                )
+            })
+            .collect(),
+    ));
+    if truth_u.is_some() {
+        conv = conv.with(Series::new(
+            "parameter error norm (scaled)",
+            r.history
+                .iter()
+                .filter_map(|h| {
+                    free_error(&h.free_values)
+                        .map(|e| (h.iteration as f64, e.max(1e-300).log10().max(-20.0)))
+                })
+                .collect(),
+        ));
+    }
+    rep.plot("identify_convergence.svg", &conv, "residual RMS (and parameter error norm with --truth) vs iteration, as the seed's Figs. 5.3, 5.8, 5.9").map_err(fail)?;
+    rep.csv(
+        "identify_history.csv",
+        &["iteration", "residual_rms", "parameter_error_scaled"],
+        r.history.iter().map(|h| {
+            vec![
+                h.iteration.to_string(),
+                format!("{:e}", h.residual_rms),
+                free_error(&h.free_values)
+                    .map(|e| format!("{e:e}"))
+                    .unwrap_or_default(),
+            ]
+        }),
+        "the data of identify_convergence.svg",
+    )
+    .map_err(fail)?;
+    rep.csv(
+        "identify_parameters.csv",
+        &["name", "kind", "start", "identified", "std_error", "truth"],
+        r.names.iter().enumerate().map(|(c, n)| {
+            let k = kind_of(c);
+            let st = if c < r.free.len() {
+                shown(k, start[r.free[c]])
+            } else {
+                f64::NAN
+            };
+            let tr = truth_u
+                .as_ref()
+                .and_then(|t| (c < r.free.len()).then(|| shown(k, t[r.free[c]])));
+            vec![
+                n.clone(),
+                format!("{k:?}").to_lowercase(),
+                if st.is_finite() {
+                    format!("{st:?}")
+                } else {
+                    String::new()
+                },
+                format!("{:?}", shown(k, r.values[c])),
+                r.std_errors[c]
+                    .map(|s| format!("{:e}", shown(k, s)))
+                    .unwrap_or_default(),
+                tr.map(|t| format!("{t:?}")).unwrap_or_default(),
+            ]
+        }),
+        &format!("identified parameters ({units}, degrees), standard errors, start and truth"),
+    )
+    .map_err(fail)?;
+    if let Some(t) = &truth_u {
+        let pts = |vals: &dyn Fn(usize) -> f64| -> Vec<(f64, f64)> {
+            r.free
+                .iter()
+                .enumerate()
+                .map(|(c, &k)| ((c + 1) as f64, (vals(c) - t[k]) / scales[k]))
+                .collect()
+        };
+        let plot = Plot::new(
+            "Parameter errors before and after identification (in units of the parameter scales)",
+            "parameter index",
+            "error / scale",
+        )
+        .with(
+            Series::new("initial", pts(&|c| start[r.free[c]]))
+                .with_mark(stewart_opt::report::svg::Mark::Points),
+        )
+        .with(
+            Series::new("final", pts(&|c| r.values[c]))
+                .with_mark(stewart_opt::report::svg::Mark::Points),
+        );
+        rep.plot(
+            "identify_errors.svg",
+            &plot,
+            "initial and final parameter errors, as the seed's Figs. 5.5 and 5.7",
+        )
+        .map_err(fail)?;
+    }
+    rep.json("identify.json", &doc, "the JSON result of identify")
+        .map_err(fail)?;
+    let dir = rep
+        .finish(&format!("stewart-opt reports: {}", platform.name), None)
+        .map_err(fail)?;
+    // Parameter file.
+    if let Some(p) = &args.out_params {
+        if !r.status.is_success() {
+            return Err(CliError::Failed(format!(
+                "identification {} (rank {} of {}); {} not written",
+                r.status.name(),
+                r.rank,
+                r.names.len(),
+                p.display()
+            )));
+        }
+        let text = match &r.model {
+            Model::Conventional(m) => {
+                m.to_params_toml(ParamsMode::Full, platform.units, platform.units)
+            }
+            Model::Accurate(m) => {
+                m.to_params_toml(ParamsMode::Full, platform.units, platform.units)
+            }
+        };
+        write_new(p, &text)?;
+    }
+    if global.json {
+        print_json(&doc);
+    } else {
+        print_text(&r, &platform, &kinds, &dir);
+    }
+    if r.status.is_success() {
+        Ok(())
+    } else {
+        Err(CliError::Failed(format!(
+            "identification {}: {:?}",
+            r.status.name(),
+            r.status
+        )))
+    }
+}
+
+fn print_text(r: &Identification<Model>, platform: &Platform, kinds: &[ParameterKind], dir: &Path) {
+    let units = platform.units.as_str();
+    println!(
+        "status: {}  rank {} of {}  iterations {}",
+        r.status.name(),
+        r.rank,
+        r.names.len(),
+        r.iterations
+    );
+    println!(
+        "residual RMS: {:.4e} -> {:.4e} {units}",
+        r.residual_rms_before, r.residual_rms_after
+    );
+    println!(
+        "{:<12} {:>18} {:>12}   ({units}, deg)",
+        "parameter", "identified", "std error"
+    );
+    for (c, n) in r.names.iter().enumerate() {
+        let k = if c < r.free.len() {
+            kinds[r.free[c]]
+        } else {
+            ParameterKind::Length
+        };
+        let se = r.std_errors[c]
+            .map(|s| format!("{:.3e}", shown(k, s)))
+            .unwrap_or_else(|| "-".into());
+        println!("{n:<12} {:>18.10} {se:>12}", shown(k, r.values[c]));
+    }
+    for c in &r.observability.null_space {
+        println!("undetermined: {}", Observability::combination_text(c));
+    }
+    println!("report: {}", dir.display());
+}
