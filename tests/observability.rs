@@ -6,8 +6,8 @@
 use std::path::Path;
 use stewart_opt::calibration::simulate::{measure, perturbed_parameters, spread_poses, Noise};
 use stewart_opt::calibration::{
-    analyse, identification_jacobian, identify, scales, IdentifyOptions, IdentifyStatus,
-    Regularisation, ResidualKind,
+    analyse, identification_jacobian, identify, scales, IdentifyOptions, Regularisation,
+    ResidualKind,
 };
 use stewart_opt::model::accurate::AccurateModel;
 use stewart_opt::tolerance::Tolerances;
@@ -193,4 +193,83 @@ fn regularised_132_parameter_identification_converges_and_says_what_is_undetermi
             "{regularisation:?}: pose error {before:e} -> {after:e} ft"
         );
     }
+}
+
+/// `--frames`: with the tracker-to-{B} and target-to-{P} transforms free,
+/// the 42 conventional parameters lose exactly 12 directions, the rigid
+/// motions of the base joints (compensated by the tracker frame) and of the
+/// plate joints (compensated by the target frame).
+#[test]
+fn gauge_freedom_of_the_measurement_frames() {
+    use stewart_opt::calibration::{identification_jacobian_with_frames, FRAME_NAMES};
+    let m = ConventionalModel::new(&fau());
+    let data = measure(
+        &m,
+        &spread_poses(28, 5.8, 1.2, 0.7, 12.0, 9),
+        None,
+        &Noise::default(),
+        0,
+    )
+    .unwrap();
+    let free: Vec<usize> = (0..42).collect();
+    let s = m.default_scales();
+    let l = m.characteristic_length();
+    let j = identification_jacobian_with_frames(&m, &data, &free, &s, l, &FkOptions::default())
+        .unwrap();
+    assert_eq!(j.ncols(), 54);
+    let mut names = m.parameter_names();
+    names.extend(FRAME_NAMES.iter().map(|n| n.to_string()));
+    let o = analyse(&j, &names, 28, &Default::default()).unwrap();
+    assert_eq!(o.rank, 42, "gauge dimension 12");
+    assert_eq!(o.null_space.len(), 12);
+    // The analytic gauge directions, in scaled units.
+    let (sl, sa) = (1e-3 * l, 1e-3);
+    let u = m.parameters();
+    let mut gauge = nalgebra::DMatrix::zeros(54, 12);
+    for k in 0..3 {
+        let mut e = nalgebra::Vector3::zeros();
+        e[k] = 1.0;
+        for i in 0..6 {
+            let b = nalgebra::Vector3::new(u[3 * i], u[3 * i + 1], u[3 * i + 2]);
+            let p = nalgebra::Vector3::new(u[18 + 3 * i], u[19 + 3 * i], u[20 + 3 * i]);
+            let (rb, rp) = (e.cross(&b), e.cross(&p));
+            for c in 0..3 {
+                gauge[(3 * i + c, k)] = e[c] / s[3 * i + c]; // base translation
+                gauge[(3 * i + c, 3 + k)] = rb[c] / s[3 * i + c]; // base rotation
+                gauge[(18 + 3 * i + c, 6 + k)] = e[c] / s[18 + 3 * i + c]; // plate translation
+                gauge[(18 + 3 * i + c, 9 + k)] = rp[c] / s[18 + 3 * i + c]; // plate rotation
+            }
+        }
+        gauge[(42 + k, k)] = -1.0 / sl; // tracker translation −τ
+        gauge[(45 + k, 3 + k)] = -1.0 / sa; // tracker rotation −ε
+        gauge[(48 + k, 6 + k)] = 1.0 / sl; // target translation σ
+        gauge[(51 + k, 9 + k)] = 1.0 / sa; // target rotation η
+    }
+    let jg = &j * &gauge;
+    for c in 0..12 {
+        let r = jg.column(c).norm() / (j.norm() * gauge.column(c).norm());
+        assert!(r < 1e-12, "gauge direction {c}: {r:e}");
+    }
+    assert_eq!(
+        gauge.clone().svd(false, false).rank(1e-9 * gauge.norm()),
+        12
+    );
+    // Offsets are untouched by the gauge and stay individually determined.
+    for name in ["off1", "off6"] {
+        assert!(
+            o.null_space
+                .iter()
+                .all(|c| c.iter().all(|(n, _)| n != name)),
+            "{name}"
+        );
+    }
+    // Fixing the gauge explicitly: holding b1, b2, b3 and p1, p2, p3 (18
+    // parameters) at their values leaves every other unknown determined.
+    let kept: Vec<usize> = (0..54)
+        .filter(|&c| !(c < 9 || (18..27).contains(&c)))
+        .collect();
+    let jk = nalgebra::DMatrix::from_fn(j.nrows(), kept.len(), |r, c| j[(r, kept[c])]);
+    let kept_names: Vec<String> = kept.iter().map(|&c| names[c].clone()).collect();
+    let ok = analyse(&jk, &kept_names, 28, &Default::default()).unwrap();
+    assert_eq!(ok.rank, kept.len());
 }

@@ -565,6 +565,104 @@ fn at_line(m: &Measurement, e: ModelError) -> ModelError {
     ))
 }
 
+/// Names of the twelve measurement-frame unknowns of
+/// [`identification_jacobian_with_frames`]: the tracker-to-{B} transform
+/// `G` (`tracker.x/y/z` translation, `tracker.rx/ry/rz` rotation vector)
+/// and the target-to-{P} transform `H` (`plate_target.*`).
+pub const FRAME_NAMES: [&str; 12] = [
+    "tracker.x",
+    "tracker.y",
+    "tracker.z",
+    "tracker.rx",
+    "tracker.ry",
+    "tracker.rz",
+    "plate_target.x",
+    "plate_target.y",
+    "plate_target.z",
+    "plate_target.rx",
+    "plate_target.ry",
+    "plate_target.rz",
+];
+
+/// The scaled pose-residual Jacobian with the measurement frames as twelve
+/// more unknowns (columns after the model's, named [`FRAME_NAMES`], scaled
+/// by `1e-3·L` for translations and `1e-3` rad for rotations), at frames
+/// equal to the identity (the tracker frame is {B}, the target frame {P}).
+///
+/// A tracker measures `Y = G·X·H`: `G = (exp[φ_g]×, ρ_g)` the pose of {B}
+/// in the tracker frame, `H = (exp[φ_h]×, ρ_h)` the target frame in {P}.
+/// With the body-frame error `ξ_Y = (δr, δp)` of eqs. (5.5)–(5.7), at
+/// `G = H = I`: a model parameter moves `Y` by `ξ_X` (the pose-error
+/// Jacobian); `ρ_h` by `(0, dρ)`, `φ_h` by `(dφ, 0)`; `ρ_g` by
+/// `(0, Rᵀdρ)`; `φ_g` by `(Rᵀε, Rᵀ(ε × q))` with `ε = dφ`.
+///
+/// **Gauge freedom.** With the frames free, moving every base joint by a
+/// rigid motion `K` of {B} (and `G` by `K⁻¹`), or every plate joint by a
+/// rigid motion `L` of {P} (and `H` by `L`), changes no measurement: for
+/// the conventional model with all joints free the Jacobian loses exactly
+/// these 6 + 6 directions (`tests/observability.rs` asserts both). The
+/// identification must fix them, e.g. by holding parameters that define
+/// {B} and {P} (three base joints and three plate joints) at their values.
+pub fn identification_jacobian_with_frames<M: KinematicModel + Clone>(
+    model: &M,
+    data: &Measurements,
+    free: &[usize],
+    scales: &DVector<f64>,
+    rotation_weight: f64,
+    fk: &FkOptions,
+) -> Result<DMatrix<f64>, CalibrationError> {
+    if !data.all_poses() {
+        return Err(CalibrationError::BadInput(
+            "measurement frames need full-pose rows".into(),
+        ));
+    }
+    let j = identification_jacobian(
+        model,
+        data,
+        free,
+        scales,
+        ResidualKind::Pose,
+        rotation_weight,
+        fk,
+    )?;
+    let (n, p) = j.shape();
+    let mut out = DMatrix::zeros(n, p + 12);
+    out.view_mut((0, 0), (n, p)).copy_from(&j);
+    let sl = 1e-3 * model.characteristic_length();
+    let sa = 1e-3;
+    for (b, m) in data.rows.iter().enumerate() {
+        let x = forward_kinematics(model, &m.readings, m.pose(), fk)
+            .map_err(|e| at_line(m, e))?
+            .pose;
+        let rt = x.rotation.matrix().transpose();
+        let mut cols = [[0.0f64; 6]; 12];
+        for k in 0..3 {
+            let mut e = Vector3::zeros();
+            e[k] = 1.0;
+            // ρ_g, φ_g
+            let dp = rt * e * sl;
+            cols[k] = [0.0, 0.0, 0.0, dp.x, dp.y, dp.z];
+            let dr = rt * e * sa;
+            let dq = rt * e.cross(&x.position) * sa;
+            cols[3 + k] = [dr.x, dr.y, dr.z, dq.x, dq.y, dq.z];
+            // ρ_h, φ_h
+            let mut c = [0.0; 6];
+            c[3 + k] = sl;
+            cols[6 + k] = c;
+            let mut c = [0.0; 6];
+            c[k] = sa;
+            cols[9 + k] = c;
+        }
+        for (c, col) in cols.iter().enumerate() {
+            for r in 0..6 {
+                let w = if r < 3 { rotation_weight } else { 1.0 };
+                out[(6 * b + r, p + c)] = -w * col[r];
+            }
+        }
+    }
+    Ok(out)
+}
+
 fn rms(f: &DVector<f64>) -> f64 {
     if f.is_empty() {
         0.0

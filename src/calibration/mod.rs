@@ -14,8 +14,8 @@ pub mod simulate;
 pub mod tsvd;
 
 pub use identify::{
-    identification_jacobian, identify, Identification, IdentifyOptions, IdentifyStatus, Method,
-    Regularisation, ResidualKind,
+    identification_jacobian, identification_jacobian_with_frames, identify, Identification,
+    IdentifyOptions, IdentifyStatus, Method, Regularisation, ResidualKind, FRAME_NAMES,
 };
 pub use measurements::{Measurement, MeasurementLimits, Measurements, Observation};
 pub use observability::{analyse, Observability, ObservabilityOptions};

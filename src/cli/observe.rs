@@ -8,7 +8,8 @@ use super::{build_model, io, load_platform, print_json, CliError, Global, ModelA
 use serde_json::json;
 use std::path::PathBuf;
 use stewart_opt::calibration::{
-    analyse, identification_jacobian, simulate, Observability, ObservabilityOptions, ResidualKind,
+    analyse, identification_jacobian, identification_jacobian_with_frames, simulate, Observability,
+    ObservabilityOptions, ResidualKind, FRAME_NAMES,
 };
 use stewart_opt::report::Report;
 use stewart_opt::{FkOptions, KinematicModel};
@@ -24,6 +25,9 @@ pub struct Args {
     pub model: ModelArgs,
     #[command(flatten)]
     pub free: FreeArgs,
+    /// Add the tracker-to-{B} and target-to-{P} transforms (6 + 6 unknowns) and show the gauge freedom they bring.
+    #[arg(long)]
+    pub frames: bool,
     /// Relative rank threshold (σ_i > tol·σ_1).
     #[arg(long, default_value_t = 1e-9)]
     pub rank_tolerance: f64,
@@ -64,20 +68,21 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     let data = simulate::measure(&model, &poses, None, &Default::default(), 0).map_err(|e| {
         CliError::Failed(format!("{}: inverse kinematics: {e}", args.poses.display()))
     })?;
-    let j = identification_jacobian(
-        &model,
-        &data,
-        &free,
-        &scales,
-        ResidualKind::Pose,
-        model.characteristic_length(),
-        &FkOptions::default(),
-    )
+    let l = model.characteristic_length();
+    let fk = FkOptions::default();
+    let j = if args.frames {
+        identification_jacobian_with_frames(&model, &data, &free, &scales, l, &fk)
+    } else {
+        identification_jacobian(&model, &data, &free, &scales, ResidualKind::Pose, l, &fk)
+    }
     .map_err(|e| CliError::Failed(e.to_string()))?;
-    let names: Vec<String> = free
+    let mut names: Vec<String> = free
         .iter()
         .map(|&k| model.parameter_names()[k].clone())
         .collect();
+    if args.frames {
+        names.extend(FRAME_NAMES.iter().map(|n| n.to_string()));
+    }
     let o =
         analyse(&j, &names, poses.len(), &options).map_err(|e| CliError::Failed(e.to_string()))?;
     let mut doc = observability_json(&o);
@@ -86,6 +91,10 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     doc["model"] = json!(model.model_name());
     doc["poses"] = json!(poses.len());
     doc["rank_tolerance"] = json!(args.rank_tolerance);
+    doc["frames"] = json!(args.frames);
+    if args.frames {
+        doc["gauge_dimension"] = json!(o.null_space.len());
+    }
     let fail = |e: stewart_opt::report::ReportError| CliError::Failed(e.to_string());
     let mut rep = Report::new(&out, "observe", "Observability").map_err(fail)?;
     rep.text(&format!(
@@ -94,6 +103,9 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         o.condition_number.map(|c| format!("{c:.4e}")).unwrap_or_else(|| "infinite (rank-deficient)".into()),
         o.indices.O1, o.indices.O2, o.indices.O3, o.indices.O4, o.indices.O5,
     ));
+    if args.frames {
+        rep.text(&format!("With `--frames` the tracker-to-{{B}} (`tracker.*`) and target-to-{{P}} (`plate_target.*`) transforms are unknowns (at the identity). Rigid motions of all base joints (compensated by the tracker frame) and of all plate joints (compensated by the target frame) then change no measurement: a gauge freedom of up to 6 + 6 directions; here the null space has dimension {}. Fix it explicitly by holding parameters that define {{B}} and {{P}} (e.g. `--free '*,-b1*,-b2*,-b3*,-p1*,-p2*,-p3*'` for the conventional model: three base and three plate joints) at their values.\n", o.null_space.len()));
+    }
     if !o.null_space.is_empty() {
         let mut t = String::from("Unidentifiable combinations (scaled units):\n\n");
         for c in &o.null_space {
