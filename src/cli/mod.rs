@@ -125,10 +125,12 @@ impl PoseArgs {
 pub fn build_model(platform: &Platform, args: &ModelArgs) -> Result<Model, CliError> {
     use stewart_opt::model::accurate::{AccurateModel, ParamsFile};
     let file = match &args.params {
-        Some(p) => Some(ParamsFile::from_file(p).map_err(|e| CliError::Input(e.to_string()))?),
+        Some(p) => {
+            Some(ParamsFile::from_file(p).map_err(|e| CliError::Input(format!("--params: {e}")))?)
+        }
         None => None,
     };
-    let input = |e: stewart_opt::input::FileError| CliError::Input(e.to_string());
+    let input = |e: stewart_opt::input::FileError| CliError::Input(format!("--params: {e}"));
     Ok(match args.model {
         ModelKind::Conventional => {
             let m = ConventionalModel::new(platform);

@@ -34,15 +34,22 @@ impl ConventionalModel {
         plate: [Vector3<f64>; 6],
         offsets: [f64; 6],
     ) -> Self {
-        let mut m = ConventionalModel {
+        // Filled without a heap allocation: the accurate model builds one of
+        // these for every forward kinematics start (`conventional_equivalent`).
+        let mut nominal = [0.0; 42];
+        for i in 0..6 {
+            for c in 0..3 {
+                nominal[3 * i + c] = base[i][c];
+                nominal[18 + 3 * i + c] = plate[i][c];
+            }
+            nominal[36 + i] = offsets[i];
+        }
+        ConventionalModel {
             base,
             plate,
             offsets,
-            nominal: [0.0; 42],
-        };
-        let u = m.parameters();
-        m.nominal.copy_from_slice(u.as_slice());
-        m
+            nominal,
+        }
     }
 
     /// The same actual parameters with other nominal ones (42, model order).
