@@ -228,3 +228,60 @@ fn measurements_written_and_read_identify_the_same() {
     assert_eq!(r.status, IdentifyStatus::Converged);
     assert!((r.model.parameters() - truth.parameters()).amax() < 1e-9);
 }
+
+/// Position-only rows (a laser tracker seeing a target point on the plate):
+/// the target's offset in {P} is identified with the joints. One point does
+/// not see the plate's orientation, so the plate frame is a gauge freedom
+/// of 6 directions (move every plate joint and the target by one rigid
+/// motion of {P}): with all 45 unknowns free the rank is 39 and the status
+/// says so. Fixing the gauge explicitly, by holding three plate joints at
+/// known values (here the true ones, as from `--params`), every other
+/// unknown is recovered; the inverse residual is refused.
+#[test]
+fn position_only_rows_identify_the_target_offset_too() {
+    let (nominal, truth) = case_conventional(3);
+    let target = nalgebra::Vector3::new(0.31, -0.12, 0.05);
+    let data = measure(&truth, &poses(20, 31), Some(target), &Noise::default(), 0).unwrap();
+    assert!(data.all_positions());
+    let all: Vec<usize> = (0..42).collect();
+    let options = IdentifyOptions {
+        scales: Some(seed_scales(&nominal)),
+        ..Default::default()
+    };
+    let r = identify(&nominal, &data, &all, &options).unwrap();
+    assert_eq!(r.names.len(), 45);
+    assert_eq!(r.names[44], "target.z");
+    assert_eq!(
+        r.status,
+        IdentifyStatus::RankDeficient {
+            rank: 39,
+            parameters: 45
+        }
+    );
+    assert_eq!(r.observability.null_space.len(), 6);
+    // Gauge fixed: p1, p2, p3 held at known values.
+    let mut u = nominal.parameters();
+    for k in 18..27 {
+        u[k] = truth.parameters()[k];
+    }
+    let start = nominal.with_parameters(&u).unwrap();
+    let free = start.select_parameters("*,-p1*,-p2*,-p3*").unwrap();
+    let r = identify(&start, &data, &free, &options).unwrap();
+    assert_eq!(r.status, IdentifyStatus::Converged, "{:?}", r.status);
+    let t = r.target.unwrap();
+    assert!((t - target).amax() < 1e-9, "{t}");
+    assert!((r.model.parameters() - truth.parameters()).amax() < 1e-8);
+    let few = measure(&truth, &poses(11, 31), Some(target), &Noise::default(), 0).unwrap();
+    let e = identify(&start, &few, &free, &options)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("at least 12"), "{e}");
+    let inverse = IdentifyOptions {
+        residual: ResidualKind::Inverse,
+        ..options
+    };
+    let e = identify(&nominal, &data, &all, &inverse)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("--residual pose"), "{e}");
+}
