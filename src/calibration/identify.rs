@@ -276,6 +276,9 @@ pub struct Identification<M> {
     pub rows: usize,
 }
 
+/// One measurement's residuals and (optionally) Jacobian rows.
+type Block = (Vec<f64>, Option<DMatrix<f64>>);
+
 /// The least-squares problem handed to argmin.
 struct Problem<'a, M> {
     start: &'a M,
@@ -342,7 +345,7 @@ impl<M: KinematicModel + Clone> Problem<'_, M> {
         let target = self.target_point(z);
         let per = self.per_row();
         let p = self.unknowns();
-        let blocks: Result<Vec<(Vec<f64>, Option<DMatrix<f64>>)>, ModelError> = self
+        let blocks: Result<Vec<Block>, ModelError> = self
             .data
             .par_iter()
             .map(|m| self.block(&model, target, m, jacobian))
@@ -368,7 +371,7 @@ impl<M: KinematicModel + Clone> Problem<'_, M> {
         target: Option<Vector3<f64>>,
         m: &Measurement,
         jacobian: bool,
-    ) -> Result<(Vec<f64>, Option<DMatrix<f64>>), ModelError> {
+    ) -> Result<Block, ModelError> {
         let p = self.unknowns();
         match (self.kind, &m.observation) {
             (ResidualKind::Inverse, Observation::Pose(pose)) => {
@@ -517,8 +520,11 @@ impl<P: Jacobian> Jacobian for Borrowed<'_, P> {
 
 type St = IterState<DVector<f64>, (), DMatrix<f64>, (), DVector<f64>, f64>;
 
+/// The iterates seen by the observer: (iteration, scaled parameters).
+type Iterates = Arc<Mutex<Vec<(u64, DVector<f64>)>>>;
+
 /// Records the parameter vector of every iteration.
-struct Recorder(Arc<Mutex<Vec<(u64, DVector<f64>)>>>);
+struct Recorder(Iterates);
 
 impl Observe<St> for Recorder {
     fn observe_iter(&mut self, state: &St, _kv: &KV) -> Result<(), argmin::core::Error> {
@@ -751,7 +757,7 @@ pub fn identify<M: KinematicModel + Clone>(
         kind: options.residual,
         weight,
         fk: options.fk,
-        target: positions.then(|| (options.target_start, 1e-3 * length)),
+        target: positions.then_some((options.target_start, 1e-3 * length)),
         prior,
     };
     let mut names: Vec<String> = free.iter().map(|&k| names_all[k].clone()).collect();
@@ -857,10 +863,7 @@ pub fn identify<M: KinematicModel + Clone>(
         }
     };
     // Analyse the answer.
-    let (f, j) = match problem.evaluate(&z, true) {
-        Ok(v) => v,
-        Err(e) => return Err(e.into()),
-    };
+    let (f, j) = problem.evaluate(&z, true)?;
     let j = j.unwrap_or_default();
     let obs = observability::analyse(&j, &names, data.rows.len(), &options.observability)?;
     let faug = problem.with_prior(&z, f.clone());

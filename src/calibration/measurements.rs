@@ -222,7 +222,7 @@ impl Measurements {
                 Layout::Quaternion => {
                     let q = Quaternion::new(values[3], values[4], values[5], values[6]);
                     let n = q.norm();
-                    if !((n - 1.0).abs() <= limits.quaternion_tolerance) {
+                    if (n - 1.0).abs() > limits.quaternion_tolerance {
                         return Err(invalid(
                             file,
                             "qw,qx,qy,qz",

@@ -8,8 +8,11 @@ use super::{ConventionalModel, KinematicModel, ModelError, ParameterKind};
 use crate::pose::Pose;
 use nalgebra::{DMatrix, DVector, Matrix6, Vector6};
 
-/// One of the two models, dispatched at run time.
+/// One of the two models, dispatched at run time. Not boxed: the accurate
+/// variant is large, but a boxed one would put a pointer chase on every
+/// readings call of the identification hot loop.
 #[derive(Debug, Clone, PartialEq)]
+#[allow(clippy::large_enum_variant)]
 pub enum Model {
     /// Joints as points, 42 parameters (chapter 2, section 4.1).
     Conventional(ConventionalModel),
