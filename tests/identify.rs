@@ -285,3 +285,93 @@ fn position_only_rows_identify_the_target_offset_too() {
         .to_string();
     assert!(e.contains("--residual pose"), "{e}");
 }
+
+/// `frames`: measurements in a tracker frame of a target frame on the
+/// plate, both unknown. The 12-dimensional gauge is fixed explicitly (12
+/// model parameters held, listed in `gauge_fixed`); the fit then reproduces
+/// the measurements exactly, the gauge-invariant offsets equal the truth,
+/// and the identified model with its frames predicts fresh measurements.
+#[test]
+fn frames_are_identified_with_the_gauge_fixed_explicitly() {
+    use stewart_opt::calibration::{Measurement, Observation};
+    let (nominal, truth) = case_conventional(5);
+    let g = Pose::new(
+        nalgebra::Vector3::new(0.05, -0.03, 0.02),
+        nalgebra::Rotation3::new(nalgebra::Vector3::new(0.01, -0.004, 0.02)),
+    );
+    let h = Pose::new(
+        nalgebra::Vector3::new(0.02, 0.01, -0.015),
+        nalgebra::Rotation3::new(nalgebra::Vector3::new(-0.005, 0.003, 0.008)),
+    );
+    let compose = |a: &Pose, b: &Pose| {
+        Pose::new(
+            a.position + a.rotation * b.position,
+            a.rotation * b.rotation,
+        )
+    };
+    let seen = |ps: &[Pose]| {
+        let mut d = measure(&truth, ps, None, &Noise::default(), 0).unwrap();
+        for r in &mut d.rows {
+            let x = *r.pose().unwrap();
+            *r = Measurement {
+                observation: Observation::Pose(compose(&compose(&g, &x), &h)),
+                ..*r
+            };
+        }
+        d
+    };
+    let data = seen(&poses(16, 41));
+    let all: Vec<usize> = (0..42).collect();
+    let options = IdentifyOptions {
+        scales: Some(seed_scales(&nominal)),
+        frames: true,
+        ..Default::default()
+    };
+    let r = identify(&nominal, &data, &all, &options).unwrap();
+    assert_eq!(r.gauge_fixed.len(), 12, "{:?}", r.gauge_fixed);
+    assert!(
+        r.gauge_fixed
+            .iter()
+            .all(|n| n.starts_with('b') || n.starts_with('p')),
+        "{:?}",
+        r.gauge_fixed
+    );
+    assert_eq!(r.names.len(), 42 - 12 + 12);
+    assert_eq!(r.status, IdentifyStatus::Converged, "{:?}", r.status);
+    assert!(r.residual_rms_after < 1e-10, "{}", r.residual_rms_after);
+    for k in 36..42 {
+        assert!(
+            (r.model.parameters()[k] - truth.parameters()[k]).abs() < 1e-9,
+            "off{}",
+            k - 35
+        );
+    }
+    // Prediction of fresh measurements with the identified model and frames.
+    let v = |name: &str| r.values[r.names.iter().position(|n| n == name).unwrap()];
+    let vec3 = |p: &str| {
+        nalgebra::Vector3::new(
+            v(&format!("{p}x")),
+            v(&format!("{p}y")),
+            v(&format!("{p}z")),
+        )
+    };
+    let gi = Pose::new(
+        vec3("tracker."),
+        nalgebra::Rotation3::new(vec3("tracker.r")),
+    );
+    let hi = Pose::new(
+        vec3("plate_target."),
+        nalgebra::Rotation3::new(vec3("plate_target.r")),
+    );
+    let fresh = seen(&poses(10, 77));
+    for m in &fresh.rows {
+        let x = r
+            .model
+            .forward(&m.readings, None, &FkOptions::default())
+            .unwrap()
+            .pose;
+        let y = compose(&compose(&gi, &x), &hi);
+        let e = y.error_to(m.pose().unwrap()).amax();
+        assert!(e < 1e-9, "prediction error {e:e}");
+    }
+}

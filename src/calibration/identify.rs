@@ -126,6 +126,15 @@ pub struct IdentifyOptions {
     pub fk: FkOptions,
     /// Record the residual at every iteration (one residual evaluation each).
     pub history: bool,
+    /// Identify the tracker-to-{B} and target-to-{P} transforms too (12
+    /// more unknowns, [`FRAME_NAMES`], starting at the identity; full-pose
+    /// rows only). Their gauge freedom is fixed explicitly: the null space
+    /// of the Jacobian at the start is computed, and as many free model
+    /// parameters as it has directions are held at their start values,
+    /// chosen by column-pivoted QR of the null-space basis (so that holding
+    /// them removes every gauge direction); they are listed in
+    /// [`Identification::gauge_fixed`].
+    pub frames: bool,
 }
 
 impl Default for IdentifyOptions {
@@ -142,6 +151,7 @@ impl Default for IdentifyOptions {
             target_start: Vector3::zeros(),
             fk: FkOptions::default(),
             history: true,
+            frames: false,
         }
     }
 }
@@ -274,6 +284,9 @@ pub struct Identification<M> {
     pub history: Vec<IterationRecord>,
     /// Number of residuals.
     pub rows: usize,
+    /// With [`IdentifyOptions::frames`]: the model parameters held at their
+    /// start values to fix the gauge freedom of the frames.
+    pub gauge_fixed: Vec<String>,
 }
 
 /// One measurement's residuals and (optionally) Jacobian rows.
@@ -293,11 +306,42 @@ struct Problem<'a, M> {
     target: Option<(Vector3<f64>, f64)>,
     /// Tikhonov: `√w` and `(u⁰_F − u^n_F)/s`.
     prior: Option<(f64, DVector<f64>)>,
+    /// Measurement frames as unknowns: scales of their translations and
+    /// rotations (12 unknowns after the free parameters).
+    frames: Option<(f64, f64)>,
+}
+
+/// `I + a·K + b·K²` with `K = [φ]×`, `a = ±(1 − cos θ)/θ²`,
+/// `b = (θ − sin θ)/θ³`: the left (`+`) or right (`−`) Jacobian of SO(3).
+fn so3_jacobian(phi: &Vector3<f64>, left: bool) -> nalgebra::Matrix3<f64> {
+    let th = phi.norm();
+    let k = phi.cross_matrix();
+    let (a, b) = if th < 1e-6 {
+        (0.5, 1.0 / 6.0)
+    } else {
+        (
+            (1.0 - th.cos()) / (th * th),
+            (th - th.sin()) / (th * th * th),
+        )
+    };
+    let a = if left { a } else { -a };
+    nalgebra::Matrix3::identity() + k * a + k * k * b
 }
 
 impl<M: KinematicModel + Clone> Problem<'_, M> {
     fn unknowns(&self) -> usize {
-        self.free.len() + if self.target.is_some() { 3 } else { 0 }
+        self.free.len()
+            + if self.target.is_some() { 3 } else { 0 }
+            + if self.frames.is_some() { 12 } else { 0 }
+    }
+
+    /// The frame unknowns `(φ_g, ρ_g, φ_h, ρ_h)` at `z`.
+    fn frame_values(&self, z: &DVector<f64>) -> Option<[Vector3<f64>; 4]> {
+        self.frames.map(|(sl, sa)| {
+            let n = self.free.len();
+            let v = |o: usize, s: f64| s * Vector3::new(z[n + o], z[n + o + 1], z[n + o + 2]);
+            [v(3, sa), v(0, sl), v(9, sa), v(6, sl)]
+        })
     }
 
     fn per_row(&self) -> usize {
@@ -343,12 +387,13 @@ impl<M: KinematicModel + Clone> Problem<'_, M> {
     ) -> Result<(DVector<f64>, Option<DMatrix<f64>>), ModelError> {
         let model = self.model(z)?;
         let target = self.target_point(z);
+        let frames_now = self.frame_values(z);
         let per = self.per_row();
         let p = self.unknowns();
         let blocks: Result<Vec<Block>, ModelError> = self
             .data
             .par_iter()
-            .map(|m| self.block(&model, target, m, jacobian))
+            .map(|m| self.block(&model, target, frames_now, m, jacobian))
             .collect();
         let blocks = blocks?;
         let n = per * self.data.len();
@@ -369,6 +414,7 @@ impl<M: KinematicModel + Clone> Problem<'_, M> {
         &self,
         model: &M,
         target: Option<Vector3<f64>>,
+        frames_now: Option<[Vector3<f64>; 4]>,
         m: &Measurement,
         jacobian: bool,
     ) -> Result<Block, ModelError> {
@@ -382,6 +428,76 @@ impl<M: KinematicModel + Clone> Problem<'_, M> {
                     Some(DMatrix::from_fn(6, p, |row, c| {
                         -ju[(row, self.free[c])] * self.scales[c]
                     }))
+                } else {
+                    None
+                };
+                Ok((f, j))
+            }
+            (ResidualKind::Pose, Observation::Pose(measured)) if self.frames.is_some() => {
+                let [phg, rhg, phh, rhh] = frames_now.unwrap_or_default();
+                let g = crate::pose::Pose::new(rhg, nalgebra::Rotation3::new(phg));
+                let h = crate::pose::Pose::new(rhh, nalgebra::Rotation3::new(phh));
+                let compose = |a: &crate::pose::Pose, b: &crate::pose::Pose| {
+                    crate::pose::Pose::new(
+                        a.position + a.rotation * b.position,
+                        a.rotation * b.rotation,
+                    )
+                };
+                let inv = |a: &crate::pose::Pose| {
+                    let r = a.rotation.inverse();
+                    crate::pose::Pose::new(-(r * a.position), r)
+                };
+                let start = compose(&compose(&inv(&g), measured), &inv(&h));
+                let x = forward_kinematics(model, &m.readings, Some(&start), &self.fk)
+                    .map_err(|e| at_line(m, e))?
+                    .pose;
+                let y = compose(&compose(&g, &x), &h);
+                let e = y.error_to(measured);
+                let w = self.weight;
+                let f = vec![w * e[0], w * e[1], w * e[2], e[3], e[4], e[5]];
+                let j = if jacobian {
+                    let (sl, sa) = self.frames.unwrap_or((1.0, 1.0));
+                    let jx = pose_error_jacobian(model, &x, Some(self.free), Some(&self.scales))?;
+                    let rh = h.rotation.matrix();
+                    let ry = y.rotation.matrix();
+                    let n = self.free.len();
+                    let mut j = DMatrix::zeros(6, p);
+                    let mut put = |c: usize, dr: Vector3<f64>, dp: Vector3<f64>| {
+                        for r in 0..3 {
+                            j[(r, c)] = -w * dr[r];
+                            j[(r + 3, c)] = -dp[r];
+                        }
+                    };
+                    for c in 0..n {
+                        let dr = Vector3::new(jx[(0, c)], jx[(1, c)], jx[(2, c)]);
+                        let dp = Vector3::new(jx[(3, c)], jx[(4, c)], jx[(5, c)]);
+                        // Ad_{H⁻¹}: (R_hᵀ δr, R_hᵀ(δp + δr × p_h)).
+                        put(
+                            c,
+                            rh.transpose() * dr,
+                            rh.transpose() * (dp + dr.cross(&h.position)),
+                        );
+                    }
+                    let jl = so3_jacobian(&phg, true);
+                    let jr = so3_jacobian(&phh, false);
+                    for k in 0..3 {
+                        let mut e = Vector3::zeros();
+                        e[k] = 1.0;
+                        // ρ_g: (0, R_yᵀ dρ).
+                        put(n + k, Vector3::zeros(), ry.transpose() * e * sl);
+                        // φ_g: ε = J_l dφ, (R_yᵀ ε, R_yᵀ(ε × (q_y − ρ_g))).
+                        let eps = jl * e * sa;
+                        put(
+                            n + 3 + k,
+                            ry.transpose() * eps,
+                            ry.transpose() * eps.cross(&(y.position - g.position)),
+                        );
+                        // ρ_h: (0, R_hᵀ dρ).
+                        put(n + 6 + k, Vector3::zeros(), rh.transpose() * e * sl);
+                        // φ_h: (J_r dφ, 0).
+                        put(n + 9 + k, jr * e * sa, Vector3::zeros());
+                    }
+                    Some(j)
                 } else {
                     None
                 };
@@ -558,6 +674,7 @@ pub fn identification_jacobian<M: KinematicModel + Clone>(
         target: (!data.all_poses())
             .then(|| (Vector3::zeros(), model.characteristic_length() * 1e-3)),
         prior: None,
+        frames: None,
     };
     let z = DVector::zeros(problem.unknowns());
     Ok(problem.evaluate(&z, true)?.1.unwrap_or_default())
@@ -737,6 +854,62 @@ pub fn identify<M: KinematicModel + Clone>(
     let length = start.characteristic_length();
     let weight = options.rotation_weight.unwrap_or(length);
     let u0 = start.parameters();
+    let frames = options.frames.then_some((1e-3 * length, 1e-3));
+    if frames.is_some() && positions {
+        return Err(CalibrationError::BadInput(format!(
+            "{}: measurement frames need full-pose rows",
+            data.file.display()
+        )));
+    }
+    // Gauge fixing for the frames (see IdentifyOptions::frames).
+    let mut gauge_fixed = Vec::new();
+    let free_owned: Vec<usize> = if frames.is_some() {
+        let probe = Problem {
+            start,
+            u0: u0.clone(),
+            free,
+            scales: free.iter().map(|&k| scales_all[k]).collect(),
+            data: &data.rows,
+            kind: options.residual,
+            weight,
+            fk: options.fk,
+            target: None,
+            prior: None,
+            frames,
+        };
+        let z = DVector::zeros(probe.unknowns());
+        let (_, j) = probe.evaluate(&z, true)?;
+        let names: Vec<String> = (0..probe.unknowns()).map(|c| format!("u{c}")).collect();
+        let o = observability::analyse(
+            &j.unwrap_or_default(),
+            &names,
+            data.rows.len(),
+            &options.observability,
+        )?;
+        let k = o.null_vectors.len();
+        let held: Vec<usize> = if k > 0 {
+            let nm = DMatrix::from_fn(k, free.len(), |r, c| o.null_vectors[r][c]);
+            observability::pivot_order(&nm)
+                .into_iter()
+                .take(k)
+                .collect()
+        } else {
+            Vec::new()
+        };
+        gauge_fixed = held.iter().map(|&c| names_all[free[c]].clone()).collect();
+        (0..free.len())
+            .filter(|c| !held.contains(c))
+            .map(|c| free[c])
+            .collect()
+    } else {
+        free.to_vec()
+    };
+    let free: &[usize] = &free_owned;
+    if free.is_empty() {
+        return Err(CalibrationError::Selection(
+            crate::model::SelectionError::Empty,
+        ));
+    }
     let scales: Vec<f64> = free.iter().map(|&k| scales_all[k]).collect();
     let prior = match options.regularisation {
         Regularisation::Tikhonov { weight: w } => {
@@ -759,11 +932,26 @@ pub fn identify<M: KinematicModel + Clone>(
         fk: options.fk,
         target: positions.then_some((options.target_start, 1e-3 * length)),
         prior,
+        frames,
     };
     let mut names: Vec<String> = free.iter().map(|&k| names_all[k].clone()).collect();
     if positions {
         names.extend(["target.x", "target.y", "target.z"].map(String::from));
     }
+    if frames.is_some() {
+        names.extend(FRAME_NAMES.iter().map(|n| n.to_string()));
+    }
+    // Scale of unknown c (model parameter, target coordinate or frame unknown).
+    let unknown_scale = |c: usize| -> f64 {
+        let nf = free.len();
+        if c < nf {
+            scales[c]
+        } else if frames.is_some() && (c - nf) % 6 >= 3 {
+            1e-3
+        } else {
+            1e-3 * length
+        }
+    };
     let p = problem.unknowns();
     let per = problem.per_row();
     let n = problem.data_rows();
@@ -904,12 +1092,7 @@ pub fn identify<M: KinematicModel + Clone>(
                         var += (vt[(i, c)] / s).powi(2);
                     }
                 }
-                let sc = if c < free.len() {
-                    scales[c]
-                } else {
-                    1e-3 * length
-                };
-                Some(sc * (sigma2 * var).sqrt())
+                Some(unknown_scale(c) * (sigma2 * var).sqrt())
             })
             .collect()
     } else {
@@ -923,11 +1106,7 @@ pub fn identify<M: KinematicModel + Clone>(
         .zip(step.iter())
         .enumerate()
         .all(|(c, (se, d))| {
-            let sc = if c < free.len() {
-                scales[c]
-            } else {
-                1e-3 * length
-            };
+            let sc = unknown_scale(c);
             matches!(se, Some(se) if (d * sc).abs() <= 1e-3 * se)
         });
     let status = if let Some(message) = failure {
@@ -952,6 +1131,11 @@ pub fn identify<M: KinematicModel + Clone>(
     let mut values = problem.free_values(&z);
     if let Some(t) = target {
         values.extend(t.iter());
+    }
+    if let Some([phg, rhg, phh, rhh]) = problem.frame_values(&z) {
+        for v in [rhg, phg, rhh, phh] {
+            values.extend(v.iter());
+        }
     }
     let mut history = Vec::new();
     if options.history {
@@ -988,5 +1172,6 @@ pub fn identify<M: KinematicModel + Clone>(
         status,
         history,
         rows: n,
+        gauge_fixed,
     })
 }

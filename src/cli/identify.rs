@@ -81,6 +81,9 @@ pub struct Args {
     /// Relative singular value threshold of --regularise tsvd.
     #[arg(long, default_value_t = 1e-6)]
     pub tsvd_tolerance: f64,
+    /// Identify the tracker-to-{B} and target-to-{P} transforms too (6 + 6 unknowns, full-pose rows); their gauge freedom is fixed by holding as many joint parameters at their start values (listed as gauge_fixed).
+    #[arg(long)]
+    pub frames: bool,
     /// Iteration limit (1..=1000).
     #[arg(long, default_value_t = 50)]
     pub max_iterations: u64,
@@ -302,19 +305,14 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         },
         max_iterations: args.max_iterations,
         scales: Some(scales.clone()),
+        frames: args.frames,
         ..Default::default()
     };
     let r = identify(&model, &data, &free, &options)
         .map_err(|e| CliError::Input(format!("{}: {e}", args.measurements.display())))?;
     let units = platform.units.as_str();
     let kinds = model.parameter_kinds();
-    let kind_of = |c: usize| {
-        if c < r.free.len() {
-            kinds[r.free[c]]
-        } else {
-            ParameterKind::Length
-        }
-    };
+    let kind_of = |c: usize| unknown_kind(&r, &kinds, c);
     let start = model.parameters();
     let mut params = Map::new();
     let mut errs = Map::new();
@@ -364,6 +362,8 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         "residual_rms_after": r.residual_rms_after,
         "final_step_scaled": r.final_step,
         "determined": determined,
+        "frames": args.frames,
+        "gauge_fixed": r.gauge_fixed,
         "undetermined": undetermined,
         "null_space": observability_json(&r.observability)["null_space"],
         "history": history,
@@ -379,6 +379,9 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         match options.residual { ResidualKind::Pose => "measured pose vs forward kinematics, eqs. 5.3-5.12", ResidualKind::Inverse => "readings vs inverse kinematics of the measured pose" },
         options.method, options.regularisation, r.status.name(), r.rank, r.names.len(), r.iterations, r.residual_rms_before, r.residual_rms_after,
     ));
+    if args.frames {
+        rep.text(&format!("Measurement frames identified (`tracker.*`: pose of {{B}} in the tracker frame; `plate_target.*`: target frame in {{P}}; translations in {units}, rotation vectors in degrees). Their gauge freedom (rigid motions of the base and plate joints that the frames absorb) was fixed by holding {} at their start values.\n", if r.gauge_fixed.is_empty() { "nothing".to_string() } else { r.gauge_fixed.join(", ") }));
+    }
     if !undetermined.is_empty() {
         rep.text(&format!(
             "Not determined by the data (null-space combinations, scaled units): {}\n",
@@ -532,6 +535,21 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     }
 }
 
+/// Kind of unknown `c`: a model parameter's, an angle for the frames'
+/// rotation vectors (`*.rx/ry/rz`), else a length.
+fn unknown_kind(r: &Identification<Model>, kinds: &[ParameterKind], c: usize) -> ParameterKind {
+    if c < r.free.len() {
+        kinds[r.free[c]]
+    } else if [".rx", ".ry", ".rz"]
+        .iter()
+        .any(|e| r.names[c].ends_with(e))
+    {
+        ParameterKind::Angle
+    } else {
+        ParameterKind::Length
+    }
+}
+
 fn print_text(r: &Identification<Model>, platform: &Platform, kinds: &[ParameterKind], dir: &Path) {
     let units = platform.units.as_str();
     println!(
@@ -550,11 +568,7 @@ fn print_text(r: &Identification<Model>, platform: &Platform, kinds: &[Parameter
         "parameter", "identified", "std error"
     );
     for (c, n) in r.names.iter().enumerate() {
-        let k = if c < r.free.len() {
-            kinds[r.free[c]]
-        } else {
-            ParameterKind::Length
-        };
+        let k = unknown_kind(r, kinds, c);
         let se = r.std_errors[c]
             .map(|s| format!("{:.3e}", shown(k, s)))
             .unwrap_or_else(|| "-".into());
@@ -562,6 +576,9 @@ fn print_text(r: &Identification<Model>, platform: &Platform, kinds: &[Parameter
     }
     for c in &r.observability.null_space {
         println!("undetermined: {}", Observability::combination_text(c));
+    }
+    if !r.gauge_fixed.is_empty() {
+        println!("gauge fixed by holding: {}", r.gauge_fixed.join(", "));
     }
     println!("report: {}", dir.display());
 }
