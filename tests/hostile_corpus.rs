@@ -333,10 +333,10 @@ fn argument_cases(dir: &std::path::Path, cases: &mut Vec<Case>) {
         &["--model"],
     ));
     cases.push(case(
-        "ik --params with conventional",
+        "ik --params naming a platform file",
         &["ik", &p, "--pose", "0,0,5,0,0,0", "--params", &p],
         2,
-        &["--params"],
+        &["good.toml", "geometry"],
     ));
     cases.push(case(
         "ik both --pose and --poses",

@@ -87,7 +87,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         None => None,
     };
     let model = build_model(&platform, &args.model)?;
-    let off = leg_offsets(model.as_ref());
+    let off = leg_offsets(&model);
     let rows = match (&args.legs, &args.lengths) {
         (Some(l), None) => {
             let a = io::parse_six("--legs", l, &io::LEG_COLUMNS)?;
@@ -146,7 +146,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     };
     let readings: Vec<_> = rows.iter().map(|(_, r)| *r).collect();
     let track = forward_track(
-        model.as_ref(),
+        &model,
         &readings,
         start,
         &TrackOptions {

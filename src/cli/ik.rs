@@ -8,6 +8,7 @@ use serde_json::json;
 use std::path::PathBuf;
 use stewart_opt::model::condition_number;
 use stewart_opt::pose::PoseRecord;
+use stewart_opt::KinematicModel;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -23,7 +24,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     let platform = load_platform(&args.platform)?;
     let poses = args.poses.read_for(&platform)?;
     let model = build_model(&platform, &args.model)?;
-    let off = leg_offsets(model.as_ref());
+    let off = leg_offsets(&model);
     let scale = platform.plate_radius();
     let mut results = Vec::with_capacity(poses.len());
     for (source, pose) in &poses {

@@ -7,8 +7,10 @@
 mod accuracy;
 mod check;
 mod fk;
+mod identify;
 mod ik;
 mod io;
+mod observe;
 mod platform;
 mod progress;
 mod sweep;
@@ -17,7 +19,8 @@ mod workspace;
 use clap::{Parser, Subcommand, ValueEnum};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use stewart_opt::{ConventionalModel, KinematicModel, Platform};
+use stewart_opt::model::Model;
+use stewart_opt::{ConventionalModel, Platform};
 
 /// Design, workspace evaluation and kinematic calibration of Stewart–Gough platforms.
 #[derive(Debug, Parser)]
@@ -53,6 +56,10 @@ pub enum Command {
     Sweep(sweep::Args),
     /// Pose accuracy under manufacturing tolerances (section 4.2): Monte Carlo, first order, figures.
     Accuracy(accuracy::Args),
+    /// Observability of a parameter set from a pose set: singular values, rank, O1-O5, null space, base set.
+    Observe(observe::Args),
+    /// Parameter identification from measured poses and readings (chapter 5).
+    Identify(identify::Args),
 }
 
 /// Global flags every command sees.
@@ -249,7 +256,7 @@ pub fn pose_checks(platform: &Platform, a: &[f64; 6]) -> Result<(), (usize, Stri
 
 /// Leg offsets `off_i` of a model (parameters `off<i>` or `leg<i>.off`; 0 when absent),
 /// so that actual length = reading + off.
-pub fn leg_offsets(model: &dyn KinematicModel) -> [f64; 6] {
+pub fn leg_offsets(model: &dyn stewart_opt::KinematicModel) -> [f64; 6] {
     let names = model.parameter_names();
     let values = model.parameters();
     let mut off = [0.0; 6];
@@ -295,31 +302,42 @@ pub fn finite_or(v: f64, f: impl Fn(f64) -> String, otherwise: &str) -> String {
     }
 }
 
-/// Build the kinematic model chosen on the command line.
-pub fn build_model(
-    platform: &Platform,
-    args: &ModelArgs,
-) -> Result<Box<dyn KinematicModel>, CliError> {
-    match args.model {
-        ModelKind::Conventional => {
-            if let Some(p) = &args.params {
-                return Err(CliError::Input(format!(
-                    "{}: --params is only used with --model accurate",
-                    p.display()
-                )));
-            }
-            Ok(Box::new(ConventionalModel::new(platform)))
-        }
-        ModelKind::Accurate => match &args.params {
-            Some(p) => Ok(Box::new(
-                stewart_opt::model::accurate::AccurateModel::from_params_file(platform, p)
-                    .map_err(|e| CliError::File(e.in_file(p)))?,
-            )),
-            None => Ok(Box::new(stewart_opt::model::accurate::AccurateModel::new(
-                platform,
-            ))),
+/// Build the kinematic model chosen on the command line, with the values of
+/// `--params` (conventional names for `--model conventional`, `leg<j>.<name>`
+/// for `--model accurate`).
+pub fn build_model(platform: &Platform, args: &ModelArgs) -> Result<Model, CliError> {
+    use stewart_opt::model::accurate::{AccurateModel, ParamsFile};
+    // Errors keep the parameter file, its line and the field (one JSON
+    // error object with `--json`).
+    let in_params = |e: stewart_opt::input::FileError| match (&args.params, &e) {
+        // A file that cannot be read at all is a bad `--params` argument.
+        (_, stewart_opt::input::FileError::Io { .. }) => CliError::Arg {
+            arg: "--params".into(),
+            message: e.to_string(),
         },
-    }
+        (Some(p), _) => CliError::File(e.in_file(p)),
+        (None, _) => CliError::File(e),
+    };
+    let file = match &args.params {
+        Some(p) => Some(ParamsFile::from_file(p).map_err(in_params)?),
+        None => None,
+    };
+    Ok(match args.model {
+        ModelKind::Conventional => {
+            let m = ConventionalModel::new(platform);
+            match &file {
+                Some(f) => Model::Conventional(
+                    f.apply_conventional(&m, platform.units)
+                        .map_err(in_params)?,
+                ),
+                None => Model::Conventional(m),
+            }
+        }
+        ModelKind::Accurate => match &file {
+            Some(f) => Model::Accurate(f.apply(platform).map_err(in_params)?),
+            None => Model::Accurate(AccurateModel::new(platform)),
+        },
+    })
 }
 
 /// Check a report folder before any work (see [`stewart_opt::report`]):
@@ -496,6 +514,8 @@ pub fn main() -> ExitCode {
         Command::Workspace(a) => workspace::run(a, global),
         Command::Sweep(a) => sweep::run(a, global),
         Command::Accuracy(a) => accuracy::run(a, global),
+        Command::Observe(a) => observe::run(a, global),
+        Command::Identify(a) => identify::run(a, global),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -21,7 +21,7 @@ use crate::tolerance::{
 use crate::units::Unit;
 use serde_json::json;
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// The unit deviations are shown in: inches for inch/foot platforms (as the
 /// dissertation), millimetres for metric ones.
