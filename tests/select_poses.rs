@@ -1,0 +1,454 @@
+//! Optimal pose selection (issue 11): candidates feasible with the margin,
+//! the identification Jacobian against finite differences of forward
+//! kinematics, selected sets against random sets and exhaustive search, the
+//! convex relaxation's bound and KKT check, and bad inputs.
+
+use nalgebra::DVector;
+use stewart_opt::calibration::select::{
+    criteria, exchange, free_parameters, identification_jacobian, information, random_set_values,
+    relax_a_optimal, round_and_polish, sample_candidates, scaled_blocks, CandidateOptions,
+    Criterion, SelectError, SelectOptions, SelectStatus,
+};
+use stewart_opt::constraints::check;
+use stewart_opt::model::accurate::AccurateModel;
+use stewart_opt::{ConventionalModel, FkOptions, KinematicModel, Platform, Pose};
+
+fn fau() -> Platform {
+    Platform::from_file(std::path::Path::new("problems/fau.toml")).unwrap()
+}
+
+fn candidates(platform: &Platform, n: usize, seed: u64) -> Vec<Pose> {
+    let opts = CandidateOptions {
+        count: n,
+        seed,
+        ..CandidateOptions::default()
+    };
+    sample_candidates(platform, &opts, &())
+        .unwrap()
+        .candidates
+        .iter()
+        .map(|c| c.pose)
+        .collect()
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+#[test]
+fn candidates_meet_the_margin_and_angle_limits_and_are_reproducible() {
+    let p = fau();
+    let opts = CandidateOptions {
+        count: 400,
+        margin: 0.1,
+        max_angle: 8f64.to_radians(),
+        seed: 7,
+        ..CandidateOptions::default()
+    };
+    let a = sample_candidates(&p, &opts, &()).unwrap();
+    assert_eq!(a.candidates.len(), 400);
+    assert!(a.attempts >= 400);
+    for c in &a.candidates {
+        let r = check(&p, &c.pose);
+        assert!(r.feasible);
+        assert!(r.binding.relative >= 0.1, "margin {}", r.binding.relative);
+        assert!((r.binding.relative - c.margin).abs() < 1e-15);
+        let (roll, pitch, yaw) = c.pose.rpy();
+        for x in [roll, pitch, yaw] {
+            assert!(x.abs() <= 8f64.to_radians() + 1e-12);
+        }
+    }
+    let b = sample_candidates(&p, &opts, &()).unwrap();
+    assert_eq!(a, b, "same seed, same candidates");
+    let c = sample_candidates(&p, &CandidateOptions { seed: 8, ..opts }, &()).unwrap();
+    assert_ne!(a.candidates[0], c.candidates[0]);
+    // spread: the candidates cover a good part of the workspace height
+    let z: Vec<f64> = a.candidates.iter().map(|c| c.pose.position.z).collect();
+    let (lo, hi) = z
+        .iter()
+        .fold((f64::MAX, f64::MIN), |(a, b), &x| (a.min(x), b.max(x)));
+    assert!(hi - lo > 1.0, "z spread {lo}..{hi}");
+}
+
+#[test]
+fn identification_jacobian_matches_finite_differences_of_forward_kinematics() {
+    let p = fau();
+    let pose = Pose::from_rpy_deg(0.3, -0.2, 6.0, 4.0, -3.0, 2.0);
+    let fk = FkOptions {
+        tolerance: 1e-14,
+        ..FkOptions::default()
+    };
+    // conventional model, all 42 parameters
+    let m = ConventionalModel::new(&p);
+    let j = identification_jacobian(&m, &pose).unwrap();
+    let r = m.readings(&pose).unwrap();
+    let u0 = m.parameters();
+    let h = 1e-6;
+    for k in 0..42 {
+        let mut up = u0.clone();
+        let mut um = u0.clone();
+        up[k] += h;
+        um[k] -= h;
+        let xp = m
+            .with_parameters(&up)
+            .unwrap()
+            .forward(&r, Some(&pose), &fk)
+            .unwrap()
+            .pose;
+        let xm = m
+            .with_parameters(&um)
+            .unwrap()
+            .forward(&r, Some(&pose), &fk)
+            .unwrap()
+            .pose;
+        let fd = (pose.error_to(&xp) - pose.error_to(&xm)) / (2.0 * h);
+        let col = j.column(k);
+        assert!(
+            (fd - col).norm() < 1e-6 * (1.0 + col.norm()),
+            "parameter {k}: {fd} vs {col}"
+        );
+    }
+    // accurate model, a few parameters of leg 2 including angles
+    let a = AccurateModel::new(&p);
+    let ja = identification_jacobian(&a, &pose).unwrap();
+    let ra = a.readings(&pose).unwrap();
+    let ua = a.parameters();
+    for k in [22, 24, 25, 30, 40, 43] {
+        let mut up = ua.clone();
+        let mut um = ua.clone();
+        up[k] += h;
+        um[k] -= h;
+        let xp = a
+            .with_parameters(&up)
+            .unwrap()
+            .forward(&ra, Some(&pose), &fk)
+            .unwrap()
+            .pose;
+        let xm = a
+            .with_parameters(&um)
+            .unwrap()
+            .forward(&ra, Some(&pose), &fk)
+            .unwrap()
+            .pose;
+        let fd = (pose.error_to(&xp) - pose.error_to(&xm)) / (2.0 * h);
+        assert!(
+            (fd - ja.column(k)).norm() < 1e-5 * (1.0 + ja.column(k).norm()),
+            "accurate parameter {k}"
+        );
+    }
+}
+
+#[test]
+fn scaling_makes_the_criteria_unit_free() {
+    // The same platform in inches and feet gives the same criteria.
+    let ft = fau();
+    let text = std::fs::read_to_string("problems/fau.toml")
+        .unwrap()
+        .replace("units = \"ft\"", "units = \"in\"")
+        .replace("Rb = 3.0", "Rb = 36.0")
+        .replace("Rp = 1.0", "Rp = 12.0")
+        .replace("Lmin = 4.5", "Lmin = 54.0")
+        .replace("Lmax = 7.5", "Lmax = 90.0")
+        .replace("D = 0.1", "D = 1.2");
+    let inch = Platform::from_toml_str(&text, std::path::Path::new("fau_in.toml")).unwrap();
+    let poses_ft = candidates(&ft, 20, 3);
+    let poses_in: Vec<Pose> = poses_ft
+        .iter()
+        .map(|q| Pose::new(q.position * 12.0, q.rotation))
+        .collect();
+    let free: Vec<usize> = (0..42).collect();
+    let bf = scaled_blocks(
+        &ConventionalModel::new(&ft),
+        &poses_ft,
+        &free,
+        ft.plate_radius(),
+    )
+    .unwrap();
+    let bi = scaled_blocks(
+        &ConventionalModel::new(&inch),
+        &poses_in,
+        &free,
+        inch.plate_radius(),
+    )
+    .unwrap();
+    let set: Vec<usize> = (0..20).collect();
+    let cf = criteria(&information(&bf, &set), 20);
+    let ci = criteria(&information(&bi, &set), 20);
+    for c in Criterion::ALL {
+        let (a, b) = (cf.get(c), ci.get(c));
+        assert!(
+            (a - b).abs() <= 1e-8 * a.abs().max(1.0),
+            "{c:?}: {a} vs {b}"
+        );
+    }
+}
+
+#[test]
+fn criteria_match_their_definitions() {
+    let p = fau();
+    let poses = candidates(&p, 12, 11);
+    let free: Vec<usize> = (0..42).collect();
+    let blocks =
+        scaled_blocks(&ConventionalModel::new(&p), &poses, &free, p.plate_radius()).unwrap();
+    let set: Vec<usize> = (0..12).collect();
+    // stacked J and its SVD as the independent route
+    let mut j = nalgebra::DMatrix::zeros(72, 42);
+    for (k, b) in blocks.iter().enumerate() {
+        j.view_mut((6 * k, 0), (6, 42)).copy_from(b);
+    }
+    let s = j.clone().svd(false, false).singular_values;
+    let c = criteria(&information(&blocks, &set), 12);
+    assert_eq!(c.rank, 42);
+    let (smax, smin) = (s.max(), s.min());
+    let o1 = (s.iter().map(|x| x.ln()).sum::<f64>() / 42.0).exp() / 12f64.sqrt();
+    assert!((c.o1 - o1).abs() < 1e-9 * o1);
+    assert!((c.o3 - smin).abs() < 1e-7 * smin);
+    assert!((c.o4 - smin * smin / smax).abs() < 1e-7 * c.o4);
+    assert!((c.e - smin * smin).abs() < 1e-7 * c.e);
+    let d: f64 = s.iter().map(|x| 2.0 * x.ln()).sum();
+    assert!((c.d - d).abs() < 1e-9 * d.abs());
+    let a: f64 = -s.iter().map(|x| 1.0 / (x * x)).sum::<f64>();
+    assert!((c.a - a).abs() < 1e-7 * a.abs());
+    // six poses cannot identify 42 parameters
+    let c6 = criteria(&information(&blocks, &set[..6]), 6);
+    assert!(c6.rank < 42);
+    assert_eq!(c6.e, 0.0);
+    assert_eq!(c6.d, f64::NEG_INFINITY);
+}
+
+#[test]
+fn selected_poses_beat_the_median_random_set_and_are_feasible() {
+    let p = fau();
+    let opts = CandidateOptions {
+        count: 300,
+        margin: 0.05,
+        seed: 5,
+        ..CandidateOptions::default()
+    };
+    let cands = sample_candidates(&p, &opts, &()).unwrap().candidates;
+    let poses: Vec<Pose> = cands.iter().map(|c| c.pose).collect();
+    let free: Vec<usize> = (0..42).collect();
+    let blocks =
+        scaled_blocks(&ConventionalModel::new(&p), &poses, &free, p.plate_radius()).unwrap();
+    for crit in Criterion::ALL {
+        let so = SelectOptions {
+            count: 12,
+            criterion: crit,
+            ..SelectOptions::default()
+        };
+        let sel = exchange(&blocks, &so).unwrap();
+        assert_eq!(sel.indices.len(), 12);
+        let mut u = sel.indices.clone();
+        u.dedup();
+        assert_eq!(u.len(), 12, "distinct poses");
+        assert_eq!(sel.status, SelectStatus::LocalOptimum, "{crit:?}");
+        for &i in &sel.indices {
+            assert!(check(&p, &poses[i]).binding.relative >= 0.05);
+        }
+        let rnd = random_set_values(&blocks, 12, crit, 200, 9);
+        let med = median(rnd.clone());
+        let best_random = rnd.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+        assert!(sel.value > med, "{crit:?}: {} vs median {med}", sel.value);
+        assert!(
+            sel.value >= best_random,
+            "{crit:?}: {} vs best random {best_random}",
+            sel.value
+        );
+        // the reported value is the criterion of the reported set
+        let again = criteria(&information(&blocks, &sel.indices), 12).get(crit);
+        assert!((again - sel.value).abs() <= 1e-12 * again.abs().max(1e-300));
+    }
+}
+
+#[test]
+fn exchange_finds_the_exhaustive_optimum_of_a_small_problem() {
+    // offsets and base z only (12 parameters), 3 of 14 candidates: 364 sets.
+    let p = fau();
+    let poses = candidates(&p, 14, 21);
+    let m = ConventionalModel::new(&p);
+    let free = free_parameters(&m.parameter_names(), Some("off*,b?z")).unwrap();
+    assert_eq!(free.len(), 12);
+    let blocks = scaled_blocks(&m, &poses, &free, p.plate_radius()).unwrap();
+    for crit in [Criterion::D, Criterion::A, Criterion::E] {
+        let mut best = f64::NEG_INFINITY;
+        for a in 0..14 {
+            for b in a + 1..14 {
+                for c in b + 1..14 {
+                    let v = criteria(&information(&blocks, &[a, b, c]), 3).get(crit);
+                    best = best.max(v);
+                }
+            }
+        }
+        let sel = exchange(
+            &blocks,
+            &SelectOptions {
+                count: 3,
+                criterion: crit,
+                ..SelectOptions::default()
+            },
+        )
+        .unwrap();
+        // D and A: the swap neighbourhood reaches the optimum here; E (not
+        // smooth, a single-swap local optimum may be strict) within 1 %.
+        let slack = if crit == Criterion::E { 1e-2 } else { 1e-9 };
+        assert!(
+            sel.value >= best - slack * best.abs(),
+            "{crit:?}: exchange {} vs exhaustive {best}",
+            sel.value
+        );
+    }
+}
+
+#[test]
+fn relaxation_bounds_every_rounded_and_greedy_set_and_passes_its_kkt_check() {
+    let p = fau();
+    let poses = candidates(&p, 120, 13);
+    let free: Vec<usize> = (0..42).collect();
+    let blocks =
+        scaled_blocks(&ConventionalModel::new(&p), &poses, &free, p.plate_radius()).unwrap();
+    let so = SelectOptions {
+        count: 10,
+        criterion: Criterion::A,
+        ..SelectOptions::default()
+    };
+    let relax = relax_a_optimal(&blocks, &so).unwrap();
+    assert_eq!(relax.status, "Solved");
+    assert_eq!(relax.pool.len(), 120);
+    let sum: f64 = relax.weights.iter().sum();
+    assert!((sum - 1.0).abs() < 1e-12);
+    assert!(relax.weights.iter().all(|&w| w >= 0.0));
+    // KKT: the dual bound and the primal value at the recovered weights agree
+    assert!(relax.gap < 1e-5, "duality gap {}", relax.gap);
+    let (rounded, polished) = round_and_polish(&blocks, &relax, &so);
+    let greedy = exchange(&blocks, &so).unwrap();
+    for (name, v) in [
+        ("rounded", rounded.value),
+        ("polished", polished.value),
+        ("exchange", greedy.value),
+    ] {
+        assert!(
+            relax.bound >= v,
+            "{name}: {v} above the bound {}",
+            relax.bound
+        );
+    }
+    assert!(polished.value >= rounded.value);
+    // the bound is not vacuous: the best set is within a factor 2 of it
+    assert!(polished.value.max(greedy.value) > 2.0 * relax.bound);
+    // a second route to the bound: any weights give a smaller relaxed value
+    let uniform: DVector<f64> = DVector::from_element(120, 1.0 / 120.0);
+    let mut info = nalgebra::DMatrix::zeros(42, 42);
+    for (i, b) in blocks.iter().enumerate() {
+        info.gemm_tr(uniform[i], b, b, 1.0);
+    }
+    let uni = -info.try_inverse().unwrap().trace() / 10.0;
+    assert!(uni <= relax.bound * (1.0 - 1e-6));
+}
+
+#[test]
+fn relaxation_refuses_problems_beyond_its_size_limit() {
+    let p = fau();
+    let poses = candidates(&p, 40, 13);
+    let free: Vec<usize> = (0..42).collect();
+    let blocks =
+        scaled_blocks(&ConventionalModel::new(&p), &poses, &free, p.plate_radius()).unwrap();
+    let so = SelectOptions {
+        count: 10,
+        criterion: Criterion::A,
+        relax_nonzeros: 6 * 42 * 42 * 5,
+        ..SelectOptions::default()
+    };
+    match relax_a_optimal(&blocks, &so) {
+        Err(SelectError::Relaxation(msg)) => assert!(msg.contains("allows 5 candidates"), "{msg}"),
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn bad_inputs_are_refused_with_what_is_needed() {
+    let p = fau();
+    let poses = candidates(&p, 20, 2);
+    let free: Vec<usize> = (0..42).collect();
+    let blocks =
+        scaled_blocks(&ConventionalModel::new(&p), &poses, &free, p.plate_radius()).unwrap();
+    let e = exchange(
+        &blocks,
+        &SelectOptions {
+            count: 21,
+            ..SelectOptions::default()
+        },
+    )
+    .unwrap_err();
+    assert_eq!(
+        e,
+        SelectError::CountTooLarge {
+            count: 21,
+            candidates: 20
+        }
+    );
+    let e = exchange(
+        &blocks,
+        &SelectOptions {
+            count: 6,
+            ..SelectOptions::default()
+        },
+    )
+    .unwrap_err();
+    assert_eq!(
+        e,
+        SelectError::CountTooSmall {
+            count: 6,
+            parameters: 42,
+            needed: 7
+        }
+    );
+    assert!(e.to_string().contains("at least 7 poses"));
+    // a margin no candidate meets
+    let e = sample_candidates(
+        &p,
+        &CandidateOptions {
+            count: 10,
+            margin: 0.95,
+            max_attempts: 20_000,
+            ..CandidateOptions::default()
+        },
+        &(),
+    )
+    .unwrap_err();
+    match e {
+        SelectError::TooFewCandidates {
+            found,
+            attempts,
+            best,
+            ..
+        } => {
+            assert_eq!(found, 0);
+            assert_eq!(attempts, 20_000);
+            assert!(best < 0.95);
+        }
+        other => panic!("{other:?}"),
+    }
+    for bad in [
+        CandidateOptions {
+            margin: f64::NAN,
+            ..CandidateOptions::default()
+        },
+        CandidateOptions {
+            count: 0,
+            ..CandidateOptions::default()
+        },
+        CandidateOptions {
+            max_angle: 90f64.to_radians(),
+            ..CandidateOptions::default()
+        },
+    ] {
+        assert!(matches!(bad.validate(), Err(SelectError::BadOption(_))));
+    }
+    let names = ConventionalModel::new(&p).parameter_names();
+    assert!(free_parameters(&names, Some("q*")).is_err());
+    assert_eq!(
+        free_parameters(&names, Some("b1?,off6")).unwrap(),
+        vec![0, 1, 2, 41]
+    );
+}
