@@ -1,0 +1,206 @@
+//! Compensation (chapter 6): noise-free compensation drives the simulated
+//! real platform to the targets for both models, the predicted error of the
+//! uncompensated readings matches a direct simulation, targets outside the
+//! workspace are reported, and the conventional controller path does not
+//! allocate.
+
+use nalgebra::DVector;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use stewart_opt::calibration::compensate::{
+    compensate, conventional_from_array, conventional_readings, TargetOutcome,
+};
+use stewart_opt::calibration::select::{sample_candidates, CandidateOptions};
+use stewart_opt::constraints::ConstraintKind;
+use stewart_opt::model::accurate::AccurateModel;
+use stewart_opt::{ConventionalModel, FkOptions, KinematicModel, Platform, Pose};
+
+#[path = "common/counting_alloc.rs"]
+mod counting_alloc;
+
+fn fau() -> Platform {
+    Platform::from_file(std::path::Path::new("problems/fau.toml")).unwrap()
+}
+
+fn targets(p: &Platform, n: usize) -> Vec<Pose> {
+    sample_candidates(
+        p,
+        &CandidateOptions {
+            count: n,
+            margin: 0.02,
+            seed: 17,
+            ..CandidateOptions::default()
+        },
+        &(),
+    )
+    .unwrap()
+    .candidates
+    .iter()
+    .map(|c| c.pose)
+    .collect()
+}
+
+fn tight() -> FkOptions {
+    FkOptions {
+        tolerance: 1e-14,
+        max_iterations: 100,
+        ..FkOptions::default()
+    }
+}
+
+/// The seed's Case 1 error levels (section 5.3), in feet.
+fn perturbed_conventional(p: &Platform, seed: u64) -> ConventionalModel {
+    let m = ConventionalModel::new(p);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut u = m.parameters();
+    let inch = 1.0 / 12.0;
+    for i in 0..6 {
+        u[3 * i] += rng.random_range(-0.24..0.24) * inch;
+        u[3 * i + 1] += rng.random_range(-0.24..0.24) * inch;
+        u[3 * i + 2] += rng.random_range(-0.12..0.12) * inch;
+        for c in 0..3 {
+            u[18 + 3 * i + c] += rng.random_range(-0.012..0.012) * inch;
+        }
+        u[36 + i] += rng.random_range(-0.024..0.024) * inch;
+    }
+    m.with_parameters(&u).unwrap()
+}
+
+#[test]
+fn noise_free_conventional_compensation_reaches_the_targets() {
+    let p = fau();
+    let nominal = ConventionalModel::new(&p);
+    let actual = perturbed_conventional(&p, 3);
+    let identified = actual.clone(); // noise-free: identified = actual
+    let ts = targets(&p, 40);
+    let out = compensate(&p, &identified, &nominal, &ts, &tight()).unwrap();
+    let mut worst_before: f64 = 0.0;
+    for (t, o) in ts.iter().zip(&out) {
+        let TargetOutcome::Compensated {
+            readings,
+            uncompensated,
+            residual,
+        } = o
+        else {
+            panic!("{o:?}")
+        };
+        // simulate the real platform: forward kinematics of the actual model
+        let r = nalgebra::Vector6::from_column_slice(readings);
+        let reached = actual.forward(&r, None, &tight()).unwrap().pose;
+        assert!(
+            t.position_distance(&reached) < 1e-9,
+            "{}",
+            t.position_distance(&reached)
+        );
+        assert!(t.rotation_distance(&reached) < 1e-9);
+        assert!(residual.position < 1e-9 && residual.rotation_deg < 1e-7);
+        // the closed form directly, from the parameter vector
+        let mut u = [0.0; 42];
+        u.copy_from_slice(actual.parameters().as_slice());
+        let direct = conventional_readings(&conventional_from_array(&u).unwrap(), t);
+        assert!((direct - r).norm() < 1e-12);
+        // predicted uncompensated error = the real platform at nominal readings
+        let rn = nominal.readings(t).unwrap();
+        let at_nominal = actual.forward(&rn, None, &tight()).unwrap().pose;
+        assert!((uncompensated.position - t.position_distance(&at_nominal)).abs() < 1e-10);
+        worst_before = worst_before.max(uncompensated.position);
+    }
+    // the parameter errors matter: the seed's Case 1 gives pose errors of
+    // a fraction of an inch before compensation
+    assert!(worst_before > 0.2 / 12.0, "worst before {worst_before} ft");
+}
+
+#[test]
+fn noise_free_accurate_compensation_reaches_the_targets() {
+    let p = fau();
+    let nominal = AccurateModel::new(&p);
+    let actual =
+        AccurateModel::from_params_file(&p, std::path::Path::new("problems/fau_deviations.toml"))
+            .unwrap();
+    // plus deviations on every joint of leg 5, so its train is general
+    let mut d = actual.deviations();
+    let mut rng = ChaCha8Rng::seed_from_u64(9);
+    for k in 4 * 22..5 * 22 {
+        d[k] += rng.random_range(-1e-3..1e-3);
+    }
+    let actual = actual.with_deviations(&d).unwrap();
+    let ts = targets(&p, 12);
+    let out = compensate(&p, &actual, &nominal, &ts, &tight()).unwrap();
+    for (t, o) in ts.iter().zip(&out) {
+        let TargetOutcome::Compensated {
+            readings,
+            uncompensated,
+            ..
+        } = o
+        else {
+            panic!("{o:?}")
+        };
+        let r = nalgebra::Vector6::from_column_slice(readings);
+        let reached = actual.forward(&r, Some(t), &tight()).unwrap().pose;
+        assert!(
+            t.position_distance(&reached) < 1e-9,
+            "{}",
+            t.position_distance(&reached)
+        );
+        assert!(t.rotation_distance(&reached) < 1e-9);
+        assert!(
+            uncompensated.position > 1e-4,
+            "deviations move the platform"
+        );
+        // readings differ from the nominal ones
+        let rn = nominal.readings(t).unwrap();
+        assert!((rn - r).norm() > 1e-4);
+    }
+}
+
+#[test]
+fn targets_outside_the_workspace_are_reported_not_compensated() {
+    let p = fau();
+    let m = ConventionalModel::new(&p);
+    let ts = vec![
+        Pose::from_rpy_deg(0.0, 0.0, 6.0, 0.0, 0.0, 0.0),
+        Pose::from_rpy_deg(0.0, 0.0, 9.0, 0.0, 0.0, 0.0), // legs too long
+        Pose::from_rpy_deg(0.0, 0.0, 3.0, 0.0, 0.0, 0.0), // legs too short
+    ];
+    let out = compensate(&p, &m, &m, &ts, &FkOptions::default()).unwrap();
+    assert!(matches!(out[0], TargetOutcome::Compensated { .. }));
+    match &out[1] {
+        TargetOutcome::OutsideWorkspace { violated } => {
+            assert!(!violated.is_empty());
+            assert!(violated.iter().all(|v| !v.holds()));
+            assert!(violated.iter().any(|v| v.kind == ConstraintKind::LegMax));
+        }
+        o => panic!("{o:?}"),
+    }
+    match &out[2] {
+        TargetOutcome::OutsideWorkspace { violated } => {
+            assert!(violated.iter().any(|v| v.kind == ConstraintKind::LegMin))
+        }
+        o => panic!("{o:?}"),
+    }
+    // nominal = identified: no predicted error
+    if let TargetOutcome::Compensated { uncompensated, .. } = &out[0] {
+        assert!(uncompensated.position < 1e-12);
+    }
+    assert!(conventional_from_array(&[f64::NAN; 42]).is_err());
+    let _ = DVector::<f64>::zeros(1);
+}
+
+#[test]
+fn conventional_compensation_does_not_allocate() {
+    let p = fau();
+    let model = perturbed_conventional(&p, 5);
+    let ts = targets(&p, 50);
+    let (allocs, sink) = counting_alloc::allocations(|| {
+        let mut sink = 0.0;
+        for t in &ts {
+            sink += conventional_readings(&model, t).sum();
+        }
+        sink
+    });
+    assert!(sink.is_finite());
+    assert_eq!(
+        allocs, 0,
+        "conventional compensation allocated {allocs} times"
+    );
+}
