@@ -6,10 +6,12 @@
 
 mod accuracy;
 mod check;
+mod compensate;
 mod fk;
 mod ik;
 mod io;
 mod platform;
+mod select_poses;
 mod sweep;
 mod workspace;
 
@@ -48,6 +50,10 @@ pub enum Command {
     Sweep(sweep::Args),
     /// Pose accuracy under manufacturing tolerances (section 4.2): Monte Carlo, first order, figures.
     Accuracy(accuracy::Args),
+    /// Choose K measurement poses that maximise an observability criterion (issue 11).
+    SelectPoses(select_poses::Args),
+    /// Leg readings that put the identified platform at target poses (chapter 6).
+    Compensate(compensate::Args),
 }
 
 /// Global flags every command sees.
@@ -167,6 +173,8 @@ pub fn main() -> ExitCode {
         Command::Workspace(a) => workspace::run(a, global),
         Command::Sweep(a) => sweep::run(a, global),
         Command::Accuracy(a) => accuracy::run(a, global),
+        Command::SelectPoses(a) => select_poses::run(a, global),
+        Command::Compensate(a) => compensate::run(a, global),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,0 +1,234 @@
+//! `stewart-opt compensate PLATFORM --params IDENTIFIED.toml --poses
+//! TARGETS.csv`: the leg readings that put the real platform at each target
+//! according to the identified model (chapter 6; library:
+//! `calibration::compensate`). JSON: `readings` (one `[l1, …, l6]` per
+//! target, file order) and per target the predicted pose error of the
+//! uncompensated (nominal) readings. `--out` writes a CSV with columns
+//! `l1..l6` that `fk --lengths` reads. Targets outside the workspace are
+//! listed by row with the violated constraints; then no CSV is written and
+//! the exit code is 2.
+
+use super::io::{pose_from, read_csv, LEG_COLUMNS, POSE_COLUMNS};
+use super::select_poses::{check_new_file, write_new_file};
+use super::{load_platform, print_json, CliError, Global, ModelKind};
+use serde_json::{json, Value};
+use std::path::PathBuf;
+use stewart_opt::calibration::compensate::{compensate, PoseDeviation, TargetOutcome};
+use stewart_opt::constraints::{ConstraintKind, Margin};
+use stewart_opt::model::accurate::AccurateModel;
+use stewart_opt::{ConventionalModel, FkOptions, Pose};
+
+/// Largest number of target rows.
+const MAX_ROWS: usize = 1_000_000;
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Platform file (TOML): the nominal platform.
+    pub platform: PathBuf,
+    /// Identified parameters (TOML, the accurate model's parameter file).
+    #[arg(long, value_name = "IDENTIFIED.toml")]
+    pub params: Option<PathBuf>,
+    /// Target poses: CSV with columns x,y,z,roll_deg,pitch_deg,yaw_deg.
+    #[arg(long, value_name = "TARGETS.csv")]
+    pub poses: PathBuf,
+    /// Kinematic model of the identified parameters.
+    #[arg(long, value_enum, default_value = "conventional")]
+    pub model: ModelKind,
+    /// Write the readings to this CSV (columns l1..l6; never overwritten).
+    #[arg(long, value_name = "READINGS.csv")]
+    pub out: Option<PathBuf>,
+}
+
+fn is_angle(m: &Margin) -> bool {
+    matches!(
+        m.kind,
+        ConstraintKind::BaseJoint | ConstraintKind::PlateJoint
+    )
+}
+
+fn dev_json(d: &PoseDeviation) -> Value {
+    json!({"position": d.position, "rotation_deg": d.rotation_deg, "vector": d.vector})
+}
+
+pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
+    let platform = load_platform(&args.platform)?;
+    let rows = read_csv(&args.poses, &POSE_COLUMNS)?;
+    if rows.len() > MAX_ROWS {
+        return Err(CliError::Input(format!(
+            "{}: {} rows; at most {MAX_ROWS}",
+            args.poses.display(),
+            rows.len()
+        )));
+    }
+    if let Some(out) = &args.out {
+        check_new_file(out)?;
+    }
+    let targets: Vec<Pose> = rows.iter().map(|(_, a)| pose_from(*a)).collect();
+    let fk = FkOptions::default();
+    let outcomes = match args.model {
+        ModelKind::Conventional => {
+            if let Some(p) = &args.params {
+                // MERGE: conventional parameter files (b1x … off6) come with the
+                // calibration engineer's parameter kinds; the library call
+                // `calibration::compensate::conventional_readings` is ready.
+                return Err(CliError::Input(format!(
+                    "{}: conventional parameter files are not supported yet; use --model accurate with an accurate-model parameter file, or no --params for the nominal conventional model",
+                    p.display()
+                )));
+            }
+            let m = ConventionalModel::new(&platform);
+            compensate(&platform, &m, &m, &targets, &fk)
+        }
+        ModelKind::Accurate => {
+            let identified = match &args.params {
+                Some(p) => AccurateModel::from_params_file(&platform, p)
+                    .map_err(|e| CliError::Input(e.to_string()))?,
+                None => AccurateModel::new(&platform),
+            };
+            let nominal = identified.nominal_model();
+            compensate(&platform, &identified, &nominal, &targets, &fk)
+        }
+    }
+    .map_err(|e| CliError::Input(e.to_string()))?;
+
+    let file = args.poses.display().to_string();
+    let unit = platform.units.as_str();
+    let mut outside = Vec::new();
+    let mut failed = Vec::new();
+    for ((line, _), o) in rows.iter().zip(&outcomes) {
+        match o {
+            TargetOutcome::OutsideWorkspace { violated } => outside.push((*line, violated)),
+            TargetOutcome::Failed { message } => failed.push((*line, message.clone())),
+            TargetOutcome::Compensated { .. } => {}
+        }
+    }
+    let complete = outside.is_empty() && failed.is_empty();
+    let mut written = None;
+    if complete {
+        if let Some(out) = &args.out {
+            let text = stewart_opt::report::csv_text(
+                &LEG_COLUMNS,
+                outcomes.iter().map(|o| match o {
+                    TargetOutcome::Compensated { readings, .. } => {
+                        readings.iter().map(|v| format!("{v}")).collect()
+                    }
+                    _ => unreachable!("complete"),
+                }),
+            )
+            .map_err(|e| CliError::Failed(e.to_string()))?;
+            write_new_file(out, &text)?;
+            written = Some(out.display().to_string());
+        }
+    }
+    let violated_text = |v: &[Margin]| -> String {
+        v.iter()
+            .map(|m| {
+                let (g, u) = if is_angle(m) {
+                    (m.margin.to_degrees(), "deg")
+                } else {
+                    (m.margin, unit)
+                };
+                format!("{} ({}, by {:.6} {u})", m.name(), m.kind, -g)
+            })
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    if global.json {
+        let readings: Vec<Value> = outcomes
+            .iter()
+            .map(|o| match o {
+                TargetOutcome::Compensated { readings, .. } => json!(readings),
+                _ => Value::Null,
+            })
+            .collect();
+        let targets_json: Vec<Value> = rows
+            .iter()
+            .zip(&outcomes)
+            .map(|((line, _), o)| match o {
+                TargetOutcome::Compensated {
+                    readings,
+                    uncompensated,
+                    residual,
+                } => json!({"row": format!("{file}:{line}"), "status": "compensated",
+                    "readings": readings, "uncompensated_error": dev_json(uncompensated),
+                    "residual": dev_json(residual)}),
+                TargetOutcome::OutsideWorkspace { violated } => json!({
+                    "row": format!("{file}:{line}"), "status": "outside_workspace",
+                    "violated": violated.iter().map(|m| json!({"name": m.name(), "kind": m.kind,
+                        "margin": if is_angle(m) { m.margin.to_degrees() } else { m.margin },
+                        "unit": if is_angle(m) { "deg" } else { unit },
+                        "relative": m.relative})).collect::<Vec<_>>()}),
+                TargetOutcome::Failed { message } => json!({"row": format!("{file}:{line}"),
+                    "status": "failed", "message": message}),
+            })
+            .collect();
+        print_json(&json!({
+            "command": "compensate",
+            "platform": platform.name,
+            "units": unit,
+            "model": format!("{:?}", args.model).to_lowercase(),
+            "params": args.params.as_ref().map(|p| p.display().to_string()),
+            "ok": complete,
+            "compensated": outcomes.iter().filter(|o| matches!(o, TargetOutcome::Compensated { .. })).count(),
+            "outside_workspace": outside.len(),
+            "failed": failed.len(),
+            "readings": readings,
+            "targets": targets_json,
+            "out": written,
+        }));
+    } else {
+        println!(
+            "platform {} ({unit}), {} model{}: {} targets from {file}",
+            platform.name,
+            format!("{:?}", args.model).to_lowercase(),
+            args.params
+                .as_ref()
+                .map(|p| format!(", identified parameters {}", p.display()))
+                .unwrap_or_default(),
+            rows.len()
+        );
+        println!(
+            "{:<24} {:>12} {:>12} {:>12} {:>12} {:>12} {:>12}  {:>12} {:>10}",
+            "target", "l1", "l2", "l3", "l4", "l5", "l6", "err_uncomp", "rot_uncomp"
+        );
+        for ((line, _), o) in rows.iter().zip(&outcomes) {
+            let row = format!("{file}:{line}");
+            match o {
+                TargetOutcome::Compensated {
+                    readings,
+                    uncompensated,
+                    ..
+                } => println!(
+                    "{row:<24} {:>12.6} {:>12.6} {:>12.6} {:>12.6} {:>12.6} {:>12.6}  {:>12.3e} {:>10.3e}",
+                    readings[0], readings[1], readings[2], readings[3], readings[4], readings[5],
+                    uncompensated.position, uncompensated.rotation_deg
+                ),
+                TargetOutcome::OutsideWorkspace { violated } => {
+                    println!("{row:<24} outside the workspace: {}", violated_text(violated))
+                }
+                TargetOutcome::Failed { message } => println!("{row:<24} failed: {message}"),
+            }
+        }
+        println!("err_uncomp: position error ({unit}) and rotation error (deg) the nominal readings would leave, per the identified model");
+        if let Some(w) = &written {
+            println!("readings: {w}");
+        }
+    }
+    if let Some((line, v)) = outside.first() {
+        return Err(CliError::Input(format!(
+            "{file}:{line}: target outside the workspace: {}{}; no readings written",
+            violated_text(v),
+            if outside.len() > 1 {
+                format!(" (and {} more targets outside)", outside.len() - 1)
+            } else {
+                String::new()
+            }
+        )));
+    }
+    if let Some((line, m)) = failed.first() {
+        return Err(CliError::Failed(format!(
+            "{file}:{line}: compensation failed: {m}; no readings written"
+        )));
+    }
+    Ok(())
+}
