@@ -204,3 +204,132 @@ fn conventional_compensation_does_not_allocate() {
         "conventional compensation allocated {allocs} times"
     );
 }
+
+// ---- the command line ----
+
+const BIN: &str = env!("CARGO_BIN_EXE_stewart-opt");
+
+fn run(args: &[&str]) -> (Option<i32>, String, String) {
+    let out = std::process::Command::new(BIN).args(args).output().unwrap();
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn tmpdir(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("compensate_{name}_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+#[test]
+fn cli_compensates_and_fk_of_the_readings_returns_the_targets() {
+    let d = tmpdir("cli");
+    let targets = d.join("targets.csv");
+    std::fs::write(
+        &targets,
+        "x,y,z,roll_deg,pitch_deg,yaw_deg\n0.2,-0.1,6.0,3,-2,1\n-0.5,0.4,5.5,-4,5,2\n",
+    )
+    .unwrap();
+    let out = d.join("readings.csv");
+    let (code, stdout, err) = run(&[
+        "compensate",
+        "problems/fau.toml",
+        "--model",
+        "accurate",
+        "--params",
+        "problems/fau_deviations.toml",
+        "--poses",
+        targets.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(code, Some(0), "{err}");
+    let j: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(j["ok"], true);
+    assert_eq!(j["readings"].as_array().unwrap().len(), 2);
+    let unc = j["targets"][0]["uncompensated_error"]["position"]
+        .as_f64()
+        .unwrap();
+    assert!(unc > 1e-4, "the deviations move the platform: {unc}");
+    // fk of the identified model from the CSV returns the targets
+    let (code, stdout, err) = run(&[
+        "fk",
+        "problems/fau.toml",
+        "--model",
+        "accurate",
+        "--params",
+        "problems/fau_deviations.toml",
+        "--lengths",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(code, Some(0), "{err}");
+    let fk: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    let want = [[0.2, -0.1, 6.0], [-0.5, 0.4, 5.5]];
+    for (k, w) in want.iter().enumerate() {
+        let p = &fk["results"][k]["pose"];
+        for (c, name) in ["x", "y", "z"].iter().enumerate() {
+            let got = p[*name].as_f64().unwrap();
+            assert!((got - w[c]).abs() < 1e-9, "target {k} {name}: {got}");
+        }
+    }
+    // never overwrite
+    let (code, _, err) = run(&[
+        "compensate",
+        "problems/fau.toml",
+        "--poses",
+        targets.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, Some(2));
+    assert!(err.contains("exists"), "{err}");
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn cli_reports_targets_outside_the_workspace_by_row() {
+    let d = tmpdir("outside");
+    let targets = d.join("targets.csv");
+    std::fs::write(
+        &targets,
+        "x,y,z,roll_deg,pitch_deg,yaw_deg\n0,0,6,0,0,0\n0,0,9.5,0,0,0\n",
+    )
+    .unwrap();
+    let out = d.join("readings.csv");
+    let (code, stdout, err) = run(&[
+        "compensate",
+        "problems/fau.toml",
+        "--poses",
+        targets.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("targets.csv:3"), "{err}");
+    assert!(err.contains("leg_max"), "{err}");
+    let j: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(j["ok"], false);
+    assert_eq!(j["outside_workspace"], 1);
+    assert_eq!(j["targets"][1]["status"], "outside_workspace");
+    assert!(j["readings"][1].is_null());
+    assert!(!out.exists(), "no partial readings file");
+    // a conventional parameter file is refused with the reason
+    let (code, _, err) = run(&[
+        "compensate",
+        "problems/fau.toml",
+        "--params",
+        "problems/fau_deviations.toml",
+        "--poses",
+        targets.to_str().unwrap(),
+    ]);
+    assert_eq!(code, Some(2));
+    assert!(err.contains("not supported yet"), "{err}");
+    let _ = std::fs::remove_dir_all(&d);
+}

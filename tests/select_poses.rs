@@ -452,3 +452,149 @@ fn bad_inputs_are_refused_with_what_is_needed() {
         vec![0, 1, 2, 41]
     );
 }
+
+// ---- the command line ----
+
+const BIN: &str = env!("CARGO_BIN_EXE_stewart-opt");
+
+fn run(args: &[&str]) -> (Option<i32>, String, String) {
+    let out = std::process::Command::new(BIN).args(args).output().unwrap();
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn tmpdir(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("select_poses_{name}_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+#[test]
+fn cli_selects_writes_the_csv_and_report_and_never_overwrites() {
+    let d = tmpdir("cli");
+    let csv = d.join("poses.csv");
+    let rep = d.join("report");
+    let (code, out, err) = run(&[
+        "select-poses",
+        "problems/fau.toml",
+        "--count",
+        "8",
+        "--candidates",
+        "150",
+        "--criterion",
+        "A",
+        "--method",
+        "relax",
+        "--seed",
+        "4",
+        "--json",
+        "--quiet",
+        "--out",
+        csv.to_str().unwrap(),
+        "--report",
+        rep.to_str().unwrap(),
+    ]);
+    assert_eq!(code, Some(0), "{err}");
+    let j: serde_json::Value = serde_json::from_str(&out).expect("one JSON object");
+    assert_eq!(j["command"], "select-poses");
+    assert_eq!(j["criterion"], "A");
+    assert_eq!(j["poses"].as_array().unwrap().len(), 8);
+    assert_eq!(j["relaxation"]["status"], "Solved");
+    let bound = j["relaxation"]["bound"].as_f64().unwrap();
+    let value = j["value"].as_f64().unwrap();
+    assert!(bound >= value);
+    assert!(j["random_sets"]["beaten"].as_u64().unwrap() >= 250);
+    for f in [
+        "README.md",
+        "criterion_vs_random.svg",
+        "poses_xy.svg",
+        "poses_xz.svg",
+        "criterion_vs_k.svg",
+        "criterion_vs_k.csv",
+    ] {
+        assert!(rep.join(f).is_file(), "{f}");
+    }
+    // the CSV has the columns of `ik --poses` and `ik` reads it
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert!(text.starts_with("x,y,z,roll_deg,pitch_deg,yaw_deg\n"));
+    assert_eq!(text.lines().count(), 9);
+    let (code, out, err) = run(&[
+        "ik",
+        "problems/fau.toml",
+        "--poses",
+        csv.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(code, Some(0), "{err}");
+    let ik: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(ik["results"].as_array().unwrap().len(), 8);
+    // the selected poses are the JSON's, to the digit
+    let first: Vec<f64> = text
+        .lines()
+        .nth(1)
+        .unwrap()
+        .split(',')
+        .map(|s| s.parse().unwrap())
+        .collect();
+    assert_eq!(first[0], j["poses"][0]["x"].as_f64().unwrap());
+    // never overwrite
+    let before = std::fs::read(&csv).unwrap();
+    let (code, _, err) = run(&[
+        "select-poses",
+        "problems/fau.toml",
+        "--count",
+        "8",
+        "--candidates",
+        "150",
+        "--no-report",
+        "--quiet",
+        "--out",
+        csv.to_str().unwrap(),
+    ]);
+    assert_eq!(code, Some(2));
+    assert!(err.contains("exists"), "{err}");
+    assert_eq!(std::fs::read(&csv).unwrap(), before);
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn cli_bad_inputs_exit_2_with_the_reason() {
+    let cases: [(&[&str], &str); 7] = [
+        (
+            &["--count", "300", "--candidates", "200"],
+            "larger than the 200 candidates",
+        ),
+        (&["--count", "5"], "at least 7 poses are needed"),
+        (&["--count", "2", "--free", "off*"], ""), // 6 parameters: 1 pose is enough, 2 is fine
+        (
+            &["--count", "10", "--margin", "0.97", "--candidates", "50"],
+            "relative margin >= 0.97",
+        ),
+        (&["--count", "10", "--criterion", "Q"], "not one of"),
+        (
+            &["--count", "10", "--criterion", "D", "--method", "relax"],
+            "PSD cone",
+        ),
+        (&["--count", "10", "--max-angle", "nan"], "--max-angle"),
+    ];
+    for (extra, msg) in cases {
+        let mut args = vec![
+            "select-poses",
+            "problems/fau.toml",
+            "--no-report",
+            "--quiet",
+        ];
+        args.extend_from_slice(extra);
+        let (code, _, err) = run(&args);
+        if msg.is_empty() {
+            assert_eq!(code, Some(0), "{extra:?}: {err}");
+        } else {
+            assert_eq!(code, Some(2), "{extra:?}: {err}");
+            assert!(err.contains(msg), "{extra:?}: {err}");
+        }
+    }
+}

@@ -51,7 +51,8 @@ pub struct Args {
     /// Number of candidate poses N.
     #[arg(long, default_value_t = 2000)]
     pub candidates: usize,
-    /// Smallest relative margin of every candidate on every constraint.
+    /// Smallest relative margin of every candidate on every constraint (as `check` computes it);
+    /// at most 1000 draws per candidate (at least 100000) are tried.
     #[arg(long, default_value_t = 0.05)]
     pub margin: f64,
     /// Largest |roll|, |pitch|, |yaw| of the candidates (degrees).
@@ -174,7 +175,8 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         margin: args.margin,
         max_angle: args.max_angle.to_radians(),
         seed: args.seed,
-        ..CandidateOptions::default()
+        // about 60 draws a candidate at the default margin on the FAU platform
+        max_attempts: args.candidates.saturating_mul(1000).clamp(100_000, 20_000_000),
     };
     copts.validate().map_err(input)?;
     let model = build_model(&platform, &args.model)?;
