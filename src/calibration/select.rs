@@ -629,6 +629,8 @@ fn inverse_logdet(info: &DMatrix<f64>) -> Option<(DMatrix<f64>, f64)> {
 /// The working state of the exchange.
 struct State<'a> {
     blocks: &'a [DMatrix<f64>],
+    /// `H_iᵀ` (m×6, contiguous columns for the dot products).
+    ht: &'a [DMatrix<f64>],
     info: DMatrix<f64>,
     inv: DMatrix<f64>,
     logdet: f64,
@@ -638,11 +640,17 @@ struct State<'a> {
 }
 
 impl<'a> State<'a> {
-    fn new(blocks: &'a [DMatrix<f64>], info: DMatrix<f64>, criterion: Criterion) -> Option<Self> {
+    fn new(
+        blocks: &'a [DMatrix<f64>],
+        ht: &'a [DMatrix<f64>],
+        info: DMatrix<f64>,
+        criterion: Criterion,
+    ) -> Option<Self> {
         let (inv, logdet) = inverse_logdet(&info)?;
         let m = info.nrows();
         let mut s = State {
             blocks,
+            ht,
             info,
             inv,
             logdet,
@@ -745,46 +753,42 @@ impl<'a> State<'a> {
                 .max_by(|a, b| a.2.total_cmp(&b.2).then(b.1.cmp(&a.1)).then(b.0.cmp(&a.0)))
         } else {
             type M12 = nalgebra::SMatrix<f64, 12, 12>;
-            let bs: Vec<DMatrix<f64>> = self
-                .blocks
-                .par_iter()
-                .map(|h| &self.inv * h.transpose())
-                .collect();
             let c6 = |a: &DMatrix<f64>, b: &DMatrix<f64>| -> Matrix6<f64> {
-                Matrix6::from_fn(|r, k| {
-                    a.row(r)
-                        .iter()
-                        .zip(b.column(k).iter())
-                        .map(|(x, y)| x * y)
-                        .sum()
-                })
-            };
-            let q6 = |a: &DMatrix<f64>, b: &DMatrix<f64>| -> Matrix6<f64> {
                 Matrix6::from_fn(|r, k| a.column(r).dot(&b.column(k)))
             };
+            let bs: Vec<DMatrix<f64>> = self.ht.par_iter().map(|h| &self.inv * h).collect();
+            let want_q = crit == Criterion::A;
+            let diag: Vec<(Matrix6<f64>, Matrix6<f64>)> = (0..n)
+                .into_par_iter()
+                .map(|i| {
+                    let q = if want_q {
+                        c6(&bs[i], &bs[i])
+                    } else {
+                        Matrix6::zeros()
+                    };
+                    (c6(&self.ht[i], &bs[i]), q)
+                })
+                .collect();
             let trinv = self.inv.trace();
+            let (bs, diag) = (&bs, &diag);
             set.par_iter()
                 .flat_map_iter(|&j| {
-                    let hj = &self.blocks[j];
-                    let cjj = c6(hj, &bs[j]);
-                    let qjj = q6(&bs[j], &bs[j]);
-                    let bs = &bs;
+                    let (cjj, qjj) = diag[j];
                     (0..n).filter(move |&i| !in_set[i]).map(move |i| {
-                        let hi = &self.blocks[i];
+                        let (cii, qii) = diag[i];
                         let mut k = M12::zeros();
                         k.fixed_view_mut::<6, 6>(0, 0)
-                            .copy_from(&(c6(hi, &bs[i]) + Matrix6::identity()));
-                        let cij = c6(hi, &bs[j]);
+                            .copy_from(&(cii + Matrix6::identity()));
+                        let cij = c6(&self.ht[i], &bs[j]);
                         k.fixed_view_mut::<6, 6>(0, 6).copy_from(&cij);
                         k.fixed_view_mut::<6, 6>(6, 0).copy_from(&cij.transpose());
                         k.fixed_view_mut::<6, 6>(6, 6)
                             .copy_from(&(cjj - Matrix6::identity()));
                         let lu = k.lu();
-                        let v = if crit == Criterion::A {
+                        let v = if want_q {
                             let mut q = M12::zeros();
-                            q.fixed_view_mut::<6, 6>(0, 0)
-                                .copy_from(&q6(&bs[i], &bs[i]));
-                            let qij = q6(&bs[i], &bs[j]);
+                            q.fixed_view_mut::<6, 6>(0, 0).copy_from(&qii);
+                            let qij = c6(&bs[i], &bs[j]);
                             q.fixed_view_mut::<6, 6>(0, 6).copy_from(&qij);
                             q.fixed_view_mut::<6, 6>(6, 0).copy_from(&qij.transpose());
                             q.fixed_view_mut::<6, 6>(6, 6).copy_from(&qjj);
@@ -853,9 +857,10 @@ pub fn greedy(blocks: &[DMatrix<f64>], count: usize) -> Vec<usize> {
     let tau = blocks.iter().map(|b| b.norm_squared()).sum::<f64>() / (n.max(1) * m.max(1)) as f64;
     let eps = 1e-8 * tau.max(f64::MIN_POSITIVE);
     let mut info = DMatrix::identity(m, m) * eps;
+    let ht: Vec<DMatrix<f64>> = blocks.iter().map(|b| b.transpose()).collect();
     let mut chosen = Vec::with_capacity(count);
     let mut in_set = vec![false; n];
-    let Some(mut st) = State::new(blocks, info.clone(), Criterion::D) else {
+    let Some(mut st) = State::new(blocks, &ht, info.clone(), Criterion::D) else {
         return (0..count.min(n)).collect();
     };
     let all: Vec<usize> = (0..n).collect();
@@ -875,7 +880,7 @@ pub fn greedy(blocks: &[DMatrix<f64>], count: usize) -> Vec<usize> {
         in_set[i] = true;
         chosen.push(i);
         info.gemm_tr(1.0, &blocks[i], &blocks[i], 1.0);
-        match State::new(blocks, info.clone(), Criterion::D) {
+        match State::new(blocks, &ht, info.clone(), Criterion::D) {
             Some(s) => st = s,
             None => break,
         }
@@ -908,6 +913,7 @@ pub fn exchange_from(
         in_set[i] = true;
     }
     let crit = options.criterion;
+    let ht: Vec<DMatrix<f64>> = blocks.iter().map(|b| b.transpose()).collect();
     let finish = |set: &mut Vec<usize>, exchanges, status| {
         set.sort_unstable();
         let c = criteria(&information(blocks, set), set.len());
@@ -924,7 +930,7 @@ pub fn exchange_from(
             status,
         }
     };
-    let Some(mut st) = State::new(blocks, information(blocks, &set), crit) else {
+    let Some(mut st) = State::new(blocks, &ht, information(blocks, &set), crit) else {
         return finish(&mut set, 0, SelectStatus::RankDeficient);
     };
     let all: Vec<usize> = (0..n).collect();
@@ -955,7 +961,7 @@ pub fn exchange_from(
         if in_set[a] {
             break;
         }
-        let mut bigger = match State::new(blocks, st.info.clone(), crit) {
+        let mut bigger = match State::new(blocks, &ht, st.info.clone(), crit) {
             Some(s) => s,
             None => break,
         };
@@ -972,7 +978,7 @@ pub fn exchange_from(
             // the excursion stalled: try every single swap (Fedorov)
             match st.best_swap(&set, &in_set, current, options.eigen_screen) {
                 Some((j, i, _)) => {
-                    bigger = match State::new(blocks, st.info.clone(), crit) {
+                    bigger = match State::new(blocks, &ht, st.info.clone(), crit) {
                         Some(s) => s,
                         None => break,
                     };

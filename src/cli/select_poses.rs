@@ -176,7 +176,10 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         max_angle: args.max_angle.to_radians(),
         seed: args.seed,
         // about 60 draws a candidate at the default margin on the FAU platform
-        max_attempts: args.candidates.saturating_mul(1000).clamp(100_000, 20_000_000),
+        max_attempts: args
+            .candidates
+            .saturating_mul(1000)
+            .clamp(100_000, 20_000_000),
     };
     copts.validate().map_err(input)?;
     let model = build_model(&platform, &args.model)?;
