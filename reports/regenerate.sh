@@ -9,3 +9,4 @@ bin=target/release/stewart-opt
 "$bin" sweep problems/standard_sweeps.toml --quiet
 "$bin" workspace problems/standard_box10.toml --quiet
 "$bin" accuracy problems/tolerances.toml --quiet
+"$bin" select-poses problems/fau.toml --count 30 --quiet
