@@ -1230,3 +1230,81 @@ pub fn round_and_polish(
     let polished = exchange_from(blocks, &start, options);
     (rounded, polished)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Random 6×m blocks (deterministic).
+    fn blocks(n: usize, m: usize) -> Vec<DMatrix<f64>> {
+        let mut rng = draw_rng(42, 0);
+        (0..n)
+            .map(|_| DMatrix::from_fn(6, m, |_, _| rng.random_range(-1.0..1.0)))
+            .collect()
+    }
+
+    #[test]
+    fn rank_updates_equal_direct_evaluation() {
+        let b = blocks(30, 10);
+        let ht: Vec<DMatrix<f64>> = b.iter().map(|x| x.transpose()).collect();
+        let set: Vec<usize> = (0..5).collect();
+        for crit in [Criterion::D, Criterion::A, Criterion::E, Criterion::O4] {
+            let st = State::new(&b, &ht, information(&b, &set), crit).unwrap();
+            let direct = |s: &[usize]| {
+                let c = criteria(&information(&b, s), 1);
+                match crit {
+                    Criterion::D | Criterion::O1 => c.d,
+                    c2 => c.get(c2),
+                }
+            };
+            assert!((st.merit() - direct(&set)).abs() < 1e-9 * direct(&set).abs());
+            // add 7, remove 2
+            let mut plus = set.clone();
+            plus.push(7);
+            let v = st.merit_after(7, 1.0);
+            assert!((v - direct(&plus)).abs() < 1e-9 * v.abs(), "{crit:?} add");
+            let minus: Vec<usize> = set.iter().copied().filter(|&x| x != 2).collect();
+            let v = st.merit_after(2, -1.0);
+            assert!(
+                (v - direct(&minus)).abs() < 1e-8 * v.abs(),
+                "{crit:?} remove"
+            );
+            // the best swap is the brute-force best swap
+            let mut in_set = vec![false; 30];
+            for &i in &set {
+                in_set[i] = true;
+            }
+            let mut best = (0, 0, f64::NEG_INFINITY);
+            for &j in &set {
+                for i in 0..30 {
+                    if in_set[i] {
+                        continue;
+                    }
+                    let s: Vec<usize> =
+                        set.iter().copied().filter(|&x| x != j).chain([i]).collect();
+                    let v = direct(&s);
+                    if v > best.2 {
+                        best = (j, i, v);
+                    }
+                }
+            }
+            let got = st.best_swap(&set, &in_set, f64::NEG_INFINITY, 30).unwrap();
+            assert!(
+                (got.2 - best.2).abs() < 1e-8 * best.2.abs(),
+                "{crit:?}: {got:?} vs {best:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn globs_match_names() {
+        assert!(glob(b"b*", b"b1x"));
+        assert!(glob(b"leg?.off", b"leg3.off"));
+        assert!(!glob(b"leg?.off", b"leg3.offx"));
+        assert!(glob(b"*", b""));
+        assert!(!glob(b"p1x", b"p1y"));
+        assert!(parameter_is_angle("leg2.alpha0"));
+        assert!(!parameter_is_angle("leg2.a0"));
+        assert!(!parameter_is_angle("b1x"));
+    }
+}
