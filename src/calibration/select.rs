@@ -1288,7 +1288,7 @@ mod tests {
                     }
                 }
             }
-            let got = st.best_swap(&set, &in_set, f64::NEG_INFINITY, 30).unwrap();
+            let got = st.best_swap(&set, &in_set, f64::MIN, 30).unwrap();
             assert!(
                 (got.2 - best.2).abs() < 1e-8 * best.2.abs(),
                 "{crit:?}: {got:?} vs {best:?}"
