@@ -598,3 +598,29 @@ fn cli_bad_inputs_exit_2_with_the_reason() {
         }
     }
 }
+
+#[test]
+fn cli_says_when_the_free_parameters_are_not_identifiable() {
+    // a0, d0, alpha0 and off of every leg: 24 parameters of rank 21 from poses
+    let (code, out, err) = run(&[
+        "select-poses",
+        "problems/fau.toml",
+        "--count",
+        "10",
+        "--candidates",
+        "200",
+        "--model",
+        "accurate",
+        "--free",
+        "leg*.a0,leg*.d0,leg*.alpha0,leg*.off",
+        "--no-report",
+        "--quiet",
+        "--json",
+    ]);
+    assert_eq!(code, Some(1), "{err}");
+    assert!(err.contains("identify only"), "{err}");
+    let j: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(j["status"], "rank_deficient");
+    assert!(j["criteria"]["D"].is_null(), "no -inf in JSON");
+    assert!(j["criteria"]["rank"].as_u64().unwrap() < 24);
+}

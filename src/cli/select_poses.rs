@@ -287,7 +287,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
             "out": written,
             "report_dir": report_path,
         }));
-        return Ok(());
+        return rank_status(&selection, free.len());
     }
     println!(
         "platform {} ({unit}), {} model, {} free parameters, criterion {} ({:?})",
@@ -356,6 +356,17 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     }
     if let Some(r) = report_path {
         println!("report: {r}");
+    }
+    rank_status(&selection, free.len())
+}
+
+/// A rank-deficient selection is reported (exit code 1) after its output.
+fn rank_status(selection: &Selection, free: usize) -> Result<(), CliError> {
+    if selection.status == stewart_opt::calibration::select::SelectStatus::RankDeficient {
+        return Err(CliError::Failed(format!(
+            "the selected poses identify only {} of the {free} free parameters (rank {}): some free parameters cannot be told apart from pose measurements; fix some of them (narrow --free)",
+            selection.criteria.rank, selection.criteria.rank
+        )));
     }
     Ok(())
 }
