@@ -576,7 +576,7 @@ fn cli_bad_inputs_exit_2_with_the_reason() {
         ),
         (&["--count", "10", "--criterion", "Q"], "not one of"),
         (
-            &["--count", "10", "--criterion", "D", "--method", "relax"],
+            &["--count", "10", "--criterion", "E", "--method", "relax"],
             "PSD cone",
         ),
         (&["--count", "10", "--max-angle", "nan"], "--max-angle"),
@@ -623,4 +623,39 @@ fn cli_says_when_the_free_parameters_are_not_identifiable() {
     assert_eq!(j["status"], "rank_deficient");
     assert!(j["criteria"]["D"].is_null(), "no -inf in JSON");
     assert!(j["criteria"]["rank"].as_u64().unwrap() < 24);
+}
+
+#[test]
+fn d_optimal_relaxation_bounds_the_exchange_and_passes_its_kkt_check() {
+    use stewart_opt::calibration::select::relax_d_optimal;
+    let p = fau();
+    let poses = candidates(&p, 60, 19);
+    let free: Vec<usize> = (0..42).collect();
+    let blocks =
+        scaled_blocks(&ConventionalModel::new(&p), &poses, &free, p.plate_radius()).unwrap();
+    let so = SelectOptions {
+        count: 8,
+        criterion: Criterion::D,
+        ..SelectOptions::default()
+    };
+    let relax = relax_d_optimal(&blocks, &so).unwrap();
+    assert_eq!(relax.status, "Solved");
+    let sum: f64 = relax.weights.iter().sum();
+    assert!((sum - 1.0).abs() < 1e-12);
+    // KKT: τ* equals det M(w)^{1/m} at the recovered weights
+    assert!(
+        relax.gap < 1e-5,
+        "gap {} ({} vs {})",
+        relax.gap,
+        relax.primal,
+        relax.bound
+    );
+    let (rounded, polished) = round_and_polish(&blocks, &relax, &so);
+    let ex = exchange(&blocks, &so).unwrap();
+    for v in [rounded.value, polished.value, ex.value] {
+        assert!(relax.bound >= v, "{v} above the bound {}", relax.bound);
+    }
+    assert!(polished.value >= rounded.value);
+    // not vacuous: the best set is within 10 of the bound in log det
+    assert!(relax.bound - polished.value.max(ex.value) < 10.0);
 }

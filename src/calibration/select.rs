@@ -48,9 +48,14 @@
 //!   `tr M⁻¹ = max_U 2 tr U − Σ w_i ‖H_iU‖²`). The weights are the cones'
 //!   multipliers, `w_i ∝ z_i,0`. This is the smallest cone formulation we
 //!   found: `m²` variables instead of the `6m` per candidate of Sagnol's
-//!   primal SOCP. D-optimal needs `log det` of an m×m matrix, i.e. a PSD
+//!   primal SOCP.
+//! - [`relax_d_optimal`]: the D-optimal relaxation as Sagnol and Harman's
+//!   second-order-cone program (Z_i variables, one rotated cone per
+//!   candidate and parameter, `Σ ln J_jj` through clarabel's exponential
+//!   cones); `log det` of a general matrix would need a PSD
 //!   cone (which clarabel has only with a BLAS the project does not
-//!   install), so D, E and the O-criteria are served by the exchange only.
+//!   install). E and the O-criteria have no such formulation without a
+//!   PSD cone and are served by the exchange only.
 //!   Size limit: the cone matrix has `6m²` nonzeros per candidate, so the
 //!   relaxation runs on at most [`SelectOptions::relax_nonzeros`]`/(6m²)`
 //!   candidates (the first ones of the candidate list, which is an i.i.d.
@@ -1187,6 +1192,169 @@ pub fn relax_a_optimal(
     };
     let bound = -tr_u * tr_u / kf;
     let gap = ((primal - bound) / bound).abs();
+    Ok(Relaxation {
+        pool,
+        weights,
+        status: format!("{:?}", sol.status),
+        iterations: sol.iterations,
+        bound,
+        primal,
+        gap: if gap.is_finite() { gap } else { f64::MAX },
+        residuals: [sol.r_prim, sol.r_dual],
+    })
+}
+
+/// Convex relaxation of the D-optimal design on the first candidates, as
+/// the second-order-cone program of Sagnol and Harman (2015) with clarabel's
+/// generalised power cone for the geometric mean:
+/// `max τ` s.t. `Σ_i H_iᵀ Z_i = J` (J lower triangular), `‖Z_i e_j‖² ≤
+/// T_ij w_i` (rotated cones `(T+w, T−w, 2z) ∈ SOC(8)`), `Σ_i T_ij ≤ J_jj`,
+/// `Σ w = 1`, `w ≥ 0`, and `max Σ_j u_j` with `(u_j, 1, J_jj)` in the
+/// exponential cone (`u_j ≤ ln J_jj`; the geometric mean through the
+/// generalised power cone stalled in clarabel at m = 42); the optimum is
+/// `Σ u* = log det M(w*)`.
+/// Its matrix has the same `6m²` nonzeros per candidate as the A-optimal
+/// relaxation (same size limit). Bound: `log det` of any K distinct poses
+/// of the pool is at most `m ln K + Σ u*`.
+pub fn relax_d_optimal(
+    blocks: &[DMatrix<f64>],
+    options: &SelectOptions,
+) -> Result<Relaxation, SelectError> {
+    use clarabel::algebra::CscMatrix;
+    use clarabel::solver::{
+        DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
+    };
+    let m = blocks.first().map(|b| b.ncols()).unwrap_or(0);
+    options.validate(blocks.len(), m)?;
+    let per = 6 * m * m;
+    let cap = options.relax_nonzeros / per.max(1);
+    let np = blocks.len().min(cap);
+    if np < options.count {
+        return Err(SelectError::Relaxation(format!(
+            "{m} parameters need {per} nonzeros per candidate; the limit of {} nonzeros allows {cap} candidates, fewer than --count {}",
+            options.relax_nonzeros, options.count
+        )));
+    }
+    let pool: Vec<usize> = (0..np).collect();
+    // variables: w (np) | Z_i (6m each, Z_i[k, c] at 6m·i + 6c + k) | T (np·m, i·m + j) | J (m(m+1)/2) | τ
+    let ow = 0;
+    let oz = np;
+    let ot = oz + np * 6 * m;
+    let oj = ot + np * m;
+    let jidx = |r: usize, c: usize| oj + r * (r + 1) / 2 + c; // r >= c
+    let otau = oj + m * (m + 1) / 2; // u_1 … u_m
+    let nvar = otau + m;
+    let mut trip: Vec<(usize, usize, f64)> = Vec::with_capacity(np * per + np * m * 10);
+    let mut b: Vec<f64> = Vec::new();
+    let mut cones: Vec<SupportedConeT<f64>> = Vec::new();
+    let mut row = 0usize;
+    // (a) Σ_i H_iᵀ Z_i − J = 0 (m² rows) and Σ w = 1
+    for r in 0..m {
+        for c in 0..m {
+            for (i, &ci) in pool.iter().enumerate() {
+                let h = &blocks[ci];
+                for k in 0..6 {
+                    let v = h[(k, r)];
+                    if v != 0.0 {
+                        trip.push((row, oz + 6 * m * i + 6 * c + k, v));
+                    }
+                }
+            }
+            if r >= c {
+                trip.push((row, jidx(r, c), -1.0));
+            }
+            b.push(0.0);
+            row += 1;
+        }
+    }
+    for i in 0..np {
+        trip.push((row, ow + i, 1.0));
+    }
+    b.push(1.0);
+    row += 1;
+    cones.push(SupportedConeT::ZeroConeT(m * m + 1));
+    // (b) w ≥ 0 and J_jj − Σ_i T_ij ≥ 0 (s = b − Ax ≥ 0)
+    for i in 0..np {
+        trip.push((row, ow + i, -1.0));
+        b.push(0.0);
+        row += 1;
+    }
+    for j in 0..m {
+        trip.push((row, jidx(j, j), -1.0));
+        for i in 0..np {
+            trip.push((row, ot + i * m + j, 1.0));
+        }
+        b.push(0.0);
+        row += 1;
+    }
+    cones.push(SupportedConeT::NonnegativeConeT(np + m));
+    // (c) rotated cones per (i, j): s = (T + w, T − w, 2 Z_i[:, j])
+    for i in 0..np {
+        for j in 0..m {
+            let t = ot + i * m + j;
+            trip.push((row, t, -1.0));
+            trip.push((row, ow + i, -1.0));
+            trip.push((row + 1, t, -1.0));
+            trip.push((row + 1, ow + i, 1.0));
+            for k in 0..6 {
+                trip.push((row + 2 + k, oz + 6 * m * i + 6 * j + k, -2.0));
+            }
+            b.extend_from_slice(&[0.0; 8]);
+            row += 8;
+            cones.push(SupportedConeT::SecondOrderConeT(8));
+        }
+    }
+    // (d) (u_j, 1, J_jj) in the exponential cone: u_j ≤ ln J_jj
+    for j in 0..m {
+        trip.push((row, otau + j, -1.0));
+        trip.push((row + 2, jidx(j, j), -1.0));
+        b.extend_from_slice(&[0.0, 1.0, 0.0]);
+        row += 3;
+        cones.push(SupportedConeT::ExponentialConeT());
+    }
+    let (ri, (ci, vi)): (Vec<usize>, (Vec<usize>, Vec<f64>)) =
+        trip.into_iter().map(|(r, c, v)| (r, (c, v))).unzip();
+    let a = CscMatrix::new_from_triplets(row, nvar, ri, ci, vi);
+    let p = CscMatrix::zeros((nvar, nvar));
+    let mut q = vec![0.0; nvar];
+    for j in 0..m {
+        q[otau + j] = -1.0;
+    }
+    let settings = DefaultSettings {
+        verbose: false,
+        max_iter: 300,
+        ..DefaultSettings::default()
+    };
+    let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings)
+        .map_err(|e| SelectError::Relaxation(format!("setup: {e:?}")))?;
+    solver.solve();
+    let sol = &solver.solution;
+    if sol.status != SolverStatus::Solved {
+        return Err(SelectError::Relaxation(format!(
+            "clarabel stopped with status {:?} after {} iterations (residuals {:.2e}, {:.2e}); no selection from it",
+            sol.status, sol.iterations, sol.r_prim, sol.r_dual
+        )));
+    }
+    let logdet: f64 = (0..m).map(|j| sol.x[otau + j]).sum();
+    let raw: Vec<f64> = (0..np).map(|i| sol.x[ow + i].max(0.0)).collect();
+    let total: f64 = raw.iter().sum();
+    if !(total > 0.0 && logdet.is_finite()) {
+        return Err(SelectError::Relaxation(format!(
+            "degenerate solution (Σ ln J_jj = {logdet:.3e}, Σw = {total:.3e})"
+        )));
+    }
+    let weights: Vec<f64> = raw.iter().map(|w| w / total).collect();
+    let mut info = DMatrix::zeros(m, m);
+    for (i, &ci) in pool.iter().enumerate() {
+        info.gemm_tr(weights[i], &blocks[ci], &blocks[ci], 1.0);
+    }
+    let mk = m as f64 * (options.count as f64).ln();
+    let primal = match inverse_logdet(&info) {
+        Some((_, ld)) => mk + ld,
+        None => f64::NEG_INFINITY,
+    };
+    let bound = mk + logdet;
+    let gap = ((primal - bound) / bound.abs().max(1.0)).abs();
     Ok(Relaxation {
         pool,
         weights,

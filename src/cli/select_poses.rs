@@ -11,8 +11,8 @@ use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 use stewart_opt::calibration::select::{
     criteria, exchange, free_parameters, information, random_set_values, relax_a_optimal,
-    round_and_polish, sample_candidates, scaled_blocks, CandidateOptions, CriteriaValues,
-    Criterion, Relaxation, SelectError, SelectOptions, Selection,
+    relax_d_optimal, round_and_polish, sample_candidates, scaled_blocks, CandidateOptions,
+    CriteriaValues, Criterion, Relaxation, SelectError, SelectOptions, Selection,
 };
 use stewart_opt::pose::Pose;
 use stewart_opt::progress::bar;
@@ -26,7 +26,7 @@ const RANDOM_SETS: usize = 500;
 pub enum Method {
     /// Greedy build-up and DETMAX/Fedorov exchange.
     Exchange,
-    /// A-optimal convex relaxation (clarabel SOCP), rounded, polished by exchange.
+    /// A- or D-optimal convex relaxation (clarabel cones), rounded, polished by exchange.
     Relax,
 }
 
@@ -158,9 +158,9 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
             args.criterion
         ))
     })?;
-    if args.method == Method::Relax && criterion != Criterion::A {
+    if args.method == Method::Relax && !matches!(criterion, Criterion::A | Criterion::D) {
         return Err(CliError::Input(format!(
-            "--method relax solves the A-optimal relaxation (second-order cones); criterion {} needs a PSD cone, use --method exchange",
+            "--method relax solves the A- or D-optimal relaxation (second-order and exponential cones); criterion {} needs a PSD cone, use --method exchange",
             criterion.name()
         )));
     }
@@ -214,7 +214,12 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         match args.method {
             Method::Exchange => (exchange(&blocks, &sopts).map_err(input)?, None, None),
             Method::Relax => {
-                let r = relax_a_optimal(&blocks, &sopts).map_err(input)?;
+                let r = if criterion == Criterion::D {
+                    relax_d_optimal(&blocks, &sopts)
+                } else {
+                    relax_a_optimal(&blocks, &sopts)
+                }
+                .map_err(input)?;
                 let (rounded, polished) = round_and_polish(&blocks, &r, &sopts);
                 (polished, Some(r), Some(rounded))
             }
