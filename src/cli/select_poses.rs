@@ -263,6 +263,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
             .collect();
         let relax = relaxation.as_ref().map(|r| {
             json!({"status": r.status, "iterations": r.iterations, "pool": r.pool.len(),
+                   "bound_applies_to": "sets of K distinct poses of the pool (the first candidates); the polished set may use any candidate",
                    "bound": num(r.bound), "primal": num(r.primal), "gap": r.gap,
                    "residuals": r.residuals,
                    "rounded_value": num(rounded.as_ref().map(|s| s.value).unwrap_or(f64::NAN)),
@@ -335,7 +336,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     );
     if let Some(r) = &relaxation {
         println!(
-            "relaxation: {} in {} iterations on {} candidates; bound {}, duality gap {:.1e}; rounded {}, polished {}",
+            "relaxation: {} in {} iterations on the first {} candidates; bound for K-sets of those {}, duality gap {:.1e}; rounded {}, polished over all candidates {}",
             r.status,
             r.iterations,
             r.pool.len(),
