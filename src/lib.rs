@@ -1,5 +1,6 @@
 #![doc = include_str!("../README.md")]
 
+pub mod calibration;
 pub mod constraints;
 pub mod input;
 pub mod model;
@@ -18,4 +19,3 @@ pub use model::{ConventionalModel, FkMethod, FkOptions, FkSolution, KinematicMod
 pub use platform::{Platform, PlatformError};
 pub use pose::Pose;
 pub use units::Unit;
-pub mod calibration;

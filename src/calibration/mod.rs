@@ -1,15 +1,18 @@
-//! Kinematic calibration (chapter 5): measurements, parameter
-//! identification, observability.
+//! Kinematic calibration (chapters 5 and 6): measurements, parameter
+//! identification, observability, pose selection for identification and
+//! accuracy compensation.
 //!
 //! Written once against [`crate::KinematicModel`], so it runs on either
 //! model ([`crate::model::Model`] at run time). Parameters are chosen by
 //! name ([`crate::KinematicModel::select_parameters`]) and scaled by their
 //! tolerances or default scales ([`scales`]).
 
+pub mod compensate;
 pub mod identify;
 pub mod measurements;
 pub mod observability;
 pub mod scales;
+pub mod select;
 pub mod simulate;
 pub mod tsvd;
 

@@ -6,6 +6,7 @@
 
 mod accuracy;
 mod check;
+mod compensate;
 mod fk;
 mod identify;
 mod ik;
@@ -13,6 +14,7 @@ mod io;
 mod observe;
 mod platform;
 mod progress;
+mod select_poses;
 mod sweep;
 mod workspace;
 
@@ -60,6 +62,10 @@ pub enum Command {
     Observe(observe::Args),
     /// Parameter identification from measured poses and readings (chapter 5).
     Identify(identify::Args),
+    /// Choose K measurement poses that maximise an observability criterion (issue 11).
+    SelectPoses(select_poses::Args),
+    /// Leg readings that put the identified platform at target poses (chapter 6).
+    Compensate(compensate::Args),
 }
 
 /// Global flags every command sees.
@@ -516,6 +522,8 @@ pub fn main() -> ExitCode {
         Command::Accuracy(a) => accuracy::run(a, global),
         Command::Observe(a) => observe::run(a, global),
         Command::Identify(a) => identify::run(a, global),
+        Command::SelectPoses(a) => select_poses::run(a, global),
+        Command::Compensate(a) => compensate::run(a, global),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
