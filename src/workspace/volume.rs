@@ -1,0 +1,295 @@
+//! The volume driver: options, status and result of [`volume`], the
+//! adaptive refinement of the polar panels.
+
+use super::boundary::BoundaryShare;
+use super::centre::find_centre;
+use super::extent::extreme_z;
+use super::line::{LegFrame, LineOptions};
+use super::orientation::OrientationSet;
+use super::quadrature::{ray_length, Panel, Rays, Sums, MAX_AZIMUTH};
+use super::set::{frames, set_bounding_box};
+use super::WorkspaceError;
+use crate::platform::Platform;
+use nalgebra::Vector3;
+use rayon::prelude::*;
+use serde::Serialize;
+
+/// Whether a volume was found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum VolumeStatus {
+    /// A non-empty workspace was integrated.
+    Solved,
+    /// No feasible position was found by the centre search (volume 0).
+    Empty,
+}
+
+/// Options of [`volume`], in the style of solver settings: plain data with
+/// defaults that state a relative error below 1e-3 on the standard platform
+/// (true error about 3e-4) in about 5 ms on two cores.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VolumeOptions {
+    /// Azimuths per row (even, 8..=[`MAX_AZIMUTH`]); the azimuthal error
+    /// estimate uses every other one.
+    pub azimuth: usize,
+    /// Relative tolerance of the adaptive `μ` quadrature.
+    pub tolerance: f64,
+    /// Initial Gauss–Kronrod panels in `μ`.
+    pub initial_panels: usize,
+    /// Largest number of panels.
+    pub max_panels: usize,
+    /// Accumulate boundary shares and the z-range (a little slower).
+    pub boundary: bool,
+    /// Line options (interference on/off, root tolerance).
+    pub line: LineOptions,
+    /// Ray centre; `None` searches for a central feasible point.
+    pub centre: Option<Vector3<f64>>,
+    /// Vertical lines per axis of the coarse grid of the centre search.
+    pub centre_grid: usize,
+    /// Lower bound on `|n·u|` in the boundary-area weight `t²/|n·u|`, which
+    /// is singular where rays graze the boundary.
+    pub grazing_floor: f64,
+}
+
+impl Default for VolumeOptions {
+    fn default() -> Self {
+        VolumeOptions {
+            azimuth: 32,
+            tolerance: 1e-3,
+            initial_panels: 2,
+            max_panels: 64,
+            boundary: true,
+            line: LineOptions::default(),
+            centre: None,
+            centre_grid: 12,
+            grazing_floor: 0.1,
+        }
+    }
+}
+
+impl VolumeOptions {
+    fn validate(&self) -> Result<(), WorkspaceError> {
+        if self.azimuth < 8 || self.azimuth > MAX_AZIMUTH || !self.azimuth.is_multiple_of(2) {
+            return Err(WorkspaceError::InvalidOption {
+                field: "azimuth",
+                message: format!(
+                    "must be even and in 8..={MAX_AZIMUTH} (got {})",
+                    self.azimuth
+                ),
+            });
+        }
+        if !(self.tolerance > 0.0 && self.tolerance < 1.0) {
+            return Err(WorkspaceError::InvalidOption {
+                field: "tolerance",
+                message: format!("must be in (0, 1) (got {})", self.tolerance),
+            });
+        }
+        if self.initial_panels < 1 || self.max_panels < self.initial_panels {
+            return Err(WorkspaceError::InvalidOption {
+                field: "max_panels",
+                message: format!(
+                    "need 1 <= initial_panels <= max_panels (got {} and {})",
+                    self.initial_panels, self.max_panels
+                ),
+            });
+        }
+        if self.centre_grid < 2 {
+            return Err(WorkspaceError::InvalidOption {
+                field: "centre_grid",
+                message: format!("must be >= 2 (got {})", self.centre_grid),
+            });
+        }
+        if !(self.line.root_tolerance > 0.0 && self.line.root_tolerance < 1e-2) {
+            return Err(WorkspaceError::InvalidOption {
+                field: "line.root_tolerance",
+                message: format!("must be in (0, 1e-2) (got {})", self.line.root_tolerance),
+            });
+        }
+        if !(self.grazing_floor > 0.0 && self.grazing_floor <= 1.0) {
+            return Err(WorkspaceError::InvalidOption {
+                field: "grazing_floor",
+                message: format!("must be in (0, 1] (got {})", self.grazing_floor),
+            });
+        }
+        if let Some(c) = self.centre {
+            if !c.iter().all(|x| x.is_finite()) {
+                return Err(WorkspaceError::InvalidOption {
+                    field: "centre",
+                    message: "must have finite coordinates".into(),
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A workspace volume with its error estimate and the resolution used.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct VolumeResult {
+    /// Whether a workspace was found.
+    pub status: VolumeStatus,
+    /// Volume (length unit cubed).
+    pub volume: f64,
+    /// Estimated absolute error of `volume`: `polar_error + azimuth_error`.
+    pub volume_error: f64,
+    /// Azimuthal part: `Σ w |F_n − F_{n/2}|` over the rows.
+    pub azimuth_error: f64,
+    /// Polar part: `Σ (|K15 − G7| + kink bounds)` over the panels.
+    pub polar_error: f64,
+    /// Azimuths per row.
+    pub azimuth: usize,
+    /// Gauss–Kronrod panels in `μ` (15 rows each).
+    pub panels: usize,
+    /// Rays traced.
+    pub rays: usize,
+    /// Ray centre.
+    pub centre: [f64; 3],
+    /// Lowest point of the workspace: a compass search over vertical lines
+    /// (closed form along each) from the lowest boundary point the rays met.
+    pub z_min: f64,
+    /// Highest point of the workspace, found the same way.
+    pub z_max: f64,
+    /// Share of the boundary area bound by each constraint kind.
+    pub boundary_share: BoundaryShare,
+    /// Boundary area (with the grazing floor of the options).
+    pub boundary_area: f64,
+    /// Rays on which an interval set overflowed its capacity.
+    pub overflowed_rays: usize,
+}
+
+/// Workspace volume of `platform` for the orientation set `set`, with its
+/// error estimate, z-range and boundary shares (see the module docs).
+pub fn volume(
+    platform: &Platform,
+    set: &OrientationSet,
+    opts: &VolumeOptions,
+) -> Result<VolumeResult, WorkspaceError> {
+    opts.validate()?;
+    let frames = frames(platform, set)?;
+    let empty = |centre: Vector3<f64>| VolumeResult {
+        status: VolumeStatus::Empty,
+        volume: 0.0,
+        volume_error: 0.0,
+        azimuth_error: 0.0,
+        polar_error: 0.0,
+        azimuth: opts.azimuth,
+        panels: 0,
+        rays: 0,
+        centre: centre.into(),
+        z_min: f64::NAN,
+        z_max: f64::NAN,
+        boundary_share: BoundaryShare::default(),
+        boundary_area: 0.0,
+        overflowed_rays: 0,
+    };
+    let Some((lo, hi)) = set_bounding_box(&frames, set.mode) else {
+        return Ok(empty(Vector3::zeros()));
+    };
+    let centre = match opts.centre {
+        Some(c) => c,
+        None => match find_centre(&frames, set.mode, opts.centre_grid, &opts.line) {
+            Some(c) => c,
+            None => return Ok(empty(0.5 * (lo + hi))),
+        },
+    };
+    let frames: Vec<LegFrame> = frames.into_iter().map(|f| f.with_origin(centre)).collect();
+    let rays = Rays {
+        frames: &frames,
+        mode: set.mode,
+        centre,
+        t_max: ray_length(&centre, &lo, &hi),
+        opts,
+    };
+    let wb = opts.boundary;
+    let p = opts.initial_panels;
+    let mut panels: Vec<Panel> = (0..p)
+        .into_par_iter()
+        .map(|k| {
+            let a = -1.0 + 2.0 * k as f64 / p as f64;
+            let b = -1.0 + 2.0 * (k + 1) as f64 / p as f64;
+            rays.panel(a, b, wb)
+        })
+        .collect();
+    loop {
+        let total: f64 = panels.iter().map(|q| q.sums.volume).sum();
+        let err: f64 = panels.iter().map(|q| q.error).sum();
+        if err <= opts.tolerance * total.abs() || panels.len() >= opts.max_panels {
+            break;
+        }
+        let worst = panels
+            .iter()
+            .enumerate()
+            .max_by(|x, y| x.1.error.total_cmp(&y.1.error))
+            .map(|(i, _)| i)
+            .unwrap_or(0);
+        let q = panels.swap_remove(worst);
+        let mid = 0.5 * (q.a + q.b);
+        let (l, r) = rayon::join(|| rays.panel(q.a, mid, wb), || rays.panel(mid, q.b, wb));
+        panels.push(l);
+        panels.push(r);
+    }
+    let mut sums = panels
+        .iter()
+        .fold(Sums::empty(), |acc, q| acc.merge(q.sums));
+    // refine the extreme heights: compass search over vertical lines, from
+    // the lowest (highest) boundary point the rays met
+    if sums.z_min.is_finite() {
+        sums.z_min =
+            extreme_z(&frames, set.mode, &opts.line, &lo, &hi, sums.xy_min, true).min(sums.z_min);
+        sums.z_max =
+            extreme_z(&frames, set.mode, &opts.line, &lo, &hi, sums.xy_max, false).max(sums.z_max);
+    }
+    let polar_error: f64 = panels.iter().map(|q| q.error).sum();
+    let area = sums.share.total();
+    let status = if sums.volume > 0.0 {
+        VolumeStatus::Solved
+    } else {
+        VolumeStatus::Empty
+    };
+    Ok(VolumeResult {
+        status,
+        volume: sums.volume,
+        volume_error: polar_error + sums.azimuth_error,
+        azimuth_error: sums.azimuth_error,
+        polar_error,
+        azimuth: opts.azimuth,
+        panels: panels.len(),
+        rays: sums.rays,
+        centre: centre.into(),
+        z_min: sums.z_min,
+        z_max: sums.z_max,
+        boundary_share: sums.share.normalised(),
+        boundary_area: area,
+        overflowed_rays: sums.overflowed,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::workspace::SetMode;
+
+    #[test]
+    fn bad_options_are_errors() {
+        let p = Platform::standard();
+        let o = VolumeOptions {
+            azimuth: 7,
+            ..Default::default()
+        };
+        assert!(matches!(
+            volume(&p, &OrientationSet::identity(), &o),
+            Err(WorkspaceError::InvalidOption {
+                field: "azimuth",
+                ..
+            })
+        ));
+        let empty = OrientationSet {
+            rotations: vec![],
+            mode: SetMode::All,
+        };
+        assert!(matches!(
+            volume(&p, &empty, &VolumeOptions::default()),
+            Err(WorkspaceError::NoOrientation)
+        ));
+    }
+}
