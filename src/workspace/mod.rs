@@ -65,7 +65,9 @@
 pub mod boundary;
 pub mod centre;
 pub mod convergence;
+pub mod design;
 pub mod extent;
+pub mod gradient;
 pub mod line;
 pub mod montecarlo;
 pub mod orientation;
@@ -80,6 +82,8 @@ pub mod volume;
 pub use boundary::{boundary_points, BoundaryPoint, BoundaryShare};
 pub use centre::find_centre;
 pub use convergence::{orientation_convergence, ConvergencePoint};
+pub use design::{Design, DesignVar};
+pub use gradient::{fixed_node_volume, volume_gradient, FrozenRule, VolumeGradient};
 pub use line::{feasible_on_line, Bound, End, IntervalSet, LegFrame, LineOptions};
 pub use orientation::{OrientationSet, RpyBox, SetMode};
 pub use quadrature::{direction, MAX_AZIMUTH};

@@ -246,7 +246,7 @@ pub fn run_sweep(
             let set = OrientationSet::rpy_deg(r, p, y);
             let res = volume(&platforms[v], &set, &opts)?;
             progress.advance(1);
-            let (vol, err) = if res.status == VolumeStatus::Solved {
+            let (vol, err) = if res.status != VolumeStatus::Empty {
                 (res.volume, res.volume_error)
             } else {
                 (0.0, 0.0)
@@ -316,7 +316,7 @@ fn box_sweep(
                 opts,
             )?;
             progress.advance(1);
-            let (y, error) = if r.status == VolumeStatus::Solved {
+            let (y, error) = if r.status != VolumeStatus::Empty {
                 (r.volume, r.volume_error)
             } else {
                 (0.0, 0.0)

@@ -18,8 +18,15 @@ use serde::Serialize;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum VolumeStatus {
-    /// A non-empty workspace was integrated.
+    /// A non-empty workspace was integrated and the error estimate is within
+    /// the requested tolerance (`volume_error <= tolerance·volume`).
     Solved,
+    /// A non-empty workspace was integrated, but the panel budget
+    /// (`max_panels`) ran out before the error estimate reached the
+    /// requested tolerance: `volume` and `volume_error` are still what was
+    /// computed (issue 8, class 8: never "solved" when the tolerance was
+    /// missed).
+    ToleranceNotMet,
     /// No feasible position was found by the centre search (volume 0).
     Empty,
 }
@@ -68,7 +75,26 @@ impl Default for VolumeOptions {
 }
 
 impl VolumeOptions {
-    fn validate(&self) -> Result<(), WorkspaceError> {
+    /// The frozen rule: a fixed ray centre and `panels` uniform polar panels
+    /// with no adaptive refinement, so that the nodes of the quadrature do
+    /// not move with the design and the computed volume is a smooth function
+    /// of it (up to the kink corrections of the rows). Design optimisation
+    /// and the fixed-node finite differences of the gradient use it; the
+    /// status still says whether the tolerance was met.
+    pub fn frozen(centre: Vector3<f64>, panels: usize, azimuth: usize, tolerance: f64) -> Self {
+        VolumeOptions {
+            azimuth,
+            tolerance,
+            initial_panels: panels,
+            max_panels: panels,
+            boundary: false,
+            centre: Some(centre),
+            ..Default::default()
+        }
+    }
+
+    /// Check every option (also done by [`volume`]).
+    pub fn validate(&self) -> Result<(), WorkspaceError> {
         if self.azimuth < 8 || self.azimuth > MAX_AZIMUTH || !self.azimuth.is_multiple_of(2) {
             return Err(WorkspaceError::InvalidOption {
                 field: "azimuth",
@@ -242,7 +268,11 @@ pub fn volume(
     let polar_error: f64 = panels.iter().map(|q| q.error).sum();
     let area = sums.share.total();
     let status = if sums.volume > 0.0 {
-        VolumeStatus::Solved
+        if polar_error + sums.azimuth_error <= opts.tolerance * sums.volume {
+            VolumeStatus::Solved
+        } else {
+            VolumeStatus::ToleranceNotMet
+        }
     } else {
         VolumeStatus::Empty
     };

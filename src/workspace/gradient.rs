@@ -1,0 +1,308 @@
+//! The volume's gradient with respect to the design variables by the shape
+//! derivative (`shared/notes/design-gradient.md`), on a frozen rule.
+//!
+//! In ray coordinates from a fixed centre `c`,
+//!
+//! ```text
+//! V(θ)     = ∫_{S²} Σ_k (t_hi,k³ − t_lo,k³)/3 dΩ(u)
+//! ∂V/∂θ    = ∫_{S²} Σ_k (t_hi,k² ∂t_hi,k/∂θ − t_lo,k² ∂t_lo,k/∂θ) dΩ(u)
+//! ∂t*/∂θ   = −(∂g/∂θ) / (∇ₓg · u)     at the ray end x* = c + t* u, g(x*; θ) = 0,
+//! ```
+//!
+//! the boundary-integral (Reynolds/Hadamard) form `dV/dθ = ∮ v_n dA` of the
+//! volume's derivative, evaluated at every ray end the exact-line method
+//! already finds. The constraint functions (feasible where `g ≤ 0`, leg `i`,
+//! leg vector `l = x + R p_i − b_i`, `δl = R δp_i − δb_i`) and their partials,
+//! in closed form:
+//!
+//! | constraint | `g` | `∇ₓg` | `∂g/∂θ` |
+//! |---|---|---|---|
+//! | `L ≤ Lmax` (2.4) | `|l|² − Lmax²` | `2l` | `2l·δl − 2Lmax δLmax` |
+//! | `L ≥ Lmin` (2.4) | `Lmin² − |l|²` | `−2l` | `−2l·δl + 2Lmin δLmin` |
+//! | base joint (2.5/2.6) | `cos θb |l| − l·n_b` | `cos θb l̂ − n_b` | `∇ₓg·δl − l·δn_b` |
+//! | plate joint | `cos θp |l| − l·R n_p` | `cos θp l̂ − R n_p` | `∇ₓg·δl − l·R δn_p` |
+//! | interference (2.7) | `D − d_ij` | `−(s − t) e` | `−e·((1−s)δb_i + s R δp_i − (1−t)δb_j − t R δp_j)` |
+//!
+//! with `d_ij` the distance of the leg segments, `s`, `t` the parameters of
+//! the closest points and `e` the unit vector between them (envelope
+//! theorem). The geometry derivatives `δb, δp, δn, δL` per variable come from
+//! [`Design::geometry_derivatives`].
+//!
+//! # Why not plain finite differences of the volume
+//!
+//! The adaptive quadrature of [`volume`](super::volume) chooses its panels
+//! and its kink-bisection nodes from the design, so its result is a
+//! piecewise-smooth function of the design with jumps at the level of its
+//! tolerance: central differences of it with a small step are dominated by
+//! those jumps, and with a large step by truncation. The gradient here is
+//! the exact derivative of the *fixed-node* sum below (uniform Gauss–Kronrod
+//! panels in `μ`, `azimuth` trapezoidal nodes, fixed centre), and the tests
+//! check it against central differences of that same sum.
+//!
+//! Where a ray grazes the boundary (`∇ₓg·u → 0`) one ray's term is unbounded
+//! although the integral is not; `|n̂·u|` is floored at [`GRAZING_FLOOR`].
+
+use super::design::{Design, DesignVar, GeometryDerivative};
+use super::line::{Bound, IntervalSet, LegFrame, LineOptions};
+use super::orientation::OrientationSet;
+use super::quadrature::{direction, kronrod_nodes, ray_length};
+use super::set::{frames, set_bounding_box, set_on_line};
+use super::WorkspaceError;
+use crate::constraints::interference::segment_distance;
+use crate::constraints::ConstraintKind;
+use crate::platform::Platform;
+use nalgebra::{Rotation3, Vector3};
+use rayon::prelude::*;
+use serde::Serialize;
+use std::f64::consts::PI;
+
+/// Floor of `|n̂·u|` in `∂t*/∂θ` (grazing rays).
+pub const GRAZING_FLOOR: f64 = 1e-3;
+
+/// The fixed nodes of a frozen rule.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FrozenRule {
+    /// Ray centre.
+    pub centre: Vector3<f64>,
+    /// Uniform Gauss–Kronrod panels in `μ = cos(polar)`.
+    pub panels: usize,
+    /// Trapezoidal azimuths per row.
+    pub azimuth: usize,
+}
+
+impl FrozenRule {
+    /// Check the rule's sizes (bounded work) and centre.
+    pub fn validate(&self) -> Result<(), WorkspaceError> {
+        if !(1..=256).contains(&self.panels) {
+            return Err(WorkspaceError::InvalidOption {
+                field: "panels",
+                message: format!("must be in 1..=256 (got {})", self.panels),
+            });
+        }
+        if !(4..=super::MAX_AZIMUTH).contains(&self.azimuth) {
+            return Err(WorkspaceError::InvalidOption {
+                field: "azimuth",
+                message: format!(
+                    "must be in 4..={} (got {})",
+                    super::MAX_AZIMUTH,
+                    self.azimuth
+                ),
+            });
+        }
+        if !self.centre.iter().all(|x| x.is_finite()) {
+            return Err(WorkspaceError::InvalidOption {
+                field: "centre",
+                message: "must have finite coordinates".into(),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// The fixed-node volume and its gradient.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct VolumeGradient {
+    /// The fixed-node volume (length unit cubed).
+    pub volume: f64,
+    /// `∂V/∂θ_j` per unit of each variable (length unit² or unit³/degree).
+    pub gradient: Vec<f64>,
+    /// Rays traced.
+    pub rays: usize,
+}
+
+/// Everything one ray end needs to differentiate its root.
+struct Differ<'a> {
+    frames: &'a [LegFrame],
+    rotations: &'a [Rotation3<f64>],
+    platform: &'a Platform,
+    derivs: &'a [GeometryDerivative],
+}
+
+impl Differ<'_> {
+    /// `∂t*/∂θ_j` for every variable at the ray end `q = c + t u` bound by
+    /// `bound`, written to `out[..n]`.
+    fn root_derivative(&self, bound: Bound, q: &Vector3<f64>, u: &Vector3<f64>, out: &mut [f64]) {
+        out.iter_mut().for_each(|x| *x = 0.0);
+        let Bound::Constraint {
+            kind,
+            index,
+            orientation,
+        } = bound
+        else {
+            return;
+        };
+        let k = (orientation as usize).min(self.frames.len() - 1);
+        let fr = &self.frames[k];
+        let r = self.rotations[k].matrix();
+        let i = index as usize;
+        let pl = self.platform;
+        let l = q + fr.plate_offsets[i] - fr.base_joints[i];
+        let ln = l.norm();
+        let lim = &pl.limits;
+        let grad: Vector3<f64> = match kind {
+            ConstraintKind::LegMax => 2.0 * l,
+            ConstraintKind::LegMin => -2.0 * l,
+            ConstraintKind::BaseJoint => l * (lim.theta_b_max.cos() / ln) - fr.base_axes[i],
+            ConstraintKind::PlateJoint => l * (lim.theta_p_max.cos() / ln) - fr.plate_axes[i],
+            ConstraintKind::Interference => {
+                let j = (i + 1) % 6;
+                let pi = q + fr.plate_offsets[i];
+                let pj = q + fr.plate_offsets[j];
+                let (_, s, t) = segment_distance(&fr.base_joints[i], &pi, &fr.base_joints[j], &pj);
+                let a = fr.base_joints[i] + (pi - fr.base_joints[i]) * s;
+                let b = fr.base_joints[j] + (pj - fr.base_joints[j]) * t;
+                let e = (a - b) / (a - b).norm().max(1e-300);
+                let gx = -e * (s - t);
+                let gn = gx.norm();
+                let den = gx.dot(u);
+                let den = if den.abs() < GRAZING_FLOOR * gn {
+                    GRAZING_FLOOR * gn * den.signum()
+                } else {
+                    den
+                };
+                if gn == 0.0 || !den.is_finite() {
+                    return;
+                }
+                for (o, d) in out.iter_mut().zip(self.derivs) {
+                    let dg = -e.dot(
+                        &((1.0 - s) * d.base_joints[i] + s * (r * d.plate_joints[i])
+                            - (1.0 - t) * d.base_joints[j]
+                            - t * (r * d.plate_joints[j])),
+                    );
+                    *o = -dg / den;
+                }
+                return;
+            }
+        };
+        let gn = grad.norm();
+        if gn == 0.0 || !gn.is_finite() {
+            return;
+        }
+        let den = grad.dot(u);
+        let den = if den.abs() < GRAZING_FLOOR * gn {
+            GRAZING_FLOOR * gn * if den < 0.0 { -1.0 } else { 1.0 }
+        } else {
+            den
+        };
+        for (o, d) in out.iter_mut().zip(self.derivs) {
+            let dl = r * d.plate_joints[i] - d.base_joints[i];
+            let dg = match kind {
+                ConstraintKind::LegMax => 2.0 * l.dot(&dl) - 2.0 * lim.l_max * d.l_max,
+                ConstraintKind::LegMin => -2.0 * l.dot(&dl) + 2.0 * lim.l_min * d.l_min,
+                ConstraintKind::BaseJoint => grad.dot(&dl) - l.dot(&d.base_axes[i]),
+                ConstraintKind::PlateJoint => grad.dot(&dl) - l.dot(&(r * d.plate_axes[i])),
+                ConstraintKind::Interference => 0.0,
+            };
+            *o = -dg / den;
+        }
+    }
+}
+
+/// The fixed-node volume of `platform` on `rule` (no kink corrections, no
+/// refinement): the function whose exact derivative [`volume_gradient`]
+/// computes.
+pub fn fixed_node_volume(
+    platform: &Platform,
+    set: &OrientationSet,
+    rule: &FrozenRule,
+    line: &LineOptions,
+) -> Result<f64, WorkspaceError> {
+    let design = None;
+    Ok(run(platform, design, &[], set, rule, line)?.volume)
+}
+
+/// The fixed-node volume of `design` on `rule` and its gradient with respect
+/// to `vars` (see the module docs).
+pub fn volume_gradient(
+    design: &Design,
+    vars: &[DesignVar],
+    set: &OrientationSet,
+    rule: &FrozenRule,
+    line: &LineOptions,
+) -> Result<VolumeGradient, WorkspaceError> {
+    let platform = design.platform()?;
+    run(&platform, Some(design), vars, set, rule, line)
+}
+
+fn run(
+    platform: &Platform,
+    design: Option<&Design>,
+    vars: &[DesignVar],
+    set: &OrientationSet,
+    rule: &FrozenRule,
+    line: &LineOptions,
+) -> Result<VolumeGradient, WorkspaceError> {
+    rule.validate()?;
+    let n = vars.len();
+    let derivs = match design {
+        Some(d) => d.geometry_derivatives(vars)?,
+        None => Vec::new(),
+    };
+    let fr = frames(platform, set)?;
+    let Some((lo, hi)) = set_bounding_box(&fr, set.mode) else {
+        return Ok(VolumeGradient {
+            volume: 0.0,
+            gradient: vec![0.0; n],
+            rays: 0,
+        });
+    };
+    let centre = rule.centre;
+    let fr: Vec<LegFrame> = fr.into_iter().map(|f| f.with_origin(centre)).collect();
+    let t_max = ray_length(&centre, &lo, &hi);
+    let differ = Differ {
+        frames: &fr,
+        rotations: &set.rotations,
+        platform,
+        derivs: &derivs,
+    };
+    let p = rule.panels;
+    let rows: Vec<(f64, f64)> = (0..p)
+        .flat_map(|k| {
+            let a = -1.0 + 2.0 * k as f64 / p as f64;
+            let b = -1.0 + 2.0 * (k + 1) as f64 / p as f64;
+            kronrod_nodes(a, b).map(|(mu, wk, _)| (mu, wk))
+        })
+        .collect();
+    let az = rule.azimuth;
+    let h = 2.0 * PI / az as f64;
+    let (volume, gradient) = rows
+        .par_iter()
+        .map(|&(mu, wk)| {
+            let mut set_k = IntervalSet::empty();
+            let mut v = 0.0;
+            let mut g = vec![0.0; n];
+            let mut dt = vec![0.0; n];
+            for k in 0..az {
+                let phi = (k as f64 + 0.5) * h;
+                let u = direction(mu, phi);
+                set_on_line(&fr, set.mode, &centre, &u, 0.0, t_max, line, &mut set_k);
+                v += set_k.moment(2);
+                if n == 0 {
+                    continue;
+                }
+                for (a, b) in set_k.iter() {
+                    for (e, sign) in [(a, -1.0), (b, 1.0)] {
+                        if matches!(e.bound, Bound::Domain) {
+                            continue;
+                        }
+                        let q = centre + u * e.t;
+                        differ.root_derivative(e.bound, &q, &u, &mut dt);
+                        for j in 0..n {
+                            g[j] += sign * e.t * e.t * dt[j];
+                        }
+                    }
+                }
+            }
+            let w = wk * h;
+            (w * v, g.into_iter().map(|x| w * x).collect::<Vec<f64>>())
+        })
+        .reduce(
+            || (0.0, vec![0.0; n]),
+            |(va, ga), (vb, gb)| (va + vb, ga.iter().zip(&gb).map(|(x, y)| x + y).collect()),
+        );
+    Ok(VolumeGradient {
+        volume,
+        gradient,
+        rays: rows.len() * az,
+    })
+}
