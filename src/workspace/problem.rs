@@ -37,6 +37,11 @@ use serde::Deserialize;
 use std::path::{Path, PathBuf};
 use toml::Spanned;
 
+/// Largest number of samplings in `workspace.convergence` (bounded work).
+pub const MAX_CONVERGENCE: usize = 16;
+/// Largest number of heights in `workspace.slices` (bounded work).
+pub const MAX_SLICES: usize = 32;
+
 /// Errors reading or validating a problem file (or the platform file it names).
 pub type ProblemError = FileError;
 
@@ -267,6 +272,16 @@ impl Problem {
                 let convergence = match &w.convergence {
                     None => Vec::new(),
                     Some(v) => {
+                        if v.get_ref().len() > MAX_CONVERGENCE {
+                            return c.err(
+                                "workspace.convergence",
+                                v.span(),
+                                format!(
+                                    "at most {MAX_CONVERGENCE} samplings (got {})",
+                                    v.get_ref().len()
+                                ),
+                            );
+                        }
                         let mut out = Vec::new();
                         for &n in v.get_ref() {
                             if !(1..=64).contains(&n) {
@@ -284,6 +299,13 @@ impl Problem {
                 let slices = match &w.slices {
                     None => None,
                     Some(v) => {
+                        if v.get_ref().len() > MAX_SLICES {
+                            return c.err(
+                                "workspace.slices",
+                                v.span(),
+                                format!("at most {MAX_SLICES} slices (got {})", v.get_ref().len()),
+                            );
+                        }
                         if v.get_ref().is_empty() || !v.get_ref().iter().all(|z| z.is_finite()) {
                             return c.err(
                                 "workspace.slices",
