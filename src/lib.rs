@@ -1,6 +1,7 @@
 #![doc = include_str!("../README.md")]
 
 pub mod constraints;
+pub mod design;
 pub mod input;
 pub mod model;
 pub mod platform;

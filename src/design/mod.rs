@@ -1,0 +1,142 @@
+//! Design optimisation (issue 9, section 2.3 of the seed turned into an
+//! optimiser): the design problem file ([`problem`]), the trust-region SCP
+//! with clarabel subproblems ([`scp`]), and the multistart driver
+//! [`optimise`] that reports every local optimum.
+
+pub mod problem;
+pub mod scp;
+
+pub use problem::DesignProblem;
+pub use scp::{Active, DesignError, Iteration, Kkt, LocalOptimum, Scp, ScpOptions, StopReason};
+
+use crate::platform::Platform;
+use crate::progress::Progress;
+use crate::workspace::{volume, VolumeOptions, VolumeResult, VolumeStatus};
+use rayon::prelude::*;
+use serde::Serialize;
+
+/// Overall status of a design optimisation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DesignStatus {
+    /// The best local optimum satisfies the first-order conditions and every
+    /// constraint.
+    Solved,
+    /// The best result stopped for another reason (trust region collapsed or
+    /// iteration limit): it is the best design found, not a certified optimum.
+    NotConverged,
+    /// No start ended with every nonlinear constraint satisfied.
+    Infeasible,
+}
+
+/// The result of [`optimise`].
+#[derive(Debug, Clone, Serialize)]
+pub struct DesignResult {
+    /// Overall status.
+    pub status: DesignStatus,
+    /// The best local optimum (an index into `local_optima`).
+    pub best: usize,
+    /// Every start's result.
+    pub local_optima: Vec<LocalOptimum>,
+    /// Adaptive volume of the optimum at the report tolerance.
+    pub volume: VolumeResult,
+    /// Adaptive volume of the start design.
+    pub start_volume: VolumeResult,
+    /// The optimum platform.
+    #[serde(skip)]
+    pub platform: Platform,
+    /// The start platform.
+    #[serde(skip)]
+    pub start_platform: Platform,
+}
+
+impl DesignResult {
+    /// The best local optimum.
+    pub fn optimum(&self) -> &LocalOptimum {
+        &self.local_optima[self.best]
+    }
+}
+
+/// Run the SCP from the problem's start and a small space-filling set of
+/// further starts (in parallel with rayon), and report every local optimum.
+/// The volumes of the start and of the optimum are then computed by the
+/// adaptive quadrature at relative tolerance `report_tolerance`.
+pub fn optimise(
+    problem: &DesignProblem,
+    opts: &ScpOptions,
+    report_tolerance: f64,
+    progress: &dyn Progress,
+) -> Result<DesignResult, DesignError> {
+    let scp = Scp::new(problem, *opts)?;
+    let starts = scp::starts(&scp, problem.solver.starts, problem.solver.seed);
+    progress.set_total((starts.len() * opts.max_iterations) as u64);
+    let results: Vec<Result<LocalOptimum, DesignError>> = starts
+        .par_iter()
+        .enumerate()
+        .map(|(k, s)| {
+            let mut done = 0u64;
+            let r = scp.local(k, s, |_| {
+                done += 1;
+                progress.advance(1);
+            });
+            progress.advance(opts.max_iterations as u64 - done.min(opts.max_iterations as u64));
+            r
+        })
+        .collect();
+    let mut local = Vec::new();
+    for (k, r) in results.into_iter().enumerate() {
+        match r {
+            Ok(l) => local.push(l),
+            // the file's own start must work; other starts may have an
+            // empty workspace and are then left out
+            Err(DesignError::EmptyStart { .. }) if k > 0 => {}
+            Err(e) => return Err(e),
+        }
+    }
+    let feasible = |l: &LocalOptimum| l.violation <= 1e-6;
+    let best = (0..local.len())
+        .filter(|&i| feasible(&local[i]))
+        .max_by(|&a, &b| local[a].volume.total_cmp(&local[b].volume))
+        .or_else(|| {
+            (0..local.len()).min_by(|&a, &b| local[a].violation.total_cmp(&local[b].violation))
+        })
+        .unwrap_or(0);
+    let l = &local[best];
+    let status = if !feasible(l) {
+        DesignStatus::Infeasible
+    } else if l.stop.converged() {
+        DesignStatus::Solved
+    } else {
+        DesignStatus::NotConverged
+    };
+    let platform = scp.design(&scale(problem, &l.x)).platform()?;
+    let start_platform = problem.start.platform()?;
+    let vo = VolumeOptions {
+        tolerance: report_tolerance,
+        ..Default::default()
+    };
+    let volume_opt = volume(&platform, &problem.objective, &vo)?;
+    let start_volume = volume(&start_platform, &problem.objective, &vo)?;
+    let status = if volume_opt.status == VolumeStatus::Empty {
+        DesignStatus::Infeasible
+    } else {
+        status
+    };
+    Ok(DesignResult {
+        status,
+        best,
+        local_optima: local,
+        volume: volume_opt,
+        start_volume,
+        platform,
+        start_platform,
+    })
+}
+
+fn scale(p: &DesignProblem, x: &[f64]) -> Vec<f64> {
+    p.variables
+        .iter()
+        .zip(x)
+        .map(|(v, x)| (x - v.min) / (v.max - v.min))
+        .collect()
+}

@@ -1,0 +1,511 @@
+//! The design problem file (issue 9): which platform to start from, the
+//! workspace whose volume is maximised, the design variables with their
+//! bounds, linear constraints and the nonlinear constraints. Validated
+//! completely before any work; errors name the file, the field and its line.
+//!
+//! ```toml
+//! name = "max_volume"                  # report folder reports/<name>/
+//! platform = "standard.toml"           # fixed data and the starting design
+//!
+//! [objective]                          # same keys as [workspace]
+//! mode = "all"
+//! roll = [0.0, 0.0]
+//! pitch = [0.0, 0.0]
+//! yaw = [0.0, 0.0]
+//! samples = 1
+//!
+//! [variables]                          # any subset; { min, max, start? }
+//! Rb = { min = 2.0, max = 3.5 }
+//! S = { min = 1.0, max = 3.0 }
+//!
+//! [[linear]]                           # sum of coefficient * variable <= max
+//! coefficients = { Rp = 1.0, Rb = -0.8 }
+//! max = 0.0
+//!
+//! [constraints]
+//! joint_gap = 0.25
+//! min_inverse_condition = 0.05
+//!
+//! [solver]                             # optional
+//! starts = 4                           # multistart designs (1..=16)
+//! max_iterations = 40
+//! seed = 1
+//! ```
+
+use crate::input::{line_of, FileError};
+use crate::platform::Platform;
+use crate::workspace::design::{Design, DesignVar};
+use crate::workspace::orientation::{OrientationSet, RpyBox, SetMode};
+use serde::Deserialize;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use toml::Spanned;
+
+/// A design variable with its bounds and start (file units).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VariableSpec {
+    /// Which variable.
+    pub var: DesignVar,
+    /// Lower bound.
+    pub min: f64,
+    /// Upper bound.
+    pub max: f64,
+    /// Start value.
+    pub start: f64,
+}
+
+/// `Σ coefficient·variable ≤ max`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LinearConstraint {
+    /// Coefficients, in the order of [`DesignProblem::variables`].
+    pub coefficients: Vec<f64>,
+    /// Right-hand side.
+    pub max: f64,
+    /// Written as in the file, for reports (`Rp - 0.8 Rb <= 0`).
+    pub label: String,
+}
+
+/// Solver options of a design problem.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SolverSpec {
+    /// Multistart designs (the start of the file is the first).
+    pub starts: usize,
+    /// SCP iterations per start.
+    pub max_iterations: usize,
+    /// Seed of the space-filling start set.
+    pub seed: u64,
+}
+
+impl Default for SolverSpec {
+    fn default() -> Self {
+        SolverSpec {
+            starts: 4,
+            max_iterations: 40,
+            seed: 1,
+        }
+    }
+}
+
+/// A validated design problem.
+#[derive(Debug, Clone)]
+pub struct DesignProblem {
+    /// Report folder name.
+    pub name: String,
+    /// The problem file.
+    pub file: PathBuf,
+    /// The template / start platform and its file.
+    pub platform: Platform,
+    /// The platform file.
+    pub platform_file: PathBuf,
+    /// The start design (all seven values; the free ones set to their start).
+    pub start: Design,
+    /// The free variables.
+    pub variables: Vec<VariableSpec>,
+    /// Linear constraints.
+    pub linear: Vec<LinearConstraint>,
+    /// Minimum distance between neighbouring joints on each plate.
+    pub joint_gap: Option<f64>,
+    /// Minimum inverse condition number over the conditioning sample.
+    pub min_inverse_condition: Option<f64>,
+    /// The orientation set of the objective.
+    pub objective: OrientationSet,
+    /// Its description.
+    pub rpy: RpyBox,
+    /// Its samples per axis.
+    pub samples: usize,
+    /// Solver options.
+    pub solver: SolverSpec,
+}
+
+type Sp<T> = Option<Spanned<T>>;
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawDesign {
+    name: Spanned<String>,
+    platform: Spanned<String>,
+    objective: Option<RawObjective>,
+    variables: Spanned<BTreeMap<String, Spanned<RawVariable>>>,
+    #[serde(default)]
+    linear: Vec<Spanned<RawLinear>>,
+    constraints: Option<RawConstraints>,
+    solver: Option<RawSolver>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawObjective {
+    mode: Sp<SetMode>,
+    roll: Sp<[f64; 2]>,
+    pitch: Sp<[f64; 2]>,
+    yaw: Sp<[f64; 2]>,
+    samples: Sp<i64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawVariable {
+    min: f64,
+    max: f64,
+    start: Option<f64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawLinear {
+    coefficients: BTreeMap<String, f64>,
+    max: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawConstraints {
+    joint_gap: Sp<f64>,
+    min_inverse_condition: Sp<f64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSolver {
+    starts: Sp<i64>,
+    max_iterations: Sp<i64>,
+    seed: Sp<i64>,
+}
+
+struct Ctx<'a> {
+    file: &'a Path,
+    text: &'a str,
+}
+
+impl Ctx<'_> {
+    fn err<T>(
+        &self,
+        field: impl Into<String>,
+        at: std::ops::Range<usize>,
+        message: impl Into<String>,
+    ) -> Result<T, FileError> {
+        Err(FileError::Invalid {
+            file: self.file.to_path_buf(),
+            field: field.into(),
+            line: Some(line_of(self.text, at.start)),
+            message: message.into(),
+        })
+    }
+
+    fn count(
+        &self,
+        field: &str,
+        v: &Sp<i64>,
+        lo: i64,
+        hi: i64,
+        d: usize,
+    ) -> Result<usize, FileError> {
+        match v {
+            None => Ok(d),
+            Some(x) if (lo..=hi).contains(x.get_ref()) => Ok(*x.get_ref() as usize),
+            Some(x) => self.err(
+                field,
+                x.span(),
+                format!("must be an integer in {lo}..={hi} (got {})", x.get_ref()),
+            ),
+        }
+    }
+
+    fn range(&self, field: &str, v: &Sp<[f64; 2]>) -> Result<[f64; 2], FileError> {
+        let Some(v) = v else { return Ok([0.0, 0.0]) };
+        let r = *v.get_ref();
+        if !r.iter().all(|x| x.is_finite() && x.abs() <= 180.0) || r[0] > r[1] {
+            return self.err(
+                field,
+                v.span(),
+                format!(
+                    "must be [lo, hi] in degrees with -180 <= lo <= hi <= 180 (got [{}, {}])",
+                    r[0], r[1]
+                ),
+            );
+        }
+        Ok(r)
+    }
+}
+
+/// Sensible range of a variable's bounds, relative to the platform's size
+/// `l` (its `Lmax`): lengths in `(0, 10·l]`, joint angles in `(0, 60)`
+/// degrees (eq. 2.1 joints coincide at 0 and 60), tilts in `[-80, 80]`.
+fn admissible(var: DesignVar, v: f64, l: f64) -> Result<(), String> {
+    let ok = match var {
+        DesignVar::Rb | DesignVar::Rp | DesignVar::Stroke => v > 0.0 && v <= 10.0 * l,
+        DesignVar::AlphaB | DesignVar::AlphaP => v > 0.0 && v < 60.0,
+        DesignVar::TiltB | DesignVar::TiltP => v.abs() <= 80.0,
+    };
+    if ok {
+        return Ok(());
+    }
+    Err(match var {
+        DesignVar::Rb | DesignVar::Rp | DesignVar::Stroke => {
+            format!(
+                "must be in (0, {}] (10 Lmax of the platform; got {v})",
+                10.0 * l
+            )
+        }
+        DesignVar::AlphaB | DesignVar::AlphaP => {
+            format!("must be strictly between 0 and 60 degrees (got {v})")
+        }
+        _ => format!("must be in [-80, 80] degrees (got {v})"),
+    })
+}
+
+impl DesignProblem {
+    /// Read and validate a design problem file and its platform.
+    pub fn from_file(path: &Path) -> Result<Self, FileError> {
+        Self::from_toml_str(&crate::input::read_text(path)?, path)
+    }
+
+    /// Parse and validate design-problem TOML; `file` locates the platform.
+    pub fn from_toml_str(text: &str, file: &Path) -> Result<Self, FileError> {
+        let raw: RawDesign = crate::input::from_toml(text, file)?;
+        let c = Ctx { file, text };
+        let name = raw.name.get_ref().trim().to_string();
+        if name.is_empty()
+            || name.len() > 64
+            || name.contains(['/', '\\', '\0'])
+            || name == "."
+            || name == ".."
+        {
+            return c.err(
+                "name",
+                raw.name.span(),
+                "must be a folder name of 1..=64 characters (no '/', '\\', NUL, '.' or '..')",
+            );
+        }
+        let dir = file.parent().unwrap_or(Path::new("."));
+        let platform_file = dir.join(raw.platform.get_ref());
+        if !platform_file.is_file() {
+            return c.err(
+                "platform",
+                raw.platform.span(),
+                format!("no platform file at {}", platform_file.display()),
+            );
+        }
+        let platform = Platform::from_file(&platform_file)?;
+        let template = match Design::from_platform(&platform) {
+            Ok(d) => d,
+            Err(e) => {
+                return c.err(
+                    "platform",
+                    raw.platform.span(),
+                    format!(
+                        "cannot start a design from {}: {e}",
+                        platform_file.display()
+                    ),
+                )
+            }
+        };
+        let scale = platform.limits.l_max;
+        let vars = raw.variables.get_ref();
+        if vars.is_empty() {
+            return c.err(
+                "variables",
+                raw.variables.span(),
+                "name at least one design variable",
+            );
+        }
+        let mut variables = Vec::new();
+        let mut start = template.clone();
+        for (k, v) in vars {
+            let field = format!("variables.{k}");
+            let Some(var) = DesignVar::from_name(k) else {
+                return c.err(
+                    &field,
+                    v.span(),
+                    "unknown design variable (known: Rb, Rp, alpha_b, alpha_p, S, tilt_b, tilt_p)",
+                );
+            };
+            let r = v.get_ref();
+            for (sub, x) in [("min", r.min), ("max", r.max)] {
+                if let Err(m) = admissible(var, x, scale) {
+                    return c.err(format!("{field}.{sub}"), v.span(), m);
+                }
+            }
+            if r.min >= r.max {
+                return c.err(
+                    format!("{field}.min"),
+                    v.span(),
+                    format!(
+                        "must be less than max (got min = {} >= max = {})",
+                        r.min, r.max
+                    ),
+                );
+            }
+            let s = r.start.unwrap_or(template.get(var));
+            if !(s >= r.min && s <= r.max) {
+                return c.err(
+                    format!("{field}.start"),
+                    v.span(),
+                    format!(
+                        "the start {s}{} is outside [{}, {}]",
+                        if r.start.is_none() {
+                            " (the platform's value)"
+                        } else {
+                            ""
+                        },
+                        r.min,
+                        r.max
+                    ),
+                );
+            }
+            start = start.with(var, s);
+            variables.push(VariableSpec {
+                var,
+                min: r.min,
+                max: r.max,
+                start: s,
+            });
+        }
+        let mut linear = Vec::new();
+        if raw.linear.len() > 32 {
+            return c.err(
+                "linear",
+                raw.linear[32].span(),
+                "at most 32 linear constraints",
+            );
+        }
+        for (j, l) in raw.linear.iter().enumerate() {
+            let field = format!("linear[{}]", j + 1);
+            let r = l.get_ref();
+            let mut coef = vec![0.0; variables.len()];
+            let mut label = String::new();
+            if r.coefficients.is_empty() {
+                return c.err(format!("{field}.coefficients"), l.span(), "is empty");
+            }
+            for (name, &a) in &r.coefficients {
+                let Some(i) = variables.iter().position(|v| v.var.name() == name) else {
+                    return c.err(
+                        format!("{field}.coefficients.{name}"),
+                        l.span(),
+                        "is not one of the [variables] of this problem",
+                    );
+                };
+                if !(a.is_finite() && a.abs() <= 1e6) {
+                    return c.err(
+                        format!("{field}.coefficients.{name}"),
+                        l.span(),
+                        format!("must be finite with |a| <= 1e6 (got {a})"),
+                    );
+                }
+                coef[i] = a;
+                if !label.is_empty() {
+                    label.push_str(if a < 0.0 { " - " } else { " + " });
+                } else if a < 0.0 {
+                    label.push('-');
+                }
+                label.push_str(&format!("{} {name}", a.abs()));
+            }
+            if !(r.max.is_finite() && r.max.abs() <= 1e6) {
+                return c.err(
+                    format!("{field}.max"),
+                    l.span(),
+                    format!("must be finite with |max| <= 1e6 (got {})", r.max),
+                );
+            }
+            label.push_str(&format!(" <= {}", r.max));
+            let lo_sum: f64 = coef
+                .iter()
+                .zip(&variables)
+                .map(|(a, v)| if *a >= 0.0 { a * v.min } else { a * v.max })
+                .sum();
+            if lo_sum > r.max {
+                return c.err(
+                    &field,
+                    l.span(),
+                    format!(
+                        "no point of the variables' box satisfies {label} (its smallest value on the box is {lo_sum})"
+                    ),
+                );
+            }
+            let at_start: f64 = coef.iter().zip(&variables).map(|(a, v)| a * v.start).sum();
+            if at_start > r.max + 1e-12 * r.max.abs().max(1.0) {
+                return c.err(
+                    &field,
+                    l.span(),
+                    format!("the start violates {label} ({at_start} > {})", r.max),
+                );
+            }
+            linear.push(LinearConstraint {
+                coefficients: coef,
+                max: r.max,
+                label,
+            });
+        }
+        let (mut joint_gap, mut min_ic) = (None, None);
+        if let Some(k) = &raw.constraints {
+            if let Some(g) = &k.joint_gap {
+                let x = *g.get_ref();
+                if !(x.is_finite() && x > 0.0 && x <= scale) {
+                    return c.err(
+                        "constraints.joint_gap",
+                        g.span(),
+                        format!("must be in (0, Lmax = {scale}] (got {x})"),
+                    );
+                }
+                joint_gap = Some(x);
+            }
+            if let Some(g) = &k.min_inverse_condition {
+                let x = *g.get_ref();
+                if !(x.is_finite() && x > 0.0 && x < 1.0) {
+                    return c.err(
+                        "constraints.min_inverse_condition",
+                        g.span(),
+                        format!("must be in (0, 1) (got {x})"),
+                    );
+                }
+                min_ic = Some(x);
+            }
+        }
+        let (mode, rpy, samples) = match &raw.objective {
+            None => (SetMode::All, RpyBox::point(0.0, 0.0, 0.0), 1),
+            Some(o) => (
+                o.mode
+                    .as_ref()
+                    .map(|m| *m.get_ref())
+                    .unwrap_or(SetMode::All),
+                RpyBox {
+                    roll: c.range("objective.roll", &o.roll)?,
+                    pitch: c.range("objective.pitch", &o.pitch)?,
+                    yaw: c.range("objective.yaw", &o.yaw)?,
+                },
+                c.count("objective.samples", &o.samples, 1, 4, 1)?,
+            ),
+        };
+        let solver = match &raw.solver {
+            None => SolverSpec::default(),
+            Some(s) => SolverSpec {
+                starts: c.count("solver.starts", &s.starts, 1, 16, 4)?,
+                max_iterations: c.count("solver.max_iterations", &s.max_iterations, 1, 200, 40)?,
+                seed: c.count("solver.seed", &s.seed, 0, i64::MAX, 1)? as u64,
+            },
+        };
+        if let Err(e) = start.platform() {
+            return c.err(
+                "variables",
+                raw.variables.span(),
+                format!("the start design is not a valid platform: {e}"),
+            );
+        }
+        let objective = OrientationSet::sampled_box(&rpy, samples, mode);
+        Ok(DesignProblem {
+            name,
+            file: file.to_path_buf(),
+            platform,
+            platform_file,
+            start,
+            variables,
+            linear,
+            joint_gap,
+            min_inverse_condition: min_ic,
+            objective,
+            rpy,
+            samples,
+            solver,
+        })
+    }
+}
