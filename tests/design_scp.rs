@@ -36,7 +36,11 @@ fn one_variable_optimum_matches_a_dense_grid() {
     let mut grid_best = (0.0, 0.0);
     for k in 0..=100 {
         let a = 5.0 + 0.5 * k as f64;
-        let pl = p.start.with(stewart_opt::workspace::DesignVar::AlphaP, a).platform().unwrap();
+        let pl = p
+            .start
+            .with(stewart_opt::workspace::DesignVar::AlphaP, a)
+            .platform()
+            .unwrap();
         let v = stewart_opt::workspace::volume(
             &pl,
             &p.objective,
@@ -55,5 +59,10 @@ fn one_variable_optimum_matches_a_dense_grid() {
         best.x,
         grid_best
     );
-    assert!((best.x[0] - grid_best.0).abs() <= 1.0, "{:?} vs {:?}", best.x, grid_best);
+    assert!(
+        (best.x[0] - grid_best.0).abs() <= 1.0,
+        "{:?} vs {:?}",
+        best.x,
+        grid_best
+    );
 }

@@ -6,6 +6,7 @@
 
 mod accuracy;
 mod check;
+mod design;
 mod fk;
 mod ik;
 mod io;
@@ -46,6 +47,8 @@ pub enum Command {
     Workspace(workspace::Args),
     /// The parameter studies of section 2.3 defined in a problem file, with figures and data.
     Sweep(sweep::Args),
+    /// Design optimisation: the platform with the largest workspace under bounds and constraints (issue 9).
+    Design(design::Args),
     /// Pose accuracy under manufacturing tolerances (section 4.2): Monte Carlo, first order, figures.
     Accuracy(accuracy::Args),
 }
@@ -167,6 +170,7 @@ pub fn main() -> ExitCode {
         Command::Workspace(a) => workspace::run(a, global),
         Command::Sweep(a) => sweep::run(a, global),
         Command::Accuracy(a) => accuracy::run(a, global),
+        Command::Design(a) => design::run(a, global),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

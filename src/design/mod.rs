@@ -140,3 +140,56 @@ fn scale(p: &DesignProblem, x: &[f64]) -> Vec<f64> {
         .map(|(v, x)| (x - v.min) / (v.max - v.min))
         .collect()
 }
+
+/// The platform file of a design (eq. 2.1 geometry, `Lmin`/`Lmax`, the
+/// joint limits, and explicit socket vectors `nb1..np6`), readable by every
+/// command (`ik`, `fk`, `check`, `workspace`). Numbers are written with
+/// Rust's shortest round-trip formatting, so the file reproduces the
+/// platform exactly.
+pub fn platform_file_text(p: &Platform, name: &str, comment: &str) -> Result<String, DesignError> {
+    let Some(g) = p.generator else {
+        return Err(DesignError::InvalidOption {
+            field: "platform",
+            message: "a design platform has eq. (2.1) joints".into(),
+        });
+    };
+    let l = &p.limits;
+    let mut s = String::new();
+    for line in comment.lines() {
+        s.push_str(&format!("# {line}\n"));
+    }
+    s.push_str(&format!(
+        "name = \"{name}\"\nunits = \"{}\"\n\n",
+        p.units.as_str()
+    ));
+    s.push_str(&format!(
+        "[geometry]          # eq. (2.1)\nRb = {:?}\nRp = {:?}\nalpha_b = {:?}  # degrees\nalpha_p = {:?}  # degrees\n\n",
+        g.rb,
+        g.rp,
+        g.alpha_b.to_degrees(),
+        g.alpha_p.to_degrees()
+    ));
+    s.push_str(&format!(
+        "[limits]\nLmin = {:?}\nLmax = {:?}\ntheta_b_max = {:?}  # degrees\ntheta_p_max = {:?}  # degrees\nD = {:?}\n\n",
+        l.l_min,
+        l.l_max,
+        l.theta_b_max.to_degrees(),
+        l.theta_p_max.to_degrees(),
+        l.link_diameter
+    ));
+    s.push_str(
+        "[joints]            # socket axes: base in {B}, plate in {P}\nmounting = \"explicit\"\n",
+    );
+    for (prefix, v) in [("nb", &p.base_directions), ("np", &p.plate_directions)] {
+        for (i, n) in v.iter().enumerate() {
+            s.push_str(&format!(
+                "{prefix}{} = [{:?}, {:?}, {:?}]\n",
+                i + 1,
+                n.x,
+                n.y,
+                n.z
+            ));
+        }
+    }
+    Ok(s)
+}

@@ -715,9 +715,20 @@ impl<'a> Scp<'a> {
                 } else if ratio < 0.25 {
                     radius *= 0.5;
                 }
-                // renew the rule at the new iterate
-                rule = self.rule(&s)?.unwrap_or(rule);
-                e = self.evaluate(&s, &rule, true)?;
+                // renew the rule only when the workspace's centre has moved
+                // by more than 5 % of Lmax: every renewal changes the
+                // fixed-node objective by its quadrature error, which near
+                // the optimum is larger than the gains left
+                let renewed = self.rule(&s)?.filter(|r| {
+                    (r.centre - rule.centre).norm() > 0.05 * self.problem.platform.limits.l_max
+                });
+                e = match renewed {
+                    Some(r) => {
+                        rule = r;
+                        self.evaluate(&s, &rule, true)?
+                    }
+                    None => t,
+                };
             } else {
                 radius = 0.25 * dn.min(radius);
             }

@@ -7,6 +7,7 @@
 //! does not drop what an earlier one wrote. Every file is written to a
 //! temporary file in the same folder and renamed into place.
 
+pub mod design;
 pub mod svg;
 pub mod workspace;
 

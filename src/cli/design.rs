@@ -1,0 +1,165 @@
+//! `stewart-opt design PROBLEM.toml`: the platform with the largest
+//! workspace under the problem's bounds and constraints (issue 9), as a
+//! platform file every command reads and a report for a design review.
+
+use super::{print_json, CliError, Global};
+use serde_json::json;
+use std::path::{Path, PathBuf};
+use stewart_opt::design::{optimise, platform_file_text, DesignProblem, ScpOptions};
+use stewart_opt::progress::bar;
+use stewart_opt::report::design::write_design_report;
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Design problem file (TOML).
+    pub problem: PathBuf,
+    /// Report folder (default: reports/<problem name>/).
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+}
+
+/// Refuse an output folder that is a file, or a folder with files that this
+/// program did not write (no `index.json` of a report), before any work.
+fn check_out(dir: &Path) -> Result<(), CliError> {
+    if dir.exists() {
+        if !dir.is_dir() {
+            return Err(CliError::Input(format!(
+                "--out {}: is a file, not a folder",
+                dir.display()
+            )));
+        }
+        let ours = dir.join("index.json").is_file();
+        let empty = std::fs::read_dir(dir)
+            .map(|mut d| d.next().is_none())
+            .unwrap_or(false);
+        if !ours && !empty {
+            return Err(CliError::Input(format!(
+                "--out {}: the folder has files that stewart-opt did not write; refusing to overwrite them (choose an empty or new folder)",
+                dir.display()
+            )));
+        }
+        let probe = dir.join(format!(".write_probe{}", std::process::id()));
+        std::fs::write(&probe, b"")
+            .and_then(|_| std::fs::remove_file(&probe))
+            .map_err(|e| CliError::Input(format!("--out {}: not writable: {e}", dir.display())))?;
+    } else {
+        let parent = dir
+            .parent()
+            .filter(|p| !p.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
+        if parent.exists() && !parent.is_dir() {
+            return Err(CliError::Input(format!(
+                "--out {}: {} is not a folder",
+                dir.display(),
+                parent.display()
+            )));
+        }
+    }
+    Ok(())
+}
+
+pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
+    let problem =
+        DesignProblem::from_file(&args.problem).map_err(|e| CliError::Input(e.to_string()))?;
+    let dir = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("reports").join(&problem.name));
+    check_out(&dir)?;
+    let opts = ScpOptions {
+        max_iterations: problem.solver.max_iterations,
+        ..Default::default()
+    };
+    let progress = bar(global.quiet, "design (SCP iterations over all starts)");
+    let result = optimise(&problem, &opts, 1e-3, &progress).map_err(|e| match e {
+        stewart_opt::design::DesignError::File(f) => CliError::Input(f.to_string()),
+        stewart_opt::design::DesignError::EmptyStart { .. } => CliError::Input(format!(
+            "{}: field `variables`: {e}",
+            args.problem.display()
+        )),
+        other => CliError::Failed(other.to_string()),
+    })?;
+    progress.finish_and_clear();
+    let text = platform_file_text(
+        &result.platform,
+        &format!("{}_design", problem.name),
+        &format!(
+            "Design optimum of {} (stewart-opt design), status {:?}.",
+            args.problem.display(),
+            result.status
+        ),
+    )
+    .map_err(|e| CliError::Failed(e.to_string()))?;
+    std::fs::create_dir_all(&dir)
+        .map_err(|e| CliError::Failed(format!("{}: {e}", dir.display())))?;
+    let design_file = dir.join("design.toml");
+    stewart_opt::report::write_atomic(&design_file, text.as_bytes())
+        .map_err(|e| CliError::Failed(e.to_string()))?;
+    write_design_report(&problem, &result, "design.toml", &dir)
+        .map_err(|e| CliError::Failed(e.to_string()))?;
+    let best = result.optimum();
+    let u = problem.platform.units.as_str();
+    let values: serde_json::Map<String, serde_json::Value> = problem
+        .variables
+        .iter()
+        .zip(&best.x)
+        .map(|(v, x)| (v.var.name().to_string(), json!(x)))
+        .collect();
+    if global.json {
+        let local: Vec<_> = result
+            .local_optima
+            .iter()
+            .map(|l| {
+                let vals: serde_json::Map<String, serde_json::Value> = problem
+                    .variables
+                    .iter()
+                    .zip(&l.x)
+                    .map(|(v, x)| (v.var.name().to_string(), json!(x)))
+                    .collect();
+                json!({ "start": l.start_index, "variables": vals, "volume": l.volume,
+                        "stop": l.stop, "iterations": l.iterations, "violation": l.violation })
+            })
+            .collect();
+        print_json(&json!({
+            "status": result.status,
+            "units": u,
+            "volume": result.volume.volume,
+            "volume_error": result.volume.volume_error,
+            "volume_status": result.volume.status,
+            "start_volume": result.start_volume.volume,
+            "variables": values,
+            "iterations": best.iterations,
+            "stop": best.stop,
+            "active": best.active,
+            "kkt": best.kkt,
+            "local_optima": local,
+            "design_file": design_file.display().to_string(),
+            "report_dir": dir.display().to_string(),
+        }));
+        return Ok(());
+    }
+    println!(
+        "design {}: status {:?} (stop {:?} after {} iterations)",
+        problem.name, result.status, best.stop, best.iterations
+    );
+    println!(
+        "volume: {:.6} ± {:.1e} {u}^3 (start {:.6} ± {:.1e} {u}^3)",
+        result.volume.volume,
+        result.volume.volume_error,
+        result.start_volume.volume,
+        result.start_volume.volume_error
+    );
+    for (v, x) in problem.variables.iter().zip(&best.x) {
+        println!("  {:>8} = {x:.6}", v.var.name());
+    }
+    for a in &best.active {
+        println!(
+            "  binds: {} (volume per unit relaxation {:.4})",
+            a.name, a.multiplier
+        );
+    }
+    println!("local optima: {}", result.local_optima.len());
+    println!("design file: {}", design_file.display());
+    println!("report: {}", dir.display());
+    Ok(())
+}
