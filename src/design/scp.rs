@@ -281,28 +281,39 @@ pub struct Scp<'a> {
 pub fn constraint_names(p: &DesignProblem) -> Vec<String> {
     let mut out = Vec::new();
     if p.joint_gap.is_some() {
-        out.push("joint_gap (base)".to_string());
-        out.push("joint_gap (plate)".to_string());
+        for s in ["base 1-2", "base 6-1", "plate 1-2", "plate 6-1"] {
+            out.push(format!("joint_gap ({s})"));
+        }
     }
     if p.min_inverse_condition.is_some() {
-        out.push("min_inverse_condition".to_string());
+        for k in 0..CONDITION_SAMPLE * p.objective.rotations.len() {
+            out.push(format!("min_inverse_condition (pose {})", k + 1));
+        }
     }
     out
 }
 
-/// The smallest inverse condition number of the manipulator Jacobian (as
-/// `ik` reports it: rotations scaled by the plate radius) over a fixed
-/// sample of the workspace: for each orientation of the set, the centre and
-/// the points half-way from `centre` to the first boundary along the 6 axis
-/// and 8 diagonal directions. 0 when the sample is empty.
-pub fn min_inverse_condition(
+/// Poses of the conditioning sample: for each orientation of the set, the
+/// ray centre and the points half-way from it to the first boundary along
+/// the 6 axis and 8 diagonal directions (the centre itself where a ray
+/// starts outside the workspace), so the sample has a fixed size (15 per
+/// orientation) and moves smoothly with the design.
+pub const CONDITION_SAMPLE: usize = 15;
+
+/// The inverse condition number of the manipulator Jacobian (as `ik`
+/// reports it: rotations scaled by the plate radius) at every pose of the
+/// conditioning sample (see [`CONDITION_SAMPLE`]); 0 at a singular pose.
+/// Each pose is its own constraint of the optimiser (`≥ min`), so that the
+/// minimum over the sample, which has kinks, is never differentiated.
+pub fn inverse_conditions(
     platform: &Platform,
     set: &crate::workspace::OrientationSet,
     centre: &Vector3<f64>,
     line: &LineOptions,
-) -> f64 {
+) -> Vec<f64> {
+    let n = CONDITION_SAMPLE * set.rotations.len();
     let Ok(fr) = frames(platform, set) else {
-        return 0.0;
+        return vec![0.0; n];
     };
     let model = ConventionalModel::new(platform);
     let scale = platform.plate_radius();
@@ -323,32 +334,46 @@ pub fn min_inverse_condition(
         }
     }
     let mut set_k = IntervalSet::empty();
-    let mut best = f64::INFINITY;
-    let mut any = false;
     let mut points = vec![*centre];
     for u in &dirs {
         set_on_line(&fr, set.mode, centre, u, 0.0, t_max, line, &mut set_k);
         if set_k.is_empty() || set_k.get(0).0.t > 1e-12 {
-            continue;
+            points.push(*centre);
+        } else {
+            points.push(centre + u * (0.5 * set_k.get(0).1.t));
         }
-        points.push(centre + u * (0.5 * set_k.get(0).1.t));
     }
-    for q in &points {
-        for r in &set.rotations {
+    let mut out = Vec::with_capacity(n);
+    for r in &set.rotations {
+        for q in &points {
             let pose = Pose::new(*q, *r);
-            if let Ok(j) = model.readings_jacobian(&pose) {
-                let c = condition_number(&j, scale);
-                let ic = if c.is_finite() { 1.0 / c } else { 0.0 };
-                best = best.min(ic);
-                any = true;
-            }
+            let ic = match model.readings_jacobian(&pose) {
+                Ok(j) => {
+                    let c = condition_number(&j, scale);
+                    if c.is_finite() {
+                        1.0 / c
+                    } else {
+                        0.0
+                    }
+                }
+                Err(_) => 0.0,
+            };
+            out.push(ic);
         }
     }
-    if any {
-        best
-    } else {
-        0.0
-    }
+    out
+}
+
+/// The smallest inverse condition number over the conditioning sample.
+pub fn min_inverse_condition(
+    platform: &Platform,
+    set: &crate::workspace::OrientationSet,
+    centre: &Vector3<f64>,
+    line: &LineOptions,
+) -> f64 {
+    inverse_conditions(platform, set, centre, line)
+        .into_iter()
+        .fold(f64::INFINITY, f64::min)
 }
 
 impl<'a> Scp<'a> {
@@ -410,16 +435,16 @@ impl<'a> Scp<'a> {
         let d = self.design(s);
         let mut out = Vec::new();
         if let Some(g) = p.joint_gap {
-            let (b, q) = d.joint_gaps();
-            out.push(b / g - 1.0);
-            out.push(q / g - 1.0);
+            for x in d.joint_distances() {
+                out.push(x / g - 1.0);
+            }
         }
         if let Some(m) = p.min_inverse_condition {
-            let ic = match d.platform() {
-                Ok(pl) => min_inverse_condition(&pl, &p.objective, &rule.centre, &self.line),
-                Err(_) => 0.0,
+            let ics = match d.platform() {
+                Ok(pl) => inverse_conditions(&pl, &p.objective, &rule.centre, &self.line),
+                Err(_) => vec![0.0; CONDITION_SAMPLE * p.objective.rotations.len()],
             };
-            out.push(ic / m - 1.0);
+            out.extend(ics.into_iter().map(|ic| ic / m - 1.0));
         }
         out
     }
@@ -811,12 +836,23 @@ impl<'a> Scp<'a> {
                     ),
                     RowKind::Linear(j) => (self.problem.linear[*j].label.clone(), z * v0),
                     RowKind::Nonlinear(j) => {
-                        let min = if names[*j].starts_with("joint_gap") {
-                            self.problem.joint_gap.unwrap_or(1.0)
+                        // every pose / pair of one budget is relaxed together:
+                        // the family's multipliers add up
+                        let (family, min) = if names[*j].starts_with("joint_gap") {
+                            ("joint_gap", self.problem.joint_gap.unwrap_or(1.0))
                         } else {
-                            self.problem.min_inverse_condition.unwrap_or(1.0)
+                            (
+                                "min_inverse_condition",
+                                self.problem.min_inverse_condition.unwrap_or(1.0),
+                            )
                         };
-                        (names[*j].clone(), z * v0 / min)
+                        let m = z * v0 / min;
+                        if let Some(a) = active.iter_mut().find(|a: &&mut Active| a.name == family)
+                        {
+                            a.multiplier += m;
+                            continue;
+                        }
+                        (family.to_string(), m)
                     }
                     RowKind::Slack => unreachable!(),
                 };

@@ -324,6 +324,26 @@ impl Design {
             .collect()
     }
 
+    /// The distances between neighbouring joints of eq. (2.1), each kind
+    /// once: base 1–2 (`2Rb sin(60° − αb)`), base 6–1 (`2Rb sin αb`), and the
+    /// same on the plate. Each is smooth in the design, unlike their minimum.
+    pub fn joint_distances(&self) -> [f64; 4] {
+        let [rb, rp, ab, ap, ..] = self.values;
+        let g = Generator {
+            rb,
+            rp,
+            alpha_b: ab.to_radians(),
+            alpha_p: ap.to_radians(),
+        };
+        let (b, p) = g.joints();
+        [
+            (b[0] - b[1]).norm(),
+            (b[5] - b[0]).norm(),
+            (p[0] - p[1]).norm(),
+            (p[5] - p[0]).norm(),
+        ]
+    }
+
     /// Smallest distance between neighbouring joints on either plate
     /// (the `joint_gap` constraint of issue 9), with the base distances
     /// first: `(base, plate)`.
