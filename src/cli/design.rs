@@ -84,9 +84,9 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         &result.platform,
         &format!("{}_design", problem.name),
         &format!(
-            "Design optimum of {} (stewart-opt design), status {:?}.",
+            "Design optimum of {} (stewart-opt design), status {}.",
             args.problem.display(),
-            result.status
+            result.status.as_str()
         ),
     )
     .map_err(|e| CliError::Failed(e.to_string()))?;
@@ -139,8 +139,11 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         return Ok(());
     }
     println!(
-        "design {}: status {:?} (stop {:?} after {} iterations)",
-        problem.name, result.status, best.stop, best.iterations
+        "design {}: status {} (stop {} after {} iterations)",
+        problem.name,
+        result.status.as_str(),
+        best.stop.as_str(),
+        best.iterations
     );
     println!(
         "volume: {:.6} ± {:.1e} {u}^3 (start {:.6} ± {:.1e} {u}^3)",

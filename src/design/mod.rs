@@ -50,6 +50,17 @@ pub struct DesignResult {
     pub start_platform: Platform,
 }
 
+impl DesignStatus {
+    /// The name used in JSON and reports.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            DesignStatus::Solved => "solved",
+            DesignStatus::NotConverged => "not_converged",
+            DesignStatus::Infeasible => "infeasible",
+        }
+    }
+}
+
 impl DesignResult {
     /// The best local optimum.
     pub fn optimum(&self) -> &LocalOptimum {

@@ -181,6 +181,16 @@ pub enum StopReason {
 }
 
 impl StopReason {
+    /// The name used in JSON and reports.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            StopReason::FirstOrderStep => "first_order_step",
+            StopReason::FirstOrderGain => "first_order_gain",
+            StopReason::TrustRegionCollapsed => "trust_region_collapsed",
+            StopReason::MaxIterations => "max_iterations",
+        }
+    }
+
     /// Whether this is a first-order stop.
     pub fn converged(self) -> bool {
         matches!(

@@ -30,9 +30,12 @@ pub fn write_design_report(
     let (v0, v1) = (&result.start_volume, &result.volume);
     let mut t = String::new();
     t.push_str(&format!(
-        "**What was asked.** The largest workspace (mode `{:?}`, roll {:?}°, pitch {:?}°, yaw {:?}°, {} orientation(s)) of platform `{}` \
+        "**What was asked.** The largest workspace (mode `{}`, roll {:?}°, pitch {:?}°, yaw {:?}°, {} orientation(s)) of platform `{}` \
          over {} design variable(s) with {} linear constraint(s){}{}; {} start(s) of a trust-region SCP with clarabel subproblems.\n\n",
-        problem.objective.mode,
+        serde_json::to_value(problem.objective.mode)
+            .ok()
+            .and_then(|v| v.as_str().map(String::from))
+            .unwrap_or_default(),
         problem.rpy.roll,
         problem.rpy.pitch,
         problem.rpy.yaw,
@@ -48,10 +51,10 @@ pub fn write_design_report(
         result.local_optima.len()
     ));
     t.push_str(&format!(
-        "**What was found.** Status `{:?}` (stop: `{:?}` after {} iterations). Volume **{:.5} ± {:.1e} {u}³** \
+        "**What was found.** Status `{}` (stop: `{}` after {} iterations). Volume **{:.5} ± {:.1e} {u}³** \
          against {:.5} ± {:.1e} {u}³ at the start ({:+.1}%). The platform file is [{design_file}]({design_file}).\n\n",
-        result.status,
-        best.stop,
+        result.status.as_str(),
+        best.stop.as_str(),
         best.iterations,
         v1.volume,
         v1.volume_error,
@@ -59,6 +62,14 @@ pub fn write_design_report(
         v0.volume_error,
         if v0.volume > 0.0 { 100.0 * (v1.volume / v0.volume - 1.0) } else { 0.0 }
     ));
+    if !best.stop.converged() {
+        t.push_str(
+            "**Not a certified optimum.** The trust region shrank until no step improved the merit: the volume has a kink \
+             at this design (the binding constraint changes there; e.g. at zero rotation the base and plate cones of a leg \
+             coincide when `tilt_b = tilt_p`), where the first-order conditions of a smooth problem do not apply. \
+             The design is feasible and the best found; the stationarity residual below is large because of the kink.\n\n",
+        );
+    }
     t.push_str("| variable | min | max | start | optimum |\n|---|---|---|---|---|\n");
     for v in &problem.variables {
         t.push_str(&format!(
@@ -88,9 +99,9 @@ pub fn write_design_report(
     t.push_str("\n**Multistart.** Every start's local optimum:\n\n| start | stop | iterations | fixed-rule volume | violation | values |\n|---|---|---|---|---|---|\n");
     for l in &result.local_optima {
         t.push_str(&format!(
-            "| {} | {:?} | {} | {:.5} | {:.1e} | {} |\n",
+            "| {} | {} | {} | {:.5} | {:.1e} | {} |\n",
             l.start_index,
-            l.stop,
+            l.stop.as_str(),
             l.iterations,
             l.volume,
             l.violation,
