@@ -1,0 +1,134 @@
+//! Design optimisation (issue 9): `design problems/max_volume.toml` against a
+//! 1,000-design random search over the same variables and constraints (time
+//! of each, and the best volume of each, printed to stderr), and the volume
+//! gradient by the shape derivative against one fixed-node volume and
+//! against central differences (2n + 1 fixed-node volumes), n = 7.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+use std::hint::black_box;
+use std::path::Path;
+use stewart_opt::design::scp::min_inverse_condition;
+use stewart_opt::design::{optimise, DesignProblem, ScpOptions};
+use stewart_opt::workspace::{
+    find_centre, fixed_node_volume, frames, volume, volume_gradient, DesignVar, FrozenRule,
+    LineOptions, VolumeOptions,
+};
+
+/// Best feasible volume of `n` uniform random designs in the box (seeded),
+/// each checked against the linear constraints, the joint gap and the
+/// conditioning bound, each volume by the adaptive quadrature (tolerance 1e-3).
+fn random_search(p: &DesignProblem, n: usize, seed: u64) -> (f64, usize) {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let draws: Vec<Vec<f64>> = (0..n)
+        .map(|_| {
+            p.variables
+                .iter()
+                .map(|v| rng.random_range(v.min..=v.max))
+                .collect()
+        })
+        .collect();
+    let vars: Vec<DesignVar> = p.variables.iter().map(|v| v.var).collect();
+    let line = LineOptions::default();
+    let opts = VolumeOptions {
+        boundary: false,
+        ..Default::default()
+    };
+    let results: Vec<Option<f64>> = draws
+        .par_iter()
+        .map(|x| {
+            if p.linear.iter().any(|l| {
+                l.coefficients
+                    .iter()
+                    .zip(x)
+                    .map(|(a, x)| a * x)
+                    .sum::<f64>()
+                    > l.max
+            }) {
+                return None;
+            }
+            let d = p.start.with_values(&vars, x);
+            if let Some(g) = p.joint_gap {
+                let (a, b) = d.joint_gaps();
+                if a < g || b < g {
+                    return None;
+                }
+            }
+            let pl = d.platform().ok()?;
+            let fr = frames(&pl, &p.objective).ok()?;
+            let c = find_centre(&fr, p.objective.mode, 12, &line)?;
+            if let Some(m) = p.min_inverse_condition {
+                if min_inverse_condition(&pl, &p.objective, &c, &line) < m {
+                    return None;
+                }
+            }
+            Some(volume(&pl, &p.objective, &opts).ok()?.volume)
+        })
+        .collect();
+    let feasible = results.iter().flatten().count();
+    (results.into_iter().flatten().fold(0.0, f64::max), feasible)
+}
+
+fn bench(c: &mut Criterion) {
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/max_volume.toml");
+    let p = DesignProblem::from_file(&file).unwrap();
+    let opts = ScpOptions {
+        max_iterations: p.solver.max_iterations,
+        ..Default::default()
+    };
+    let r = optimise(&p, &opts, 1e-3, &()).unwrap();
+    let (best, feasible) = random_search(&p, 1000, 7);
+    eprintln!(
+        "design: V = {:.4} ± {:.1e} (status {}); random search of 1000 designs: best V = {best:.4} ({feasible} feasible)",
+        r.volume.volume,
+        r.volume.volume_error,
+        r.status.as_str()
+    );
+    let mut g = c.benchmark_group("design");
+    g.sample_size(10);
+    g.bench_function("design max_volume.toml (4 starts)", |b| {
+        b.iter(|| black_box(optimise(&p, &opts, 1e-3, &()).unwrap().volume.volume))
+    });
+    g.bench_function("random search, 1000 designs", |b| {
+        b.iter(|| black_box(random_search(&p, 1000, 7)))
+    });
+    g.finish();
+
+    // gradient vs one volume vs central differences, on the frozen rule of the start
+    let d = p.start.clone();
+    let pl = d.platform().unwrap();
+    let line = LineOptions::default();
+    let fr = frames(&pl, &p.objective).unwrap();
+    let centre = find_centre(&fr, p.objective.mode, 12, &line).unwrap();
+    let rule = FrozenRule {
+        centre,
+        panels: opts.panels,
+        azimuth: opts.azimuth,
+    };
+    let vars = DesignVar::ALL;
+    let mut g = c.benchmark_group("gradient");
+    g.bench_function("fixed-node volume", |b| {
+        b.iter(|| black_box(fixed_node_volume(&pl, &p.objective, &rule, &line).unwrap()))
+    });
+    g.bench_function("volume + shape-derivative gradient (7 variables)", |b| {
+        b.iter(|| black_box(volume_gradient(&d, &vars, &p.objective, &rule, &line).unwrap()))
+    });
+    g.bench_function("central differences (15 fixed-node volumes)", |b| {
+        b.iter(|| {
+            let mut s = fixed_node_volume(&pl, &p.objective, &rule, &line).unwrap();
+            for v in vars {
+                for h in [-1e-4, 1e-4] {
+                    let q = d.with(v, d.get(v) + h).platform().unwrap();
+                    s += fixed_node_volume(&q, &p.objective, &rule, &line).unwrap();
+                }
+            }
+            black_box(s)
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
