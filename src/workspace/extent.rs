@@ -78,3 +78,59 @@ pub(super) fn extreme_z(
         -best
     }
 }
+
+/// The true z extent over the feasible set (issue 8), `(z_min, z_max)`: the
+/// compass search of [`extreme_z`] started from the extreme boundary points
+/// the rays met (`start_lo`, `start_hi`) and from the six lowest (highest)
+/// vertical lines of one `grid × grid` scan of the bounding box, keeping the
+/// best. The rays alone miss the lowest point when it lies between them (a
+/// vertex where several spheres and cones meet, e.g. with nominal mounting);
+/// the grid starts find basins the ray start is not in.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn z_extent(
+    frames: &[LegFrame],
+    mode: SetMode,
+    opts: &LineOptions,
+    lo: &Vector3<f64>,
+    hi: &Vector3<f64>,
+    start_lo: [f64; 2],
+    start_hi: [f64; 2],
+    grid: usize,
+) -> (f64, f64) {
+    let mut set = IntervalSet::empty();
+    let height = hi.z - lo.z;
+    let mut lows: Vec<(f64, [f64; 2])> = Vec::new();
+    let mut highs: Vec<(f64, [f64; 2])> = Vec::new();
+    for i in 0..grid {
+        for j in 0..grid {
+            let x = lo.x + (hi.x - lo.x) * (i as f64 + 0.5) / grid as f64;
+            let y = lo.y + (hi.y - lo.y) * (j as f64 + 0.5) / grid as f64;
+            set_on_line(
+                frames,
+                mode,
+                &Vector3::new(x, y, lo.z),
+                &Vector3::z(),
+                0.0,
+                height,
+                opts,
+                &mut set,
+            );
+            if set.is_empty() {
+                continue;
+            }
+            lows.push((lo.z + set.get(0).0.t, [x, y]));
+            highs.push((-(lo.z + set.get(set.len() - 1).1.t), [x, y]));
+        }
+    }
+    lows.sort_by(|a, b| a.0.total_cmp(&b.0));
+    highs.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut z_min = extreme_z(frames, mode, opts, lo, hi, start_lo, true);
+    for (_, s) in lows.iter().take(6) {
+        z_min = z_min.min(extreme_z(frames, mode, opts, lo, hi, *s, true));
+    }
+    let mut z_max = extreme_z(frames, mode, opts, lo, hi, start_hi, false);
+    for (_, s) in highs.iter().take(6) {
+        z_max = z_max.max(extreme_z(frames, mode, opts, lo, hi, *s, false));
+    }
+    (z_min, z_max)
+}

@@ -3,7 +3,10 @@
 
 use super::boundary::BoundaryShare;
 use super::centre::find_centre;
-use super::extent::extreme_z;
+use super::extent::z_extent;
+
+/// Vertical lines per axis of the scan that starts the z-extent searches.
+pub const Z_EXTENT_GRID: usize = 40;
 use super::line::{LegFrame, LineOptions};
 use super::orientation::OrientationSet;
 use super::quadrature::{ray_length, Panel, Rays, Sums, MAX_AZIMUTH};
@@ -170,8 +173,9 @@ pub struct VolumeResult {
     pub rays: usize,
     /// Ray centre.
     pub centre: [f64; 3],
-    /// Lowest point of the workspace: a compass search over vertical lines
-    /// (closed form along each) from the lowest boundary point the rays met.
+    /// Lowest point of the workspace: compass searches over vertical lines
+    /// (closed form along each) from the lowest boundary point the rays met
+    /// and from the three lowest lines of the centre grid; the best is kept.
     pub z_min: f64,
     /// Highest point of the workspace, found the same way.
     pub z_max: f64,
@@ -260,10 +264,18 @@ pub fn volume(
     // refine the extreme heights: compass search over vertical lines, from
     // the lowest (highest) boundary point the rays met
     if sums.z_min.is_finite() {
-        sums.z_min =
-            extreme_z(&frames, set.mode, &opts.line, &lo, &hi, sums.xy_min, true).min(sums.z_min);
-        sums.z_max =
-            extreme_z(&frames, set.mode, &opts.line, &lo, &hi, sums.xy_max, false).max(sums.z_max);
+        let (z_min, z_max) = z_extent(
+            &frames,
+            set.mode,
+            &opts.line,
+            &lo,
+            &hi,
+            sums.xy_min,
+            sums.xy_max,
+            Z_EXTENT_GRID,
+        );
+        sums.z_min = z_min.min(sums.z_min);
+        sums.z_max = z_max.max(sums.z_max);
     }
     let polar_error: f64 = panels.iter().map(|q| q.error).sum();
     let area = sums.share.total();
