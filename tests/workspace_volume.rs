@@ -211,7 +211,9 @@ fn three_methods_agree_on_the_standard_platform() {
         &p,
         &set,
         &VolumeOptions {
-            azimuth: 64,
+            // 256 azimuths: the stated error includes the azimuthal
+            // discretisation honestly (issue 8), which at 64 was 1.5e-3
+            azimuth: 256,
             tolerance: 1e-5,
             ..Default::default()
         },

@@ -257,10 +257,23 @@ impl Rays<'_> {
         out.rays = n;
         let mut fine: f64 = h * f[..n].iter().sum::<f64>();
         let mut coarse: f64 = 2.0 * h * f[..n].iter().step_by(2).sum::<f64>();
+        // the uncorrected rules' difference, kept for the error estimate
+        let raw_difference = (fine - coarse).abs();
+        let mut unresolved = 0.0f64;
         let m = |k: isize| ((k % n as isize + n as isize) % n as isize) as usize;
         for k in 0..n {
             let k1 = m(k as isize + 1);
-            if sig[k] == sig[k1] || cnt[k] != cnt[k1] {
+            if sig[k] == sig[k1] {
+                continue;
+            }
+            // a change of the binding constraints between two rays that the
+            // correction below does not remove (different interval counts,
+            // a third constraint inside, or neighbours that differ) leaves
+            // an error of up to `h·|F(φ_k+1) − F(φ_k)|/4` (a kink or an
+            // edge anywhere in the panel); it is added to the estimate
+            let bound = 0.25 * h * (f[k1] - f[k]).abs();
+            if cnt[k] != cnt[k1] {
+                unresolved += bound;
                 continue;
             }
             let (mut a, mut b) = (0.0f64, 1.0f64);
@@ -281,6 +294,7 @@ impl Rays<'_> {
                 }
             }
             if !clean {
+                unresolved += bound;
                 continue;
             }
             let theta = 0.5 * (a + b);
@@ -288,6 +302,8 @@ impl Rays<'_> {
             if sig[km] == sig[k] && sig[k2] == sig[k1] {
                 let jump = (f[k2] - f[k1]) / h - (f[k] - f[km]) / h;
                 fine += 0.5 * h * h * (theta * theta - theta + 1.0 / 6.0) * jump;
+            } else {
+                unresolved += bound;
             }
             // the same kink in the coarse panel [k_e, k_e + 2]
             let ke = k - k % 2;
@@ -311,7 +327,14 @@ impl Rays<'_> {
         out.row_value = fine;
         out.volume = wk * fine;
         out.gauss = wg * fine;
-        out.azimuth_error = wk * (fine - coarse).abs();
+        // The corrected rules' difference alone understates the error where
+        // both rules share an error the corrections do not remove (a kink
+        // between rays of different interval counts, an interval that
+        // appears): it was a tenth of the true error on the standard
+        // platform (issue 8). The uncorrected trapezoidal rules' difference,
+        // about three times the uncorrected fine rule's error for a
+        // second-order row, bounds the corrected rule's error too.
+        out.azimuth_error = wk * ((fine - coarse).abs().max(raw_difference) + unresolved);
         out
     }
 

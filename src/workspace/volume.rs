@@ -243,7 +243,14 @@ pub fn volume(
     loop {
         let total: f64 = panels.iter().map(|q| q.sums.volume).sum();
         let err: f64 = panels.iter().map(|q| q.error).sum();
-        if err <= opts.tolerance * total.abs() || panels.len() >= opts.max_panels {
+        let az: f64 = panels.iter().map(|q| q.sums.azimuth_error).sum();
+        // refine in μ until polar + azimuthal error meets the tolerance; the
+        // azimuthal part does not shrink with panels, so when it alone
+        // exceeds the tolerance refine only the polar part to it (the status
+        // then says the tolerance was not met)
+        let goal = opts.tolerance * total.abs();
+        let target = if az < goal { goal - az } else { goal };
+        if err <= target || panels.len() >= opts.max_panels {
             break;
         }
         let worst = panels
