@@ -4,6 +4,7 @@ use super::line::{IntervalSet, LegFrame, LineOptions};
 use super::orientation::SetMode;
 use super::set::set_on_line;
 use nalgebra::Vector3;
+use rayon::prelude::*;
 
 /// Lowest (`lower`) or highest feasible height over vertical lines, by a
 /// compass search in `(x, y)` from `start` with steps halved down to
@@ -97,31 +98,39 @@ pub(super) fn z_extent(
     start_hi: [f64; 2],
     grid: usize,
 ) -> (f64, f64) {
-    let mut set = IntervalSet::empty();
     let height = hi.z - lo.z;
-    let mut lows: Vec<(f64, [f64; 2])> = Vec::new();
-    let mut highs: Vec<(f64, [f64; 2])> = Vec::new();
-    for i in 0..grid {
-        for j in 0..grid {
-            let x = lo.x + (hi.x - lo.x) * (i as f64 + 0.5) / grid as f64;
-            let y = lo.y + (hi.y - lo.y) * (j as f64 + 0.5) / grid as f64;
-            set_on_line(
-                frames,
-                mode,
-                &Vector3::new(x, y, lo.z),
-                &Vector3::z(),
-                0.0,
-                height,
-                opts,
-                &mut set,
-            );
-            if set.is_empty() {
-                continue;
+    // one row of the scan per rayon task
+    let rows: Vec<Vec<(f64, f64, [f64; 2])>> = (0..grid)
+        .into_par_iter()
+        .map(|i| {
+            let mut set = IntervalSet::empty();
+            let mut out = Vec::new();
+            for j in 0..grid {
+                let x = lo.x + (hi.x - lo.x) * (i as f64 + 0.5) / grid as f64;
+                let y = lo.y + (hi.y - lo.y) * (j as f64 + 0.5) / grid as f64;
+                set_on_line(
+                    frames,
+                    mode,
+                    &Vector3::new(x, y, lo.z),
+                    &Vector3::z(),
+                    0.0,
+                    height,
+                    opts,
+                    &mut set,
+                );
+                if !set.is_empty() {
+                    out.push((
+                        lo.z + set.get(0).0.t,
+                        -(lo.z + set.get(set.len() - 1).1.t),
+                        [x, y],
+                    ));
+                }
             }
-            lows.push((lo.z + set.get(0).0.t, [x, y]));
-            highs.push((-(lo.z + set.get(set.len() - 1).1.t), [x, y]));
-        }
-    }
+            out
+        })
+        .collect();
+    let mut lows: Vec<(f64, [f64; 2])> = rows.iter().flatten().map(|r| (r.0, r.2)).collect();
+    let mut highs: Vec<(f64, [f64; 2])> = rows.iter().flatten().map(|r| (r.1, r.2)).collect();
     lows.sort_by(|a, b| a.0.total_cmp(&b.0));
     highs.sort_by(|a, b| a.0.total_cmp(&b.0));
     let mut z_min = extreme_z(frames, mode, opts, lo, hi, start_lo, true);
