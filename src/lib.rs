@@ -2,6 +2,7 @@
 
 pub mod calibration;
 pub mod constraints;
+pub mod design;
 pub mod input;
 pub mod model;
 pub mod platform;

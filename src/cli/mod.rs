@@ -7,6 +7,7 @@
 mod accuracy;
 mod check;
 mod compensate;
+mod design;
 mod fk;
 mod identify;
 mod ik;
@@ -56,6 +57,8 @@ pub enum Command {
     Workspace(workspace::Args),
     /// The parameter studies of section 2.3 defined in a problem file, with figures and data.
     Sweep(sweep::Args),
+    /// Design optimisation: the platform with the largest workspace under bounds and constraints (issue 9).
+    Design(design::Args),
     /// Pose accuracy under manufacturing tolerances (section 4.2): Monte Carlo, first order, figures.
     Accuracy(accuracy::Args),
     /// Observability of a parameter set from a pose set: singular values, rank, O1-O5, null space, base set.
@@ -96,7 +99,8 @@ pub enum CliError {
     #[error("{0}")]
     File(stewart_opt::input::FileError),
     /// An output path that cannot be used, found before any work: exit code 2.
-    #[error("{0}")]
+    /// The message names the flag that chooses the path (`--out`).
+    #[error("--out: {0}")]
     Output(stewart_opt::report::ReportError),
 }
 
@@ -130,7 +134,11 @@ impl CliError {
                 e.field().map(str::to_string),
             ),
             CliError::Arg { arg, .. } => (None, None, Some(arg.clone())),
-            CliError::Output(e) => (e.path().map(|p| p.display().to_string()), None, None),
+            CliError::Output(e) => (
+                e.path().map(|p| p.display().to_string()),
+                None,
+                Some("--out".to_string()),
+            ),
             _ => (None, None, None),
         };
         serde_json::json!({ "error": {
@@ -524,6 +532,7 @@ pub fn main() -> ExitCode {
         Command::Identify(a) => identify::run(a, global),
         Command::SelectPoses(a) => select_poses::run(a, global),
         Command::Compensate(a) => compensate::run(a, global),
+        Command::Design(a) => design::run(a, global),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -31,6 +31,7 @@
 //! ```
 
 pub mod accuracy;
+pub mod design;
 pub mod svg;
 pub mod workspace;
 
