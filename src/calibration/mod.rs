@@ -14,6 +14,7 @@ pub mod observability;
 pub mod scales;
 pub mod select;
 pub mod simulate;
+pub mod study;
 pub mod tsvd;
 
 pub use identify::{

@@ -14,6 +14,7 @@ mod io;
 mod observe;
 mod platform;
 mod select_poses;
+mod simulate_calibration;
 mod sweep;
 mod workspace;
 
@@ -61,6 +62,8 @@ pub enum Command {
     SelectPoses(select_poses::Args),
     /// Leg readings that put the identified platform at target poses (chapter 6).
     Compensate(compensate::Args),
+    /// The end-to-end calibration study: simulate, identify, compensate (section 5.3, chapter 6).
+    SimulateCalibration(simulate_calibration::Args),
 }
 
 /// Global flags every command sees.
@@ -184,6 +187,7 @@ pub fn main() -> ExitCode {
         Command::Identify(a) => identify::run(a, global),
         Command::SelectPoses(a) => select_poses::run(a, global),
         Command::Compensate(a) => compensate::run(a, global),
+        Command::SimulateCalibration(a) => simulate_calibration::run_cmd(a, global),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
