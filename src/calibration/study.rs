@@ -240,9 +240,14 @@ pub struct StudyProblem {
     /// and target poses are drawn and checked in the unrotated frame and
     /// converted: `R = R_home·Rz(−turn)`, since `p_file = Rz(turn)·p_home`.
     pub plate_frame_turn: f64,
+    /// Markdown notes for the report (at most [`MAX_NOTES`] bytes).
+    pub notes: Option<String>,
     /// Settings.
     pub options: StudyOptions,
 }
+
+/// Longest `notes` text of a problem file (bytes).
+pub const MAX_NOTES: usize = 20_000;
 
 impl StudyProblem {
     /// The platform with its plate frame turned back by
@@ -809,6 +814,8 @@ struct RawFile {
     #[serde(default)]
     plate_frame_turn_deg: Option<toml::Spanned<f64>>,
     #[serde(default)]
+    notes: Option<toml::Spanned<String>>,
+    #[serde(default)]
     seed: Option<toml::Spanned<i64>>,
     #[serde(default)]
     actual: RawActual,
@@ -1142,7 +1149,13 @@ pub fn load_problem(path: &Path, seed: Option<u64>) -> Result<StudyProblem, File
         Some(v) => real("plate_frame_turn_deg", v, -180.0, 180.0)?.to_radians(),
         None => 0.0,
     };
+    if let Some(n) = &raw.notes {
+        if n.get_ref().len() > MAX_NOTES {
+            return Err(inv("notes", n.span(), format!("at most {MAX_NOTES} bytes")));
+        }
+    }
     Ok(StudyProblem {
+        notes: raw.notes.map(|n| n.into_inner()),
         plate_frame_turn,
         platform,
         actual,

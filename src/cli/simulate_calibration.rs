@@ -47,8 +47,14 @@ pub fn run_cmd(args: &Args, global: Global) -> Result<(), CliError> {
     })?;
     pb.finish_and_clear();
     let u = r.units.clone();
-    write_report(&out, &stem, &r, &problem.platform.name)
-        .map_err(|e| CliError::Failed(e.to_string()))?;
+    write_report(
+        &out,
+        &stem,
+        &r,
+        &problem.platform.name,
+        problem.notes.as_deref(),
+    )
+    .map_err(|e| CliError::Failed(e.to_string()))?;
     if global.json {
         print_json(&json!({
             "units": u,
@@ -119,6 +125,7 @@ fn write_report(
     stem: &str,
     r: &StudyResult,
     platform: &str,
+    notes: Option<&str>,
 ) -> Result<PathBuf, stewart_opt::report::ReportError> {
     let u = &r.units;
     let mut rep = Report::new(out, "simulate_calibration", "Calibration study")?;
@@ -374,5 +381,5 @@ fn write_report(
         &serde_json::to_value(r).unwrap_or_default(),
         "the whole result",
     )?;
-    rep.finish(&format!("stewart-opt reports: {stem}"), None)
+    rep.finish(&format!("stewart-opt reports: {stem}"), notes)
 }
