@@ -155,6 +155,14 @@ fn bad_problem_files_exit_2_naming_the_field() {
             "platform = \"nope.toml\"\n".to_string(),
             "platform",
         ),
+        (
+            "outside.toml",
+            format!(
+                "{head}[poses]\nsource = \"listed\"\nlist = [{}]\n",
+                vec!["[0.0, 0.0, 0.5, 0.0, 0.0, 0.0]"; 7].join(", ")
+            ),
+            "poses.list",
+        ),
     ];
     for (name, text, field) in cases {
         let p = write(&dir, name, &text);

@@ -630,7 +630,23 @@ pub fn run(
         _ => Criterion::D,
     };
     let poses: Vec<Pose> = match &o.source {
-        PoseSource::Listed(p) => p.clone(),
+        PoseSource::Listed(p) => {
+            // Listed poses must be inside the workspace (checked in the home frame).
+            let back =
+                nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), problem.plate_frame_turn);
+            for (k, pose) in p.iter().enumerate() {
+                let home = Pose::new(pose.position, pose.rotation * back);
+                let rep = crate::constraints::check(&sampling, &home);
+                if !rep.feasible {
+                    return Err(CalibrationError::BadInput(format!(
+                        "poses.list: pose {} is outside the workspace (binding constraint: {})",
+                        k + 1,
+                        rep.binding.name()
+                    )));
+                }
+            }
+            p.clone()
+        }
         PoseSource::Selected(c) => select_at(o.poses, *c)?,
         PoseSource::Random => random_at(o.poses, 0),
     };
