@@ -200,3 +200,52 @@ fn bad_problem_files_exit_2_naming_the_field() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn gaussian_noise_has_the_uniform_variance_and_uniform_stays_in_bounds() {
+    use stewart_opt::calibration::study::campaign;
+    use stewart_opt::calibration::Observation;
+    use stewart_opt::{ConventionalModel, KinematicModel, Pose};
+    let p = problem("calibration.toml");
+    let model = ConventionalModel::new(&p.platform);
+    let poses = vec![Pose::from_rpy_deg(0.1, -0.2, 6.0, 1.0, 2.0, -3.0); 4000];
+    for kind in [NoiseKind::Uniform, NoiseKind::Gaussian] {
+        let noise = StudyNoise {
+            kind,
+            ..p.options.noise
+        };
+        let h = noise.position;
+        let data = campaign(&model, &poses, &noise, 7).unwrap();
+        let d: Vec<f64> = data
+            .rows
+            .iter()
+            .map(|r| match &r.observation {
+                Observation::Pose(q) => q.position.x - poses[0].position.x,
+                _ => panic!("pose rows"),
+            })
+            .collect();
+        let var = d.iter().map(|x| x * x).sum::<f64>() / d.len() as f64;
+        // Variance h²/3 for both shapes (4000 draws: ±7 % is > 4 standard errors).
+        assert!((var / (h * h / 3.0) - 1.0).abs() < 0.07, "{kind:?}: {var}");
+        let max = d.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        match kind {
+            NoiseKind::Uniform => assert!(max <= h * (1.0 + 1e-12)),
+            NoiseKind::Gaussian => assert!(max > h, "gaussian tails exceed the half-width"),
+        }
+        // Readings are exact.
+        assert_eq!(data.rows[0].readings, model.readings(&poses[0]).unwrap());
+    }
+}
+
+#[test]
+fn the_seed_reproduces_and_changes_the_study() {
+    let p = small(problem("calibration.toml"));
+    let a = run(&p, &()).unwrap();
+    let b = run(&p, &()).unwrap();
+    assert_eq!(a.identified, b.identified);
+    assert_eq!(a.after, b.after);
+    let mut q = p.clone();
+    q.options.seed = 2;
+    let c = run(&q, &()).unwrap();
+    assert_ne!(a.actual, c.actual);
+}

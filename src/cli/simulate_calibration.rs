@@ -38,7 +38,7 @@ pub fn run_cmd(args: &Args, global: Global) -> Result<(), CliError> {
         .clone()
         .unwrap_or_else(|| PathBuf::from("reports").join(&stem));
     check_out_dir(&out)?;
-    let pb = bar(global.quiet || global.json, "calibration study");
+    let pb = bar(global.quiet, "calibration study");
     let r = run(&problem, &pb).map_err(|e| match e {
         stewart_opt::calibration::CalibrationError::BadInput(m) => {
             CliError::Input(format!("{}: {m}", args.problem.display()))
