@@ -159,7 +159,7 @@ fn bad_problem_files_exit_2_naming_the_field() {
             "outside.toml",
             format!(
                 "{head}[poses]\nsource = \"listed\"\nlist = [{}]\n",
-                vec!["[0.0, 0.0, 0.5, 0.0, 0.0, 0.0]"; 7].join(", ")
+                ["[0.0, 0.0, 0.5, 0.0, 0.0, 0.0]"; 7].join(", ")
             ),
             "poses.list",
         ),

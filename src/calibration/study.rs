@@ -210,7 +210,7 @@ impl StudyOptions {
         let StudyNoise {
             position, angle, ..
         } = self.noise;
-        if !(position.is_finite() && position >= 0.0) || !(angle.is_finite() && angle >= 0.0) {
+        if !(position.is_finite() && position >= 0.0 && angle.is_finite() && angle >= 0.0) {
             return bad("noise: half-widths must be finite and >= 0".into());
         }
         if angle > 1f64.to_radians() {
@@ -703,7 +703,8 @@ pub fn run(
         .iter()
         .map(|&c| select_at(c, criterion))
         .collect::<Result<_, _>>()?;
-    let outcomes: Vec<(usize, Option<(f64, bool)>, Option<(f64, bool)>)> = jobs
+    type Outcome = (usize, Option<(f64, bool)>, Option<(f64, bool)>);
+    let outcomes: Vec<Outcome> = jobs
         .par_iter()
         .map(|&(ci, c, s)| {
             let noise_seed = o.seed.wrapping_add(1000 + s);
@@ -950,7 +951,10 @@ pub fn load_problem(path: &Path, seed: Option<u64>) -> Result<StudyProblem, File
             .map_err(|e| inv(field, s.span(), e.to_string()))?;
         Ok(m.parameters())
     };
-    let mut options = StudyOptions::default();
+    let mut options = StudyOptions {
+        seed: 1,
+        ..Default::default()
+    };
     options.seed = match (seed, &raw.seed) {
         (Some(s), _) => s,
         (None, Some(s)) if *s.get_ref() >= 0 => *s.get_ref() as u64,
@@ -966,10 +970,10 @@ pub fn load_problem(path: &Path, seed: Option<u64>) -> Result<StudyProblem, File
     let length = nominal.characteristic_length();
     let actual_half_width = match &raw.actual.half_width {
         Some(v) => real("actual.half_width", v, 0.0, 0.1 * length)?,
-        None => 0.01 * length.min(1.0) * Unit::Ft.factor_to(unit).min(1.0).max(1e-3),
+        // Default: a few times the default scale of a length parameter.
+        None => 5e-3 * length,
     };
-    if actual.is_some() && raw.actual.half_width.is_some() {
-        let s = raw.actual.half_width.as_ref().expect("checked");
+    if let (Some(_), Some(s)) = (&actual, &raw.actual.half_width) {
         return Err(inv(
             "actual.half_width",
             s.span(),
