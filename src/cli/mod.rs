@@ -16,6 +16,7 @@ mod observe;
 mod platform;
 mod progress;
 mod select_poses;
+mod simulate_calibration;
 mod sweep;
 mod workspace;
 
@@ -69,6 +70,8 @@ pub enum Command {
     SelectPoses(select_poses::Args),
     /// Leg readings that put the identified platform at target poses (chapter 6).
     Compensate(compensate::Args),
+    /// The end-to-end calibration study: simulate, identify, compensate (section 5.3, chapter 6).
+    SimulateCalibration(simulate_calibration::Args),
 }
 
 /// Global flags every command sees.
@@ -533,6 +536,7 @@ pub fn main() -> ExitCode {
         Command::SelectPoses(a) => select_poses::run(a, global),
         Command::Compensate(a) => compensate::run(a, global),
         Command::Design(a) => design::run(a, global),
+        Command::SimulateCalibration(a) => simulate_calibration::run_cmd(a, global),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
