@@ -320,7 +320,8 @@ fn cli_reports_targets_outside_the_workspace_by_row() {
     assert_eq!(j["targets"][1]["status"], "outside_workspace");
     assert!(j["readings"][1].is_null());
     assert!(!out.exists(), "no partial readings file");
-    // a conventional parameter file is refused with the reason
+    // an accurate-model parameter file with the conventional model is
+    // refused, naming the file
     let (code, _, err) = run(&[
         "compensate",
         "problems/fau.toml",
@@ -329,7 +330,62 @@ fn cli_reports_targets_outside_the_workspace_by_row() {
         "--poses",
         targets.to_str().unwrap(),
     ]);
-    assert_eq!(code, Some(2));
-    assert!(err.contains("not supported yet"), "{err}");
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("fau_deviations.toml"), "{err}");
+    // a conventional parameter file: the compensated readings are the
+    // identified model's inverse kinematics (checked against `ik` with the
+    // same file) and differ from the nominal ones by the deviations
+    let params = d.join("identified.toml");
+    std::fs::write(
+        &params,
+        "mode = \"deviations\"\nunits = \"in\"\noff1 = 0.05\nb2x = 0.1\np3z = -0.02\n",
+    )
+    .unwrap();
+    let one = d.join("one.csv");
+    std::fs::write(&one, "x,y,z,roll_deg,pitch_deg,yaw_deg\n0.1,0,6,5,0,0\n").unwrap();
+    let (code, stdout, err) = run(&[
+        "compensate",
+        "problems/fau.toml",
+        "--params",
+        params.to_str().unwrap(),
+        "--poses",
+        one.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(code, Some(0), "{err}");
+    let j: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    let comp: Vec<f64> = (0..6)
+        .map(|k| j["readings"][0][k].as_f64().unwrap())
+        .collect();
+    let ik = |extra: &[&str]| -> Vec<f64> {
+        let mut a = vec![
+            "ik",
+            "problems/fau.toml",
+            "--pose",
+            "0.1,0,6,5,0,0",
+            "--json",
+        ];
+        a.extend_from_slice(extra);
+        let (code, stdout, err) = run(&a);
+        assert_eq!(code, Some(0), "{err}");
+        let j: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+        let r = &j["results"][0]["readings"];
+        (0..6).map(|k| r[k].as_f64().unwrap()).collect()
+    };
+    let with = ik(&["--params", params.to_str().unwrap()]);
+    let nominal = ik(&[]);
+    for k in 0..6 {
+        assert!(
+            (comp[k] - with[k]).abs() < 1e-12,
+            "leg {k}: {comp:?} vs {with:?}"
+        );
+    }
+    // leg 1 reads 0.05 in (in feet) less for the same pose; legs 2 and 3 move
+    assert!(
+        (nominal[0] - comp[0] - 0.05 / 12.0).abs() < 1e-12,
+        "{comp:?} {nominal:?}"
+    );
+    assert!((nominal[1] - comp[1]).abs() > 1e-4 && (nominal[2] - comp[2]).abs() > 1e-4);
+    assert!((nominal[3] - comp[3]).abs() < 1e-12);
     let _ = std::fs::remove_dir_all(&d);
 }

@@ -15,8 +15,8 @@ use serde_json::{json, Value};
 use std::path::PathBuf;
 use stewart_opt::calibration::compensate::{compensate, TargetDeviation, TargetOutcome};
 use stewart_opt::constraints::{ConstraintKind, Margin};
-use stewart_opt::model::accurate::AccurateModel;
-use stewart_opt::{ConventionalModel, FkOptions, Pose};
+use stewart_opt::KinematicModel;
+use stewart_opt::{FkOptions, Pose};
 
 /// Largest number of target rows.
 const MAX_ROWS: usize = 1_000_000;
@@ -25,7 +25,7 @@ const MAX_ROWS: usize = 1_000_000;
 pub struct Args {
     /// Platform file (TOML): the nominal platform.
     pub platform: PathBuf,
-    /// Identified parameters (TOML, the accurate model's parameter file).
+    /// Identified parameters (TOML parameter file: conventional `b1x … off6` or accurate `leg<j>.<name>`).
     #[arg(long, value_name = "IDENTIFIED.toml")]
     pub params: Option<PathBuf>,
     /// Target poses: CSV with columns x,y,z,roll_deg,pitch_deg,yaw_deg.
@@ -65,31 +65,21 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     }
     let targets: Vec<Pose> = rows.iter().map(|(_, a)| pose_from(*a)).collect();
     let fk = FkOptions::default();
-    let outcomes = match args.model {
-        ModelKind::Conventional => {
-            if let Some(p) = &args.params {
-                // MERGE: conventional parameter files (b1x … off6) come with the
-                // calibration engineer's parameter kinds; the library call
-                // `calibration::compensate::conventional_readings` is ready.
-                return Err(CliError::Input(format!(
-                    "{}: conventional parameter files are not supported yet; use --model accurate with an accurate-model parameter file, or no --params for the nominal conventional model",
-                    p.display()
-                )));
-            }
-            let m = ConventionalModel::new(&platform);
-            compensate(&platform, &m, &m, &targets, &fk)
-        }
-        ModelKind::Accurate => {
-            let identified = match &args.params {
-                Some(p) => AccurateModel::from_params_file(&platform, p)
-                    .map_err(|e| CliError::Input(e.to_string()))?,
-                None => AccurateModel::new(&platform),
-            };
-            let nominal = identified.nominal_model();
-            compensate(&platform, &identified, &nominal, &targets, &fk)
-        }
-    }
-    .map_err(|e| CliError::Input(e.to_string()))?;
+    // The identified model from `--params` (conventional names `b1x … off6`
+    // or accurate `leg<j>.<name>`, the parameter files every command reads);
+    // the nominal model has the same nominal parameters.
+    let identified = super::build_model(
+        &platform,
+        &super::ModelArgs {
+            model: args.model,
+            params: args.params.clone(),
+        },
+    )?;
+    let nominal = identified
+        .with_parameters(&identified.nominal_parameters())
+        .map_err(|e| CliError::Input(format!("--params: {e}")))?;
+    let outcomes = compensate(&platform, &identified, &nominal, &targets, &fk)
+        .map_err(|e| CliError::Input(e.to_string()))?;
 
     let file = args.poses.display().to_string();
     let unit = platform.units.as_str();
