@@ -155,7 +155,10 @@ fn bad_inputs_exit_2_naming_file_line_and_field() {
         foreign.to_str().unwrap(),
     ]);
     assert_eq!(code, 2);
-    assert!(stderr.contains("not written by stewart-opt"), "{stderr}");
+    assert!(
+        stderr.contains("--out") && stderr.contains("did not write"),
+        "{stderr}"
+    );
     assert_eq!(std::fs::read_dir(&foreign).unwrap().count(), 1);
     let _ = std::fs::remove_dir_all(&d);
 }

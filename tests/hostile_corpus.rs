@@ -1,7 +1,8 @@
 //! The hostile-input corpus (issue 8): generated cases across every command
 //! and file kind — platform files, workspace and sweep problem files,
 //! tolerance problem files, pose and leg CSV files, and the command-line
-//! arguments of ik, fk, check, platform, workspace, sweep and accuracy.
+//! arguments of ik, fk, check, platform, workspace, sweep, accuracy, design,
+//! observe, identify, select-poses, compensate and simulate-calibration.
 //! See `tests/hostile/mod.rs` for what each case asserts.
 
 mod hostile;
@@ -621,6 +622,148 @@ fn accuracy_cases(dir: &std::path::Path, cases: &mut Vec<Case>) {
     }
 }
 
+/// The calibration and design commands (issues 9–11): counts, margins,
+/// selections, measurement and target files, problem files, output paths.
+fn calibration_cases(dir: &std::path::Path, cases: &mut Vec<Case>) {
+    let p = write(dir, "good.toml", PLATFORM);
+    let out = dir.join("cal_out").to_string_lossy().into_owned();
+    let bad_csv = write(dir, "short.csv", "x,y,z\n1,2\n");
+    let nan_meas = write(
+        dir,
+        "nan_meas.csv",
+        "x,y,z,roll_deg,pitch_deg,yaw_deg,l1,l2,l3,l4,l5,l6\n0,0,nan,0,0,0,1,1,1,1,1,1\n",
+    );
+    let poses = write(
+        dir,
+        "poses.csv",
+        "x,y,z,roll_deg,pitch_deg,yaw_deg\n0,0,5.5,0,0,0\n",
+    );
+    let sel = |extra: &[&str]| {
+        let mut a = vec!["select-poses", p.as_str(), "--no-report"];
+        a.extend_from_slice(extra);
+        a.into_iter().map(String::from).collect::<Vec<_>>()
+    };
+    for (name, args, needles) in [
+        (
+            "select-poses --count 0",
+            sel(&["--count", "0"]),
+            vec!["--count"],
+        ),
+        (
+            "select-poses --count -3",
+            sel(&["--count", "-3"]),
+            vec!["--count"],
+        ),
+        (
+            "select-poses K > N",
+            sel(&["--count", "30", "--candidates", "10"]),
+            vec!["--candidates"],
+        ),
+        (
+            "select-poses --margin 2",
+            sel(&["--count", "10", "--margin", "2"]),
+            vec!["--margin"],
+        ),
+        (
+            "select-poses --margin inf",
+            sel(&["--count", "10", "--margin", "inf"]),
+            vec!["--margin"],
+        ),
+        (
+            "select-poses --max-angle -5",
+            sel(&["--count", "10", "--max-angle", "-5"]),
+            vec!["--max-angle"],
+        ),
+        (
+            "select-poses --free unknown",
+            sel(&["--count", "10", "--free", "q*"]),
+            vec!["--free"],
+        ),
+        (
+            "select-poses --candidates 1e9",
+            sel(&["--count", "10", "--candidates", "1000000000"]),
+            vec!["--candidates"],
+        ),
+    ] {
+        let a: Vec<&str> = args.iter().map(String::as_str).collect();
+        cases.push(case(name, &a, 2, &needles));
+    }
+    let more: Vec<(&str, Vec<&str>, Vec<&str>)> = vec![
+        (
+            "observe short csv",
+            vec!["observe", &p, "--poses", &bad_csv, "--out", &out],
+            vec!["short.csv"],
+        ),
+        (
+            "observe /dev/zero",
+            vec!["observe", &p, "--poses", "/dev/zero", "--out", &out],
+            vec!["/dev/zero"],
+        ),
+        (
+            "observe --free unknown",
+            vec![
+                "observe", &p, "--poses", &poses, "--free", "nope", "--out", &out,
+            ],
+            vec!["--free"],
+        ),
+        (
+            "identify short csv",
+            vec!["identify", &p, &bad_csv, "--out", &out],
+            vec!["short.csv"],
+        ),
+        (
+            "identify nan row",
+            vec!["identify", &p, &nan_meas, "--out", &out],
+            vec!["nan_meas.csv:2"],
+        ),
+        (
+            "identify /dev/zero",
+            vec!["identify", &p, "/dev/zero", "--out", &out],
+            vec!["/dev/zero"],
+        ),
+        (
+            "compensate short csv",
+            vec!["compensate", &p, "--poses", &bad_csv],
+            vec!["short.csv"],
+        ),
+        (
+            "compensate missing params",
+            vec![
+                "compensate",
+                &p,
+                "--poses",
+                &poses,
+                "--params",
+                "/nonexistent/x.toml",
+            ],
+            vec!["--params"],
+        ),
+        (
+            "design missing file",
+            vec!["design", "/nonexistent/p.toml", "--out", &out],
+            vec!["/nonexistent/p.toml"],
+        ),
+        (
+            "design on a platform file",
+            vec!["design", &p, "--out", &out],
+            vec!["good.toml"],
+        ),
+        (
+            "simulate-calibration on a platform file",
+            vec!["simulate-calibration", &p, "--out", &out],
+            vec!["good.toml"],
+        ),
+        (
+            "simulate-calibration missing",
+            vec!["simulate-calibration", "/nonexistent/c.toml", "--out", &out],
+            vec!["/nonexistent/c.toml"],
+        ),
+    ];
+    for (name, a, needles) in more {
+        cases.push(case(name, &a, 2, &needles));
+    }
+}
+
 #[test]
 fn hostile_corpus() {
     let dir = scratch("hostile");
@@ -629,6 +772,7 @@ fn hostile_corpus() {
     argument_cases(&dir, &mut cases);
     problem_cases(&dir, &mut cases);
     accuracy_cases(&dir, &mut cases);
+    calibration_cases(&dir, &mut cases);
     assert!(cases.len() >= 300, "the corpus has {} cases", cases.len());
     eprintln!("hostile corpus: {} cases", cases.len());
     run_all(&cases, &dir);

@@ -98,27 +98,14 @@ pub struct Args {
     pub out_params: Option<PathBuf>,
 }
 
-/// Refuse a report folder that exists, is not empty and was not made by
-/// this program (no `index.json`).
-pub fn check_out_dir(dir: &Path) -> Result<(), CliError> {
-    if dir.exists() {
-        if !dir.is_dir() {
-            return Err(CliError::Input(format!(
-                "{}: --out exists and is not a folder",
-                dir.display()
-            )));
-        }
-        let empty = std::fs::read_dir(dir)
-            .map(|mut d| d.next().is_none())
-            .unwrap_or(false);
-        if !empty && !dir.join("index.json").exists() {
-            return Err(CliError::Input(format!(
-                "{}: the folder is not empty and was not written by stewart-opt (no index.json); choose another --out",
-                dir.display()
-            )));
-        }
-    }
-    Ok(())
+/// Check a report folder before any work: the one mechanism of
+/// [`stewart_opt::report::OutputDir`] (a folder with a user's files is
+/// refused unless `--force`; call `create` on the result before writing).
+pub fn check_out_dir(
+    dir: &Path,
+    global: Global,
+) -> Result<stewart_opt::report::OutputDir, CliError> {
+    super::output_dir(dir, global)
 }
 
 /// Refuse an output file that exists or whose folder does not.
@@ -259,7 +246,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("reports").join(format!("{}_calibration", platform.name)));
-    check_out_dir(&out)?;
+    let out_dir = check_out_dir(&out, global)?;
     if let Some(p) = &args.out_params {
         check_new_file(p, "--out-params")?;
     }
@@ -370,6 +357,9 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         "out_params": args.out_params.as_ref().map(|p| p.display().to_string()),
     });
     // Report folder.
+    out_dir
+        .create()
+        .map_err(|e| CliError::Failed(e.to_string()))?;
     let mut rep = Report::new(&out, "identify", "Parameter identification")
         .map_err(|e| CliError::Failed(e.to_string()))?;
     rep.text(&format!(

@@ -49,7 +49,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("reports").join(format!("{}_calibration", platform.name)));
-    check_out_dir(&out)?;
+    let out_dir = check_out_dir(&out, global)?;
     let model = build_model(&platform, &args.model)?;
     let free = free_set(&model, &args.free, args.model.model)?;
     let scales = parameter_scales(&model, &args.free)?;
@@ -96,6 +96,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         doc["gauge_dimension"] = json!(o.null_space.len());
     }
     let fail = |e: stewart_opt::report::ReportError| CliError::Failed(e.to_string());
+    out_dir.create().map_err(fail)?;
     let mut rep = Report::new(&out, "observe", "Observability").map_err(fail)?;
     rep.text(&format!(
         "Model `{}`, {} parameters, {} poses from `{}`. Rank **{}** (threshold {:.3e}); condition number {}.\n\n| index | value |\n|---|---|\n| O1 | {:.4e} |\n| O2 | {:.4e} |\n| O3 | {:.4e} |\n| O4 | {:.4e} |\n| O5 | {:.4e} |\n\n{INDEX_DEFINITIONS}\n",

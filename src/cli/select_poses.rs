@@ -203,6 +203,11 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
                 .join("select_poses")
         })
     });
+    // The report folder is checked before any work (the one mechanism).
+    let report_out = match &report_dir {
+        Some(d) => Some(super::output_dir(d, global)?),
+        None => None,
+    };
 
     let progress = bar(global.quiet, "candidates");
     let set = sample_candidates(&platform, &copts, &progress).map_err(input)?;
@@ -240,7 +245,8 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         written = Some(out.display().to_string());
     }
     let mut report_path = None;
-    if let Some(dir) = &report_dir {
+    if let (Some(dir), Some(o)) = (&report_dir, &report_out) {
+        o.create().map_err(CliError::Output)?;
         let progress = bar(global.quiet, "criterion vs K");
         let p = write_report(
             dir, &platform, args, criterion, &blocks, &poses, &selection, &sorted, &sopts,

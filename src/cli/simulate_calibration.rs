@@ -37,7 +37,7 @@ pub fn run_cmd(args: &Args, global: Global) -> Result<(), CliError> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("reports").join(&stem));
-    check_out_dir(&out)?;
+    let out_dir = check_out_dir(&out, global)?;
     let pb = bar(global.quiet, "calibration study");
     let r = run(&problem, &pb).map_err(|e| match e {
         stewart_opt::calibration::CalibrationError::BadInput(m) => {
@@ -47,6 +47,7 @@ pub fn run_cmd(args: &Args, global: Global) -> Result<(), CliError> {
     })?;
     pb.finish_and_clear();
     let u = r.units.clone();
+    out_dir.create().map_err(CliError::Output)?;
     write_report(
         &out,
         &stem,
