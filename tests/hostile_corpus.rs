@@ -761,6 +761,51 @@ fn calibration_cases(dir: &std::path::Path, cases: &mut Vec<Case>) {
     ];
     for (name, a, needles) in more {
         cases.push(case(name, &a, 2, &needles));
+    } // absurd magnitudes in parameter files and slice heights (class 1)
+    let slices = write(
+        dir,
+        "slices.toml",
+        "name = \"s\"\nplatform = \"good.toml\"\n[workspace]\nslices = [5.0, 1e308]\n",
+    );
+    cases.push(case(
+        "workspace slice at 1e308",
+        &["workspace", &slices, "--out", &out],
+        2,
+        &["workspace.slices"],
+    ));
+    for (k, (body, field)) in [
+        ("mode = \"deviations\"\noff1 = -1e300\n", "off1"),
+        ("mode = \"deviations\"\nb2x = 1e9\n", "b2x"),
+        ("mode = \"deviations\"\n[leg1]\noff = -1e300\n", "leg1.off"),
+        (
+            "mode = \"deviations\"\n[leg3]\nalpha0 = 1e5\n",
+            "leg3.alpha0",
+        ),
+    ]
+    .iter()
+    .enumerate()
+    {
+        let f = write(dir, &format!("absurd{k}.toml"), body);
+        let model = if field.starts_with("leg") {
+            "accurate"
+        } else {
+            "conventional"
+        };
+        cases.push(case(
+            format!("ik --params absurd {field}"),
+            &[
+                "ik",
+                &p,
+                "--pose",
+                "0,0,5.5,0,0,0",
+                "--model",
+                model,
+                "--params",
+                &f,
+            ],
+            2,
+            &[field],
+        ));
     }
 }
 

@@ -466,6 +466,26 @@ impl Problem {
             }
         }
         let platform = Platform::from_file(&platform_file)?;
+        // Slice heights where the plate centre can be: |z| within the
+        // longest leg plus the platform's size (beyond, a slice is empty by
+        // construction, and 1e308 would only draw an empty figure).
+        if let (Some(zs), Some(w)) = (&workspace.slices, &raw.workspace) {
+            let reach = platform.limits.l_max + platform.size();
+            if let (Some(z), Some(span)) = (
+                zs.iter().find(|z| z.abs() > reach),
+                w.slices.as_ref().map(|v| v.span()),
+            ) {
+                return c.err(
+                    "workspace.slices",
+                    span,
+                    format!(
+                        "a slice height of {} lies outside every reachable height (|z| <= Lmax + platform size = {})",
+                        crate::input::show(*z),
+                        crate::input::show(reach)
+                    ),
+                );
+            }
+        }
         for (k, s) in raw.sweep.iter().enumerate() {
             if matches!(
                 s.kind.get_ref(),

@@ -37,6 +37,11 @@ use std::path::{Path, PathBuf};
 use toml::Spanned;
 
 /// Errors reading or applying a parameter file.
+/// Largest |length| of a parameter file value (a full value or a
+/// deviation), as a multiple of the model's characteristic length: beyond
+/// it a value is not a description of this platform (issue 8, class 1).
+pub const MAX_LENGTH_FACTOR: f64 = 1000.0;
+
 pub type ParamsError = crate::input::FileError;
 
 /// How the values of a parameter file are read.
@@ -287,6 +292,18 @@ impl ParamsFile {
                     format!("must be a finite number (got {})", e.value),
                 ));
             }
+            let bound = MAX_LENGTH_FACTOR * KinematicModel::characteristic_length(model);
+            if (e.value * length).abs() > bound {
+                return Err(self.invalid(
+                    &names[e.index],
+                    Some(e.line),
+                    format!(
+                        "{} is not a plausible length for this platform (|value| <= {} = {MAX_LENGTH_FACTOR} x its size)",
+                        crate::input::show(e.value),
+                        crate::input::show(bound / length)
+                    ),
+                ));
+            }
             match self.mode {
                 ParamsMode::Deviations => values[e.index] += e.value * length,
                 ParamsMode::Full => values[e.index] = e.value * length,
@@ -344,8 +361,30 @@ impl ParamsFile {
                 ));
             }
             let v = if LEG_PARAMETER_IS_ANGLE[e.index] {
+                if e.value.abs() > 360.0 {
+                    return Err(self.invalid(
+                        &field,
+                        Some(e.line),
+                        format!(
+                            "{} degrees is not a plausible angle (|value| <= 360)",
+                            crate::input::show(e.value)
+                        ),
+                    ));
+                }
                 e.value.to_radians()
             } else {
+                let bound = MAX_LENGTH_FACTOR * KinematicModel::characteristic_length(model);
+                if (e.value * length).abs() > bound {
+                    return Err(self.invalid(
+                        &field,
+                        Some(e.line),
+                        format!(
+                            "{} is not a plausible length for this platform (|value| <= {} = {MAX_LENGTH_FACTOR} x its size)",
+                            crate::input::show(e.value),
+                            crate::input::show(bound / length)
+                        ),
+                    ));
+                }
                 e.value * length
             };
             match self.mode {
