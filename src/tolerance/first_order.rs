@@ -20,25 +20,16 @@ pub struct FirstOrder {
 
 /// The identification-type Jacobian `∂(δp, δr)/∂u` (6×m) at `pose` for the
 /// model's parameters: readings fixed, `J_m δt + (∂r/∂u) δu = 0` gives the
-/// base-frame twist `δt = (v, ω) = −J_m⁻¹ (∂r/∂u) δu` (one LU factorisation
-/// and one solve of all m right-hand sides), and the deviation of
-/// eqs. (5.5)–(5.7) in the plate frame is `(Rᵀv, Rᵀω)`.
+/// base-frame twist `δt = (v, ω) = −J_m⁻¹ (∂r/∂u) δu`
+/// ([`crate::model::sensitivity::twist_jacobian`]: one LU factorisation and
+/// one solve of all m right-hand sides), and the deviation of
+/// eqs. (5.5)–(5.7) in the plate frame is `(Rᵀv, Rᵀω)` (translation first,
+/// the order of [`Pose::deviation_to`]).
 pub fn error_jacobian<M: KinematicModel + ?Sized>(
     model: &M,
     pose: &Pose,
 ) -> Result<DMatrix<f64>, ModelError> {
-    let jm = model.readings_jacobian(pose)?;
-    let ju = model.parameter_jacobian(pose)?;
-    let singular = || ModelError::Singular {
-        what: "error propagation: singular manipulator Jacobian",
-        iterations: 0,
-        residual: f64::NAN,
-    };
-    let lu = jm.lu();
-    if !lu.is_invertible() {
-        return Err(singular());
-    }
-    let t = lu.solve(&(-ju)).ok_or_else(singular)?;
+    let t = crate::model::sensitivity::twist_jacobian(model, pose, None, None)?;
     let rt = pose.rotation.matrix().transpose();
     let mut out = DMatrix::zeros(6, t.ncols());
     out.rows_mut(0, 3).copy_from(&(rt * t.rows(0, 3)));
