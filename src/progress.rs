@@ -10,6 +10,9 @@ pub trait Progress: Sync {
     fn set_total(&self, _total: u64) {}
     /// `n` more units are done.
     fn advance(&self, _n: u64) {}
+    /// A short line saying what is being done now (e.g. "start 2 of 4,
+    /// iteration 7, volume 168.2"); the command line shows it beside the bar.
+    fn message(&self, _text: &str) {}
 }
 
 /// No progress reporting.

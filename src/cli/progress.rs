@@ -13,6 +13,9 @@ impl Progress for Bar {
     fn advance(&self, n: u64) {
         self.0.inc(n);
     }
+    fn message(&self, text: &str) {
+        self.0.set_message(text.to_string());
+    }
 }
 
 impl Bar {
@@ -49,5 +52,7 @@ mod tests {
         b.set_total(10);
         b.advance(3);
         assert_eq!(b.0.position(), 3);
+        b.message("start 1 of 2");
+        assert_eq!(b.0.message(), "start 1 of 2");
     }
 }
