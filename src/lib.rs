@@ -3,6 +3,7 @@
 pub mod calibration;
 pub mod constraints;
 pub mod design;
+pub mod estimate;
 pub mod input;
 pub mod model;
 pub mod platform;

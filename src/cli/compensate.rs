@@ -9,7 +9,7 @@
 //! the exit code is 2.
 
 use super::io::{pose_from, read_csv, LEG_COLUMNS, POSE_COLUMNS};
-use super::select_poses::{check_new_file, write_new_file};
+use super::{check_new_file, write_new_file};
 use super::{load_platform, print_json, CliError, Global, ModelKind};
 use serde_json::{json, Value};
 use std::path::PathBuf;
@@ -61,7 +61,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         )));
     }
     if let Some(out) = &args.out {
-        check_new_file(out)?;
+        check_new_file(out, "--out")?;
     }
     let targets: Vec<Pose> = rows.iter().map(|(_, a)| pose_from(*a)).collect();
     let fk = FkOptions::default();
@@ -106,7 +106,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
                 }),
             )
             .map_err(|e| CliError::Failed(e.to_string()))?;
-            write_new_file(out, &text)?;
+            write_new_file(out, "--out", &text)?;
             written = Some(out.display().to_string());
         }
     }

@@ -1,7 +1,9 @@
 //! `stewart-opt identify`: parameter identification from measurements
 //! (chapter 5), and the helpers `observe` shares with it.
 
-use super::{build_model, load_platform, print_json, CliError, Global, ModelArgs, ModelKind};
+use super::{
+    build_model, check_new_file, load_platform, print_json, CliError, Global, ModelArgs, ModelKind,
+};
 use clap::ValueEnum;
 use serde_json::{json, Map, Value};
 use std::path::{Path, PathBuf};
@@ -106,26 +108,6 @@ pub fn check_out_dir(
     global: Global,
 ) -> Result<stewart_opt::report::OutputDir, CliError> {
     super::output_dir(dir, global)
-}
-
-/// Refuse an output file that exists or whose folder does not.
-pub fn check_new_file(path: &Path, flag: &str) -> Result<(), CliError> {
-    if path.exists() {
-        return Err(CliError::Input(format!(
-            "{}: {flag} exists; it is never overwritten",
-            path.display()
-        )));
-    }
-    if let Some(parent) = path.parent() {
-        if !parent.as_os_str().is_empty() && !parent.is_dir() {
-            return Err(CliError::Input(format!(
-                "{}: {flag}: folder {} does not exist",
-                path.display(),
-                parent.display()
-            )));
-        }
-    }
-    Ok(())
 }
 
 /// Write `text` to the new file `path` (temporary name, then a link that

@@ -83,6 +83,43 @@ pub struct Global {
     pub force: bool,
 }
 
+/// Refuse an output file (chosen by `flag`, e.g. `--out`) that exists or
+/// whose folder does not, before any work: files are never overwritten.
+pub fn check_new_file(path: &Path, flag: &str) -> Result<(), CliError> {
+    if path.exists() {
+        return Err(CliError::Input(format!(
+            "{}: {flag} exists; choose another name (files are never overwritten)",
+            path.display()
+        )));
+    }
+    if let Some(d) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+        if !d.is_dir() {
+            return Err(CliError::Input(format!(
+                "{}: {flag}: folder {} does not exist",
+                path.display(),
+                d.display()
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// Write `text` to the new file `path` (checked by [`check_new_file`] again,
+/// then a temporary file and a rename: `report::write_atomic`).
+pub fn write_new_file(path: &Path, flag: &str, text: &str) -> Result<(), CliError> {
+    check_new_file(path, flag)?;
+    stewart_opt::report::write_atomic(path, text.as_bytes())
+        .map_err(|e| CliError::Failed(e.to_string()))
+}
+
+/// Print a work estimate on stderr before long work, unless `--quiet`
+/// (with `--json` too: stdout stays one object, which carries the estimate).
+pub fn announce(estimate: &stewart_opt::estimate::Estimate, global: Global) {
+    if !global.quiet {
+        eprintln!("{}", estimate.line());
+    }
+}
+
 /// A command's failure, mapped to the exit code: 1 for a computation that
 /// failed, 2 for bad input of any kind (arguments, files, values, output
 /// paths). With `--json` it is printed as one JSON object on stdout,

@@ -7,7 +7,10 @@
 
 use super::io::POSE_COLUMNS;
 use super::progress::bar;
-use super::{build_model, load_platform, print_json, CliError, Global, ModelArgs};
+use super::{
+    build_model, check_new_file, load_platform, print_json, write_new_file, CliError, Global,
+    ModelArgs,
+};
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 use stewart_opt::calibration::select::{
@@ -17,7 +20,7 @@ use stewart_opt::calibration::select::{
 };
 use stewart_opt::pose::Pose;
 use stewart_opt::report::svg::{Mark, Plot, Series};
-use stewart_opt::report::{write_atomic, Report};
+use stewart_opt::report::Report;
 use stewart_opt::KinematicModel;
 
 /// Random sets the selection is compared with.
@@ -115,33 +118,6 @@ fn cell(v: f64) -> String {
     }
 }
 
-/// Refuse to overwrite: the output file must not exist and its folder must.
-pub fn check_new_file(path: &Path) -> Result<(), CliError> {
-    if path.exists() {
-        return Err(CliError::Input(format!(
-            "{}: exists; choose another name (files are never overwritten)",
-            path.display()
-        )));
-    }
-    let parent = path.parent().filter(|p| !p.as_os_str().is_empty());
-    if let Some(d) = parent {
-        if !d.is_dir() {
-            return Err(CliError::Input(format!(
-                "{}: folder {} does not exist",
-                path.display(),
-                d.display()
-            )));
-        }
-    }
-    Ok(())
-}
-
-/// Write `text` to the new file `path` (temporary file, then rename).
-pub fn write_new_file(path: &Path, text: &str) -> Result<(), CliError> {
-    check_new_file(path)?;
-    write_atomic(path, text.as_bytes()).map_err(|e| CliError::Failed(e.to_string()))
-}
-
 fn pose_row(p: &Pose) -> Vec<String> {
     p.to_array_deg().iter().map(|v| format!("{v}")).collect()
 }
@@ -194,7 +170,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     // K against the parameters and N before any work
     sopts.validate(args.candidates, free.len()).map_err(input)?;
     if let Some(out) = &args.out {
-        check_new_file(out)?;
+        check_new_file(out, "--out")?;
     }
     let report_dir = (!args.no_report).then(|| {
         args.report.clone().unwrap_or_else(|| {
@@ -241,7 +217,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     if let Some(out) = &args.out {
         let text = stewart_opt::report::csv_text(&POSE_COLUMNS, chosen.iter().map(pose_row))
             .map_err(|e| CliError::Failed(e.to_string()))?;
-        write_new_file(out, &text)?;
+        write_new_file(out, "--out", &text)?;
         written = Some(out.display().to_string());
     }
     let mut report_path = None;

@@ -5,10 +5,14 @@ use super::progress::bar;
 use super::{output_dir, print_json, CliError, Global};
 use serde_json::json;
 use std::path::PathBuf;
-use stewart_opt::progress::Progress;
+use stewart_opt::estimate::Estimate;
+use stewart_opt::progress::{Progress, Stage};
 use stewart_opt::report::workspace::{write_workspace_report, WorkspaceRun};
 use stewart_opt::workspace::problem::Problem;
-use stewart_opt::workspace::{orientation_convergence, volume, OrientationSet, VolumeOptions};
+use stewart_opt::workspace::volume::ROWS_PER_PANEL;
+use stewart_opt::workspace::{
+    orientation_convergence_with_progress, volume_with_progress, OrientationSet, VolumeOptions,
+};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -33,18 +37,48 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         tolerance: w.tolerance,
         ..Default::default()
     };
+    // the work, estimated before it starts (one line on stderr)
+    let mut estimate = Estimate::sum(
+        "workspace",
+        &[
+            stewart_opt::estimate::volume(set.rotations.len(), &opts),
+            stewart_opt::estimate::convergence(&w.rpy, &w.convergence, &opts),
+        ],
+    );
+    estimate.detail = if w.convergence.is_empty() {
+        format!("over {} orientation(s)", set.rotations.len())
+    } else {
+        format!(
+            "over {} orientation(s) and a convergence study of {} sampling(s)",
+            set.rotations.len(),
+            w.convergence.len()
+        )
+    };
+    super::announce(&estimate, global);
+    // the bar counts quadrature rows (each `azimuth` rays through every
+    // orientation): the volume's, then each sampling's of the convergence
+    // study, growing as they refine, then one unit for the report
     let progress = bar(global.quiet, "workspace");
-    progress.set_total(2 + w.convergence.len() as u64);
-    let result =
-        volume(&problem.platform, &set, &opts).map_err(|e| CliError::Failed(e.to_string()))?;
-    progress.advance(1);
+    let initial = opts.initial_panels as u64 * ROWS_PER_PANEL;
+    let study_rows = initial * w.convergence.len() as u64;
+    let stage = Stage::new(&progress, 0, study_rows + 1);
+    let result = volume_with_progress(&problem.platform, &set, &opts, &stage)
+        .map_err(|e| CliError::Failed(e.to_string()))?;
+    let done = stage.total();
     let mut convergence = Vec::new();
     if !w.convergence.is_empty() {
-        convergence =
-            orientation_convergence(&problem.platform, &w.rpy, w.mode, &w.convergence, &opts)
-                .map_err(|e| CliError::Failed(e.to_string()))?;
-        progress.advance(w.convergence.len() as u64);
+        let stage = Stage::new(&progress, done, 1);
+        convergence = orientation_convergence_with_progress(
+            &problem.platform,
+            &w.rpy,
+            w.mode,
+            &w.convergence,
+            &opts,
+            &stage,
+        )
+        .map_err(|e| CliError::Failed(e.to_string()))?;
     }
+    progress.message("report");
     let run = WorkspaceRun {
         set: set.clone(),
         result: result.clone(),
@@ -74,6 +108,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
             "centre": result.centre,
             "convergence": run.convergence,
             "report_dir": dir.display().to_string(),
+            "estimate": estimate,
         }));
         return Ok(());
     }

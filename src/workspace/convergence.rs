@@ -1,9 +1,10 @@
 //! The orientation-sampling convergence study (section 2.2).
 
 use super::orientation::{OrientationSet, RpyBox, SetMode};
-use super::volume::{volume, VolumeOptions};
+use super::volume::{volume_with_progress, VolumeOptions, ROWS_PER_PANEL};
 use super::WorkspaceError;
 use crate::platform::Platform;
+use crate::progress::{Progress, Stage};
 use serde::Serialize;
 
 /// One point of an orientation-sampling convergence study.
@@ -31,10 +32,38 @@ pub fn orientation_convergence(
     ns: &[usize],
     opts: &VolumeOptions,
 ) -> Result<Vec<ConvergencePoint>, WorkspaceError> {
+    orientation_convergence_with_progress(platform, rpy, mode, ns, opts, &())
+}
+
+/// [`orientation_convergence`], reporting progress per quadrature row of
+/// every volume (see [`volume_with_progress`]): the total starts as the
+/// initial rows of all samplings and grows as each one refines; at the end
+/// the position equals the total.
+pub fn orientation_convergence_with_progress(
+    platform: &Platform,
+    rpy: &RpyBox,
+    mode: SetMode,
+    ns: &[usize],
+    opts: &VolumeOptions,
+    progress: &dyn Progress,
+) -> Result<Vec<ConvergencePoint>, WorkspaceError> {
+    opts.validate()?;
+    let initial = opts.initial_panels as u64 * ROWS_PER_PANEL;
+    let mut done = 0u64;
+    progress.set_total(initial.saturating_mul(ns.len() as u64));
     let mut out = Vec::with_capacity(ns.len());
-    for &n in ns {
+    for (k, &n) in ns.iter().enumerate() {
         let set = OrientationSet::sampled_box(rpy, n, mode);
-        let r = volume(platform, &set, opts)?;
+        progress.message(&format!(
+            "sampling {} of {} (n = {n}, {} orientations)",
+            k + 1,
+            ns.len(),
+            set.rotations.len()
+        ));
+        let later = initial.saturating_mul((ns.len() - k - 1) as u64);
+        let stage = Stage::new(progress, done, later);
+        let r = volume_with_progress(platform, &set, opts, &stage)?;
+        done = done.saturating_add(stage.total());
         out.push(ConvergencePoint {
             n,
             orientations: set.rotations.len(),

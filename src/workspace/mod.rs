@@ -81,14 +81,16 @@ pub mod volume;
 
 pub use boundary::{boundary_points, BoundaryPoint, BoundaryShare};
 pub use centre::find_centre;
-pub use convergence::{orientation_convergence, ConvergencePoint};
+pub use convergence::{
+    orientation_convergence, orientation_convergence_with_progress, ConvergencePoint,
+};
 pub use design::{Design, DesignVar};
 pub use gradient::{fixed_node_volume, volume_gradient, FrozenRule, VolumeGradient};
 pub use line::{feasible_on_line, Bound, End, IntervalSet, LegFrame, LineOptions};
 pub use orientation::{OrientationSet, RpyBox, SetMode};
 pub use quadrature::{direction, MAX_AZIMUTH};
 pub use set::{frames, set_bounding_box, set_on_line};
-pub use volume::{volume, VolumeOptions, VolumeResult, VolumeStatus};
+pub use volume::{volume, volume_with_progress, VolumeOptions, VolumeResult, VolumeStatus};
 
 /// Errors of the workspace computations (bad options; a computation whose
 /// workspace is empty is not an error but a [`VolumeStatus`]).

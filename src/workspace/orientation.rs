@@ -60,6 +60,15 @@ impl RpyBox {
         self.roll[0] == self.roll[1] && self.pitch[0] == self.pitch[1] && self.yaw[0] == self.yaw[1]
     }
 
+    /// Number of rotations [`RpyBox::sample`] returns for `n`, without
+    /// building them (for work estimates).
+    pub fn sample_count(&self, n: usize) -> usize {
+        let axis = |r: [f64; 2]| if r[0] == r[1] || n <= 1 { 1 } else { n };
+        axis(self.roll)
+            .saturating_mul(axis(self.pitch))
+            .saturating_mul(axis(self.yaw))
+    }
+
     /// `n` values per (non-degenerate) axis, end points included; degenerate
     /// axes contribute one value. Returns the rotations, roll slowest.
     pub fn sample(&self, n: usize) -> Vec<Rotation3<f64>> {
@@ -149,5 +158,9 @@ mod tests {
             yaw: [-5.0, 5.0],
         };
         assert_eq!(mixed.sample(3).len(), 9);
+        for n in 0..5 {
+            assert_eq!(mixed.sample_count(n), mixed.sample(n).len());
+            assert_eq!(b.sample_count(n), b.sample(n).len());
+        }
     }
 }

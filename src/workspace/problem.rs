@@ -218,6 +218,58 @@ impl Ctx<'_> {
     }
 }
 
+/// Refuse requests whose estimated work ([`crate::estimate`]) under the
+/// initial rule exceeds [`crate::estimate::MAX_LINE_SOLVES`], before any
+/// work, naming the field that drives it.
+fn work_caps(
+    c: &Ctx,
+    raw: &RawProblem,
+    workspace: &WorkspaceSpec,
+    sweeps: &[SweepSpec],
+) -> Result<(), ProblemError> {
+    use crate::estimate::{thousands, MAX_LINE_SOLVES};
+    let too_much = |e: crate::estimate::Estimate| {
+        format!(
+            "asks for about {} line solves ({}), more than the cap of {}; ask for fewer samples, azimuths or values",
+            thousands(e.units),
+            e.detail,
+            thousands(MAX_LINE_SOLVES)
+        )
+    };
+    let opts = super::VolumeOptions {
+        azimuth: workspace.azimuth,
+        ..Default::default()
+    };
+    if let Some(w) = &raw.workspace {
+        let one = crate::estimate::volume(workspace.rpy.sample_count(workspace.samples), &opts);
+        if one.units > MAX_LINE_SOLVES {
+            let (field, span) = match (&w.samples, &w.azimuth) {
+                (Some(s), _) => ("workspace.samples", s.span()),
+                (None, Some(a)) => ("workspace.azimuth", a.span()),
+                (None, None) => ("name", raw.name.span()),
+            };
+            return c.err(field, span, too_much(one));
+        }
+        let conv = crate::estimate::convergence(&workspace.rpy, &workspace.convergence, &opts);
+        if let (true, Some(v)) = (conv.units > MAX_LINE_SOLVES, &w.convergence) {
+            return c.err("workspace.convergence", v.span(), too_much(conv));
+        }
+    }
+    for (k, (s, raw_s)) in sweeps.iter().zip(&raw.sweep).enumerate() {
+        let e = crate::estimate::sweep(s);
+        if e.units > MAX_LINE_SOLVES {
+            let (field, span) = match &raw_s.samples {
+                Some(n) if s.kind == super::sweep::SweepKind::OrientationBox => {
+                    (format!("sweep[{k}].samples"), n.span())
+                }
+                _ => (format!("sweep[{k}].values"), raw_s.values.span()),
+            };
+            return c.err(field, span, too_much(e));
+        }
+    }
+    Ok(())
+}
+
 impl Problem {
     /// Read and validate a problem file and the platform it references.
     pub fn from_file(path: &Path) -> Result<Problem, ProblemError> {
@@ -465,6 +517,7 @@ impl Problem {
                 }
             }
         }
+        work_caps(&c, &raw, &workspace, &sweeps)?;
         let platform = Platform::from_file(&platform_file)?;
         // Slice heights where the plate centre can be: |z| within the
         // longest leg plus the platform's size (beyond, a slice is empty by

@@ -179,6 +179,8 @@ pub(super) struct Rays<'a> {
     pub(super) centre: Vector3<f64>,
     pub(super) t_max: f64,
     pub(super) opts: &'a VolumeOptions,
+    /// Advanced by one as each row finishes.
+    pub(super) progress: &'a dyn crate::progress::Progress,
 }
 
 impl Rays<'_> {
@@ -351,7 +353,11 @@ impl Rays<'_> {
         let nodes = kronrod_nodes(a, b);
         let rows: Vec<(f64, Sums)> = nodes
             .par_iter()
-            .map(|&(mu, wk, wg)| (mu, self.row(mu, wk, wg, with_boundary)))
+            .map(|&(mu, wk, wg)| {
+                let row = self.row(mu, wk, wg, with_boundary);
+                self.progress.advance(1);
+                (mu, row)
+            })
             .collect();
         let mut kink = 0.0;
         for k in 0..rows.len() - 1 {

@@ -13,6 +13,7 @@ use super::quadrature::{ray_length, Panel, Rays, Sums, MAX_AZIMUTH};
 use super::set::{frames, set_bounding_box};
 use super::WorkspaceError;
 use crate::platform::Platform;
+use crate::progress::Progress;
 use nalgebra::Vector3;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -194,6 +195,26 @@ pub fn volume(
     set: &OrientationSet,
     opts: &VolumeOptions,
 ) -> Result<VolumeResult, WorkspaceError> {
+    volume_with_progress(platform, set, opts, &())
+}
+
+/// Rows (of constant `μ`) in one Gauss–Kronrod panel: the unit of work that
+/// [`volume_with_progress`] reports.
+pub const ROWS_PER_PANEL: u64 = 15;
+
+/// [`volume`], reporting progress: the total is the rows of the initial rule
+/// (`initial_panels × 15`, each row `azimuth` rays through every orientation
+/// of the set) and grows by 30 rows with each panel split of the adaptive
+/// refinement; `advance(1)` comes as each row finishes (one atomic add per
+/// row, from the rayon threads). At the end the position equals the total,
+/// which is `panels × 15` of the result (0 for an empty workspace). The
+/// result is identical to [`volume`]'s.
+pub fn volume_with_progress(
+    platform: &Platform,
+    set: &OrientationSet,
+    opts: &VolumeOptions,
+    progress: &dyn Progress,
+) -> Result<VolumeResult, WorkspaceError> {
     opts.validate()?;
     let frames = frames(platform, set)?;
     let empty = |centre: Vector3<f64>| VolumeResult {
@@ -213,13 +234,17 @@ pub fn volume(
         overflowed_rays: 0,
     };
     let Some((lo, hi)) = set_bounding_box(&frames, set.mode) else {
+        progress.set_total(0);
         return Ok(empty(Vector3::zeros()));
     };
     let centre = match opts.centre {
         Some(c) => c,
         None => match find_centre(&frames, set.mode, opts.centre_grid, &opts.line) {
             Some(c) => c,
-            None => return Ok(empty(0.5 * (lo + hi))),
+            None => {
+                progress.set_total(0);
+                return Ok(empty(0.5 * (lo + hi)));
+            }
         },
     };
     let frames: Vec<LegFrame> = frames.into_iter().map(|f| f.with_origin(centre)).collect();
@@ -229,9 +254,12 @@ pub fn volume(
         centre,
         t_max: ray_length(&centre, &lo, &hi),
         opts,
+        progress,
     };
     let wb = opts.boundary;
     let p = opts.initial_panels;
+    let mut total_rows = p as u64 * ROWS_PER_PANEL;
+    progress.set_total(total_rows);
     let mut panels: Vec<Panel> = (0..p)
         .into_par_iter()
         .map(|k| {
@@ -260,6 +288,8 @@ pub fn volume(
             .map(|(i, _)| i)
             .unwrap_or(0);
         let q = panels.swap_remove(worst);
+        total_rows += 2 * ROWS_PER_PANEL;
+        progress.set_total(total_rows);
         let mid = 0.5 * (q.a + q.b);
         let (l, r) = rayon::join(|| rays.panel(q.a, mid, wb), || rays.panel(mid, q.b, wb));
         panels.push(l);
