@@ -6,8 +6,12 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
+use std::sync::atomic::{AtomicU64, Ordering};
+use stewart_opt::progress::Progress;
 use stewart_opt::workspace::slice::{seed_volume, SeedOptions, SeedSearch};
-use stewart_opt::workspace::{volume, OrientationSet, RpyBox, SetMode, VolumeOptions};
+use stewart_opt::workspace::{
+    volume, volume_with_progress, OrientationSet, RpyBox, SetMode, VolumeOptions,
+};
 use stewart_opt::Platform;
 
 fn bench(c: &mut Criterion) {
@@ -80,6 +84,32 @@ fn bench(c: &mut Criterion) {
         b.iter(|| volume(black_box(&p), &boxed, &opts).unwrap())
     });
     g.finish();
+
+    // progress per quadrature row (issue 8): an atomic add a row against no
+    // progress sink, same options, same run
+    let counter = Counter(AtomicU64::new(0));
+    let mut g = c.benchmark_group("workspace_progress");
+    g.sample_size(20);
+    g.bench_function("default_no_progress", |b| {
+        b.iter(|| volume(black_box(&p), &set, &VolumeOptions::default()).unwrap())
+    });
+    g.bench_function("default_counting_progress", |b| {
+        b.iter(|| {
+            volume_with_progress(black_box(&p), &set, &VolumeOptions::default(), &counter).unwrap()
+        })
+    });
+    g.finish();
+}
+
+/// A progress sink that counts rows with atomics, as the CLI's bar does.
+struct Counter(AtomicU64);
+impl Progress for Counter {
+    fn set_total(&self, t: u64) {
+        self.0.store(t, Ordering::Relaxed);
+    }
+    fn advance(&self, n: u64) {
+        self.0.fetch_add(n, Ordering::Relaxed);
+    }
 }
 
 criterion_group!(benches, bench);

@@ -28,13 +28,18 @@ pub const SECONDS_PER_ACCURATE_FK: f64 = 6.8e-6;
 /// 2,000 candidates in 1.02 s (BENCHMARKS.md, "Pose selection").
 pub const SECONDS_PER_CANDIDATE: f64 = 5.1e-4;
 /// Seconds per identification of the calibration study (the whole
-/// `problems/calibration.toml` study, 1.28 s, has 30 identifications and
+/// `problems/calibration.toml` study, 1.28 s, has 31 identifications and
 /// its selections: BENCHMARKS.md, "The calibration study").
-pub const SECONDS_PER_IDENTIFICATION: f64 = 0.043;
+pub const SECONDS_PER_IDENTIFICATION: f64 = 0.041;
 /// Seconds per SCP iteration of the design optimiser (a frozen-rule volume
 /// with its gradient, 1.26 ms, and a clarabel subproblem; 4 starts of
 /// `problems/max_volume.toml` in 582 ms: BENCHMARKS.md, "Design").
 pub const SECONDS_PER_SCP_ITERATION: f64 = 5.0e-3;
+
+/// How many times the work of its initial rule an adaptive volume typically
+/// does (6.4× for the default rule on the standard platform, 1.8–6.1× for
+/// tolerance 1e-2 with one or eight orientations: `tests/progress.rs`).
+pub const TYPICAL_REFINEMENT: u64 = 8;
 
 /// Largest number of line solves a workspace request may need under its
 /// initial rule (about 1,000 s at the benchmarked cost): beyond it the
@@ -50,12 +55,17 @@ pub struct Estimate {
     pub unit: &'static str,
     /// Units of work of the initial (or fixed) rule.
     pub units: u64,
+    /// Units of work typically needed: `units` for fixed rules, up to
+    /// [`TYPICAL_REFINEMENT`] times it for adaptive ones.
+    pub typical_units: u64,
     /// Units of work at most (the adaptive budget); `units` for fixed rules.
     pub max_units: u64,
     /// Extra detail ("over 8 orientations").
     pub detail: String,
     /// Estimated seconds for `units`.
     pub seconds: f64,
+    /// Estimated seconds for `typical_units`.
+    pub typical_seconds: f64,
     /// Estimated seconds for `max_units`.
     pub max_seconds: f64,
     /// Where the per-unit cost comes from.
@@ -72,13 +82,20 @@ impl Estimate {
         per_unit: f64,
     ) -> Self {
         let max_units = max_units.max(units);
+        let typical_units = if max_units > units {
+            units.saturating_mul(TYPICAL_REFINEMENT).min(max_units)
+        } else {
+            units
+        };
         Estimate {
             what: what.into(),
             unit,
             units,
+            typical_units,
             max_units,
             detail,
             seconds: units as f64 * per_unit,
+            typical_seconds: typical_units as f64 * per_unit,
             max_seconds: max_units as f64 * per_unit,
             cost: "per-unit cost from the criterion benches in reports/BENCHMARKS.md (2 cores)",
         }
@@ -91,20 +108,26 @@ impl Estimate {
         let max_units = parts
             .iter()
             .fold(0u64, |a, e| a.saturating_add(e.max_units));
+        let typical_units = parts
+            .iter()
+            .fold(0u64, |a, e| a.saturating_add(e.typical_units));
         Estimate {
             what: what.into(),
             unit,
             units,
+            typical_units,
             max_units,
             detail: format!("in {} part(s)", parts.len()),
             seconds: parts.iter().map(|e| e.seconds).sum(),
+            typical_seconds: parts.iter().map(|e| e.typical_seconds).sum(),
             max_seconds: parts.iter().map(|e| e.max_seconds).sum(),
             cost: parts.first().map(|e| e.cost).unwrap_or(""),
         }
     }
 
-    /// One line for stderr, e.g. `workspace: about 7,680 line solves over 8
-    /// orientations, at most 2,949,120 with refinement (est. 0.01 s, at most 2.9 s)`.
+    /// One line for stderr, e.g. `workspace: 7,680 line solves under the
+    /// initial rule over 8 orientation(s), typically up to 61,440 with
+    /// refinement, at most 2,949,120 (est. 8 ms to 61 ms, at most 2.9 s)`.
     pub fn line(&self) -> String {
         let detail = if self.detail.is_empty() {
             String::new()
@@ -113,12 +136,14 @@ impl Estimate {
         };
         if self.max_units > self.units {
             format!(
-                "{}: about {} {}{detail}, at most {} with refinement (est. {}, at most {})",
+                "{}: {} {} under the initial rule{detail}, typically up to {} with refinement, at most {} (est. {} to {}, at most {})",
                 self.what,
                 thousands(self.units),
                 self.unit,
+                thousands(self.typical_units),
                 thousands(self.max_units),
                 seconds(self.seconds),
+                seconds(self.typical_seconds),
                 seconds(self.max_seconds)
             )
         } else {
@@ -279,16 +304,33 @@ pub fn select_poses(candidates: usize, max_attempts: usize) -> Estimate {
     )
 }
 
-/// Work of the simulated calibration study: `identifications` identifications
-/// (the main campaign, the gain comparison and `counts × seeds` of the
-/// parameter-error study), and the candidate selection.
-pub fn calibration_study(identifications: u64) -> Estimate {
+/// Work of the simulated calibration study ([`crate::calibration::study::run`]):
+/// its identifications, counted from the options (exact): the main
+/// campaign, random and selected sets at every count and seed of the
+/// parameter-error study, and (unless the poses are listed) the gain
+/// comparison, one selected and `max(seeds, 5)` random sets. The per-unit
+/// cost includes the selections.
+pub fn calibration_study(o: &crate::calibration::study::StudyOptions) -> Estimate {
+    use crate::calibration::study::PoseSource;
+    let study = 2u64
+        .saturating_mul(o.counts.len() as u64)
+        .saturating_mul(o.seeds_per_count as u64);
+    let gain = match o.source {
+        PoseSource::Listed(_) => 0,
+        _ => 1 + o.seeds_per_count.max(5) as u64,
+    };
+    let n = 1u64.saturating_add(study).saturating_add(gain);
     Estimate::new(
         "simulate-calibration",
         "identifications",
-        identifications,
-        identifications,
-        String::new(),
+        n,
+        n,
+        format!(
+            "({} candidates, {} count(s) × {} seed(s))",
+            thousands(o.candidates as u64),
+            o.counts.len(),
+            o.seeds_per_count
+        ),
         SECONDS_PER_IDENTIFICATION,
     )
 }

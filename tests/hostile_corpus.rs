@@ -419,7 +419,7 @@ fn problem_cases(dir: &std::path::Path, cases: &mut Vec<Case>) {
     write(dir, "standard.toml", PLATFORM);
     let ws =
         |body: &str| format!("name = \"w\"\nplatform = \"standard.toml\"\n\n[workspace]\n{body}\n");
-    let workspace: [(&str, &str); 14] = [
+    let workspace: [(&str, &str); 16] = [
         ("tolerance = -1.0", "workspace.tolerance"),
         ("tolerance = 0.0", "workspace.tolerance"),
         ("tolerance = nan", "workspace.tolerance"),
@@ -434,6 +434,15 @@ fn problem_cases(dir: &std::path::Path, cases: &mut Vec<Case>) {
         ("roll = [1e308, 1e308]", "workspace.roll"),
         ("pitch = [10.0, -10.0]", "workspace.pitch"),
         ("tolerance = 1e-3\ntolerance = 1e-3", "workspace.tolerance"),
+        // estimated work beyond the cap of line solves (src/estimate.rs)
+        (
+            "roll = [0.0, 10.0]\npitch = [0.0, 10.0]\nyaw = [0.0, 10.0]\nsamples = 64\nazimuth = 1024",
+            "workspace.samples",
+        ),
+        (
+            "roll = [0.0, 10.0]\npitch = [0.0, 10.0]\nyaw = [0.0, 10.0]\nconvergence = [64, 64, 64, 64, 64, 64, 64, 64, 64, 64, 64, 64, 64, 64, 64, 64]",
+            "workspace.convergence",
+        ),
     ];
     for (k, (body, field)) in workspace.iter().enumerate() {
         let name = format!("w{k}.toml");
@@ -467,7 +476,7 @@ fn problem_cases(dir: &std::path::Path, cases: &mut Vec<Case>) {
     }
     let sweep =
         |body: &str| format!("name = \"w\"\nplatform = \"standard.toml\"\n\n[[sweep]]\n{body}\n");
-    let sweeps: [(&str, &str); 7] = [
+    let sweeps: [(&str, &str); 8] = [
         ("name = \"a/b\"\nkind = \"stroke\"\nC = 1.5\nvalues = [1.0]", "sweep[0].name"),
         ("name = \"workspace\"\nkind = \"stroke\"\nC = 1.5\nvalues = [1.0]", "sweep[0].name"),
         ("name = \"README\"\nkind = \"stroke\"\nC = 1.5\nvalues = [1.0]", "sweep[0].name"),
@@ -475,6 +484,7 @@ fn problem_cases(dir: &std::path::Path, cases: &mut Vec<Case>) {
         ("name = \"s\"\nkind = \"stroke\"\nC = 1.5\nvalues = [1.0]\n[[sweep]]\nname = \"s\"\nkind = \"stroke\"\nC = 1.5\nvalues = [2.0]", "sweep[1].name"),
         ("name = \"s\"\nkind = \"stroke\"\nC = 1.5\nvalues = [1.0]\nfoo = 2", "sweep[0].foo"),
         ("name = \"s\"\nkind = \"stroke\"\nC = \"x\"\nvalues = [1.0]", "sweep[0].C"),
+        ("name = \"s\"\nkind = \"orientation_box\"\nvalues = [10.0]\nsamples = 64\nazimuth = 1024", "sweep[0].samples"),
     ];
     for (k, (body, field)) in sweeps.iter().enumerate() {
         let name = format!("sw{k}.toml");

@@ -181,8 +181,9 @@ fn estimate_is_exact_for_a_frozen_rule() {
 
 /// For adaptive rules the estimate counts the initial rule (a lower bound)
 /// and the budget (an upper bound); on the benchmarked cases the work done
-/// is within the stated factor [`ADAPTIVE_FACTOR`] of the estimate.
-const ADAPTIVE_FACTOR: f64 = 8.0;
+/// is within the stated factor [`estimate::TYPICAL_REFINEMENT`] of the
+/// initial rule (measured: 6.4, 1.8, 3.6 and 6.1 for the cases below).
+const ADAPTIVE_FACTOR: f64 = estimate::TYPICAL_REFINEMENT as f64;
 
 #[test]
 fn estimate_is_within_the_stated_factor_for_adaptive_rules() {
@@ -243,4 +244,54 @@ fn accuracy_estimate_is_the_solve_count() {
     let huge = estimate::accuracy(usize::MAX, usize::MAX, 5);
     assert_eq!(huge.units, u64::MAX);
     assert!(huge.seconds.is_finite());
+}
+
+/// The command line prints the estimate on stderr before the work (unless
+/// `--quiet`), and puts it in the one JSON object on stdout.
+#[test]
+fn workspace_cli_prints_and_reports_the_estimate() {
+    let dir = std::env::temp_dir().join(format!("stewart-progress-cli-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::copy("problems/standard.toml", dir.join("standard.toml")).unwrap();
+    let problem = dir.join("box.toml");
+    std::fs::write(
+        &problem,
+        "name = \"box\"\nplatform = \"standard.toml\"\n[workspace]\nroll = [0.0, 10.0]\n\
+         pitch = [0.0, 10.0]\nyaw = [0.0, 10.0]\nsamples = 2\nconvergence = [2, 3]\n\
+         azimuth = 16\ntolerance = 1e-2\n",
+    )
+    .unwrap();
+    let run = |quiet: bool, out: &str| {
+        let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_stewart-opt"));
+        c.arg("workspace")
+            .arg(&problem)
+            .args(["--json", "--out"])
+            .arg(dir.join(out));
+        if quiet {
+            c.arg("--quiet");
+        }
+        c.output().unwrap()
+    };
+    let o = run(false, "a");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("one JSON object");
+    let e = &v["estimate"];
+    // 8 orientations and the study n = 2, 3 (8 + 27), 30 rows × 16 azimuths
+    assert_eq!(e["units"].as_u64(), Some((8 + 8 + 27) * 30 * 16));
+    assert!(e["max_units"].as_u64().unwrap() > e["units"].as_u64().unwrap());
+    assert!(e["seconds"].as_f64().unwrap().is_finite());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("workspace: 20,640 line solves under the initial rule over 8 orientation(s) and a convergence study of 2 sampling(s)"),
+        "{err}"
+    );
+    let q = run(true, "b");
+    assert!(q.status.success());
+    assert!(
+        q.stderr.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&q.stderr)
+    );
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -11,6 +11,7 @@ use stewart_opt::calibration::select::{
 };
 use stewart_opt::constraints::check;
 use stewart_opt::model::accurate::AccurateModel;
+use stewart_opt::model::check::perturbation_pose_error_jacobian;
 use stewart_opt::{ConventionalModel, FkOptions, KinematicModel, Platform, Pose};
 
 fn fau() -> Platform {
@@ -83,61 +84,28 @@ fn identification_jacobian_matches_finite_differences_of_forward_kinematics() {
     let m = ConventionalModel::new(&p);
     let j = identification_jacobian(&m, &pose).unwrap();
     let r = m.readings(&pose).unwrap();
-    let u0 = m.parameters();
     let h = 1e-6;
+    // central differences of forward kinematics, parameter by parameter
+    // (the seed's perturbation method, eq. 5.11, with unit scales)
+    let all: Vec<usize> = (0..42).collect();
+    let fd = perturbation_pose_error_jacobian(&m, &pose, &r, &all, &[1.0; 42], h, &fk).unwrap();
     for k in 0..42 {
-        let mut up = u0.clone();
-        let mut um = u0.clone();
-        up[k] += h;
-        um[k] -= h;
-        let xp = m
-            .with_parameters(&up)
-            .unwrap()
-            .forward(&r, Some(&pose), &fk)
-            .unwrap()
-            .pose;
-        let xm = m
-            .with_parameters(&um)
-            .unwrap()
-            .forward(&r, Some(&pose), &fk)
-            .unwrap()
-            .pose;
-        let fd = (stewart_opt::model::sensitivity::deviation_rotation_first(&pose, &xp)
-            - stewart_opt::model::sensitivity::deviation_rotation_first(&pose, &xm))
-            / (2.0 * h);
         let col = j.column(k);
         assert!(
-            (fd - col).norm() < 1e-6 * (1.0 + col.norm()),
-            "parameter {k}: {fd} vs {col}"
+            (fd.column(k) - col).norm() < 1e-6 * (1.0 + col.norm()),
+            "parameter {k}: {} vs {col}",
+            fd.column(k)
         );
     }
     // accurate model, a few parameters of leg 2 including angles
     let a = AccurateModel::new(&p);
     let ja = identification_jacobian(&a, &pose).unwrap();
     let ra = a.readings(&pose).unwrap();
-    let ua = a.parameters();
-    for k in [22, 24, 25, 30, 40, 43] {
-        let mut up = ua.clone();
-        let mut um = ua.clone();
-        up[k] += h;
-        um[k] -= h;
-        let xp = a
-            .with_parameters(&up)
-            .unwrap()
-            .forward(&ra, Some(&pose), &fk)
-            .unwrap()
-            .pose;
-        let xm = a
-            .with_parameters(&um)
-            .unwrap()
-            .forward(&ra, Some(&pose), &fk)
-            .unwrap()
-            .pose;
-        let fd = (stewart_opt::model::sensitivity::deviation_rotation_first(&pose, &xp)
-            - stewart_opt::model::sensitivity::deviation_rotation_first(&pose, &xm))
-            / (2.0 * h);
+    let some = [22, 24, 25, 30, 40, 43];
+    let fda = perturbation_pose_error_jacobian(&a, &pose, &ra, &some, &[1.0; 6], h, &fk).unwrap();
+    for (c, &k) in some.iter().enumerate() {
         assert!(
-            (fd - ja.column(k)).norm() < 1e-5 * (1.0 + ja.column(k).norm()),
+            (fda.column(c) - ja.column(k)).norm() < 1e-5 * (1.0 + ja.column(k).norm()),
             "accurate parameter {k}"
         );
     }

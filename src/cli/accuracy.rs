@@ -10,7 +10,7 @@ use serde_json::json;
 use std::path::PathBuf;
 use stewart_opt::model::accurate::AccurateModel;
 use stewart_opt::report::accuracy::{error_unit, write_accuracy_report, AccuracyRun};
-use stewart_opt::tolerance::montecarlo::MAX_DRAWS;
+use stewart_opt::tolerance::montecarlo::{MAX_DRAWS, MAX_EVALUATIONS};
 use stewart_opt::tolerance::{
     first_order, monte_carlo, AccuracyFindings, AccuracyOptions, ErrorSource, FirstOrder,
     ToleranceError, ToleranceProblem,
@@ -79,6 +79,15 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         ..AccuracyOptions::default()
     };
     options.validate().map_err(failed)?;
+    let estimate = stewart_opt::estimate::accuracy(
+        draws,
+        sets.iter().map(|s| s.poses.len()).sum(),
+        ErrorSource::EVERY.len(),
+    );
+    // beyond the cap the Monte Carlo refuses before any work (exit 2)
+    if estimate.units <= MAX_EVALUATIONS {
+        super::announce(&estimate, global);
+    }
     let progress = bar(global.quiet, "accuracy");
     let mc = monte_carlo(
         &model,
@@ -144,6 +153,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
             "sources": summary,
             "findings": findings,
             "report_dir": dir.display().to_string(),
+            "estimate": estimate,
         }));
     } else {
         println!(

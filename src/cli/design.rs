@@ -31,6 +31,10 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         max_iterations: problem.solver.max_iterations,
         ..Default::default()
     };
+    super::announce(
+        &stewart_opt::estimate::design(problem.solver.starts, opts.max_iterations),
+        global,
+    );
     let progress = bar(global.quiet, "design (SCP iterations over all starts)");
     let result = optimise(&problem, &opts, 1e-3, &progress).map_err(|e| match e {
         stewart_opt::design::DesignError::File(f) => CliError::File(f),

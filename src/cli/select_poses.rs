@@ -185,6 +185,8 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         None => None,
     };
 
+    let estimate = stewart_opt::estimate::select_poses(copts.count, copts.max_attempts);
+    super::announce(&estimate, global);
     let progress = bar(global.quiet, "candidates");
     let set = sample_candidates(&platform, &copts, &progress).map_err(input)?;
     progress.finish_and_clear();
@@ -254,6 +256,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         });
         print_json(&json!({
             "command": "select-poses",
+            "estimate": estimate,
             "platform": platform.name,
             "units": unit,
             "model": format!("{:?}", args.model.model).to_lowercase(),

@@ -38,6 +38,8 @@ pub fn run_cmd(args: &Args, global: Global) -> Result<(), CliError> {
         .clone()
         .unwrap_or_else(|| PathBuf::from("reports").join(&stem));
     let out_dir = check_out_dir(&out, global)?;
+    let estimate = stewart_opt::estimate::calibration_study(&problem.options);
+    super::announce(&estimate, global);
     let pb = bar(global.quiet, "calibration study");
     let r = run(&problem, &pb).map_err(|e| match e {
         stewart_opt::calibration::CalibrationError::BadInput(m) => {
@@ -77,6 +79,7 @@ pub fn run_cmd(args: &Args, global: Global) -> Result<(), CliError> {
             "poses": r.poses.len(),
             "targets": r.targets.len(),
             "report": out.display().to_string(),
+            "estimate": estimate,
         }));
     } else {
         println!(

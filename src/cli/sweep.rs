@@ -90,6 +90,17 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
             ),
         }));
     }
+    let parts: Vec<_> = specs
+        .iter()
+        .map(|s| stewart_opt::estimate::sweep(s))
+        .collect();
+    let mut estimate = stewart_opt::estimate::Estimate::sum("sweep", &parts);
+    estimate.detail = format!(
+        "over {} sweep(s), {} point(s)",
+        specs.len(),
+        specs.iter().map(|s| sweep_points(s)).sum::<u64>()
+    );
+    super::announce(&estimate, global);
     let progress = bar(global.quiet, "sweep");
     progress.set_total(specs.iter().map(|s| sweep_points(s)).sum());
     let mut results = Vec::new();
@@ -111,6 +122,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
             "units": problem.platform.units.as_str(),
             "sweeps": results,
             "report_dir": dir.display().to_string(),
+            "estimate": estimate,
         }));
         return Ok(());
     }
