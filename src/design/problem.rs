@@ -117,7 +117,7 @@ pub struct DesignProblem {
     pub solver: SolverSpec,
 }
 
-type Sp<T> = Option<Spanned<T>>;
+pub(crate) type Sp<T> = Option<Spanned<T>>;
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -144,7 +144,7 @@ struct RawObjective {
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct RawVariable {
+pub(crate) struct RawVariable {
     min: f64,
     max: f64,
     start: Option<f64>,
@@ -152,7 +152,7 @@ struct RawVariable {
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct RawLinear {
+pub(crate) struct RawLinear {
     coefficients: BTreeMap<String, f64>,
     max: f64,
 }
@@ -172,13 +172,14 @@ struct RawSolver {
     seed: Sp<i64>,
 }
 
-struct Ctx<'a> {
-    file: &'a Path,
-    text: &'a str,
+/// Where a problem file's errors point: the file and its text (for lines).
+pub(crate) struct Ctx<'a> {
+    pub(crate) file: &'a Path,
+    pub(crate) text: &'a str,
 }
 
 impl Ctx<'_> {
-    fn err<T>(
+    pub(crate) fn err<T>(
         &self,
         field: impl Into<String>,
         at: std::ops::Range<usize>,
@@ -192,7 +193,7 @@ impl Ctx<'_> {
         })
     }
 
-    fn count(
+    pub(crate) fn count(
         &self,
         field: &str,
         v: &Sp<i64>,
@@ -211,7 +212,7 @@ impl Ctx<'_> {
         }
     }
 
-    fn range(&self, field: &str, v: &Sp<[f64; 2]>) -> Result<[f64; 2], FileError> {
+    pub(crate) fn range(&self, field: &str, v: &Sp<[f64; 2]>) -> Result<[f64; 2], FileError> {
         let Some(v) = v else { return Ok([0.0, 0.0]) };
         let r = *v.get_ref();
         if !r.iter().all(|x| x.is_finite() && x.abs() <= 180.0) || r[0] > r[1] {
@@ -309,133 +310,8 @@ impl DesignProblem {
                 "name at least one design variable",
             );
         }
-        let mut variables = Vec::new();
-        let mut start = template.clone();
-        for (k, v) in vars {
-            let field = format!("variables.{k}");
-            let Some(var) = DesignVar::from_name(k) else {
-                return c.err(
-                    &field,
-                    v.span(),
-                    "unknown design variable (known: Rb, Rp, alpha_b, alpha_p, S, tilt_b, tilt_p)",
-                );
-            };
-            let r = v.get_ref();
-            for (sub, x) in [("min", r.min), ("max", r.max)] {
-                if let Err(m) = admissible(var, x, scale) {
-                    return c.err(format!("{field}.{sub}"), v.span(), m);
-                }
-            }
-            if r.min >= r.max {
-                return c.err(
-                    format!("{field}.min"),
-                    v.span(),
-                    format!(
-                        "must be less than max (got min = {} >= max = {})",
-                        r.min, r.max
-                    ),
-                );
-            }
-            let s = r.start.unwrap_or(template.get(var));
-            if !(s >= r.min && s <= r.max) {
-                return c.err(
-                    format!("{field}.start"),
-                    v.span(),
-                    format!(
-                        "the start {s}{} is outside [{}, {}]",
-                        if r.start.is_none() {
-                            " (the platform's value)"
-                        } else {
-                            ""
-                        },
-                        r.min,
-                        r.max
-                    ),
-                );
-            }
-            start = start.with(var, s);
-            variables.push(VariableSpec {
-                var,
-                min: r.min,
-                max: r.max,
-                start: s,
-            });
-        }
-        let mut linear = Vec::new();
-        if raw.linear.len() > 32 {
-            return c.err(
-                "linear",
-                raw.linear[32].span(),
-                "at most 32 linear constraints",
-            );
-        }
-        for (j, l) in raw.linear.iter().enumerate() {
-            let field = format!("linear[{}]", j + 1);
-            let r = l.get_ref();
-            let mut coef = vec![0.0; variables.len()];
-            let mut label = String::new();
-            if r.coefficients.is_empty() {
-                return c.err(format!("{field}.coefficients"), l.span(), "is empty");
-            }
-            for (name, &a) in &r.coefficients {
-                let Some(i) = variables.iter().position(|v| v.var.name() == name) else {
-                    return c.err(
-                        format!("{field}.coefficients.{name}"),
-                        l.span(),
-                        "is not one of the [variables] of this problem",
-                    );
-                };
-                if !(a.is_finite() && a.abs() <= 1e6) {
-                    return c.err(
-                        format!("{field}.coefficients.{name}"),
-                        l.span(),
-                        format!("must be finite with |a| <= 1e6 (got {a})"),
-                    );
-                }
-                coef[i] = a;
-                if !label.is_empty() {
-                    label.push_str(if a < 0.0 { " - " } else { " + " });
-                } else if a < 0.0 {
-                    label.push('-');
-                }
-                label.push_str(&format!("{} {name}", a.abs()));
-            }
-            if !(r.max.is_finite() && r.max.abs() <= 1e6) {
-                return c.err(
-                    format!("{field}.max"),
-                    l.span(),
-                    format!("must be finite with |max| <= 1e6 (got {})", r.max),
-                );
-            }
-            label.push_str(&format!(" <= {}", r.max));
-            let lo_sum: f64 = coef
-                .iter()
-                .zip(&variables)
-                .map(|(a, v)| if *a >= 0.0 { a * v.min } else { a * v.max })
-                .sum();
-            if lo_sum > r.max {
-                return c.err(
-                    &field,
-                    l.span(),
-                    format!(
-                        "no point of the variables' box satisfies {label} (its smallest value on the box is {lo_sum})"
-                    ),
-                );
-            }
-            let at_start: f64 = coef.iter().zip(&variables).map(|(a, v)| a * v.start).sum();
-            if at_start > r.max + 1e-12 * r.max.abs().max(1.0) {
-                return c.err(
-                    &field,
-                    l.span(),
-                    format!("the start violates {label} ({at_start} > {})", r.max),
-                );
-            }
-            linear.push(LinearConstraint {
-                coefficients: coef,
-                max: r.max,
-                label,
-            });
-        }
+        let (variables, start) = variable_specs(&c, vars, &template, scale)?;
+        let linear = linear_constraints(&c, &raw.linear, &variables)?;
         let (mut joint_gap, mut min_ic) = (None, None);
         if let Some(k) = &raw.constraints {
             if let Some(g) = &k.joint_gap {
@@ -508,4 +384,149 @@ impl DesignProblem {
             solver,
         })
     }
+}
+
+/// The `[variables]` table: each a known variable with admissible bounds
+/// `min < max` and a start inside them (default: the template's value).
+/// Returns the specs (file order) and the start design.
+pub(crate) fn variable_specs(
+    c: &Ctx,
+    vars: &BTreeMap<String, Spanned<RawVariable>>,
+    template: &Design,
+    scale: f64,
+) -> Result<(Vec<VariableSpec>, Design), FileError> {
+    let mut variables = Vec::new();
+    let mut start = template.clone();
+    for (k, v) in vars {
+        let field = format!("variables.{k}");
+        let Some(var) = DesignVar::from_name(k) else {
+            return c.err(
+                &field,
+                v.span(),
+                "unknown design variable (known: Rb, Rp, alpha_b, alpha_p, S, tilt_b, tilt_p)",
+            );
+        };
+        let r = v.get_ref();
+        for (sub, x) in [("min", r.min), ("max", r.max)] {
+            if let Err(m) = admissible(var, x, scale) {
+                return c.err(format!("{field}.{sub}"), v.span(), m);
+            }
+        }
+        if r.min >= r.max {
+            return c.err(
+                format!("{field}.min"),
+                v.span(),
+                format!(
+                    "must be less than max (got min = {} >= max = {})",
+                    r.min, r.max
+                ),
+            );
+        }
+        let s = r.start.unwrap_or(template.get(var));
+        if !(s >= r.min && s <= r.max) {
+            return c.err(
+                format!("{field}.start"),
+                v.span(),
+                format!(
+                    "the start {s}{} is outside [{}, {}]",
+                    if r.start.is_none() {
+                        " (the platform's value)"
+                    } else {
+                        ""
+                    },
+                    r.min,
+                    r.max
+                ),
+            );
+        }
+        start = start.with(var, s);
+        variables.push(VariableSpec {
+            var,
+            min: r.min,
+            max: r.max,
+            start: s,
+        });
+    }
+    Ok((variables, start))
+}
+
+/// The `[[linear]]` constraints over `variables` (at most 32; finite
+/// coefficients; satisfiable on the variables' box; satisfied at the start).
+pub(crate) fn linear_constraints(
+    c: &Ctx,
+    raw: &[Spanned<RawLinear>],
+    variables: &[VariableSpec],
+) -> Result<Vec<LinearConstraint>, FileError> {
+    let mut linear = Vec::new();
+    if raw.len() > 32 {
+        return c.err("linear", raw[32].span(), "at most 32 linear constraints");
+    }
+    for (j, l) in raw.iter().enumerate() {
+        let field = format!("linear[{}]", j + 1);
+        let r = l.get_ref();
+        let mut coef = vec![0.0; variables.len()];
+        let mut label = String::new();
+        if r.coefficients.is_empty() {
+            return c.err(format!("{field}.coefficients"), l.span(), "is empty");
+        }
+        for (name, &a) in &r.coefficients {
+            let Some(i) = variables.iter().position(|v| v.var.name() == name) else {
+                return c.err(
+                    format!("{field}.coefficients.{name}"),
+                    l.span(),
+                    "is not one of the [variables] of this problem",
+                );
+            };
+            if !(a.is_finite() && a.abs() <= 1e6) {
+                return c.err(
+                    format!("{field}.coefficients.{name}"),
+                    l.span(),
+                    format!("must be finite with |a| <= 1e6 (got {a})"),
+                );
+            }
+            coef[i] = a;
+            if !label.is_empty() {
+                label.push_str(if a < 0.0 { " - " } else { " + " });
+            } else if a < 0.0 {
+                label.push('-');
+            }
+            label.push_str(&format!("{} {name}", a.abs()));
+        }
+        if !(r.max.is_finite() && r.max.abs() <= 1e6) {
+            return c.err(
+                format!("{field}.max"),
+                l.span(),
+                format!("must be finite with |max| <= 1e6 (got {})", r.max),
+            );
+        }
+        label.push_str(&format!(" <= {}", r.max));
+        let lo_sum: f64 = coef
+            .iter()
+            .zip(variables)
+            .map(|(a, v)| if *a >= 0.0 { a * v.min } else { a * v.max })
+            .sum();
+        if lo_sum > r.max {
+            return c.err(
+                    &field,
+                    l.span(),
+                    format!(
+                        "no point of the variables' box satisfies {label} (its smallest value on the box is {lo_sum})"
+                    ),
+                );
+        }
+        let at_start: f64 = coef.iter().zip(variables).map(|(a, v)| a * v.start).sum();
+        if at_start > r.max + 1e-12 * r.max.abs().max(1.0) {
+            return c.err(
+                &field,
+                l.span(),
+                format!("the start violates {label} ({at_start} > {})", r.max),
+            );
+        }
+        linear.push(LinearConstraint {
+            coefficients: coef,
+            max: r.max,
+            label,
+        });
+    }
+    Ok(linear)
 }
