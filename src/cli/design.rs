@@ -2,6 +2,8 @@
 //! workspace under the problem's bounds and constraints (issue 9), as a
 //! platform file every command reads and a report for a design review.
 
+mod task;
+
 use super::progress::bar;
 use super::{output_dir, print_json, CliError, Global};
 use serde_json::json;
@@ -19,7 +21,13 @@ pub struct Args {
 }
 
 pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
-    let problem = DesignProblem::from_file(&args.problem)?;
+    // one file format per concept: a `[task]` table makes it a
+    // prescribed-workspace synthesis problem
+    let text = stewart_opt::input::read_text(&args.problem)?;
+    if stewart_opt::design::is_task_file(&text) {
+        return task::run(&args.problem, &args.out, global);
+    }
+    let problem = DesignProblem::from_toml_str(&text, &args.problem)?;
     let dir = args
         .out
         .clone()

@@ -5,9 +5,15 @@
 
 pub mod problem;
 pub mod scp;
+pub mod synthesis;
+pub mod task;
 
 pub use problem::DesignProblem;
 pub use scp::{Active, DesignError, Iteration, Kkt, LocalOptimum, Scp, ScpOptions, StopReason};
+pub use synthesis::{
+    synthesise, Synthesis, SynthesisError, SynthesisOptions, SynthesisResult, SynthesisStatus,
+};
+pub use task::{is_task_file, TaskProblem};
 
 use crate::platform::Platform;
 use crate::progress::Progress;

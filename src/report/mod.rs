@@ -33,6 +33,7 @@
 pub mod accuracy;
 pub mod design;
 pub mod svg;
+pub mod task_box;
 pub mod workspace;
 
 use serde::{Deserialize, Serialize};
