@@ -809,6 +809,240 @@ fn calibration_cases(dir: &std::path::Path, cases: &mut Vec<Case>) {
     }
 }
 
+/// Prescribed-workspace synthesis files (`design` with a `[task]` table):
+/// each bad field exits 2 naming it; a task no design reaches exits 1.
+fn task_box_cases(dir: &std::path::Path, cases: &mut Vec<Case>) {
+    write(dir, "standard.toml", PLATFORM);
+    write(dir, "wide_angle.toml", &with("theta_b_max", "100.0"));
+    let good = "name = \"tb\"\nplatform = \"standard.toml\"\nminimise = \"S\"\n\
+                [task]\nx = [-0.5, 0.5]\ny = [-0.5, 0.5]\nz = [5.0, 5.5]\npoints = [2, 2, 2]\n\
+                roll = [-5.0, 5.0]\nsamples = 2\n\
+                [variables]\nRb = { min = 2.0, max = 3.5 }\nS = { min = 0.5, max = 3.0 }\n\
+                [constraints]\njoint_gap = 0.25\n[verify]\npoints = [3, 3, 3]\nsamples = 2\n";
+    let edits: Vec<(&str, String, &str, i32)> = vec![
+        (
+            "minimise Rp",
+            good.replace("minimise = \"S\"", "minimise = \"Rp\""),
+            "minimise",
+            2,
+        ),
+        (
+            "minimise unknown",
+            good.replace("minimise = \"S\"", "minimise = \"volume\""),
+            "minimise",
+            2,
+        ),
+        (
+            "minimised variable not free",
+            good.replace("S = { min = 0.5, max = 3.0 }\n", ""),
+            "minimise",
+            2,
+        ),
+        (
+            "minimise Rb with S free",
+            good.replace("minimise = \"S\"", "minimise = \"Rb\""),
+            "variables.S",
+            2,
+        ),
+        (
+            "min > max",
+            good.replace(
+                "S = { min = 0.5, max = 3.0 }",
+                "S = { min = 3.0, max = 0.5 }",
+            ),
+            "variables.S.min",
+            2,
+        ),
+        (
+            "unknown variable",
+            good.replace(
+                "[variables]\n",
+                "[variables]\nQ = { min = 1.0, max = 2.0 }\n",
+            ),
+            "variables.Q",
+            2,
+        ),
+        (
+            "fixed variable alpha_b",
+            good.replace(
+                "[variables]\n",
+                "[variables]\nalpha_b = { min = 5.0, max = 50.0 }\n",
+            ),
+            "variables.alpha_b",
+            2,
+        ),
+        (
+            "variable nan",
+            good.replace(
+                "S = { min = 0.5, max = 3.0 }",
+                "S = { min = nan, max = 3.0 }",
+            ),
+            "variables.S.min",
+            2,
+        ),
+        (
+            "start outside bounds",
+            good.replace(
+                "S = { min = 0.5, max = 3.0 }",
+                "S = { min = 0.5, max = 3.0, start = 9.0 }",
+            ),
+            "variables.S.start",
+            2,
+        ),
+        (
+            "points 0",
+            good.replace("points = [2, 2, 2]", "points = [0, 2, 2]"),
+            "task.points",
+            2,
+        ),
+        (
+            "points huge",
+            good.replace("points = [2, 2, 2]", "points = [1000000, 2, 2]"),
+            "task.points",
+            2,
+        ),
+        (
+            "too many task poses",
+            good.replace("points = [2, 2, 2]\n", "points = [21, 21, 21]\n"),
+            "task.points",
+            2,
+        ),
+        (
+            "points short",
+            good.replace("points = [2, 2, 2]", "points = [2, 2]"),
+            "task.points",
+            2,
+        ),
+        (
+            "task x nan",
+            good.replace("x = [-0.5, 0.5]", "x = [nan, 0.5]"),
+            "task.x",
+            2,
+        ),
+        (
+            "task z 1e308",
+            good.replace("z = [5.0, 5.5]", "z = [1e308, 1e308]"),
+            "task.z",
+            2,
+        ),
+        (
+            "task z reversed",
+            good.replace("z = [5.0, 5.5]", "z = [5.5, 5.0]"),
+            "task.z",
+            2,
+        ),
+        (
+            "task roll 1e9",
+            good.replace("roll = [-5.0, 5.0]", "roll = [-1e9, 5.0]"),
+            "task.roll",
+            2,
+        ),
+        (
+            "task samples 0",
+            good.replace("samples = 2\n[variables]", "samples = 0\n[variables]"),
+            "task.samples",
+            2,
+        ),
+        (
+            "task unknown key",
+            good.replace("[task]\n", "[task]\nfoo = 1\n"),
+            "task.foo",
+            2,
+        ),
+        (
+            "task missing z",
+            good.replace("z = [5.0, 5.5]\n", ""),
+            "task",
+            2,
+        ),
+        (
+            "verify points huge",
+            good.replace("points = [3, 3, 3]", "points = [41, 41, 41]"),
+            "verify.points",
+            2,
+        ),
+        (
+            "verify samples 99",
+            good.replace("samples = 2\n", "samples = 2\n").replace(
+                "[verify]\npoints = [3, 3, 3]\nsamples = 2",
+                "[verify]\npoints = [3, 3, 3]\nsamples = 99",
+            ),
+            "verify.samples",
+            2,
+        ),
+        (
+            "solver tolerance nan",
+            format!("{good}[solver]\ntolerance = nan\n"),
+            "solver.tolerance",
+            2,
+        ),
+        (
+            "solver iterations 0",
+            format!("{good}[solver]\nmax_iterations = 0\n"),
+            "solver.max_iterations",
+            2,
+        ),
+        (
+            "joint gap violated at start",
+            good.replace("joint_gap = 0.25", "joint_gap = 2.0"),
+            "constraints.joint_gap",
+            2,
+        ),
+        (
+            "joint angle limit over 90",
+            good.replace(
+                "platform = \"standard.toml\"",
+                "platform = \"wide_angle.toml\"",
+            ),
+            "platform",
+            2,
+        ),
+        (
+            "start misses the task",
+            good.replace(
+                "S = { min = 0.5, max = 3.0 }",
+                "S = { min = 0.5, max = 3.0, start = 1.0 }",
+            ),
+            "task",
+            2,
+        ),
+        (
+            "bound decides the optimum",
+            good.replace(
+                "S = { min = 0.5, max = 3.0 }",
+                "S = { min = 2.9, max = 3.0 }",
+            ),
+            "variables.S.min",
+            2,
+        ),
+        (
+            "task box outside reach",
+            good.replace("x = [-0.5, 0.5]", "x = [-6.0, 6.0]"),
+            "no design",
+            1,
+        ),
+    ];
+    for (k, (name, body, needle, code)) in edits.iter().enumerate() {
+        let file = format!("task{k}.toml");
+        let f = write(dir, &file, body);
+        let out = dir
+            .join(format!("task_out{k}"))
+            .to_string_lossy()
+            .into_owned();
+        let needles: Vec<&str> = if *code == 2 {
+            vec![&file, needle]
+        } else {
+            vec![needle]
+        };
+        cases.push(case(
+            format!("design task: {name}"),
+            &["design", &f, "--out", &out],
+            *code,
+            &needles,
+        ));
+    }
+}
+
 #[test]
 fn hostile_corpus() {
     let dir = scratch("hostile");
@@ -818,6 +1052,7 @@ fn hostile_corpus() {
     problem_cases(&dir, &mut cases);
     accuracy_cases(&dir, &mut cases);
     calibration_cases(&dir, &mut cases);
+    task_box_cases(&dir, &mut cases);
     assert!(cases.len() >= 300, "the corpus has {} cases", cases.len());
     eprintln!("hostile corpus: {} cases", cases.len());
     run_all(&cases, &dir);
