@@ -17,17 +17,9 @@ fn data<E: std::fmt::Display>(e: E) -> ReportError {
     ReportError::Data(e.to_string())
 }
 
-fn check_line(name: &str, v: &crate::design::synthesis::Verification, u: &str) -> String {
-    let inter = match v.min_interference_margin {
-        Some(m) => format!(
-            "; interference (D): {} pose(s) fail, smallest relative margin {m:.4}",
-            v.interference_failing
-        ),
-        None => String::new(),
-    };
-    let _ = u;
+fn check_line(name: &str, v: &crate::design::synthesis::Verification) -> String {
     format!(
-        "| {name} | {} | {} | {:.3e} | {} |{inter}\n",
+        "| {name} | {} | {} | {:.3e} | {} |\n",
         v.poses, v.failing, v.min_relative_margin, v.worst
     )
 }
@@ -155,14 +147,13 @@ pub fn write_task_box_report(
          relative margins as in `check` (lengths per stroke, angles per limit):\n\n\
          | poses | checked | failing | smallest relative margin | where |\n|---|---|---|---|---|\n",
     );
-    s.push_str(&check_line("task samples", &result.task_check, u));
+    s.push_str(&check_line("task samples", &result.task_check));
     s.push_str(&check_line(
         &format!(
             "finer grid {:?} x {} per angle",
             problem.verify.points, problem.verify.samples
         ),
         &result.verify_check,
-        u,
     ));
     match result.task_check.min_interference_margin {
         Some(m) => s.push_str(&format!(
