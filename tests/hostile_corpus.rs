@@ -957,7 +957,7 @@ fn task_box_cases(dir: &std::path::Path, cases: &mut Vec<Case>) {
         ),
         (
             "verify points huge",
-            good.replace("points = [3, 3, 3]", "points = [41, 41, 41]"),
+            good.replace("points = [3, 3, 3]", "points = [42, 3, 3]"),
             "verify.points",
             2,
         ),
