@@ -963,7 +963,7 @@ fn task_box_cases(dir: &std::path::Path, cases: &mut Vec<Case>) {
         ),
         (
             "verify samples 99",
-            good.replace("samples = 2\n", "samples = 2\n").replace(
+            good.replace(
                 "[verify]\npoints = [3, 3, 3]\nsamples = 2",
                 "[verify]\npoints = [3, 3, 3]\nsamples = 99",
             ),

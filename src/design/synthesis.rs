@@ -385,9 +385,12 @@ struct Solved {
 /// second-order cones.
 #[derive(Default)]
 struct Program {
-    nonneg: Vec<(Vec<(usize, f64)>, f64, Row)>,
-    soc: Vec<([Vec<(usize, f64)>; 4], [f64; 4], Row)>,
+    nonneg: Vec<(Coeffs, f64, Row)>,
+    soc: Vec<([Coeffs; 4], [f64; 4], Row)>,
 }
+
+/// Sparse coefficients `(column, value)` of one row of `A`.
+type Coeffs = Vec<(usize, f64)>;
 
 impl<'a> Synthesis<'a> {
     /// The synthesis of `problem`.
@@ -728,7 +731,7 @@ impl<'a> Synthesis<'a> {
             .collect();
         let mut out = Vec::new();
         for &(row, z) in &s.duals {
-            if !(z > 1e-6) {
+            if z.is_nan() || z <= 1e-6 {
                 continue;
             }
             let at = |k: usize| Some(self.poses[k].describe());
