@@ -328,3 +328,63 @@ fn file_errors_name_the_field() {
         }
     }
 }
+
+#[test]
+fn verification_counts_failing_poses_with_their_margin() {
+    let p = problem(BOX_S_ONLY).unwrap();
+    let s = Synthesis::new(&p, Default::default()).unwrap();
+    let plat = s.platform(&[3.0]).unwrap();
+    let mut poses = s.poses().to_vec();
+    let ok = Synthesis::verify(&plat, &poses);
+    assert_eq!((ok.poses, ok.failing), (poses.len(), 0));
+    // one pose out of reach (z = 9 > Lmax = 7.5): counted, with a negative margin
+    let mut far = poses[0];
+    far.pose.position.z = 9.0;
+    poses.push(far);
+    let bad = Synthesis::verify(&plat, &poses);
+    assert_eq!(bad.failing, 1);
+    assert!(
+        bad.min_relative_margin < 0.0 && bad.worst.contains("leg_max"),
+        "{bad:?}"
+    );
+    assert!(!bad.passed());
+}
+
+#[test]
+fn cli_json_design_file_and_report() {
+    let out = std::env::temp_dir().join(format!("stewart-task-box-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_stewart-opt"))
+        .args(["design", "--json", "--quiet", "--out"])
+        .arg(&out)
+        .arg(root().join("task_box.toml"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("one JSON object");
+    for k in [
+        "status",
+        "objective",
+        "variables",
+        "iterations",
+        "binding",
+        "verification",
+        "design_file",
+    ] {
+        assert!(v.get(k).is_some(), "missing {k}: {v}");
+    }
+    assert_eq!(v["status"], "solved");
+    let d = stewart_opt::platform::Platform::from_file(&out.join("design.toml")).unwrap();
+    let s = v["variables"]["S"].as_f64().unwrap();
+    assert!((d.limits.l_max - d.limits.l_min - s).abs() < 1e-12);
+    for f in [
+        "README.md",
+        "objective.svg",
+        "section_xz.svg",
+        "binding.csv",
+        "result.json",
+    ] {
+        assert!(out.join(f).is_file(), "{f}");
+    }
+    let _ = std::fs::remove_dir_all(&out);
+}
