@@ -2,7 +2,9 @@
 //! and its errors.
 
 use std::path::{Path, PathBuf};
-use stewart_opt::design::{optimise, DesignError, DesignProblem, DesignStatus, ScpOptions};
+use stewart_opt::design::{
+    optimise, DesignError, DesignProblem, DesignStatus, ScpOptions, StopReason,
+};
 use stewart_opt::workspace::{volume, DesignVar, VolumeOptions};
 
 fn problems() -> PathBuf {
@@ -128,10 +130,28 @@ fn the_shipped_problem_improves_the_start_feasibly_and_says_how_it_stopped() {
     let r = optimise(&p, &opts, 1e-3, &()).unwrap();
     let l = r.optimum();
     match r.status {
-        DesignStatus::Solved => assert!(l.stop.converged() && l.kkt.stationarity < 2e-3),
-        DesignStatus::NotConverged => assert!(!l.stop.converged()),
+        DesignStatus::Solved => assert!(
+            (l.stop == StopReason::NonsmoothStationary && l.stationarity.stationary)
+                || (l.stop.converged() && l.kkt.stationarity < 2e-3),
+            "{:?} {:?} {:?}",
+            l.stop,
+            l.kkt,
+            l.stationarity
+        ),
+        DesignStatus::NotConverged => assert!(!l.stop.converged() && !l.stationarity.stationary),
         DesignStatus::Infeasible => panic!("infeasible"),
     }
+    eprintln!(
+        "shipped: {:?}, stationarity {:.2e} at eps {:.0e}, volume {}, starts {:?}",
+        l.stop,
+        l.stationarity.measure,
+        l.stationarity.epsilon,
+        r.volume.volume,
+        r.local_optima
+            .iter()
+            .map(|l| (l.stop, l.stationarity.measure, l.volume))
+            .collect::<Vec<_>>()
+    );
     assert!(r.volume.volume > 1.5 * r.start_volume.volume);
     assert!(l.violation <= 1e-6);
     assert!(
@@ -153,7 +173,7 @@ fn the_shipped_problem_improves_the_start_feasibly_and_says_how_it_stopped() {
 }
 
 #[test]
-fn a_kink_optimum_is_reported_as_a_stall_not_as_solved() {
+fn a_kink_optimum_is_certified_only_by_the_nonsmooth_test() {
     // tilt_b and tilt_p alone: at zero rotation the base and plate cones of
     // a leg coincide when the tilts are equal, so V(tb, tp) has a ridge
     // (kink) along tb = tp and the optimum lies on it.
@@ -165,8 +185,16 @@ fn a_kink_optimum_is_reported_as_a_stall_not_as_solved() {
     let l = r.optimum();
     assert!(r.volume.volume > r.start_volume.volume);
     assert!((l.x[0] - l.x[1]).abs() < 0.5, "on the ridge: {:?}", l.x);
+    // never "solved" by the smooth test at a kink: either the nonsmooth
+    // certificate or a stall that says so
+    assert!(!matches!(
+        l.stop,
+        StopReason::FirstOrderStep | StopReason::FirstOrderGain
+    ));
     if !l.stop.converged() {
         assert_eq!(r.status, DesignStatus::NotConverged);
+    } else {
+        assert!(l.stationarity.stationary, "{:?}", l.stationarity);
     }
     // the result beats a dense search along the ridge's neighbourhood
     let mut best: f64 = 0.0;

@@ -92,6 +92,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
             "stop": best.stop,
             "active": best.active,
             "kkt": best.kkt,
+            "stationarity": best.stationarity,
             "local_optima": local,
             "design_file": design_file.display().to_string(),
             "report_dir": dir.display().to_string(),
@@ -111,6 +112,13 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         result.volume.volume_error,
         result.start_volume.volume,
         result.start_volume.volume_error
+    );
+    println!(
+        "nonsmooth stationarity: measure {:.1e} at epsilon {:.0e} (tolerance {:.0e}, {} samples)",
+        best.stationarity.measure,
+        best.stationarity.epsilon,
+        best.stationarity.tolerance,
+        best.stationarity.samples
     );
     for (v, x) in problem.variables.iter().zip(&best.x) {
         println!("  {:>8} = {x:.6}", v.var.name());

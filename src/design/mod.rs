@@ -5,9 +5,13 @@
 
 pub mod problem;
 pub mod scp;
+pub mod stationarity;
 
 pub use problem::DesignProblem;
-pub use scp::{Active, DesignError, Iteration, Kkt, LocalOptimum, Scp, ScpOptions, StopReason};
+pub use scp::{
+    Active, DesignError, Iteration, Kkt, LocalOptimum, Scp, ScpOptions, StepKind, StopReason,
+};
+pub use stationarity::Stationarity;
 
 use crate::platform::Platform;
 use crate::progress::Progress;
@@ -81,13 +85,15 @@ pub fn optimise(
     let scp = Scp::new(problem, *opts)?;
     let starts = scp::starts(&scp, problem.solver.starts, problem.solver.seed);
     progress.set_total((starts.len() * opts.max_iterations) as u64);
+    let total = starts.len();
     let results: Vec<Result<LocalOptimum, DesignError>> = starts
         .par_iter()
         .enumerate()
         .map(|(k, s)| {
             let mut done = 0u64;
-            let r = scp.local(k, s, |_| {
+            let r = scp.local(k, s, |it| {
                 done += 1;
+                progress.message(&progress_message(k, total, it));
                 progress.advance(1);
             });
             progress.advance(opts.max_iterations as u64 - done.min(opts.max_iterations as u64));
@@ -142,6 +148,17 @@ pub fn optimise(
         platform,
         start_platform,
     })
+}
+
+/// The progress line of one iteration: `start k of n, iteration i, volume v`
+/// (starts run in parallel, so lines of different starts interleave).
+pub fn progress_message(start: usize, starts: usize, it: &Iteration) -> String {
+    format!(
+        "start {} of {starts}, iteration {}, volume {:.4}",
+        start + 1,
+        it.iteration,
+        it.volume
+    )
 }
 
 fn scale(p: &DesignProblem, x: &[f64]) -> Vec<f64> {

@@ -47,6 +47,7 @@
 //! limit stops it, and the status says so.
 
 use super::problem::DesignProblem;
+use super::stationarity::{ball_samples, min_norm_element, Stationarity};
 use crate::input::FileError;
 use crate::model::{condition_number, ConventionalModel, KinematicModel};
 use crate::platform::Platform;
@@ -59,6 +60,7 @@ use crate::workspace::{find_centre, WorkspaceError};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 use nalgebra::{DMatrix, DVector, Vector3};
+use rayon::prelude::*;
 use serde::Serialize;
 
 /// Errors of design optimisation.
@@ -110,6 +112,18 @@ pub struct ScpOptions {
     pub azimuth: usize,
     /// clarabel's iteration limit per subproblem.
     pub subproblem_max_iter: u32,
+    /// Initial gradient-sampling radius `ε₀` (scaled): the smooth trust
+    /// region shrinking below it starts the nonsmooth (bundle) phase.
+    pub sampling_radius: f64,
+    /// Final sampling radius `ε_min` (scaled): the nonsmooth stop certifies
+    /// stationarity at this radius.
+    pub min_sampling_radius: f64,
+    /// Points sampled in the ε-ball besides the iterate (`m ≥ n + 1`);
+    /// 0 means `2n`.
+    pub samples: usize,
+    /// Tolerance on the nonsmooth stationarity measure `‖d*‖₂` (scaled
+    /// variables, relative volume).
+    pub stationarity_tolerance: f64,
 }
 
 impl Default for ScpOptions {
@@ -124,6 +138,10 @@ impl Default for ScpOptions {
             panels: 2,
             azimuth: 24,
             subproblem_max_iter: 200,
+            sampling_radius: 1e-2,
+            min_sampling_radius: 1e-4,
+            samples: 0,
+            stationarity_tolerance: 2e-3,
         }
     }
 }
@@ -161,6 +179,33 @@ impl ScpOptions {
         if self.subproblem_max_iter == 0 {
             return bad("subproblem_max_iter", "must be >= 1".into());
         }
+        if !(self.sampling_radius > 0.0 && self.sampling_radius <= 0.5) {
+            return bad(
+                "sampling_radius",
+                format!("must be in (0, 0.5] (got {})", self.sampling_radius),
+            );
+        }
+        if !(self.min_sampling_radius > 0.0 && self.min_sampling_radius <= self.sampling_radius) {
+            return bad(
+                "min_sampling_radius",
+                format!(
+                    "must be in (0, sampling_radius] (got {})",
+                    self.min_sampling_radius
+                ),
+            );
+        }
+        if self.samples > 1000 {
+            return bad(
+                "samples",
+                format!("must be at most 1000 (got {})", self.samples),
+            );
+        }
+        if !(self.stationarity_tolerance > 0.0 && self.stationarity_tolerance.is_finite()) {
+            return bad(
+                "stationarity_tolerance",
+                format!("must be > 0 (got {})", self.stationarity_tolerance),
+            );
+        }
         Ok(())
     }
 }
@@ -174,7 +219,13 @@ pub enum StopReason {
     FirstOrderStep,
     /// First-order conditions: the predicted gain is below its tolerance.
     FirstOrderGain,
-    /// The trust region collapsed (stalled, e.g. at a kink).
+    /// First-order conditions of the nonsmooth problem: the gradient
+    /// sampling measure (min-norm element of the sampled gradients' hull
+    /// plus the active constraints' cone) is below its tolerance at the
+    /// final sampling radius `ε_min` ([`super::stationarity`]).
+    NonsmoothStationary,
+    /// Neither test passed and the trust region (smooth, then bundle)
+    /// collapsed; the nonsmooth measure is reported with it.
     TrustRegionCollapsed,
     /// The iteration limit was reached.
     MaxIterations,
@@ -186,6 +237,7 @@ impl StopReason {
         match self {
             StopReason::FirstOrderStep => "first_order_step",
             StopReason::FirstOrderGain => "first_order_gain",
+            StopReason::NonsmoothStationary => "nonsmooth_stationary",
             StopReason::TrustRegionCollapsed => "trust_region_collapsed",
             StopReason::MaxIterations => "max_iterations",
         }
@@ -195,7 +247,9 @@ impl StopReason {
     pub fn converged(self) -> bool {
         matches!(
             self,
-            StopReason::FirstOrderStep | StopReason::FirstOrderGain
+            StopReason::FirstOrderStep
+                | StopReason::FirstOrderGain
+                | StopReason::NonsmoothStationary
         )
     }
 }
@@ -215,6 +269,38 @@ pub struct Iteration {
     pub ratio: f64,
     /// Whether the step was accepted.
     pub accepted: bool,
+    /// What this iteration did.
+    pub step: StepKind,
+    /// Sampling radius `ε` after this iteration (scaled).
+    pub epsilon: f64,
+    /// The nonsmooth measure at `ε`, where this iteration sampled it.
+    pub measure: Option<f64>,
+}
+
+/// The kind of an SCP iteration.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StepKind {
+    /// The smooth trust-region SQP step (BFGS model).
+    Smooth,
+    /// The bundle (gradient-sampling) step at a kink.
+    Bundle,
+    /// The measure at `ε` was below its tolerance: `ε` was shrunk.
+    ShrinkEpsilon,
+    /// The measure at `ε_min` was below its tolerance: the stop.
+    Certify,
+}
+
+impl StepKind {
+    /// The name used in CSV and reports.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            StepKind::Smooth => "smooth",
+            StepKind::Bundle => "bundle",
+            StepKind::ShrinkEpsilon => "shrink_epsilon",
+            StepKind::Certify => "certify",
+        }
+    }
 }
 
 /// An active bound or constraint with its multiplier.
@@ -260,8 +346,11 @@ pub struct LocalOptimum {
     pub violation: f64,
     /// Active bounds and constraints with multipliers.
     pub active: Vec<Active>,
-    /// KKT residuals.
+    /// KKT residuals (of the smooth problem).
     pub kkt: Kkt,
+    /// The nonsmooth stationarity measure at the result (at `ε_min` unless
+    /// the stop certified it at that radius already).
+    pub stationarity: Stationarity,
     /// Subproblems that clarabel reported only `AlmostSolved`.
     pub almost_solved: usize,
     /// History.
@@ -390,6 +479,17 @@ impl<'a> Scp<'a> {
     /// The optimiser of `problem`.
     pub fn new(problem: &'a DesignProblem, opts: ScpOptions) -> Result<Self, DesignError> {
         opts.validate()?;
+        let n = problem.variables.len();
+        if opts.samples != 0 && opts.samples < n + 1 {
+            return Err(DesignError::InvalidOption {
+                field: "samples",
+                message: format!(
+                    "gradient sampling needs at least n + 1 = {} points (got {})",
+                    n + 1,
+                    opts.samples
+                ),
+            });
+        }
         let lo = problem.variables.iter().map(|v| v.min).collect();
         let w = problem.variables.iter().map(|v| v.max - v.min).collect();
         Ok(Scp {
@@ -517,13 +617,15 @@ impl<'a> Scp<'a> {
         v0: f64,
         b: &DMatrix<f64>,
         radius: f64,
+        pieces: Option<&[(Vec<f64>, f64)]>,
         start: usize,
         iteration: usize,
         almost: &mut usize,
     ) -> Result<Sub, DesignError> {
         let n = self.n();
         let m = e.cons.len();
-        let nv = n + m;
+        // the bundle step has one more variable, τ (the model's linear part)
+        let nv = n + m + usize::from(pieces.is_some());
         // objective: g_f = −∇V/V0 (scaled), P = B (upper triangle), ρ on σ
         let mut pi = Vec::new();
         let mut pj = Vec::new();
@@ -540,14 +642,26 @@ impl<'a> Scp<'a> {
         }
         let pm = CscMatrix::new_from_triplets(nv, nv, pi, pj, pv);
         let mut q = vec![0.0; nv];
-        for i in 0..n {
-            q[i] = -e.grad[i] / v0;
+        if pieces.is_some() {
+            q[n + m] = 1.0;
+        } else {
+            for i in 0..n {
+                q[i] = -e.grad[i] / v0;
+            }
         }
         for j in 0..m {
             q[n + j] = self.opts.penalty;
         }
         // rows: (A d ≤ b), then the SOC
         let mut rows: Vec<(Vec<f64>, f64, RowKind)> = Vec::new();
+        // bundle pieces: g_j·d − τ ≤ α_j (τ ≥ every cutting plane, α_j
+        // the linearisation error of piece j at the iterate)
+        for (g, alpha) in pieces.unwrap_or(&[]) {
+            let mut a = vec![0.0; nv];
+            a[..n].copy_from_slice(&g[..n]);
+            a[n + m] = -1.0;
+            rows.push((a, *alpha, RowKind::Piece));
+        }
         for j in 0..m {
             let mut a = vec![0.0; nv];
             for i in 0..n {
@@ -627,7 +741,8 @@ impl<'a> Scp<'a> {
             return Err(fail("non-finite solution".into()));
         }
         let d = sol.x[..n].to_vec();
-        let sigma = sol.x[n..].to_vec();
+        let sigma = sol.x[n..n + m].to_vec();
+        let tau = if pieces.is_some() { sol.x[n + m] } else { 0.0 };
         let z = sol.z[..nn].to_vec();
         Ok(Sub {
             d,
@@ -635,10 +750,233 @@ impl<'a> Scp<'a> {
             z,
             rows,
             tr_dual: sol.z[nn],
+            tau,
+        })
+    }
+
+    /// The nonsmooth stationarity measure at the design with free-variable
+    /// values `x` (file units) and sampling radius `eps` (scaled), on a
+    /// frozen rule centred in its workspace, in relative volume
+    /// `f = −V/V(x)`; `seed` draws the sample. For checks and studies: the
+    /// optimiser computes the same measure at its iterates.
+    pub fn stationarity_at(
+        &self,
+        x: &[f64],
+        eps: f64,
+        seed: u64,
+    ) -> Result<Stationarity, DesignError> {
+        if x.len() != self.n() || x.iter().any(|v| !v.is_finite()) {
+            return Err(DesignError::InvalidOption {
+                field: "x",
+                message: format!("{} finite values expected", self.n()),
+            });
+        }
+        if !(eps > 0.0 && eps <= 0.5) {
+            return Err(DesignError::InvalidOption {
+                field: "eps",
+                message: format!("must be in (0, 0.5] (got {eps})"),
+            });
+        }
+        let s: Vec<f64> = self.scale(x).iter().map(|v| v.clamp(0.0, 1.0)).collect();
+        let Some(rule) = self.rule(&s)? else {
+            return Err(DesignError::EmptyStart {
+                which: fmt_x(&self.problem.variables, x),
+            });
+        };
+        let e = self.evaluate(&s, &rule, true)?;
+        if e.volume <= 0.0 {
+            return Err(DesignError::EmptyStart {
+                which: fmt_x(&self.problem.variables, x),
+            });
+        }
+        Ok(self
+            .sampled(&s, &e, &rule, e.volume, eps, seed, &[], 0, 0)?
+            .0)
+    }
+
+    /// The seed of the gradient sample of iteration `k` of start `start`.
+    fn sample_seed(&self, start: usize, k: usize) -> u64 {
+        self.problem
+            .solver
+            .seed
+            .wrapping_mul(0x9E37_79B9_7F4A_7C15)
+            .wrapping_add(((start as u64) << 32) | k as u64)
+    }
+
+    /// The gradient sample at `s` with radius `eps`: the gradients of
+    /// `f = −V/V₀` (scaled) at `s` and at the sampled points (same frozen
+    /// rule), and the nonsmooth stationarity measure with the ε-active
+    /// constraints' cone ([`super::stationarity`]). A constraint is ε-active
+    /// when its linearisation reaches zero inside the ε-ball
+    /// (`c_j ≤ ε‖∇c_j‖`, a bound within `ε`, a linear constraint's slack
+    /// within `ε‖a‖`).
+    #[allow(clippy::too_many_arguments)]
+    fn sampled(
+        &self,
+        s: &[f64],
+        e: &Eval,
+        rule: &FrozenRule,
+        v0: f64,
+        eps: f64,
+        seed: u64,
+        extra: &[BundlePoint],
+        start: usize,
+        iteration: usize,
+    ) -> Result<(Stationarity, Vec<BundlePoint>), DesignError> {
+        let n = self.n();
+        let m = if self.opts.samples == 0 {
+            2 * n
+        } else {
+            self.opts.samples
+        };
+        let vars: Vec<_> = self.problem.variables.iter().map(|v| v.var).collect();
+        let pts: Vec<Vec<f64>> = ball_samples(s, eps, m, seed)
+            .into_iter()
+            .filter(|p| self.design(p).platform().is_ok())
+            .collect();
+        let others: Vec<Result<BundlePoint, DesignError>> = pts
+            .par_iter()
+            .map(|p| {
+                let g = volume_gradient(
+                    &self.design(p),
+                    &vars,
+                    &self.problem.objective,
+                    rule,
+                    &self.line,
+                )?;
+                Ok(BundlePoint {
+                    y: p.clone(),
+                    f: -g.volume / v0,
+                    g: g.gradient
+                        .iter()
+                        .zip(&self.w)
+                        .map(|(g, w)| -g * w / v0)
+                        .collect(),
+                })
+            })
+            .collect();
+        let mut sample = vec![BundlePoint {
+            y: s.to_vec(),
+            f: -e.volume / v0,
+            g: e.grad.iter().map(|g| -g / v0).collect(),
+        }];
+        for g in others {
+            sample.push(g?);
+        }
+        // earlier bundle points inside the ball are points of it too
+        let inside: Vec<&BundlePoint> = extra
+            .iter()
+            .filter(|p| dist(&p.y, s) <= eps && dist(&p.y, s) > 0.0)
+            .collect();
+        let grads: Vec<Vec<f64>> = sample
+            .iter()
+            .chain(inside.iter().copied())
+            .map(|p| p.g.clone())
+            .collect();
+        let mut normals = Vec::new();
+        let mut kinds = Vec::new();
+        for (j, (c, g)) in e.cons.iter().zip(&e.cons_grad).enumerate() {
+            let gn = g.iter().map(|x| x * x).sum::<f64>().sqrt();
+            if *c <= eps * gn + 1e-9 {
+                normals.push(g.iter().map(|x| -x).collect::<Vec<f64>>());
+                kinds.push(RowKind::Nonlinear(j));
+            }
+        }
+        for (i, &si) in s.iter().enumerate() {
+            let mut a = vec![0.0; n];
+            if si <= eps {
+                a[i] = -1.0;
+                normals.push(a.clone());
+                kinds.push(RowKind::Lower(i));
+            }
+            if si >= 1.0 - eps {
+                a[i] = 1.0;
+                normals.push(a);
+                kinds.push(RowKind::Upper(i));
+            }
+        }
+        let x = self.unscale(s);
+        for (k, l) in self.problem.linear.iter().enumerate() {
+            let a: Vec<f64> = (0..n).map(|i| l.coefficients[i] * self.w[i]).collect();
+            let slack = l.max - (0..n).map(|i| l.coefficients[i] * x[i]).sum::<f64>();
+            let an = a.iter().map(|x| x * x).sum::<f64>().sqrt();
+            if slack <= eps * an + 1e-12 {
+                normals.push(a);
+                kinds.push(RowKind::Linear(k));
+            }
+        }
+        let mn = min_norm_element(&grads, &normals).map_err(|err| DesignError::Subproblem {
+            start,
+            iteration,
+            status: err.to_string(),
+        })?;
+        let names = constraint_names(self.problem);
+        let mut active = Vec::new();
+        for (kind, &mu) in kinds.iter().zip(&mn.multipliers) {
+            if mu > 1e-7 {
+                self.push_active(&mut active, *kind, mu, v0, &names);
+            }
+        }
+        let tol = self.opts.stationarity_tolerance;
+        let points = sample
+            .iter()
+            .chain(inside.iter().copied())
+            .map(|p| self.unscale(&p.y))
+            .collect();
+        Ok((
+            Stationarity {
+                epsilon: eps,
+                measure: mn.measure,
+                tolerance: tol,
+                stationary: mn.measure <= tol,
+                samples: grads.len() - 1,
+                points,
+                weights: mn.weights,
+                active,
+            },
+            sample,
+        ))
+    }
+
+    /// The design's fixed-node evaluation at accepted `st` (trial `t`), with
+    /// the rule renewed only when the workspace's centre has moved by more
+    /// than 5 % of Lmax: every renewal changes the fixed-node objective by
+    /// its quadrature error, which near the optimum is larger than the gains
+    /// left.
+    /// Returns whether the rule was renewed.
+    fn accept(
+        &self,
+        st: &[f64],
+        t: Eval,
+        rule: &mut FrozenRule,
+    ) -> Result<(Eval, bool), DesignError> {
+        let renewed = self.rule(st)?.filter(|r| {
+            (r.centre - rule.centre).norm() > 0.05 * self.problem.platform.limits.l_max
+        });
+        Ok(match renewed {
+            Some(r) => {
+                *rule = r;
+                (self.evaluate(st, rule, true)?, true)
+            }
+            None => (t, false),
         })
     }
 
     /// One local run from scaled start `s0`.
+    ///
+    /// Smooth phase: the trust-region SQP step with the BFGS model. When its
+    /// trust radius falls below the sampling radius `ε` (the smooth model
+    /// keeps failing: a kink), the run switches to the nonsmooth phase for
+    /// good: at each iterate it samples the gradients in the ε-ball
+    /// (gradient sampling, Burke–Lewis–Overton 2005) and
+    /// - if the min-norm measure is below its tolerance, shrinks `ε` by 10
+    ///   (down to `ε_min`; at `ε_min` the run stops `nonsmooth_stationary`);
+    /// - otherwise takes a bundle step: the subproblem with the cutting-plane
+    ///   model `max_j g_jᵀd` of the sampled gradients (the kink's pieces, a
+    ///   variable-metric bundle step in the BFGS metric of the smooth phase,
+    ///   cf. Lukšan & Vlček 1998) in place of `gᵀd`, under the same
+    ///   linearised constraints and SOC trust region, accepted by actual vs
+    ///   predicted merit reduction like the smooth step.
     pub fn local(
         &self,
         start_index: usize,
@@ -677,9 +1015,93 @@ impl<'a> Scp<'a> {
             |e: &Eval| -e.volume / v0 + rho * e.cons.iter().map(|c| (-c).max(0.0)).sum::<f64>();
         let mut last_sub = None;
         let mut iterations = 0;
+        // nonsmooth phase: sampling radius, bundle trust radius, certificate
+        let mut eps = o.sampling_radius;
+        let mut kink = false;
+        let mut bradius = eps;
+        let mut certificate: Option<Stationarity> = None;
+        let mut bundle: Vec<BundlePoint> = Vec::new();
         for k in 1..=o.max_iterations {
             iterations = k;
-            let sub = self.subproblem(&s, &e, v0, &b, radius, start_index, k, &mut almost)?;
+            let viol = Self::violation(&e.cons);
+            let mut measure = None;
+            let mut step = StepKind::Smooth;
+            let pieces = if kink {
+                let (st, sample) = self.sampled(
+                    &s,
+                    &e,
+                    &rule,
+                    v0,
+                    eps,
+                    self.sample_seed(start_index, k),
+                    &bundle,
+                    start_index,
+                    k,
+                )?;
+                bundle.extend(sample);
+                measure = Some(st.measure);
+                if st.stationary && viol <= 1e-9 {
+                    let last = eps <= o.min_sampling_radius * (1.0 + 1e-9);
+                    if !last {
+                        eps = (0.1 * eps).max(o.min_sampling_radius);
+                    }
+                    let it = Iteration {
+                        iteration: k,
+                        volume: e.volume,
+                        radius: bradius,
+                        violation: viol,
+                        ratio: 0.0,
+                        accepted: false,
+                        step: if last {
+                            StepKind::Certify
+                        } else {
+                            StepKind::ShrinkEpsilon
+                        },
+                        epsilon: eps,
+                        measure,
+                    };
+                    on_iter(&it);
+                    history.push(it);
+                    if last {
+                        stop = StopReason::NonsmoothStationary;
+                        certificate = Some(st);
+                        break;
+                    }
+                    continue;
+                }
+                step = StepKind::Bundle;
+                // cutting planes of every bundle point with their
+                // linearisation errors at s (absolute values: f is not
+                // convex; Lukšan & Vlček's subgradient locality measure)
+                let fx = -e.volume / v0;
+                Some(
+                    bundle
+                        .iter()
+                        .map(|p| {
+                            let lin: f64 =
+                                p.g.iter()
+                                    .zip(s.iter().zip(&p.y))
+                                    .map(|(g, (a, b))| g * (a - b))
+                                    .sum();
+                            (p.g.clone(), (fx - p.f - lin).abs())
+                        })
+                        .collect::<Vec<_>>(),
+                )
+            } else {
+                None
+            };
+            let tr = if kink { bradius } else { radius };
+            let sub = self.subproblem(
+                &s,
+                &e,
+                v0,
+                &b,
+                tr,
+                pieces.as_deref(),
+                start_index,
+                k,
+                &mut almost,
+            )?;
             let dn = sub.d.iter().map(|x| x * x).sum::<f64>().sqrt();
             let lin_viol: f64 = e
                 .cons
@@ -690,28 +1112,39 @@ impl<'a> Scp<'a> {
                 })
                 .sum();
             let dv = DVector::from_column_slice(&sub.d);
-            let model = -e.grad.iter().zip(&sub.d).map(|(g, d)| g * d).sum::<f64>() / v0
-                + 0.5 * (dv.transpose() * &b * &dv)[(0, 0)];
+            let linear = if kink {
+                sub.tau
+            } else {
+                -e.grad.iter().zip(&sub.d).map(|(g, d)| g * d).sum::<f64>() / v0
+            };
+            let model = linear + 0.5 * (dv.transpose() * &b * &dv)[(0, 0)];
             let pred = merit(&e) - (-e.volume / v0 + model + rho * lin_viol);
-            let viol = Self::violation(&e.cons);
-            if dn <= o.step_tolerance && viol <= 1e-9 && dn < 0.5 * radius {
-                stop = StopReason::FirstOrderStep;
-                last_sub = Some(sub);
-                break;
-            }
-            if pred <= o.gain_tolerance && viol <= 1e-9 {
-                stop = StopReason::FirstOrderGain;
-                last_sub = Some(sub);
-                break;
+            if !kink {
+                if dn <= o.step_tolerance && viol <= 1e-9 && dn < 0.5 * radius {
+                    stop = StopReason::FirstOrderStep;
+                    last_sub = Some(sub);
+                    break;
+                }
+                if pred <= o.gain_tolerance && viol <= 1e-9 {
+                    stop = StopReason::FirstOrderGain;
+                    last_sub = Some(sub);
+                    break;
+                }
             }
             let st: Vec<f64> = s
                 .iter()
                 .zip(&sub.d)
                 .map(|(a, b)| (a + b).clamp(0.0, 1.0))
                 .collect();
-            let trial = match self.design(&st).platform() {
-                Ok(_) => Some(self.evaluate(&st, &rule, true)?),
-                Err(_) => None,
+            // a bundle model without predicted gain is a failed step (the
+            // sample says no descent within the radius: shrink it)
+            let trial = if pred <= 0.0 {
+                None
+            } else {
+                match self.design(&st).platform() {
+                    Ok(_) => Some(self.evaluate(&st, &rule, true)?),
+                    Err(_) => None,
+                }
             };
             let (ratio, accepted) = match &trial {
                 Some(t) => {
@@ -723,61 +1156,93 @@ impl<'a> Scp<'a> {
             };
             if accepted {
                 let t = trial.expect("accepted trials exist");
-                // damped BFGS on f = −V/V0 (Powell): keeps B positive definite
-                let sv = DVector::from_iterator(n, st.iter().zip(&s).map(|(a, b)| a - b));
-                let yv = DVector::from_iterator(
-                    n,
-                    t.grad.iter().zip(&e.grad).map(|(a, b)| -(a - b) / v0),
-                );
-                let bs = &b * &sv;
-                let sbs = sv.dot(&bs);
-                let sy = sv.dot(&yv);
-                if sbs > 1e-300 {
-                    let theta = if sy >= 0.2 * sbs {
-                        1.0
-                    } else {
-                        0.8 * sbs / (sbs - sy)
-                    };
-                    let r = &yv * theta + &bs * (1.0 - theta);
-                    let sr = sv.dot(&r);
-                    if sr > 1e-300 {
-                        b = &b - (&bs * bs.transpose()) / sbs + (&r * r.transpose()) / sr;
+                if !kink {
+                    // damped BFGS on f = −V/V0 (Powell): keeps B positive
+                    // definite; the bundle phase keeps the smooth phase's
+                    // metric (gradient differences across a kink are no
+                    // curvature)
+                    let sv = DVector::from_iterator(n, st.iter().zip(&s).map(|(a, b)| a - b));
+                    let yv = DVector::from_iterator(
+                        n,
+                        t.grad.iter().zip(&e.grad).map(|(a, b)| -(a - b) / v0),
+                    );
+                    let bs = &b * &sv;
+                    let sbs = sv.dot(&bs);
+                    let sy = sv.dot(&yv);
+                    if sbs > 1e-300 {
+                        let theta = if sy >= 0.2 * sbs {
+                            1.0
+                        } else {
+                            0.8 * sbs / (sbs - sy)
+                        };
+                        let r = &yv * theta + &bs * (1.0 - theta);
+                        let sr = sv.dot(&r);
+                        if sr > 1e-300 {
+                            b = &b - (&bs * bs.transpose()) / sbs + (&r * r.transpose()) / sr;
+                        }
                     }
                 }
-                s = st;
-                if ratio > 0.75 && dn > 0.9 * radius {
-                    radius = (2.0 * radius).min(1.0);
+                let r = if kink { &mut bradius } else { &mut radius };
+                if ratio > 0.75 && dn > 0.9 * *r {
+                    *r = (2.0 * *r).min(1.0);
                 } else if ratio < 0.25 {
-                    radius *= 0.5;
+                    *r *= 0.5;
                 }
-                // renew the rule only when the workspace's centre has moved
-                // by more than 5 % of Lmax: every renewal changes the
-                // fixed-node objective by its quadrature error, which near
-                // the optimum is larger than the gains left
-                let renewed = self.rule(&s)?.filter(|r| {
-                    (r.centre - rule.centre).norm() > 0.05 * self.problem.platform.limits.l_max
-                });
-                e = match renewed {
-                    Some(r) => {
-                        rule = r;
-                        self.evaluate(&s, &rule, true)?
-                    }
-                    None => t,
-                };
+                if kink {
+                    bundle.push(BundlePoint {
+                        y: st.clone(),
+                        f: -t.volume / v0,
+                        g: t.grad.iter().map(|g| -g / v0).collect(),
+                    });
+                }
+                let (ev, renewed) = self.accept(&st, t, &mut rule)?;
+                e = ev;
+                s = st;
+                if renewed {
+                    // another objective: the bundle's values no longer apply
+                    bundle.clear();
+                }
+                bundle.retain(|p| dist(&p.y, &s) <= 0.25);
+                if bundle.len() > BUNDLE_MAX {
+                    bundle.drain(..bundle.len() - BUNDLE_MAX);
+                }
+            } else if kink {
+                // a null step: the trial's gradient (the piece the model
+                // missed) joins the bundle
+                if let Some(t) = &trial {
+                    bundle.push(BundlePoint {
+                        y: st.clone(),
+                        f: -t.volume / v0,
+                        g: t.grad.iter().map(|g| -g / v0).collect(),
+                    });
+                }
+                bradius = 0.5 * dn.min(bradius);
             } else {
                 radius = 0.25 * dn.min(radius);
+            }
+            if !kink && radius < eps {
+                // the smooth model keeps failing: a kink
+                kink = true;
+                bradius = eps;
             }
             let it = Iteration {
                 iteration: k,
                 volume: e.volume,
-                radius,
+                radius: if kink && step == StepKind::Bundle {
+                    bradius
+                } else {
+                    radius
+                },
                 violation: Self::violation(&e.cons),
                 ratio,
                 accepted,
+                step,
+                epsilon: eps,
+                measure,
             };
             on_iter(&it);
             history.push(it);
-            if radius < o.min_radius {
+            if (kink && bradius < o.min_radius) || radius < o.min_radius {
                 stop = StopReason::TrustRegionCollapsed;
                 break;
             }
@@ -789,13 +1254,36 @@ impl<'a> Scp<'a> {
                 &e,
                 v0,
                 &b,
-                radius,
+                radius.max(o.min_radius),
+                None,
                 start_index,
                 iterations + 1,
                 &mut almost,
             )?,
         };
-        let (active, kkt) = self.multipliers(&e, &sub, v0);
+        let (mut active, kkt) = self.multipliers(&e, &sub, v0);
+        let stationarity = match certificate {
+            Some(c) => c,
+            None => {
+                self.sampled(
+                    &s,
+                    &e,
+                    &rule,
+                    v0,
+                    o.min_sampling_radius,
+                    self.sample_seed(start_index, iterations + 1),
+                    &bundle,
+                    start_index,
+                    iterations + 1,
+                )?
+                .0
+            }
+        };
+        if stop == StopReason::NonsmoothStationary {
+            // the smooth subproblem's multipliers do not apply at a kink:
+            // report the cone multipliers of the certificate
+            active = stationarity.active.clone();
+        }
         Ok(LocalOptimum {
             start_index,
             start: self.unscale(s0),
@@ -807,6 +1295,7 @@ impl<'a> Scp<'a> {
             violation: Self::violation(&e.cons),
             active,
             kkt,
+            stationarity,
             almost_solved: almost,
             history,
         })
@@ -814,7 +1303,6 @@ impl<'a> Scp<'a> {
 
     fn multipliers(&self, e: &Eval, sub: &Sub, v0: f64) -> (Vec<Active>, Kkt) {
         let n = self.n();
-        let vars = &self.problem.variables;
         let names = constraint_names(self.problem);
         let mut active = Vec::new();
         // stationarity of the linearised problem at d = 0:
@@ -824,7 +1312,7 @@ impl<'a> Scp<'a> {
         let mut minz = f64::INFINITY;
         let zscale = sub.z.iter().fold(0.0f64, |m, z| m.max(z.abs())).max(1e-12);
         for ((a, b, kind), &z) in sub.rows.iter().zip(&sub.z) {
-            if matches!(kind, RowKind::Slack) {
+            if matches!(kind, RowKind::Slack | RowKind::Piece) {
                 continue;
             }
             minz = minz.min(z);
@@ -835,41 +1323,7 @@ impl<'a> Scp<'a> {
                 r[i] += z * a[i];
             }
             if z > 1e-6 * zscale.max(1.0) && z > 1e-7 {
-                let (name, mult) = match kind {
-                    RowKind::Upper(i) => (
-                        format!("{} <= {}", vars[*i].var.name(), vars[*i].max),
-                        z * v0 / self.w[*i],
-                    ),
-                    RowKind::Lower(i) => (
-                        format!("{} >= {}", vars[*i].var.name(), vars[*i].min),
-                        z * v0 / self.w[*i],
-                    ),
-                    RowKind::Linear(j) => (self.problem.linear[*j].label.clone(), z * v0),
-                    RowKind::Nonlinear(j) => {
-                        // every pose / pair of one budget is relaxed together:
-                        // the family's multipliers add up
-                        let (family, min) = if names[*j].starts_with("joint_gap") {
-                            ("joint_gap", self.problem.joint_gap.unwrap_or(1.0))
-                        } else {
-                            (
-                                "min_inverse_condition",
-                                self.problem.min_inverse_condition.unwrap_or(1.0),
-                            )
-                        };
-                        let m = z * v0 / min;
-                        if let Some(a) = active.iter_mut().find(|a: &&mut Active| a.name == family)
-                        {
-                            a.multiplier += m;
-                            continue;
-                        }
-                        (family.to_string(), m)
-                    }
-                    RowKind::Slack => unreachable!(),
-                };
-                active.push(Active {
-                    name,
-                    multiplier: mult,
-                });
+                self.push_active(&mut active, *kind, z, v0, &names);
             }
         }
         let _ = sub.sigma.len();
@@ -886,6 +1340,53 @@ impl<'a> Scp<'a> {
         }
         (active, kkt)
     }
+
+    /// Add the multiplier `z` of the row `kind` (relative volume per unit of
+    /// the scaled row) to `active`, in volume per unit relaxation of the
+    /// bound or budget; every pose / pair of one nonlinear budget is relaxed
+    /// together, so the family's multipliers add up.
+    fn push_active(
+        &self,
+        active: &mut Vec<Active>,
+        kind: RowKind,
+        z: f64,
+        v0: f64,
+        names: &[String],
+    ) {
+        let vars = &self.problem.variables;
+        let (name, mult) = match kind {
+            RowKind::Upper(i) => (
+                format!("{} <= {}", vars[i].var.name(), vars[i].max),
+                z * v0 / self.w[i],
+            ),
+            RowKind::Lower(i) => (
+                format!("{} >= {}", vars[i].var.name(), vars[i].min),
+                z * v0 / self.w[i],
+            ),
+            RowKind::Linear(j) => (self.problem.linear[j].label.clone(), z * v0),
+            RowKind::Nonlinear(j) => {
+                let (family, min) = if names[j].starts_with("joint_gap") {
+                    ("joint_gap", self.problem.joint_gap.unwrap_or(1.0))
+                } else {
+                    (
+                        "min_inverse_condition",
+                        self.problem.min_inverse_condition.unwrap_or(1.0),
+                    )
+                };
+                let m = z * v0 / min;
+                if let Some(a) = active.iter_mut().find(|a| a.name == family) {
+                    a.multiplier += m;
+                    return;
+                }
+                (family.to_string(), m)
+            }
+            RowKind::Slack | RowKind::Piece => return,
+        };
+        active.push(Active {
+            name,
+            multiplier: mult,
+        });
+    }
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -895,7 +1396,29 @@ enum RowKind {
     Upper(usize),
     Lower(usize),
     Linear(usize),
+    /// A piece `g_j·d ≤ τ` of the bundle model.
+    Piece,
 }
+
+/// A point of the bundle: scaled design `y`, `f(y) = −V(y)/V₀` on the
+/// current frozen rule, and its gradient `g` (scaled).
+#[derive(Debug, Clone)]
+struct BundlePoint {
+    y: Vec<f64>,
+    f: f64,
+    g: Vec<f64>,
+}
+
+fn dist(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).powi(2))
+        .sum::<f64>()
+        .sqrt()
+}
+
+/// Most points a bundle keeps (the newest).
+const BUNDLE_MAX: usize = 60;
 
 struct Sub {
     d: Vec<f64>,
@@ -903,6 +1426,8 @@ struct Sub {
     z: Vec<f64>,
     rows: Vec<(Vec<f64>, f64, RowKind)>,
     tr_dual: f64,
+    /// `τ`: the bundle model's linear part (0 for the smooth step).
+    tau: f64,
 }
 
 fn fmt_x(vars: &[super::problem::VariableSpec], x: &[f64]) -> String {

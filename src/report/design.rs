@@ -62,13 +62,53 @@ pub fn write_design_report(
         v0.volume_error,
         if v0.volume > 0.0 { 100.0 * (v1.volume / v0.volume - 1.0) } else { 0.0 }
     ));
-    if !best.stop.converged() {
-        t.push_str(
-            "**Not a certified optimum.** The trust region shrank until no step improved the merit: the volume has a kink \
-             at this design (the binding constraint changes there; e.g. at zero rotation the base and plate cones of a leg \
-             coincide when `tilt_b = tilt_p`), where the first-order conditions of a smooth problem do not apply. \
-             The design is feasible and the best found; the stationarity residual below is large because of the kink.\n\n",
-        );
+    let st = &best.stationarity;
+    let weights_text = {
+        let mut w: Vec<(f64, &Vec<f64>)> = st.weights.iter().copied().zip(&st.points).collect();
+        w.sort_by(|a, b| b.0.total_cmp(&a.0));
+        let big: Vec<String> = w
+            .iter()
+            .filter(|(w, _)| *w >= 0.01)
+            .take(6)
+            .map(|(w, x)| {
+                format!(
+                    "{w:.2} at ({})",
+                    x.iter()
+                        .map(|v| format!("{v:.5}"))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )
+            })
+            .collect();
+        format!(
+            "{} of the {} gradients carry a weight ≥ 0.01: {}",
+            w.iter().filter(|(w, _)| *w >= 0.01).count(),
+            st.weights.len(),
+            big.join("; ")
+        )
+    };
+    let measure_text = format!(
+        "the min-norm element of the convex hull of the volume gradients at the design and at {} points sampled in the ball of radius ε = {:.0e} (scaled variables), plus the cone of the constraints and bounds active in that ball, has norm {:.1e} (tolerance {:.0e})",
+        st.samples, st.epsilon, st.measure, st.tolerance
+    );
+    match best.stop {
+        crate::design::StopReason::NonsmoothStationary => t.push_str(&format!(
+            "**Certified by the nonsmooth first-order test (gradient sampling).** The volume has a kink at this design \
+             (the binding constraint changes there; e.g. at zero rotation the base and plate cones of a leg coincide when \
+             `tilt_b = tilt_p`), so the smooth trust region collapsed and the run continued with bundle steps on the \
+             sampled gradients (the kink's pieces). It stopped on Clarke ε-stationarity: {measure_text}. \
+             The convex weights show the kink: {weights_text}. The smooth stationarity residual below is large because \
+             the gradient jumps across the kink; it does not apply here. The multipliers below are those of the \
+             certificate's constraint cone.\n\n"
+        )),
+        crate::design::StopReason::FirstOrderStep | crate::design::StopReason::FirstOrderGain => t.push_str(&format!(
+            "**Certified by the smooth first-order test** (KKT residuals below). The nonsmooth test agrees: {measure_text}.\n\n"
+        )),
+        _ => t.push_str(&format!(
+            "**Not a certified optimum.** Neither first-order test passed: the smooth stationarity residual is {:.1e} \
+             (below) and, by gradient sampling, {measure_text}. The design is the best found.\n\n",
+            best.kkt.stationarity
+        )),
     }
     t.push_str("| variable | min | max | start | optimum |\n|---|---|---|---|---|\n");
     for v in &problem.variables {
@@ -81,7 +121,14 @@ pub fn write_design_report(
             opt.get(v.var)
         ));
     }
-    t.push_str("\n**What binds, and what a unit more of each budget is worth** (volume gained per unit relaxation of the bound, from the multipliers of the last subproblem):\n\n");
+    t.push_str(&format!(
+        "\n**What binds, and what a unit more of each budget is worth** (volume gained per unit relaxation of the bound, from the multipliers of {}):\n\n",
+        if best.stop == crate::design::StopReason::NonsmoothStationary {
+            "the nonsmooth certificate's constraint cone"
+        } else {
+            "the last subproblem"
+        }
+    ));
     if best.active.is_empty() {
         t.push_str("nothing binds: the optimum is interior.\n");
     } else {
@@ -96,15 +143,17 @@ pub fn write_design_report(
         "\nFirst-order check at the optimum (scaled variables, relative volume): stationarity {:.1e}, complementarity {:.1e}, smallest multiplier {:.1e}.\n",
         best.kkt.stationarity, best.kkt.complementarity, best.kkt.min_multiplier
     ));
-    t.push_str("\n**Multistart.** Every start's local optimum:\n\n| start | stop | iterations | fixed-rule volume | violation | values |\n|---|---|---|---|---|---|\n");
+    t.push_str("\n**Multistart.** Every start's local optimum (the nonsmooth measure at its ε):\n\n| start | stop | iterations | fixed-rule volume | violation | nonsmooth measure (ε) | values |\n|---|---|---|---|---|---|---|\n");
     for l in &result.local_optima {
         t.push_str(&format!(
-            "| {} | {} | {} | {:.5} | {:.1e} | {} |\n",
+            "| {} | {} | {} | {:.5} | {:.1e} | {:.1e} ({:.0e}) | {} |\n",
             l.start_index,
             l.stop.as_str(),
             l.iterations,
             l.volume,
             l.violation,
+            l.stationarity.measure,
+            l.stationarity.epsilon,
             problem
                 .variables
                 .iter()
@@ -152,6 +201,9 @@ pub fn write_design_report(
             "violation",
             "ratio",
             "accepted",
+            "step",
+            "epsilon",
+            "measure",
         ],
         h.iter().map(|i| {
             vec![
@@ -161,9 +213,12 @@ pub fn write_design_report(
                 i.violation.to_string(),
                 i.ratio.to_string(),
                 i.accepted.to_string(),
+                i.step.as_str().to_string(),
+                i.epsilon.to_string(),
+                i.measure.map(|m| m.to_string()).unwrap_or_default(),
             ]
         }),
-        "the SCP history of the best start",
+        "the SCP history of the best start (step: smooth, bundle, shrink_epsilon, certify; the nonsmooth measure where sampled)",
     )?;
     // sections of start and optimum overlaid
     let line = LineOptions::default();
@@ -209,7 +264,7 @@ pub fn write_design_report(
     rep.json(
         "design.json",
         &serde_json::to_value(result).map_err(data)?,
-        "the full result: every local optimum, multipliers, KKT residuals, volumes",
+        "the full result: every local optimum, multipliers, KKT residuals, the nonsmooth stationarity certificate, volumes",
     )?;
     rep.finish(&format!("Design {}", problem.name), None)
 }
