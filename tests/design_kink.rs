@@ -46,8 +46,8 @@ fn adaptive(p: &DesignProblem, tb: f64, tp: f64) -> f64 {
         .volume
 }
 
-/// Dense grid of the adaptive volume: 1° over the box, then 0.25° over
-/// ±1.5° around the coarse best. Returns (tb, tp, V); computed once for
+/// Dense grid of the adaptive volume: 2° over the box, then 0.5° over ±2°
+/// around its best, then 0.25° over ±0.5° around that (resolution 0.25°). Returns (tb, tp, V); computed once for
 /// the tests of this file.
 fn dense_grid(p: &DesignProblem) -> (f64, f64, f64) {
     static GRID: OnceLock<(f64, f64, f64)> = OnceLock::new();
@@ -62,21 +62,21 @@ fn grid_search(p: &DesignProblem) -> (f64, f64, f64) {
             .into_iter()
             .fold((0.0, 0.0, 0.0), |m, x| if x.2 > m.2 { x } else { m })
     };
-    let coarse = best(
-        (0..=20)
-            .flat_map(|i| (0..=20).map(move |j| (i as f64, j as f64)))
-            .collect(),
-    );
-    let fine: Vec<(f64, f64)> = (-6..=6)
-        .flat_map(|i| (-6..=6).map(move |j| (i, j)))
-        .map(|(i, j)| {
-            (
-                (coarse.0 + 0.25 * i as f64).clamp(0.0, 20.0),
-                (coarse.1 + 0.25 * j as f64).clamp(0.0, 20.0),
-            )
-        })
-        .collect();
-    best(fine)
+    // around (c0, c1): (2k + 1)² points spaced h, inside the box
+    let around = |c: (f64, f64, f64), k: i32, h: f64| -> Vec<(f64, f64)> {
+        (-k..=k)
+            .flat_map(|i| (-k..=k).map(move |j| (i, j)))
+            .map(|(i, j)| {
+                (
+                    (c.0 + h * i as f64).clamp(0.0, 20.0),
+                    (c.1 + h * j as f64).clamp(0.0, 20.0),
+                )
+            })
+            .collect()
+    };
+    let coarse = best(around((10.0, 10.0, 0.0), 5, 2.0));
+    let medium = best(around(coarse, 4, 0.5));
+    best(around(medium, 2, 0.25))
 }
 
 #[test]
@@ -99,7 +99,7 @@ fn a_ridge_optimum_matches_the_dense_grid_and_is_certified_nonsmooth_stationary(
     let st = &l.stationarity;
     assert!(st.stationary && st.measure <= st.tolerance, "{st:?}");
     assert!(st.epsilon <= ScpOptions::default().min_sampling_radius * (1.0 + 1e-9));
-    assert!(st.samples >= p.variables.len() + 1);
+    assert!(st.samples > p.variables.len());
     // the run went through the nonsmooth phase (bundle steps at the kink)
     assert!(l.history.iter().any(|i| i.step == StepKind::Bundle));
     let g = dense_grid(&p);
@@ -276,4 +276,58 @@ fn progress_says_start_iteration_and_volume_and_the_bar_advances() {
         assert!((h.volume - v).abs() <= 1e-4 * v.max(1.0), "{m} vs {h:?}");
     }
     assert!(seen[0] && seen[1], "both starts report");
+}
+
+#[test]
+fn bad_sampling_options_are_refused() {
+    let p = tilts();
+    for (o, field) in [
+        (
+            ScpOptions {
+                samples: 2,
+                ..Default::default()
+            },
+            "samples",
+        ),
+        (
+            ScpOptions {
+                samples: 5000,
+                ..Default::default()
+            },
+            "samples",
+        ),
+        (
+            ScpOptions {
+                sampling_radius: f64::NAN,
+                ..Default::default()
+            },
+            "sampling_radius",
+        ),
+        (
+            ScpOptions {
+                min_sampling_radius: 0.1,
+                ..Default::default()
+            },
+            "min_sampling_radius",
+        ),
+        (
+            ScpOptions {
+                stationarity_tolerance: 0.0,
+                ..Default::default()
+            },
+            "stationarity_tolerance",
+        ),
+    ] {
+        match Scp::new(&p, o) {
+            Err(stewart_opt::design::DesignError::InvalidOption { field: f, .. }) => {
+                assert_eq!(f, field)
+            }
+            Err(e) => panic!("{field}: {e}"),
+            Ok(_) => panic!("{field}: accepted"),
+        }
+    }
+    let scp = Scp::new(&p, ScpOptions::default()).unwrap();
+    assert!(scp.stationarity_at(&[1.0], 1e-3, 1).is_err());
+    assert!(scp.stationarity_at(&[1.0, f64::INFINITY], 1e-3, 1).is_err());
+    assert!(scp.stationarity_at(&[1.0, 2.0], 0.0, 1).is_err());
 }

@@ -609,7 +609,7 @@ impl<'a> Scp<'a> {
 
     /// Solve the subproblem; returns `(d, σ, z, rows)` with the duals `z`
     /// of the nonnegative rows (`h_i(d) ≤ 0` with `h = A d − b`).
-    #[allow(clippy::type_complexity)]
+    #[allow(clippy::type_complexity, clippy::too_many_arguments)]
     fn subproblem(
         &self,
         s: &[f64],
@@ -645,8 +645,8 @@ impl<'a> Scp<'a> {
         if pieces.is_some() {
             q[n + m] = 1.0;
         } else {
-            for i in 0..n {
-                q[i] = -e.grad[i] / v0;
+            for (qi, g) in q.iter_mut().zip(&e.grad) {
+                *qi = -g / v0;
             }
         }
         for j in 0..m {
