@@ -7,7 +7,7 @@ use super::svg::{Mark, Plot, Series};
 use super::{Report, ReportError};
 use crate::design::{scp::constraint_names, DesignProblem, DesignResult};
 use crate::workspace::sections::{section, Plane};
-use crate::workspace::{Design, LineOptions};
+use crate::workspace::{Design, DesignVar, LineOptions};
 use std::path::PathBuf;
 
 fn data<E: std::fmt::Display>(e: E) -> ReportError {
@@ -64,15 +64,23 @@ pub fn write_design_report(
     ));
     let st = &best.stationarity;
     let weights_text = {
+        let idx = |v: DesignVar| problem.variables.iter().position(|x| x.var == v);
+        let side = |f: &dyn Fn(&Vec<f64>) -> bool| -> f64 {
+            st.points
+                .iter()
+                .zip(&st.weights)
+                .filter(|(x, _)| f(x))
+                .map(|(_, w)| w)
+                .sum()
+        };
         let mut w: Vec<(f64, &Vec<f64>)> = st.weights.iter().copied().zip(&st.points).collect();
         w.sort_by(|a, b| b.0.total_cmp(&a.0));
-        let big: Vec<String> = w
+        let top: Vec<String> = w
             .iter()
-            .filter(|(w, _)| *w >= 0.01)
-            .take(6)
+            .take(3)
             .map(|(w, x)| {
                 format!(
-                    "{w:.2} at ({})",
+                    "{w:.3} at ({})",
                     x.iter()
                         .map(|v| format!("{v:.5}"))
                         .collect::<Vec<_>>()
@@ -80,15 +88,23 @@ pub fn write_design_report(
                 )
             })
             .collect();
+        let ridge = match (idx(DesignVar::TiltB), idx(DesignVar::TiltP)) {
+            (Some(b), Some(p)) => format!(
+                "total weight {:.2} on the points with `tilt_b > tilt_p` and {:.2} on those with `tilt_b < tilt_p` (both sides of the ridge); ",
+                side(&|x| x[b] > x[p]),
+                side(&|x| x[b] < x[p])
+            ),
+            _ => String::new(),
+        };
         format!(
-            "{} of the {} gradients carry a weight ≥ 0.01: {}",
+            "{ridge}{} of the {} gradients carry a weight ≥ 0.01; the largest: {}",
             w.iter().filter(|(w, _)| *w >= 0.01).count(),
             st.weights.len(),
-            big.join("; ")
+            top.join("; ")
         )
     };
     let measure_text = format!(
-        "the min-norm element of the convex hull of the volume gradients at the design and at {} points sampled in the ball of radius ε = {:.0e} (scaled variables), plus the cone of the constraints and bounds active in that ball, has norm {:.1e} (tolerance {:.0e})",
+        "the min-norm element of the convex hull of the volume gradients at the design and at {} further points of the ball of radius ε = {:.0e} about it (scaled variables; points sampled there and earlier bundle points inside it), plus the cone of the constraints and bounds active in that ball, has norm {:.1e} (tolerance {:.0e})",
         st.samples, st.epsilon, st.measure, st.tolerance
     );
     match best.stop {
@@ -97,7 +113,7 @@ pub fn write_design_report(
              (the binding constraint changes there; e.g. at zero rotation the base and plate cones of a leg coincide when \
              `tilt_b = tilt_p`), so the smooth trust region collapsed and the run continued with bundle steps on the \
              sampled gradients (the kink's pieces). It stopped on Clarke ε-stationarity: {measure_text}. \
-             The convex weights show the kink: {weights_text}. The smooth stationarity residual below is large because \
+             The convex weights: {weights_text}. The smooth stationarity residual below is large because \
              the gradient jumps across the kink; it does not apply here. The multipliers below are those of the \
              certificate's constraint cone.\n\n"
         )),
