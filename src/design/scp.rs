@@ -43,8 +43,25 @@
 //! `step_tolerance` with the trust region inactive and no constraint
 //! violated (then `d = 0` solves the linearised problem and its multipliers
 //! are the KKT multipliers), or the predicted gain is below
-//! `gain_tolerance`. Otherwise the trust region collapsing or the iteration
-//! limit stops it, and the status says so.
+//! `gain_tolerance`.
+//!
+//! # Kinks
+//!
+//! Where the smooth trust radius falls below the sampling radius `ε` (the
+//! model keeps failing: the volume has a kink, e.g. on the ridge
+//! `tilt_b = tilt_p`), the run switches to gradient sampling (Burke, Lewis &
+//! Overton 2005, [`super::stationarity`]) with bundle steps: the
+//! subproblem's linear term `gᵀd` becomes `τ ≥ g_jᵀd − α_j` over the
+//! gradients `g_j` sampled in the ε-ball, earlier bundle points and rejected
+//! trials (null steps), `α_j` their linearisation errors (absolute values,
+//! as in Lukšan & Vlček's variable-metric bundle method for nonconvex
+//! functions), with the same constraints, BFGS metric, SOC trust region and
+//! acceptance test. When the min-norm measure at `ε` is below its
+//! tolerance, `ε` shrinks by 10 down to `ε_min`; below the tolerance at
+//! `ε_min` the run stops `nonsmooth_stationary` (converged, with the
+//! measure). Otherwise the trust region collapsing (`trust_region_collapsed`,
+//! with the measure stated) or the iteration limit stops it, and the status
+//! says so.
 
 use super::problem::DesignProblem;
 use super::stationarity::{ball_samples, min_norm_element, Stationarity};
@@ -664,8 +681,8 @@ impl<'a> Scp<'a> {
         }
         for j in 0..m {
             let mut a = vec![0.0; nv];
-            for i in 0..n {
-                a[i] = -e.cons_grad[j][i];
+            for (ai, g) in a.iter_mut().zip(&e.cons_grad[j][..n]) {
+                *ai = -g;
             }
             a[n + j] = -1.0;
             rows.push((a, e.cons[j], RowKind::Nonlinear(j)));
