@@ -19,7 +19,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let readings = model.readings(&pose)?;
     println!(
         "leg readings ({}): {:.6?}",
-        platform.units,
+        platform.units(),
         readings.as_slice()
     );
 

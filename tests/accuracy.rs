@@ -153,7 +153,7 @@ fn draws_do_not_depend_on_threads_and_follow_the_seed() {
 #[test]
 fn shipped_problem_reproduces_the_seeds_ordering() {
     let problem = ToleranceProblem::from_file(&dir().join("problems/tolerances.toml")).unwrap();
-    assert_eq!(problem.platform.name, "fau");
+    assert_eq!(problem.platform.name(), "fau");
     assert!(
         (problem.tolerances.base_a - 0.02).abs() < 1e-15,
         "0.24 in = 0.02 ft"

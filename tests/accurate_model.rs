@@ -29,8 +29,8 @@ fn fau() -> Platform {
 /// plane, one on the Y axis), so that T0 is not of Table 3.3's form.
 fn explicit() -> Platform {
     let s = Platform::standard();
-    let mut b = s.base_joints;
-    let mut p = s.plate_joints;
+    let mut b = *s.base_joints();
+    let mut p = *s.plate_joints();
     b[0].z = 0.3;
     b[1] = Vector3::new(0.0, 3.2, -0.2);
     b[4].x += 0.4;
@@ -38,9 +38,9 @@ fn explicit() -> Platform {
     p[3] *= 1.2;
     Platform::new(
         "explicit",
-        s.units,
+        s.units(),
         JointSpec::Explicit(b, p),
-        s.limits,
+        s.limits(),
         MountingSpec::Normal,
     )
     .unwrap()
@@ -108,19 +108,19 @@ fn nominal_readings_equal_the_conventional_model() {
             assert!(
                 (ra - rc).amax() <= 1e-12,
                 "{}: readings differ by {}",
-                platform.name,
+                platform.name(),
                 (ra - rc).amax()
             );
             assert!(
                 (rg - rc).amax() <= 1e-12,
                 "{}: chain readings differ by {}",
-                platform.name,
+                platform.name(),
                 (rg - rc).amax()
             );
             assert!(
                 (jg - jc).amax() <= 1e-10,
                 "{}: chain Jacobian differs by {}",
-                platform.name,
+                platform.name(),
                 (jg - jc).amax()
             );
         }
@@ -148,13 +148,13 @@ fn nominal_forward_kinematics_equals_the_conventional_model() {
             assert!(
                 dp <= 1e-12 && dr <= 1e-12,
                 "{} {method:?}: FK differs by {dp:e}, {dr:e}",
-                platform.name
+                platform.name()
             );
             let (dp, dr) = pose_distance(&a.pose, pose);
             assert!(
                 dp <= 1e-10 && dr <= 1e-10,
                 "{}: FK misses the commanded pose",
-                platform.name
+                platform.name()
             );
         }
     }

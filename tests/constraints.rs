@@ -182,10 +182,14 @@ fn seed_analysis_agrees_with_exact_distance_on_the_standard_platform() {
         let vals = evaluate(&platform, &pose);
         for i in 0..6 {
             let j = (i + 1) % 6;
-            let pi = pose.rotation * platform.plate_joints[i] + pose.position;
-            let pj = pose.rotation * platform.plate_joints[j] + pose.position;
-            let (d, _) =
-                seed_link_distance(&platform.base_joints[i], &pi, &platform.base_joints[j], &pj);
+            let pi = pose.rotation * platform.plate_joints()[i] + pose.position;
+            let pj = pose.rotation * platform.plate_joints()[j] + pose.position;
+            let (d, _) = seed_link_distance(
+                &platform.base_joints()[i],
+                &pi,
+                &platform.base_joints()[j],
+                &pj,
+            );
             assert!(
                 (d - vals.distances[i]).abs() < 1e-9,
                 "pair {}: seed {d} exact {}",
@@ -208,7 +212,7 @@ fn rotation_about_z_brings_adjacent_legs_together() {
     };
     assert!(min_d(0.0) > 0.5);
     assert!(min_d(90.0) < min_d(0.0));
-    assert!(min_d(179.0) < platform.limits.link_diameter);
+    assert!(min_d(179.0) < platform.limits().link_diameter);
 }
 
 /// Horizontal run of every leg of the standard platform: |p_i − b_i| in the plane.
@@ -240,7 +244,7 @@ fn joint_angles_normal_mounting() {
     // A pitched plate: the plate socket axis turns with it, eq. (2.5a) uses R·n_p.
     let pose = Pose::from_rpy_deg(0.0, 0.0, 5.0, 0.0, 10.0, 0.0);
     let vals = evaluate(&platform, &pose);
-    let l1 = pose.rotation * platform.plate_joints[0] + pose.position - platform.base_joints[0];
+    let l1 = pose.rotation * platform.plate_joints()[0] + pose.position - platform.base_joints()[0];
     let expect = (l1.normalize().dot(&(pose.rotation * Vector3::z()))).acos();
     assert!((vals.theta_p[0] - expect).abs() < 1e-13);
     assert!((vals.theta_b[0] - l1.normalize().z.acos()).abs() < 1e-13);
@@ -276,15 +280,15 @@ fn joint_angles_nominal_mounting() {
     // A roll about Z of 20° at mid height: the plate socket turns with the plate.
     let pose = Pose::from_rpy_deg(0.0, 0.0, z_mid, 20.0, 0.0, 0.0);
     let vals = evaluate(&platform, &pose);
-    let l = pose.rotation * platform.plate_joints[1] + pose.position - platform.base_joints[1];
-    let ln = platform.base_directions[1];
+    let l = pose.rotation * platform.plate_joints()[1] + pose.position - platform.base_joints()[1];
+    let ln = platform.base_directions()[1];
     assert!((vals.theta_b[1] - l.normalize().dot(&ln).acos()).abs() < 1e-13);
     assert!((vals.theta_p[1] - l.normalize().dot(&(pose.rotation * ln)).acos()).abs() < 1e-13);
     // Explicit directions equal to the nominal ones reproduce it.
     let explicit = platform
         .with_mounting(MountingSpec::Explicit(
-            platform.base_directions,
-            platform.plate_directions,
+            *platform.base_directions(),
+            *platform.plate_directions(),
         ))
         .unwrap();
     let e = evaluate(&explicit, &pose);
@@ -297,7 +301,7 @@ fn nominal_mounting_enlarges_the_feasible_range() {
     // Section 2.3.2.1: with tight joints, mounting along l_n admits poses that normal mounting does not.
     let tight = |m: MountingSpec| {
         let p = Platform::standard().with_mounting(m).unwrap();
-        let mut lim = p.limits;
+        let mut lim = p.limits();
         lim.theta_b_max = 15f64.to_radians();
         lim.theta_p_max = 15f64.to_radians();
         p.with_limits(lim).unwrap()

@@ -131,14 +131,14 @@ fn zero_tilt_is_the_normal_mounting() {
     let d = Design::from_platform(&p).unwrap();
     assert_eq!(d.get(DesignVar::TiltB), 0.0);
     let q = d.platform().unwrap();
-    assert_eq!(q.base_directions, p.base_directions);
-    assert_eq!(q.plate_directions, p.plate_directions);
-    assert_eq!(q.base_joints, p.base_joints);
-    assert_eq!(q.limits, p.limits);
+    assert_eq!(q.base_directions(), p.base_directions());
+    assert_eq!(q.plate_directions(), p.plate_directions());
+    assert_eq!(q.base_joints(), p.base_joints());
+    assert_eq!(q.limits(), p.limits());
     // a tiny tilt is explicit but close to normal
     let q = d.with(DesignVar::TiltB, 1e-9).platform().unwrap();
     for i in 0..6 {
-        assert!((q.base_directions[i] - nalgebra::Vector3::z()).norm() < 1e-10);
+        assert!((q.base_directions()[i] - nalgebra::Vector3::z()).norm() < 1e-10);
     }
 }
 
@@ -156,8 +156,8 @@ fn nominal_tilt_is_the_nominal_mounting_exactly() {
         .platform()
         .unwrap();
     for i in 0..6 {
-        assert!((q.base_directions[i] - nominal.base_directions[i]).norm() < 1e-12);
-        assert!((q.plate_directions[i] - nominal.plate_directions[i]).norm() < 1e-12);
+        assert!((q.base_directions()[i] - nominal.base_directions()[i]).norm() < 1e-12);
+        assert!((q.plate_directions()[i] - nominal.plate_directions()[i]).norm() < 1e-12);
     }
     // and its volume is the nominal platform's
     let set = OrientationSet::identity();
@@ -173,8 +173,8 @@ fn stroke_keeps_c_fixed_and_round_trips() {
     assert!((d.get(DesignVar::Stroke) - 3.0).abs() < 1e-12);
     assert!((d.constant() - 1.5).abs() < 1e-12);
     let q = d.with(DesignVar::Stroke, 2.0).platform().unwrap();
-    assert!((q.limits.l_min - 3.5).abs() < 1e-12);
-    assert!((q.limits.l_max - 5.5).abs() < 1e-12);
+    assert!((q.limits().l_min - 3.5).abs() < 1e-12);
+    assert!((q.limits().l_max - 5.5).abs() < 1e-12);
     let back = Design::from_platform(&q).unwrap();
     for v in DesignVar::ALL {
         assert!((back.get(v) - d.with(DesignVar::Stroke, 2.0).get(v)).abs() < 1e-9);

@@ -21,11 +21,11 @@ fn load(name: &str) -> Platform {
 fn standard_file_is_the_seeds_standard_platform() {
     let p = load("standard.toml");
     let s = Platform::standard();
-    assert_eq!(p.base_joints, s.base_joints);
-    assert_eq!(p.plate_joints, s.plate_joints);
-    assert_eq!(p.limits, s.limits);
-    assert_eq!(p.mounting, MountingKind::Normal);
-    assert!((p.limits.theta_b_max.to_degrees() - 45.0).abs() < 1e-12);
+    assert_eq!(p.base_joints(), s.base_joints());
+    assert_eq!(p.plate_joints(), s.plate_joints());
+    assert_eq!(p.limits(), s.limits());
+    assert_eq!(p.mounting(), MountingKind::Normal);
+    assert!((p.limits().theta_b_max.to_degrees() - 45.0).abs() < 1e-12);
 }
 
 /// Table C.1, "Nominal" column (feet): b1..b6 and p1..p6.
@@ -49,13 +49,13 @@ const TABLE_C1_P: [[f64; 3]; 6] = [
 #[test]
 fn fau_file_matches_table_c1() {
     let p = load("fau.toml");
-    assert_eq!(p.units, Unit::Ft);
-    assert_eq!((p.limits.l_min, p.limits.l_max), (4.5, 7.5));
+    assert_eq!(p.units(), Unit::Ft);
+    assert_eq!((p.limits().l_min, p.limits().l_max), (4.5, 7.5));
     for i in 0..6 {
         let b = Vector3::from(TABLE_C1_B[i]);
         let t = Vector3::from(TABLE_C1_P[i]);
-        assert!((p.base_joints[i] - b).norm() < 1e-6, "b{}", i + 1);
+        assert!((p.base_joints()[i] - b).norm() < 1e-6, "b{}", i + 1);
         // Table C.1's plate frame is turned 180° about Z relative to eq. (2.1).
-        assert!((p.plate_joints[i] + t).norm() < 1e-6, "p{}", i + 1);
+        assert!((p.plate_joints()[i] + t).norm() < 1e-6, "p{}", i + 1);
     }
 }

@@ -147,7 +147,9 @@ fn three_methods_agree_on_the_standard_platform() {
     assert!(line.volume_error < 1e-3 * line.volume, "{line:?}");
     // the lowest and highest points lie on the Z axis, where every leg has
     // the same horizontal run |c_xy| = |(b_i − p_i)_xy|: z = √(L² − |c_xy|²)
-    let c = (p.base_joints[0] - p.plate_joints[0]).xy().norm_squared();
+    let c = (p.base_joints()[0] - p.plate_joints()[0])
+        .xy()
+        .norm_squared();
     assert!(
         (line.z_min - (4.5f64.powi(2) - c).sqrt()).abs() < 1e-9,
         "z_min {}",
@@ -236,7 +238,7 @@ fn empty_workspace_is_a_status_not_an_error() {
     let lim = Limits {
         l_min: 0.5,
         l_max: 1.0,
-        ..p.limits
+        ..p.limits()
     };
     let p = p.with_limits(lim).unwrap();
     let r = volume(&p, &OrientationSet::identity(), &VolumeOptions::default()).unwrap();

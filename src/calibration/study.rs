@@ -31,7 +31,7 @@ use super::select::{
 use super::CalibrationError;
 use crate::input::{line_of, FileError};
 use crate::model::{ConventionalModel, FkOptions, KinematicModel, ParameterKind};
-use crate::platform::Platform;
+use crate::platform::{Platform, PlatformError};
 use crate::pose::Pose;
 use crate::progress::Progress;
 use crate::units::Unit;
@@ -253,14 +253,9 @@ impl StudyProblem {
     /// The platform with its plate frame turned back by
     /// [`StudyProblem::plate_frame_turn`] (joints and socket directions):
     /// the frame poses are sampled and checked in.
-    pub fn sampling_platform(&self) -> Platform {
-        let mut p = self.platform.clone();
+    pub fn sampling_platform(&self) -> Result<Platform, PlatformError> {
         let r = nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), -self.plate_frame_turn);
-        for i in 0..6 {
-            p.plate_joints[i] = r * p.plate_joints[i];
-            p.plate_directions[i] = r * p.plate_directions[i];
-        }
-        p
+        self.platform.rotated_plate(&r)
     }
 
     /// A pose of the sampling platform in the file's plate frame.
@@ -566,7 +561,11 @@ pub fn run(
         ..Default::default()
     };
     let sel = |e: super::select::SelectError| CalibrationError::BadInput(e.to_string());
-    let sampling = problem.sampling_platform();
+    let sampling = problem.sampling_platform().map_err(|e| {
+        CalibrationError::BadInput(format!(
+            "the platform with its plate frame turned by plate_frame_turn_deg: {e}"
+        ))
+    })?;
     let candidates: Vec<Pose> = if need_candidates {
         sample_candidates(&sampling, &cand_opts, &())
             .map_err(sel)?
@@ -799,7 +798,7 @@ pub fn run(
         }
     };
     Ok(StudyResult {
-        units: problem.platform.units.as_str().into(),
+        units: problem.platform.units().as_str().into(),
         names: nominal.parameter_names(),
         nominal: u0.iter().copied().collect(),
         actual: ua.iter().copied().collect(),
@@ -940,7 +939,7 @@ pub fn load_problem(path: &Path, seed: Option<u64>) -> Result<StudyProblem, File
             format!("{}: {e}", platform_path.display()),
         )
     })?;
-    let unit = platform.units;
+    let unit = platform.units();
     let nominal = ConventionalModel::new(&platform);
     let params = |field: &str, s: &toml::Spanned<String>| -> Result<DVector<f64>, FileError> {
         let p = dir.join(s.get_ref());

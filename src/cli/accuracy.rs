@@ -47,7 +47,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     let problem =
         ToleranceProblem::from_file(&args.problem).map_err(|e| CliError::Input(e.to_string()))?;
     let platform = &problem.platform;
-    let unit = platform.units;
+    let unit = platform.units();
     let eu = error_unit(unit);
     let lf = unit.factor_to(eu);
     let draws = args.draws.unwrap_or(problem.draws);
@@ -68,7 +68,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     // for a report that could not be written).
     let out = args.out.clone().unwrap_or_else(|| {
         PathBuf::from("reports")
-            .join(&platform.name)
+            .join(&platform.name())
             .join("accuracy")
     });
     let out = super::output_dir(&out, global)?;
@@ -135,7 +135,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
             .collect();
         print_json(&json!({
             "command": "accuracy",
-            "platform": platform.name,
+            "platform": platform.name(),
             "units": unit.as_str(),
             "error_units": eu.as_str(),
             "draws": draws,
@@ -148,7 +148,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     } else {
         println!(
             "platform {} ({unit}), {draws} draws, seed {rng_seed}; poses: {}",
-            platform.name,
+            platform.name(),
             sets.iter()
                 .map(|s| format!("{} {} (+{} outside)", s.name, s.poses.len(), s.infeasible))
                 .collect::<Vec<_>>()

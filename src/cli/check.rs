@@ -49,7 +49,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     let platform = load_platform(&args.platform)?;
     let poses = args.poses.read_for(&platform)?;
     let model = ConventionalModel::new(&platform);
-    let unit = platform.units.as_str();
+    let unit = platform.units().as_str();
     let scale = platform.plate_radius();
     let reports: Vec<_> = poses
         .iter()
@@ -77,9 +77,9 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
             .collect();
         print_json(&json!({
             "command": "check",
-            "platform": platform.name,
+            "platform": platform.name(),
             "units": unit,
-            "mounting": platform.mounting.to_string(),
+            "mounting": platform.mounting().to_string(),
             "results": results,
         }));
         return Ok(());

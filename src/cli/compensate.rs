@@ -82,7 +82,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         .map_err(|e| CliError::Input(e.to_string()))?;
 
     let file = args.poses.display().to_string();
-    let unit = platform.units.as_str();
+    let unit = platform.units().as_str();
     let mut outside = Vec::new();
     let mut failed = Vec::new();
     for ((line, _), o) in rows.iter().zip(&outcomes) {
@@ -154,7 +154,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
             .collect();
         print_json(&json!({
             "command": "compensate",
-            "platform": platform.name,
+            "platform": platform.name(),
             "units": unit,
             "model": format!("{:?}", args.model).to_lowercase(),
             "params": args.params.as_ref().map(|p| p.display().to_string()),
@@ -169,7 +169,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     } else {
         println!(
             "platform {} ({unit}), {} model{}: {} targets from {file}",
-            platform.name,
+            platform.name(),
             format!("{:?}", args.model).to_lowercase(),
             args.params
                 .as_ref()

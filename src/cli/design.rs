@@ -58,7 +58,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     write_design_report(&problem, &result, "design.toml", &out)
         .map_err(|e| CliError::Failed(e.to_string()))?;
     let best = result.optimum();
-    let u = problem.platform.units.as_str();
+    let u = problem.platform.units().as_str();
     let values: serde_json::Map<String, serde_json::Value> = problem
         .variables
         .iter()

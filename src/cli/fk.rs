@@ -127,9 +127,9 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
             warn(&format!(
                 "{n_outside} of {} row(s) have legs outside the limits [{}, {}] {} (first: {source}, {}); the poses found are not reachable by this platform",
                 rows.len(),
-                io::short(platform.limits.l_min),
-                io::short(platform.limits.l_max),
-                platform.units,
+                io::short(platform.limits().l_min),
+                io::short(platform.limits().l_max),
+                platform.units(),
                 o.iter().map(|(i, l)| format!("leg {i} = {}", io::short(*l))).collect::<Vec<_>>().join(", ")
             ));
         }
@@ -179,8 +179,8 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
             .collect();
         print_json(&json!({
             "command": "fk",
-            "platform": platform.name,
-            "units": platform.units.as_str(),
+            "platform": platform.name(),
+            "units": platform.units().as_str(),
             "model": format!("{:?}", args.model.model).to_lowercase(),
             "method": options.method,
             "results": results,
@@ -188,7 +188,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
             "rows_outside_limits": n_outside,
         }));
     } else {
-        println!("# poses in {} and degrees (roll about Z, pitch about Y, yaw about X); residual = max leg error", platform.units);
+        println!("# poses in {} and degrees (roll about Z, pitch about Y, yaw about X); residual = max leg error", platform.units());
         println!("source,status,x,y,z,roll_deg,pitch_deg,yaw_deg,iterations,residual");
         for (source, _, res) in &out {
             match res {

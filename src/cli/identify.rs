@@ -242,10 +242,9 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
             )));
         }
     }
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("reports").join(format!("{}_calibration", platform.name)));
+    let out = args.out.clone().unwrap_or_else(|| {
+        PathBuf::from("reports").join(format!("{}_calibration", platform.name()))
+    });
     let out_dir = check_out_dir(&out, global)?;
     if let Some(p) = &args.out_params {
         check_new_file(p, "--out-params")?;
@@ -263,7 +262,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     };
     let free = free_set(&model, &args.free, args.model.model)?;
     let scales = parameter_scales(&model, &args.free)?;
-    let (lmin, lmax) = (platform.limits.l_min, platform.limits.l_max);
+    let (lmin, lmax) = (platform.limits().l_min, platform.limits().l_max);
     let span = lmax - lmin;
     let limits = MeasurementLimits {
         readings: Some((lmin - 0.5 * span, lmax + 0.5 * span)),
@@ -297,7 +296,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     };
     let r = identify(&model, &data, &free, &options)
         .map_err(|e| CliError::Input(format!("{}: {e}", args.measurements.display())))?;
-    let units = platform.units.as_str();
+    let units = platform.units().as_str();
     let kinds = model.parameter_kinds();
     let kind_of = |c: usize| unknown_kind(&r, &kinds, c);
     let start = model.parameters();
@@ -329,7 +328,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     let undetermined = r.observability.undetermined();
     let doc = json!({
         "command": "identify",
-        "platform": platform.name,
+        "platform": platform.name(),
         "units": units,
         "angle_unit": "deg",
         "model": model.model_name(),
@@ -486,7 +485,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     rep.json("identify.json", &doc, "the JSON result of identify")
         .map_err(fail)?;
     let dir = rep
-        .finish(&format!("stewart-opt reports: {}", platform.name), None)
+        .finish(&format!("stewart-opt reports: {}", platform.name()), None)
         .map_err(fail)?;
     // Parameter file.
     if let Some(p) = &args.out_params {
@@ -501,10 +500,10 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         }
         let text = match &r.model {
             Model::Conventional(m) => {
-                m.to_params_toml(ParamsMode::Full, platform.units, platform.units)
+                m.to_params_toml(ParamsMode::Full, platform.units(), platform.units())
             }
             Model::Accurate(m) => {
-                m.to_params_toml(ParamsMode::Full, platform.units, platform.units)
+                m.to_params_toml(ParamsMode::Full, platform.units(), platform.units())
             }
         };
         write_new(p, &text)?;
@@ -541,7 +540,7 @@ fn unknown_kind(r: &Identification<Model>, kinds: &[ParameterKind], c: usize) ->
 }
 
 fn print_text(r: &Identification<Model>, platform: &Platform, kinds: &[ParameterKind], dir: &Path) {
-    let units = platform.units.as_str();
+    let units = platform.units().as_str();
     println!(
         "status: {}  rank {} of {}  iterations {}",
         r.status.name(),

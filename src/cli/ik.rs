@@ -51,9 +51,9 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
             warn(&format!(
                 "{source}: {} outside the leg limits [{}, {}] {}",
                 legs.join(", "),
-                io::short(platform.limits.l_min),
-                io::short(platform.limits.l_max),
-                platform.units
+                io::short(platform.limits().l_min),
+                io::short(platform.limits().l_max),
+                platform.units()
             ));
         }
         results.push((
@@ -85,13 +85,13 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
             .collect();
         print_json(&json!({
             "command": "ik",
-            "platform": platform.name,
-            "units": platform.units.as_str(),
+            "platform": platform.name(),
+            "units": platform.units().as_str(),
             "model": format!("{:?}", args.model.model).to_lowercase(),
             "results": rows,
         }));
     } else {
-        println!("# leg readings in {}; condition number of the manipulator Jacobian (rotations scaled by the plate radius)", platform.units);
+        println!("# leg readings in {}; condition number of the manipulator Jacobian (rotations scaled by the plate radius)", platform.units());
         println!("# `condition` is empty at a singular pose; `limits` says which legs are outside [Lmin, Lmax]");
         println!("x,y,z,roll_deg,pitch_deg,yaw_deg,l1,l2,l3,l4,l5,l6,condition,limits");
         for (_, pose, r, c, _, outside) in &results {
@@ -115,7 +115,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         if results.iter().any(|r| r.4.is_some()) {
             println!(
                 "# joint variables of each leg (degrees; d3 in {})",
-                platform.units
+                platform.units()
             );
             println!("row,leg,theta1,theta2,d3,theta4,theta5,theta6");
             for (k, (_, _, _, _, joints, _)) in results.iter().enumerate() {

@@ -344,7 +344,7 @@ pub fn build_model(platform: &Platform, args: &ModelArgs) -> Result<Model, CliEr
             let m = ConventionalModel::new(platform);
             match &file {
                 Some(f) => Model::Conventional(
-                    f.apply_conventional(&m, platform.units)
+                    f.apply_conventional(&m, platform.units())
                         .map_err(in_params)?,
                 ),
                 None => Model::Conventional(m),

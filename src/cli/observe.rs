@@ -45,10 +45,9 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     options
         .validate()
         .map_err(|e| CliError::Input(format!("--rank-tolerance: {e}")))?;
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("reports").join(format!("{}_calibration", platform.name)));
+    let out = args.out.clone().unwrap_or_else(|| {
+        PathBuf::from("reports").join(format!("{}_calibration", platform.name()))
+    });
     let out_dir = check_out_dir(&out, global)?;
     let model = build_model(&platform, &args.model)?;
     let free = free_set(&model, &args.free, args.model.model)?;
@@ -87,7 +86,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         analyse(&j, &names, poses.len(), &options).map_err(|e| CliError::Failed(e.to_string()))?;
     let mut doc = observability_json(&o);
     doc["command"] = json!("observe");
-    doc["platform"] = json!(platform.name);
+    doc["platform"] = json!(platform.name());
     doc["model"] = json!(model.model_name());
     doc["poses"] = json!(poses.len());
     doc["rank_tolerance"] = json!(args.rank_tolerance);
@@ -148,7 +147,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     rep.json("observe.json", &doc, "the JSON result of observe")
         .map_err(fail)?;
     let dir = rep
-        .finish(&format!("stewart-opt reports: {}", platform.name), None)
+        .finish(&format!("stewart-opt reports: {}", platform.name()), None)
         .map_err(fail)?;
     if global.json {
         print_json(&doc);

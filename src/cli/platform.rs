@@ -22,7 +22,7 @@ fn v3(v: &nalgebra::Vector3<f64>) -> [f64; 3] {
 pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     let platform = load_platform(&args.platform)?;
     let model = ConventionalModel::new(&platform);
-    let lim = platform.limits;
+    let lim = platform.limits();
     let scale = platform.plate_radius();
     let mut stations = Vec::new();
     for (name, l) in [
@@ -50,16 +50,16 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     if global.json {
         print_json(&json!({
             "command": "platform",
-            "platform": platform.name,
-            "units": platform.units.as_str(),
-            "generator": platform.generator.map(|g| json!({
+            "platform": platform.name(),
+            "units": platform.units().as_str(),
+            "generator": platform.generator().map(|g| json!({
                 "Rb": g.rb, "Rp": g.rp, "alpha_b_deg": g.alpha_b.to_degrees(), "alpha_p_deg": g.alpha_p.to_degrees(),
             })),
-            "base_joints": platform.base_joints.iter().map(v3).collect::<Vec<_>>(),
-            "plate_joints": platform.plate_joints.iter().map(v3).collect::<Vec<_>>(),
-            "mounting": platform.mounting.to_string(),
-            "base_directions": platform.base_directions.iter().map(v3).collect::<Vec<_>>(),
-            "plate_directions": platform.plate_directions.iter().map(v3).collect::<Vec<_>>(),
+            "base_joints": platform.base_joints().iter().map(v3).collect::<Vec<_>>(),
+            "plate_joints": platform.plate_joints().iter().map(v3).collect::<Vec<_>>(),
+            "mounting": platform.mounting().to_string(),
+            "base_directions": platform.base_directions().iter().map(v3).collect::<Vec<_>>(),
+            "plate_directions": platform.plate_directions().iter().map(v3).collect::<Vec<_>>(),
             "limits": {
                 "Lmin": lim.l_min, "Lmax": lim.l_max,
                 "theta_b_max_deg": lim.theta_b_max.to_degrees(), "theta_p_max_deg": lim.theta_p_max.to_degrees(),
@@ -72,12 +72,12 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         }));
         return Ok(());
     }
-    let u = platform.units;
+    let u = platform.units();
     println!(
         "platform `{}` (lengths in {u}, angles in degrees)",
-        platform.name
+        platform.name()
     );
-    if let Some(g) = platform.generator {
+    if let Some(g) = platform.generator() {
         println!(
             "joints by eq. (2.1): Rb = {}, Rp = {}, alpha_b = {}, alpha_p = {}",
             io::short(g.rb),
@@ -86,18 +86,18 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
             io::short(g.alpha_p.to_degrees())
         );
     }
-    println!("mounting: {}", platform.mounting);
+    println!("mounting: {}", platform.mounting());
     table(
         "base joint b_i (in {B})",
-        &platform.base_joints,
+        &platform.base_joints(),
         "plate joint p_i (in {P})",
-        &platform.plate_joints,
+        &platform.plate_joints(),
     );
     table(
         "base socket n_b_i (in {B})",
-        &platform.base_directions,
+        &platform.base_directions(),
         "plate socket n_p_i (in {P})",
-        &platform.plate_directions,
+        &platform.plate_directions(),
     );
     println!(
         "limits: Lmin = {}, Lmax = {}, theta_b_max = {}, theta_p_max = {}, D = {}",

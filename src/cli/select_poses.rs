@@ -199,7 +199,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     let report_dir = (!args.no_report).then(|| {
         args.report.clone().unwrap_or_else(|| {
             PathBuf::from("reports")
-                .join(&platform.name)
+                .join(&platform.name())
                 .join("select_poses")
         })
     });
@@ -257,7 +257,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         report_path = Some(p.display().to_string());
     }
 
-    let unit = platform.units.as_str();
+    let unit = platform.units().as_str();
     if global.json {
         let rows: Vec<Value> = selection
             .indices
@@ -278,7 +278,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         });
         print_json(&json!({
             "command": "select-poses",
-            "platform": platform.name,
+            "platform": platform.name(),
             "units": unit,
             "model": format!("{:?}", args.model.model).to_lowercase(),
             "criterion": criterion.name(),
@@ -304,7 +304,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     }
     println!(
         "platform {} ({unit}), {} model, {} free parameters, criterion {} ({:?})",
-        platform.name,
+        platform.name(),
         format!("{:?}", args.model.model).to_lowercase(),
         free.len(),
         criterion.name(),
@@ -397,7 +397,7 @@ fn write_report(
     sopts: &SelectOptions,
     progress: &super::progress::Bar,
 ) -> Result<PathBuf, stewart_opt::report::ReportError> {
-    let unit = platform.units.as_str();
+    let unit = platform.units().as_str();
     let name = criterion.name();
     let mut report = Report::new(dir, "select_poses", "Optimal pose selection")?;
 
@@ -581,7 +581,7 @@ fn write_report(
 Criterion {name} on the scaled identification Jacobian (lengths in units of the plate radius {}, angles in rad).\n\n\
 Selected {} poses ({:?}): {name} = {}; the median of {} random feasible sets of the same size is {}, the best {}.\n\n\
 All criteria of the selected set: O1 {}, O3 {}, O4 {}, D {}, A {}, E {}, rank {}/{m}.\n",
-        platform.name,
+        platform.name(),
         format!("{:?}", args.model.model).to_lowercase(),
         poses.len(),
         args.margin,
@@ -596,5 +596,5 @@ All criteria of the selected set: O1 {}, O3 {}, O4 {}, D {}, A {}, E {}, rank {}
         show(random_sorted.last().copied().unwrap_or(f64::NAN)),
         show(c.o1), show(c.o3), show(c.o4), show(c.d), show(c.a), show(c.e), c.rank,
     ));
-    report.finish(&format!("Platform {}", platform.name), None)
+    report.finish(&format!("Platform {}", platform.name()), None)
 }

@@ -107,8 +107,8 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         print_json(&json!({
             "command": "sweep",
             "problem": problem.name,
-            "platform": problem.platform.name,
-            "units": problem.platform.units.as_str(),
+            "platform": problem.platform.name(),
+            "units": problem.platform.units().as_str(),
             "sweeps": results,
             "report_dir": dir.display().to_string(),
         }));

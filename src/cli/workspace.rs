@@ -55,12 +55,12 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         .map_err(|e| CliError::Failed(e.to_string()))?;
     progress.advance(1);
     progress.finish_and_clear();
-    let u = problem.platform.units.as_str();
+    let u = problem.platform.units().as_str();
     if global.json {
         print_json(&json!({
             "command": "workspace",
             "problem": problem.name,
-            "platform": problem.platform.name,
+            "platform": problem.platform.name(),
             "units": u,
             "status": result.status,
             "volume": result.volume,
@@ -81,7 +81,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     println!(
         "problem {} (platform {}), {} orientation(s)",
         problem.name,
-        problem.platform.name,
+        problem.platform.name(),
         set.rotations.len()
     );
     println!(

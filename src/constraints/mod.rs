@@ -37,8 +37,8 @@ pub struct ConstraintValues {
 fn legs(platform: &Platform, pose: &Pose) -> ([Vector3<f64>; 6], [Vector3<f64>; 6]) {
     let r = pose.rotation.matrix();
     let bp: [Vector3<f64>; 6] =
-        std::array::from_fn(|i| r * platform.plate_joints[i] + pose.position);
-    let l = std::array::from_fn(|i| bp[i] - platform.base_joints[i]);
+        std::array::from_fn(|i| r * platform.plate_joints()[i] + pose.position);
+    let l = std::array::from_fn(|i| bp[i] - platform.base_joints()[i]);
     (l, bp)
 }
 
@@ -53,15 +53,16 @@ pub fn evaluate(platform: &Platform, pose: &Pose) -> ConstraintValues {
     let r = pose.rotation.matrix();
     let lengths: [f64; 6] = std::array::from_fn(|i| l[i].norm());
     let theta_b =
-        std::array::from_fn(|i| angle(l[i].dot(&platform.base_directions[i]) / lengths[i]));
-    let theta_p =
-        std::array::from_fn(|i| angle(l[i].dot(&(r * platform.plate_directions[i])) / lengths[i]));
+        std::array::from_fn(|i| angle(l[i].dot(&platform.base_directions()[i]) / lengths[i]));
+    let theta_p = std::array::from_fn(|i| {
+        angle(l[i].dot(&(r * platform.plate_directions()[i])) / lengths[i])
+    });
     let distances = std::array::from_fn(|i| {
         let j = (i + 1) % 6;
         segment_distance(
-            &platform.base_joints[i],
+            &platform.base_joints()[i],
             &bp[i],
-            &platform.base_joints[j],
+            &platform.base_joints()[j],
             &bp[j],
         )
         .0
@@ -78,15 +79,15 @@ pub fn evaluate(platform: &Platform, pose: &Pose) -> ConstraintValues {
 /// Interference is skipped when `D = 0`.
 #[inline]
 pub fn is_feasible(platform: &Platform, pose: &Pose) -> bool {
-    let lim = &platform.limits;
+    let lim = &platform.limits();
     let (l, bp) = legs(platform, pose);
     let r = pose.rotation.matrix();
     let (lo2, hi2) = (lim.l_min * lim.l_min, lim.l_max * lim.l_max);
     let (cb, cp) = (lim.theta_b_max.cos(), lim.theta_p_max.cos());
     for ((li, nb), np) in l
         .iter()
-        .zip(&platform.base_directions)
-        .zip(&platform.plate_directions)
+        .zip(platform.base_directions())
+        .zip(platform.plate_directions())
     {
         let n2 = li.norm_squared();
         if n2 < lo2 || n2 > hi2 {
@@ -101,9 +102,9 @@ pub fn is_feasible(platform: &Platform, pose: &Pose) -> bool {
         for i in 0..6 {
             let j = (i + 1) % 6;
             let d = segment_distance(
-                &platform.base_joints[i],
+                &platform.base_joints()[i],
                 &bp[i],
-                &platform.base_joints[j],
+                &platform.base_joints()[j],
                 &bp[j],
             )
             .0;
@@ -196,7 +197,7 @@ pub struct ConstraintReport {
 
 /// All margins from evaluated values.
 pub fn margins(platform: &Platform, v: &ConstraintValues) -> Vec<Margin> {
-    let lim = &platform.limits;
+    let lim = &platform.limits();
     let stroke = lim.l_max - lim.l_min;
     let mut out = Vec::with_capacity(30);
     let mut push = |kind, index, value: f64, limit: f64, margin: f64, scale: f64| {

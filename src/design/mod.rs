@@ -120,8 +120,14 @@ pub fn optimise(
     } else {
         DesignStatus::NotConverged
     };
-    let platform = scp.design(&scale(problem, &l.x)).platform()?;
-    let start_platform = problem.start.platform()?;
+    let platform = scp
+        .design(&scale(problem, &l.x))
+        .platform()
+        .map_err(crate::input::FileError::from)?;
+    let start_platform = problem
+        .start
+        .platform()
+        .map_err(crate::input::FileError::from)?;
     let vo = VolumeOptions {
         tolerance: report_tolerance,
         ..Default::default()
@@ -158,20 +164,20 @@ fn scale(p: &DesignProblem, x: &[f64]) -> Vec<f64> {
 /// Rust's shortest round-trip formatting, so the file reproduces the
 /// platform exactly.
 pub fn platform_file_text(p: &Platform, name: &str, comment: &str) -> Result<String, DesignError> {
-    let Some(g) = p.generator else {
+    let Some(g) = p.generator() else {
         return Err(DesignError::InvalidOption {
             field: "platform",
             message: "a design platform has eq. (2.1) joints".into(),
         });
     };
-    let l = &p.limits;
+    let l = &p.limits();
     let mut s = String::new();
     for line in comment.lines() {
         s.push_str(&format!("# {line}\n"));
     }
     s.push_str(&format!(
         "name = \"{name}\"\nunits = \"{}\"\n\n",
-        p.units.as_str()
+        p.units().as_str()
     ));
     s.push_str(&format!(
         "[geometry]          # eq. (2.1)\nRb = {:?}\nRp = {:?}\nalpha_b = {:?}  # degrees\nalpha_p = {:?}  # degrees\n\n",
@@ -191,7 +197,7 @@ pub fn platform_file_text(p: &Platform, name: &str, comment: &str) -> Result<Str
     s.push_str(
         "[joints]            # socket axes: base in {B}, plate in {P}\nmounting = \"explicit\"\n",
     );
-    for (prefix, v) in [("nb", &p.base_directions), ("np", &p.plate_directions)] {
+    for (prefix, v) in [("nb", &p.base_directions()), ("np", &p.plate_directions())] {
         for (i, n) in v.iter().enumerate() {
             s.push_str(&format!(
                 "{prefix}{} = [{:?}, {:?}, {:?}]\n",

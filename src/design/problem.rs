@@ -300,7 +300,7 @@ impl DesignProblem {
                 )
             }
         };
-        let scale = platform.limits.l_max;
+        let scale = platform.limits().l_max;
         let vars = raw.variables.get_ref();
         if vars.is_empty() {
             return c.err(

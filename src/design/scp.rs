@@ -327,7 +327,7 @@ pub fn inverse_conditions(
     };
     let model = ConventionalModel::new(platform);
     let scale = platform.plate_radius();
-    let t_max = 4.0 * platform.limits.l_max;
+    let t_max = 4.0 * platform.limits().l_max;
     let mut dirs: Vec<Vector3<f64>> = Vec::new();
     for k in 0..3 {
         for s in [-1.0, 1.0] {
@@ -430,7 +430,7 @@ impl<'a> Scp<'a> {
 
     /// A frozen rule centred in the workspace of the design at `s`.
     fn rule(&self, s: &[f64]) -> Result<Option<FrozenRule>, DesignError> {
-        let p = self.design(s).platform()?;
+        let p = self.design(s).platform().map_err(FileError::from)?;
         let fr = frames(&p, &self.problem.objective)?;
         let c = find_centre(&fr, self.problem.objective.mode, 12, &self.line);
         Ok(c.map(|centre| FrozenRule {
@@ -469,7 +469,7 @@ impl<'a> Scp<'a> {
                 g.gradient.iter().zip(&self.w).map(|(g, w)| g * w).collect(),
             )
         } else {
-            let p = design.platform()?;
+            let p = design.platform().map_err(FileError::from)?;
             (
                 crate::workspace::gradient::fixed_node_volume(
                     &p,
@@ -755,7 +755,7 @@ impl<'a> Scp<'a> {
                 // fixed-node objective by its quadrature error, which near
                 // the optimum is larger than the gains left
                 let renewed = self.rule(&s)?.filter(|r| {
-                    (r.centre - rule.centre).norm() > 0.05 * self.problem.platform.limits.l_max
+                    (r.centre - rule.centre).norm() > 0.05 * self.problem.platform.limits().l_max
                 });
                 e = match renewed {
                     Some(r) => {

@@ -24,7 +24,7 @@ pub struct ConventionalModel {
 impl ConventionalModel {
     /// The nominal model of a platform (zero offsets).
     pub fn new(platform: &Platform) -> Self {
-        Self::from_parts(platform.base_joints, platform.plate_joints, [0.0; 6])
+        Self::from_parts(*platform.base_joints(), *platform.plate_joints(), [0.0; 6])
     }
 
     /// A model from joint centres and offsets, which are also its nominal

@@ -91,7 +91,7 @@ pub fn write_accuracy_report(
         findings,
     } = *run;
     let platform = &problem.platform;
-    let unit = platform.units;
+    let unit = platform.units();
     let eu = error_unit(unit);
     let lf = unit.factor_to(eu);
     let mut report = Report::in_dir(
@@ -381,7 +381,7 @@ pub fn write_accuracy_report(
         }),
         &format!("Largest |dx|, |dy|, |dz|, dl ({unit}, the platform's unit) and |dR|, |dP|, |dY| (degrees) of each source over every converged pose and draw (null if none converged), the failure counts, the tolerances (lengths in {unit}, angles in degrees) and the findings (lengths in {unit}, angles in degrees)."),
     )?;
-    report.finish(&format!("Platform {}", platform.name), None)
+    report.finish(&format!("Platform {}", platform.name()), None)
 }
 
 /// The section's text: settings, the table per source and the comparison
@@ -395,7 +395,7 @@ fn markdown(run: &AccuracyRun, eu: Unit, lf: f64) -> String {
         ..
     } = *run;
     let platform = &problem.platform;
-    let unit = platform.units;
+    let unit = platform.units();
     let f = |s: ErrorSource| findings.source(s);
     let len = |v: Option<f64>| v.map(|v| v * lf);
     let mut text = String::new();
@@ -403,7 +403,7 @@ fn markdown(run: &AccuracyRun, eu: Unit, lf: f64) -> String {
     let _ = writeln!(
         text,
         "Platform `{}` ({unit}); {} draws, seed {}; tolerances (half-widths of uniform distributions): joint D-H lengths {:.4} {eu}, joint angles {:.3}°, plate joints {:.4} {eu}, base a0 {:.4} {eu}, d0 {:.4} {eu}, α0 {:.3}°, θ0 {:.3}°, offsets {:.4} {eu}.\n",
-        platform.name,
+        platform.name(),
         mc.draws,
         mc.rng_seed,
         t.joint_length * lf,

@@ -22,7 +22,7 @@ pub fn write_design_report(
     design_file: &str,
     out: &super::OutputDir,
 ) -> Result<PathBuf, ReportError> {
-    let u = problem.platform.units.as_str();
+    let u = problem.platform.units().as_str();
     let best = result.optimum();
     let mut rep = Report::in_dir(out, "design", "Design optimisation (stewart-opt design)")?;
     let start = Design::from_platform(&result.start_platform).map_err(data)?;
@@ -40,7 +40,7 @@ pub fn write_design_report(
         problem.rpy.pitch,
         problem.rpy.yaw,
         problem.objective.rotations.len(),
-        problem.platform.name,
+        problem.platform.name(),
         problem.variables.len(),
         problem.linear.len(),
         problem.joint_gap.map(|g| format!(", joint gap ≥ {g} {u}")).unwrap_or_default(),

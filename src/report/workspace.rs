@@ -88,7 +88,7 @@ pub fn write_workspace_report(
     out: &Path,
 ) -> Result<PathBuf, WorkspaceReportError> {
     let p = &problem.platform;
-    let u = p.units.as_str();
+    let u = p.units().as_str();
     let r = &run.result;
     let mut rep = Report::new(out, "workspace", "Workspace (stewart-opt workspace)")?;
     let w = &problem.workspace;
@@ -99,8 +99,8 @@ pub fn write_workspace_report(
          * volume **{:.6} ± {:.2e} {u}³** (relative {:.1e}; exact-line method, {} rays, {} polar panels, {} azimuths)\n\
          * z from {:.4} to {:.4} {u}\n\
          * boundary area bound by: Lmax dome {:.1}%, base joint cones {:.1}%, plate joint cones {:.1}%, Lmin dome {:.1}%, interference {:.1}%\n",
-        p.name,
-        p.mounting,
+        p.name(),
+        p.mounting(),
         w.rpy.roll,
         w.rpy.pitch,
         w.rpy.yaw,
@@ -140,7 +140,7 @@ pub fn write_workspace_report(
         };
         let mut rows = Vec::new();
         let mut slice_plot = Plot::new(
-            format!("XY slices of the workspace of {}", p.name),
+            format!("XY slices of the workspace of {}", p.name()),
             format!("x ({u})"),
             format!("y ({u})"),
         );
@@ -244,7 +244,7 @@ pub fn write_workspace_report(
             })
             .collect();
         let s3 = svg::view_3d(
-            &format!("Workspace boundary of {} (3-D view)", p.name),
+            &format!("Workspace boundary of {} (3-D view)", p.name()),
             &clouds,
             30.0,
             20.0,

@@ -330,7 +330,7 @@ impl AccuracyFindings {
             })
         });
         AccuracyFindings {
-            length_unit: platform.units.as_str().to_string(),
+            length_unit: platform.units().as_str().to_string(),
             joints_share_of_base: ratio(max_dl(ErrorSource::Joints), base),
             all_over_base: ratio(max_dl(ErrorSource::All), base),
             sources,

@@ -121,8 +121,8 @@ impl ToleranceProblem {
             .units
             .as_ref()
             .map(|u| *u.get_ref())
-            .unwrap_or(platform.units);
-        let f = units.factor_to(platform.units);
+            .unwrap_or(platform.units());
+        let f = units.factor_to(platform.units());
         let t = &raw.tolerances;
         let check =
             |field: &str, v: &Option<Spanned<f64>>, angle: bool| -> Result<f64, ToleranceError> {

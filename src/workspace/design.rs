@@ -126,13 +126,13 @@ impl Design {
     /// and the tilts of its mounting (0 for normal, the nominal tilt for
     /// nominal; explicit axes must be of the tilt form above, else error).
     pub fn from_platform(platform: &Platform) -> Result<Self, PlatformError> {
-        let Some(g) = platform.generator else {
+        let Some(g) = platform.generator() else {
             return Err(PlatformError::invalid(
                 "geometry",
                 "a design needs an eq. (2.1) platform (Rb, Rp, alpha_b, alpha_p), not explicit joints",
             ));
         };
-        let lim = platform.limits;
+        let lim = platform.limits();
         let stroke = lim.l_max - lim.l_min;
         let constant = lim.l_min - stroke;
         let (b, p) = g.joints();
@@ -150,12 +150,12 @@ impl Design {
             }
             Ok(t)
         };
-        let (tb, tp) = match platform.mounting {
+        let (tb, tp) = match platform.mounting() {
             MountingKind::Normal => (0.0, 0.0),
             MountingKind::Nominal => (nominal[0], nominal[0]),
             MountingKind::Explicit => (
-                tilt_of(&platform.base_directions, "nb")?,
-                tilt_of(&platform.plate_directions, "np")?,
+                tilt_of(&platform.base_directions(), "nb")?,
+                tilt_of(&platform.plate_directions(), "np")?,
             ),
         };
         Ok(Design {
@@ -237,7 +237,7 @@ impl Design {
         let lim = Limits {
             l_min: s + self.constant,
             l_max: 2.0 * s + self.constant,
-            ..self.template.limits
+            ..self.template.limits()
         };
         let mounting = if tb == 0.0 && tp == 0.0 {
             MountingSpec::Normal
@@ -257,8 +257,8 @@ impl Design {
             MountingSpec::Explicit(axes(tb), axes(tp))
         };
         Platform::new(
-            self.template.name.clone(),
-            self.template.units,
+            self.template.name().to_string(),
+            self.template.units(),
             JointSpec::Generated(g),
             lim,
             mounting,
@@ -313,12 +313,12 @@ impl Design {
                     std::array::from_fn(|i| (pa[i] - pb[i]) / (2.0 * h))
                 };
                 Ok(GeometryDerivative {
-                    base_joints: d(&a.base_joints, &b.base_joints),
-                    plate_joints: d(&a.plate_joints, &b.plate_joints),
-                    base_axes: d(&a.base_directions, &b.base_directions),
-                    plate_axes: d(&a.plate_directions, &b.plate_directions),
-                    l_min: (a.limits.l_min - b.limits.l_min) / (2.0 * h),
-                    l_max: (a.limits.l_max - b.limits.l_max) / (2.0 * h),
+                    base_joints: d(&a.base_joints(), &b.base_joints()),
+                    plate_joints: d(&a.plate_joints(), &b.plate_joints()),
+                    base_axes: d(&a.base_directions(), &b.base_directions()),
+                    plate_axes: d(&a.plate_directions(), &b.plate_directions()),
+                    l_min: (a.limits().l_min - b.limits().l_min) / (2.0 * h),
+                    l_max: (a.limits().l_max - b.limits().l_max) / (2.0 * h),
                 })
             })
             .collect()

@@ -138,7 +138,7 @@ impl Differ<'_> {
         let pl = self.platform;
         let l = q + fr.plate_offsets[i] - fr.base_joints[i];
         let ln = l.norm();
-        let lim = &pl.limits;
+        let lim = &pl.limits();
         let grad: Vector3<f64> = match kind {
             ConstraintKind::LegMax => 2.0 * l,
             ConstraintKind::LegMin => -2.0 * l,

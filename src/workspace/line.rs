@@ -422,13 +422,13 @@ impl LegFrame {
     pub fn new(platform: &Platform, r: &Rotation3<f64>) -> Self {
         let rm = r.matrix();
         let plate_offsets: [Vector3<f64>; 6] =
-            std::array::from_fn(|i| rm * platform.plate_joints[i]);
-        let lim = &platform.limits;
+            std::array::from_fn(|i| rm * platform.plate_joints()[i]);
+        let lim = &platform.limits();
         LegFrame {
-            centres: std::array::from_fn(|i| platform.base_joints[i] - plate_offsets[i]),
-            base_axes: platform.base_directions,
-            plate_axes: std::array::from_fn(|i| rm * platform.plate_directions[i]),
-            base_joints: platform.base_joints,
+            centres: std::array::from_fn(|i| platform.base_joints()[i] - plate_offsets[i]),
+            base_axes: *platform.base_directions(),
+            plate_axes: std::array::from_fn(|i| rm * platform.plate_directions()[i]),
+            base_joints: *platform.base_joints(),
             plate_offsets,
             l_min2: lim.l_min * lim.l_min,
             l_max2: lim.l_max * lim.l_max,
@@ -870,7 +870,7 @@ mod tests {
         let lim = Limits {
             theta_b_max: 100f64.to_radians(),
             theta_p_max: 120f64.to_radians(),
-            ..p.limits
+            ..p.limits()
         };
         check_agreement(
             &p.with_limits(lim).unwrap(),
@@ -886,7 +886,7 @@ mod tests {
         let p = Platform::standard();
         let lim = Limits {
             link_diameter: 0.15,
-            ..p.limits
+            ..p.limits()
         };
         let p = p.with_limits(lim).unwrap();
         let r = rotation_from_rpy(150f64.to_radians(), 0.0, 0.0);
@@ -895,7 +895,7 @@ mod tests {
         let p = p
             .with_limits(Limits {
                 link_diameter: 0.2,
-                ..p.limits
+                ..p.limits()
             })
             .unwrap();
         let frame = LegFrame::new(&p, &r);

@@ -470,7 +470,7 @@ impl Problem {
         // longest leg plus the platform's size (beyond, a slice is empty by
         // construction, and 1e308 would only draw an empty figure).
         if let (Some(zs), Some(w)) = (&workspace.slices, &raw.workspace) {
-            let reach = platform.limits.l_max + platform.size();
+            let reach = platform.limits().l_max + platform.size();
             if let (Some(z), Some(span)) = (
                 zs.iter().find(|z| z.abs() > reach),
                 w.slices.as_ref().map(|v| v.span()),
@@ -490,7 +490,7 @@ impl Problem {
             if matches!(
                 s.kind.get_ref(),
                 SweepKind::PlateAngle | SweepKind::RadiusRatio
-            ) && platform.generator.is_none()
+            ) && platform.generator().is_none()
             {
                 return c.err(
                     format!("sweep[{k}].kind"),
@@ -526,7 +526,7 @@ mod tests {
             "problems/standard_sweeps.toml",
         ] {
             let p = Problem::from_file(Path::new(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
-            assert_eq!(p.platform.name, "standard");
+            assert_eq!(p.platform.name(), "standard");
         }
         let s = Problem::from_file(Path::new("problems/standard_sweeps.toml")).unwrap();
         assert_eq!(s.sweeps.len(), 7);

@@ -70,15 +70,15 @@ impl AccurateModel {
     /// The nominal accurate model of a platform (Tables 3.1 and 3.3; for
     /// explicit joints see [`LegParameters::nominal`]).
     pub fn new(platform: &Platform) -> Self {
-        let nominal: [LegParameters; 6] = match platform.generator {
+        let nominal: [LegParameters; 6] = match platform.generator() {
             Some(g) => {
                 let angles = crate::platform::Generator::joint_angles(g.alpha_b);
                 std::array::from_fn(|i| {
-                    LegParameters::nominal_dh(g.rb, 0.0, angles[i], platform.plate_joints[i])
+                    LegParameters::nominal_dh(g.rb, 0.0, angles[i], platform.plate_joints()[i])
                 })
             }
             None => std::array::from_fn(|i| {
-                LegParameters::nominal(&platform.base_joints[i], &platform.plate_joints[i])
+                LegParameters::nominal(&platform.base_joints()[i], &platform.plate_joints()[i])
             }),
         };
         let legs = nominal.map(|p| Leg::new(p).expect("a validated platform has finite joints"));

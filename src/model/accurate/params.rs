@@ -326,7 +326,7 @@ impl ParamsFile {
 
     /// The accurate model of `platform` with this file's parameters.
     pub fn apply(&self, platform: &Platform) -> Result<AccurateModel, ParamsError> {
-        self.apply_to(&AccurateModel::new(platform), platform.units)
+        self.apply_to(&AccurateModel::new(platform), platform.units())
     }
 
     /// Apply the file to a model whose lengths are in `model_units`: in
