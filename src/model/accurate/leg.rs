@@ -20,6 +20,7 @@
 use super::dh::Frame;
 use crate::model::ModelError;
 use crate::pose::Pose;
+use crate::solve::newton::{self, NewtonOptions, NewtonStatus, SquareSystem};
 use nalgebra::{Matrix3, Matrix6, RowVector6, Vector3, Vector6};
 use std::f64::consts::FRAC_PI_2;
 
@@ -345,6 +346,60 @@ struct Solved {
     residual: f64,
 }
 
+/// A point of the leg Newton: the joint state and its walk (kept together
+/// so that the walk of an accepted step is not recomputed).
+#[derive(Debug, Clone, Copy)]
+struct LegPoint {
+    state: State,
+    walk: Walk,
+}
+
+/// The leg inverse kinematics `ᴮT_P(v) = X` as a [`SquareSystem`]:
+/// residual `f = −e` with `e = (q* − q, ω)` the error twist of
+/// [`Leg::error`], Jacobian the chain Jacobian (so the Newton step solves
+/// `J δv = e`), retraction [`State::advanced`]; residual and merit both
+/// `max(|Δq|, s·|Δω|)`, so a step is halved while it does not lower it
+/// (down to 1/32, then taken anyway).
+struct LegSystem<'a> {
+    leg: &'a Leg,
+    pose: &'a Pose,
+}
+
+impl SquareSystem for LegSystem<'_> {
+    type Point = LegPoint;
+    type Error = std::convert::Infallible;
+
+    #[inline]
+    fn residual_and_jacobian(
+        &self,
+        x: &LegPoint,
+    ) -> Result<(Vector6<f64>, Matrix6<f64>), Self::Error> {
+        let (_, e) = self.leg.error(self.pose, &x.walk);
+        Ok((-e, Leg::joint_jacobian(&x.walk)))
+    }
+
+    #[inline]
+    fn retract(&self, x: &LegPoint, xi: &Vector6<f64>) -> LegPoint {
+        let state = x.state.advanced(xi);
+        LegPoint {
+            state,
+            walk: self.leg.walk(&state),
+        }
+    }
+
+    #[inline]
+    fn residual_norm(&self, f: &Vector6<f64>) -> f64 {
+        let dq = Vector3::new(f[0], f[1], f[2]);
+        let om = Vector3::new(f[3], f[4], f[5]);
+        dq.norm().max(self.leg.scale * om.norm())
+    }
+
+    #[inline]
+    fn merit(&self, f: &Vector6<f64>) -> f64 {
+        self.residual_norm(f)
+    }
+}
+
 impl Leg {
     /// A train from its parameters. Errors on non-finite values.
     pub fn new(params: LegParameters) -> Result<Self, ModelError> {
@@ -549,54 +604,43 @@ impl Leg {
         (res, Vector6::new(dq.x, dq.y, dq.z, om.x, om.y, om.z))
     }
 
-    /// Newton–Raphson in solver form (see [`Leg::inverse`]).
+    /// Newton–Raphson in solver form (see [`Leg::inverse`]): the crate's
+    /// model-agnostic [`newton::solve`] on [`LegSystem`].
     #[inline]
     fn solve(&self, pose: &Pose, options: &LegIkOptions) -> Result<Solved, ModelError> {
         let tol = options.tolerance * self.scale;
-        let mut st = self.closed_form_state(pose)?;
-        let mut w = self.walk(&st);
-        let (mut res, mut e) = self.error(pose, &w);
-        let mut iterations = 0;
-        loop {
-            if res <= tol {
-                return Ok(Solved {
-                    state: st,
-                    walk: w,
-                    iterations,
-                    residual: res,
-                });
-            }
-            if iterations >= options.max_iterations || !res.is_finite() {
-                return Err(ModelError::NotConverged {
-                    what: "leg inverse kinematics (Newton-Raphson)",
-                    iterations,
-                    residual: res,
+        let state = self.closed_form_state(pose)?;
+        let start = LegPoint {
+            state,
+            walk: self.walk(&state),
+        };
+        let newton = NewtonOptions {
+            max_iterations: options.max_iterations,
+            tolerance: tol,
+            min_step: 1.0 / 32.0,
+        };
+        let system = LegSystem { leg: self, pose };
+        let Ok(o) = newton::solve(&system, start, &newton);
+        const WHAT: &str = "leg inverse kinematics (Newton-Raphson)";
+        match o.status {
+            NewtonStatus::Converged => Ok(Solved {
+                state: o.point.state,
+                walk: o.point.walk,
+                iterations: o.iterations,
+                residual: o.residual,
+            }),
+            NewtonStatus::Singular => Err(ModelError::Singular {
+                what: WHAT,
+                iterations: o.iterations,
+                residual: o.residual,
+            }),
+            NewtonStatus::MaxIterations | NewtonStatus::NonFinite => {
+                Err(ModelError::NotConverged {
+                    what: WHAT,
+                    iterations: o.iterations,
+                    residual: o.residual,
                     tolerance: tol,
-                });
-            }
-            iterations += 1;
-            let singular = ModelError::Singular {
-                what: "leg inverse kinematics (Newton-Raphson)",
-                iterations,
-                residual: res,
-            };
-            let step = match Self::joint_jacobian(&w).lu().solve(&e) {
-                Some(d) if d.iter().all(|x| x.is_finite()) => d,
-                _ => return Err(singular),
-            };
-            let mut alpha = 1.0;
-            loop {
-                let sn = st.advanced(&(step * alpha));
-                let wn = self.walk(&sn);
-                let (rn, en) = self.error(pose, &wn);
-                if rn < res || alpha < 1.0 / 32.0 {
-                    st = sn;
-                    w = wn;
-                    res = rn;
-                    e = en;
-                    break;
-                }
-                alpha *= 0.5;
+                })
             }
         }
     }
