@@ -102,7 +102,9 @@ fn identification_jacobian_matches_finite_differences_of_forward_kinematics() {
             .forward(&r, Some(&pose), &fk)
             .unwrap()
             .pose;
-        let fd = (pose.deviation_to(&xp) - pose.deviation_to(&xm)) / (2.0 * h);
+        let fd = (stewart_opt::model::sensitivity::deviation_rotation_first(&pose, &xp)
+            - stewart_opt::model::sensitivity::deviation_rotation_first(&pose, &xm))
+            / (2.0 * h);
         let col = j.column(k);
         assert!(
             (fd - col).norm() < 1e-6 * (1.0 + col.norm()),
@@ -131,7 +133,9 @@ fn identification_jacobian_matches_finite_differences_of_forward_kinematics() {
             .forward(&ra, Some(&pose), &fk)
             .unwrap()
             .pose;
-        let fd = (pose.deviation_to(&xp) - pose.deviation_to(&xm)) / (2.0 * h);
+        let fd = (stewart_opt::model::sensitivity::deviation_rotation_first(&pose, &xp)
+            - stewart_opt::model::sensitivity::deviation_rotation_first(&pose, &xm))
+            / (2.0 * h);
         assert!(
             (fd - ja.column(k)).norm() < 1e-5 * (1.0 + ja.column(k).norm()),
             "accurate parameter {k}"
