@@ -68,7 +68,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     // for a report that could not be written).
     let out = args.out.clone().unwrap_or_else(|| {
         PathBuf::from("reports")
-            .join(&platform.name())
+            .join(platform.name())
             .join("accuracy")
     });
     let out = super::output_dir(&out, global)?;

@@ -89,15 +89,15 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     println!("mounting: {}", platform.mounting());
     table(
         "base joint b_i (in {B})",
-        &platform.base_joints(),
+        platform.base_joints(),
         "plate joint p_i (in {P})",
-        &platform.plate_joints(),
+        platform.plate_joints(),
     );
     table(
         "base socket n_b_i (in {B})",
-        &platform.base_directions(),
+        platform.base_directions(),
         "plate socket n_p_i (in {P})",
-        &platform.plate_directions(),
+        platform.plate_directions(),
     );
     println!(
         "limits: Lmin = {}, Lmax = {}, theta_b_max = {}, theta_p_max = {}, D = {}",

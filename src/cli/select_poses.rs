@@ -199,7 +199,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     let report_dir = (!args.no_report).then(|| {
         args.report.clone().unwrap_or_else(|| {
             PathBuf::from("reports")
-                .join(&platform.name())
+                .join(platform.name())
                 .join("select_poses")
         })
     });

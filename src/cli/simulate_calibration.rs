@@ -52,7 +52,7 @@ pub fn run_cmd(args: &Args, global: Global) -> Result<(), CliError> {
         &out,
         &stem,
         &r,
-        &problem.platform.name(),
+        problem.platform.name(),
         problem.notes.as_deref(),
     )
     .map_err(|e| CliError::Failed(e.to_string()))?;

@@ -154,8 +154,8 @@ impl Design {
             MountingKind::Normal => (0.0, 0.0),
             MountingKind::Nominal => (nominal[0], nominal[0]),
             MountingKind::Explicit => (
-                tilt_of(&platform.base_directions(), "nb")?,
-                tilt_of(&platform.plate_directions(), "np")?,
+                tilt_of(platform.base_directions(), "nb")?,
+                tilt_of(platform.plate_directions(), "np")?,
             ),
         };
         Ok(Design {
@@ -313,10 +313,10 @@ impl Design {
                     std::array::from_fn(|i| (pa[i] - pb[i]) / (2.0 * h))
                 };
                 Ok(GeometryDerivative {
-                    base_joints: d(&a.base_joints(), &b.base_joints()),
-                    plate_joints: d(&a.plate_joints(), &b.plate_joints()),
-                    base_axes: d(&a.base_directions(), &b.base_directions()),
-                    plate_axes: d(&a.plate_directions(), &b.plate_directions()),
+                    base_joints: d(a.base_joints(), b.base_joints()),
+                    plate_joints: d(a.plate_joints(), b.plate_joints()),
+                    base_axes: d(a.base_directions(), b.base_directions()),
+                    plate_axes: d(a.plate_directions(), b.plate_directions()),
                     l_min: (a.limits().l_min - b.limits().l_min) / (2.0 * h),
                     l_max: (a.limits().l_max - b.limits().l_max) / (2.0 * h),
                 })
