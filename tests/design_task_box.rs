@@ -194,7 +194,7 @@ fn shipped_problem_every_iterate_feasible_dense_verification_and_dense_search() 
     // the result platform is the one the design file describes
     let text = stewart_opt::design::platform_file_text(&r.platform, "t", "").unwrap();
     let back = stewart_opt::platform::Platform::from_toml_str(&text, Path::new("d.toml")).unwrap();
-    assert_eq!(back.limits, r.platform.limits);
+    assert_eq!(back.limits(), r.platform.limits());
 }
 
 #[test]
@@ -376,7 +376,7 @@ fn cli_json_design_file_and_report() {
     assert_eq!(v["status"], "solved");
     let d = stewart_opt::platform::Platform::from_file(&out.join("design.toml")).unwrap();
     let s = v["variables"]["S"].as_f64().unwrap();
-    assert!((d.limits.l_max - d.limits.l_min - s).abs() < 1e-12);
+    assert!((d.limits().l_max - d.limits().l_min - s).abs() < 1e-12);
     for f in [
         "README.md",
         "objective.svg",

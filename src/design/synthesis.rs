@@ -338,23 +338,23 @@ struct Frozen {
 
 impl Frozen {
     fn new(p: &Platform) -> Result<Self, SynthesisError> {
-        let g = p.generator.ok_or_else(|| {
-            SynthesisError::File(PlatformError::invalid(
-                "geometry",
-                "a synthesis needs an eq. (2.1) platform",
-            ))
+        let g = p.generator().ok_or_else(|| {
+            SynthesisError::File(
+                PlatformError::invalid("geometry", "a synthesis needs an eq. (2.1) platform")
+                    .into(),
+            )
         })?;
         let dir = |a: f64| Vector3::new(a.cos(), a.sin(), 0.0);
         Ok(Frozen {
-            name: p.name.clone(),
-            units: p.units,
+            name: p.name().to_string(),
+            units: p.units(),
             alpha_b: g.alpha_b,
             alpha_p: g.alpha_p,
-            limits: p.limits,
-            constant: 2.0 * p.limits.l_min - p.limits.l_max,
-            normal: p.mounting == MountingKind::Normal,
-            nb: p.base_directions,
-            np: p.plate_directions,
+            limits: p.limits(),
+            constant: 2.0 * p.limits().l_min - p.limits().l_max,
+            normal: p.mounting() == MountingKind::Normal,
+            nb: *p.base_directions(),
+            np: *p.plate_directions(),
             u: Generator::joint_angles(g.alpha_p).map(dir),
             v: Generator::joint_angles(g.alpha_b).map(dir),
         })
@@ -456,7 +456,8 @@ impl<'a> Synthesis<'a> {
             }),
             limits,
             mounting,
-        )?)
+        )
+        .map_err(FileError::from)?)
     }
 
     /// Leg `i` at pose `k` as `c0 + Σ_j z_j g_j` (eq. 2.3 with eq. 2.1).
@@ -720,9 +721,9 @@ impl<'a> Synthesis<'a> {
     }
 
     fn binding(&self, s: &Solved, platform: &Platform) -> Vec<Binding> {
-        let u = self.problem.platform.units.as_str();
+        let u = self.problem.platform.units().as_str();
         let obj = self.problem.minimise.var().name();
-        let lim = platform.limits;
+        let lim = platform.limits();
         let names: Vec<&str> = self
             .problem
             .variables

@@ -381,7 +381,7 @@ impl TaskProblem {
                 )
             }
         };
-        let lim = platform.limits;
+        let lim = platform.limits();
         for (f, t) in [
             ("theta_b_max", lim.theta_b_max),
             ("theta_p_max", lim.theta_p_max),

@@ -32,7 +32,7 @@ pub fn write_task_box_report(
     design_file: &str,
     out: &super::OutputDir,
 ) -> Result<PathBuf, ReportError> {
-    let u = problem.platform.units.as_str();
+    let u = problem.platform.units().as_str();
     let t = &problem.task;
     let mut rep = Report::in_dir(
         out,
@@ -40,7 +40,7 @@ pub fn write_task_box_report(
         "Prescribed-workspace synthesis (stewart-opt design)",
     )?;
     let mut s = String::new();
-    let mounting = match problem.platform.mounting {
+    let mounting = match problem.platform.mounting() {
         crate::platform::MountingKind::Normal => "normal to the plates (eq. 2.5)",
         crate::platform::MountingKind::Nominal => {
             "nominal (eq. 2.6) at the start design, frozen: they do not follow the radii"
@@ -53,7 +53,7 @@ pub fn write_task_box_report(
          (**{} task samples**, every orientation required at every position). Free: {}; fixed: the joint angles, the joint-angle limits, D, \
          C = Lmin − S = {} {u} (eqs. 2.16–2.17) and the socket directions ({mounting}). {} linear constraint(s){}.\n\n",
         result.minimised,
-        problem.platform.name,
+        problem.platform.name(),
         t.ranges[0],
         t.ranges[1],
         t.ranges[2],
@@ -109,7 +109,7 @@ pub fn write_task_box_report(
             result.values[k]
         ));
     }
-    let lim = &result.platform.limits;
+    let lim = &result.platform.limits();
     s.push_str(&format!(
         "\nResult limits: Lmin = {:.6} {u}, Lmax = {:.6} {u}.\n",
         lim.l_min, lim.l_max

@@ -50,7 +50,7 @@ pub fn run(file: &Path, out: &Option<PathBuf>, global: Global) -> Result<(), Cli
         .map_err(|e| CliError::Failed(e.to_string()))?;
     write_task_box_report(&problem, &result, "design.toml", &out)
         .map_err(|e| CliError::Failed(e.to_string()))?;
-    let u = problem.platform.units.as_str();
+    let u = problem.platform.units().as_str();
     let values: serde_json::Map<String, serde_json::Value> = result
         .names
         .iter()
