@@ -197,6 +197,10 @@ fn draw_deviations_at<M: KinematicModel>(
 }
 
 /// Per-source partial results of the rayon fold.
+/// Contiguous blocks of draws accumulated in parallel (enough for load
+/// balance on many cores, few enough that their accumulators stay small).
+const MERGE_BLOCKS: usize = 64;
+
 #[derive(Clone)]
 struct SourceAcc {
     sets: Vec<Vec<Accumulator>>,
@@ -261,63 +265,74 @@ pub fn monte_carlo<M: KinematicModel>(
             .collect()
     };
     progress.set_total(options.draws as u64);
-    let acc = (0..options.draws)
-        .into_par_iter()
-        .fold(fresh, |mut acc, k| {
-            let delta = uniform_deviations(&all, &mut draw_rng(options.rng_seed, k as u64));
-            for (si, mask) in masks.iter().enumerate() {
-                let errors = draw_deviations_at(
-                    nominal,
-                    &u0,
-                    &readings,
-                    sets,
-                    &delta.component_mul(mask),
-                    &options.fk,
-                );
-                let mut failed = false;
-                let a_src = &mut acc[si];
-                for (i, (a_set, e_set)) in a_src.sets.iter_mut().zip(&errors).enumerate() {
-                    for (j, (a, e)) in a_set.iter_mut().zip(e_set).enumerate() {
-                        match e {
-                            Ok(e) => a.add(e),
-                            Err(why) => {
-                                a.add_failure();
-                                if !failed
-                                    && a_src.first_failure.as_ref().is_none_or(|f| k < f.draw)
-                                {
-                                    a_src.first_failure = Some(FirstFailure {
-                                        draw: k,
-                                        set: sets[i].name.clone(),
-                                        pose: j,
-                                        reason: why.clone(),
-                                    });
-                                }
-                                failed = true;
+    let step = |mut acc: Vec<SourceAcc>, k: usize| {
+        let delta = uniform_deviations(&all, &mut draw_rng(options.rng_seed, k as u64));
+        for (si, mask) in masks.iter().enumerate() {
+            let errors = draw_deviations_at(
+                nominal,
+                &u0,
+                &readings,
+                sets,
+                &delta.component_mul(mask),
+                &options.fk,
+            );
+            let mut failed = false;
+            let a_src = &mut acc[si];
+            for (i, (a_set, e_set)) in a_src.sets.iter_mut().zip(&errors).enumerate() {
+                for (j, (a, e)) in a_set.iter_mut().zip(e_set).enumerate() {
+                    match e {
+                        Ok(e) => a.add(e),
+                        Err(why) => {
+                            a.add_failure();
+                            if !failed && a_src.first_failure.as_ref().is_none_or(|f| k < f.draw) {
+                                a_src.first_failure = Some(FirstFailure {
+                                    draw: k,
+                                    set: sets[i].name.clone(),
+                                    pose: j,
+                                    reason: why.clone(),
+                                });
                             }
+                            failed = true;
                         }
                     }
                 }
-                a_src.failed_draws += failed as usize;
             }
-            progress.advance(1);
-            acc
+            a_src.failed_draws += failed as usize;
+        }
+        progress.advance(1);
+        acc
+    };
+    let merge = |mut a: Vec<SourceAcc>, b: Vec<SourceAcc>| {
+        for (x, y) in a.iter_mut().zip(&b) {
+            x.failed_draws += y.failed_draws;
+            if let Some(f) = &y.first_failure {
+                if x.first_failure.as_ref().is_none_or(|g| f.draw < g.draw) {
+                    x.first_failure = Some(f.clone());
+                }
+            }
+            for (xs, ys) in x.sets.iter_mut().zip(&y.sets) {
+                for (p, q) in xs.iter_mut().zip(ys) {
+                    p.merge(q);
+                }
+            }
+        }
+        a
+    };
+    // Draws in a fixed number of contiguous blocks, each accumulated in
+    // draw order and the blocks merged in block order: the statistics are
+    // the same bits whatever the threads (a rayon fold/reduce would merge in
+    // an order that depends on scheduling).
+    let blocks = options.draws.clamp(1, MERGE_BLOCKS);
+    let acc = (0..blocks)
+        .into_par_iter()
+        .map(|b| {
+            let (lo, hi) = (b * options.draws / blocks, (b + 1) * options.draws / blocks);
+            (lo..hi).fold(fresh(), step)
         })
-        .reduce(fresh, |mut a, b| {
-            for (x, y) in a.iter_mut().zip(&b) {
-                x.failed_draws += y.failed_draws;
-                if let Some(f) = &y.first_failure {
-                    if x.first_failure.as_ref().is_none_or(|g| f.draw < g.draw) {
-                        x.first_failure = Some(f.clone());
-                    }
-                }
-                for (xs, ys) in x.sets.iter_mut().zip(&y.sets) {
-                    for (p, q) in xs.iter_mut().zip(ys) {
-                        p.merge(q);
-                    }
-                }
-            }
-            a
-        });
+        .collect::<Vec<_>>()
+        .into_iter()
+        .reduce(merge)
+        .unwrap_or_else(fresh);
     let first = uniform_deviations(&all, &mut draw_rng(options.rng_seed, 0));
     let mut out = Vec::with_capacity(sources.len());
     for (si, source) in sources.iter().enumerate() {

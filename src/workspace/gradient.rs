@@ -296,10 +296,14 @@ fn run(
             let w = wk * h;
             (w * v, g.into_iter().map(|x| w * x).collect::<Vec<f64>>())
         })
-        .reduce(
-            || (0.0, vec![0.0; n]),
-            |(va, ga), (vb, gb)| (va + vb, ga.iter().zip(&gb).map(|(x, y)| x + y).collect()),
-        );
+        .collect::<Vec<(f64, Vec<f64>)>>()
+        .into_iter()
+        // summed in row order, not in rayon's reduction tree (whose shape
+        // depends on scheduling), so every run gives the same bits
+        .fold((0.0, vec![0.0; n]), |(va, mut ga), (vb, gb)| {
+            ga.iter_mut().zip(&gb).for_each(|(x, y)| *x += y);
+            (va + vb, ga)
+        });
     Ok(VolumeGradient {
         volume,
         gradient,

@@ -192,7 +192,10 @@ fn run(
             }
             (sum * dgamma * dz, evals)
         })
-        .reduce(|| (0.0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
+        .collect::<Vec<(f64, u64)>>()
+        .into_iter()
+        // summed in slice order (reproducible bits, unlike a rayon reduction)
+        .fold((0.0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
     Run {
         volume: vol,
         evaluations: evals,
