@@ -122,7 +122,9 @@ fn draws_do_not_depend_on_threads_and_follow_the_seed() {
     let sb = &b.sources[0].sets[0].stats[0];
     let (ea, eb) = (sa.errors.as_ref().unwrap(), sb.errors.as_ref().unwrap());
     assert_eq!(ea.max_abs, eb.max_abs);
-    assert!((ea.rms[3] - eb.rms[3]).abs() <= 1e-15 * ea.rms[3]);
+    // the same bits, not only the same to round-off: the draws are merged in
+    // a fixed order whatever the threads
+    assert_eq!(format!("{sa:?}"), format!("{sb:?}"));
     assert_eq!(a.sources[0].sets[0].example, b.sources[0].sets[0].example);
     let c = monte_carlo(
         &model,

@@ -193,3 +193,27 @@ fn invalid_designs_are_errors_not_platforms() {
     assert!(d.with(DesignVar::AlphaP, 70.0).platform().is_err());
     assert!(d.with(DesignVar::Rb, f64::NAN).platform().is_err());
 }
+
+#[test]
+fn gradient_is_the_same_bits_whatever_the_threads() {
+    // the rows are summed in a fixed order, so a design run is reproducible
+    // to the last bit (its report's multipliers included)
+    let d = Design::from_platform(&Platform::standard()).unwrap();
+    let set = OrientationSet::identity();
+    let p = d.platform().unwrap();
+    let rule = rule_for(&p, &set);
+    let line = LineOptions::default();
+    let vars = [DesignVar::Rb, DesignVar::AlphaP, DesignVar::Stroke];
+    let many = volume_gradient(&d, &vars, &set, &rule, &line).unwrap();
+    for threads in [1, 3] {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        let g = pool.install(|| volume_gradient(&d, &vars, &set, &rule, &line).unwrap());
+        assert_eq!(g.volume.to_bits(), many.volume.to_bits());
+        for (a, b) in g.gradient.iter().zip(&many.gradient) {
+            assert_eq!(a.to_bits(), b.to_bits(), "{threads} threads");
+        }
+    }
+}
