@@ -58,6 +58,10 @@ fn design_json_platform_file_and_report() {
     assert!(vol > v["start_volume"].as_f64().unwrap());
     assert!(v["variables"]["Rp"].as_f64().is_some());
     assert_eq!(v["local_optima"].as_array().unwrap().len(), 2);
+    // the work estimate: starts x iterations, counted before the run
+    let e = &v["estimate"];
+    assert!(e["units"].as_u64().unwrap() >= 2, "{e}");
+    assert!(e["seconds"].as_f64().unwrap().is_finite());
     let text = String::from_utf8_lossy(&o.stdout);
     assert!(!text.contains("NaN") && !text.contains("inf"));
     // the platform file is read by the other commands, and its workspace is

@@ -39,10 +39,8 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         max_iterations: problem.solver.max_iterations,
         ..Default::default()
     };
-    super::announce(
-        &stewart_opt::estimate::design(problem.solver.starts, opts.max_iterations),
-        global,
-    );
+    let estimate = stewart_opt::estimate::design(problem.solver.starts, opts.max_iterations);
+    super::announce(&estimate, global);
     let progress = bar(global.quiet, "design (SCP iterations over all starts)");
     let result = optimise(&problem, &opts, 1e-3, &progress).map_err(|e| match e {
         stewart_opt::design::DesignError::File(f) => CliError::File(f),
@@ -108,6 +106,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
             "local_optima": local,
             "design_file": design_file.display().to_string(),
             "report_dir": dir.display().to_string(),
+            "estimate": estimate,
         }));
         return Ok(());
     }
