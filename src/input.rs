@@ -275,6 +275,106 @@ pub fn line_of(text: &str, offset: usize) -> usize {
     line_of_bytes(text.as_bytes(), offset)
 }
 
+/// Where a TOML file's errors point: the file and its text, so that a value
+/// read as `toml::Spanned` is reported with its field and line. One context
+/// for every problem file (workspace, design, synthesis).
+pub struct Spans<'a> {
+    /// The file, as the user named it.
+    pub file: &'a Path,
+    /// Its text (for the line of a span).
+    pub text: &'a str,
+}
+
+/// A spanned value that may be absent.
+pub type MaybeSpanned<T> = Option<toml::Spanned<T>>;
+
+impl Spans<'_> {
+    /// A bad value of `field` at byte range `at`.
+    pub fn err<T>(
+        &self,
+        field: impl Into<String>,
+        at: std::ops::Range<usize>,
+        message: impl Into<String>,
+    ) -> Result<T, FileError> {
+        Err(FileError::Invalid {
+            file: self.file.to_path_buf(),
+            field: field.into(),
+            line: Some(line_of(self.text, at.start)),
+            message: message.into(),
+        })
+    }
+
+    /// An integer count in `lo..=hi`.
+    pub fn count(
+        &self,
+        field: &str,
+        v: &toml::Spanned<i64>,
+        lo: i64,
+        hi: i64,
+    ) -> Result<usize, FileError> {
+        let x = *v.get_ref();
+        if x < lo || x > hi {
+            return self.err(
+                field,
+                v.span(),
+                format!("must be an integer in {lo}..={hi} (got {x})"),
+            );
+        }
+        Ok(x as usize)
+    }
+
+    /// An optional integer count in `lo..=hi`, `default` when absent.
+    pub fn count_or(
+        &self,
+        field: &str,
+        v: &MaybeSpanned<i64>,
+        lo: i64,
+        hi: i64,
+        default: usize,
+    ) -> Result<usize, FileError> {
+        match v {
+            None => Ok(default),
+            Some(x) => self.count(field, x, lo, hi),
+        }
+    }
+
+    /// An optional range `[lo, hi]` of degrees within ±180 (`[0, 0]` when
+    /// absent).
+    pub fn range(&self, field: &str, v: &MaybeSpanned<[f64; 2]>) -> Result<[f64; 2], FileError> {
+        let Some(v) = v else { return Ok([0.0, 0.0]) };
+        let r = *v.get_ref();
+        if !r.iter().all(|x| x.is_finite() && x.abs() <= 180.0) || r[0] > r[1] {
+            return self.err(
+                field,
+                v.span(),
+                format!(
+                    "must be [lo, hi] in degrees with -180 <= lo <= hi <= 180 (got [{}, {}])",
+                    r[0], r[1]
+                ),
+            );
+        }
+        Ok(r)
+    }
+
+    /// An optional relative tolerance in (0, 0.5), `default` when absent.
+    pub fn tolerance(
+        &self,
+        field: &str,
+        v: &MaybeSpanned<f64>,
+        default: f64,
+    ) -> Result<f64, FileError> {
+        match v {
+            None => Ok(default),
+            Some(t) if *t.get_ref() > 0.0 && *t.get_ref() < 0.5 => Ok(*t.get_ref()),
+            Some(t) => self.err(
+                field,
+                t.span(),
+                format!("must be in (0, 0.5) (got {})", t.get_ref()),
+            ),
+        }
+    }
+}
+
 // ---------------------------------------------------------------------------
 // Numeric checks. Each names the field and says the allowed range; the
 // platform validation, the problem files and the command line's number

@@ -32,7 +32,9 @@
 //! seed = 1
 //! ```
 
-use crate::input::{line_of, FileError};
+use crate::input::FileError;
+/// The shared spanned-field context of every problem file.
+pub(crate) use crate::input::Spans as Ctx;
 use crate::platform::Platform;
 use crate::workspace::design::{Design, DesignVar};
 use crate::workspace::orientation::{OrientationSet, RpyBox, SetMode};
@@ -172,63 +174,6 @@ struct RawSolver {
     seed: Sp<i64>,
 }
 
-/// Where a problem file's errors point: the file and its text (for lines).
-pub(crate) struct Ctx<'a> {
-    pub(crate) file: &'a Path,
-    pub(crate) text: &'a str,
-}
-
-impl Ctx<'_> {
-    pub(crate) fn err<T>(
-        &self,
-        field: impl Into<String>,
-        at: std::ops::Range<usize>,
-        message: impl Into<String>,
-    ) -> Result<T, FileError> {
-        Err(FileError::Invalid {
-            file: self.file.to_path_buf(),
-            field: field.into(),
-            line: Some(line_of(self.text, at.start)),
-            message: message.into(),
-        })
-    }
-
-    pub(crate) fn count(
-        &self,
-        field: &str,
-        v: &Sp<i64>,
-        lo: i64,
-        hi: i64,
-        d: usize,
-    ) -> Result<usize, FileError> {
-        match v {
-            None => Ok(d),
-            Some(x) if (lo..=hi).contains(x.get_ref()) => Ok(*x.get_ref() as usize),
-            Some(x) => self.err(
-                field,
-                x.span(),
-                format!("must be an integer in {lo}..={hi} (got {})", x.get_ref()),
-            ),
-        }
-    }
-
-    pub(crate) fn range(&self, field: &str, v: &Sp<[f64; 2]>) -> Result<[f64; 2], FileError> {
-        let Some(v) = v else { return Ok([0.0, 0.0]) };
-        let r = *v.get_ref();
-        if !r.iter().all(|x| x.is_finite() && x.abs() <= 180.0) || r[0] > r[1] {
-            return self.err(
-                field,
-                v.span(),
-                format!(
-                    "must be [lo, hi] in degrees with -180 <= lo <= hi <= 180 (got [{}, {}])",
-                    r[0], r[1]
-                ),
-            );
-        }
-        Ok(r)
-    }
-}
-
 /// Sensible range of a variable's bounds, relative to the platform's size
 /// `l` (its `Lmax`): lengths in `(0, 10·l]`, joint angles in `(0, 60)`
 /// degrees (eq. 2.1 joints coincide at 0 and 60), tilts in `[-80, 80]`.
@@ -349,15 +294,21 @@ impl DesignProblem {
                     pitch: c.range("objective.pitch", &o.pitch)?,
                     yaw: c.range("objective.yaw", &o.yaw)?,
                 },
-                c.count("objective.samples", &o.samples, 1, 4, 1)?,
+                c.count_or("objective.samples", &o.samples, 1, 4, 1)?,
             ),
         };
         let solver = match &raw.solver {
             None => SolverSpec::default(),
             Some(s) => SolverSpec {
-                starts: c.count("solver.starts", &s.starts, 1, 16, 4)?,
-                max_iterations: c.count("solver.max_iterations", &s.max_iterations, 1, 200, 40)?,
-                seed: c.count("solver.seed", &s.seed, 0, i64::MAX, 1)? as u64,
+                starts: c.count_or("solver.starts", &s.starts, 1, 16, 4)?,
+                max_iterations: c.count_or(
+                    "solver.max_iterations",
+                    &s.max_iterations,
+                    1,
+                    200,
+                    40,
+                )?,
+                seed: c.count_or("solver.seed", &s.seed, 0, i64::MAX, 1)? as u64,
             },
         };
         if let Err(e) = start.platform() {

@@ -514,7 +514,7 @@ impl TaskProblem {
             ranges,
             points: points(&c, "task.points", &t.points, MAX_TASK_POINTS, [3, 3, 3])?,
             rpy,
-            samples: c.count("task.samples", &t.samples, 1, 4, 2)?,
+            samples: c.count_or("task.samples", &t.samples, 1, 4, 2)?,
         };
         if task.len() > MAX_TASK_POSES {
             return c.err(
@@ -538,7 +538,7 @@ impl TaskProblem {
                         MAX_VERIFY_POINTS,
                         task.points.map(|k| 2 * k + 1),
                     )?,
-                    c.count("verify.samples", &r.samples, 1, 7, task.samples + 1)?,
+                    c.count_or("verify.samples", &r.samples, 1, 7, task.samples + 1)?,
                 );
                 if g.len() > MAX_VERIFY_POSES {
                     return c.err(
@@ -556,7 +556,13 @@ impl TaskProblem {
         let solver = match &raw.solver {
             None => TaskSolverSpec::default(),
             Some(s) => TaskSolverSpec {
-                max_iterations: c.count("solver.max_iterations", &s.max_iterations, 1, 200, 50)?,
+                max_iterations: c.count_or(
+                    "solver.max_iterations",
+                    &s.max_iterations,
+                    1,
+                    200,
+                    50,
+                )?,
                 tolerance: match &s.tolerance {
                     None => 1e-9,
                     Some(x) if x.get_ref().is_finite() && (1e-14..=1e-2).contains(x.get_ref()) => {

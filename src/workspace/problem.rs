@@ -31,7 +31,9 @@
 
 use super::orientation::{RpyBox, SetMode};
 use super::sweep::{SweepKind, SweepSpec};
-use crate::input::{line_of, FileError};
+use crate::input::FileError;
+/// The shared spanned-field context of every problem file.
+use crate::input::Spans as Ctx;
 use crate::platform::{MountingKind, Platform};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
@@ -138,82 +140,16 @@ struct RawSweep {
     samples: Sp<i64>,
 }
 
-struct Ctx<'a> {
-    file: &'a Path,
-    text: &'a str,
-}
-
-impl Ctx<'_> {
-    fn err<T>(
-        &self,
-        field: impl Into<String>,
-        at: std::ops::Range<usize>,
-        message: impl Into<String>,
-    ) -> Result<T, ProblemError> {
-        Err(ProblemError::Invalid {
-            file: self.file.to_path_buf(),
-            field: field.into(),
-            line: Some(line_of(self.text, at.start)),
-            message: message.into(),
-        })
-    }
-
-    fn count(
-        &self,
-        field: &str,
-        v: &Spanned<i64>,
-        lo: i64,
-        hi: i64,
-    ) -> Result<usize, ProblemError> {
-        let x = *v.get_ref();
-        if x < lo || x > hi {
-            return self.err(
-                field,
-                v.span(),
-                format!("must be an integer in {lo}..={hi} (got {x})"),
-            );
-        }
-        Ok(x as usize)
-    }
-
-    fn range(&self, field: &str, v: &Sp<[f64; 2]>) -> Result<[f64; 2], ProblemError> {
-        let Some(v) = v else { return Ok([0.0, 0.0]) };
-        let r = *v.get_ref();
-        if !r.iter().all(|x| x.is_finite() && x.abs() <= 180.0) || r[0] > r[1] {
-            return self.err(
-                field,
-                v.span(),
-                format!(
-                    "must be [lo, hi] in degrees with -180 <= lo <= hi <= 180 (got [{}, {}])",
-                    r[0], r[1]
-                ),
-            );
-        }
-        Ok(r)
-    }
-
-    fn tolerance(&self, field: &str, v: &Sp<f64>, default: f64) -> Result<f64, ProblemError> {
-        match v {
-            None => Ok(default),
-            Some(t) if *t.get_ref() > 0.0 && *t.get_ref() < 0.5 => Ok(*t.get_ref()),
-            Some(t) => self.err(
-                field,
-                t.span(),
-                format!("must be in (0, 0.5) (got {})", t.get_ref()),
-            ),
-        }
-    }
-
-    fn azimuth(&self, field: &str, v: &Sp<i64>, default: usize) -> Result<usize, ProblemError> {
-        match v {
-            None => Ok(default),
-            Some(a) => {
-                let n = self.count(field, a, 8, super::MAX_AZIMUTH as i64)?;
-                if n % 2 != 0 {
-                    return self.err(field, a.span(), format!("must be even (got {n})"));
-                }
-                Ok(n)
+/// An optional even azimuth count in `8..=MAX_AZIMUTH`, `default` when absent.
+fn azimuth(c: &Ctx, field: &str, v: &Sp<i64>, default: usize) -> Result<usize, ProblemError> {
+    match v {
+        None => Ok(default),
+        Some(a) => {
+            let n = c.count(field, a, 8, super::MAX_AZIMUTH as i64)?;
+            if n % 2 != 0 {
+                return c.err(field, a.span(), format!("must be even (got {n})"));
             }
+            Ok(n)
         }
     }
 }
@@ -377,7 +313,7 @@ impl Problem {
                     },
                     samples,
                     convergence,
-                    azimuth: c.azimuth("workspace.azimuth", &w.azimuth, 32)?,
+                    azimuth: azimuth(&c, "workspace.azimuth", &w.azimuth, 32)?,
                     tolerance: c.tolerance("workspace.tolerance", &w.tolerance, 1e-3)?,
                     slices,
                 }
@@ -503,7 +439,7 @@ impl Problem {
                 mounting: s.mounting.as_ref().map(|m| *m.get_ref()),
                 constant,
                 position,
-                azimuth: c.azimuth(&f("azimuth"), &s.azimuth, 32)?,
+                azimuth: azimuth(&c, &f("azimuth"), &s.azimuth, 32)?,
                 tolerance: c.tolerance(&f("tolerance"), &s.tolerance, 1e-2)?,
                 samples,
             });
