@@ -3,9 +3,17 @@
 //! with clarabel subproblems ([`scp`]), and the multistart driver
 //! [`optimise`] that reports every local optimum.
 
+mod bundle;
+pub mod conditioning;
+mod error;
+mod evaluation;
+mod options;
+mod outcome;
 pub mod problem;
 pub mod scp;
+mod starts;
 pub mod stationarity;
+mod subproblem;
 pub mod synthesis;
 pub mod task;
 
