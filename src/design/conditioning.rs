@@ -3,7 +3,7 @@
 //! the design problem): a fixed-size set of poses that moves smoothly with
 //! the design, so the constraint is a smooth, quadrature-free function of the
 //! design variables (differentiated by central differences in
-//! [`super::evaluation`]).
+//! `evaluation.rs`).
 
 use crate::model::{condition_number, ConventionalModel, KinematicModel};
 use crate::platform::Platform;

@@ -48,16 +48,16 @@
 //! # Kinks
 //!
 //! Where the smooth trust radius falls below the sampling radius `ε` the run
-//! switches to the bundle (gradient-sampling) phase of [`super::bundle`].
+//! switches to the bundle (gradient-sampling) phase of `bundle.rs`.
 //!
 //! # Modules
 //!
 //! This file holds the iteration and its acceptance; the options are in
-//! [`super::options`], the results in [`super::outcome`], the function
-//! evaluations in [`super::evaluation`], the conditioning sample in
+//! `options.rs`, the results in `outcome.rs`, the function
+//! evaluations in `evaluation.rs`, the conditioning sample in
 //! [`super::conditioning`], the clarabel subproblem in
-//! [`super::subproblem`], the bundle phase in [`super::bundle`] and the
-//! multistart set in [`super::starts`]; all are re-exported here so the paths
+//! `subproblem.rs`, the bundle phase in `bundle.rs` and the
+//! multistart set in `starts.rs`; their public items are re-exported here so the paths
 //! `design::scp::…` keep working.
 
 pub use super::conditioning::{inverse_conditions, min_inverse_condition, CONDITION_SAMPLE};
