@@ -4,7 +4,11 @@
 //!
 //! One order for every 6-vector of the crate: translation first. Twists are
 //! `(v, ω)`, pose deviations `(δp, δr)`, pose vectors
-//! `[x, y, z, roll, pitch, yaw]`.
+//! `[x, y, z, roll, pitch, yaw]`. This holds for every Jacobian and residual
+//! built on them too: identification and selection Jacobians, calibration
+//! residuals, observability, compensation and accuracy. The dissertation
+//! writes the deviation `δx = (δr, δp)`, rotation first (eqs. 5.5–5.7, 5.11);
+//! where a doc cites those equations its rows are the seed's, reordered.
 
 use nalgebra::{Matrix3, Matrix4, Rotation3, UnitQuaternion, Vector3, Vector6};
 use serde::{Deserialize, Serialize};

@@ -11,11 +11,13 @@
 //! **Residuals** (`F = measured − model`, both offered):
 //! - [`ResidualKind::Pose`], the seed's eqs. (5.3)–(5.12): for each
 //!   measurement, forward kinematics of the model from the measured
-//!   readings gives `X_j(u)`, and `F_j = (L·δr, δp)` with
-//!   `(δr, δp) = deviation_rotation_first(X_j(u), X^m_j)` (eqs. 5.5–5.7, plate frame) and
+//!   readings gives `X_j(u)`, and `F_j = (δp, L·δr)` with
+//!   `(δp, δr) = X_j(u).deviation_to(X^m_j)` (eqs. 5.5–5.7, plate frame;
+//!   translation first as every 6-vector of the crate, the seed's
+//!   `(δr, δp)` with its halves swapped) and
 //!   `L` the rotation weight ([`IdentifyOptions::rotation_weight`], default
 //!   the model's characteristic length, so both parts are lengths). The
-//!   Jacobian is `∂F_j/∂z = −diag(L, L, L, 1, 1, 1)·∂δx/∂u·S`, the
+//!   Jacobian is `∂F_j/∂z = −diag(1, 1, 1, L, L, L)·∂δx/∂u·S`, the
 //!   analytic pose-error Jacobian of
 //!   [`crate::model::sensitivity::pose_error_jacobian`] (checked in tests
 //!   against the seed's perturbation method, eq. 5.11). For position-only
@@ -452,9 +454,9 @@ impl<M: KinematicModel + Clone> Problem<'_, M> {
                     .map_err(|e| at_line(m, e))?
                     .pose;
                 let y = compose(&compose(&g, &x), &h);
-                let e = crate::model::sensitivity::deviation_rotation_first(&y, measured);
+                let e = y.deviation_to(measured);
                 let w = self.weight;
-                let f = vec![w * e[0], w * e[1], w * e[2], e[3], e[4], e[5]];
+                let f = vec![e[0], e[1], e[2], w * e[3], w * e[4], w * e[5]];
                 let j = if jacobian {
                     let (sl, sa) = self.frames.unwrap_or((1.0, 1.0));
                     let jx = pose_error_jacobian(model, &x, Some(self.free), Some(&self.scales))?;
@@ -464,13 +466,13 @@ impl<M: KinematicModel + Clone> Problem<'_, M> {
                     let mut j = DMatrix::zeros(6, p);
                     let mut put = |c: usize, dr: Vector3<f64>, dp: Vector3<f64>| {
                         for r in 0..3 {
-                            j[(r, c)] = -w * dr[r];
-                            j[(r + 3, c)] = -dp[r];
+                            j[(r, c)] = -dp[r];
+                            j[(r + 3, c)] = -w * dr[r];
                         }
                     };
                     for c in 0..n {
-                        let dr = Vector3::new(jx[(0, c)], jx[(1, c)], jx[(2, c)]);
-                        let dp = Vector3::new(jx[(3, c)], jx[(4, c)], jx[(5, c)]);
+                        let dp = Vector3::new(jx[(0, c)], jx[(1, c)], jx[(2, c)]);
+                        let dr = Vector3::new(jx[(3, c)], jx[(4, c)], jx[(5, c)]);
                         // Ad_{H⁻¹}: (R_hᵀ δr, R_hᵀ(δp + δr × p_h)).
                         put(
                             c,
@@ -507,15 +509,15 @@ impl<M: KinematicModel + Clone> Problem<'_, M> {
                 let x = forward_kinematics(model, &m.readings, Some(measured), &self.fk)
                     .map_err(|e| at_line(m, e))?
                     .pose;
-                let e = crate::model::sensitivity::deviation_rotation_first(&x, measured);
+                let e = x.deviation_to(measured);
                 let w = self.weight;
-                let f = vec![w * e[0], w * e[1], w * e[2], e[3], e[4], e[5]];
+                let f = vec![e[0], e[1], e[2], w * e[3], w * e[4], w * e[5]];
                 let j = if jacobian {
                     let mut je =
                         pose_error_jacobian(model, &x, Some(self.free), Some(&self.scales))?;
                     for c in 0..je.ncols() {
                         for r in 0..6 {
-                            je[(r, c)] *= if r < 3 { -w } else { -1.0 };
+                            je[(r, c)] *= if r < 3 { -1.0 } else { -w };
                         }
                     }
                     Some(je)
@@ -714,10 +716,11 @@ pub const FRAME_NAMES: [&str; 12] = [
 ///
 /// A tracker measures `Y = G·X·H`: `G = (exp[φ_g]×, ρ_g)` the pose of {B}
 /// in the tracker frame, `H = (exp[φ_h]×, ρ_h)` the target frame in {P}.
-/// With the body-frame error `ξ_Y = (δr, δp)` of eqs. (5.5)–(5.7), at
+/// With the body-frame error `ξ_Y = (δp, δr)` of eqs. (5.5)–(5.7)
+/// (translation first, [`crate::pose::Pose::deviation_to`]), at
 /// `G = H = I`: a model parameter moves `Y` by `ξ_X` (the pose-error
-/// Jacobian); `ρ_h` by `(0, dρ)`, `φ_h` by `(dφ, 0)`; `ρ_g` by
-/// `(0, Rᵀdρ)`; `φ_g` by `(Rᵀε, Rᵀ(ε × q))` with `ε = dφ`.
+/// Jacobian); `ρ_h` by `(dρ, 0)`, `φ_h` by `(0, dφ)`; `ρ_g` by
+/// `(Rᵀdρ, 0)`; `φ_g` by `(Rᵀ(ε × q), Rᵀε)` with `ε = dφ`.
 ///
 /// **Gauge freedom.** With the frames free, moving every base joint by a
 /// rigid motion `K` of {B} (and `G` by `K⁻¹`), or every plate joint by a
@@ -764,21 +767,21 @@ pub fn identification_jacobian_with_frames<M: KinematicModel + Clone>(
             e[k] = 1.0;
             // ρ_g, φ_g
             let dp = rt * e * sl;
-            cols[k] = [0.0, 0.0, 0.0, dp.x, dp.y, dp.z];
+            cols[k] = [dp.x, dp.y, dp.z, 0.0, 0.0, 0.0];
             let dr = rt * e * sa;
             let dq = rt * e.cross(&x.position) * sa;
-            cols[3 + k] = [dr.x, dr.y, dr.z, dq.x, dq.y, dq.z];
+            cols[3 + k] = [dq.x, dq.y, dq.z, dr.x, dr.y, dr.z];
             // ρ_h, φ_h
             let mut c = [0.0; 6];
-            c[3 + k] = sl;
+            c[k] = sl;
             cols[6 + k] = c;
             let mut c = [0.0; 6];
-            c[k] = sa;
+            c[3 + k] = sa;
             cols[9 + k] = c;
         }
         for (c, col) in cols.iter().enumerate() {
             for r in 0..6 {
-                let w = if r < 3 { rotation_weight } else { 1.0 };
+                let w = if r < 3 { 1.0 } else { rotation_weight };
                 out[(6 * b + r, p + c)] = -w * col[r];
             }
         }

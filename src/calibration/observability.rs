@@ -9,7 +9,7 @@
 //! unknowns are `z = u/s` (dimensionless: one unit is one tolerance or one
 //! default scale) and the numbers below do not depend on the length unit.
 //! Rows are those of the identification residual (pose residual rows
-//! `(L·δr, δp)`, see [`super::identify`]).
+//! `(δp, L·δr)`, see [`super::identify`]).
 //!
 //! Indices, for `m` parameters, `s` poses and singular values
 //! `σ_1 ≥ … ≥ σ_m` (`σ_i = 0` for `i > rows`):

@@ -3,10 +3,12 @@
 //! poses than the minimum).
 //!
 //! **The matrix.** For each candidate pose the identification Jacobian of
-//! eqs. (5.3)–(5.12), `δx_j = J_j δu` (6×m, `δx = (δr, δp)` of eq. 5.5 in the
-//! plate frame), is taken in closed form from the model: readings fixed,
+//! eqs. (5.3)–(5.12), `δx_j = J_j δu` (6×m, `δx = (δp, δr)` of eq. 5.5 in the
+//! plate frame, translation first as [`crate::pose::Pose::deviation_to`]: the
+//! seed's `(δr, δp)` with the halves swapped, which permutes rows and changes
+//! no criterion), is taken in closed form from the model: readings fixed,
 //! `J_m δt + (∂r/∂u) δu = 0`, so the base-frame twist is
-//! `δt = −J_m⁻¹ (∂r/∂u) δu` and `δx = (Rᵀω, Rᵀv)` (the linear limit of the
+//! `δt = −J_m⁻¹ (∂r/∂u) δu` and `δx = (Rᵀv, Rᵀω)` (the linear limit of the
 //! seed's perturbation eq. 5.11). Only the free parameters' columns are kept.
 //!
 //! **Scaling** (so the criteria do not depend on the length unit): lengths
@@ -276,7 +278,7 @@ pub fn sample_candidates(
 
 /// The identification Jacobian `∂δx/∂u` (6×m, every parameter) at `pose`
 /// (module docs): [`crate::model::sensitivity::pose_error_jacobian`], rows
-/// `(δr, δp)`.
+/// `(δp, δr)`.
 pub fn identification_jacobian<M: KinematicModel + ?Sized>(
     model: &M,
     pose: &Pose,
@@ -325,7 +327,7 @@ pub fn scaled_blocks<M: KinematicModel + ?Sized>(
             for (c, &k) in free.iter().enumerate() {
                 let s = if angle[c] { 1.0 } else { length_scale };
                 for r in 0..6 {
-                    let row = if r < 3 { 1.0 } else { 1.0 / length_scale };
+                    let row = if r < 3 { 1.0 / length_scale } else { 1.0 };
                     h[(r, c)] = j[(r, k)] * s * row;
                 }
             }

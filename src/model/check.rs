@@ -60,7 +60,8 @@ pub fn parameter_jacobian_fd<M: KinematicModel>(
 }
 
 /// The identification Jacobian by the seed's perturbation method, eq.
-/// (5.11): rows `(δr, δp)` as in [`super::sensitivity::deviation_rotation_first`], one column per
+/// (5.11), with the rows `(δp, δr)` of [`Pose::deviation_to`] (the seed's
+/// `(δr, δp)` with the halves swapped, as everywhere in the crate), one column per
 /// parameter of `columns`, each parameter `u_c` stepped by `h·scales[c]`
 /// and the column multiplied by `scales[c]` (so it compares with
 /// [`super::sensitivity::pose_error_jacobian`] called with the same scales).
@@ -93,9 +94,7 @@ pub fn perturbation_pose_error_jacobian<M: KinematicModel>(
         um[k] -= step;
         let xp = forward_kinematics(&model.with_parameters(&up)?, readings, Some(pose), fk)?.pose;
         let xm = forward_kinematics(&model.with_parameters(&um)?, readings, Some(pose), fk)?.pose;
-        let d = (super::sensitivity::deviation_rotation_first(pose, &xp)
-            - super::sensitivity::deviation_rotation_first(pose, &xm))
-            / (2.0 * h);
+        let d = (pose.deviation_to(&xp) - pose.deviation_to(&xm)) / (2.0 * h);
         j.set_column(c, &d);
     }
     Ok(j)

@@ -5,10 +5,14 @@
 //! With the readings `d` held fixed, the pose `x(u)` solves `r(x, u) = d`.
 //! Differentiating, `J_m·t + ∂r/∂u·du = 0`, so the base-frame twist of the
 //! plate is `t = (v, ω) = −J_m⁻¹·∂r/∂u·du` ([`twist_jacobian`]). The pose
-//! error of eqs. (5.5)–(5.7) from `x(u)` to `x(u + du)`, in the order of
-//! [`deviation_rotation_first`] (`δx = (δr, δp)`, plate frame), is `δr = Rᵀω`,
-//! `δp = Rᵀv`; hence `∂δx/∂u = −T·J_m⁻¹·∂r/∂u` with `T(v, ω) = (Rᵀω, Rᵀv)`
-//! ([`pose_error_jacobian`]). One LU factorisation of the 6×6 `J_m` solves
+//! error of eqs. (5.5)–(5.7) from `x(u)` to `x(u + du)`, translation first as
+//! every 6-vector of the crate ([`Pose::deviation_to`]: `δx = (δp, δr)`,
+//! plate frame), is `δp = Rᵀv`, `δr = Rᵀω`; hence `∂δx/∂u = −T·J_m⁻¹·∂r/∂u`
+//! with `T(v, ω) = (Rᵀv, Rᵀω)` ([`pose_error_jacobian`]). The dissertation's
+//! eqs. (5.5)–(5.7) and (5.11) write `δx = (δr, δp)`, rotation first: the
+//! rows here are those of the seed with the two halves swapped (a row
+//! permutation, which changes neither `JᵀJ` nor the singular values, so
+//! neither the identification nor the selection criteria). One LU factorisation of the 6×6 `J_m` solves
 //! all right-hand sides at once; scales multiply columns (no dense diagonal
 //! matrix is formed).
 //!
@@ -19,7 +23,7 @@
 
 use super::{KinematicModel, ModelError};
 use crate::pose::Pose;
-use nalgebra::{DMatrix, Matrix6xX, Vector6};
+use nalgebra::{DMatrix, Matrix6xX};
 
 /// `∂t/∂u_c = −J_m⁻¹·∂r/∂u_c` (base-frame twist `(v, ω)` per unit change of
 /// each selected parameter), times `scales[c]` when given, as a 6×k matrix.
@@ -78,8 +82,8 @@ pub fn twist_jacobian<M: KinematicModel + ?Sized>(
 }
 
 /// The pose-error (identification) Jacobian `∂δx/∂u = −T·J_m⁻¹·∂r/∂u` at
-/// `pose` with the readings fixed, rows `(δr, δp)` in the plate frame as in
-/// [`deviation_rotation_first`] (radians, length unit), one column per selected
+/// `pose` with the readings fixed, rows `(δp, δr)` in the plate frame as
+/// [`Pose::deviation_to`] (length unit, radians), one column per selected
 /// parameter, each multiplied by its scale when given: `∂δx/∂z` for
 /// `u = s ⊙ z`. See [`twist_jacobian`] for `columns` and `scales`.
 pub fn pose_error_jacobian<M: KinematicModel + ?Sized>(
@@ -95,19 +99,9 @@ pub fn pose_error_jacobian<M: KinematicModel + ?Sized>(
         let v = rt * t.fixed_view::<3, 1>(0, c);
         let w = rt * t.fixed_view::<3, 1>(3, c);
         for k in 0..3 {
-            out[(k, c)] = w[k];
-            out[(k + 3, c)] = v[k];
+            out[(k, c)] = v[k];
+            out[(k + 3, c)] = w[k];
         }
     }
     Ok(out)
-}
-
-/// The pose deviation of eqs. (5.5)–(5.7) in the dissertation's order
-/// `(δr, δp)` — rotation first — which the identification Jacobian of
-/// this module and the calibration residuals use (rows `0..3` rotation,
-/// `3..6` translation). [`Pose::deviation_to`] returns the crate's
-/// translation-first order `(δp, δr)`; this swaps the halves.
-pub fn deviation_rotation_first(from: &Pose, to: &Pose) -> Vector6<f64> {
-    let d = from.deviation_to(to);
-    Vector6::new(d[3], d[4], d[5], d[0], d[1], d[2])
 }

@@ -24,17 +24,13 @@ pub struct FirstOrder {
 /// ([`crate::model::sensitivity::twist_jacobian`]: one LU factorisation and
 /// one solve of all m right-hand sides), and the deviation of
 /// eqs. (5.5)–(5.7) in the plate frame is `(Rᵀv, Rᵀω)` (translation first,
-/// the order of [`Pose::deviation_to`]).
+/// the order of [`Pose::deviation_to`]): the identification Jacobian
+/// [`crate::model::sensitivity::pose_error_jacobian`] of every parameter.
 pub fn error_jacobian<M: KinematicModel + ?Sized>(
     model: &M,
     pose: &Pose,
 ) -> Result<DMatrix<f64>, ModelError> {
-    let t = crate::model::sensitivity::twist_jacobian(model, pose, None, None)?;
-    let rt = pose.rotation.matrix().transpose();
-    let mut out = DMatrix::zeros(6, t.ncols());
-    out.rows_mut(0, 3).copy_from(&(rt * t.rows(0, 3)));
-    out.rows_mut(3, 3).copy_from(&(rt * t.rows(3, 3)));
-    Ok(out)
+    crate::model::sensitivity::pose_error_jacobian(model, pose, None, None)
 }
 
 /// First-order propagation of the tolerance covariance to the pose
