@@ -611,7 +611,22 @@ fn d_optimal_relaxation_bounds_the_exchange_and_passes_its_kkt_check() {
         ..SelectOptions::default()
     };
     let relax = relax_d_optimal(&blocks, &so).unwrap();
-    assert_eq!(relax.status, "Solved");
+    // clarabel usually ends this exponential-cone program at reduced
+    // accuracy (relax_d_optimal docs); the status must say which, and the
+    // residuals must be within clarabel's reduced tolerance (1e-4) — the
+    // KKT gap below is the independent check of the optimum.
+    assert!(
+        relax.status == "Solved" || relax.status == "AlmostSolved",
+        "{}",
+        relax.status
+    );
+    let tol = if relax.status == "Solved" { 1e-7 } else { 1e-4 };
+    assert!(
+        relax.residuals.iter().all(|r| r.is_finite() && *r < tol),
+        "{} with residuals {:?}",
+        relax.status,
+        relax.residuals
+    );
     let sum: f64 = relax.weights.iter().sum();
     assert!((sum - 1.0).abs() < 1e-12);
     // KKT: τ* equals det M(w)^{1/m} at the recovered weights

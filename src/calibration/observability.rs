@@ -79,8 +79,9 @@ pub struct Indices {
     pub O5: f64,
 }
 
-/// One unidentifiable combination: a unit null-space vector of `J·S`, as
-/// (parameter name, coefficient) pairs, largest first. Moving the scaled
+/// One unidentifiable combination: a null-space vector of `J·S` with its
+/// pivot coefficient 1 ([`canonical_basis`]), as (parameter name,
+/// coefficient) pairs, pivot first, then largest first. Moving the scaled
 /// parameters `z` along it changes no residual to first order.
 pub type Combination = Vec<(String, f64)>;
 
@@ -105,16 +106,18 @@ pub struct Observability {
     pub condition_number_determined: Option<f64>,
     /// O1–O5.
     pub indices: Indices,
-    /// The null space, one named combination per missing rank (a basis in
-    /// reduced echelon form: each combination has a leading parameter that
-    /// appears in no other).
+    /// The null space, one named combination per missing rank: the
+    /// canonical basis of [`canonical_basis`] (reduced echelon form, each
+    /// combination led by its pivot parameter with coefficient 1, which
+    /// appears in no other), so it depends on the subspace only.
     pub null_space: Vec<Combination>,
     /// A base set: `rank` parameters whose columns are independent, chosen
     /// by column-pivoted QR (`J·S·Pᵀ = Q·R`, the first `rank` of `P`).
     pub base_set: Vec<String>,
     /// Indices (columns) of the base set.
     pub base_columns: Vec<usize>,
-    /// The null-space basis as column indices and coefficients.
+    /// The null-space basis (canonical, pivot 1) as dense coefficient
+    /// vectors, one entry per column.
     #[serde(skip)]
     pub null_vectors: Vec<Vec<f64>>,
 }
@@ -262,24 +265,8 @@ pub fn analyse(
             basis[(i, r)] = v[(r, rank + i)];
         }
     }
-    let vectors = echelon(basis);
-    let null_space: Vec<Combination> = vectors
-        .iter()
-        .map(|vec| {
-            let mut c: Combination = vec
-                .iter()
-                .enumerate()
-                .filter(|(_, x)| x.abs() >= options.coefficient_cutoff)
-                .map(|(i, x)| (names[i].clone(), *x))
-                .collect();
-            c.sort_by(|a, b| {
-                b.1.abs()
-                    .partial_cmp(&a.1.abs())
-                    .unwrap_or(std::cmp::Ordering::Equal)
-            });
-            c
-        })
-        .collect();
+    let vectors = canonical_basis(&basis);
+    let null_space = combinations(&vectors, names, options.coefficient_cutoff);
     let order = pivot_order(j);
     let base_columns: Vec<usize> = {
         let mut b: Vec<usize> = order.into_iter().take(rank).collect();
@@ -303,54 +290,109 @@ pub fn analyse(
     })
 }
 
-/// Reduced row echelon form of the rows of `b` (k × m, orthonormal rows)
-/// with pivots chosen by largest magnitude, each row then scaled to unit
-/// norm with its pivot positive: a basis of the same space in which every
-/// vector has a parameter (its pivot) no other vector involves.
-fn echelon(mut b: DMatrix<f64>) -> Vec<Vec<f64>> {
-    let (k, m) = (b.nrows(), b.ncols());
-    let mut used = vec![false; m];
-    for i in 0..k {
-        // Pivot: the largest entry of rows i.. over unused columns.
-        let mut best = (i, 0usize, 0.0f64);
-        for r in i..k {
-            for c in 0..m {
-                if !used[c] && b[(r, c)].abs() > best.2 {
-                    best = (r, c, b[(r, c)].abs());
-                }
+/// The named combinations of canonical null vectors ([`canonical_basis`]):
+/// coefficients of magnitude `cutoff` or more, pivot first, then by
+/// magnitude (quantised to 1e-6), then by column.
+pub fn combinations(vectors: &[Vec<f64>], names: &[String], cutoff: f64) -> Vec<Combination> {
+    vectors
+        .iter()
+        .map(|vec| {
+            // Pivot (coefficient 1) first, then by magnitude quantised to
+            // 1e-6 (so round-off cannot swap near-equal entries), then by
+            // column.
+            let mut c: Vec<(usize, f64)> = vec
+                .iter()
+                .copied()
+                .enumerate()
+                .filter(|(_, x)| x.abs() >= cutoff)
+                .collect();
+            c.sort_by_key(|&(i, x)| (std::cmp::Reverse((x.abs() * 1e6).round() as u64), i));
+            if let Some(at) = c.iter().position(|&(_, x)| x == 1.0) {
+                let piv = c.remove(at);
+                c.insert(0, piv);
             }
-        }
-        if best.2 <= 1e-14 {
+            c.into_iter().map(|(i, x)| (names[i].clone(), x)).collect()
+        })
+        .collect()
+}
+
+/// Entries of a canonical null vector (pivot 1) below this magnitude are
+/// round-off of a null space computed at `σ ≈ 1e-16·σ_1` and are set to 0.
+pub const CANONICAL_DROP: f64 = 1e-9;
+
+/// Relative tolerance under which two pivot candidates count as tied (the
+/// lower column index wins), so symmetric structures (every unidentifiable
+/// parameter alone, all with leverage 1) pick the same pivots whatever the
+/// round-off.
+const PIVOT_TIE: f64 = 1e-6;
+
+/// A canonical basis of the span of the rows of `b` (k × m, orthonormal
+/// rows, as the right singular vectors of the null space): the same
+/// subspace gives the same vectors whatever basis it came in, so the
+/// listed combinations do not depend on round-off.
+///
+/// Pivots are chosen from the orthogonal projector `P = bᵀb`, which
+/// depends on the subspace only: greedy pivoted Cholesky of `P` (largest
+/// remaining diagonal — the column's leverage not explained by the pivots
+/// already chosen — ties within [`PIVOT_TIE`] to the lowest column). With
+/// the pivot set `S`, the basis is the reduced row echelon form
+/// `V = N·N_S⁻¹` (`N = bᵀ`): vector `i` has 1 at pivot `S_i` and 0 at the
+/// other pivots, entries below [`CANONICAL_DROP`] dropped. Vectors are in
+/// increasing pivot column.
+pub fn canonical_basis(b: &DMatrix<f64>) -> Vec<Vec<f64>> {
+    let (k, m) = (b.nrows(), b.ncols());
+    if k == 0 {
+        return Vec::new();
+    }
+    let mut p = b.transpose() * b;
+    let mut pivots: Vec<usize> = Vec::with_capacity(k);
+    for _ in 0..k {
+        let best = (0..m)
+            .filter(|c| !pivots.contains(c))
+            .map(|c| p[(c, c)])
+            .fold(0.0f64, f64::max);
+        if best <= 1e-12 {
             break;
         }
-        let (r, c, _) = best;
-        b.swap_rows(i, r);
-        used[c] = true;
-        let p = b[(i, c)];
-        for x in 0..m {
-            b[(i, x)] /= p;
-        }
-        for r2 in 0..k {
-            if r2 != i {
-                let f = b[(r2, c)];
-                if f != 0.0 {
-                    for x in 0..m {
-                        b[(r2, x)] -= f * b[(i, x)];
-                    }
-                }
-            }
-        }
+        let Some(c) =
+            (0..m).find(|&c| !pivots.contains(&c) && p[(c, c)] >= best * (1.0 - PIVOT_TIE))
+        else {
+            break;
+        };
+        let col = p.column(c).into_owned();
+        let d = col[c];
+        p -= &col * col.transpose() / d;
+        pivots.push(c);
     }
-    (0..k)
+    let kk = pivots.len();
+    // N_S: rows S of N = bᵀ (kk × k); V = N·N_S⁺ (least squares when the
+    // projector found fewer than k pivots, which round-off alone can cause).
+    let n = b.transpose();
+    let ns = DMatrix::from_fn(kk, k, |r, c| n[(pivots[r], c)]);
+    let Some(inv) = ns.clone().pseudo_inverse(1e-12).ok() else {
+        return Vec::new();
+    };
+    let v = &n * inv; // m × kk
+    let mut order: Vec<usize> = (0..kk).collect();
+    order.sort_by_key(|&i| pivots[i]);
+    order
+        .into_iter()
         .map(|i| {
-            let row: Vec<f64> = (0..m).map(|c| b[(i, c)]).collect();
-            let n = row
-                .iter()
-                .map(|x| x * x)
-                .sum::<f64>()
-                .sqrt()
-                .max(f64::MIN_POSITIVE);
-            row.iter().map(|x| x / n).collect()
+            (0..m)
+                .map(|r| {
+                    if let Some(j) = pivots.iter().position(|&q| q == r) {
+                        if j == i {
+                            1.0
+                        } else {
+                            0.0
+                        }
+                    } else if v[(r, i)].abs() < CANONICAL_DROP {
+                        0.0
+                    } else {
+                        v[(r, i)]
+                    }
+                })
+                .collect()
         })
         .collect()
 }
@@ -381,7 +423,10 @@ mod tests {
         let v = &o.null_vectors[0];
         let r = (j.clone() * nalgebra::DVector::from_column_slice(v)).norm();
         assert!(r < 1e-12, "{r}");
-        assert!((v[0].abs() - 3f64.sqrt().recip()).abs() < 1e-12 && v[3].abs() < 1e-12);
+        // canonical: pivot a (all three tie in leverage, lowest column wins) at 1
+        for (x, y) in v.iter().zip([1.0, 1.0, -1.0, 0.0]) {
+            assert!((x - y).abs() < 1e-12, "{v:?}");
+        }
         assert_eq!(o.null_space[0].len(), 3);
         assert_eq!(o.base_set.len(), 3);
         assert!(o.base_set.contains(&"d".to_string()));
@@ -409,5 +454,50 @@ mod tests {
         let w = DMatrix::from_row_slice(1, 3, &[1.0, 1.0, 0.0]);
         let o = analyse(&w, &names, 1, &Default::default()).unwrap();
         assert_eq!((o.rank, o.null_space.len()), (1, 2));
+    }
+
+    #[test]
+    fn the_listing_depends_on_the_subspace_not_on_its_basis() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand::rngs::StdRng::seed_from_u64(7);
+        let m = 14;
+        let names: Vec<String> = (0..m).map(|i| format!("p{i}")).collect();
+        // A null space with two lone parameters (tied leverage 1, as the
+        // report's unidentifiable angles) and two mixed combinations.
+        let mut raw = DMatrix::zeros(m, 4);
+        raw[(3, 0)] = 1.0;
+        raw[(9, 1)] = 1.0;
+        for r in [0, 1, 5, 6, 11] {
+            raw[(r, 2)] = rng.random_range(-1.0..1.0);
+            raw[(r, 3)] = rng.random_range(-1.0..1.0);
+        }
+        let n = raw.qr().q(); // m × 4, orthonormal columns
+        let listing = |basis: &DMatrix<f64>| {
+            let v = canonical_basis(&basis.transpose());
+            (v.clone(), combinations(&v, &names, 1e-6))
+        };
+        let (v0, c0) = listing(&n);
+        assert_eq!(v0.len(), 4);
+        // canonical vectors lie in the subspace: (I − NNᵀ)v = 0
+        for v in &v0 {
+            let x = nalgebra::DVector::from_column_slice(v);
+            assert!((&x - &n * (n.transpose() * &x)).norm() < 1e-12);
+        }
+        assert_eq!(c0[0][0], ("p0".to_string(), 1.0));
+        assert!(c0.iter().any(|c| c == &vec![("p3".to_string(), 1.0)]));
+        assert!(c0.iter().any(|c| c == &vec![("p9".to_string(), 1.0)]));
+        for trial in 0..5 {
+            let g = DMatrix::from_fn(4, 4, |_, _| rng.random_range(-1.0..1.0));
+            let q = g.qr().q();
+            let (v1, c1) = listing(&(&n * &q));
+            for (a, b) in v0.iter().zip(&v1) {
+                for (x, y) in a.iter().zip(b) {
+                    assert!((x - y).abs() < 1e-10, "trial {trial}: {x} vs {y}");
+                }
+            }
+            let t0: Vec<String> = c0.iter().map(Observability::combination_text).collect();
+            let t1: Vec<String> = c1.iter().map(Observability::combination_text).collect();
+            assert_eq!(t0, t1, "trial {trial}");
+        }
     }
 }

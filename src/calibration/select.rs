@@ -57,7 +57,9 @@
 //!   cones); `log det` of a general matrix would need a PSD
 //!   cone (which clarabel has only with a BLAS the project does not
 //!   install). E and the O-criteria have no such formulation without a
-//!   PSD cone and are served by the exchange only.
+//!   PSD cone and are served by the exchange only. clarabel usually ends
+//!   this program at reduced accuracy (`AlmostSolved`, primal residual
+//!   ~1e-6), which the result reports as its status with the residuals.
 //!   Size limit: the cone matrix has `6m²` nonzeros per candidate, so the
 //!   relaxation runs on at most [`SelectOptions::relax_nonzeros`]`/(6m²)`
 //!   candidates (the first ones of the candidate list, which is an i.i.d.
@@ -1007,7 +1009,8 @@ pub struct Relaxation {
     pub pool: Vec<usize>,
     /// Optimal weights on `pool` (`w ≥ 0`, `Σw = 1`).
     pub weights: Vec<f64>,
-    /// clarabel's status (always `Solved` in a returned value).
+    /// clarabel's status: `Solved`, or for the D-optimal relaxation also
+    /// `AlmostSolved` (reduced accuracy; see `residuals` and `gap`).
     pub status: String,
     /// Interior-point iterations.
     pub iterations: u32,
@@ -1143,6 +1146,15 @@ pub fn relax_a_optimal(
 /// Its matrix has the same `6m²` nonzeros per candidate as the A-optimal
 /// relaxation (same size limit). Bound: `log det` of any K distinct poses
 /// of the pool is at most `m ln K + Σ u*`.
+///
+/// Accuracy: on the FAU platform (m = 42, pools of 40–100 candidates,
+/// several seeds) clarabel 0.11 ends this program with primal residual
+/// 3e-7–1e-5, above its 1e-8 tolerance, i.e. status `AlmostSolved`,
+/// whatever the candidate order, the pool size, equilibration or iterative
+/// refinement (a row permutation of the blocks alone flips `Solved` to
+/// `AlmostSolved`). Both statuses are returned, truthfully, with clarabel's
+/// residuals and the independent KKT check `gap` (`log det M(w)` at the
+/// recovered weights against `Σ u*`); any other status is an error.
 pub fn relax_d_optimal(
     blocks: &[DMatrix<f64>],
     options: &SelectOptions,
@@ -1256,7 +1268,13 @@ pub fn relax_d_optimal(
         .map_err(|e| SelectError::Relaxation(format!("setup: {e:?}")))?;
     solver.solve();
     let sol = &solver.solution;
-    if sol.status != SolverStatus::Solved {
+    // `AlmostSolved` is clarabel's reduced-accuracy optimum (feasibility
+    // 1e-4, gap 5e-5 instead of 1e-8): the usual end of this cone program
+    // (module docs), accepted and reported as such with its residuals.
+    if !matches!(
+        sol.status,
+        SolverStatus::Solved | SolverStatus::AlmostSolved
+    ) {
         return Err(SelectError::Relaxation(format!(
             "clarabel stopped with status {:?} after {} iterations (residuals {:.2e}, {:.2e}); no selection from it",
             sol.status, sol.iterations, sol.r_prim, sol.r_dual
