@@ -1154,7 +1154,8 @@ pub fn relax_a_optimal(
 /// refinement (a row permutation of the blocks alone flips `Solved` to
 /// `AlmostSolved`). Both statuses are returned, truthfully, with clarabel's
 /// residuals and the independent KKT check `gap` (`log det M(w)` at the
-/// recovered weights against `Σ u*`); any other status is an error.
+/// recovered weights against `Σ u*`, measured 1e-4 relative when
+/// `AlmostSolved`); any other status is an error.
 pub fn relax_d_optimal(
     blocks: &[DMatrix<f64>],
     options: &SelectOptions,
