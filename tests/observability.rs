@@ -78,7 +78,7 @@ fn rank_and_null_space_of_the_132_parameter_jacobian_at_nominal() {
             );
         }
         // d1 and θ0: in scaled units z = u/s, the direction (s_θ0·a0, s_d1)
-        // normalised, i.e. d1·s_d1 = −a0·dθ0 with both coefficients positive.
+        // (d1 leading, coefficient 1), i.e. d1·s_d1 = −a0·dθ0 with both coefficients positive.
         let pair = o
             .null_space
             .iter()
@@ -90,9 +90,12 @@ fn rank_and_null_space_of_the_132_parameter_jacobian_at_nominal() {
                 .unwrap()
                 .1
         };
+        // canonical form: the pivot (d1, the larger leverage) has 1, so
+        // θ0/d1 = s_d1/(s_θ0·a0)
         let (sd1, st0): (f64, f64) = (1e-3 * l, 1e-3);
-        let expected = (a0 * st0) / (a0 * st0).hypot(sd1);
-        assert!((get("d1").abs() - expected).abs() < 1e-6, "{pair:?}");
+        assert_eq!(get("d1"), 1.0, "{pair:?}");
+        let expected = sd1 / (a0 * st0);
+        assert!((get("theta0") - expected).abs() < 1e-6, "{pair:?}");
         assert!(get("d1") * get("theta0") > 0.0);
         for n in ["a0", "d0", "a1", "a5", "px", "py", "pz", "off"] {
             assert!(
