@@ -3,10 +3,12 @@
 //! poses than the minimum).
 //!
 //! **The matrix.** For each candidate pose the identification Jacobian of
-//! eqs. (5.3)–(5.12), `δx_j = J_j δu` (6×m, `δx = (δr, δp)` of eq. 5.5 in the
-//! plate frame), is taken in closed form from the model: readings fixed,
+//! eqs. (5.3)–(5.12), `δx_j = J_j δu` (6×m, `δx = (δp, δr)` of eq. 5.5 in the
+//! plate frame, translation first as [`crate::pose::Pose::deviation_to`]: the
+//! seed's `(δr, δp)` with the halves swapped, which permutes rows and changes
+//! no criterion), is taken in closed form from the model: readings fixed,
 //! `J_m δt + (∂r/∂u) δu = 0`, so the base-frame twist is
-//! `δt = −J_m⁻¹ (∂r/∂u) δu` and `δx = (Rᵀω, Rᵀv)` (the linear limit of the
+//! `δt = −J_m⁻¹ (∂r/∂u) δu` and `δx = (Rᵀv, Rᵀω)` (the linear limit of the
 //! seed's perturbation eq. 5.11). Only the free parameters' columns are kept.
 //!
 //! **Scaling** (so the criteria do not depend on the length unit): lengths
@@ -55,7 +57,9 @@
 //!   cones); `log det` of a general matrix would need a PSD
 //!   cone (which clarabel has only with a BLAS the project does not
 //!   install). E and the O-criteria have no such formulation without a
-//!   PSD cone and are served by the exchange only.
+//!   PSD cone and are served by the exchange only. clarabel usually ends
+//!   this program at reduced accuracy (`AlmostSolved`, primal residual
+//!   ~1e-6), which the result reports as its status with the residuals.
 //!   Size limit: the cone matrix has `6m²` nonzeros per candidate, so the
 //!   relaxation runs on at most [`SelectOptions::relax_nonzeros`]`/(6m²)`
 //!   candidates (the first ones of the candidate list, which is an i.i.d.
@@ -276,7 +280,7 @@ pub fn sample_candidates(
 
 /// The identification Jacobian `∂δx/∂u` (6×m, every parameter) at `pose`
 /// (module docs): [`crate::model::sensitivity::pose_error_jacobian`], rows
-/// `(δr, δp)`.
+/// `(δp, δr)`.
 pub fn identification_jacobian<M: KinematicModel + ?Sized>(
     model: &M,
     pose: &Pose,
@@ -325,7 +329,7 @@ pub fn scaled_blocks<M: KinematicModel + ?Sized>(
             for (c, &k) in free.iter().enumerate() {
                 let s = if angle[c] { 1.0 } else { length_scale };
                 for r in 0..6 {
-                    let row = if r < 3 { 1.0 } else { 1.0 / length_scale };
+                    let row = if r < 3 { 1.0 / length_scale } else { 1.0 };
                     h[(r, c)] = j[(r, k)] * s * row;
                 }
             }
@@ -1005,7 +1009,8 @@ pub struct Relaxation {
     pub pool: Vec<usize>,
     /// Optimal weights on `pool` (`w ≥ 0`, `Σw = 1`).
     pub weights: Vec<f64>,
-    /// clarabel's status (always `Solved` in a returned value).
+    /// clarabel's status: `Solved`, or for the D-optimal relaxation also
+    /// `AlmostSolved` (reduced accuracy; see `residuals` and `gap`).
     pub status: String,
     /// Interior-point iterations.
     pub iterations: u32,
@@ -1141,6 +1146,16 @@ pub fn relax_a_optimal(
 /// Its matrix has the same `6m²` nonzeros per candidate as the A-optimal
 /// relaxation (same size limit). Bound: `log det` of any K distinct poses
 /// of the pool is at most `m ln K + Σ u*`.
+///
+/// Accuracy: on the FAU platform (m = 42, pools of 40–100 candidates,
+/// several seeds) clarabel 0.11 ends this program with primal residual
+/// 3e-7–1e-5, above its 1e-8 tolerance, i.e. status `AlmostSolved`,
+/// whatever the candidate order, the pool size, equilibration or iterative
+/// refinement (a row permutation of the blocks alone flips `Solved` to
+/// `AlmostSolved`). Both statuses are returned, truthfully, with clarabel's
+/// residuals and the independent KKT check `gap` (`log det M(w)` at the
+/// recovered weights against `Σ u*`, measured 1e-4 relative when
+/// `AlmostSolved`); any other status is an error.
 pub fn relax_d_optimal(
     blocks: &[DMatrix<f64>],
     options: &SelectOptions,
@@ -1254,7 +1269,13 @@ pub fn relax_d_optimal(
         .map_err(|e| SelectError::Relaxation(format!("setup: {e:?}")))?;
     solver.solve();
     let sol = &solver.solution;
-    if sol.status != SolverStatus::Solved {
+    // `AlmostSolved` is clarabel's reduced-accuracy optimum (feasibility
+    // 1e-4, gap 5e-5 instead of 1e-8): the usual end of this cone program
+    // (module docs), accepted and reported as such with its residuals.
+    if !matches!(
+        sol.status,
+        SolverStatus::Solved | SolverStatus::AlmostSolved
+    ) {
         return Err(SelectError::Relaxation(format!(
             "clarabel stopped with status {:?} after {} iterations (residuals {:.2e}, {:.2e}); no selection from it",
             sol.status, sol.iterations, sol.r_prim, sol.r_dual
