@@ -356,6 +356,44 @@ impl Spans<'_> {
         Ok(r)
     }
 
+    /// A problem's `name`, which becomes its report folder: 1..=64
+    /// characters, no path separator, NUL, `.` or `..`.
+    pub fn folder_name(&self, v: &toml::Spanned<String>) -> Result<String, FileError> {
+        let name = v.get_ref().trim().to_string();
+        if name.is_empty()
+            || name.len() > 64
+            || name.contains(['/', '\\', '\0'])
+            || name == "."
+            || name == ".."
+        {
+            return self.err(
+                "name",
+                v.span(),
+                "must be a folder name of 1..=64 characters (no '/', '\\', NUL, '.' or '..')",
+            );
+        }
+        Ok(name)
+    }
+
+    /// The file named by `field` (`v`, relative to this file's folder),
+    /// which must exist.
+    pub fn sibling_file(
+        &self,
+        field: &str,
+        v: &toml::Spanned<String>,
+    ) -> Result<PathBuf, FileError> {
+        let dir = self.file.parent().unwrap_or(Path::new("."));
+        let path = dir.join(v.get_ref());
+        if !path.is_file() {
+            return self.err(
+                field,
+                v.span(),
+                format!("no platform file at {}", path.display()),
+            );
+        }
+        Ok(path)
+    }
+
     /// An optional relative tolerance in (0, 0.5), `default` when absent.
     pub fn tolerance(
         &self,

@@ -210,28 +210,8 @@ impl DesignProblem {
     pub fn from_toml_str(text: &str, file: &Path) -> Result<Self, FileError> {
         let raw: RawDesign = crate::input::from_toml(text, file)?;
         let c = Ctx { file, text };
-        let name = raw.name.get_ref().trim().to_string();
-        if name.is_empty()
-            || name.len() > 64
-            || name.contains(['/', '\\', '\0'])
-            || name == "."
-            || name == ".."
-        {
-            return c.err(
-                "name",
-                raw.name.span(),
-                "must be a folder name of 1..=64 characters (no '/', '\\', NUL, '.' or '..')",
-            );
-        }
-        let dir = file.parent().unwrap_or(Path::new("."));
-        let platform_file = dir.join(raw.platform.get_ref());
-        if !platform_file.is_file() {
-            return c.err(
-                "platform",
-                raw.platform.span(),
-                format!("no platform file at {}", platform_file.display()),
-            );
-        }
+        let name = c.folder_name(&raw.name)?;
+        let platform_file = c.sibling_file("platform", &raw.platform)?;
         let platform = Platform::from_file(&platform_file)?;
         let template = match Design::from_platform(&platform) {
             Ok(d) => d,
