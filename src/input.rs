@@ -349,7 +349,8 @@ impl Spans<'_> {
                 v.span(),
                 format!(
                     "must be [lo, hi] in degrees with -180 <= lo <= hi <= 180 (got [{}, {}])",
-                    r[0], r[1]
+                    show(r[0]),
+                    show(r[1])
                 ),
             );
         }
@@ -407,7 +408,7 @@ impl Spans<'_> {
             Some(t) => self.err(
                 field,
                 t.span(),
-                format!("must be in (0, 0.5) (got {})", t.get_ref()),
+                format!("must be in (0, 0.5) (got {})", show(*t.get_ref())),
             ),
         }
     }

@@ -936,6 +936,12 @@ fn task_box_cases(dir: &std::path::Path, cases: &mut Vec<Case>) {
             2,
         ),
         (
+            "task z 1e308 echoed short",
+            good.replace("z = [5.0, 5.5]", "z = [1e308, 1e308]"),
+            "got [1e308, 1e308]",
+            2,
+        ),
+        (
             "task z reversed",
             good.replace("z = [5.0, 5.5]", "z = [5.5, 5.0]"),
             "task.z",

@@ -32,9 +32,9 @@
 //! seed = 1
 //! ```
 
-use crate::input::FileError;
 /// The shared spanned-field context of every problem file.
 pub(crate) use crate::input::Spans as Ctx;
+use crate::input::{show, FileError};
 use crate::platform::Platform;
 use crate::workspace::design::{Design, DesignVar};
 use crate::workspace::orientation::{OrientationSet, RpyBox, SetMode};
@@ -194,9 +194,12 @@ fn admissible(var: DesignVar, v: f64, l: f64) -> Result<(), String> {
             )
         }
         DesignVar::AlphaB | DesignVar::AlphaP => {
-            format!("must be strictly between 0 and 60 degrees (got {v})")
+            format!(
+                "must be strictly between 0 and 60 degrees (got {})",
+                show(v)
+            )
         }
-        _ => format!("must be in [-80, 80] degrees (got {v})"),
+        _ => format!("must be in [-80, 80] degrees (got {})", show(v)),
     })
 }
 
@@ -245,7 +248,7 @@ impl DesignProblem {
                     return c.err(
                         "constraints.joint_gap",
                         g.span(),
-                        format!("must be in (0, Lmax = {scale}] (got {x})"),
+                        format!("must be in (0, Lmax = {scale}] (got {})", show(x)),
                     );
                 }
                 joint_gap = Some(x);
@@ -256,7 +259,7 @@ impl DesignProblem {
                     return c.err(
                         "constraints.min_inverse_condition",
                         g.span(),
-                        format!("must be in (0, 1) (got {x})"),
+                        format!("must be in (0, 1) (got {})", show(x)),
                     );
                 }
                 min_ic = Some(x);
@@ -412,7 +415,7 @@ pub(crate) fn linear_constraints(
                 return c.err(
                     format!("{field}.coefficients.{name}"),
                     l.span(),
-                    format!("must be finite with |a| <= 1e6 (got {a})"),
+                    format!("must be finite with |a| <= 1e6 (got {})", show(a)),
                 );
             }
             coef[i] = a;
@@ -427,7 +430,7 @@ pub(crate) fn linear_constraints(
             return c.err(
                 format!("{field}.max"),
                 l.span(),
-                format!("must be finite with |max| <= 1e6 (got {})", r.max),
+                format!("must be finite with |max| <= 1e6 (got {})", show(r.max)),
             );
         }
         label.push_str(&format!(" <= {}", r.max));

@@ -53,7 +53,7 @@ use super::problem::{
     linear_constraints, variable_specs, Ctx, LinearConstraint, RawLinear, RawVariable, Sp,
     VariableSpec,
 };
-use crate::input::FileError;
+use crate::input::{show, FileError};
 use crate::platform::Platform;
 use crate::pose::Pose;
 use crate::workspace::design::{Design, DesignVar};
@@ -436,7 +436,9 @@ impl TaskProblem {
                     raw.variables.span(),
                     format!(
                         "Lmin = C + S must stay positive: C = Lmin - S = {} of the platform, so S.min must exceed {} (got {})",
-                        cst, -cst, s.min
+                        show(cst),
+                        show(-cst),
+                        show(s.min)
                     ),
                 );
             }
@@ -450,7 +452,7 @@ impl TaskProblem {
                     return c.err(
                         "constraints.joint_gap",
                         g.span(),
-                        format!("must be in (0, Lmax = {scale}] (got {x})"),
+                        format!("must be in (0, Lmax = {scale}] (got {})", show(x)),
                     );
                 }
                 let (gb, gp) = start.joint_gaps();
@@ -478,8 +480,8 @@ impl TaskProblem {
                     format!(
                         "must be [lo, hi] with lo <= hi, finite, within 10 Lmax = {} of the origin (got [{}, {}])",
                         10.0 * scale,
-                        r[0],
-                        r[1]
+                        show(r[0]),
+                        show(r[1])
                     ),
                 );
             }
@@ -552,7 +554,7 @@ impl TaskProblem {
                         return c.err(
                             "solver.tolerance",
                             x.span(),
-                            format!("must be in [1e-14, 1e-2] (got {})", x.get_ref()),
+                            format!("must be in [1e-14, 1e-2] (got {})", show(*x.get_ref())),
                         )
                     }
                 },
