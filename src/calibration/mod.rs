@@ -10,6 +10,7 @@
 pub mod compensate;
 pub mod identify;
 pub mod measurements;
+pub mod noise;
 pub mod observability;
 pub mod scales;
 pub mod select;
