@@ -23,10 +23,16 @@
 //!
 //! Rank: the number of `σ_i > threshold = rank_tolerance·σ_1` (relative,
 //! default 1e-9: round-off singular values are about 1e-16·σ_1, the smallest
-//! physically meaningful ones of these problems about 1e-4·σ_1).
+//! physically meaningful ones of these problems about 1e-4·σ_1). Singular
+//! values at or below the threshold are reported as exactly 0 (they are
+//! round-off, whose digits change between builds), so O3 of a
+//! rank-deficient set is 0, not 6e-20.
+//!
+//! The noise-aware part (expected standard errors, effective rank, per-pose
+//! contributions) is [`super::precision`].
 
 use super::CalibrationError;
-use faer::Mat;
+use faer::MatRef;
 use nalgebra::DMatrix;
 use serde::Serialize;
 
@@ -160,8 +166,10 @@ impl Observability {
     }
 }
 
-fn to_faer(j: &DMatrix<f64>) -> Mat<f64> {
-    Mat::from_fn(j.nrows(), j.ncols(), |r, c| j[(r, c)])
+/// A faer view of a nalgebra matrix (both column-major and contiguous: no
+/// copy).
+fn as_faer(j: &DMatrix<f64>) -> MatRef<'_, f64> {
+    MatRef::from_column_major_slice(j.as_slice(), j.nrows(), j.ncols())
 }
 
 /// Singular values (descending, `min(n, m)` of them) and the right singular
@@ -177,7 +185,7 @@ pub fn svd(j: &DMatrix<f64>) -> Result<(Vec<f64>, DMatrix<f64>), CalibrationErro
             "the identification Jacobian has non-finite entries".into(),
         ));
     }
-    let a = to_faer(j);
+    let a = as_faer(j);
     let s = if n >= m { a.thin_svd() } else { a.svd() }
         .map_err(|e| CalibrationError::Linear(format!("SVD did not converge: {e:?}")))?;
     let sv = s.S().column_vector();
@@ -207,7 +215,7 @@ pub fn svd(j: &DMatrix<f64>) -> Result<(Vec<f64>, DMatrix<f64>), CalibrationErro
 /// The column order of the column-pivoted QR `J·Pᵀ = Q·R` (faer): the
 /// first columns are the best-conditioned independent ones.
 pub fn pivot_order(j: &DMatrix<f64>) -> Vec<usize> {
-    let qr = to_faer(j).col_piv_qr();
+    let qr = as_faer(j).col_piv_qr();
     let (fwd, _) = qr.P().arrays();
     fwd.to_vec()
 }
@@ -233,6 +241,11 @@ pub fn analyse(
     let s1 = sv[0];
     let threshold = options.rank_tolerance * s1;
     let rank = sv.iter().filter(|&&s| s > threshold).count();
+    // Below the threshold a singular value is round-off (its digits change
+    // between builds and thread counts): it is 0 (issue 17, item 5).
+    for s in sv.iter_mut().skip(rank) {
+        *s = 0.0;
+    }
     let smin = sv[m - 1];
     let full = rank == m && smin > 0.0;
     let o1 = if full {
