@@ -12,6 +12,7 @@ pub mod identify;
 pub mod measurements;
 pub mod noise;
 pub mod observability;
+pub mod pose_set;
 pub mod precision;
 pub mod scales;
 pub mod select;

@@ -187,7 +187,9 @@ pub fn observability_json(o: &Observability) -> Value {
 /// Markdown definitions of the indices, for the report.
 pub const INDEX_DEFINITIONS: &str = "Indices of the scaled identification Jacobian J·S (S = parameter scales, so the unknowns are dimensionless), with m parameters, s poses and singular values σ1 ≥ … ≥ σm:\n\n- O1 (Borm–Menq): (σ1·…·σm)^(1/m)/√s — larger is better;\n- O2: σm/σ1, the inverse condition number;\n- O3: σm, the minimum singular value;\n- O4 (noise amplification): σm²/σ1;\n- O5: 1/Σ(1/σi).\n\nRank: number of σi above the threshold (relative tolerance × σ1). Null-space combinations are in scaled units (z = u/scale): moving the parameters along one changes no residual to first order.\n";
 
-/// The singular value spectrum figure.
+/// The singular value spectrum figure (observe now draws its own, with the
+/// noise floor, in report/observe.rs: unused unless identify takes it up).
+#[allow(dead_code)]
 pub fn spectrum_plot(o: &Observability) -> Plot {
     let pts: Vec<(f64, f64)> = o
         .singular_values

@@ -12,6 +12,7 @@ mod fk;
 mod identify;
 mod ik;
 mod io;
+mod noise_args;
 mod observe;
 mod platform;
 mod progress;

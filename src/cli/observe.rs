@@ -1,30 +1,39 @@
-//! `stewart-opt observe`: observability of a parameter set from a pose set.
+//! `stewart-opt observe`: observability of a parameter set from one or more
+//! pose sets, at a measurement noise (issue 17). The library does the work
+//! (`calibration::pose_set::assess`, `report::observe`); this file parses,
+//! calls and prints.
 
-use super::identify::{
-    check_out_dir, free_set, observability_json, parameter_scales, spectrum_plot, FreeArgs,
-    INDEX_DEFINITIONS,
-};
-use super::{build_model, io, load_platform, print_json, CliError, Global, ModelArgs};
-use serde_json::json;
+use super::identify::{free_set, parameter_scales, FreeArgs, INDEX_DEFINITIONS};
+use super::noise_args::{describe, NoiseArgs};
+use super::{build_model, load_platform, print_json, CliError, Global, ModelArgs};
+use serde_json::{json, Map, Value};
 use std::path::PathBuf;
-use stewart_opt::calibration::{
-    analyse, identification_jacobian, identification_jacobian_with_frames, simulate, Observability,
-    ObservabilityOptions, ResidualKind, FRAME_NAMES,
-};
+use stewart_opt::calibration::pose_set::{assess, AssessOptions, Assessment, MAX_POSES};
+use stewart_opt::calibration::precision::WeakCombination;
+use stewart_opt::calibration::{Observability, ObservabilityOptions};
+use stewart_opt::model::ParameterKind;
+use stewart_opt::pose::Pose;
+use stewart_opt::poses::{read_poses, CsvLimits};
+use stewart_opt::report::observe::{shown, ObserveView, SetView};
 use stewart_opt::report::Report;
-use stewart_opt::{FkOptions, KinematicModel};
+use stewart_opt::KinematicModel;
+
+/// Largest number of pose files compared.
+const MAX_SETS: usize = 16;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// Platform file (TOML).
     pub platform: PathBuf,
-    /// CSV file of poses (x,y,z,roll_deg,pitch_deg,yaw_deg) at which the parameters would be identified.
-    #[arg(long, value_name = "FILE.csv")]
-    pub poses: PathBuf,
+    /// CSV file(s) of poses (x,y,z,roll_deg,pitch_deg,yaw_deg) at which the parameters would be identified; several files (`--poses a.csv --poses b.csv` or `--poses a.csv b.csv`) are compared side by side.
+    #[arg(long, value_name = "FILE.csv", required = true, num_args = 1..)]
+    pub poses: Vec<PathBuf>,
     #[command(flatten)]
     pub model: ModelArgs,
     #[command(flatten)]
     pub free: FreeArgs,
+    #[command(flatten)]
+    pub noise: NoiseArgs,
     /// Add the tracker-to-{B} and target-to-{P} transforms (6 + 6 unknowns) and show the gauge freedom they bring.
     #[arg(long)]
     pub frames: bool,
@@ -36,114 +45,285 @@ pub struct Args {
     pub out: Option<PathBuf>,
 }
 
+/// A finite number or `null`.
+fn num(v: f64) -> Value {
+    if v.is_finite() {
+        json!(v)
+    } else {
+        Value::Null
+    }
+}
+
+fn combination_json(w: &WeakCombination) -> Value {
+    let mut top = Map::new();
+    for (n, v) in &w.top {
+        top.insert(n.clone(), json!(v));
+    }
+    json!({
+        "std_error_scaled": w.std_error,
+        "top": Value::Object(top),
+        "rest_count": w.rest_count,
+        "rest_max": w.rest_max,
+        "text": w.text(),
+    })
+}
+
+/// The JSON object of one set (the keys of the issue's Interface section).
+fn set_json(a: &Assessment, kinds: &[ParameterKind], recommendation: &str) -> Value {
+    let o = &a.observability;
+    let p = &a.precision;
+    let named = |f: &dyn Fn(usize) -> Value| -> Value {
+        let mut m = Map::new();
+        for (c, n) in a.names.iter().enumerate() {
+            m.insert(n.clone(), f(c));
+        }
+        Value::Object(m)
+    };
+    let null_space: Vec<Value> = o
+        .null_space
+        .iter()
+        .map(|c| {
+            let mut m = Map::new();
+            for (n, v) in c {
+                m.insert(n.clone(), json!(v));
+            }
+            Value::Object(m)
+        })
+        .collect();
+    json!({
+        "rank": o.rank,
+        "effective_rank": p.effective_rank,
+        "parameters": a.names.len(),
+        "poses": p.poses,
+        "singular_values": o.singular_values,
+        "threshold": o.threshold,
+        "whitened_singular_values": p.whitened_singular_values,
+        "noise_floor": p.noise_floor,
+        "condition_number": o.condition_number,
+        "condition_number_determined": o.condition_number_determined,
+        "indices": o.indices,
+        "expected_std_errors": named(&|c| p.expected_std_errors[c].map(|s| num(shown(kinds[c], s))).unwrap_or(Value::Null)),
+        "expected_std_error_ratios": named(&|c| p.ratios[c].map(num).unwrap_or(Value::Null)),
+        "parameter_status": named(&|c| json!(p.status[c].name())),
+        "base_set": p.base_set(),
+        "held": p.held(),
+        "base_set_std_errors": named(&|c| p.base_std_errors[c].map(|s| num(shown(kinds[c], s))).unwrap_or(Value::Null)),
+        "numerical_base_set": o.base_set,
+        "poorly_identifiable": p.poor_combinations.iter().map(combination_json).collect::<Vec<_>>(),
+        "unidentifiable": p.null_combinations.iter().map(combination_json).collect::<Vec<_>>(),
+        "null_space": null_space,
+        "null_space_text": o.null_space.iter().map(Observability::combination_text).collect::<Vec<_>>(),
+        "criterion_D": p.criterion,
+        "pose_contributions": p.pose_contributions.iter().map(|c| json!({
+            "row": c.row, "leverage": c.leverage, "criterion_loss": c.criterion_loss,
+            "rank": c.rank, "redundant": c.redundant,
+        })).collect::<Vec<_>>(),
+        "redundant_poses": p.redundant(),
+        "weak_direction_poses": p.weak_direction_poses,
+        "recommendation": recommendation,
+    })
+}
+
+/// Kind of each unknown: a model parameter's, angles for the frames'
+/// rotation vectors, else lengths.
+fn kinds_of(names: &[String], free: &[usize], kinds: &[ParameterKind]) -> Vec<ParameterKind> {
+    (0..names.len())
+        .map(|c| {
+            if c < free.len() {
+                kinds[free[c]]
+            } else if [".rx", ".ry", ".rz"].iter().any(|e| names[c].ends_with(e)) {
+                ParameterKind::Angle
+            } else {
+                ParameterKind::Length
+            }
+        })
+        .collect()
+}
+
+/// Which set is best: most parameters determined, then the largest
+/// effective rank, then the smallest mean log error ratio.
+fn best_set(sets: &[Assessment]) -> usize {
+    let key = |a: &Assessment| {
+        let p = &a.precision;
+        let r: Vec<f64> = p.ratios.iter().flatten().map(|r| r.log10()).collect();
+        let mean = r.iter().sum::<f64>() / r.len().max(1) as f64;
+        (p.counts().0, p.effective_rank, -mean)
+    };
+    (0..sets.len())
+        .max_by(|&a, &b| {
+            let (ka, kb) = (key(&sets[a]), key(&sets[b]));
+            ka.0.cmp(&kb.0)
+                .then(ka.1.cmp(&kb.1))
+                .then(ka.2.total_cmp(&kb.2))
+                .then(b.cmp(&a))
+        })
+        .unwrap_or(0)
+}
+
 pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     let platform = load_platform(&args.platform)?;
-    let options = ObservabilityOptions {
+    let observability = ObservabilityOptions {
         rank_tolerance: args.rank_tolerance,
         ..Default::default()
     };
-    options
+    observability
         .validate()
         .map_err(|e| CliError::Input(format!("--rank-tolerance: {e}")))?;
+    if args.poses.len() > MAX_SETS {
+        return Err(CliError::Input(format!(
+            "--poses: at most {MAX_SETS} files are compared, got {}",
+            args.poses.len()
+        )));
+    }
+    let unit = platform.units();
+    let (noise, defaulted) = args.noise.with_case2_defaults(unit)?;
     let out = args.out.clone().unwrap_or_else(|| {
         PathBuf::from("reports").join(format!("{}_calibration", platform.name()))
     });
-    let out_dir = check_out_dir(&out, global)?;
+    let out_dir = super::output_dir(&out, global)?;
     let model = build_model(&platform, &args.model)?;
     let free = free_set(&model, &args.free, args.model.model)?;
     let scales = parameter_scales(&model, &args.free)?;
-    let poses: Vec<_> = io::poses(&None, &Some(args.poses.clone()))?
-        .into_iter()
-        .map(|(_, p)| p)
-        .collect();
-    if poses.is_empty() || poses.len() > 100_000 {
-        return Err(CliError::Input(format!(
-            "{}: needs 1 to 100000 poses, has {}",
-            args.poses.display(),
-            poses.len()
-        )));
+    // Every pose file is read and checked before any work.
+    let mut sets: Vec<Vec<Pose>> = Vec::new();
+    for f in &args.poses {
+        let poses: Vec<Pose> = read_poses(f, &CsvLimits::default())
+            .map_err(CliError::File)?
+            .into_iter()
+            .map(|(_, p)| p)
+            .collect();
+        if poses.is_empty() || poses.len() > MAX_POSES {
+            return Err(CliError::Input(format!(
+                "{}: needs 1 to {MAX_POSES} poses, has {}",
+                f.display(),
+                poses.len()
+            )));
+        }
+        sets.push(poses);
     }
-    // Exact readings at the poses: the Jacobian of the pose residual there.
-    let data = simulate::measure(&model, &poses, None, &Default::default(), 0).map_err(|e| {
-        CliError::Failed(format!("{}: inverse kinematics: {e}", args.poses.display()))
-    })?;
-    let l = model.characteristic_length();
-    let fk = FkOptions::default();
-    let j = if args.frames {
-        identification_jacobian_with_frames(&model, &data, &free, &scales, l, &fk)
-    } else {
-        identification_jacobian(&model, &data, &free, &scales, ResidualKind::Pose, l, &fk)
+    let options = AssessOptions {
+        frames: args.frames,
+        observability,
+        ..Default::default()
+    };
+    let mut results = Vec::new();
+    for (f, poses) in args.poses.iter().zip(&sets) {
+        let a = assess(&model, poses, &free, &scales, &noise, &options)
+            .map_err(|e| CliError::Failed(format!("{}: {e}", f.display())))?;
+        results.push(a);
     }
-    .map_err(|e| CliError::Failed(e.to_string()))?;
-    let mut names: Vec<String> = free
+    let kinds = kinds_of(&results[0].names, &free, &model.parameter_kinds());
+    let noise_text = describe(&noise, unit, &defaulted);
+    let recs: Vec<String> = args
+        .poses
         .iter()
-        .map(|&k| model.parameter_names()[k].clone())
+        .zip(&results)
+        .map(|(f, a)| {
+            a.precision.recommendation(
+                &noise_text,
+                &format!(
+                    "`stewart-opt select-poses {} --add K --poses {}` chooses K poses that most improve this set",
+                    args.platform.display(),
+                    f.display()
+                ),
+            )
+        })
         .collect();
-    if args.frames {
-        names.extend(FRAME_NAMES.iter().map(|n| n.to_string()));
-    }
-    let o =
-        analyse(&j, &names, poses.len(), &options).map_err(|e| CliError::Failed(e.to_string()))?;
-    let mut doc = observability_json(&o);
+    let keys: Vec<String> = (1..=results.len()).map(|i| format!("set{i}")).collect();
+    let several = results.len() > 1;
+    let comparison = several.then(|| {
+        let b = best_set(&results);
+        let p = &results[b].precision;
+        format!(
+            "Of the {} pose sets, {} (`{}`, {} poses) determines the most: {} of {} parameters to better than their scale, effective rank {}.",
+            results.len(),
+            keys[b],
+            args.poses[b].display(),
+            p.poses,
+            p.counts().0,
+            p.names.len(),
+            p.effective_rank
+        )
+    });
+    let noise_json = json!({
+        "position": noise.position,
+        "rotation_deg": noise.rotation.map(f64::to_degrees),
+        "reading": noise.reading,
+        "defaulted": defaulted,
+        "text": noise_text,
+    });
+    let mut doc = if several {
+        let list: Vec<Value> = results
+            .iter()
+            .zip(&recs)
+            .zip(&args.poses)
+            .zip(&keys)
+            .map(|(((a, r), f), k)| {
+                let mut v = set_json(a, &kinds, r);
+                v["file"] = json!(f.display().to_string());
+                v["set"] = json!(k);
+                v
+            })
+            .collect();
+        json!({
+            "sets": list,
+            "best_set": keys[best_set(&results)],
+            "recommendation": comparison.clone(),
+        })
+    } else {
+        let mut v = set_json(&results[0], &kinds, &recs[0]);
+        v["file"] = json!(args.poses[0].display().to_string());
+        v
+    };
     doc["command"] = json!("observe");
     doc["platform"] = json!(platform.name());
     doc["model"] = json!(model.model_name());
-    doc["poses"] = json!(poses.len());
+    doc["units"] = json!(unit.as_str());
+    doc["angle_unit"] = json!("deg");
+    doc["noise"] = noise_json;
     doc["rank_tolerance"] = json!(args.rank_tolerance);
     doc["frames"] = json!(args.frames);
     if args.frames {
-        doc["gauge_dimension"] = json!(o.null_space.len());
+        doc["gauge_dimension"] = json!(results[0].observability.null_space.len());
     }
     let fail = |e: stewart_opt::report::ReportError| CliError::Failed(e.to_string());
-    out_dir.create().map_err(fail)?;
-    let mut rep = Report::new(&out, "observe", "Observability").map_err(fail)?;
-    rep.text(&format!(
-        "Model `{}`, {} parameters, {} poses from `{}`. Rank **{}** (threshold {:.3e}); condition number {}.\n\n| index | value |\n|---|---|\n| O1 | {:.4e} |\n| O2 | {:.4e} |\n| O3 | {:.4e} |\n| O4 | {:.4e} |\n| O5 | {:.4e} |\n\n{INDEX_DEFINITIONS}\n",
-        model.model_name(), names.len(), poses.len(), args.poses.display(), o.rank, o.threshold,
-        o.condition_number.map(|c| format!("{c:.4e}")).unwrap_or_else(|| "infinite (rank-deficient)".into()),
-        o.indices.O1, o.indices.O2, o.indices.O3, o.indices.O4, o.indices.O5,
-    ));
+    let mut notes = String::new();
     if args.frames {
-        rep.text(&format!("With `--frames` the tracker-to-{{B}} (`tracker.*`) and target-to-{{P}} (`plate_target.*`) transforms are unknowns (at the identity). Rigid motions of all base joints (compensated by the tracker frame) and of all plate joints (compensated by the target frame) then change no measurement: a gauge freedom of up to 6 + 6 directions; here the null space has dimension {}. Fix it explicitly by holding parameters that define {{B}} and {{P}} (e.g. `--free '*,-b1*,-b2*,-b3*,-p1*,-p2*,-p3*'` for the conventional model: three base and three plate joints) at their values.\n", o.null_space.len()));
+        notes.push_str(&format!("\nWith `--frames` the tracker-to-{{B}} (`tracker.*`) and target-to-{{P}} (`plate_target.*`) transforms are unknowns (at the identity). Rigid motions of all base joints (compensated by the tracker frame) and of all plate joints (compensated by the target frame) then change no measurement: a gauge freedom of up to 6 + 6 directions; here the null space has dimension {}. Fix it explicitly by holding parameters that define {{B}} and {{P}} (e.g. `--free '*,-b1*,-b2*,-b3*,-p1*,-p2*,-p3*'` for the conventional model: three base and three plate joints) at their values.\n", results[0].observability.null_space.len()));
     }
-    if !o.null_space.is_empty() {
-        let mut t = String::from("Unidentifiable combinations (scaled units):\n\n");
-        for c in &o.null_space {
-            t.push_str(&format!("- {}\n", Observability::combination_text(c)));
-        }
-        rep.text(&t);
-    }
-    rep.text(&format!(
-        "Recommended base set (column-pivoted QR, {} parameters): {}\n",
-        o.base_set.len(),
-        o.base_set.join(", ")
-    ));
-    rep.plot(
-        "observe_spectrum.svg",
-        &spectrum_plot(&o),
-        "singular value spectrum of the scaled identification Jacobian with the rank threshold",
-    )
-    .map_err(fail)?;
-    rep.csv(
-        "observe_singular_values.csv",
-        &["index", "singular_value"],
-        o.singular_values
-            .iter()
-            .enumerate()
-            .map(|(i, s)| vec![(i + 1).to_string(), format!("{s:e}")]),
-        "the data of observe_spectrum.svg",
-    )
-    .map_err(fail)?;
-    rep.csv(
-        "observe_null_space.csv",
-        &["combination", "parameter", "coefficient"],
-        o.null_space.iter().enumerate().flat_map(|(i, c)| {
-            c.iter()
-                .map(move |(n, v)| vec![(i + 1).to_string(), n.clone(), format!("{v:.6}")])
-        }),
-        "null-space combinations by parameter name (scaled units)",
-    )
-    .map_err(fail)?;
+    notes.push('\n');
+    notes.push_str(INDEX_DEFINITIONS);
+    let views: Vec<SetView> = results
+        .iter()
+        .zip(&sets)
+        .zip(&recs)
+        .zip(&args.poses)
+        .zip(&keys)
+        .map(|((((a, poses), r), f), k)| SetView {
+            label: f.display().to_string(),
+            key: k.clone(),
+            poses,
+            assessment: a,
+            recommendation: r.clone(),
+        })
+        .collect();
+    let view = ObserveView {
+        model: model.model_name(),
+        unit: unit.as_str(),
+        kinds: &kinds,
+        scales_from: match &args.free.tolerances {
+            Some(t) => format!("the tolerances of `{}`", t.display()),
+            None => {
+                "the model's default scales (1e-3 of the characteristic length, 1e-3 rad)".into()
+            }
+        },
+        noise: noise_text.clone(),
+        sets: views,
+        comparison: comparison.clone(),
+        notes,
+    };
+    let mut rep = Report::in_dir(&out_dir, "observe", "Observability").map_err(fail)?;
+    stewart_opt::report::observe::write(&mut rep, &view).map_err(fail)?;
     rep.json("observe.json", &doc, "the JSON result of observe")
         .map_err(fail)?;
     let dir = rep
@@ -151,12 +331,24 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         .map_err(fail)?;
     if global.json {
         print_json(&doc);
-    } else {
+        return Ok(());
+    }
+    if let Some(c) = &comparison {
+        println!("{c}");
+    }
+    for ((a, r), k) in results.iter().zip(&recs).zip(&keys) {
+        let o = &a.observability;
+        let p = &a.precision;
+        if several {
+            println!("{k}:");
+        }
+        println!("{r}");
         println!(
-            "rank {} of {} (threshold {:.3e}), condition number {}",
+            "rank {} of {} (threshold {:.3e}), effective rank {} (noise floor), condition number {}",
             o.rank,
-            names.len(),
+            a.names.len(),
             o.threshold,
+            p.effective_rank,
             o.condition_number
                 .map(|c| format!("{c:.4e}"))
                 .unwrap_or_else(|| "infinite".into())
@@ -165,11 +357,8 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
             "O1 {:.4e}  O2 {:.4e}  O3 {:.4e}  O4 {:.4e}  O5 {:.4e}",
             o.indices.O1, o.indices.O2, o.indices.O3, o.indices.O4, o.indices.O5
         );
-        for c in &o.null_space {
-            println!("unidentifiable: {}", Observability::combination_text(c));
-        }
-        println!("base set: {}", o.base_set.join(","));
-        println!("report: {}", dir.display());
+        println!("recommended set: {}", p.base_set().join(","));
     }
+    println!("report: {}", dir.display());
     Ok(())
 }
