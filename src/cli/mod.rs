@@ -16,6 +16,7 @@ mod noise_args;
 mod observe;
 mod platform;
 mod progress;
+mod select_add;
 mod select_poses;
 mod simulate_calibration;
 mod sweep;

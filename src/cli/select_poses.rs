@@ -39,8 +39,14 @@ pub struct Args {
     /// Platform file (TOML).
     pub platform: PathBuf,
     /// Number of poses K to select.
-    #[arg(long)]
-    pub count: usize,
+    #[arg(long, required_unless_present = "add", conflicts_with = "add")]
+    pub count: Option<usize>,
+    /// Add K poses to the poses already measured (`--poses EXISTING.csv`): the existing ones stay, the K added maximise the criterion of the union.
+    #[arg(long, value_name = "K", requires = "poses")]
+    pub add: Option<usize>,
+    /// The poses already measured (CSV x,y,z,roll_deg,pitch_deg,yaw_deg), with --add.
+    #[arg(long, value_name = "EXISTING.csv", requires = "add")]
+    pub poses: Option<PathBuf>,
     #[command(flatten)]
     pub model: ModelArgs,
     /// Free parameters: comma-separated names or globs (`b*,off?`); default all.
@@ -76,7 +82,7 @@ pub struct Args {
     pub no_report: bool,
 }
 
-fn input(e: SelectError) -> CliError {
+pub(super) fn input(e: SelectError) -> CliError {
     match e {
         SelectError::Model(m) => CliError::Failed(m.to_string()),
         SelectError::Relaxation(m) => CliError::Failed(format!("convex relaxation: {m}")),
@@ -85,7 +91,7 @@ fn input(e: SelectError) -> CliError {
 }
 
 /// A finite number or `null`.
-fn num(v: f64) -> Value {
+pub(super) fn num(v: f64) -> Value {
     if v.is_finite() {
         json!(v)
     } else {
@@ -93,7 +99,7 @@ fn num(v: f64) -> Value {
     }
 }
 
-fn criteria_json(c: &CriteriaValues) -> Value {
+pub(super) fn criteria_json(c: &CriteriaValues) -> Value {
     json!({
         "O1": num(c.o1), "O3": num(c.o3), "O4": num(c.o4),
         "D": num(c.d), "A": num(c.a), "E": num(c.e), "rank": c.rank, "poses": c.poses,
@@ -101,7 +107,7 @@ fn criteria_json(c: &CriteriaValues) -> Value {
 }
 
 /// A value for text output: scientific, or `n/a (rank deficient)`.
-fn show(v: f64) -> String {
+pub(super) fn show(v: f64) -> String {
     if v.is_finite() {
         format!("{v:.6e}")
     } else {
@@ -118,7 +124,7 @@ fn cell(v: f64) -> String {
     }
 }
 
-fn pose_row(p: &Pose) -> Vec<String> {
+pub(super) fn pose_row(p: &Pose) -> Vec<String> {
     p.to_array_deg().iter().map(|v| format!("{v}")).collect()
 }
 
@@ -162,8 +168,14 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     let model = build_model(&platform, &args.model)?;
     let names = model.parameter_names();
     let free = free_parameters(&model, args.free.as_deref()).map_err(input)?;
+    if let (Some(add), Some(existing)) = (args.add, &args.poses) {
+        return super::select_add::run(
+            args, global, &platform, &model, &free, criterion, &copts, add, existing,
+        );
+    }
+    let count = args.count.unwrap_or(0);
     let sopts = SelectOptions {
-        count: args.count,
+        count,
         criterion,
         ..SelectOptions::default()
     };
@@ -208,7 +220,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
                 (polished, Some(r), Some(rounded))
             }
         };
-    let random = random_set_values(&blocks, args.count, criterion, RANDOM_SETS, args.seed);
+    let random = random_set_values(&blocks, count, criterion, RANDOM_SETS, args.seed);
     let mut sorted: Vec<f64> = random.clone();
     sorted.sort_by(f64::total_cmp);
     let median = sorted[sorted.len() / 2];
@@ -262,7 +274,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
             "model": format!("{:?}", args.model.model).to_lowercase(),
             "criterion": criterion.name(),
             "method": format!("{:?}", args.method).to_lowercase(),
-            "count": args.count,
+            "count": count,
             "free_parameters": free.iter().map(|&k| names[k].clone()).collect::<Vec<_>>(),
             "scaling": {"length_scale": scale, "length_unit": unit, "angle_scale_rad": 1.0},
             "candidates": {"count": poses.len(), "attempts": set.attempts, "margin": args.margin,
@@ -299,12 +311,12 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     );
     println!(
         "selected {} poses: {} = {} ({:?}, {} exchanges); random sets of {}: median {}, best {}; beats {beaten} of {RANDOM_SETS}",
-        args.count,
+        count,
         criterion.name(),
         show(selection.value),
         selection.status,
         selection.exchanges,
-        args.count,
+        count,
         show(median),
         show(sorted.last().copied().unwrap_or(f64::NAN))
     );
@@ -376,6 +388,7 @@ fn write_report(
     sopts: &SelectOptions,
     progress: &super::progress::Bar,
 ) -> Result<PathBuf, stewart_opt::report::ReportError> {
+    let count = args.count.unwrap_or(0);
     let unit = platform.units().as_str();
     let name = criterion.name();
     let mut report = Report::new(dir, "select_poses", "Optimal pose selection")?;
@@ -392,7 +405,7 @@ fn write_report(
         format!(
             "criterion {name} of {} random feasible sets of {} poses (CDF) and of the selected set",
             random_sorted.len(),
-            args.count
+            count
         ),
         format!("criterion {name} (scaled identification Jacobian)"),
         "fraction of random sets below",
@@ -430,7 +443,7 @@ fn write_report(
         let mut plot = Plot::new(
             format!(
                 "selected poses ({} of {} candidates), {label:?} view, coloured by tilt",
-                args.count,
+                count,
                 poses.len()
             ),
             format!("{} [{unit}]", label.0),
@@ -502,19 +515,19 @@ fn write_report(
     // 3. criterion against K
     let m = blocks[0].ncols();
     let kmin = m.div_ceil(6).max(1);
-    let kmax = (2 * args.count).min(blocks.len()).max(kmin);
+    let kmax = (2 * count).min(blocks.len()).max(kmin);
     let steps = 6usize;
     let mut ks: Vec<usize> = (0..steps)
         .map(|s| kmin + (kmax - kmin) * s / (steps - 1))
         .collect();
-    ks.push(args.count);
+    ks.push(count);
     ks.sort_unstable();
     ks.dedup();
     progress.0.set_length(ks.len() as u64);
     let mut rows = Vec::new();
     for &k in &ks {
         let so = SelectOptions { count: k, ..*sopts };
-        let s = if k == args.count {
+        let s = if k == count {
             selection.clone()
         } else {
             exchange(blocks, &so)
@@ -554,7 +567,7 @@ fn write_report(
             .map(|(k, s, r)| vec![k.to_string(), cell(*s), cell(*r)]),
         "Criterion against K (empty: rank-deficient set).",
     )?;
-    let c = criteria(&information(blocks, &selection.indices), args.count);
+    let c = criteria(&information(blocks, &selection.indices), count);
     report.text(&format!(
         "Platform `{}` ({unit}), {} model, {m} free parameters; {} candidates with relative margin >= {} and |angles| <= {} deg (seed {}). \
 Criterion {name} on the scaled identification Jacobian (lengths in units of the plate radius {}, angles in rad).\n\n\
@@ -567,7 +580,7 @@ All criteria of the selected set: O1 {}, O3 {}, O4 {}, D {}, A {}, E {}, rank {}
         args.max_angle,
         args.seed,
         platform.plate_radius(),
-        args.count,
+        count,
         args.method,
         show(selection.value),
         random_sorted.len(),

@@ -42,6 +42,9 @@
 //!   eigenvalue criteria E, O3, O4 have no such update: each candidate is
 //!   screened by the first-order gain `‖H v_min‖²` and only the best
 //!   [`SelectOptions::eigen_screen`] are evaluated exactly.
+//! - [`augment`]: K more poses for a set already measured (the fixed
+//!   poses stay; the same greedy build-up and exchange, only the added
+//!   poses may leave).
 //! - [`relax_a_optimal`]: the convex relaxation (weights `w ≥ 0`, `Σw = 1`)
 //!   of the A-optimal design, `min_w tr M(w)⁻¹` with `M(w) = Σ w_i H_iᵀH_i`,
 //!   solved by clarabel through its dual, a second-order-cone program in
@@ -66,11 +69,13 @@
 //!   sample); the rounded set is then polished by exchange over all
 //!   candidates.
 
+mod augment;
 mod candidates;
 mod criteria;
 mod exchange;
 mod relax;
 
+pub use augment::*;
 pub use candidates::*;
 pub use criteria::*;
 pub use exchange::*;
