@@ -12,15 +12,14 @@ use super::{
     ModelArgs,
 };
 use serde_json::{json, Value};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use stewart_opt::calibration::select::{
-    criteria, exchange, free_parameters, information, random_set_values, relax_a_optimal,
+    compare_with_random, criterion_against_k, exchange, free_parameters, relax_a_optimal,
     relax_d_optimal, round_and_polish, sample_candidates, scaled_blocks, CandidateOptions,
     CriteriaValues, Criterion, Relaxation, SelectError, SelectOptions, Selection,
 };
 use stewart_opt::pose::Pose;
-use stewart_opt::report::svg::{Mark, Plot, Series};
-use stewart_opt::report::Report;
+pub(super) use stewart_opt::report::select::{pose_row, show, SelectView};
 use stewart_opt::KinematicModel;
 
 /// Random sets the selection is compared with.
@@ -104,33 +103,6 @@ pub(super) fn criteria_json(c: &CriteriaValues) -> Value {
         "O1": num(c.o1), "O3": num(c.o3), "O4": num(c.o4),
         "D": num(c.d), "A": num(c.a), "E": num(c.e), "rank": c.rank, "poses": c.poses,
     })
-}
-
-/// A value for text output: scientific, or `n/a (rank deficient)`.
-pub(super) fn show(v: f64) -> String {
-    if v.is_finite() {
-        format!("{v:.6e}")
-    } else {
-        "n/a (rank deficient)".into()
-    }
-}
-
-/// A value for CSV output: empty when not finite.
-fn cell(v: f64) -> String {
-    if v.is_finite() {
-        format!("{v}")
-    } else {
-        String::new()
-    }
-}
-
-pub(super) fn pose_row(p: &Pose) -> Vec<String> {
-    p.to_array_deg().iter().map(|v| format!("{v}")).collect()
-}
-
-/// Tilt of a pose: the angle of its rotation (degrees).
-fn tilt_deg(p: &Pose) -> f64 {
-    Pose::identity().rotation_distance(p).to_degrees()
 }
 
 pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
@@ -220,11 +192,15 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
                 (polished, Some(r), Some(rounded))
             }
         };
-    let random = random_set_values(&blocks, count, criterion, RANDOM_SETS, args.seed);
-    let mut sorted: Vec<f64> = random.clone();
-    sorted.sort_by(f64::total_cmp);
-    let median = sorted[sorted.len() / 2];
-    let beaten = random.iter().filter(|&&v| v < selection.value).count();
+    let random = compare_with_random(
+        &blocks,
+        count,
+        criterion,
+        RANDOM_SETS,
+        args.seed,
+        selection.value,
+    );
+    let (sorted, median, beaten) = (&random.sorted, random.median, random.beaten);
     let chosen: Vec<Pose> = selection.indices.iter().map(|&i| poses[i]).collect();
 
     let mut written = None;
@@ -238,12 +214,30 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     if let (Some(dir), Some(o)) = (&report_dir, &report_out) {
         o.create().map_err(CliError::Output)?;
         let progress = bar(global.quiet, "criterion vs K");
-        let p = write_report(
-            dir, &platform, args, criterion, &blocks, &poses, &selection, &sorted, &sopts,
-            &progress,
-        )
-        .map_err(|e| CliError::Failed(e.to_string()))?;
+        let k_rows = criterion_against_k(&blocks, &selection, &sopts, 100, args.seed, &progress)
+            .map_err(|e| CliError::Failed(e.to_string()))?;
         progress.finish_and_clear();
+        let model_name = format!("{:?}", args.model.model).to_lowercase();
+        let method = format!("{:?}", args.method);
+        let view = SelectView {
+            platform: platform.name(),
+            unit: platform.units().as_str(),
+            model: &model_name,
+            method: &method,
+            criterion,
+            count,
+            parameters: free.len(),
+            margin: args.margin,
+            max_angle_deg: args.max_angle,
+            seed: args.seed,
+            plate_radius: platform.plate_radius(),
+            poses: &poses,
+            selection: &selection,
+            random: &random,
+            k_rows: &k_rows,
+        };
+        let p = stewart_opt::report::select::write(dir, &view)
+            .map_err(|e| CliError::Failed(e.to_string()))?;
         report_path = Some(p.display().to_string());
     }
 
@@ -373,220 +367,4 @@ fn rank_status(selection: &Selection, free: usize) -> Result<(), CliError> {
         )));
     }
     Ok(())
-}
-
-#[allow(clippy::too_many_arguments)]
-fn write_report(
-    dir: &Path,
-    platform: &stewart_opt::Platform,
-    args: &Args,
-    criterion: Criterion,
-    blocks: &[nalgebra::DMatrix<f64>],
-    poses: &[Pose],
-    selection: &Selection,
-    random_sorted: &[f64],
-    sopts: &SelectOptions,
-    progress: &super::progress::Bar,
-) -> Result<PathBuf, stewart_opt::report::ReportError> {
-    let count = args.count.unwrap_or(0);
-    let unit = platform.units().as_str();
-    let name = criterion.name();
-    let mut report = Report::new(dir, "select_poses", "Optimal pose selection")?;
-
-    // 1. the chosen set against the distribution over random sets
-    let n = random_sorted.len() as f64;
-    let cdf: Vec<(f64, f64)> = random_sorted
-        .iter()
-        .enumerate()
-        .filter(|(_, v)| v.is_finite())
-        .map(|(k, &v)| (v, (k + 1) as f64 / n))
-        .collect();
-    let mut plot = Plot::new(
-        format!(
-            "criterion {name} of {} random feasible sets of {} poses (CDF) and of the selected set",
-            random_sorted.len(),
-            count
-        ),
-        format!("criterion {name} (scaled identification Jacobian)"),
-        "fraction of random sets below",
-    )
-    .with(Series::new("random sets", cdf.clone()).with_mark(Mark::Line));
-    if selection.value.is_finite() {
-        plot = plot.with(
-            Series::new(
-                "selected set",
-                vec![(selection.value, 0.0), (selection.value, 1.0)],
-            )
-            .with_mark(Mark::Line)
-            .with_colour(3),
-        );
-    }
-    report.plot(
-        "criterion_vs_random.svg",
-        &plot,
-        "Empirical distribution of the criterion over random feasible sets of the same size (same candidates), and the selected set's value (vertical line).",
-    )?;
-    report.csv(
-        "random_sets.csv",
-        &["criterion", "fraction_below"],
-        cdf.iter()
-            .map(|(v, f)| vec![format!("{v}"), format!("{f}")]),
-        "The random sets' criterion values, sorted (a value of -inf, i.e. a rank-deficient set, is left out).",
-    )?;
-
-    // 2. the chosen poses in XY and XZ, coloured by tilt
-    let bins = [0.0, 2.5, 5.0, 7.5, 10.0, f64::INFINITY];
-    for (file, (a, b), label) in [
-        ("poses_xy.svg", (0usize, 1usize), ("x", "y")),
-        ("poses_xz.svg", (0usize, 2usize), ("x", "z")),
-    ] {
-        let mut plot = Plot::new(
-            format!(
-                "selected poses ({} of {} candidates), {label:?} view, coloured by tilt",
-                count,
-                poses.len()
-            ),
-            format!("{} [{unit}]", label.0),
-            format!("{} [{unit}]", label.1),
-        );
-        plot.equal_aspect = true;
-        plot = plot.with(
-            Series::new(
-                "candidates",
-                poses
-                    .iter()
-                    .map(|p| (p.position[a], p.position[b]))
-                    .collect(),
-            )
-            .with_mark(Mark::Points)
-            .with_colour(7),
-        );
-        for w in 0..bins.len() - 1 {
-            let pts: Vec<(f64, f64)> = selection
-                .indices
-                .iter()
-                .map(|&i| &poses[i])
-                .filter(|p| {
-                    let t = tilt_deg(p);
-                    t >= bins[w] && t < bins[w + 1]
-                })
-                .map(|p| (p.position[a], p.position[b]))
-                .collect();
-            if !pts.is_empty() {
-                let label = if bins[w + 1].is_finite() {
-                    format!("selected, tilt {}–{} deg", bins[w], bins[w + 1])
-                } else {
-                    format!("selected, tilt >= {} deg", bins[w])
-                };
-                plot = plot.with(
-                    Series::new(label, pts)
-                        .with_mark(Mark::Points)
-                        .with_colour(w),
-                );
-            }
-        }
-        report.plot(
-            file,
-            &plot,
-            &format!("Selected poses (coloured by the angle of their rotation) among all candidates (grey), {}{} view.", label.0, label.1),
-        )?;
-    }
-    report.csv(
-        "selected_poses.csv",
-        &[
-            "candidate",
-            "x",
-            "y",
-            "z",
-            "roll_deg",
-            "pitch_deg",
-            "yaw_deg",
-            "tilt_deg",
-        ],
-        selection.indices.iter().map(|&i| {
-            let mut r = vec![i.to_string()];
-            r.extend(pose_row(&poses[i]));
-            r.push(format!("{}", tilt_deg(&poses[i])));
-            r
-        }),
-        &format!("The selected poses (lengths in {unit}, angles in degrees)."),
-    )?;
-
-    // 3. criterion against K
-    let m = blocks[0].ncols();
-    let kmin = m.div_ceil(6).max(1);
-    let kmax = (2 * count).min(blocks.len()).max(kmin);
-    let steps = 6usize;
-    let mut ks: Vec<usize> = (0..steps)
-        .map(|s| kmin + (kmax - kmin) * s / (steps - 1))
-        .collect();
-    ks.push(count);
-    ks.sort_unstable();
-    ks.dedup();
-    progress.0.set_length(ks.len() as u64);
-    let mut rows = Vec::new();
-    for &k in &ks {
-        let so = SelectOptions { count: k, ..*sopts };
-        let s = if k == count {
-            selection.clone()
-        } else {
-            exchange(blocks, &so)
-                .map_err(|e| stewart_opt::report::ReportError::Data(e.to_string()))?
-        };
-        let mut r = random_set_values(blocks, k, criterion, 100, args.seed ^ k as u64);
-        r.sort_by(f64::total_cmp);
-        rows.push((k, s.value, r[r.len() / 2]));
-        progress.0.inc(1);
-    }
-    let finite =
-        |v: &[(usize, f64, f64)], pick: fn(&(usize, f64, f64)) -> f64| -> Vec<(f64, f64)> {
-            v.iter()
-                .filter(|t| pick(t).is_finite())
-                .map(|t| (t.0 as f64, pick(t)))
-                .collect()
-        };
-    let plot = Plot::new(
-        format!("criterion {name} against the number of poses K"),
-        "number of poses K",
-        format!("criterion {name}"),
-    )
-    .with(Series::new("selected (exchange)", finite(&rows, |t| t.1)))
-    .with(Series::new(
-        "median of 100 random sets",
-        finite(&rows, |t| t.2),
-    ));
-    report.plot(
-        "criterion_vs_k.svg",
-        &plot,
-        "Criterion of the selected set and the median random set against K (the minimum K is the smallest with 6K >= free parameters).",
-    )?;
-    report.csv(
-        "criterion_vs_k.csv",
-        &["K", "selected", "random_median"],
-        rows.iter()
-            .map(|(k, s, r)| vec![k.to_string(), cell(*s), cell(*r)]),
-        "Criterion against K (empty: rank-deficient set).",
-    )?;
-    let c = criteria(&information(blocks, &selection.indices), count);
-    report.text(&format!(
-        "Platform `{}` ({unit}), {} model, {m} free parameters; {} candidates with relative margin >= {} and |angles| <= {} deg (seed {}). \
-Criterion {name} on the scaled identification Jacobian (lengths in units of the plate radius {}, angles in rad).\n\n\
-Selected {} poses ({:?}): {name} = {}; the median of {} random feasible sets of the same size is {}, the best {}.\n\n\
-All criteria of the selected set: O1 {}, O3 {}, O4 {}, D {}, A {}, E {}, rank {}/{m}.\n",
-        platform.name(),
-        format!("{:?}", args.model.model).to_lowercase(),
-        poses.len(),
-        args.margin,
-        args.max_angle,
-        args.seed,
-        platform.plate_radius(),
-        count,
-        args.method,
-        show(selection.value),
-        random_sorted.len(),
-        show(random_sorted[random_sorted.len() / 2]),
-        show(random_sorted.last().copied().unwrap_or(f64::NAN)),
-        show(c.o1), show(c.o3), show(c.o4), show(c.d), show(c.a), show(c.e), c.rank,
-    ));
-    report.finish(&format!("Platform {}", platform.name()), None)
 }

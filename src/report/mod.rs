@@ -33,6 +33,7 @@
 pub mod accuracy;
 pub mod design;
 pub mod observe;
+pub mod select;
 pub mod svg;
 pub mod task_box;
 pub mod workspace;

@@ -74,12 +74,14 @@ mod candidates;
 mod criteria;
 mod exchange;
 mod relax;
+pub mod study;
 
 pub use augment::*;
 pub use candidates::*;
 pub use criteria::*;
 pub use exchange::*;
 pub use relax::*;
+pub use study::{compare_with_random, criterion_against_k, KRow, RandomComparison};
 
 use crate::constraints::check;
 use crate::model::{KinematicModel, ModelError};
