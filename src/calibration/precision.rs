@@ -241,6 +241,8 @@ pub struct Precision {
     pub weak_direction_poses: Vec<usize>,
     /// [`PrecisionOptions::redundant_fraction`] used.
     pub redundant_fraction: f64,
+    /// [`PrecisionOptions::resolvable_error`] used.
+    pub resolvable_error: f64,
 }
 
 impl Precision {
@@ -315,8 +317,16 @@ impl Precision {
                 "; {p} poorly (standard error above the scale) and {u} not at all. "
             ));
             let held = self.held();
+            let good = self
+                .base_columns
+                .iter()
+                .filter(|&&c| {
+                    matches!((self.base_std_errors[c], self.expected_std_errors[c], self.ratios[c]),
+                        (Some(b), Some(e), Some(r)) if e > 0.0 && b / e * r < self.resolvable_error)
+                })
+                .count();
             s.push_str(&format!(
-                "Identify the {} parameters of the recommended set and hold {} at their nominal values",
+                "Identify the {} parameters of the recommended set ({good} of them then to better than their scale) and hold {} at their nominal values",
                 self.base_columns.len(),
                 list(&held)
             ));
@@ -641,6 +651,7 @@ pub fn precision(
         pose_contributions,
         weak_direction_poses,
         redundant_fraction: options.redundant_fraction,
+        resolvable_error: options.resolvable_error,
     })
 }
 

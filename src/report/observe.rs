@@ -133,7 +133,7 @@ pub fn write(rep: &mut Report, v: &ObserveView) -> Result<(), ReportError> {
     rep.text(&t);
     // 2. Several sets side by side.
     if several {
-        let mut t = String::from("### Pose sets side by side\n\n| set | file | poses | rank | effective rank | determined | poor | undetermined | median σ/scale | worst σ/scale | O1 |\n|---|---|---|---|---|---|---|---|---|---|---|\n");
+        let mut t = String::from("\n### Pose sets side by side\n\n| set | file | poses | rank | effective rank | determined | poor | undetermined | median σ/scale | worst σ/scale | O1 |\n|---|---|---|---|---|---|---|---|---|---|---|\n");
         let mut plot = Plot::new(
             "Expected standard error of each parameter, sorted, per pose set (lower is better)",
             "parameters, best determined first",
@@ -210,7 +210,7 @@ fn write_set(
     };
     // Per parameter.
     let m = a.names.len();
-    let mut t = format!("### Per parameter{head}\n\n");
+    let mut t = format!("\n### Per parameter{head}\n\n");
     let rows: Vec<usize> = if m <= 60 {
         (0..m).collect()
     } else {
@@ -294,7 +294,7 @@ fn write_set(
         "per parameter: scale, expected standard error at this noise (empty: undetermined), ratio, status, and the standard error when only the recommended set is identified",
     )?;
     // Weak combinations.
-    let mut t = format!("### Weak combinations{head}\n\n");
+    let mut t = format!("\n### Weak combinations{head}\n\n");
     if p.poor_combinations.is_empty() && p.null_combinations.is_empty() {
         t.push_str("None: every direction is resolvable above the noise floor.\n");
     } else {
@@ -353,7 +353,7 @@ fn write_set(
     let top: Vec<String> = ranked.iter().take(5).map(|c| name(c.row)).collect();
     let red = p.redundant();
     let mut t = format!(
-        "### Per pose{head}\n\nContribution of each pose to the recommended set ({} parameters): leverage (0–6, sums to {}) and the loss of the D criterion (log det of the whitened information matrix) if it is dropped; ranked in `observe_poses{sfx}.csv`. Most informative: {}. ",
+        "\n### Per pose{head}\n\nContribution of each pose to the recommended set ({} parameters): leverage (0–6, sums to {}) and the loss of the D criterion (log det of the whitened information matrix) if it is dropped; ranked in `observe_poses{sfx}.csv`. Most informative: {}. ",
         p.base_columns.len(),
         p.base_columns.len(),
         top.join(", ")
@@ -400,7 +400,7 @@ fn write_set(
             r.push(c.redundant.to_string());
             r
         }),
-        &format!("per pose, most informative first: the pose ({} , degrees), leverage, D loss if dropped (inf: essential), rank, redundant", v.unit),
+        &format!("per pose, most informative first: the pose ({}, degrees), leverage, D loss if dropped (inf: essential), rank, redundant", v.unit),
     )?;
     let n = pc.len();
     let group = |c: &crate::calibration::precision::PoseContribution| -> usize {
@@ -467,7 +467,7 @@ fn write_spectrum(rep: &mut Report, v: &ObserveView) -> Result<(), ReportError> 
     let mut plot = Plot::new(
         "Spectrum of the whitened scaled identification Jacobian, with the noise floor",
         "direction (strongest first)",
-        "log10 σ̃ (signal per unit of noise, scale units)",
+        "log10 whitened singular value (signal per unit of noise)",
     );
     let mut m = 1.0f64;
     for (k, s) in v.sets.iter().enumerate() {
@@ -481,9 +481,9 @@ fn write_spectrum(rep: &mut Report, v: &ObserveView) -> Result<(), ReportError> 
             .map(|(i, x)| ((i + 1) as f64, log10(*x)))
             .collect();
         let name = if several {
-            format!("{} σ̃", s.key)
+            format!("{} whitened singular values", s.key)
         } else {
-            "σ̃ (whitened singular values)".into()
+            "whitened singular values".into()
         };
         plot = plot.with(Series::new(name, pts).with_colour(k));
     }
@@ -497,7 +497,9 @@ fn write_spectrum(rep: &mut Report, v: &ObserveView) -> Result<(), ReportError> 
         .with_mark(Mark::Line)
         .with_colour(3),
     );
-    if p0.threshold > 0.0 {
+    // the round-off line only where something is below it (else it only
+    // squeezes the scale)
+    if p0.threshold > 0.0 && p0.rank < p0.whitened_singular_values.len() {
         let th = log10(p0.threshold);
         plot = plot.with(
             Series::new(
@@ -508,12 +510,12 @@ fn write_spectrum(rep: &mut Report, v: &ObserveView) -> Result<(), ReportError> 
             .with_colour(7),
         );
     }
-    let mut t = String::from("### Numerical observability\n\n");
+    let mut t = String::from("\n### Numerical observability\n\n");
     for s in &v.sets {
         let o = &s.assessment.observability;
         let p = &s.assessment.precision;
         t.push_str(&format!(
-            "{}Rank {} of {} (numerical, threshold {:.3e} of σ1), effective rank **{}** (above the noise floor); condition number {}. | O1 {:.4e} | O2 {:.4e} | O3 {:.4e} | O4 {:.4e} | O5 {:.4e} |\n\n",
+            "{}Rank {} of {} (numerical, threshold {:.3e}), effective rank **{}** (above the noise floor); condition number {}. | O1 {:.4e} | O2 {:.4e} | O3 {:.4e} | O4 {:.4e} | O5 {:.4e} |\n\n",
             if several { format!("{}: ", s.key) } else { String::new() },
             o.rank,
             o.names.len(),
