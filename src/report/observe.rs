@@ -394,13 +394,13 @@ fn write_set(
             r.push(
                 c.criterion_loss
                     .map(|l| format!("{l:.6e}"))
-                    .unwrap_or_else(|| "inf".into()),
+                    .unwrap_or_default(),
             );
             r.push(c.rank.to_string());
             r.push(c.redundant.to_string());
             r
         }),
-        &format!("per pose, most informative first: the pose ({}, degrees), leverage, D loss if dropped (inf: essential), rank, redundant", v.unit),
+        &format!("per pose, most informative first: the pose ({}, degrees), leverage, D loss if dropped (empty: essential, the recommended set is not determined without it), rank, redundant", v.unit),
     )?;
     let n = pc.len();
     let group = |c: &crate::calibration::precision::PoseContribution| -> usize {
