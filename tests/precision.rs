@@ -113,8 +113,8 @@ fn expected_standard_errors_match_the_spread_of_noisy_identifications() {
         }
     }
     let mut worst: f64 = 0.0;
-    for i in 0..42 {
-        let emp = (sq[i] / runs as f64).sqrt();
+    for (i, s) in sq.iter().enumerate() {
+        let emp = (s / runs as f64).sqrt();
         let want = p.expected_std_errors[i].unwrap();
         let ratio = emp / want;
         worst = worst.max((ratio - 1.0).abs());

@@ -20,8 +20,8 @@ use nalgebra::DVector;
 /// Largest number of poses in one set.
 pub const MAX_POSES: usize = 100_000;
 
-/// What to assess.
-#[derive(Debug, Clone, PartialEq)]
+/// What to assess (the defaults: no frames, default settings).
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct AssessOptions {
     /// Add the twelve measurement-frame unknowns ([`FRAME_NAMES`]).
     pub frames: bool,
@@ -31,17 +31,6 @@ pub struct AssessOptions {
     pub precision: PrecisionOptions,
     /// Forward kinematics settings.
     pub fk: FkOptions,
-}
-
-impl Default for AssessOptions {
-    fn default() -> Self {
-        AssessOptions {
-            frames: false,
-            observability: ObservabilityOptions::default(),
-            precision: PrecisionOptions::default(),
-            fk: FkOptions::default(),
-        }
-    }
 }
 
 /// The result of [`assess`].

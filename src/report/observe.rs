@@ -60,7 +60,7 @@ pub fn shown(kind: ParameterKind, v: f64) -> f64 {
 }
 
 /// The unit of a parameter kind.
-pub fn unit_of<'a>(kind: ParameterKind, unit: &'a str) -> &'a str {
+pub fn unit_of(kind: ParameterKind, unit: &str) -> &str {
     match kind {
         ParameterKind::Angle => "deg",
         _ => unit,

@@ -92,12 +92,12 @@ pub fn augment(
         chosen.push(i);
         info.gemm_tr(1.0, &all[i], &all[i], 1.0);
     }
-    for i in 0..n {
+    for (i, used) in in_set.iter_mut().enumerate().take(n) {
         if chosen.len() >= add {
             break;
         }
-        if !in_set[i] {
-            in_set[i] = true;
+        if !*used {
+            *used = true;
             chosen.push(i);
         }
     }
