@@ -267,3 +267,73 @@ fn the_recommended_base_set_identifies_no_worse_than_other_sets_of_its_size() {
     }
     assert!(recommended <= all, "all: {all:e} < {recommended:e}");
 }
+
+/// Reading noise enters through `G = ∂F/∂off`; that this is the pose
+/// residual's sensitivity to the readings is checked here by central
+/// differences of forward kinematics in the readings, and the reading
+/// noise can only lower the precision.
+#[test]
+fn reading_noise_propagates_through_the_forward_kinematics() {
+    use stewart_opt::calibration::pose_set::{assess, AssessOptions};
+    let c = case(12, 1.0);
+    let m = &c.truth;
+    let l = m.characteristic_length();
+    let data = measure(m, &c.poses, None, &Noise::default(), 0).unwrap();
+    let off: Vec<usize> = (36..42).collect();
+    let ones = DVector::from_element(42, 1.0);
+    let g = identification_jacobian(
+        m,
+        &data,
+        &off,
+        &ones,
+        ResidualKind::Pose,
+        l,
+        &FkOptions::default(),
+    )
+    .unwrap();
+    let h = 1e-6;
+    for (p, pose) in c.poses.iter().enumerate() {
+        let d = m.readings(pose).unwrap();
+        for i in 0..6 {
+            let f = |s: f64| {
+                let mut di = d;
+                di[i] += s;
+                let x = m
+                    .forward(&di, Some(pose), &FkOptions::default())
+                    .unwrap()
+                    .pose;
+                let e = x.deviation_to(pose);
+                nalgebra::Vector6::new(e[0], e[1], e[2], l * e[3], l * e[4], l * e[5])
+            };
+            let fd = (f(h) - f(-h)) / (2.0 * h);
+            let col = g.fixed_view::<6, 1>(6 * p, i).into_owned();
+            assert!(
+                (fd - col).norm() < 1e-6 * col.norm().max(1.0),
+                "pose {p} leg {i}: {fd:?} vs {col:?}"
+            );
+        }
+    }
+    let free: Vec<usize> = (0..42).collect();
+    let with = |reading: Option<f64>| {
+        let noise = NoiseModel { reading, ..c.noise };
+        assess(
+            m,
+            &c.poses,
+            &free,
+            &c.scales,
+            &noise,
+            &AssessOptions::default(),
+        )
+        .unwrap()
+        .precision
+    };
+    let (a, b) = (with(None), with(Some(c.noise.position.unwrap())));
+    for k in 0..42 {
+        let (x, y) = (
+            a.expected_std_errors[k].unwrap(),
+            b.expected_std_errors[k].unwrap(),
+        );
+        assert!(y >= x * (1.0 - 1e-12), "{}: {y} < {x}", a.names[k]);
+    }
+    assert!(b.expected_std_errors[41].unwrap() > 1.01 * a.expected_std_errors[41].unwrap());
+}
