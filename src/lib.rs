@@ -3,9 +3,11 @@
 pub mod calibration;
 pub mod constraints;
 pub mod design;
+pub mod error;
 pub mod estimate;
 pub mod input;
 pub mod model;
+pub mod output;
 pub mod platform;
 pub mod pose;
 pub mod poses;
@@ -17,6 +19,7 @@ pub mod tolerance;
 pub mod units;
 pub mod workspace;
 
+pub use error::{Error, ErrorKind, SolverStatus};
 pub use model::{ConventionalModel, FkMethod, FkOptions, FkSolution, KinematicModel, ModelError};
 pub use platform::{Platform, PlatformError};
 pub use pose::Pose;

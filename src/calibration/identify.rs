@@ -161,39 +161,53 @@ impl Default for IdentifyOptions {
 impl IdentifyOptions {
     /// Check the settings.
     pub fn validate(&self) -> Result<(), CalibrationError> {
-        let bad = |m: String| Err(CalibrationError::BadInput(m));
+        let bad = |field: &'static str, message: String| {
+            Err(CalibrationError::InvalidOption { field, message })
+        };
         if self.max_iterations == 0 || self.max_iterations > 10_000 {
-            return bad(format!(
-                "max_iterations must be in 1..=10000, got {}",
-                self.max_iterations
-            ));
+            return bad(
+                "max_iterations",
+                format!("must be in 1..=10000, got {}", self.max_iterations),
+            );
         }
         if let Some(s) = &self.scales {
             if s.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
-                return bad("scales must be finite and positive".into());
+                return bad("scales", "must be finite and positive".into());
             }
         }
         if let Some(w) = self.rotation_weight {
             if !(w.is_finite() && w > 0.0) {
-                return bad(format!("rotation weight must be positive, got {w}"));
+                return bad(
+                    "rotation_weight",
+                    format!("must be positive, got {}", crate::input::show(w)),
+                );
             }
         }
         match self.regularisation {
-            Regularisation::Tikhonov { weight } if !(weight.is_finite() && weight > 0.0) => {
-                return bad(format!("Tikhonov weight must be positive, got {weight}"))
+            Regularisation::Tikhonov { weight }
+                if !(weight.is_finite() && weight > 0.0 && weight < 1e12) =>
+            {
+                return bad(
+                    "tikhonov_weight",
+                    format!("must be in (0, 1e12), got {}", crate::input::show(weight)),
+                )
             }
             Regularisation::TruncatedSvd { tolerance } if !(tolerance > 0.0 && tolerance < 1.0) => {
-                return bad(format!(
-                    "truncation tolerance must be in (0, 1), got {tolerance}"
-                ))
+                return bad(
+                    "tsvd_tolerance",
+                    format!(
+                        "(relative truncation threshold) must be in (0, 1), got {}",
+                        crate::input::show(tolerance)
+                    ),
+                )
             }
             _ => {}
         }
         if !(self.step_tolerance.is_finite() && self.step_tolerance > 0.0) {
-            return bad("step tolerance must be positive".into());
+            return bad("step_tolerance", "must be positive".into());
         }
         if self.target_start.iter().any(|v| !v.is_finite()) {
-            return bad("target start must be finite".into());
+            return bad("target_start", "must be finite".into());
         }
         self.observability.validate()
     }
@@ -561,7 +575,7 @@ impl<M: KinematicModel + Clone> Problem<'_, M> {
                 Ok((f, j))
             }
             (ResidualKind::Inverse, Observation::Position(_)) => Err(ModelError::BadInput(
-                "the inverse residual needs full poses; position-only rows need --residual pose"
+                "the inverse residual needs full poses; position-only rows need `residual` pose"
                     .into(),
             )),
         }
@@ -840,7 +854,7 @@ pub fn identify<M: KinematicModel + Clone>(
     }
     if positions && options.residual == ResidualKind::Inverse {
         return Err(CalibrationError::BadInput(format!(
-            "{}: position-only rows need --residual pose (the inverse residual needs full poses)",
+            "{}: position-only rows need `residual` pose (the inverse residual needs full poses)",
             data.file.display()
         )));
     }
@@ -1040,7 +1054,7 @@ pub fn identify<M: KinematicModel + Clone>(
             } else if let Some(ArgminError::InvalidParameter { text }) =
                 e.downcast_ref::<ArgminError>()
             {
-                format!("argmin Gauss-Newton: {text} (JᵀJ is singular: the free set is not identifiable from these poses; use --method levenberg-marquardt or a regularisation)")
+                format!("argmin Gauss-Newton: {text} (JᵀJ is singular: the free set is not identifiable from these poses; use `method` levenberg-marquardt or a regularisation)")
             } else {
                 e.to_string()
             };

@@ -85,6 +85,23 @@ impl Default for MeasurementLimits {
     }
 }
 
+impl MeasurementLimits {
+    /// The plausible ranges of `platform`: readings within the stroke
+    /// `[Lmin, Lmax]` widened by half of it on each side (readings are
+    /// lengths minus an unknown offset), coordinates within
+    /// `100 × (Lmax + characteristic_length)`; the other caps as
+    /// [`Default`].
+    pub fn for_platform(platform: &crate::platform::Platform, characteristic_length: f64) -> Self {
+        let (lmin, lmax) = (platform.limits().l_min, platform.limits().l_max);
+        let span = lmax - lmin;
+        MeasurementLimits {
+            readings: Some((lmin - 0.5 * span, lmax + 0.5 * span)),
+            max_coordinate: 100.0 * (lmax + characteristic_length),
+            ..Default::default()
+        }
+    }
+}
+
 /// A set of measurements.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Measurements {

@@ -52,6 +52,14 @@ pub enum CalibrationError {
     /// Inconsistent or out-of-range input.
     #[error("{0}")]
     BadInput(String),
+    /// An option out of range: `field` is the option's name
+    /// (`max_iterations`, `tsvd_tolerance`), which the message names in
+    /// backticks (a program maps it to its own flag or key).
+    #[error("`{field}` {message}")]
+    InvalidOption {
+        field: &'static str,
+        message: String,
+    },
     /// A linear algebra step failed.
     #[error("{0}")]
     Linear(String),

@@ -53,16 +53,22 @@ impl ObservabilityOptions {
     /// Check the settings.
     pub fn validate(&self) -> Result<(), CalibrationError> {
         if !(self.rank_tolerance > 0.0 && self.rank_tolerance < 1.0) {
-            return Err(CalibrationError::BadInput(format!(
-                "rank tolerance must be in (0, 1), got {}",
-                self.rank_tolerance
-            )));
+            return Err(CalibrationError::InvalidOption {
+                field: "rank_tolerance",
+                message: format!(
+                    "must be in (0, 1), got {}",
+                    crate::input::show(self.rank_tolerance)
+                ),
+            });
         }
         if !(self.coefficient_cutoff >= 0.0 && self.coefficient_cutoff < 1.0) {
-            return Err(CalibrationError::BadInput(format!(
-                "coefficient cutoff must be in [0, 1), got {}",
-                self.coefficient_cutoff
-            )));
+            return Err(CalibrationError::InvalidOption {
+                field: "coefficient_cutoff",
+                message: format!(
+                    "must be in [0, 1), got {}",
+                    crate::input::show(self.coefficient_cutoff)
+                ),
+            });
         }
         Ok(())
     }

@@ -11,18 +11,11 @@ use stewart_opt::calibration::{
     identify, scales, Identification, IdentifyOptions, MeasurementLimits, Measurements, Method,
     Observability, Regularisation, ResidualKind,
 };
-use stewart_opt::model::accurate::ParamsMode;
 use stewart_opt::model::{Model, ParameterKind};
 use stewart_opt::report::svg::{Plot, Series};
 use stewart_opt::report::Report;
 use stewart_opt::tolerance::ToleranceProblem;
 use stewart_opt::{KinematicModel, Platform};
-
-/// The default free set of the accurate model: its 42 conventional-equivalent
-/// parameters (U-joint centre, ball-joint centre, offset of each leg; the
-/// seed's Case 4).
-pub const ACCURATE_DEFAULT_FREE: &str =
-    "leg*.a0,leg*.d0,leg*.theta0,leg*.px,leg*.py,leg*.pz,leg*.off";
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum ResidualArg {
@@ -51,7 +44,7 @@ pub enum RegulariseArg {
 #[derive(Debug, clap::Args)]
 pub struct FreeArgs {
     /// Parameters to identify: comma-separated names and globs (`b*z,off*`, `leg*.off`; a leading `-` removes). Default: all 42 for --model conventional, the 42 conventional-equivalent ones for --model accurate.
-    #[arg(long, value_name = "SET")]
+    #[arg(long, value_name = "SET", allow_hyphen_values = true)]
     pub free: Option<String>,
     /// Accuracy problem file (e.g. problems/tolerances.toml) whose tolerances scale the parameters and are the Tikhonov prior; default: the model's default scales.
     #[arg(long, value_name = "FILE")]
@@ -86,7 +79,7 @@ pub struct Args {
     /// Identify the tracker-to-{B} and target-to-{P} transforms too (6 + 6 unknowns, full-pose rows); their gauge freedom is fixed by holding as many joint parameters at their start values (listed as gauge_fixed).
     #[arg(long)]
     pub frames: bool,
-    /// Iteration limit (1..=1000).
+    /// Iteration limit (1..=10000).
     #[arg(long, default_value_t = 50)]
     pub max_iterations: u64,
     /// True parameters (a parameter file) for simulated data: parameter errors before and after, per iteration.
@@ -110,29 +103,20 @@ pub fn check_out_dir(
     super::output_dir(dir, global)
 }
 
-/// Write `text` to the new file `path` (temporary name, then a link that
-/// fails if `path` appeared meanwhile).
+/// Write `text` to the new file `path` given to `--out-params` (the one
+/// race-free writer, [`super::write_new_file`]).
 pub fn write_new(path: &Path, text: &str) -> Result<(), CliError> {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{name}.tmp{}", std::process::id()));
-    std::fs::write(&tmp, text).map_err(|e| CliError::Failed(format!("{}: {e}", tmp.display())))?;
-    let r = std::fs::hard_link(&tmp, path);
-    let _ = std::fs::remove_file(&tmp);
-    r.map_err(|e| CliError::Failed(format!("{}: {e} (not overwritten)", path.display())))
+    super::write_new_file(path, "--out-params", text)
 }
 
 /// The free parameter indices of `--free` (or the model's default).
 pub fn free_set(model: &Model, args: &FreeArgs, kind: ModelKind) -> Result<Vec<usize>, CliError> {
-    let spec = args.free.clone().unwrap_or_else(|| match kind {
-        ModelKind::Conventional => "*".into(),
-        ModelKind::Accurate => ACCURATE_DEFAULT_FREE.into(),
-    });
-    model
-        .select_parameters(&spec)
-        .map_err(|e| CliError::Input(format!("--free: {e}")))
+    let _ = kind;
+    let spec = args
+        .free
+        .clone()
+        .unwrap_or_else(|| model.default_free().to_string());
+    Ok(model.select_parameters(&spec)?)
 }
 
 /// Scales of all parameters: tolerances of `--tolerances` or default scales.
@@ -142,7 +126,7 @@ pub fn parameter_scales(
 ) -> Result<nalgebra::DVector<f64>, CliError> {
     Ok(match &args.tolerances {
         Some(p) => {
-            let t = ToleranceProblem::from_file(p).map_err(|e| CliError::Input(e.to_string()))?;
+            let t = ToleranceProblem::from_file(p)?;
             scales::from_tolerances(model, &t.tolerances)
         }
         None => model.default_scales(),
@@ -208,22 +192,6 @@ pub fn spectrum_plot(o: &Observability) -> Plot {
 
 pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     let platform = load_platform(&args.platform)?;
-    if !(1..=1000).contains(&args.max_iterations) {
-        return Err(CliError::Input(format!(
-            "--max-iterations must be in 1..=1000, got {}",
-            args.max_iterations
-        )));
-    }
-    for (flag, v) in [
-        ("--tikhonov-weight", args.tikhonov_weight),
-        ("--tsvd-tolerance", args.tsvd_tolerance),
-    ] {
-        if !(v.is_finite() && v > 0.0 && v < 1e12) {
-            return Err(CliError::Input(format!(
-                "{flag} must be a positive number, got {v}"
-            )));
-        }
-    }
     let out = args.out.clone().unwrap_or_else(|| {
         PathBuf::from("reports").join(format!("{}_calibration", platform.name()))
     });
@@ -233,26 +201,16 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     }
     let model = build_model(&platform, &args.model)?;
     let truth = match &args.truth {
-        Some(p) => Some(build_model(
+        Some(p) => Some(super::load_model(
             &platform,
-            &ModelArgs {
-                model: args.model.model,
-                params: Some(p.clone()),
-            },
+            args.model.model,
+            Some(p),
+            "--truth",
         )?),
         None => None,
     };
     let free = free_set(&model, &args.free, args.model.model)?;
     let scales = parameter_scales(&model, &args.free)?;
-    let (lmin, lmax) = (platform.limits().l_min, platform.limits().l_max);
-    let span = lmax - lmin;
-    let limits = MeasurementLimits {
-        readings: Some((lmin - 0.5 * span, lmax + 0.5 * span)),
-        max_coordinate: 100.0 * (lmax + model.characteristic_length()),
-        ..Default::default()
-    };
-    let data = Measurements::from_file(&args.measurements, &limits)
-        .map_err(|e| CliError::Input(e.to_string()))?;
     let options = IdentifyOptions {
         residual: match args.residual {
             ResidualArg::Pose => ResidualKind::Pose,
@@ -276,8 +234,11 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         frames: args.frames,
         ..Default::default()
     };
-    let r = identify(&model, &data, &free, &options)
-        .map_err(|e| CliError::Input(format!("{}: {e}", args.measurements.display())))?;
+    // Every option is checked (the library's one rule) before the data are read.
+    options.validate()?;
+    let limits = MeasurementLimits::for_platform(&platform, model.characteristic_length());
+    let data = Measurements::from_file(&args.measurements, &limits).map_err(CliError::File)?;
+    let r = identify(&model, &data, &free, &options)?;
     let units = platform.units().as_str();
     let kinds = model.parameter_kinds();
     let kind_of = |c: usize| unknown_kind(&r, &kinds, c);
@@ -480,15 +441,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
                 p.display()
             )));
         }
-        let text = match &r.model {
-            Model::Conventional(m) => {
-                m.to_params_toml(ParamsMode::Full, platform.units(), platform.units())
-            }
-            Model::Accurate(m) => {
-                m.to_params_toml(ParamsMode::Full, platform.units(), platform.units())
-            }
-        };
-        write_new(p, &text)?;
+        write_new(p, &r.model.to_params_toml(platform.units()))?;
     }
     if global.json {
         print_json(&doc);
@@ -499,9 +452,11 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         Ok(())
     } else {
         Err(CliError::Failed(format!(
-            "identification {}: {:?}",
+            "identification {} (rank {} of {}, final step {})",
             r.status.name(),
-            r.status
+            r.rank,
+            r.names.len(),
+            stewart_opt::input::show(r.final_step)
         )))
     }
 }

@@ -24,7 +24,7 @@ use clap::{Parser, Subcommand, ValueEnum};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use stewart_opt::model::Model;
-use stewart_opt::{ConventionalModel, Platform};
+use stewart_opt::Platform;
 
 /// Design, workspace evaluation and kinematic calibration of Stewart–Gough platforms.
 #[derive(Debug, Parser)]
@@ -83,33 +83,112 @@ pub struct Global {
     pub force: bool,
 }
 
-/// Refuse an output file (chosen by `flag`, e.g. `--out`) that exists or
-/// whose folder does not, before any work: files are never overwritten.
+/// Refuse an output file (chosen by `flag`, e.g. `--out`) that exists,
+/// whose folder does not, or where no file can be created, before any work:
+/// files are never overwritten ([`stewart_opt::output::check_new`]).
 pub fn check_new_file(path: &Path, flag: &str) -> Result<(), CliError> {
-    if path.exists() {
-        return Err(CliError::Input(format!(
-            "{}: {flag} exists; choose another name (files are never overwritten)",
-            path.display()
-        )));
-    }
-    if let Some(d) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
-        if !d.is_dir() {
-            return Err(CliError::Input(format!(
-                "{}: {flag}: folder {} does not exist",
-                path.display(),
-                d.display()
-            )));
+    stewart_opt::output::check_new(path).map_err(|error| CliError::Output {
+        flag: flag.to_string(),
+        error,
+    })
+}
+
+/// Write `text` to the new file `path` with the one race-free writer
+/// ([`stewart_opt::output::write_new`]: exclusive temporary, then a link
+/// that never replaces a file).
+pub fn write_new_file(path: &Path, flag: &str, text: &str) -> Result<(), CliError> {
+    stewart_opt::output::write_new(path, text.as_bytes()).map_err(|error| match error {
+        stewart_opt::report::ReportError::Refused { .. } => CliError::Output {
+            flag: flag.to_string(),
+            error,
+        },
+        e => CliError::Failed(e.to_string()),
+    })
+}
+
+/// Refuse two output flags naming the same path (`--out X --report X`)
+/// before any work.
+pub fn distinct_outputs(outputs: &[(&str, Option<&Path>)]) -> Result<(), CliError> {
+    let key = |p: &Path| {
+        let abs = std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
+        abs.components().collect::<PathBuf>()
+    };
+    for (i, (fa, a)) in outputs.iter().enumerate() {
+        for (fb, b) in &outputs[i + 1..] {
+            if let (Some(a), Some(b)) = (a, b) {
+                if key(a) == key(b) {
+                    return Err(CliError::Arg {
+                        arg: fb.to_string(),
+                        message: format!(
+                            "`{}` is also given to {fa}; give each output its own path",
+                            a.display()
+                        ),
+                    });
+                }
+            }
         }
     }
     Ok(())
 }
 
-/// Write `text` to the new file `path` (checked by [`check_new_file`] again,
-/// then a temporary file and a rename: `report::write_atomic`).
-pub fn write_new_file(path: &Path, flag: &str, text: &str) -> Result<(), CliError> {
-    check_new_file(path, flag)?;
-    stewart_opt::report::write_atomic(path, text.as_bytes())
-        .map_err(|e| CliError::Failed(e.to_string()))
+/// The library's fields (option names, e.g. `count`, `free`) and the flags
+/// that set them: the one table by which the command line names a library
+/// error's field as the user gave it. Library messages name fields in
+/// backticks (`` `count` ``); the command line prints the flag instead.
+pub const FLAGS: &[(&str, &str)] = &[
+    ("count", "--count"),
+    ("candidates", "--candidates"),
+    ("margin", "--margin"),
+    ("max_angle", "--max-angle"),
+    ("free", "--free"),
+    ("max_iterations", "--max-iterations"),
+    ("tsvd_tolerance", "--tsvd-tolerance"),
+    ("tikhonov_weight", "--tikhonov-weight"),
+    ("rank_tolerance", "--rank-tolerance"),
+    ("residual", "--residual"),
+    ("method", "--method"),
+    ("model", "--model"),
+    ("params", "--params"),
+    ("seed", "--seed"),
+    ("force", "--force"),
+    ("out", "--out"),
+    ("pose", "--pose"),
+    ("poses", "--poses"),
+];
+
+/// The flag that sets library field `field`, from [`FLAGS`].
+pub fn flag_of(field: &str) -> Option<&'static str> {
+    FLAGS.iter().find(|(f, _)| *f == field).map(|(_, g)| *g)
+}
+
+/// `message` with every backticked library field of [`FLAGS`] written as
+/// its flag (`` `count` 30 `` → `--count 30`).
+pub fn with_flags(message: &str) -> String {
+    let mut out = message.to_string();
+    for (f, g) in FLAGS {
+        out = out.replace(&format!("`{f}`"), g);
+    }
+    out
+}
+
+/// The flag a library error is about: its field's flag, or the first flag
+/// its message names in backticks. Only bad values ([`ErrorKind::Invalid`])
+/// are named by flag; a file's errors keep the file's key path.
+///
+/// [`ErrorKind::Invalid`]: stewart_opt::ErrorKind::Invalid
+fn lib_flag(e: &stewart_opt::Error) -> Option<&'static str> {
+    if e.kind() != stewart_opt::ErrorKind::Invalid {
+        return None;
+    }
+    if let Some(g) = e.field().and_then(flag_of) {
+        return Some(g);
+    }
+    let m = e.to_string();
+    FLAGS
+        .iter()
+        .filter_map(|(f, g)| m.find(&format!("`{f}`")).map(|k| (k, *g)))
+        .min()
+        .map(|(_, g)| g)
 }
 
 /// Print a work estimate on stderr before long work, unless `--quiet`
@@ -139,9 +218,29 @@ pub enum CliError {
     #[error("{0}")]
     File(stewart_opt::input::FileError),
     /// An output path that cannot be used, found before any work: exit code 2.
-    /// The message names the flag that chooses the path (`--out`).
-    #[error("--out: {0}")]
-    Output(stewart_opt::report::ReportError),
+    /// The message names the flag that chooses the path (`--out`, `--report`).
+    #[error("{flag}: {}", with_flags(&error.to_string()))]
+    Output {
+        flag: String,
+        error: stewart_opt::report::ReportError,
+    },
+    /// A library error: its kind gives the exit code and the JSON `kind`,
+    /// and a bad value's field is named by the flag that set it ([`FLAGS`]).
+    #[error("{}", lib_message(.0))]
+    Lib(stewart_opt::Error),
+}
+
+fn lib_message(e: &stewart_opt::Error) -> String {
+    let m = e.to_string();
+    if e.kind() == stewart_opt::ErrorKind::File {
+        // A file's keys are named as spelt in the file.
+        return m;
+    }
+    let m = with_flags(&m);
+    match lib_flag(e) {
+        Some(flag) if !m.contains(flag) => format!("{flag}: {m}"),
+        _ => m,
+    }
 }
 
 impl CliError {
@@ -149,18 +248,27 @@ impl CliError {
     pub fn exit_code(&self) -> u8 {
         match self {
             CliError::Failed(_) => 1,
+            CliError::Lib(e) => e.exit_code(),
             _ => 2,
         }
     }
 
     /// The kind named in the JSON error object.
     pub fn kind(&self) -> &'static str {
+        use stewart_opt::ErrorKind as K;
         match self {
             CliError::Input(_) => "input",
             CliError::Failed(_) => "failed",
             CliError::Arg { .. } => "argument",
             CliError::File(_) => "file",
-            CliError::Output(_) => "output",
+            CliError::Output { .. } => "output",
+            CliError::Lib(e) => match e.kind() {
+                K::File => "file",
+                K::Invalid if lib_flag(e).is_some() => "argument",
+                K::Invalid => "input",
+                K::Output | K::Write => "output",
+                _ => "failed",
+            },
         }
     }
 
@@ -174,10 +282,17 @@ impl CliError {
                 e.field().map(str::to_string),
             ),
             CliError::Arg { arg, .. } => (None, None, Some(arg.clone())),
-            CliError::Output(e) => (
-                e.path().map(|p| p.display().to_string()),
+            CliError::Output { flag, error } => (
+                error.path().map(|p| p.display().to_string()),
                 None,
-                Some("--out".to_string()),
+                Some(flag.clone()),
+            ),
+            CliError::Lib(e) => (
+                e.file().map(|p| p.display().to_string()),
+                e.line(),
+                lib_flag(e)
+                    .map(str::to_string)
+                    .or_else(|| e.field().map(str::to_string)),
             ),
             _ => (None, None, None),
         };
@@ -203,13 +318,47 @@ impl From<stewart_opt::input::FileError> for CliError {
                 message,
                 ..
             } if file.as_os_str().is_empty() => CliError::Arg {
-                arg: field,
+                arg: flag_of(&field).map(str::to_string).unwrap_or(field),
                 message,
             },
             e => CliError::File(e),
         }
     }
 }
+
+impl From<stewart_opt::Error> for CliError {
+    fn from(e: stewart_opt::Error) -> Self {
+        match e {
+            stewart_opt::Error::File(f) => f.into(),
+            e => CliError::Lib(e),
+        }
+    }
+}
+
+/// Every wing's error reaches the command line through [`stewart_opt::Error`]
+/// (typed, no string round trip): `?` works on each.
+macro_rules! through_library_error {
+    ($($t:ty),* $(,)?) => {$(
+        impl From<$t> for CliError {
+            fn from(e: $t) -> Self {
+                stewart_opt::Error::from(e).into()
+            }
+        }
+    )*};
+}
+through_library_error!(
+    stewart_opt::ModelError,
+    stewart_opt::PlatformError,
+    stewart_opt::model::SelectionError,
+    stewart_opt::calibration::CalibrationError,
+    stewart_opt::calibration::select::SelectError,
+    stewart_opt::design::DesignError,
+    stewart_opt::design::synthesis::SynthesisError,
+    stewart_opt::design::stationarity::StationarityError,
+    stewart_opt::workspace::WorkspaceError,
+    stewart_opt::tolerance::ToleranceError,
+    stewart_opt::report::ReportError,
+);
 
 /// Print a warning on stderr (also with `--json`: stdout keeps its one object).
 pub fn warn(message: &str) {
@@ -356,41 +505,36 @@ pub fn finite_or(v: f64, f: impl Fn(f64) -> String, otherwise: &str) -> String {
     }
 }
 
+impl From<ModelKind> for stewart_opt::model::ModelChoice {
+    fn from(k: ModelKind) -> Self {
+        match k {
+            ModelKind::Conventional => stewart_opt::model::ModelChoice::Conventional,
+            ModelKind::Accurate => stewart_opt::model::ModelChoice::Accurate,
+        }
+    }
+}
+
 /// Build the kinematic model chosen on the command line, with the values of
-/// `--params` (conventional names for `--model conventional`, `leg<j>.<name>`
-/// for `--model accurate`).
+/// `--params` ([`Model::load`]).
 pub fn build_model(platform: &Platform, args: &ModelArgs) -> Result<Model, CliError> {
-    use stewart_opt::model::accurate::{AccurateModel, ParamsFile};
-    // Errors keep the parameter file, its line and the field (one JSON
-    // error object with `--json`).
-    let in_params = |e: stewart_opt::input::FileError| match (&args.params, &e) {
-        // A file that cannot be read at all is a bad `--params` argument.
-        (_, stewart_opt::input::FileError::Io { .. }) => CliError::Arg {
-            arg: "--params".into(),
+    load_model(platform, args.model, args.params.as_deref(), "--params")
+}
+
+/// [`Model::load`] of the parameter file given to `flag` (`--params`,
+/// `--truth`): a file that cannot be read at all is a bad `flag` argument;
+/// other errors keep the file, its line and the field.
+pub fn load_model(
+    platform: &Platform,
+    kind: ModelKind,
+    params: Option<&Path>,
+    flag: &str,
+) -> Result<Model, CliError> {
+    Model::load(platform, kind.into(), params).map_err(|e| match e {
+        stewart_opt::input::FileError::Io { .. } => CliError::Arg {
+            arg: flag.into(),
             message: e.to_string(),
         },
-        (Some(p), _) => CliError::File(e.in_file(p)),
-        (None, _) => CliError::File(e),
-    };
-    let file = match &args.params {
-        Some(p) => Some(ParamsFile::from_file(p).map_err(in_params)?),
-        None => None,
-    };
-    Ok(match args.model {
-        ModelKind::Conventional => {
-            let m = ConventionalModel::new(platform);
-            match &file {
-                Some(f) => Model::Conventional(
-                    f.apply_conventional(&m, platform.units())
-                        .map_err(in_params)?,
-                ),
-                None => Model::Conventional(m),
-            }
-        }
-        ModelKind::Accurate => match &file {
-            Some(f) => Model::Accurate(f.apply(platform).map_err(in_params)?),
-            None => Model::Accurate(AccurateModel::new(platform)),
-        },
+        e => CliError::File(e),
     })
 }
 
@@ -398,7 +542,19 @@ pub fn build_model(platform: &Platform, args: &ModelArgs) -> Result<Model, CliEr
 /// a bad path, or a folder with a user's files without `--force`, is bad
 /// input (exit 2) found before the computation starts.
 pub fn output_dir(dir: &Path, global: Global) -> Result<stewart_opt::report::OutputDir, CliError> {
-    stewart_opt::report::OutputDir::check(dir, global.force).map_err(CliError::Output)
+    output_dir_for(dir, global, "--out")
+}
+
+/// [`output_dir`] of the folder given to `flag` (`--out`, `--report`).
+pub fn output_dir_for(
+    dir: &Path,
+    global: Global,
+    flag: &str,
+) -> Result<stewart_opt::report::OutputDir, CliError> {
+    stewart_opt::report::OutputDir::check(dir, global.force).map_err(|error| CliError::Output {
+        flag: flag.into(),
+        error,
+    })
 }
 
 /// Read and validate a platform file.

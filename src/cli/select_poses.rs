@@ -43,8 +43,8 @@ pub struct Args {
     pub count: usize,
     #[command(flatten)]
     pub model: ModelArgs,
-    /// Free parameters: comma-separated names or globs (`b*,off?`); default all.
-    #[arg(long, value_name = "SET")]
+    /// Free parameters: comma-separated names or globs (`b*,off?`; a leading `-` removes); default all.
+    #[arg(long, value_name = "SET", allow_hyphen_values = true)]
     pub free: Option<String>,
     /// Criterion to maximise: O1, O3, O4, D, A or E.
     #[arg(long, default_value = "D")]
@@ -76,12 +76,10 @@ pub struct Args {
     pub no_report: bool,
 }
 
+/// A selection error, typed through the library's one error (its kind
+/// gives the exit code, its field the flag).
 fn input(e: SelectError) -> CliError {
-    match e {
-        SelectError::Model(m) => CliError::Failed(m.to_string()),
-        SelectError::Relaxation(m) => CliError::Failed(format!("convex relaxation: {m}")),
-        e => CliError::Input(e.to_string()),
-    }
+    CliError::from(e)
 }
 
 /// A finite number or `null`.
@@ -129,24 +127,26 @@ fn tilt_deg(p: &Pose) -> f64 {
 
 pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     let platform = load_platform(&args.platform)?;
-    let criterion = Criterion::parse(&args.criterion).ok_or_else(|| {
-        CliError::Input(format!(
-            "--criterion: '{}' is not one of O1, O3, O4, D, A, E",
-            args.criterion
-        ))
+    let criterion = Criterion::parse(&args.criterion).ok_or_else(|| CliError::Arg {
+        arg: "--criterion".into(),
+        message: format!(
+            "'{}' is not one of O1, O3, O4, D, A, E",
+            stewart_opt::input::truncate_echo(&args.criterion)
+        ),
     })?;
     if args.method == Method::Relax && !matches!(criterion, Criterion::A | Criterion::D) {
-        return Err(CliError::Input(format!(
-            "--method relax solves the A- or D-optimal relaxation (second-order and exponential cones); criterion {} needs a PSD cone, use --method exchange",
-            criterion.name()
-        )));
+        return Err(CliError::Arg {
+            arg: "--method".into(),
+            message: format!(
+                "relax solves the A- or D-optimal relaxation (second-order and exponential cones); criterion {} needs a PSD cone, use --method exchange",
+                criterion.name()
+            ),
+        });
     }
-    if !(args.max_angle.is_finite() && (0.0..=60.0).contains(&args.max_angle)) {
-        return Err(CliError::Input(format!(
-            "--max-angle must be in [0, 60] degrees (got {})",
-            args.max_angle
-        )));
-    }
+    super::distinct_outputs(&[
+        ("--out", args.out.as_deref()),
+        ("--report", args.report.as_deref()),
+    ])?;
     let copts = CandidateOptions {
         count: args.candidates,
         margin: args.margin,
@@ -181,7 +181,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     });
     // The report folder is checked before any work (the one mechanism).
     let report_out = match &report_dir {
-        Some(d) => Some(super::output_dir(d, global)?),
+        Some(d) => Some(super::output_dir_for(d, global, "--report")?),
         None => None,
     };
 
@@ -224,7 +224,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     }
     let mut report_path = None;
     if let (Some(dir), Some(o)) = (&report_dir, &report_out) {
-        o.create().map_err(CliError::Output)?;
+        o.create().map_err(CliError::from)?;
         let progress = bar(global.quiet, "criterion vs K");
         let p = write_report(
             dir, &platform, args, criterion, &blocks, &poses, &selection, &sorted, &sopts,

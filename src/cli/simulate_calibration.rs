@@ -49,7 +49,7 @@ pub fn run_cmd(args: &Args, global: Global) -> Result<(), CliError> {
     })?;
     pb.finish_and_clear();
     let u = r.units.clone();
-    out_dir.create().map_err(CliError::Output)?;
+    out_dir.create().map_err(CliError::from)?;
     write_report(
         &out,
         &stem,

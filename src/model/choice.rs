@@ -3,10 +3,14 @@
 //! [`KinematicModel::with_parameters`], so that generic code
 //! (identification, observability) runs on whatever model the user picked.
 
-use super::accurate::AccurateModel;
+use super::accurate::{AccurateModel, ParamsFile, ParamsMode};
 use super::{ConventionalModel, KinematicModel, ModelError, ParameterKind};
+use crate::input::FileError;
+use crate::platform::Platform;
 use crate::pose::Pose;
+use crate::units::Unit;
 use nalgebra::{DMatrix, DVector, Matrix6, Vector6};
+use std::path::Path;
 
 /// One of the two models, dispatched at run time. Not boxed: the accurate
 /// variant is large, but a boxed one would put a pointer chase on every
@@ -29,6 +33,84 @@ impl From<ConventionalModel> for Model {
 impl From<AccurateModel> for Model {
     fn from(m: AccurateModel) -> Self {
         Model::Accurate(m)
+    }
+}
+
+/// Which of the two models (plain data; the command line's `--model`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ModelChoice {
+    /// [`ConventionalModel`]: joints as points, 42 parameters.
+    #[default]
+    Conventional,
+    /// [`AccurateModel`]: joint-link trains, 132 parameters.
+    Accurate,
+}
+
+/// The default free set of the accurate model: its 42 conventional-equivalent
+/// parameters (U-joint centre, ball-joint centre, offset of each leg; the
+/// seed's Case 4).
+pub const ACCURATE_DEFAULT_FREE: &str =
+    "leg*.a0,leg*.d0,leg*.theta0,leg*.px,leg*.py,leg*.pz,leg*.off";
+
+impl Model {
+    /// The model `choice` of `platform`, with the values of the parameter
+    /// file `params` when given (conventional names `b1x … off6` for the
+    /// conventional model, `leg<j>.<name>` for the accurate one; see
+    /// [`ParamsFile`]). Errors name the parameter file, its line and field.
+    pub fn load(
+        platform: &Platform,
+        choice: ModelChoice,
+        params: Option<&Path>,
+    ) -> Result<Model, FileError> {
+        let file = match params {
+            Some(p) => Some(ParamsFile::from_file(p)?),
+            None => None,
+        };
+        let in_file = |e: FileError| match params {
+            Some(p) => e.in_file(p),
+            None => e,
+        };
+        Ok(match (choice, &file) {
+            (ModelChoice::Conventional, None) => {
+                Model::Conventional(ConventionalModel::new(platform))
+            }
+            (ModelChoice::Conventional, Some(f)) => Model::Conventional(
+                f.apply_conventional(&ConventionalModel::new(platform), platform.units())
+                    .map_err(in_file)?,
+            ),
+            (ModelChoice::Accurate, None) => Model::Accurate(AccurateModel::new(platform)),
+            (ModelChoice::Accurate, Some(f)) => {
+                Model::Accurate(f.apply(platform).map_err(in_file)?)
+            }
+        })
+    }
+
+    /// Which model this is.
+    pub fn choice(&self) -> ModelChoice {
+        match self {
+            Model::Conventional(_) => ModelChoice::Conventional,
+            Model::Accurate(_) => ModelChoice::Accurate,
+        }
+    }
+
+    /// The parameters identified by default (a [`KinematicModel::select_parameters`]
+    /// pattern): all 42 of the conventional model, the 42
+    /// conventional-equivalent ones of the accurate model.
+    pub fn default_free(&self) -> &'static str {
+        match self {
+            Model::Conventional(_) => "*",
+            Model::Accurate(_) => ACCURATE_DEFAULT_FREE,
+        }
+    }
+
+    /// This model as a full parameter file in the platform's unit `units`
+    /// (the file [`Model::load`] reads back to the same model).
+    pub fn to_params_toml(&self, units: Unit) -> String {
+        match self {
+            Model::Conventional(m) => m.to_params_toml(ParamsMode::Full, units, units),
+            Model::Accurate(m) => m.to_params_toml(ParamsMode::Full, units, units),
+        }
     }
 }
 

@@ -15,7 +15,7 @@ pub mod forward;
 pub mod params;
 pub mod sensitivity;
 
-pub use choice::Model;
+pub use choice::{Model, ModelChoice, ACCURATE_DEFAULT_FREE};
 pub use conventional::ConventionalModel;
 pub use forward::{FkMethod, FkOptions, FkSolution};
 pub use params::{ParameterKind, SelectionError};

@@ -104,9 +104,7 @@ impl OutputDir {
         }
         match std::fs::metadata(&dir) {
             Ok(m) if !m.is_dir() => {
-                return Err(refuse(
-                    "exists and is not a folder; give --out a folder".into(),
-                ))
+                return Err(refuse("exists and is not a folder; give a folder".into()))
             }
             Ok(_) => {
                 let entries: Vec<String> = std::fs::read_dir(&dir)
@@ -118,7 +116,7 @@ impl OutputDir {
                     let mut shown: Vec<&str> = entries.iter().map(String::as_str).take(3).collect();
                     shown.sort();
                     return Err(refuse(format!(
-                        "the folder holds files this program did not write ({}{}); choose an empty or new folder, or pass --force to write into it (files of the same names are replaced)",
+                        "the folder holds files this program did not write ({}{}); choose an empty or new folder, or allow writing into it (`force`) (files of the same names are replaced)",
                         shown.join(", "),
                         if entries.len() > 3 { ", …" } else { "" }
                     )));
@@ -458,7 +456,7 @@ mod tests {
         std::fs::create_dir_all(&user).unwrap();
         std::fs::write(user.join("notes.txt"), "mine").unwrap();
         let e = OutputDir::check(&user, false).unwrap_err().to_string();
-        assert!(e.contains("--force") && e.contains("notes.txt"), "{e}");
+        assert!(e.contains("`force`") && e.contains("notes.txt"), "{e}");
         assert!(Report::new(&user, "k", "t").is_err());
         let forced = OutputDir::check(&user, true).unwrap();
         forced.create().unwrap();

@@ -37,19 +37,19 @@ impl CandidateOptions {
         let bad = |s: String| Err(SelectError::BadOption(s));
         if self.count == 0 || self.count > MAX_CANDIDATES {
             return bad(format!(
-                "--candidates must be in 1..={MAX_CANDIDATES} (got {})",
+                "`candidates` must be in 1..={MAX_CANDIDATES} (got {})",
                 self.count
             ));
         }
         if !(self.margin.is_finite() && (0.0..1.0).contains(&self.margin)) {
             return bad(format!(
-                "--margin is a relative margin in [0, 1) (got {})",
+                "`margin` is a relative margin in [0, 1) (got {})",
                 self.margin
             ));
         }
         if !(self.max_angle.is_finite() && (0.0..=(60f64).to_radians()).contains(&self.max_angle)) {
             return bad(format!(
-                "--max-angle must be in [0, 60] degrees (got {})",
+                "`max_angle` must be in [0, 60] degrees (got {})",
                 self.max_angle.to_degrees()
             ));
         }
@@ -185,7 +185,7 @@ pub fn free_parameters<M: KinematicModel + ?Sized>(
         None => Ok((0..model.parameter_count()).collect()),
         Some(set) => model
             .select_parameters(set)
-            .map_err(|e| SelectError::BadOption(format!("--free: {e}"))),
+            .map_err(|e| SelectError::BadOption(format!("`free`: {e}"))),
     }
 }
 

@@ -36,7 +36,7 @@ impl SelectOptions {
     pub fn validate(&self, candidates: usize, parameters: usize) -> Result<(), SelectError> {
         if self.count == 0 || self.count > MAX_COUNT {
             return Err(SelectError::BadOption(format!(
-                "--count must be in 1..={MAX_COUNT} (got {})",
+                "`count` must be in 1..={MAX_COUNT} (got {})",
                 self.count
             )));
         }

@@ -102,7 +102,7 @@ pub enum SelectError {
     #[error("{0}")]
     BadOption(String),
     /// Too few candidates met the margin.
-    #[error("only {found} of {wanted} candidate poses have a relative margin >= {margin} on every constraint after {attempts} attempts (the largest margin seen was {best:.4}); lower --margin or --max-angle, or ask for fewer --candidates")]
+    #[error("only {found} of {wanted} candidate poses have a relative margin >= {margin} on every constraint after {attempts} attempts (the largest margin seen was {best:.4}); lower `margin` or `max_angle`, or ask for fewer `candidates`")]
     TooFewCandidates {
         found: usize,
         wanted: usize,
@@ -111,14 +111,14 @@ pub enum SelectError {
         best: f64,
     },
     /// K is too small to identify the free parameters.
-    #[error("--count {count} is too small for {parameters} free parameters: each pose gives 6 equations, so at least {needed} poses are needed (6K >= {parameters})")]
+    #[error("`count` {count} is too small for {parameters} free parameters: each pose gives 6 equations, so at least {needed} poses are needed (6K >= {parameters})")]
     CountTooSmall {
         count: usize,
         parameters: usize,
         needed: usize,
     },
     /// K is larger than the candidate set.
-    #[error("--count {count} is larger than the {candidates} candidates; raise --candidates to at least {count}")]
+    #[error("`count` {count} is larger than the {candidates} candidates; raise `candidates` to at least {count}")]
     CountTooLarge { count: usize, candidates: usize },
     /// The relaxation is too large or failed.
     #[error("convex relaxation: {0}")]

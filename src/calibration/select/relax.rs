@@ -47,7 +47,7 @@ pub fn relax_a_optimal(
     let np = blocks.len().min(cap);
     if np < options.count {
         return Err(SelectError::Relaxation(format!(
-            "{m} parameters need {per} nonzeros per candidate; the limit of {} nonzeros allows {cap} candidates, fewer than --count {}",
+            "{m} parameters need {per} nonzeros per candidate; the limit of {} nonzeros allows {cap} candidates, fewer than `count` {}",
             options.relax_nonzeros, options.count
         )));
     }
@@ -174,7 +174,7 @@ pub fn relax_d_optimal(
     let np = blocks.len().min(cap);
     if np < options.count {
         return Err(SelectError::Relaxation(format!(
-            "{m} parameters need {per} nonzeros per candidate; the limit of {} nonzeros allows {cap} candidates, fewer than --count {}",
+            "{m} parameters need {per} nonzeros per candidate; the limit of {} nonzeros allows {cap} candidates, fewer than `count` {}",
             options.relax_nonzeros, options.count
         )));
     }

@@ -274,7 +274,7 @@ impl ParamsFile {
             return Err(self.invalid(
                 &format!("leg{}.{}", e.leg + 1, LEG_PARAMETER_NAMES[e.index]),
                 Some(e.line),
-                "is a parameter of the accurate model; use --model accurate, or the conventional names b1x … p6z, off1 … off6".into(),
+                "is a parameter of the accurate model; choose the accurate model, or use the conventional names b1x … p6z, off1 … off6".into(),
             ));
         }
         let names = model.parameter_names();
@@ -342,7 +342,7 @@ impl ParamsFile {
                 &ConventionalModel::from_parts(Default::default(), Default::default(), [0.0; 6])
                     .parameter_names()[e.index],
                 Some(e.line),
-                "is a parameter of the conventional model; use --model conventional, or the accurate names leg<j>.<name>".into(),
+                "is a parameter of the conventional model; choose the conventional model, or use the accurate names leg<j>.<name>".into(),
             ));
         }
         let length = self.units.unwrap_or(model_units).factor_to(model_units);
