@@ -178,6 +178,11 @@ pub fn parse_error(text: &str, file: &Path, e: &toml::de::Error) -> FileError {
             let mut field = key_path(text, s.start);
             // A missing field is reported on its table: add the field's name.
             if let Some(name) = backticked(&message, "missing field `") {
+                // toml reports a key missing from the document itself
+                // with the empty span at 0: the key is then top-level.
+                if s.start == 0 && s.end == 0 {
+                    field = None;
+                }
                 field = Some(match field {
                     Some(t) if !t.is_empty() => format!("{t}.{name}"),
                     _ => name,
@@ -524,6 +529,43 @@ pub fn show(v: f64) -> String {
     }
 }
 
+/// `text` with every number written at full length (a run of more than
+/// 24 characters of digits, such as 1e308 printed as 309 digits or 1e-320
+/// as 320 zeros) rewritten in the short form of [`show`]: the last guard of
+/// every message a program prints, whatever formatted the number.
+pub fn short_numbers(text: &str) -> String {
+    let b = text.as_bytes();
+    let mut out = String::with_capacity(text.len());
+    let mut i = 0;
+    while i < b.len() {
+        let start = i;
+        let starts_number = b[i].is_ascii_digit()
+            && (i == 0 || !(b[i - 1].is_ascii_alphanumeric() || b[i - 1] == b'_'));
+        if !starts_number {
+            let ch = text[i..].chars().next().map_or(1, char::len_utf8);
+            out.push_str(&text[i..i + ch]);
+            i += ch;
+            continue;
+        }
+        while i < b.len() && b[i].is_ascii_digit() {
+            i += 1;
+        }
+        if i + 1 < b.len() && b[i] == b'.' && b[i + 1].is_ascii_digit() {
+            i += 1;
+            while i < b.len() && b[i].is_ascii_digit() {
+                i += 1;
+            }
+        }
+        let token = &text[start..i];
+        let digits = token.bytes().filter(u8::is_ascii_digit).count();
+        match token.parse::<f64>() {
+            Ok(v) if digits > 24 => out.push_str(&show(v)),
+            _ => out.push_str(token),
+        }
+    }
+    out
+}
+
 fn suffix(what: &str) -> String {
     if what.is_empty() {
         String::new()
@@ -693,6 +735,8 @@ mod tests {
                 4,
             ),
             ("name = \"t\"\n[geometry]\nmode = \"a\"\n", "geometry.Rb", 2),
+            // A missing top-level key is the key, not `<first key>.<key>`.
+            ("[geometry]\nRb = 3.0\n", "name", 1),
             ("name = 3\n[geometry]\nRb = 3.0\n", "name", 1),
             (
                 "name = \"t\"\n[geometry]\nRb = 3.0\n[[sweep]]\nn = 1\n[[sweep]]\nn = -1\n",
@@ -759,6 +803,15 @@ mod tests {
         let e = distinct_file_names(|k| format!("trajectory[{k}].name"), ["a", "b", "a"], &[])
             .unwrap_err();
         assert_eq!(e.field(), Some("trajectory[2].name"));
+    }
+
+    #[test]
+    fn long_numbers_are_shortened() {
+        let huge = format!("got {} and {} ok", 1e308, 1e-320);
+        let short = short_numbers(&huge);
+        assert_eq!(short, "got 1e308 and 1e-320 ok", "{short}");
+        assert_eq!(short_numbers("line 12: 0.5 of x2"), "line 12: 0.5 of x2");
+        assert_eq!(short_numbers("é 3"), "é 3");
     }
 
     #[test]

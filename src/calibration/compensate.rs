@@ -119,10 +119,32 @@ pub enum TargetOutcome {
     },
 }
 
+/// Below this inverse condition number σ_min/σ_max of the manipulator
+/// Jacobian ∂l/∂(v, ω) a target is at a kinematic singularity: the readings
+/// there do not determine the pose, and compensation fails (a target at
+/// exactly such a pose is reported as failed, not as compensated).
+pub const SINGULAR_INVERSE_CONDITION: f64 = 1e-9;
+
+/// σ_min/σ_max of a 6×6 Jacobian (0 when singular or not finite).
+pub fn inverse_condition(j: &nalgebra::Matrix6<f64>) -> f64 {
+    if !j.iter().all(|v| v.is_finite()) {
+        return 0.0;
+    }
+    let s = j.singular_values();
+    let (lo, hi) = (s.min(), s.max());
+    if hi > 0.0 {
+        lo / hi
+    } else {
+        0.0
+    }
+}
+
 /// Compensate every target: readings of `identified` at the target, the
 /// predicted pose error of the nominal readings, and a forward-kinematics
 /// check. Targets outside the workspace of `platform` are not compensated.
 /// In parallel over targets; results in target order.
+/// A target where the manipulator Jacobian is singular
+/// ([`SINGULAR_INVERSE_CONDITION`]) is [`TargetOutcome::Failed`].
 pub fn compensate<I, N>(
     platform: &Platform,
     identified: &I,
@@ -150,6 +172,17 @@ where
                 };
             }
             let run = || -> Result<TargetOutcome, ModelError> {
+                // At a singular pose the readings do not determine the pose
+                // (forward kinematics started at the target would "check"
+                // it with a residual of exactly 0): a failure, not a result.
+                let c = inverse_condition(&identified.readings_jacobian(t)?);
+                if !(c > SINGULAR_INVERSE_CONDITION) {
+                    return Err(ModelError::Singular {
+                        what: "compensation (the readings Jacobian at the target)",
+                        iterations: 0,
+                        residual: c,
+                    });
+                }
                 let r = identified.readings(t)?;
                 let rn = nominal.readings(t)?;
                 let reached_n = identified.forward(&rn, Some(t), fk)?.pose;

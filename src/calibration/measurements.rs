@@ -89,14 +89,17 @@ impl MeasurementLimits {
     /// The plausible ranges of `platform`: readings within the stroke
     /// `[Lmin, Lmax]` widened by half of it on each side (readings are
     /// lengths minus an unknown offset), coordinates within
-    /// `100 × (Lmax + characteristic_length)`; the other caps as
-    /// [`Default`].
+    /// the reach of every pose input ([`crate::platform::Platform::check_pose_values`]:
+    /// [`crate::platform::MAX_LEG_PER_SIZE`] × the platform's size) and angles
+    /// within ±360° as there (one rule for every reader); `characteristic_length`
+    /// is kept for callers and unused. The other caps as [`Default`].
     pub fn for_platform(platform: &crate::platform::Platform, characteristic_length: f64) -> Self {
+        let _ = characteristic_length;
         let (lmin, lmax) = (platform.limits().l_min, platform.limits().l_max);
         let span = lmax - lmin;
         MeasurementLimits {
             readings: Some((lmin - 0.5 * span, lmax + 0.5 * span)),
-            max_coordinate: 100.0 * (lmax + characteristic_length),
+            max_coordinate: crate::platform::MAX_LEG_PER_SIZE * platform.size(),
             ..Default::default()
         }
     }
@@ -159,11 +162,13 @@ impl Measurements {
                     format!("is {} bytes long, more than {}", raw.len(), limits.max_line),
                 ));
             }
-            let t = raw.trim();
+            let t = raw.trim_start_matches('\u{feff}').trim();
             if t.is_empty() || t.starts_with('#') {
                 continue;
             }
-            let cells: Vec<&str> = t.split(',').map(str::trim).collect();
+            // The one cell splitter of every CSV reader (BOM, quoted cells).
+            let owned = crate::poses::cells(t).map_err(|m| invalid(file, "row", Some(line), m))?;
+            let cells: Vec<&str> = owned.iter().map(String::as_str).collect();
             let Some((order, layout)) = &header else {
                 header = Some(parse_header(&cells, file, line)?);
                 continue;
@@ -193,7 +198,7 @@ impl Measurements {
                         file,
                         names[c],
                         Some(line),
-                        format!("`{cell}` is not a number"),
+                        format!("`{}` is not a number", crate::poses::csv::echo(cell)),
                     )
                 })?;
                 if !v.is_finite() {
@@ -201,7 +206,7 @@ impl Measurements {
                         file,
                         names[c],
                         Some(line),
-                        format!("must be finite (got {cell})"),
+                        format!("must be finite (got {})", crate::poses::csv::echo(cell)),
                     ));
                 }
                 values[c] = v;
@@ -212,7 +217,12 @@ impl Measurements {
                         file,
                         names[c],
                         Some(line),
-                        format!("{} is beyond ±{}", values[c], limits.max_coordinate),
+                        format!(
+                            "must be in [{}, {}] (got {})",
+                            crate::input::show(-limits.max_coordinate),
+                            crate::input::show(limits.max_coordinate),
+                            crate::input::show(values[c])
+                        ),
                     ));
                 }
             }
@@ -225,7 +235,10 @@ impl Measurements {
                                 file,
                                 names[c],
                                 Some(line),
-                                format!("{} deg is beyond ±360", values[c]),
+                                format!(
+                                    "must be in [-360, 360] degrees (got {})",
+                                    crate::input::show(values[c])
+                                ),
                             ));
                         }
                     }
@@ -239,14 +252,28 @@ impl Measurements {
                 Layout::Quaternion => {
                     let q = Quaternion::new(values[3], values[4], values[5], values[6]);
                     let n = q.norm();
+                    if !n.is_finite() {
+                        return Err(invalid(
+                            file,
+                            "qw,qx,qy,qz",
+                            Some(line),
+                            format!(
+                                "must be a unit quaternion, components within [-1, 1] (got a component of {})",
+                                crate::input::show(
+                                    values[3..7].iter().fold(0.0f64, |m, v| m.max(v.abs()))
+                                )
+                            ),
+                        ));
+                    }
                     if (n - 1.0).abs() > limits.quaternion_tolerance {
                         return Err(invalid(
                             file,
                             "qw,qx,qy,qz",
                             Some(line),
                             format!(
-                                "quaternion norm {n:.6} is not 1 (tolerance {})",
-                                limits.quaternion_tolerance
+                                "quaternion norm {} is not 1 (tolerance {})",
+                                crate::input::show(n),
+                                crate::input::show(limits.quaternion_tolerance)
                             ),
                         ));
                     }
@@ -269,8 +296,10 @@ impl Measurements {
                             names[first_reading + i],
                             Some(line),
                             format!(
-                                "reading {} is outside the plausible range [{lo}, {hi}]",
-                                readings[i]
+                                "reading {} is outside the plausible range [{}, {}]",
+                                crate::input::show(readings[i]),
+                                crate::input::show(lo),
+                                crate::input::show(hi)
                             ),
                         ));
                     }
@@ -383,7 +412,7 @@ fn parse_header(
         Some(line),
         format!(
             "`{}` is not a measurement header; expected x,y,z,roll_deg,pitch_deg,yaw_deg,l1..l6 or x,y,z,qw,qx,qy,qz,l1..l6 or x,y,z,l1..l6",
-            cells.join(",")
+            crate::input::truncate_echo(&cells.join(","))
         ),
     ))
 }

@@ -8,7 +8,7 @@
 //! listed by row with the violated constraints; then no CSV is written and
 //! the exit code is 2.
 
-use super::io::{pose_from, read_csv, LEG_COLUMNS, POSE_COLUMNS};
+use super::io::{pose_from, LEG_COLUMNS};
 use super::{check_new_file, write_new_file};
 use super::{load_platform, print_json, CliError, Global, ModelKind};
 use serde_json::{json, Value};
@@ -52,7 +52,8 @@ fn dev_json(d: &TargetDeviation) -> Value {
 
 pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     let platform = load_platform(&args.platform)?;
-    let rows = read_csv(&args.poses, &POSE_COLUMNS)?;
+    // The one pose reader and its range rules (as ik and check).
+    let rows = super::io::read_pose_rows_for(&args.poses, &platform)?;
     if rows.len() > MAX_ROWS {
         return Err(CliError::Input(format!(
             "{}: {} rows; at most {MAX_ROWS}",
@@ -78,8 +79,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     let nominal = identified
         .with_parameters(&identified.nominal_parameters())
         .map_err(|e| CliError::Input(format!("--params: {e}")))?;
-    let outcomes = compensate(&platform, &identified, &nominal, &targets, &fk)
-        .map_err(|e| CliError::Input(e.to_string()))?;
+    let outcomes = compensate(&platform, &identified, &nominal, &targets, &fk)?;
 
     let file = args.poses.display().to_string();
     let unit = platform.units().as_str();

@@ -51,22 +51,40 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         other => CliError::Failed(other.to_string()),
     })?;
     progress.finish_and_clear();
-    let text = platform_file_text(
-        &result.platform,
-        &format!("{}_design", problem.name),
-        &format!(
-            "Design optimum of {} (stewart-opt design), status {}.",
-            args.problem.display(),
-            result.status.as_str()
-        ),
-    )
-    .map_err(|e| CliError::Failed(e.to_string()))?;
-    out.create().map_err(|e| CliError::Failed(e.to_string()))?;
+    // A failed computation is a failure: an infeasible design writes no
+    // design file or report that could be taken for a result, and exits 1
+    // (with its result object, and the error, under `--json`).
+    let infeasible = result.status == stewart_opt::design::DesignStatus::Infeasible;
+    let outcome = || -> Result<(), CliError> {
+        if infeasible {
+            let best = result.optimum();
+            Err(CliError::Failed(format!(
+                "design {}: infeasible: no start ended with every constraint satisfied (best violation {}); no design file written",
+                problem.name,
+                stewart_opt::input::show(best.violation)
+            )))
+        } else {
+            Ok(())
+        }
+    };
     let design_file = dir.join("design.toml");
-    stewart_opt::report::write_atomic(&design_file, text.as_bytes())
+    if !infeasible {
+        let text = platform_file_text(
+            &result.platform,
+            &format!("{}_design", problem.name),
+            &format!(
+                "Design optimum of {} (stewart-opt design), status {}.",
+                args.problem.display(),
+                result.status.as_str()
+            ),
+        )
         .map_err(|e| CliError::Failed(e.to_string()))?;
-    write_design_report(&problem, &result, "design.toml", &out)
-        .map_err(|e| CliError::Failed(e.to_string()))?;
+        out.create().map_err(|e| CliError::Failed(e.to_string()))?;
+        stewart_opt::report::write_atomic(&design_file, text.as_bytes())
+            .map_err(|e| CliError::Failed(e.to_string()))?;
+        write_design_report(&problem, &result, "design.toml", &out)
+            .map_err(|e| CliError::Failed(e.to_string()))?;
+    }
     let best = result.optimum();
     let u = problem.platform.units().as_str();
     let values: serde_json::Map<String, serde_json::Value> = problem
@@ -104,11 +122,11 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
             "kkt": best.kkt,
             "stationarity": best.stationarity,
             "local_optima": local,
-            "design_file": design_file.display().to_string(),
+            "design_file": (!infeasible).then(|| design_file.display().to_string()),
             "report_dir": dir.display().to_string(),
             "estimate": estimate,
         }));
-        return Ok(());
+        return outcome();
     }
     println!(
         "design {}: status {} (stop {} after {} iterations)",
@@ -141,7 +159,9 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         );
     }
     println!("local optima: {}", result.local_optima.len());
-    println!("design file: {}", design_file.display());
-    println!("report: {}", dir.display());
-    Ok(())
+    if !infeasible {
+        println!("design file: {}", design_file.display());
+        println!("report: {}", dir.display());
+    }
+    outcome()
 }

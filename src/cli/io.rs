@@ -15,22 +15,32 @@ pub use stewart_opt::poses::READING_COLUMNS as LEG_COLUMNS;
 /// Parse six comma-separated finite numbers given to `flag`.
 pub fn parse_six(flag: &str, text: &str, names: &[&str; 6]) -> Result<[f64; 6], CliError> {
     let parts: Vec<&str> = text.split(',').map(str::trim).collect();
+    let arg = |message: String| CliError::Arg {
+        arg: flag.to_string(),
+        message,
+    };
     if parts.len() != 6 {
-        return Err(CliError::Input(format!(
-            "{flag}: expected 6 comma-separated numbers {}, got {} value(s) in '{text}'",
+        return Err(arg(format!(
+            "expected 6 comma-separated numbers {}, got {} value(s) in '{}'",
             names.join(","),
-            parts.len()
+            parts.len(),
+            stewart_opt::input::truncate_echo(text)
         )));
     }
     let mut out = [0.0; 6];
     for (k, p) in parts.iter().enumerate() {
         let v: f64 = p.parse().map_err(|_| {
-            CliError::Input(format!("{flag}: `{}` is not a number ('{p}')", names[k]))
+            arg(format!(
+                "`{}` is not a number ('{}')",
+                names[k],
+                stewart_opt::input::truncate_echo(p)
+            ))
         })?;
         if !v.is_finite() {
-            return Err(CliError::Input(format!(
-                "{flag}: `{}` must be finite (got {p})",
-                names[k]
+            return Err(arg(format!(
+                "`{}` must be finite (got {})",
+                names[k],
+                stewart_opt::input::truncate_echo(p)
             )));
         }
         out[k] = v;
@@ -54,7 +64,7 @@ pub fn poses(
             pose_from(parse_six("--pose", p, &POSE_COLUMNS)?),
         )]),
         (None, Some(f)) => Ok(read_poses(f, &CsvLimits::default())
-            .map_err(|e| CliError::Input(e.to_string()))?
+            .map_err(CliError::File)?
             .into_iter()
             .map(|(line, p)| (format!("{}:{line}", f.display()), p))
             .collect()),
@@ -76,7 +86,7 @@ pub fn legs(
             v(parse_six("--legs", l, &LEG_COLUMNS)?),
         )]),
         (None, Some(f)) => Ok(read_readings(f, &CsvLimits::default())
-            .map_err(|e| CliError::Input(e.to_string()))?
+            .map_err(CliError::File)?
             .into_iter()
             .map(|(line, r)| (format!("{}:{line}", f.display()), r))
             .collect()),
@@ -123,4 +133,15 @@ pub fn read_csv(
         columns,
         &CsvLimits::default(),
     )?)
+}
+
+/// Rows of a pose CSV file, every value checked against `platform` by the
+/// one rule of every command ([`stewart_opt::poses::read_pose_rows_for`]):
+/// `ik`, `check`, `observe`, `compensate` read poses through it.
+pub fn read_pose_rows_for(
+    file: &std::path::Path,
+    platform: &stewart_opt::Platform,
+) -> Result<Vec<(usize, [f64; 6])>, CliError> {
+    stewart_opt::poses::read_pose_rows_for(file, platform, &CsvLimits::default())
+        .map_err(CliError::File)
 }

@@ -298,7 +298,7 @@ impl CliError {
         };
         serde_json::json!({ "error": {
             "kind": self.kind(),
-            "message": self.to_string(),
+            "message": stewart_opt::input::short_numbers(&self.to_string()),
             "file": file,
             "line": line,
             "field": field,
@@ -362,7 +362,7 @@ through_library_error!(
 
 /// Print a warning on stderr (also with `--json`: stdout keeps its one object).
 pub fn warn(message: &str) {
-    eprintln!("warning: {message}");
+    eprintln!("warning: {}", stewart_opt::input::short_numbers(message));
 }
 
 /// Which kinematic model to use.
@@ -419,8 +419,7 @@ impl PoseArgs {
                 Ok(vec![("--pose".into(), io::pose_from(a))])
             }
             (None, Some(f)) => {
-                let rows = io::read_csv(f, &io::POSE_COLUMNS)?;
-                check_rows(f, &rows, &io::POSE_COLUMNS, |a| pose_checks(platform, a))?;
+                let rows = io::read_pose_rows_for(f, platform)?;
                 Ok(rows
                     .into_iter()
                     .map(|(line, a)| (format!("{}:{line}", f.display()), io::pose_from(a)))
@@ -562,18 +561,37 @@ pub fn load_platform(path: &Path) -> Result<Platform, CliError> {
     Ok(Platform::from_file(path)?)
 }
 
-/// Set once a command has printed its JSON object: stdout then holds
-/// exactly that object, and a later failure (exit 1, e.g. some rows did not
-/// converge, which the object reports) adds no second one.
+/// Set once the JSON object has been printed (by [`main`] at the end, or
+/// by the panic hook), so that stdout holds exactly one object.
 static JSON_PRINTED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
 
-/// Print a JSON value as the single object on stdout.
+/// A command's JSON result, held until the command returns: [`main`]
+/// prints it then, with the command's error (if it then fails, e.g. a
+/// target outside the workspace or rows that did not converge) added as
+/// its `error` key — one mechanism for every command that reports a
+/// result and fails.
+static JSON_RESULT: std::sync::Mutex<Option<serde_json::Value>> = std::sync::Mutex::new(None);
+
+/// Set the command's JSON result (printed by [`main`] as the single
+/// object on stdout).
 pub fn print_json(value: &serde_json::Value) {
-    JSON_PRINTED.store(true, std::sync::atomic::Ordering::SeqCst);
-    println!(
-        "{}",
-        serde_json::to_string_pretty(value).unwrap_or_else(|_| "{}".into())
-    );
+    if let Ok(mut r) = JSON_RESULT.lock() {
+        *r = Some(value.clone());
+    }
+}
+
+/// Print `value` as the single JSON object on stdout (once).
+fn emit_json(value: &serde_json::Value) {
+    if !JSON_PRINTED.swap(true, std::sync::atomic::Ordering::SeqCst) {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(value).unwrap_or_else(|_| "{}".into())
+        );
+    }
+}
+
+fn take_json_result() -> Option<serde_json::Value> {
+    JSON_RESULT.lock().ok().and_then(|mut r| r.take())
 }
 
 /// The command line as clap sees it: every argument that takes a value
@@ -672,7 +690,7 @@ fn argument_error(e: clap::Error, json: bool) -> ExitCode {
         .trim_start_matches("error: ")
         .to_string();
     eprintln!("{}", rendered.trim_end());
-    print_json(&serde_json::json!({ "error": {
+    emit_json(&serde_json::json!({ "error": {
         "kind": "argument",
         "message": stewart_opt::input::truncate_echo(&message),
         "file": null, "line": null, "field": field,
@@ -731,12 +749,30 @@ pub fn main() -> ExitCode {
         Command::Design(a) => design::run(a, global),
         Command::SimulateCalibration(a) => simulate_calibration::run_cmd(a, global),
     };
+    let stored = take_json_result();
     match result {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(()) => {
+            if let Some(v) = stored {
+                emit_json(&v);
+            }
+            ExitCode::SUCCESS
+        }
         Err(e) => {
-            eprintln!("error: {e}");
-            if global.json && !JSON_PRINTED.load(std::sync::atomic::Ordering::SeqCst) {
-                print_json(&e.to_json());
+            // Every number of a message in its short form, whatever printed it.
+            eprintln!(
+                "error: {}",
+                stewart_opt::input::short_numbers(&e.to_string())
+            );
+            if global.json {
+                let err = e.to_json();
+                match stored {
+                    // The result object, with the failure as its `error`.
+                    Some(serde_json::Value::Object(mut m)) => {
+                        m.insert("error".into(), err["error"].clone());
+                        emit_json(&serde_json::Value::Object(m));
+                    }
+                    _ => emit_json(&err),
+                }
             }
             ExitCode::from(e.exit_code())
         }

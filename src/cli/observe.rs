@@ -42,9 +42,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         rank_tolerance: args.rank_tolerance,
         ..Default::default()
     };
-    options
-        .validate()
-        .map_err(|e| CliError::Input(format!("--rank-tolerance: {e}")))?;
+    options.validate()?;
     let out = args.out.clone().unwrap_or_else(|| {
         PathBuf::from("reports").join(format!("{}_calibration", platform.name()))
     });
@@ -52,10 +50,9 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     let model = build_model(&platform, &args.model)?;
     let free = free_set(&model, &args.free, args.model.model)?;
     let scales = parameter_scales(&model, &args.free)?;
-    let poses: Vec<_> = io::poses(&None, &Some(args.poses.clone()))?
-        .into_iter()
-        .map(|(_, p)| p)
-        .collect();
+    // The one pose reader and its range rules (as ik and check).
+    let rows = io::read_pose_rows_for(&args.poses, &platform)?;
+    let poses: Vec<_> = rows.iter().map(|(_, a)| io::pose_from(*a)).collect();
     if poses.is_empty() || poses.len() > 100_000 {
         return Err(CliError::Input(format!(
             "{}: needs 1 to 100000 poses, has {}",

@@ -175,11 +175,12 @@ struct RawSolver {
 }
 
 /// Sensible range of a variable's bounds, relative to the platform's size
-/// `l` (its `Lmax`): lengths in `(0, 10·l]`, joint angles in `(0, 60)`
+/// `l` (its `Lmax`): lengths in `[1e-6·l, 10·l]` (below, round-off rules
+/// every step), joint angles in `(0, 60)`
 /// degrees (eq. 2.1 joints coincide at 0 and 60), tilts in `[-80, 80]`.
 fn admissible(var: DesignVar, v: f64, l: f64) -> Result<(), String> {
     let ok = match var {
-        DesignVar::Rb | DesignVar::Rp | DesignVar::Stroke => v > 0.0 && v <= 10.0 * l,
+        DesignVar::Rb | DesignVar::Rp | DesignVar::Stroke => v >= 1e-6 * l && v <= 10.0 * l,
         DesignVar::AlphaB | DesignVar::AlphaP => v > 0.0 && v < 60.0,
         DesignVar::TiltB | DesignVar::TiltP => v.abs() <= 80.0,
     };
@@ -189,8 +190,10 @@ fn admissible(var: DesignVar, v: f64, l: f64) -> Result<(), String> {
     Err(match var {
         DesignVar::Rb | DesignVar::Rp | DesignVar::Stroke => {
             format!(
-                "must be in (0, {}] (10 Lmax of the platform; got {v})",
-                10.0 * l
+                "must be in [{}, {}] (1e-6 to 10 Lmax of the platform; got {})",
+                show(1e-6 * l),
+                show(10.0 * l),
+                show(v)
             )
         }
         DesignVar::AlphaB | DesignVar::AlphaP => {

@@ -73,6 +73,54 @@ fn parse(file: &Path, line: Option<usize>, message: String) -> FileError {
     }
 }
 
+/// The cells of one CSV line, trimmed: the one splitter of every CSV reader
+/// (poses, readings, measurements). A UTF-8 byte-order mark at the start of
+/// the line (the first line of a file saved by a spreadsheet) is dropped; a
+/// cell may be quoted (`"1.5"`, RFC 4180), a doubled quote inside quotes
+/// is a quote, and a comma inside quotes does not split. An unterminated
+/// quote is an error.
+pub fn cells(line: &str) -> Result<Vec<String>, String> {
+    let line = line.strip_prefix('\u{feff}').unwrap_or(line);
+    let mut out = Vec::new();
+    let mut cell = String::new();
+    let mut chars = line.chars().peekable();
+    let mut quoted = false;
+    let mut was_quoted = false;
+    while let Some(c) = chars.next() {
+        if quoted {
+            if c == '"' {
+                if chars.peek() == Some(&'"') {
+                    cell.push('"');
+                    chars.next();
+                } else {
+                    quoted = false;
+                }
+            } else {
+                cell.push(c);
+            }
+        } else if c == '"' && cell.trim().is_empty() && !was_quoted {
+            cell.clear();
+            quoted = true;
+            was_quoted = true;
+        } else if c == ',' {
+            out.push(std::mem::take(&mut cell).trim().to_string());
+            was_quoted = false;
+        } else if was_quoted && !c.is_whitespace() {
+            return Err(format!(
+                "text after the closing quote of cell {}",
+                out.len() + 1
+            ));
+        } else {
+            cell.push(c);
+        }
+    }
+    if quoted {
+        return Err(format!("cell {} has no closing quote", out.len() + 1));
+    }
+    out.push(cell.trim().to_string());
+    Ok(out)
+}
+
 /// Reads one line of at most `max` bytes (line end not included) into
 /// `buf`; `Ok(false)` at the end of the input. Reads at most `max + 1`
 /// bytes, so a stream without line ends cannot grow `buf` further.
@@ -117,9 +165,11 @@ pub fn read_rows(
 /// [`read_rows`] from any reader; `path` names it in errors.
 ///
 /// The format is deliberately simple (the fields are numbers): fields are
-/// separated by commas and trimmed, there is no quoting, blank lines and
-/// lines whose first non-blank character is `#` are skipped, and the first
-/// other line is the header.
+/// separated by commas and trimmed, and may be quoted ([`cells`]); a UTF-8
+/// byte-order mark is dropped; blank lines and lines whose first non-blank
+/// character is `#` are skipped, and the first other line is the header.
+/// Line numbers are those of the file, the first line (usually the header)
+/// being line 1.
 pub fn read_rows_from(
     reader: impl Read,
     path: &Path,
@@ -164,11 +214,12 @@ pub fn read_rows_from(
         }
         let text = std::str::from_utf8(&buf)
             .map_err(|_| parse(path, Some(line), "not valid UTF-8".into()))?;
-        let t = text.trim();
+        let t = text.trim_start_matches('\u{feff}').trim();
         if t.is_empty() || t.starts_with('#') {
             continue;
         }
-        let fields: Vec<&str> = t.split(',').map(str::trim).collect();
+        let owned = cells(t).map_err(|m| parse(path, Some(line), m))?;
+        let fields: Vec<&str> = owned.iter().map(String::as_str).collect();
         let Some(ix) = index else {
             let mut ix = [usize::MAX; 6];
             for (k, h) in fields.iter().enumerate() {
@@ -250,6 +301,29 @@ pub fn read_rows_from(
     Ok(rows)
 }
 
+/// The rows of a pose CSV file (columns [`POSE_COLUMNS`], in column order)
+/// with every value checked against `platform` by the one rule of every
+/// command ([`crate::platform::Platform::check_pose_values`]): a bad value
+/// is an error naming the file, its line and the column.
+pub fn read_pose_rows_for(
+    path: &Path,
+    platform: &crate::platform::Platform,
+    limits: &CsvLimits,
+) -> Result<Vec<(usize, [f64; 6])>, FileError> {
+    let rows = read_rows(path, &POSE_COLUMNS, limits)?;
+    for (line, a) in &rows {
+        platform
+            .check_pose_values(a)
+            .map_err(|(c, message)| FileError::Invalid {
+                file: path.to_path_buf(),
+                field: POSE_COLUMNS[c].to_string(),
+                line: Some(*line),
+                message,
+            })?;
+    }
+    Ok(rows)
+}
+
 /// Commanded poses from a CSV file with the columns [`POSE_COLUMNS`], each
 /// with its line number.
 pub fn read_poses(path: &Path, limits: &CsvLimits) -> Result<Vec<(usize, Pose)>, FileError> {
@@ -274,6 +348,24 @@ pub fn read_readings(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn cells_accept_a_bom_and_quotes() {
+        assert_eq!(cells("\u{feff}x, y").unwrap(), ["x", "y"]);
+        assert_eq!(cells("\"1.5\", 2 ,\"a,b\"").unwrap(), ["1.5", "2", "a,b"]);
+        assert_eq!(cells("\"say \"\"hi\"\"\"").unwrap(), ["say \"hi\""]);
+        assert!(cells("\"open").is_err());
+        assert!(cells("\"a\"b").is_err());
+        let text = "\u{feff}\"l1\",l2,l3,l4,l5,l6\n\"1\",2,3,4,5,6\n";
+        let rows = read_rows_from(
+            text.as_bytes(),
+            Path::new("r.csv"),
+            &READING_COLUMNS,
+            &CsvLimits::default(),
+        )
+        .unwrap();
+        assert_eq!(rows, vec![(2, [1.0, 2.0, 3.0, 4.0, 5.0, 6.0])]);
+    }
 
     #[test]
     fn echo_cuts_long_text() {

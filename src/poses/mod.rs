@@ -9,7 +9,8 @@ pub mod csv;
 pub mod track;
 
 pub use self::csv::{
-    read_poses, read_readings, read_rows, CsvLimits, POSE_COLUMNS, READING_COLUMNS,
+    cells, read_pose_rows_for, read_poses, read_readings, read_rows, CsvLimits, POSE_COLUMNS,
+    READING_COLUMNS,
 };
 pub use track::{forward_track, TrackOptions, TrackPoint};
 

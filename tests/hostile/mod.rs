@@ -32,6 +32,29 @@ pub struct Case {
     pub code: i32,
     /// Words the message must contain.
     pub needles: Vec<String>,
+    /// With `--json`: keys of the `error` object and the values they must
+    /// have (`kind`, `field`, `line`, `file`), set with [`Case::expect`].
+    pub error: Vec<(String, serde_json::Value)>,
+    /// A failing case whose text run prints its result on stdout before
+    /// failing (e.g. `compensate`'s table of targets), set with
+    /// [`Case::with_result`]; with `--json` that result is the one object,
+    /// with the `error` key.
+    pub result_on_failure: bool,
+}
+
+impl Case {
+    /// With `--json`, the `error` object's `key` must be `value`
+    /// (`.expect("kind", "argument")`, `.expect("line", 3)`).
+    pub fn expect(mut self, key: &str, value: impl Into<serde_json::Value>) -> Self {
+        self.error.push((key.to_string(), value.into()));
+        self
+    }
+
+    /// See [`Case::result_on_failure`].
+    pub fn with_result(mut self) -> Self {
+        self.result_on_failure = true;
+        self
+    }
 }
 
 /// A case: `args` split on spaces is not enough for paths with spaces, so
@@ -42,7 +65,39 @@ pub fn case(name: impl Into<String>, args: &[&str], code: i32, needles: &[&str])
         args: args.iter().map(|s| s.to_string()).collect(),
         code,
         needles: needles.iter().map(|s| s.to_string()).collect(),
+        error: Vec::new(),
+        result_on_failure: false,
     }
+}
+
+/// A number echoed at full length: a run of 40 or more digits (1e308
+/// printed as 309 digits, 1e-320 as 320 zeros) instead of the short form.
+fn long_number(text: &str) -> Option<String> {
+    text.split(|c: char| !c.is_ascii_digit())
+        .find(|w| w.len() >= 40)
+        .map(|w| format!("{}… ({} digits)", &w[..20], w.len()))
+}
+
+/// Rust `Debug` text of a struct variant in a message (`Failed { message: `).
+fn debug_text(text: &str) -> Option<String> {
+    for (k, _) in text.match_indices(" { ") {
+        let start = text[..k]
+            .rfind(|c: char| !c.is_ascii_alphanumeric())
+            .map_or(0, |i| i + 1);
+        let name = &text[start..k];
+        let rest = &text[k + 3..];
+        let field: String = rest
+            .chars()
+            .take_while(|c| c.is_ascii_lowercase() || *c == '_')
+            .collect();
+        if name.chars().next().is_some_and(|c| c.is_ascii_uppercase())
+            && !field.is_empty()
+            && rest[field.len()..].starts_with(": ")
+        {
+            return Some(format!("{name} {{ {field}: …"));
+        }
+    }
+    None
 }
 
 /// A scratch folder for one test binary, removed and made anew.
@@ -120,6 +175,15 @@ fn check_one(c: &Case, cwd: &Path) -> Result<(), String> {
                 ));
             }
         }
+        if let Some(n) = long_number(&stdout).or_else(|| long_number(&stderr)) {
+            return Err(format!("{} ({mode}): a number echoed in full: {n}", c.name));
+        }
+        if let Some(d) = debug_text(&stderr) {
+            return Err(format!(
+                "{} ({mode}): Rust Debug text in a message: {d}: {stderr}",
+                c.name
+            ));
+        }
         for t in bad_tokens(&stdout).into_iter().chain(bad_tokens(&stderr)) {
             if !passed_in.contains(&t.to_ascii_lowercase()) {
                 return Err(format!(
@@ -140,6 +204,22 @@ fn check_one(c: &Case, cwd: &Path) -> Result<(), String> {
                     "{} (--json): stdout is not an object: {stdout}",
                     c.name
                 ));
+            }
+            for (k, want) in &c.error {
+                let got = &v["error"][k.as_str()];
+                let ok = match (want, got) {
+                    // A file is compared by its name's end (paths are absolute).
+                    (serde_json::Value::String(w), serde_json::Value::String(g)) if k == "file" => {
+                        g.ends_with(w.as_str())
+                    }
+                    _ => got == want,
+                };
+                if !ok {
+                    return Err(format!(
+                        "{} (--json): error.{k} must be {want}, is {got}: {stdout}",
+                        c.name
+                    ));
+                }
             }
             if c.code == 2 {
                 let e = &v["error"];
@@ -162,7 +242,7 @@ fn check_one(c: &Case, cwd: &Path) -> Result<(), String> {
                     }
                 }
             }
-        } else if c.code == 2 && !stdout.is_empty() {
+        } else if c.code == 2 && !stdout.is_empty() && !c.result_on_failure {
             return Err(format!(
                 "{} (text): stdout must be empty on bad input: {stdout}",
                 c.name

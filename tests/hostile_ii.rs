@@ -1,0 +1,478 @@
+//! The hostile corpus, part II (issue 20): the newer commands (`design`,
+//! `identify`, `observe`, `select-poses`, `compensate`,
+//! `simulate-calibration`) held to the promises of the older ones, one
+//! class of the issue at a time. Each class is fixed by a mechanism in
+//! shared code (the one CSV cell splitter and pose reader, the one error
+//! type and its field → flag table, the one output writer, the deferred
+//! JSON result), so each case here is a probe of that mechanism through a
+//! command, not a special case. Every case runs twice (text and `--json`,
+//! see `tests/hostile/mod.rs`); besides its own expectations every case is
+//! checked for panics, NaN/inf, numbers echoed at full length (1e308 as
+//! 309 digits) and Rust `Debug` text in messages. Every case fails (or
+//! succeeds) before any long work, so the file runs in seconds.
+
+mod hostile;
+
+use hostile::{case, run_all, scratch, write, Case};
+
+const PLATFORM: &str = r#"name = "t"
+units = "in"
+
+[geometry]
+Rb = 3.0
+Rp = 1.0
+alpha_b = 30.0
+alpha_p = 15.0
+
+[limits]
+Lmin = 4.5
+Lmax = 7.5
+theta_b_max = 45.0
+theta_p_max = 45.0
+D = 0.1
+"#;
+
+const MEAS_HEADER: &str = "x,y,z,roll_deg,pitch_deg,yaw_deg,l1,l2,l3,l4,l5,l6\n";
+const MEAS_ROW: &str = "0,0,5.5,0,0,0,5.5,5.5,5.5,5.5,5.5,5.5\n";
+
+fn s(v: &[&str]) -> Vec<String> {
+    v.iter().map(|x| x.to_string()).collect()
+}
+
+fn push(cases: &mut Vec<Case>, name: &str, args: &[&str], code: i32, needles: &[&str]) -> usize {
+    cases.push(case(name, args, code, needles));
+    cases.len() - 1
+}
+
+/// Class 1: every echo of a number goes through the short form (the
+/// harness refuses a run of 40+ digits in any output).
+fn echoes(dir: &std::path::Path, p: &str, out: &str, cases: &mut Vec<Case>) {
+    let huge = write(
+        dir,
+        "huge_meas.csv",
+        &format!("{MEAS_HEADER}0,0,1e308,0,0,0,5.5,5.5,5.5,5.5,5.5,5.5\n"),
+    );
+    let k = push(
+        cases,
+        "identify z = 1e308 echoed short",
+        &["identify", p, &huge, "--out", out],
+        2,
+        &["1e308", "huge_meas.csv"],
+    );
+    cases[k] = cases[k]
+        .clone()
+        .expect("kind", "file")
+        .expect("line", 2)
+        .expect("field", "z");
+    let tiny = write(
+        dir,
+        "tiny_meas.csv",
+        &format!("{MEAS_HEADER}0,0,5.5,0,0,0,1e-320,5.5,5.5,5.5,5.5,5.5\n"),
+    );
+    push(
+        cases,
+        "identify reading 1e-320 echoed short",
+        &["identify", p, &tiny, "--out", out],
+        2,
+        &["tiny_meas.csv", "l1"],
+    );
+    let q = write(
+        dir,
+        "quat_meas.csv",
+        "x,y,z,qw,qx,qy,qz,l1,l2,l3,l4,l5,l6\n0,0,5.5,1e308,0,0,0,5.5,5.5,5.5,5.5,5.5,5.5\n",
+    );
+    push(
+        cases,
+        "identify quaternion 1e308 echoed short",
+        &["identify", p, &q, "--out", out],
+        2,
+        &["quat_meas.csv", "qw"],
+    );
+    for (name, body, field) in [
+        (
+            "design variables max 1e308",
+            "name = \"d\"\nplatform = \"good.toml\"\n[objective]\nmode = \"all\"\n[variables]\nRb = { min = 2.0, max = 1e308 }\n",
+            "variables.Rb",
+        ),
+        (
+            "design variables min 1e-320",
+            "name = \"d\"\nplatform = \"good.toml\"\n[objective]\nmode = \"all\"\n[variables]\nRb = { min = 1e-320, max = 3.0 }\n",
+            "variables.Rb",
+        ),
+    ] {
+        let f = write(dir, &format!("{}.toml", name.replace(' ', "_")), body);
+        let k = push(cases, name, &["design", &f, "--out", out], 2, &[field]);
+        cases[k] = cases[k].clone().expect("kind", "file");
+    }
+}
+
+/// Class 2: one pose reader with one set of range rules, file lines
+/// counted from the header line, a BOM and quoted cells accepted by every
+/// CSV reader.
+fn readers(dir: &std::path::Path, p: &str, out: &str, cases: &mut Vec<Case>) {
+    let roll = write(
+        dir,
+        "roll400.csv",
+        "x,y,z,roll_deg,pitch_deg,yaw_deg\n0,0,5.5,0,0,0\n0,0,5.5,400,0,0\n",
+    );
+    let z = write(
+        dir,
+        "z1e308.csv",
+        "x,y,z,roll_deg,pitch_deg,yaw_deg\n0,0,1e308,0,0,0\n",
+    );
+    let params = write(dir, "dev.toml", "mode = \"deviations\"\n");
+    for (cmd, extra) in [
+        ("ik", vec![]),
+        ("check", vec![]),
+        ("observe", vec!["--out", out]),
+        ("compensate", vec!["--params", params.as_str()]),
+    ] {
+        for (file, field, line, label) in
+            [(&roll, "roll_deg", 3, "roll 400"), (&z, "z", 2, "z 1e308")]
+        {
+            let mut a = vec![cmd, p, "--poses", file.as_str()];
+            a.extend(extra.iter().copied());
+            let k = push(
+                cases,
+                &format!("{cmd} {label} refused like ik"),
+                &a,
+                2,
+                &[field],
+            );
+            cases[k] = cases[k]
+                .clone()
+                .expect("kind", "file")
+                .expect("field", field)
+                .expect("line", line);
+        }
+    }
+    // A BOM and quoted cells: accepted by the pose reader ...
+    let bom = write(
+        dir,
+        "bom_poses.csv",
+        "\u{feff}\"x\",y,z,roll_deg,pitch_deg,\"yaw_deg\"\n\"0\",0,5.5,0,0,\"0\"\n",
+    );
+    push(
+        cases,
+        "ik pose CSV with BOM and quotes",
+        &["ik", p, "--poses", &bom],
+        0,
+        &[],
+    );
+    push(
+        cases,
+        "check pose CSV with BOM and quotes",
+        &["check", p, "--poses", &bom],
+        0,
+        &[],
+    );
+    let bom_legs = write(
+        dir,
+        "bom_legs.csv",
+        "\u{feff}l1,l2,l3,l4,l5,\"l6\"\n6,6,6,6,6,\"6\"\n",
+    );
+    push(
+        cases,
+        "fk leg CSV with BOM and quotes",
+        &["fk", p, "--lengths", &bom_legs],
+        0,
+        &[],
+    );
+    // ... and by the measurement reader: the header is read, and the bad
+    // cell on line 3 is named with its file, line and column.
+    let meas = write(
+        dir,
+        "bom_meas.csv",
+        &format!(
+            "\u{feff}\"x\",y,z,roll_deg,pitch_deg,yaw_deg,l1,l2,l3,l4,l5,l6\n{MEAS_ROW}\"0\",0,5.5,0,0,0,5.5,5.5,\"oops\",5.5,5.5,5.5\n"
+        ),
+    );
+    let k = push(
+        cases,
+        "identify measurement CSV with BOM and quotes: line 3 l3",
+        &["identify", p, &meas, "--out", out],
+        2,
+        &["bom_meas.csv:3", "l3"],
+    );
+    cases[k] = cases[k]
+        .clone()
+        .expect("kind", "file")
+        .expect("file", "bom_meas.csv")
+        .expect("line", 3)
+        .expect("field", "l3");
+    let roll_meas = write(
+        dir,
+        "roll_meas.csv",
+        &format!("{MEAS_HEADER}{MEAS_ROW}0,0,5.5,400,0,0,5.5,5.5,5.5,5.5,5.5,5.5\n"),
+    );
+    let k = push(
+        cases,
+        "identify roll 400 refused like ik",
+        &["identify", p, &roll_meas, "--out", out],
+        2,
+        &["roll_deg"],
+    );
+    cases[k] = cases[k]
+        .clone()
+        .expect("line", 3)
+        .expect("field", "roll_deg");
+    let open_quote = write(
+        dir,
+        "open_quote.csv",
+        "x,y,z,roll_deg,pitch_deg,yaw_deg\n\"0,0,5.5,0,0,0\n",
+    );
+    let k = push(
+        cases,
+        "unterminated quote names the line",
+        &["ik", p, "--poses", &open_quote],
+        2,
+        &["open_quote.csv:2", "quote"],
+    );
+    cases[k] = cases[k].clone().expect("line", 2);
+}
+
+/// Class 3: every argument checked before any work and named as the user
+/// gave it. The measurement file of these cases does not exist: an error
+/// that names the argument proves the argument was checked first.
+fn arguments(dir: &std::path::Path, p: &str, out: &str, cases: &mut Vec<Case>) {
+    let missing = "/nonexistent/m.csv";
+    let id = |extra: &[&str]| {
+        let mut a = s(&["identify", p, missing, "--out", out]);
+        a.extend(s(extra));
+        a
+    };
+    let mut add = |name: &str, args: Vec<String>, needle: &str, kind: &str| {
+        let a: Vec<&str> = args.iter().map(String::as_str).collect();
+        cases.push(
+            case(name, &a, 2, &[needle])
+                .expect("kind", kind)
+                .expect("field", needle),
+        );
+    };
+    add(
+        "identify --tsvd-tolerance 1 before the data",
+        id(&["--regularise", "tsvd", "--tsvd-tolerance", "1"]),
+        "--tsvd-tolerance",
+        "argument",
+    );
+    add(
+        "identify --tikhonov-weight 0 before the data",
+        id(&["--regularise", "tikhonov", "--tikhonov-weight", "0"]),
+        "--tikhonov-weight",
+        "argument",
+    );
+    add(
+        "identify --max-iterations 0 (the library's one rule)",
+        id(&["--max-iterations", "0"]),
+        "--max-iterations",
+        "argument",
+    );
+    add(
+        "identify --max-iterations 20000 (the library's one rule)",
+        id(&["--max-iterations", "20000"]),
+        "--max-iterations",
+        "argument",
+    );
+    add(
+        "identify --out-params /proc/p.toml before the data",
+        id(&["--out-params", "/proc/p.toml"]),
+        "--out-params",
+        "output",
+    );
+    add(
+        "identify --truth nope.toml named --truth",
+        id(&["--truth", "/nonexistent/nope.toml"]),
+        "--truth",
+        "argument",
+    );
+    add(
+        "identify --free -b1x parsed as a value",
+        id(&["--free", "-q9"]),
+        "--free",
+        "argument",
+    );
+    add(
+        "identify --free unknown",
+        id(&["--free", "zz*"]),
+        "--free",
+        "argument",
+    );
+    let existing = write(dir, "existing.csv", "x\n");
+    let sel = |extra: &[&str]| {
+        let mut a = s(&["select-poses", p, "--count", "10"]);
+        a.extend(s(extra));
+        a
+    };
+    add(
+        "select-poses bad --report named --report",
+        sel(&["--report", &existing]),
+        "--report",
+        "output",
+    );
+    let same = dir.join("same_out").to_string_lossy().into_owned();
+    add(
+        "select-poses --out X --report X refused before work",
+        sel(&["--out", &same, "--report", &same]),
+        "--report",
+        "argument",
+    );
+    add(
+        "select-poses --free -b1x parsed as a value",
+        sel(&["--free", "-q9", "--no-report"]),
+        "--free",
+        "argument",
+    );
+    add(
+        "select-poses --count 0 is an argument",
+        sel(&["--count", "0", "--no-report"]),
+        "--count",
+        "argument",
+    );
+    add(
+        "select-poses K > N names --count",
+        sel(&["--count", "30", "--candidates", "10", "--no-report"]),
+        "--count",
+        "argument",
+    );
+    add(
+        "select-poses --margin 2 is an argument",
+        sel(&["--margin", "2", "--no-report"]),
+        "--margin",
+        "argument",
+    );
+    add(
+        "select-poses --criterion Q is an argument",
+        sel(&["--criterion", "Q", "--no-report"]),
+        "--criterion",
+        "argument",
+    );
+    add(
+        "select-poses existing --out is output",
+        sel(&["--out", &existing, "--no-report"]),
+        "--out",
+        "output",
+    );
+    let poses = write(
+        dir,
+        "ok_poses.csv",
+        "x,y,z,roll_deg,pitch_deg,yaw_deg\n0,0,5.5,0,0,0\n",
+    );
+    add(
+        "observe --rank-tolerance 2 is an argument",
+        s(&[
+            "observe",
+            p,
+            "--poses",
+            &poses,
+            "--rank-tolerance",
+            "2",
+            "--out",
+            out,
+        ]),
+        "--rank-tolerance",
+        "argument",
+    );
+    add(
+        "observe --free -b1x parsed as a value",
+        s(&[
+            "observe", p, "--poses", &poses, "--free", "-q9", "--out", out,
+        ]),
+        "--free",
+        "argument",
+    );
+    add(
+        "compensate existing --out is output",
+        s(&["compensate", p, "--poses", &poses, "--out", &existing]),
+        "--out",
+        "output",
+    );
+    add(
+        "compensate --out /proc/r.csv before work",
+        s(&["compensate", p, "--poses", &poses, "--out", "/proc/r.csv"]),
+        "--out",
+        "output",
+    );
+    add(
+        "compensate missing --params is an argument",
+        s(&[
+            "compensate",
+            p,
+            "--poses",
+            &poses,
+            "--params",
+            "/nonexistent/x.toml",
+        ]),
+        "--params",
+        "argument",
+    );
+}
+
+/// Class 4 and 5: failed computations are failures; `--json` errors have
+/// the right kind and location; a result that fails carries its `error`.
+fn failures(dir: &std::path::Path, p: &str, cases: &mut Vec<Case>) {
+    // A target outside the workspace: exit 2, and the JSON result object
+    // carries the error (the harness checks `error.kind` etc.).
+    let far = write(
+        dir,
+        "far_target.csv",
+        "x,y,z,roll_deg,pitch_deg,yaw_deg\n0,0,5.5,0,0,0\n0,0,50,0,0,0\n",
+    );
+    let k = push(
+        cases,
+        "compensate target outside: result with error",
+        &["compensate", p, "--poses", &far],
+        2,
+        &["far_target.csv:3", "outside the workspace"],
+    );
+    cases[k] = cases[k].clone().expect("kind", "input").with_result();
+    // A platform without `name`: the key is `name`, not `platform.name`.
+    let noname = write(dir, "noname.toml", &PLATFORM.replace("name = \"t\"\n", ""));
+    let k = push(
+        cases,
+        "missing name key is `name`",
+        &["platform", &noname],
+        2,
+        &["noname.toml", "name"],
+    );
+    cases[k] = cases[k].clone().expect("field", "name");
+    // An infeasible design (no design holds the joint gap) exits 1 and
+    // writes no design file.
+    let infeasible = write(
+        dir,
+        "infeasible.toml",
+        "name = \"inf\"\nplatform = \"good.toml\"\n[objective]\nmode = \"all\"\nroll = [0.0, 0.0]\npitch = [0.0, 0.0]\nyaw = [0.0, 0.0]\nsamples = 1\n[variables]\nRb = { min = 2.5, max = 3.0 }\n[constraints]\njoint_gap = 7.0\n[solver]\nstarts = 1\nmax_iterations = 3\nseed = 1\n",
+    );
+    let infeasible_out = dir.join("inf_out").to_string_lossy().into_owned();
+    let k = push(
+        cases,
+        "infeasible design exits 1",
+        &["design", &infeasible, "--out", &infeasible_out],
+        1,
+        &["infeasible"],
+    );
+    cases[k] = cases[k].clone().expect("kind", "failed");
+}
+
+#[test]
+fn hostile_corpus_ii() {
+    let dir = scratch("hostile-ii");
+    let p = write(&dir, "good.toml", PLATFORM);
+    let out = dir.join("out").to_string_lossy().into_owned();
+    let mut cases = Vec::new();
+    echoes(&dir, &p, &out, &mut cases);
+    readers(&dir, &p, &out, &mut cases);
+    arguments(&dir, &p, &out, &mut cases);
+    failures(&dir, &p, &mut cases);
+    eprintln!("hostile corpus II: {} cases", cases.len());
+    run_all(&cases, &dir);
+    // No design file that looks like a result was written by the
+    // infeasible design.
+    assert!(!dir.join("inf_out").join("design.toml").exists());
+    // Refused outputs were never created.
+    assert!(!dir.join("same_out").exists());
+    assert_eq!(
+        std::fs::read_to_string(dir.join("existing.csv")).unwrap(),
+        "x\n"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
