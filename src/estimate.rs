@@ -349,6 +349,31 @@ pub fn design(starts: usize, max_iterations: usize) -> Estimate {
     )
 }
 
+/// Seconds per candidate-pose pair of a selection's exchange (each sweep
+/// tries every candidate against every selected pose): the benchmarked
+/// selection, 30 poses of 2,000 candidates in 1.02 s (BENCHMARKS.md, "Pose
+/// selection"), is 60,000 pairs.
+pub const SECONDS_PER_SELECTION_PAIR: f64 = 1.7e-5;
+
+/// A pose selection of `count` poses from `candidates`, counted by its
+/// every factor: candidate × selected-pose pairs (issue 20: the work grows
+/// with K as well as with N).
+pub fn select_poses_pairs(candidates: usize, count: usize, max_attempts: usize) -> Estimate {
+    let n = (candidates as u64).saturating_mul(count.max(1) as u64);
+    Estimate::new(
+        "select-poses",
+        "candidate-pose pairs",
+        n,
+        n,
+        format!(
+            "({} candidates × {count} poses, at most {} draws)",
+            thousands(candidates as u64),
+            thousands(max_attempts as u64)
+        ),
+        SECONDS_PER_SELECTION_PAIR,
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

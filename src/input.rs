@@ -400,7 +400,9 @@ impl Spans<'_> {
         Ok(path)
     }
 
-    /// An optional relative tolerance in (0, 0.5), `default` when absent.
+    /// An optional relative tolerance in [[`MIN_TOLERANCE`], 0.5),
+    /// `default` when absent: a smaller one no rule reaches within its
+    /// budget, so it is refused rather than run to a "not met".
     pub fn tolerance(
         &self,
         field: &str,
@@ -409,11 +411,15 @@ impl Spans<'_> {
     ) -> Result<f64, FileError> {
         match v {
             None => Ok(default),
-            Some(t) if *t.get_ref() > 0.0 && *t.get_ref() < 0.5 => Ok(*t.get_ref()),
+            Some(t) if *t.get_ref() >= MIN_TOLERANCE && *t.get_ref() < 0.5 => Ok(*t.get_ref()),
             Some(t) => self.err(
                 field,
                 t.span(),
-                format!("must be in (0, 0.5) (got {})", show(*t.get_ref())),
+                format!(
+                    "must be in [{}, 0.5) (got {}; a smaller relative tolerance is beyond what the quadrature's budget can reach)",
+                    show(MIN_TOLERANCE),
+                    show(*t.get_ref())
+                ),
             ),
         }
     }
@@ -587,6 +593,12 @@ pub const MIN_SIZE: f64 = 1e-6;
 /// The largest pose angle accepted on input, degrees. Angles beyond one turn
 /// are refused rather than silently wrapped to another pose.
 pub const MAX_ANGLE_DEG: f64 = 360.0;
+
+/// The smallest relative tolerance a problem file may ask of an adaptive
+/// computation (workspace volume, sweeps, design objectives): the standard
+/// platform's volume reaches about 4e-4 at the panel budget, so a tolerance
+/// much below that is never met; 1e-6 leaves room for finer budgets.
+pub const MIN_TOLERANCE: f64 = 1e-6;
 
 /// Longest name that becomes a file or folder name (characters).
 pub const MAX_NAME_CHARS: usize = 100;

@@ -17,6 +17,7 @@ pub mod sampling;
 pub mod solve;
 pub mod tolerance;
 pub mod units;
+pub mod work;
 pub mod workspace;
 
 pub use error::{Error, ErrorKind, SolverStatus};

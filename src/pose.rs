@@ -187,6 +187,14 @@ impl Pose {
         rpy_from_rotation(&self.rotation)
     }
 
+    /// `|cos(pitch)|`: how far the pose is from the roll/yaw singularity of
+    /// the seed's angles at pitch ±90° (where [`rpy_rate_matrix`] is
+    /// singular, roll and yaw are no longer separate, and anything
+    /// differentiated through the angles is unbounded). 1 at pitch 0.
+    pub fn angle_singularity_margin(&self) -> f64 {
+        self.rpy().1.cos().abs()
+    }
+
     /// The 4×4 homogeneous transform `X = [R q; 0 1]`.
     pub fn homogeneous(&self) -> Matrix4<f64> {
         let mut m = Matrix4::identity();

@@ -453,6 +453,63 @@ fn failures(dir: &std::path::Path, p: &str, cases: &mut Vec<Case>) {
     cases[k] = cases[k].clone().expect("kind", "failed");
 }
 
+/// Class 8: the left-overs of the first corpus, checked with the other
+/// fields of their files before any work.
+fn leftovers(dir: &std::path::Path, out: &str, cases: &mut Vec<Case>) {
+    let ws = |name: &str, extra: &str| {
+        format!(
+            "name = \"{name}\"\nplatform = \"good.toml\"\n[workspace]\nmode = \"all\"\nroll = [0.0, 0.0]\npitch = [0.0, 0.0]\nyaw = [0.0, 0.0]\nsamples = 1\n{extra}"
+        )
+    };
+    let sweep = |body: &str| {
+        format!("name = \"s\"\nplatform = \"good.toml\"\n[[sweep]]\nname = \"a\"\n{body}")
+    };
+    for (name, file, body, cmd, field) in [
+        (
+            "workspace name of 300 characters",
+            "w_name.toml",
+            ws(&"n".repeat(300), ""),
+            "workspace",
+            "name",
+        ),
+        (
+            "workspace tolerance 1e-300",
+            "w_tol.toml",
+            ws("w", "tolerance = 1e-300\n"),
+            "workspace",
+            "workspace.tolerance",
+        ),
+        (
+            "sweep C = nan",
+            "s_c.toml",
+            sweep("kind = \"stroke\"\nC = nan\nvalues = [1.0, 2.0]\n"),
+            "sweep",
+            "sweep[0].C",
+        ),
+        (
+            "sweep stroke value gives a bad platform",
+            "s_v.toml",
+            sweep("kind = \"stroke\"\nC = 1.5\nvalues = [1.0, 1e7]\n"),
+            "sweep",
+            "sweep[0].values[1]",
+        ),
+        (
+            "sweep rotation_z at 1e308",
+            "s_z.toml",
+            sweep("kind = \"rotation_z\"\nposition = [0.0, 0.0, 1e308]\nvalues = [0.0, 10.0]\n"),
+            "sweep",
+            "sweep[0].position",
+        ),
+    ] {
+        let f = write(dir, file, &body);
+        cases.push(
+            case(name, &[cmd, &f, "--out", out], 2, &[file, field])
+                .expect("kind", "file")
+                .expect("field", field),
+        );
+    }
+}
+
 #[test]
 fn hostile_corpus_ii() {
     let dir = scratch("hostile-ii");
@@ -463,6 +520,7 @@ fn hostile_corpus_ii() {
     readers(&dir, &p, &out, &mut cases);
     arguments(&dir, &p, &out, &mut cases);
     failures(&dir, &p, &mut cases);
+    leftovers(&dir, &out, &mut cases);
     eprintln!("hostile corpus II: {} cases", cases.len());
     run_all(&cases, &dir);
     // No design file that looks like a result was written by the

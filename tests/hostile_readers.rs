@@ -63,9 +63,14 @@ fn malformed_rows_name_the_line_and_column() {
         ),
         (format!("{h}0,0,5,0,0,0,7\n"), "row has 7 fields"),
         (format!("{h}0,0,,0,0,0\n"), "column `z`: '' is not a number"),
+        // Quoted cells are accepted (issue 20); an unterminated quote is not.
         (
-            format!("{h}\"0\",0,5,0,0,0\n"),
-            "column `x`: '\"0\"' is not a number",
+            format!("{h}\"0,0,5,0,0,0\n"),
+            "p.csv:2: cell 1 has no closing quote",
+        ),
+        (
+            format!("{h}\"0\",0,\"five\",0,0,0\n"),
+            "p.csv:2: column `z`: 'five' is not a number",
         ),
         (format!("{h}# only a comment\n"), "no data rows"),
         (String::new(), "no header line"),

@@ -238,6 +238,49 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     options.validate()?;
     let limits = MeasurementLimits::for_platform(&platform, model.characteristic_length());
     let data = Measurements::from_file(&args.measurements, &limits).map_err(CliError::File)?;
+    // The work counted as it is done (every factor): a Jacobian of up to
+    // 6 rows a measurement and a column an unknown (free parameters, the
+    // 12 frame unknowns, a target point's 3), each iteration.
+    let columns = free.len() + if args.frames { 12 } else { 0 } + 3;
+    stewart_opt::work::check_product(
+        "Jacobian entries",
+        &[
+            ("measurements", data.rows.len() as u64),
+            ("", 6),
+            ("free", columns as u64),
+        ],
+        stewart_opt::work::MAX_JACOBIAN_ENTRIES,
+    )?;
+    // The estimate from a pilot of the same work: one Jacobian of the first
+    // rows; an iteration evaluates one of all rows.
+    let k = data.rows.len().min(8);
+    let pilot_data = Measurements {
+        file: data.file.clone(),
+        rows: data.rows[..k].to_vec(),
+    };
+    let (estimate, _) = stewart_opt::work::pilot(
+        "identify",
+        "Jacobian rows",
+        data.rows.len() as u64,
+        (data.rows.len() as u64).saturating_mul(args.max_iterations.max(1)),
+        k as u64,
+        format!(
+            "per iteration, {} iteration(s) at most, {columns} columns",
+            args.max_iterations
+        ),
+        || {
+            stewart_opt::calibration::identification_jacobian(
+                &model,
+                &pilot_data,
+                &free,
+                &scales,
+                options.residual,
+                model.characteristic_length(),
+                &stewart_opt::FkOptions::default(),
+            )
+        },
+    );
+    super::announce(&estimate, global);
     let r = identify(&model, &data, &free, &options)?;
     let units = platform.units().as_str();
     let kinds = model.parameter_kinds();
@@ -281,6 +324,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         "method": options.method,
         "regularisation": options.regularisation,
         "status": r.status.name(),
+        "estimate": estimate,
         "status_detail": r.status,
         "parameters": params,
         "std_errors": errs,

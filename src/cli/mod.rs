@@ -154,6 +154,7 @@ pub const FLAGS: &[(&str, &str)] = &[
     ("out", "--out"),
     ("pose", "--pose"),
     ("poses", "--poses"),
+    ("measurements", "MEASUREMENTS"),
 ];
 
 /// The flag that sets library field `field`, from [`FLAGS`].

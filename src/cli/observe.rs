@@ -14,6 +14,14 @@ use stewart_opt::calibration::{
 use stewart_opt::report::Report;
 use stewart_opt::{FkOptions, KinematicModel};
 
+/// A pose with `|cos pitch|` below this is at the angles' roll/yaw
+/// singularity for `observe` (the pose residual's Jacobian grows as
+/// 1/|cos pitch|: beyond 1e3 times its size at pitch 0).
+const ANGLE_SINGULARITY_MARGIN: f64 = 1e-3;
+
+/// Poses of the pilot run that times the work at start-up.
+const PILOT_POSES: usize = 8;
+
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// Platform file (TOML).
@@ -53,6 +61,24 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     // The one pose reader and its range rules (as ik and check).
     let rows = io::read_pose_rows_for(&args.poses, &platform)?;
     let poses: Vec<_> = rows.iter().map(|(_, a)| io::pose_from(*a)).collect();
+    // Poses at the roll/yaw singularity of the angles (pitch ±90°): the pose
+    // residual is differentiated through the angles, so its Jacobian there
+    // is unbounded and the singular values say nothing of the parameters.
+    let singular: Vec<String> = rows
+        .iter()
+        .zip(&poses)
+        .filter(|(_, p)| p.angle_singularity_margin() < ANGLE_SINGULARITY_MARGIN)
+        .map(|((line, _), _)| format!("{}:{line}", args.poses.display()))
+        .collect();
+    if !singular.is_empty() {
+        super::warn(&format!(
+            "{} pose(s) at the roll/yaw singularity of the angles (pitch ±90°, |cos pitch| < {}): {}{}; the pose residual's Jacobian is unbounded there, so the singular values, rank and indices are not meaningful",
+            singular.len(),
+            stewart_opt::input::show(ANGLE_SINGULARITY_MARGIN),
+            singular.iter().take(5).cloned().collect::<Vec<_>>().join(", "),
+            if singular.len() > 5 { ", …" } else { "" }
+        ));
+    }
     if poses.is_empty() || poses.len() > 100_000 {
         return Err(CliError::Input(format!(
             "{}: needs 1 to 100000 poses, has {}",
@@ -60,18 +86,44 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
             poses.len()
         )));
     }
-    // Exact readings at the poses: the Jacobian of the pose residual there.
-    let data = simulate::measure(&model, &poses, None, &Default::default(), 0).map_err(|e| {
-        CliError::Failed(format!("{}: inverse kinematics: {e}", args.poses.display()))
-    })?;
+    // The work counted as it is done (every factor): a Jacobian of
+    // 6 rows a pose and a column a free parameter (12 more with --frames).
+    let columns = free.len() + if args.frames { 12 } else { 0 };
+    stewart_opt::work::check_product(
+        "Jacobian entries",
+        &[
+            ("poses", poses.len() as u64),
+            ("", 6),
+            ("free", columns as u64),
+        ],
+        stewart_opt::work::MAX_JACOBIAN_ENTRIES,
+    )?;
     let l = model.characteristic_length();
     let fk = FkOptions::default();
-    let j = if args.frames {
-        identification_jacobian_with_frames(&model, &data, &free, &scales, l, &fk)
-    } else {
-        identification_jacobian(&model, &data, &free, &scales, ResidualKind::Pose, l, &fk)
-    }
-    .map_err(|e| CliError::Failed(e.to_string()))?;
+    // Exact readings at the poses: the Jacobian of the pose residual there.
+    let jacobian = |poses: &[stewart_opt::Pose]| -> Result<_, CliError> {
+        let data = simulate::measure(&model, poses, None, &Default::default(), 0).map_err(|e| {
+            CliError::Failed(format!("{}: inverse kinematics: {e}", args.poses.display()))
+        })?;
+        Ok(if args.frames {
+            identification_jacobian_with_frames(&model, &data, &free, &scales, l, &fk)
+        } else {
+            identification_jacobian(&model, &data, &free, &scales, ResidualKind::Pose, l, &fk)
+        }?)
+    };
+    // The estimate from a pilot of the same work (the first poses).
+    let k = poses.len().min(PILOT_POSES);
+    let (estimate, _) = stewart_opt::work::pilot(
+        "observe",
+        "poses",
+        poses.len() as u64,
+        poses.len() as u64,
+        k as u64,
+        format!("({columns} columns)"),
+        || jacobian(&poses[..k]),
+    );
+    super::announce(&estimate, global);
+    let j = jacobian(&poses)?;
     let mut names: Vec<String> = free
         .iter()
         .map(|&k| model.parameter_names()[k].clone())
@@ -82,6 +134,8 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     let o =
         analyse(&j, &names, poses.len(), &options).map_err(|e| CliError::Failed(e.to_string()))?;
     let mut doc = observability_json(&o);
+    doc["angle_singular_poses"] = json!(singular);
+    doc["estimate"] = json!(estimate);
     doc["command"] = json!("observe");
     doc["platform"] = json!(platform.name());
     doc["model"] = json!(model.model_name());

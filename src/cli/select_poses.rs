@@ -185,7 +185,17 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         None => None,
     };
 
-    let estimate = stewart_opt::estimate::select_poses(copts.count, copts.max_attempts);
+    // Work counted by every factor: candidates × selected poses.
+    stewart_opt::work::check_product(
+        "candidate-pose pairs",
+        &[
+            ("candidates", copts.count as u64),
+            ("count", sopts.count as u64),
+        ],
+        stewart_opt::work::MAX_SELECTION_PAIRS,
+    )?;
+    let estimate =
+        stewart_opt::estimate::select_poses_pairs(copts.count, sopts.count, copts.max_attempts);
     super::announce(&estimate, global);
     let progress = bar(global.quiet, "candidates");
     let set = sample_candidates(&platform, &copts, &progress).map_err(input)?;

@@ -26,8 +26,8 @@ pub struct Args {
 }
 
 pub fn run_cmd(args: &Args, global: Global) -> Result<(), CliError> {
-    let problem =
-        load_problem(&args.problem, args.seed).map_err(|e| CliError::Input(e.to_string()))?;
+    // File errors keep the file, the line and the key path.
+    let problem = load_problem(&args.problem, args.seed)?;
     let stem = args
         .problem
         .file_stem()

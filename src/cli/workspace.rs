@@ -119,6 +119,13 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         problem.platform.name(),
         set.rotations.len()
     );
+    if result.status == stewart_opt::workspace::VolumeStatus::ToleranceNotMet {
+        println!(
+            "status: tolerance not met (relative error {} > tolerance {}; the panel budget ran out)",
+            stewart_opt::input::show(result.volume_error / result.volume.max(f64::MIN_POSITIVE)),
+            stewart_opt::input::show(opts.tolerance)
+        );
+    }
     println!(
         "volume: {:.6} ± {:.2e} {u}^3 (relative {:.1e}; {} rays)",
         result.volume,

@@ -217,14 +217,9 @@ impl Problem {
     pub fn from_toml_str(text: &str, file: &Path) -> Result<Problem, ProblemError> {
         let raw: RawProblem = crate::input::from_toml(text, file)?;
         let c = Ctx { file, text };
-        let name = raw.name.get_ref().trim().to_string();
-        if name.is_empty() || name.contains(['/', '\\']) || name == "." || name == ".." {
-            return c.err(
-                "name",
-                raw.name.span(),
-                "must be a non-empty folder name (no '/', '\\', '.' or '..')",
-            );
-        }
+        // The report folder's name, checked with the other fields (the
+        // shared rule: 1..=64 characters, no separator).
+        let name = c.folder_name(&raw.name)?;
         let dir = file.parent().unwrap_or(Path::new("."));
         let platform_file = dir.join(raw.platform.get_ref());
         if !platform_file.is_file() {
@@ -455,6 +450,41 @@ impl Problem {
         }
         work_caps(&c, &raw, &workspace, &sweeps)?;
         let platform = Platform::from_file(&platform_file)?;
+        // Every sweep point's platform and pose checked before any work,
+        // with the platform's own rules, named by the sweep's field.
+        for (k, (spec, raw_sweep)) in sweeps.iter().zip(&raw.sweep).enumerate() {
+            let f = |x: &str| format!("sweep[{k}].{x}");
+            if let Some(v) = &raw_sweep.constant {
+                if !v.get_ref().is_finite() {
+                    return c.err(
+                        f("C"),
+                        v.span(),
+                        format!(
+                            "must be a finite number (got {})",
+                            crate::input::show(*v.get_ref())
+                        ),
+                    );
+                }
+            }
+            if let (SweepKind::RotationZ, Some(v)) = (spec.kind, &raw_sweep.position) {
+                let [x, y, z] = spec.position;
+                if let Err((_, m)) = platform.check_pose_values(&[x, y, z, 0.0, 0.0, 0.0]) {
+                    return c.err(f("position"), v.span(), m);
+                }
+            }
+            for (j, &v) in spec.values.iter().enumerate() {
+                if let Err(e) = crate::workspace::sweep::varied(&platform, spec, v) {
+                    return c.err(
+                        format!("sweep[{k}].values[{j}]"),
+                        raw_sweep.values.span(),
+                        format!(
+                            "the value {} gives a platform that is not valid: {e}",
+                            crate::input::show(v)
+                        ),
+                    );
+                }
+            }
+        }
         // Slice heights where the plate centre can be: |z| within the
         // longest leg plus the platform's size (beyond, a slice is empty by
         // construction, and 1e308 would only draw an empty figure).

@@ -135,8 +135,9 @@ fn generated(p: &Platform) -> Result<Generator, WorkspaceError> {
     })
 }
 
-/// The platform with the swept parameter set to `v`.
-fn varied(base: &Platform, spec: &SweepSpec, v: f64) -> Result<Platform, WorkspaceError> {
+/// The platform with the swept parameter set to `v` (also the problem
+/// file's check of every sweep value before any work).
+pub fn varied(base: &Platform, spec: &SweepSpec, v: f64) -> Result<Platform, WorkspaceError> {
     let p = with_mounting(base, spec.mounting)?;
     Ok(match spec.kind {
         SweepKind::JointAngle => p.with_limits(Limits {
