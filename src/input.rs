@@ -416,7 +416,7 @@ impl Spans<'_> {
                 field,
                 t.span(),
                 format!(
-                    "must be in [{}, 0.5) (got {}; a smaller relative tolerance is beyond what the quadrature's budget can reach)",
+                    "must be in [{}, 0.5) (got {}; below the lower end no rule reaches the tolerance within its budget)",
                     show(MIN_TOLERANCE),
                     show(*t.get_ref())
                 ),

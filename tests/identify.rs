@@ -283,7 +283,8 @@ fn position_only_rows_identify_the_target_offset_too() {
     let e = identify(&nominal, &data, &all, &inverse)
         .unwrap_err()
         .to_string();
-    assert!(e.contains("--residual pose"), "{e}");
+    // The library names the option's field; the command line maps it to its flag.
+    assert!(e.contains("`residual` pose"), "{e}");
 }
 
 /// `frames`: measurements in a tracker frame of a target frame on the

@@ -112,7 +112,7 @@ fn bad_problem_is_exit_code_2_with_file_field_and_line() {
     assert_eq!(j["error"]["line"], 5);
     let e = String::from_utf8_lossy(&o.stderr);
     assert!(
-        e.contains("bad.toml:5") && e.contains("workspace.tolerance") && e.contains("(0, 0.5)"),
+        e.contains("bad.toml:5") && e.contains("workspace.tolerance") && e.contains("[1e-6, 0.5)"),
         "{e}"
     );
     let _ = std::fs::remove_dir_all(&dir);
