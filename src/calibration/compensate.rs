@@ -176,7 +176,7 @@ where
                 // (forward kinematics started at the target would "check"
                 // it with a residual of exactly 0): a failure, not a result.
                 let c = inverse_condition(&identified.readings_jacobian(t)?);
-                if !(c > SINGULAR_INVERSE_CONDITION) {
+                if c <= SINGULAR_INVERSE_CONDITION {
                     return Err(ModelError::Singular {
                         what: "compensation (the readings Jacobian at the target)",
                         iterations: 0,

@@ -303,6 +303,9 @@ pub struct Identification<M> {
     /// With [`IdentifyOptions::frames`]: the model parameters held at their
     /// start values to fix the gauge freedom of the frames.
     pub gauge_fixed: Vec<String>,
+    /// What each unknown measures (same order as `names`): its unit in
+    /// files (degrees for angles) and reports.
+    pub kinds: Vec<crate::model::ParameterKind>,
 }
 
 /// One measurement's residuals and (optionally) Jacobian rows.
@@ -958,6 +961,7 @@ pub fn identify<M: KinematicModel + Clone>(
     if frames.is_some() {
         names.extend(FRAME_NAMES.iter().map(|n| n.to_string()));
     }
+    let kinds = unknown_kinds(start, free, positions, frames.is_some());
     // Scale of unknown c (model parameter, target coordinate or frame unknown).
     let unknown_scale = |c: usize| -> f64 {
         let nf = free.len();
@@ -1190,5 +1194,29 @@ pub fn identify<M: KinematicModel + Clone>(
         history,
         rows: n,
         gauge_fixed,
+        kinds,
     })
+}
+
+/// What each unknown measures, in the order of [`Identification::names`]:
+/// the free parameters' kinds, then the target point's three lengths, then
+/// the frames' translations (lengths) and rotation vectors (angles).
+fn unknown_kinds<M: KinematicModel + ?Sized>(
+    model: &M,
+    free: &[usize],
+    positions: bool,
+    frames: bool,
+) -> Vec<crate::model::ParameterKind> {
+    use crate::model::ParameterKind::{Angle, Length};
+    let all = model.parameter_kinds();
+    let mut kinds: Vec<_> = free.iter().map(|&k| all[k]).collect();
+    if positions {
+        kinds.extend([Length; 3]);
+    }
+    if frames {
+        for _ in 0..2 {
+            kinds.extend([Length, Length, Length, Angle, Angle, Angle]);
+        }
+    }
+    kinds
 }

@@ -505,19 +505,10 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     }
 }
 
-/// Kind of unknown `c`: a model parameter's, an angle for the frames'
-/// rotation vectors (`*.rx/ry/rz`), else a length.
-fn unknown_kind(r: &Identification<Model>, kinds: &[ParameterKind], c: usize) -> ParameterKind {
-    if c < r.free.len() {
-        kinds[r.free[c]]
-    } else if [".rx", ".ry", ".rz"]
-        .iter()
-        .any(|e| r.names[c].ends_with(e))
-    {
-        ParameterKind::Angle
-    } else {
-        ParameterKind::Length
-    }
+/// Kind of unknown `c`, as the identification reports it
+/// ([`Identification::kinds`]).
+fn unknown_kind(r: &Identification<Model>, _kinds: &[ParameterKind], c: usize) -> ParameterKind {
+    r.kinds[c]
 }
 
 fn print_text(r: &Identification<Model>, platform: &Platform, kinds: &[ParameterKind], dir: &Path) {
