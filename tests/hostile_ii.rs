@@ -510,6 +510,62 @@ fn leftovers(dir: &std::path::Path, out: &str, cases: &mut Vec<Case>) {
     }
 }
 
+/// Class 6 and 4: work bounded by the product of the sizes (each factor
+/// within its own cap), and a warning where the answer is not meaningful.
+fn products(dir: &std::path::Path, p: &str, out: &str, cases: &mut Vec<Case>) {
+    cases.push(
+        case(
+            "select-poses candidates × count over the cap",
+            &[
+                "select-poses",
+                p,
+                "--count",
+                "2000",
+                "--candidates",
+                "50000",
+                "--no-report",
+            ],
+            2,
+            &["--candidates", "--count", "candidate-pose pairs"],
+        )
+        .expect("kind", "argument")
+        .expect("field", "--candidates"),
+    );
+    // 30,000 poses × 6 × 132 accurate-model parameters: each size is
+    // allowed, their product is not (refused before any kinematics).
+    let mut many = String::from("x,y,z,roll_deg,pitch_deg,yaw_deg\n");
+    for k in 0..30_000 {
+        many.push_str(&format!("0,0,{},0,0,0\n", 5.0 + (k % 100) as f64 * 1e-3));
+    }
+    let many = write(dir, "many_poses.csv", &many);
+    cases.push(
+        case(
+            "observe poses × 6 × parameters over the cap",
+            &[
+                "observe", p, "--poses", &many, "--model", "accurate", "--free", "*", "--out", out,
+            ],
+            2,
+            &["--poses", "Jacobian entries"],
+        )
+        .expect("kind", "argument")
+        .expect("field", "--poses"),
+    );
+    let sing = write(
+        dir,
+        "pitch90.csv",
+        "x,y,z,roll_deg,pitch_deg,yaw_deg\n0,0,5.5,0,90,0\n0.1,0,5.5,0,0,0\n0,0.1,5.5,5,0,0\n0,0,5.6,0,5,0\n0,0,5.5,0,0,5\n0.1,0.1,5.5,0,0,0\n0,0,5.7,3,3,3\n",
+    );
+    let sing_out = dir.join("sing_out").to_string_lossy().into_owned();
+    cases.push(case(
+        "observe at the angles' singularity warns",
+        &[
+            "observe", p, "--poses", &sing, "--free", "b*", "--out", &sing_out, "--force",
+        ],
+        0,
+        &["pitch90.csv:2", "roll/yaw singularity"],
+    ));
+}
+
 #[test]
 fn hostile_corpus_ii() {
     let dir = scratch("hostile-ii");
@@ -521,6 +577,7 @@ fn hostile_corpus_ii() {
     arguments(&dir, &p, &out, &mut cases);
     failures(&dir, &p, &mut cases);
     leftovers(&dir, &out, &mut cases);
+    products(&dir, &p, &out, &mut cases);
     eprintln!("hostile corpus II: {} cases", cases.len());
     run_all(&cases, &dir);
     // No design file that looks like a result was written by the
