@@ -187,7 +187,7 @@ pub enum Error {
     Report(#[from] ReportError),
     /// A bad value of an option or argument that no wing error describes:
     /// `field` is the option's name (`count`, `tsvd_tolerance`).
-    #[error("`{field}`: {message}")]
+    #[error("{}", invalid_text(field, message))]
     Invalid {
         /// The option (a field name of an options struct or a function's argument).
         field: String,
@@ -204,6 +204,15 @@ pub enum Error {
         /// The residual reached, when known.
         residual: Option<f64>,
     },
+}
+
+/// "`field`: message", or the message alone when it names the field.
+fn invalid_text(field: &str, message: &str) -> String {
+    if message.contains(&format!("`{field}`")) {
+        message.to_string()
+    } else {
+        format!("`{field}`: {message}")
+    }
 }
 
 impl From<WorkspaceReportError> for Error {
