@@ -178,6 +178,11 @@ pub fn parse_error(text: &str, file: &Path, e: &toml::de::Error) -> FileError {
             let mut field = key_path(text, s.start);
             // A missing field is reported on its table: add the field's name.
             if let Some(name) = backticked(&message, "missing field `") {
+                // toml reports a key missing from the document itself
+                // with the empty span at 0: the key is then top-level.
+                if s.start == 0 && s.end == 0 {
+                    field = None;
+                }
                 field = Some(match field {
                     Some(t) if !t.is_empty() => format!("{t}.{name}"),
                     _ => name,
@@ -395,7 +400,9 @@ impl Spans<'_> {
         Ok(path)
     }
 
-    /// An optional relative tolerance in (0, 0.5), `default` when absent.
+    /// An optional relative tolerance in [[`MIN_TOLERANCE`], 0.5),
+    /// `default` when absent: a smaller one no rule reaches within its
+    /// budget, so it is refused rather than run to a "not met".
     pub fn tolerance(
         &self,
         field: &str,
@@ -404,11 +411,15 @@ impl Spans<'_> {
     ) -> Result<f64, FileError> {
         match v {
             None => Ok(default),
-            Some(t) if *t.get_ref() > 0.0 && *t.get_ref() < 0.5 => Ok(*t.get_ref()),
+            Some(t) if *t.get_ref() >= MIN_TOLERANCE && *t.get_ref() < 0.5 => Ok(*t.get_ref()),
             Some(t) => self.err(
                 field,
                 t.span(),
-                format!("must be in (0, 0.5) (got {})", show(*t.get_ref())),
+                format!(
+                    "must be in [{}, 0.5) (got {}; below the lower end no rule reaches the tolerance within its budget)",
+                    show(MIN_TOLERANCE),
+                    show(*t.get_ref())
+                ),
             ),
         }
     }
@@ -524,6 +535,43 @@ pub fn show(v: f64) -> String {
     }
 }
 
+/// `text` with every number written at full length (a run of more than
+/// 24 characters of digits, such as 1e308 printed as 309 digits or 1e-320
+/// as 320 zeros) rewritten in the short form of [`show`]: the last guard of
+/// every message a program prints, whatever formatted the number.
+pub fn short_numbers(text: &str) -> String {
+    let b = text.as_bytes();
+    let mut out = String::with_capacity(text.len());
+    let mut i = 0;
+    while i < b.len() {
+        let start = i;
+        let starts_number = b[i].is_ascii_digit()
+            && (i == 0 || !(b[i - 1].is_ascii_alphanumeric() || b[i - 1] == b'_'));
+        if !starts_number {
+            let ch = text[i..].chars().next().map_or(1, char::len_utf8);
+            out.push_str(&text[i..i + ch]);
+            i += ch;
+            continue;
+        }
+        while i < b.len() && b[i].is_ascii_digit() {
+            i += 1;
+        }
+        if i + 1 < b.len() && b[i] == b'.' && b[i + 1].is_ascii_digit() {
+            i += 1;
+            while i < b.len() && b[i].is_ascii_digit() {
+                i += 1;
+            }
+        }
+        let token = &text[start..i];
+        let digits = token.bytes().filter(u8::is_ascii_digit).count();
+        match token.parse::<f64>() {
+            Ok(v) if digits > 24 => out.push_str(&show(v)),
+            _ => out.push_str(token),
+        }
+    }
+    out
+}
+
 fn suffix(what: &str) -> String {
     if what.is_empty() {
         String::new()
@@ -545,6 +593,12 @@ pub const MIN_SIZE: f64 = 1e-6;
 /// The largest pose angle accepted on input, degrees. Angles beyond one turn
 /// are refused rather than silently wrapped to another pose.
 pub const MAX_ANGLE_DEG: f64 = 360.0;
+
+/// The smallest relative tolerance a problem file may ask of an adaptive
+/// computation (workspace volume, sweeps, design objectives): the standard
+/// platform's volume reaches about 4e-4 at the panel budget, so a tolerance
+/// much below that is never met; 1e-6 leaves room for finer budgets.
+pub const MIN_TOLERANCE: f64 = 1e-6;
 
 /// Longest name that becomes a file or folder name (characters).
 pub const MAX_NAME_CHARS: usize = 100;
@@ -693,6 +747,8 @@ mod tests {
                 4,
             ),
             ("name = \"t\"\n[geometry]\nmode = \"a\"\n", "geometry.Rb", 2),
+            // A missing top-level key is the key, not `<first key>.<key>`.
+            ("[geometry]\nRb = 3.0\n", "name", 1),
             ("name = 3\n[geometry]\nRb = 3.0\n", "name", 1),
             (
                 "name = \"t\"\n[geometry]\nRb = 3.0\n[[sweep]]\nn = 1\n[[sweep]]\nn = -1\n",
@@ -759,6 +815,15 @@ mod tests {
         let e = distinct_file_names(|k| format!("trajectory[{k}].name"), ["a", "b", "a"], &[])
             .unwrap_err();
         assert_eq!(e.field(), Some("trajectory[2].name"));
+    }
+
+    #[test]
+    fn long_numbers_are_shortened() {
+        let huge = format!("got {} and {} ok", 1e308, 1e-320);
+        let short = short_numbers(&huge);
+        assert_eq!(short, "got 1e308 and 1e-320 ok", "{short}");
+        assert_eq!(short_numbers("line 12: 0.5 of x2"), "line 12: 0.5 of x2");
+        assert_eq!(short_numbers("é 3"), "é 3");
     }
 
     #[test]

@@ -161,39 +161,53 @@ impl Default for IdentifyOptions {
 impl IdentifyOptions {
     /// Check the settings.
     pub fn validate(&self) -> Result<(), CalibrationError> {
-        let bad = |m: String| Err(CalibrationError::BadInput(m));
+        let bad = |field: &'static str, message: String| {
+            Err(CalibrationError::InvalidOption { field, message })
+        };
         if self.max_iterations == 0 || self.max_iterations > 10_000 {
-            return bad(format!(
-                "max_iterations must be in 1..=10000, got {}",
-                self.max_iterations
-            ));
+            return bad(
+                "max_iterations",
+                format!("must be in 1..=10000, got {}", self.max_iterations),
+            );
         }
         if let Some(s) = &self.scales {
             if s.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
-                return bad("scales must be finite and positive".into());
+                return bad("scales", "must be finite and positive".into());
             }
         }
         if let Some(w) = self.rotation_weight {
             if !(w.is_finite() && w > 0.0) {
-                return bad(format!("rotation weight must be positive, got {w}"));
+                return bad(
+                    "rotation_weight",
+                    format!("must be positive, got {}", crate::input::show(w)),
+                );
             }
         }
         match self.regularisation {
-            Regularisation::Tikhonov { weight } if !(weight.is_finite() && weight > 0.0) => {
-                return bad(format!("Tikhonov weight must be positive, got {weight}"))
+            Regularisation::Tikhonov { weight }
+                if !(weight.is_finite() && weight > 0.0 && weight < 1e12) =>
+            {
+                return bad(
+                    "tikhonov_weight",
+                    format!("must be in (0, 1e12), got {}", crate::input::show(weight)),
+                )
             }
             Regularisation::TruncatedSvd { tolerance } if !(tolerance > 0.0 && tolerance < 1.0) => {
-                return bad(format!(
-                    "truncation tolerance must be in (0, 1), got {tolerance}"
-                ))
+                return bad(
+                    "tsvd_tolerance",
+                    format!(
+                        "(relative truncation threshold) must be in (0, 1), got {}",
+                        crate::input::show(tolerance)
+                    ),
+                )
             }
             _ => {}
         }
         if !(self.step_tolerance.is_finite() && self.step_tolerance > 0.0) {
-            return bad("step tolerance must be positive".into());
+            return bad("step_tolerance", "must be positive".into());
         }
         if self.target_start.iter().any(|v| !v.is_finite()) {
-            return bad("target start must be finite".into());
+            return bad("target_start", "must be finite".into());
         }
         self.observability.validate()
     }
@@ -289,6 +303,9 @@ pub struct Identification<M> {
     /// With [`IdentifyOptions::frames`]: the model parameters held at their
     /// start values to fix the gauge freedom of the frames.
     pub gauge_fixed: Vec<String>,
+    /// What each unknown measures (same order as `names`): its unit in
+    /// files (degrees for angles) and reports.
+    pub kinds: Vec<crate::model::ParameterKind>,
 }
 
 /// One measurement's residuals and (optionally) Jacobian rows.
@@ -561,7 +578,7 @@ impl<M: KinematicModel + Clone> Problem<'_, M> {
                 Ok((f, j))
             }
             (ResidualKind::Inverse, Observation::Position(_)) => Err(ModelError::BadInput(
-                "the inverse residual needs full poses; position-only rows need --residual pose"
+                "the inverse residual needs full poses; position-only rows need `residual` pose"
                     .into(),
             )),
         }
@@ -840,7 +857,7 @@ pub fn identify<M: KinematicModel + Clone>(
     }
     if positions && options.residual == ResidualKind::Inverse {
         return Err(CalibrationError::BadInput(format!(
-            "{}: position-only rows need --residual pose (the inverse residual needs full poses)",
+            "{}: position-only rows need `residual` pose (the inverse residual needs full poses)",
             data.file.display()
         )));
     }
@@ -944,6 +961,7 @@ pub fn identify<M: KinematicModel + Clone>(
     if frames.is_some() {
         names.extend(FRAME_NAMES.iter().map(|n| n.to_string()));
     }
+    let kinds = unknown_kinds(start, free, positions, frames.is_some());
     // Scale of unknown c (model parameter, target coordinate or frame unknown).
     let unknown_scale = |c: usize| -> f64 {
         let nf = free.len();
@@ -1040,7 +1058,7 @@ pub fn identify<M: KinematicModel + Clone>(
             } else if let Some(ArgminError::InvalidParameter { text }) =
                 e.downcast_ref::<ArgminError>()
             {
-                format!("argmin Gauss-Newton: {text} (JᵀJ is singular: the free set is not identifiable from these poses; use --method levenberg-marquardt or a regularisation)")
+                format!("argmin Gauss-Newton: {text} (JᵀJ is singular: the free set is not identifiable from these poses; use `method` levenberg-marquardt or a regularisation)")
             } else {
                 e.to_string()
             };
@@ -1176,5 +1194,29 @@ pub fn identify<M: KinematicModel + Clone>(
         history,
         rows: n,
         gauge_fixed,
+        kinds,
     })
+}
+
+/// What each unknown measures, in the order of [`Identification::names`]:
+/// the free parameters' kinds, then the target point's three lengths, then
+/// the frames' translations (lengths) and rotation vectors (angles).
+fn unknown_kinds<M: KinematicModel + ?Sized>(
+    model: &M,
+    free: &[usize],
+    positions: bool,
+    frames: bool,
+) -> Vec<crate::model::ParameterKind> {
+    use crate::model::ParameterKind::{Angle, Length};
+    let all = model.parameter_kinds();
+    let mut kinds: Vec<_> = free.iter().map(|&k| all[k]).collect();
+    if positions {
+        kinds.extend([Length; 3]);
+    }
+    if frames {
+        for _ in 0..2 {
+            kinds.extend([Length, Length, Length, Angle, Angle, Angle]);
+        }
+    }
+    kinds
 }

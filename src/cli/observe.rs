@@ -21,6 +21,14 @@ use stewart_opt::KinematicModel;
 /// Largest number of pose files compared.
 const MAX_SETS: usize = 16;
 
+/// A pose with `|cos pitch|` below this is at the angles' roll/yaw
+/// singularity for `observe` (the pose residual's Jacobian grows as
+/// 1/|cos pitch|: beyond 1e3 times its size at pitch 0).
+const ANGLE_SINGULARITY_MARGIN: f64 = 1e-3;
+
+/// Poses of the pilot run that times the work at start-up.
+const PILOT_POSES: usize = 8;
+
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// Platform file (TOML).
@@ -166,14 +174,15 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         rank_tolerance: args.rank_tolerance,
         ..Default::default()
     };
-    observability
-        .validate()
-        .map_err(|e| CliError::Input(format!("--rank-tolerance: {e}")))?;
+    observability.validate()?;
     if args.poses.len() > MAX_SETS {
-        return Err(CliError::Input(format!(
-            "--poses: at most {MAX_SETS} files are compared, got {}",
-            args.poses.len()
-        )));
+        return Err(CliError::Arg {
+            arg: "--poses".into(),
+            message: format!(
+                "at most {MAX_SETS} files are compared, got {}",
+                args.poses.len()
+            ),
+        });
     }
     let unit = platform.units();
     let (noise, defaulted) = args.noise.with_case2_defaults(unit)?;
@@ -184,14 +193,13 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     let model = build_model(&platform, &args.model)?;
     let free = free_set(&model, &args.free, args.model.model)?;
     let scales = parameter_scales(&model, &args.free)?;
-    // Every pose file is read and checked before any work.
+    // Every pose file is read and checked before any work, by the one pose
+    // reader and its range rules (as ik and check).
     let mut sets: Vec<Vec<Pose>> = Vec::new();
+    let mut singular: Vec<String> = Vec::new();
     for f in &args.poses {
-        let poses: Vec<Pose> = read_poses(f, &CsvLimits::default())
-            .map_err(CliError::File)?
-            .into_iter()
-            .map(|(_, p)| p)
-            .collect();
+        let rows = super::io::read_pose_rows_for(f, &platform)?;
+        let poses: Vec<Pose> = rows.iter().map(|(_, a)| super::io::pose_from(*a)).collect();
         if poses.is_empty() || poses.len() > MAX_POSES {
             return Err(CliError::Input(format!(
                 "{}: needs 1 to {MAX_POSES} poses, has {}",
@@ -199,13 +207,57 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
                 poses.len()
             )));
         }
+        // Poses at the roll/yaw singularity of the angles (pitch ±90°): the
+        // pose residual is differentiated through the angles, so its Jacobian
+        // there is unbounded and the singular values say nothing of the
+        // parameters.
+        singular.extend(
+            rows.iter()
+                .zip(&poses)
+                .filter(|(_, p)| p.angle_singularity_margin() < ANGLE_SINGULARITY_MARGIN)
+                .map(|((line, _), _)| format!("{}:{line}", f.display())),
+        );
         sets.push(poses);
     }
+    if !singular.is_empty() {
+        super::warn(&format!(
+            "{} pose(s) at the roll/yaw singularity of the angles (pitch ±90°, |cos pitch| < {}): {}{}; the pose residual's Jacobian is unbounded there, so the singular values, rank and indices are not meaningful",
+            singular.len(),
+            stewart_opt::input::show(ANGLE_SINGULARITY_MARGIN),
+            singular.iter().take(5).cloned().collect::<Vec<_>>().join(", "),
+            if singular.len() > 5 { ", …" } else { "" }
+        ));
+    }
+    // The work counted as it is done (every factor): a Jacobian of 6 rows a
+    // pose and a column a free parameter (12 more with --frames), per set.
+    let columns = free.len() + if args.frames { 12 } else { 0 };
+    let total_poses: usize = sets.iter().map(Vec::len).sum();
+    stewart_opt::work::check_product(
+        "Jacobian entries",
+        &[
+            ("poses", total_poses as u64),
+            ("", 6),
+            ("free", columns as u64),
+        ],
+        stewart_opt::work::MAX_JACOBIAN_ENTRIES,
+    )?;
     let options = AssessOptions {
         frames: args.frames,
         observability,
         ..Default::default()
     };
+    // The estimate from a pilot of the same work (the first poses).
+    let k = sets[0].len().min(PILOT_POSES);
+    let (estimate, _) = stewart_opt::work::pilot(
+        "observe",
+        "poses",
+        total_poses as u64,
+        total_poses as u64,
+        k as u64,
+        format!("({columns} columns, {} set(s))", sets.len()),
+        || assess(&model, &sets[0][..k], &free, &scales, &noise, &options),
+    );
+    super::announce(&estimate, global);
     let mut results = Vec::new();
     for (f, poses) in args.poses.iter().zip(&sets) {
         let a = assess(&model, poses, &free, &scales, &noise, &options)
@@ -275,6 +327,8 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         v["file"] = json!(args.poses[0].display().to_string());
         v
     };
+    doc["angle_singular_poses"] = json!(singular);
+    doc["estimate"] = json!(estimate);
     doc["command"] = json!("observe");
     doc["platform"] = json!(platform.name());
     doc["model"] = json!(model.model_name());

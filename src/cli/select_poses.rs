@@ -48,8 +48,8 @@ pub struct Args {
     pub poses: Option<PathBuf>,
     #[command(flatten)]
     pub model: ModelArgs,
-    /// Free parameters: comma-separated names or globs (`b*,off?`); default all.
-    #[arg(long, value_name = "SET")]
+    /// Free parameters: comma-separated names or globs (`b*,off?`; a leading `-` removes); default all.
+    #[arg(long, value_name = "SET", allow_hyphen_values = true)]
     pub free: Option<String>,
     /// Criterion to maximise: O1, O3, O4, D, A or E.
     #[arg(long, default_value = "D")]
@@ -81,12 +81,10 @@ pub struct Args {
     pub no_report: bool,
 }
 
+/// A selection error, typed through the library's one error (its kind
+/// gives the exit code, its field the flag).
 pub(super) fn input(e: SelectError) -> CliError {
-    match e {
-        SelectError::Model(m) => CliError::Failed(m.to_string()),
-        SelectError::Relaxation(m) => CliError::Failed(format!("convex relaxation: {m}")),
-        e => CliError::Input(e.to_string()),
-    }
+    CliError::from(e)
 }
 
 /// A finite number or `null`.
@@ -107,24 +105,26 @@ pub(super) fn criteria_json(c: &CriteriaValues) -> Value {
 
 pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     let platform = load_platform(&args.platform)?;
-    let criterion = Criterion::parse(&args.criterion).ok_or_else(|| {
-        CliError::Input(format!(
-            "--criterion: '{}' is not one of O1, O3, O4, D, A, E",
-            args.criterion
-        ))
+    let criterion = Criterion::parse(&args.criterion).ok_or_else(|| CliError::Arg {
+        arg: "--criterion".into(),
+        message: format!(
+            "'{}' is not one of O1, O3, O4, D, A, E",
+            stewart_opt::input::truncate_echo(&args.criterion)
+        ),
     })?;
     if args.method == Method::Relax && !matches!(criterion, Criterion::A | Criterion::D) {
-        return Err(CliError::Input(format!(
-            "--method relax solves the A- or D-optimal relaxation (second-order and exponential cones); criterion {} needs a PSD cone, use --method exchange",
-            criterion.name()
-        )));
+        return Err(CliError::Arg {
+            arg: "--method".into(),
+            message: format!(
+                "relax solves the A- or D-optimal relaxation (second-order and exponential cones); criterion {} needs a PSD cone, use --method exchange",
+                criterion.name()
+            ),
+        });
     }
-    if !(args.max_angle.is_finite() && (0.0..=60.0).contains(&args.max_angle)) {
-        return Err(CliError::Input(format!(
-            "--max-angle must be in [0, 60] degrees (got {})",
-            args.max_angle
-        )));
-    }
+    super::distinct_outputs(&[
+        ("--out", args.out.as_deref()),
+        ("--report", args.report.as_deref()),
+    ])?;
     let copts = CandidateOptions {
         count: args.candidates,
         margin: args.margin,
@@ -165,11 +165,21 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     });
     // The report folder is checked before any work (the one mechanism).
     let report_out = match &report_dir {
-        Some(d) => Some(super::output_dir(d, global)?),
+        Some(d) => Some(super::output_dir_for(d, global, "--report")?),
         None => None,
     };
 
-    let estimate = stewart_opt::estimate::select_poses(copts.count, copts.max_attempts);
+    // Work counted by every factor: candidates × selected poses.
+    stewart_opt::work::check_product(
+        "candidate-pose pairs",
+        &[
+            ("candidates", copts.count as u64),
+            ("count", sopts.count as u64),
+        ],
+        stewart_opt::work::MAX_SELECTION_PAIRS,
+    )?;
+    let estimate =
+        stewart_opt::estimate::select_poses_pairs(copts.count, sopts.count, copts.max_attempts);
     super::announce(&estimate, global);
     let progress = bar(global.quiet, "candidates");
     let set = sample_candidates(&platform, &copts, &progress).map_err(input)?;
@@ -212,7 +222,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     }
     let mut report_path = None;
     if let (Some(dir), Some(o)) = (&report_dir, &report_out) {
-        o.create().map_err(CliError::Output)?;
+        o.create().map_err(CliError::from)?;
         let progress = bar(global.quiet, "criterion vs K");
         let k_rows = criterion_against_k(&blocks, &selection, &sopts, 100, args.seed, &progress)
             .map_err(|e| CliError::Failed(e.to_string()))?;
