@@ -13,7 +13,6 @@ use stewart_opt::calibration::precision::WeakCombination;
 use stewart_opt::calibration::{Observability, ObservabilityOptions};
 use stewart_opt::model::ParameterKind;
 use stewart_opt::pose::Pose;
-use stewart_opt::poses::{read_poses, CsvLimits};
 use stewart_opt::report::observe::{shown, ObserveView, SetView};
 use stewart_opt::report::Report;
 use stewart_opt::KinematicModel;
