@@ -12,6 +12,7 @@ use stewart_opt::calibration::select::{
 use stewart_opt::constraints::check;
 use stewart_opt::model::accurate::AccurateModel;
 use stewart_opt::model::check::perturbation_pose_error_jacobian;
+use stewart_opt::solve::cone::ConeStatus;
 use stewart_opt::{ConventionalModel, FkOptions, KinematicModel, Platform, Pose};
 
 fn fau() -> Platform {
@@ -285,7 +286,7 @@ fn relaxation_bounds_every_rounded_and_greedy_set_and_passes_its_kkt_check() {
         ..SelectOptions::default()
     };
     let relax = relax_a_optimal(&blocks, &so).unwrap();
-    assert_eq!(relax.status, "Solved");
+    assert_eq!(relax.status, ConeStatus::Solved);
     assert_eq!(relax.pool.len(), 120);
     let sum: f64 = relax.weights.iter().sum();
     assert!((sum - 1.0).abs() < 1e-12);
@@ -616,11 +617,15 @@ fn d_optimal_relaxation_bounds_the_exchange_and_passes_its_kkt_check() {
     // residuals must be within clarabel's reduced tolerance (1e-4) — the
     // KKT gap below is the independent check of the optimum.
     assert!(
-        relax.status == "Solved" || relax.status == "AlmostSolved",
+        relax.status == ConeStatus::Solved || relax.status == ConeStatus::AlmostSolved,
         "{}",
         relax.status
     );
-    let tol = if relax.status == "Solved" { 1e-7 } else { 1e-4 };
+    let tol = if relax.status == ConeStatus::Solved {
+        1e-7
+    } else {
+        1e-4
+    };
     assert!(
         relax.residuals.iter().all(|r| r.is_finite() && *r < tol),
         "{} with residuals {:?}",
@@ -631,7 +636,11 @@ fn d_optimal_relaxation_bounds_the_exchange_and_passes_its_kkt_check() {
     assert!((sum - 1.0).abs() < 1e-12);
     // KKT: Σu* equals log det M(w) at the recovered weights (to 1e-5 when
     // Solved; at clarabel's reduced accuracy the measured gap is 1e-4)
-    let gap_tol = if relax.status == "Solved" { 1e-5 } else { 5e-4 };
+    let gap_tol = if relax.status == ConeStatus::Solved {
+        1e-5
+    } else {
+        5e-4
+    };
     assert!(relax.bound >= relax.primal, "the weights are feasible");
     assert!(
         relax.gap < gap_tol,

@@ -32,8 +32,7 @@
 //! first (a cone does not depend on their length) and the multipliers
 //! returned for the normals as given.
 
-use clarabel::algebra::CscMatrix;
-use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+use crate::solve::cone::{self, Accuracy, Cone, ConeError, ConeSettings, StatusPolicy, Triplets};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
@@ -103,74 +102,56 @@ pub fn min_norm_element(
     let p = used.len();
     let nv = k + p + n;
     // P = diag(0, 0, I): ½‖r‖²
-    let pm = CscMatrix::new_from_triplets(
-        nv,
-        nv,
-        (k + p..nv).collect(),
-        (k + p..nv).collect(),
-        vec![1.0; n],
-    );
+    let mut pm = Triplets::with_capacity(nv, nv, n);
+    for i in k + p..nv {
+        pm.push(i, i, 1.0);
+    }
     let q = vec![0.0; nv];
-    let (mut ai, mut aj, mut av) = (Vec::new(), Vec::new(), Vec::new());
+    let mut am = Triplets::new(n + 1 + k + p, nv);
     let mut b = Vec::new();
     // rows 0..n: −Gλ − Âμ + r = 0
     for row in 0..n {
         for (j, g) in gradients.iter().enumerate() {
             if g[row] != 0.0 {
-                ai.push(row);
-                aj.push(j);
-                av.push(-g[row]);
+                am.push(row, j, -g[row]);
             }
         }
         for (c, &i) in used.iter().enumerate() {
             let x = normals[i][row] / norms[i];
             if x != 0.0 {
-                ai.push(row);
-                aj.push(k + c);
-                av.push(-x);
+                am.push(row, k + c, -x);
             }
         }
-        ai.push(row);
-        aj.push(k + p + row);
-        av.push(1.0);
+        am.push(row, k + p + row, 1.0);
         b.push(0.0);
     }
     // row n: Σλ = 1
     for j in 0..k {
-        ai.push(n);
-        aj.push(j);
-        av.push(1.0);
+        am.push(n, j, 1.0);
     }
     b.push(1.0);
     // rows n+1..: −λ ≤ 0, −μ ≤ 0
     for j in 0..k + p {
-        ai.push(n + 1 + j);
-        aj.push(j);
-        av.push(-1.0);
+        am.push(n + 1 + j, j, -1.0);
         b.push(0.0);
     }
-    let am = CscMatrix::new_from_triplets(n + 1 + k + p, nv, ai, aj, av);
-    let cones = [
-        SupportedConeT::ZeroConeT(n + 1),
-        SupportedConeT::NonnegativeConeT(k + p),
-    ];
-    let settings = DefaultSettings {
-        verbose: false,
-        max_iter: 200,
-        ..DefaultSettings::default()
-    };
-    let mut solver = DefaultSolver::new(&pm, &q, &am, &b, &cones, settings)
-        .map_err(|e| StationarityError::Solver(format!("setup failed: {e}")))?;
-    solver.solve();
-    let sol = &solver.solution;
-    let almost_solved = match sol.status {
-        SolverStatus::Solved => false,
-        SolverStatus::AlmostSolved => true,
-        other => return Err(StationarityError::Solver(format!("{other:?}"))),
-    };
-    if !sol.x.iter().all(|v| v.is_finite()) {
-        return Err(StationarityError::Solver("non-finite solution".into()));
-    }
+    let cones = [Cone::ZeroConeT(n + 1), Cone::NonnegativeConeT(k + p)];
+    let solver_error = |e: ConeError| StationarityError::Solver(e.to_string());
+    let sol = cone::solve(
+        &pm.upper_triangle().map_err(solver_error)?,
+        &q,
+        &am.to_csc().map_err(solver_error)?,
+        &b,
+        &cones,
+        &ConeSettings::with_max_iter(200),
+    )
+    .map_err(solver_error)?;
+    // the min-norm QP is well posed: clarabel's reduced accuracy is taken
+    // and flagged (`almost_solved`)
+    let almost_solved = sol
+        .accept(StatusPolicy::AcceptAlmostSolved)
+        .map_err(solver_error)?
+        == Accuracy::Reduced;
     let weights: Vec<f64> = sol.x[..k].iter().map(|w| w.max(0.0)).collect();
     let mut multipliers = vec![0.0; normals.len()];
     for (c, &i) in used.iter().enumerate() {

@@ -68,9 +68,8 @@ use crate::input::FileError;
 use crate::platform::{
     Generator, JointSpec, Limits, MountingKind, MountingSpec, Platform, PlatformError,
 };
+use crate::solve::cone::{self, Cone, ConeError, ConeSettings, ConeStatus, StatusPolicy, Triplets};
 use crate::workspace::design::DesignVar;
-use clarabel::algebra::CscMatrix;
-use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 use nalgebra::Vector3;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -214,7 +213,7 @@ pub struct SynthesisIteration {
     /// The free variables after this iteration.
     pub values: Vec<f64>,
     /// clarabel's status of this iteration's subproblem.
-    pub clarabel_status: String,
+    pub clarabel_status: ConeStatus,
     /// clarabel's iterations.
     pub clarabel_iterations: u32,
     /// Smallest relative margin of a leg or joint constraint over the task
@@ -376,7 +375,7 @@ pub struct Synthesis<'a> {
 
 struct Solved {
     z: Vec<f64>,
-    status: SolverStatus,
+    status: ConeStatus,
     iterations: u32,
     duals: Vec<(Row, f64)>,
 }
@@ -574,15 +573,18 @@ impl<'a> Synthesis<'a> {
         p
     }
 
+    /// Solve `p` with clarabel. The status is returned, not judged: the
+    /// caller applies its policy (the relaxation looks for infeasibility,
+    /// the iterations accept `Solved` and `AlmostSolved`); an accepted
+    /// status with a non-finite solution is an error here.
     fn solve(&self, p: &Program, iteration: usize) -> Result<Solved, SynthesisError> {
         let n = self.n();
-        let (mut ai, mut aj, mut av, mut b) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        let mut am = Triplets::new(0, n);
+        let mut b = Vec::new();
         let mut push = |coeffs: &[(usize, f64)], rhs: f64, b: &mut Vec<f64>| {
             let r = b.len();
             for &(j, x) in coeffs {
-                ai.push(r);
-                aj.push(j);
-                av.push(x);
+                am.push(r, j, x);
             }
             b.push(rhs);
         };
@@ -594,31 +596,27 @@ impl<'a> Synthesis<'a> {
                 push(&rows[t], rhs[t], &mut b);
             }
         }
-        let m = b.len();
-        let am = CscMatrix::new_from_triplets(m, n, ai, aj, av);
-        let pm = CscMatrix::new_from_triplets(n, n, vec![], vec![], vec![]);
+        am.set_rows(b.len());
         let mut q = vec![0.0; n];
         q[self.problem.objective_index()] = 1.0;
-        let mut cones = vec![SupportedConeT::NonnegativeConeT(p.nonneg.len())];
-        cones.extend(std::iter::repeat_n(
-            SupportedConeT::SecondOrderConeT(4),
-            p.soc.len(),
-        ));
-        let settings = DefaultSettings {
-            verbose: false,
-            max_iter: self.opts.subproblem_max_iter,
-            ..DefaultSettings::default()
+        let mut cones = vec![Cone::NonnegativeConeT(p.nonneg.len())];
+        cones.extend(std::iter::repeat_n(Cone::SecondOrderConeT(4), p.soc.len()));
+        let fail = |e: ConeError| SynthesisError::Subproblem {
+            iteration,
+            status: e.to_string(),
         };
-        let fail = |status: String| SynthesisError::Subproblem { iteration, status };
-        let mut solver = DefaultSolver::new(&pm, &q, &am, &b, &cones, settings)
-            .map_err(|e| fail(format!("setup failed: {e}")))?;
-        solver.solve();
-        let sol = &solver.solution;
+        let sol = cone::solve(
+            &Triplets::new(n, n).upper_triangle().map_err(fail)?,
+            &q,
+            &am.to_csc().map_err(fail)?,
+            &b,
+            &cones,
+            &ConeSettings::with_max_iter(self.opts.subproblem_max_iter),
+        )
+        .map_err(fail)?;
         let status = sol.status;
-        if matches!(status, SolverStatus::Solved | SolverStatus::AlmostSolved)
-            && !sol.x.iter().all(|v| v.is_finite())
-        {
-            return Err(fail("non-finite solution".into()));
+        if let Err(e @ ConeError::NonFinite) = sol.accept(StatusPolicy::AcceptAlmostSolved) {
+            return Err(fail(e));
         }
         let mut duals = Vec::with_capacity(p.nonneg.len() + p.soc.len());
         let nn = p.nonneg.len();
@@ -629,7 +627,7 @@ impl<'a> Synthesis<'a> {
             duals.push((*row, sol.z.get(nn + 4 * k).copied().unwrap_or(0.0)));
         }
         Ok(Solved {
-            z: sol.x.clone(),
+            z: sol.x,
             status,
             iterations: sol.iterations,
             duals,
@@ -821,10 +819,10 @@ impl<'a> Synthesis<'a> {
             // is any design in the box able to hold the task?
             let relax = self.solve(&self.program(None), 0)?;
             return match relax.status {
-                SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
+                status if status.is_primal_infeasible() => {
                     Err(SynthesisError::Unreachable {
                         message: format!(
-                            "even without Lmin (the only non-convex constraint) no values of the variables within their bounds satisfy the leg-length and joint-angle limits at all {} task samples (clarabel: {:?}); shrink the task region or widen the bounds",
+                            "even without Lmin (the only non-convex constraint) no values of the variables within their bounds satisfy the leg-length and joint-angle limits at all {} task samples (clarabel: {}); shrink the task region or widen the bounds",
                             self.poses.len(),
                             relax.status
                         ),
@@ -853,13 +851,15 @@ impl<'a> Synthesis<'a> {
         for it in 1..=self.opts.max_iterations {
             let uhat = self.directions(&z);
             let s = self.solve(&self.program(Some(&uhat)), it)?;
+            // the convex–concave iterations accept clarabel's reduced
+            // accuracy (counted in `almost_solved`, reported)
             match s.status {
-                SolverStatus::Solved => {}
-                SolverStatus::AlmostSolved => almost += 1,
+                ConeStatus::Solved => {}
+                ConeStatus::AlmostSolved => almost += 1,
                 other => {
                     return Err(SynthesisError::Subproblem {
                         iteration: it,
-                        status: format!("{other:?}"),
+                        status: other.to_string(),
                     })
                 }
             }
@@ -871,7 +871,7 @@ impl<'a> Synthesis<'a> {
                 iteration: it,
                 objective: s.z[obj],
                 values: s.z.clone(),
-                clarabel_status: format!("{:?}", s.status),
+                clarabel_status: s.status,
                 clarabel_iterations: s.iterations,
                 min_relative_margin: v.min_relative_margin,
                 feasible: v.passed(),

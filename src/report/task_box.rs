@@ -202,7 +202,7 @@ pub fn write_task_box_report(
             let mut r = vec![i.iteration.to_string(), i.objective.to_string()];
             r.extend(i.values.iter().map(|x| x.to_string()));
             r.extend([
-                i.clarabel_status.clone(),
+                i.clarabel_status.to_string(),
                 i.clarabel_iterations.to_string(),
                 i.min_relative_margin.to_string(),
                 i.feasible.to_string(),

@@ -4,6 +4,45 @@
 
 #[allow(unused_imports)]
 use super::*;
+use crate::solve::cone::{
+    self, Cone, ConeError, ConeSettings, ConeSolution, ConeStatus, StatusPolicy, Triplets,
+};
+use clarabel::algebra::CscMatrix;
+
+/// The relaxation's error from the cone helper's (the message names the
+/// status, iterations and residuals of a rejected solve).
+fn relax_error(e: ConeError) -> SelectError {
+    match e {
+        ConeError::Rejected {
+            status,
+            iterations,
+            residuals: [r_prim, r_dual],
+        } => SelectError::Relaxation(format!(
+            "clarabel stopped with status {status} after {iterations} iterations (residuals {r_prim:.2e}, {r_dual:.2e}); no selection from it"
+        )),
+        ConeError::Setup(m) => SelectError::Relaxation(format!("setup: {m}")),
+        other => SelectError::Relaxation(other.to_string()),
+    }
+}
+
+/// Solve a relaxation's cone program (`P = 0`) and apply `policy`.
+fn solve_relaxation(
+    nvar: usize,
+    q: &[f64],
+    a: &CscMatrix<f64>,
+    b: &[f64],
+    cones: &[Cone<f64>],
+    max_iter: u32,
+    policy: StatusPolicy,
+) -> Result<ConeSolution, SelectError> {
+    let p = Triplets::new(nvar, nvar)
+        .upper_triangle()
+        .map_err(relax_error)?;
+    let sol = cone::solve(&p, q, a, b, cones, &ConeSettings::with_max_iter(max_iter))
+        .map_err(relax_error)?;
+    sol.accept(policy).map_err(relax_error)?;
+    Ok(sol)
+}
 
 /// The outcome of the convex relaxation.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -14,7 +53,7 @@ pub struct Relaxation {
     pub weights: Vec<f64>,
     /// clarabel's status: `Solved`, or for the D-optimal relaxation also
     /// `AlmostSolved` (reduced accuracy; see `residuals` and `gap`).
-    pub status: String,
+    pub status: ConeStatus,
     /// Interior-point iterations.
     pub iterations: u32,
     /// Upper bound on the A criterion of any K distinct poses of `pool`:
@@ -36,10 +75,6 @@ pub fn relax_a_optimal(
     blocks: &[DMatrix<f64>],
     options: &SelectOptions,
 ) -> Result<Relaxation, SelectError> {
-    use clarabel::algebra::CscMatrix;
-    use clarabel::solver::{
-        DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
-    };
     let m = blocks.first().map(|b| b.ncols()).unwrap_or(0);
     options.validate(blocks.len(), m)?;
     let per = 6 * m * m;
@@ -77,8 +112,9 @@ pub fn relax_a_optimal(
             colptr.push(rowval.len());
         }
     }
+    // built column by column directly (rows ascending within a column):
+    // already compressed, no triplet sort of the ~6m² nonzeros per candidate
     let a = CscMatrix::new(nrows, nvar, colptr, rowval, nzval);
-    let p = CscMatrix::zeros((nvar, nvar));
     let mut q = vec![0.0; nvar];
     for k in 0..m {
         q[k * m + k] = -1.0;
@@ -87,24 +123,9 @@ pub fn relax_a_optimal(
     for i in 0..np {
         b[i * rows_per] = 1.0;
     }
-    let cones: Vec<SupportedConeT<f64>> = (0..np)
-        .map(|_| SupportedConeT::SecondOrderConeT(rows_per))
-        .collect();
-    let settings = DefaultSettings {
-        verbose: false,
-        max_iter: 200,
-        ..DefaultSettings::default()
-    };
-    let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings)
-        .map_err(|e| SelectError::Relaxation(format!("setup: {e:?}")))?;
-    solver.solve();
-    let sol = &solver.solution;
-    if sol.status != SolverStatus::Solved {
-        return Err(SelectError::Relaxation(format!(
-            "clarabel stopped with status {:?} after {} iterations (residuals {:.2e}, {:.2e}); no selection from it",
-            sol.status, sol.iterations, sol.r_prim, sol.r_dual
-        )));
-    }
+    let cones: Vec<Cone<f64>> = (0..np).map(|_| Cone::SecondOrderConeT(rows_per)).collect();
+    // the A-optimal dual SOCP solves to full accuracy: only `Solved`
+    let sol = solve_relaxation(nvar, &q, &a, &b, &cones, 200, StatusPolicy::SolvedOnly)?;
     let tr_u: f64 = (0..m).map(|k| sol.x[k * m + k]).sum();
     let z0: Vec<f64> = (0..np).map(|i| sol.z[i * rows_per].max(0.0)).collect();
     let total: f64 = z0.iter().sum();
@@ -128,12 +149,12 @@ pub fn relax_a_optimal(
     Ok(Relaxation {
         pool,
         weights,
-        status: format!("{:?}", sol.status),
+        status: sol.status,
         iterations: sol.iterations,
         bound,
         primal,
         gap: if gap.is_finite() { gap } else { f64::MAX },
-        residuals: [sol.r_prim, sol.r_dual],
+        residuals: sol.residuals(),
     })
 }
 
@@ -163,10 +184,6 @@ pub fn relax_d_optimal(
     blocks: &[DMatrix<f64>],
     options: &SelectOptions,
 ) -> Result<Relaxation, SelectError> {
-    use clarabel::algebra::CscMatrix;
-    use clarabel::solver::{
-        DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
-    };
     let m = blocks.first().map(|b| b.ncols()).unwrap_or(0);
     options.validate(blocks.len(), m)?;
     let per = 6 * m * m;
@@ -187,9 +204,9 @@ pub fn relax_d_optimal(
     let jidx = |r: usize, c: usize| oj + r * (r + 1) / 2 + c; // r >= c
     let otau = oj + m * (m + 1) / 2; // u_1 … u_m
     let nvar = otau + m;
-    let mut trip: Vec<(usize, usize, f64)> = Vec::with_capacity(np * per + np * m * 10);
+    let mut trip = Triplets::with_capacity(0, nvar, np * per + np * m * 10);
     let mut b: Vec<f64> = Vec::new();
-    let mut cones: Vec<SupportedConeT<f64>> = Vec::new();
+    let mut cones: Vec<Cone<f64>> = Vec::new();
     let mut row = 0usize;
     // (a) Σ_i H_iᵀ Z_i − J = 0 (m² rows) and Σ w = 1
     for r in 0..m {
@@ -199,91 +216,80 @@ pub fn relax_d_optimal(
                 for k in 0..6 {
                     let v = h[(k, r)];
                     if v != 0.0 {
-                        trip.push((row, oz + 6 * m * i + 6 * c + k, v));
+                        trip.push(row, oz + 6 * m * i + 6 * c + k, v);
                     }
                 }
             }
             if r >= c {
-                trip.push((row, jidx(r, c), -1.0));
+                trip.push(row, jidx(r, c), -1.0);
             }
             b.push(0.0);
             row += 1;
         }
     }
     for i in 0..np {
-        trip.push((row, ow + i, 1.0));
+        trip.push(row, ow + i, 1.0);
     }
     b.push(1.0);
     row += 1;
-    cones.push(SupportedConeT::ZeroConeT(m * m + 1));
+    cones.push(Cone::ZeroConeT(m * m + 1));
     // (b) w ≥ 0 and J_jj − Σ_i T_ij ≥ 0 (s = b − Ax ≥ 0)
     for i in 0..np {
-        trip.push((row, ow + i, -1.0));
+        trip.push(row, ow + i, -1.0);
         b.push(0.0);
         row += 1;
     }
     for j in 0..m {
-        trip.push((row, jidx(j, j), -1.0));
+        trip.push(row, jidx(j, j), -1.0);
         for i in 0..np {
-            trip.push((row, ot + i * m + j, 1.0));
+            trip.push(row, ot + i * m + j, 1.0);
         }
         b.push(0.0);
         row += 1;
     }
-    cones.push(SupportedConeT::NonnegativeConeT(np + m));
+    cones.push(Cone::NonnegativeConeT(np + m));
     // (c) rotated cones per (i, j): s = (T + w, T − w, 2 Z_i[:, j])
     for i in 0..np {
         for j in 0..m {
             let t = ot + i * m + j;
-            trip.push((row, t, -1.0));
-            trip.push((row, ow + i, -1.0));
-            trip.push((row + 1, t, -1.0));
-            trip.push((row + 1, ow + i, 1.0));
+            trip.push(row, t, -1.0);
+            trip.push(row, ow + i, -1.0);
+            trip.push(row + 1, t, -1.0);
+            trip.push(row + 1, ow + i, 1.0);
             for k in 0..6 {
-                trip.push((row + 2 + k, oz + 6 * m * i + 6 * j + k, -2.0));
+                trip.push(row + 2 + k, oz + 6 * m * i + 6 * j + k, -2.0);
             }
             b.extend_from_slice(&[0.0; 8]);
             row += 8;
-            cones.push(SupportedConeT::SecondOrderConeT(8));
+            cones.push(Cone::SecondOrderConeT(8));
         }
     }
     // (d) (u_j, 1, J_jj) in the exponential cone: u_j ≤ ln J_jj
     for j in 0..m {
-        trip.push((row, otau + j, -1.0));
-        trip.push((row + 2, jidx(j, j), -1.0));
+        trip.push(row, otau + j, -1.0);
+        trip.push(row + 2, jidx(j, j), -1.0);
         b.extend_from_slice(&[0.0, 1.0, 0.0]);
         row += 3;
-        cones.push(SupportedConeT::ExponentialConeT());
+        cones.push(Cone::ExponentialConeT());
     }
-    let (ri, (ci, vi)): (Vec<usize>, (Vec<usize>, Vec<f64>)) =
-        trip.into_iter().map(|(r, c, v)| (r, (c, v))).unzip();
-    let a = CscMatrix::new_from_triplets(row, nvar, ri, ci, vi);
-    let p = CscMatrix::zeros((nvar, nvar));
+    trip.set_rows(row);
+    let a = trip.to_csc().map_err(relax_error)?;
     let mut q = vec![0.0; nvar];
     for j in 0..m {
         q[otau + j] = -1.0;
     }
-    let settings = DefaultSettings {
-        verbose: false,
-        max_iter: 300,
-        ..DefaultSettings::default()
-    };
-    let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings)
-        .map_err(|e| SelectError::Relaxation(format!("setup: {e:?}")))?;
-    solver.solve();
-    let sol = &solver.solution;
     // `AlmostSolved` is clarabel's reduced-accuracy optimum (feasibility
     // 1e-4, gap 5e-5 instead of 1e-8): the usual end of this cone program
     // (module docs), accepted and reported as such with its residuals.
-    if !matches!(
-        sol.status,
-        SolverStatus::Solved | SolverStatus::AlmostSolved
-    ) {
-        return Err(SelectError::Relaxation(format!(
-            "clarabel stopped with status {:?} after {} iterations (residuals {:.2e}, {:.2e}); no selection from it",
-            sol.status, sol.iterations, sol.r_prim, sol.r_dual
-        )));
-    }
+    let sol = solve_relaxation(
+        nvar,
+        &q,
+        &a,
+        &b,
+        &cones,
+        300,
+        StatusPolicy::AcceptAlmostSolved,
+    )?;
     let logdet: f64 = (0..m).map(|j| sol.x[otau + j]).sum();
     let raw: Vec<f64> = (0..np).map(|i| sol.x[ow + i].max(0.0)).collect();
     let total: f64 = raw.iter().sum();
@@ -307,12 +313,12 @@ pub fn relax_d_optimal(
     Ok(Relaxation {
         pool,
         weights,
-        status: format!("{:?}", sol.status),
+        status: sol.status,
         iterations: sol.iterations,
         bound,
         primal,
         gap: if gap.is_finite() { gap } else { f64::MAX },
-        residuals: [sol.r_prim, sol.r_dual],
+        residuals: sol.residuals(),
     })
 }
 
