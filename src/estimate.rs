@@ -9,42 +9,20 @@
 //! of draws) and lower bounds for adaptive ones, whose upper bound is
 //! `max_units` (the refinement budget); the tests check both
 //! (`tests/progress.rs`).
+//!
+//! This module holds only the type and its formatting (layer 0): each
+//! module counts its own work and returns it as an `Estimate`
+//! (`VolumeOptions::line_solves`, `StudyOptions::identifications`,
+//! `CandidateOptions::work`, `tolerance::accuracy_work`,
+//! `design::scp_work`), with its own per-unit cost; callers add them up
+//! ([`Estimate::sum`]).
 
-use crate::workspace::sweep::{SweepKind, SweepSpec};
-use crate::workspace::volume::ROWS_PER_PANEL;
-use crate::workspace::{RpyBox, VolumeOptions};
 use serde::Serialize;
-
-/// Seconds per line solve (one ray through one orientation, every leg and
-/// constraint in closed form): the default standard-platform volume,
-/// 4.35 ms for 4,449 rays on two cores (BENCHMARKS.md, "Workspace").
-pub const SECONDS_PER_LINE_SOLVE: f64 = 1.0e-6;
-/// Seconds per general (accurate-model) forward kinematics solve on two
-/// cores: `accuracy problems/tolerances.toml`, 637,000 solves in 4.3 s wall
-/// (BENCHMARKS.md, "Accurate model").
-pub const SECONDS_PER_ACCURATE_FK: f64 = 6.8e-6;
-/// Seconds per candidate pose of a selection (drawn, checked, its
-/// identification Jacobian, its share of the greedy start and exchange):
-/// 2,000 candidates in 1.02 s (BENCHMARKS.md, "Pose selection").
-pub const SECONDS_PER_CANDIDATE: f64 = 5.1e-4;
-/// Seconds per identification of the calibration study (the whole
-/// `problems/calibration.toml` study, 1.28 s, has 31 identifications and
-/// its selections: BENCHMARKS.md, "The calibration study").
-pub const SECONDS_PER_IDENTIFICATION: f64 = 0.041;
-/// Seconds per SCP iteration of the design optimiser (a frozen-rule volume
-/// with its gradient, 1.26 ms, and a clarabel subproblem; 4 starts of
-/// `problems/max_volume.toml` in 582 ms: BENCHMARKS.md, "Design").
-pub const SECONDS_PER_SCP_ITERATION: f64 = 5.0e-3;
 
 /// How many times the work of its initial rule an adaptive volume typically
 /// does (6.4× for the default rule on the standard platform, 1.8–6.1× for
 /// tolerance 1e-2 with one or eight orientations: `tests/progress.rs`).
 pub const TYPICAL_REFINEMENT: u64 = 8;
-
-/// Largest number of line solves a workspace request may need under its
-/// initial rule (about 1,000 s at the benchmarked cost): beyond it the
-/// problem file is refused before any work.
-pub const MAX_LINE_SOLVES: u64 = 1_000_000_000;
 
 /// The estimated work of one computation.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -73,7 +51,9 @@ pub struct Estimate {
 }
 
 impl Estimate {
-    fn new(
+    /// The estimate of `units` units of work (`max_units` at most, for an
+    /// adaptive rule), at `per_unit` seconds each.
+    pub fn new(
         what: impl Into<String>,
         unit: &'static str,
         units: u64,
@@ -188,167 +168,6 @@ fn seconds(s: f64) -> String {
     }
 }
 
-/// Rays of the initial and of the largest adaptive rule of one volume: a
-/// row is `azimuth` rays, plus at most `KINK_BISECTIONS = 4` rays a
-/// signature change (at most one a ray) to locate kinks.
-fn volume_rays(opts: &VolumeOptions) -> (u64, u64) {
-    let az = opts.azimuth as u64;
-    let rows = opts.initial_panels as u64 * ROWS_PER_PANEL;
-    // every split computes two new panels: rows = 15 (2 max_panels − initial)
-    let max_rows = (2 * opts.max_panels as u64)
-        .saturating_sub(opts.initial_panels as u64)
-        .saturating_mul(ROWS_PER_PANEL);
-    (
-        rows.saturating_mul(az),
-        max_rows.saturating_mul(az).saturating_mul(5),
-    )
-}
-
-/// Work of one workspace volume ([`crate::workspace::volume`]) over
-/// `orientations` orientations: line solves = rays × orientations (the
-/// centre search and z-extent scans, a few thousand vertical lines, are
-/// not counted). Exact for the rows' nodes of a frozen rule
-/// (`initial_panels == max_panels`); the kink bisections add at most 4 rays
-/// per ray.
-pub fn volume(orientations: usize, opts: &VolumeOptions) -> Estimate {
-    let (rays, max_rays) = volume_rays(opts);
-    let o = orientations as u64;
-    Estimate::new(
-        "workspace volume",
-        "line solves",
-        rays.saturating_mul(o),
-        max_rays.saturating_mul(o),
-        format!(
-            "over {} orientation(s), {} rows of {} azimuths",
-            thousands(o),
-            opts.initial_panels as u64 * ROWS_PER_PANEL,
-            opts.azimuth
-        ),
-        SECONDS_PER_LINE_SOLVE,
-    )
-}
-
-/// Work of an orientation-convergence study ([`crate::workspace::orientation_convergence`]):
-/// one volume per sampling of `rpy`.
-pub fn convergence(rpy: &RpyBox, ns: &[usize], opts: &VolumeOptions) -> Estimate {
-    let parts: Vec<Estimate> = ns
-        .iter()
-        .map(|&n| volume(rpy.sample_count(n), opts))
-        .collect();
-    let mut e = Estimate::sum("convergence study", &parts);
-    e.detail = format!("over {} sampling(s)", ns.len());
-    e
-}
-
-/// Work of one sweep ([`crate::workspace::sweep::run_sweep`]).
-pub fn sweep(spec: &SweepSpec) -> Estimate {
-    let opts = VolumeOptions {
-        azimuth: spec.azimuth,
-        tolerance: spec.tolerance,
-        boundary: false,
-        ..Default::default()
-    };
-    let n = spec.values.len();
-    let mut e = match spec.kind {
-        SweepKind::RotationZ => Estimate::new(
-            "",
-            "line solves",
-            0,
-            0,
-            String::new(),
-            SECONDS_PER_LINE_SOLVE,
-        ),
-        SweepKind::OrientationBox => {
-            let one = volume(RpyBox::uniform(0.0, 1.0).sample_count(spec.samples), &opts);
-            Estimate::sum("", &vec![one; 2 * n])
-        }
-        _ => Estimate::sum("", &vec![volume(1, &opts); n * spec.orientations.len()]),
-    };
-    e.what = format!("sweep {}", spec.name);
-    e.detail = format!(
-        "over {} volume(s)",
-        crate::workspace::sweep::sweep_points(spec)
-    );
-    if spec.kind == SweepKind::RotationZ {
-        e.detail = format!("({} pose evaluations)", n);
-    }
-    e
-}
-
-/// Work of the accuracy Monte Carlo ([`crate::tolerance::montecarlo::monte_carlo`]):
-/// draws × poses × sources general forward kinematics solves (exact).
-pub fn accuracy(draws: usize, poses: usize, sources: usize) -> Estimate {
-    let n = (draws as u64)
-        .saturating_mul(poses as u64)
-        .saturating_mul(sources as u64);
-    Estimate::new(
-        "accuracy",
-        "forward kinematics solves",
-        n,
-        n,
-        format!("({draws} draws × {poses} poses × {sources} error sources)"),
-        SECONDS_PER_ACCURATE_FK,
-    )
-}
-
-/// Work of a pose selection: `candidates` candidate poses drawn (of at most
-/// `max_attempts` draws), each with its identification Jacobian.
-pub fn select_poses(candidates: usize, max_attempts: usize) -> Estimate {
-    Estimate::new(
-        "select-poses",
-        "candidates",
-        candidates as u64,
-        candidates as u64,
-        format!("(at most {} draws)", thousands(max_attempts as u64)),
-        SECONDS_PER_CANDIDATE,
-    )
-}
-
-/// Work of the simulated calibration study ([`crate::calibration::study::run`]):
-/// its identifications, counted from the options (exact): the main
-/// campaign, random and selected sets at every count and seed of the
-/// parameter-error study, and (unless the poses are listed) the gain
-/// comparison, one selected and `max(seeds, 5)` random sets. The per-unit
-/// cost includes the selections.
-pub fn calibration_study(o: &crate::calibration::study::StudyOptions) -> Estimate {
-    use crate::calibration::study::PoseSource;
-    let study = 2u64
-        .saturating_mul(o.counts.len() as u64)
-        .saturating_mul(o.seeds_per_count as u64);
-    let gain = match o.source {
-        PoseSource::Listed(_) => 0,
-        _ => 1 + o.seeds_per_count.max(5) as u64,
-    };
-    let n = 1u64.saturating_add(study).saturating_add(gain);
-    Estimate::new(
-        "simulate-calibration",
-        "identifications",
-        n,
-        n,
-        format!(
-            "({} candidates, {} count(s) × {} seed(s))",
-            thousands(o.candidates as u64),
-            o.counts.len(),
-            o.seeds_per_count
-        ),
-        SECONDS_PER_IDENTIFICATION,
-    )
-}
-
-/// Work of the design optimiser: at most `starts × max_iterations` SCP
-/// iterations (each start usually stops earlier).
-pub fn design(starts: usize, max_iterations: usize) -> Estimate {
-    let n = (starts as u64).saturating_mul(max_iterations as u64);
-    Estimate::new(
-        "design",
-        "SCP iterations at most",
-        n,
-        n,
-        format!("({starts} starts × {max_iterations} iterations)"),
-        SECONDS_PER_SCP_ITERATION,
-    )
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -367,16 +186,24 @@ mod tests {
     }
 
     #[test]
-    fn volume_counts_rows_azimuths_and_orientations() {
-        let o = VolumeOptions::default();
-        let e = volume(8, &o);
-        assert_eq!(e.units, 2 * 15 * 32 * 8);
-        assert_eq!(e.max_units, (2 * 64 - 2) * 15 * 32 * 5 * 8);
-        assert!(e.seconds.is_finite() && e.max_seconds >= e.seconds);
-        let l = e.line();
-        assert!(
-            l.contains("7,680 line solves") && l.contains("8 orientation"),
-            "{l}"
+    fn fixed_and_adaptive_estimates_and_their_sum() {
+        let fixed = Estimate::new("a", "solves", 10, 0, String::new(), 0.5);
+        assert_eq!(
+            (fixed.units, fixed.typical_units, fixed.max_units),
+            (10, 10, 10)
         );
+        assert_eq!(fixed.seconds, 5.0);
+        assert_eq!(fixed.line(), "a: 10 solves (est. 5.0 s)");
+        let adaptive = Estimate::new("b", "solves", 10, 1000, "x".into(), 1e-3);
+        assert_eq!(adaptive.typical_units, 10 * TYPICAL_REFINEMENT);
+        let capped = Estimate::new("c", "solves", 10, 20, String::new(), 1e-3);
+        assert_eq!(capped.typical_units, 20);
+        let s = Estimate::sum("all", &[fixed.clone(), adaptive.clone()]);
+        assert_eq!(s.units, 20);
+        assert_eq!(s.max_units, 1010);
+        assert_eq!(s.typical_units, 10 + 10 * TYPICAL_REFINEMENT);
+        assert!((s.seconds - (fixed.seconds + adaptive.seconds)).abs() < 1e-12);
+        let huge = Estimate::new("d", "solves", u64::MAX, 0, String::new(), 1.0);
+        assert_eq!(Estimate::sum("", &[huge.clone(), huge]).units, u64::MAX);
     }
 }

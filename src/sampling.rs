@@ -29,6 +29,14 @@ pub fn uniform_deviations(half_widths: &DVector<f64>, rng: &mut impl Rng) -> DVe
     })
 }
 
+/// A standard normal draw by Box–Muller (`rand_distr` is not a dependency
+/// of the crate): two uniform numbers, `u1` in `(0, 1]`, one normal.
+pub fn standard_normal(rng: &mut impl Rng) -> f64 {
+    let u1: f64 = 1.0 - rng.random::<f64>();
+    let u2: f64 = rng.random::<f64>();
+    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -43,5 +51,20 @@ mod tests {
         assert_ne!(a, c);
         assert_eq!(a[1], 0.0);
         assert!(a.iter().zip(h.iter()).all(|(x, h)| x.abs() <= *h));
+    }
+
+    #[test]
+    fn standard_normal_draws_have_mean_zero_and_variance_one() {
+        let mut r = draw_rng(3, 0);
+        let x: Vec<f64> = (0..20_000).map(|_| standard_normal(&mut r)).collect();
+        let n = x.len() as f64;
+        let mean = x.iter().sum::<f64>() / n;
+        let var = x.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0);
+        // 5 standard errors: 5/√n for the mean, 5·√(2/n) for the variance
+        assert!(mean.abs() < 5.0 / n.sqrt(), "{mean}");
+        assert!((var - 1.0).abs() < 5.0 * (2.0 / n).sqrt(), "{var}");
+        assert!(x.iter().all(|v| v.is_finite()));
+        let within = x.iter().filter(|v| v.abs() < 1.0).count() as f64 / n;
+        assert!((within - 0.6827).abs() < 0.015, "{within}");
     }
 }

@@ -7,13 +7,20 @@
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Mutex;
 use stewart_opt::estimate;
+use stewart_opt::model::accurate::AccurateModel;
+use stewart_opt::poses::{PoseSet, PoseSetKind};
 use stewart_opt::progress::Progress;
+use stewart_opt::tolerance::{
+    accuracy_work, monte_carlo, AccuracyOptions, ErrorSource, Tolerances,
+};
+use stewart_opt::workspace::convergence_line_solves;
 use stewart_opt::workspace::volume::ROWS_PER_PANEL;
 use stewart_opt::workspace::{
     orientation_convergence, orientation_convergence_with_progress, volume, volume_with_progress,
     OrientationSet, RpyBox, SetMode, VolumeOptions, VolumeStatus,
 };
 use stewart_opt::Platform;
+use stewart_opt::{Pose, Unit};
 
 /// Records every call: the advances, the totals, and whether the position
 /// ever went past the announced total or the total ever shrank.
@@ -164,7 +171,7 @@ fn estimate_is_exact_for_a_frozen_rule() {
     let set = OrientationSet::sampled_box(&RpyBox::uniform(0.0, 5.0), 2, SetMode::All);
     let centre = volume(&p, &set, &VolumeOptions::default()).unwrap().centre;
     let opts = VolumeOptions::frozen(centre.into(), 3, 24, 1e-3);
-    let e = estimate::volume(set.rotations.len(), &opts);
+    let e = opts.line_solves(set.rotations.len());
     let rec = Recorder::default();
     let r = volume_with_progress(&p, &set, &opts, &rec).unwrap();
     assert_eq!(r.panels, 3);
@@ -205,7 +212,7 @@ fn estimate_is_within_the_stated_factor_for_adaptive_rules() {
             tolerance,
             ..Default::default()
         };
-        let e = estimate::volume(set.rotations.len(), &opts);
+        let e = opts.line_solves(set.rotations.len());
         let r = volume(&p, &set, &opts).unwrap();
         let solves = r.rays as u64 * set.rotations.len() as u64;
         let ratio = solves as f64 / e.units as f64;
@@ -228,20 +235,52 @@ fn estimate_is_within_the_stated_factor_for_adaptive_rules() {
 fn convergence_estimate_sums_its_samplings() {
     let rpy = RpyBox::uniform(0.0, 10.0);
     let opts = VolumeOptions::default();
-    let e = estimate::convergence(&rpy, &[2, 3, 4], &opts);
+    let e = convergence_line_solves(&rpy, &[2, 3, 4], &opts);
     assert_eq!(e.units, (8 + 27 + 64) * 30 * 32);
     assert!(e.max_units > e.units);
     assert!(e.line().contains("convergence study"));
 }
 
+/// The accuracy estimate is the number of forward-kinematics solves the
+/// Monte Carlo really does: every (draw, pose, source) is counted by the
+/// run's statistics as a converged solve or a failure.
 #[test]
-fn accuracy_estimate_is_the_solve_count() {
-    let e = estimate::accuracy(200, 637, 5);
-    assert_eq!(e.units, 637_000);
+fn accuracy_estimate_is_the_solve_count_of_a_run() {
+    let platform = Platform::from_file(
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/fau.toml"),
+    )
+    .unwrap();
+    let model = AccurateModel::new(&platform);
+    let tol = Tolerances::dissertation(Unit::Ft);
+    let poses = vec![
+        Pose::from_rpy_deg(0.0, 0.0, 5.5, 0.0, 0.0, 0.0),
+        Pose::from_rpy_deg(2.0, -1.0, 5.0, 10.0, -5.0, 5.0),
+        Pose::from_rpy_deg(-0.5, 1.5, 6.5, -8.0, 6.0, 0.0),
+    ];
+    let sets = vec![
+        PoseSet::new("a", PoseSetKind::Listed, poses[..2].to_vec()),
+        PoseSet::new("b", PoseSetKind::Listed, poses[2..].to_vec()),
+    ];
+    let sources = [ErrorSource::All, ErrorSource::Base];
+    let opts = AccuracyOptions {
+        draws: 7,
+        rng_seed: 5,
+        ..AccuracyOptions::default()
+    };
+    let e = accuracy_work(opts.draws, poses.len(), sources.len());
+    let mc = monte_carlo(&model, &tol, &sets, &sources, &opts, &()).unwrap();
+    let done: usize = mc
+        .sources
+        .iter()
+        .flat_map(|s| &s.sets)
+        .flat_map(|s| &s.stats)
+        .map(|p| p.count + p.failures)
+        .sum();
+    assert_eq!(e.units, done as u64);
+    assert_eq!(e.units, 7 * 3 * 2);
     assert_eq!(e.max_units, e.units);
-    // the documented cost reproduces the measured run (4.3 s) within 10 %
-    assert!((e.seconds - 4.3).abs() < 0.43, "{}", e.seconds);
-    let huge = estimate::accuracy(usize::MAX, usize::MAX, 5);
+    // no overflow, no inf, for absurd sizes (refused by the cap before work)
+    let huge = accuracy_work(usize::MAX, usize::MAX, 5);
     assert_eq!(huge.units, u64::MAX);
     assert!(huge.seconds.is_finite());
 }

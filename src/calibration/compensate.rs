@@ -31,7 +31,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 /// Largest number of targets of one call.
-pub const MAX_TARGETS: usize = 1_000_000;
+pub const MAX_COMPENSATION_TARGETS: usize = 1_000_000;
 
 /// Readings of the conventional model with parameters `(b_i, p_i, off_i)`
 /// at `pose`: `r_i = |R p_i + q − b_i| − off_i`, section 6.1 with
@@ -134,9 +134,9 @@ where
     I: KinematicModel + ?Sized,
     N: KinematicModel + ?Sized,
 {
-    if targets.len() > MAX_TARGETS {
+    if targets.len() > MAX_COMPENSATION_TARGETS {
         return Err(ModelError::BadInput(format!(
-            "at most {MAX_TARGETS} targets (got {})",
+            "at most {MAX_COMPENSATION_TARGETS} targets (got {})",
             targets.len()
         )));
     }

@@ -79,7 +79,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         ..AccuracyOptions::default()
     };
     options.validate().map_err(failed)?;
-    let estimate = stewart_opt::estimate::accuracy(
+    let estimate = stewart_opt::tolerance::accuracy_work(
         draws,
         sets.iter().map(|s| s.poses.len()).sum(),
         ErrorSource::EVERY.len(),

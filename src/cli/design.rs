@@ -39,7 +39,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         max_iterations: problem.solver.max_iterations,
         ..Default::default()
     };
-    let estimate = stewart_opt::estimate::design(problem.solver.starts, opts.max_iterations);
+    let estimate = stewart_opt::design::scp_work(problem.solver.starts, opts.max_iterations);
     super::announce(&estimate, global);
     let progress = bar(global.quiet, "design (SCP iterations over all starts)");
     let result = optimise(&problem, &opts, 1e-3, &progress).map_err(|e| match e {

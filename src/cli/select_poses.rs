@@ -185,7 +185,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         None => None,
     };
 
-    let estimate = stewart_opt::estimate::select_poses(copts.count, copts.max_attempts);
+    let estimate = copts.work();
     super::announce(&estimate, global);
     let progress = bar(global.quiet, "candidates");
     let set = sample_candidates(&platform, &copts, &progress).map_err(input)?;

@@ -38,7 +38,7 @@ pub fn run_cmd(args: &Args, global: Global) -> Result<(), CliError> {
         .clone()
         .unwrap_or_else(|| PathBuf::from("reports").join(&stem));
     let out_dir = check_out_dir(&out, global)?;
-    let estimate = stewart_opt::estimate::calibration_study(&problem.options);
+    let estimate = problem.options.identifications();
     super::announce(&estimate, global);
     let pb = bar(global.quiet, "calibration study");
     let r = run(&problem, &pb).map_err(|e| match e {

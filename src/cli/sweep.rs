@@ -90,10 +90,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
             ),
         }));
     }
-    let parts: Vec<_> = specs
-        .iter()
-        .map(|s| stewart_opt::estimate::sweep(s))
-        .collect();
+    let parts: Vec<_> = specs.iter().map(|s| s.line_solves()).collect();
     let mut estimate = stewart_opt::estimate::Estimate::sum("sweep", &parts);
     estimate.detail = format!(
         "over {} sweep(s), {} point(s)",

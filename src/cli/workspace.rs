@@ -41,8 +41,8 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     let mut estimate = Estimate::sum(
         "workspace",
         &[
-            stewart_opt::estimate::volume(set.rotations.len(), &opts),
-            stewart_opt::estimate::convergence(&w.rpy, &w.convergence, &opts),
+            opts.line_solves(set.rotations.len()),
+            stewart_opt::workspace::convergence_line_solves(&w.rpy, &w.convergence, &opts),
         ],
     );
     estimate.detail = if w.convergence.is_empty() {

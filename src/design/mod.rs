@@ -241,3 +241,22 @@ pub fn platform_file_text(p: &Platform, name: &str, comment: &str) -> Result<Str
     }
     Ok(s)
 }
+
+/// Seconds per SCP iteration of the design optimiser (a frozen-rule volume
+/// with its gradient, 1.26 ms, and a clarabel subproblem; 4 starts of
+/// `problems/max_volume.toml` in 582 ms: BENCHMARKS.md, "Design").
+pub const SECONDS_PER_SCP_ITERATION: f64 = 5.0e-3;
+
+/// Work of the design optimiser: at most `starts × max_iterations` SCP
+/// iterations (each start usually stops earlier).
+pub fn scp_work(starts: usize, max_iterations: usize) -> crate::estimate::Estimate {
+    let n = (starts as u64).saturating_mul(max_iterations as u64);
+    crate::estimate::Estimate::new(
+        "design",
+        "SCP iterations at most",
+        n,
+        n,
+        format!("({starts} starts × {max_iterations} iterations)"),
+        SECONDS_PER_SCP_ITERATION,
+    )
+}

@@ -37,7 +37,8 @@ pub use crate::sampling::{draw_rng, uniform_deviations as draw_deviations};
 pub use findings::AccuracyFindings;
 pub use first_order::{error_jacobian, first_order, FirstOrder};
 pub use montecarlo::{
-    monte_carlo, reached_pose, AccuracyOptions, AccuracyResult, SetResult, SourceResult,
+    accuracy_work, monte_carlo, reached_pose, AccuracyOptions, AccuracyResult, SetResult,
+    SourceResult,
 };
 pub use problem::ToleranceProblem;
 pub use statistics::{ErrorStats, PoseStats};

@@ -395,3 +395,24 @@ pub fn monte_carlo<M: KinematicModel>(
         sources: out,
     })
 }
+
+/// Seconds per general (accurate-model) forward kinematics solve on two
+/// cores: `accuracy problems/tolerances.toml`, 637,000 solves in 4.3 s wall
+/// (BENCHMARKS.md, "Accurate model").
+pub const SECONDS_PER_ACCURATE_FK: f64 = 6.8e-6;
+
+/// Work of the accuracy Monte Carlo ([`monte_carlo`]): draws × poses ×
+/// sources general forward kinematics solves (exact).
+pub fn accuracy_work(draws: usize, poses: usize, sources: usize) -> crate::estimate::Estimate {
+    let n = (draws as u64)
+        .saturating_mul(poses as u64)
+        .saturating_mul(sources as u64);
+    crate::estimate::Estimate::new(
+        "accuracy",
+        "forward kinematics solves",
+        n,
+        n,
+        format!("({draws} draws × {poses} poses × {sources} error sources)"),
+        SECONDS_PER_ACCURATE_FK,
+    )
+}

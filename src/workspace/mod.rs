@@ -78,6 +78,7 @@ pub mod set;
 pub mod slice;
 pub mod sweep;
 pub mod volume;
+pub mod work;
 
 pub use boundary::{boundary_points, BoundaryPoint, BoundaryShare};
 pub use centre::find_centre;
@@ -91,6 +92,7 @@ pub use orientation::{OrientationSet, RpyBox, SetMode};
 pub use quadrature::{direction, MAX_AZIMUTH};
 pub use set::{frames, set_bounding_box, set_on_line};
 pub use volume::{volume, volume_with_progress, VolumeOptions, VolumeResult, VolumeStatus};
+pub use work::{convergence_line_solves, MAX_LINE_SOLVES};
 
 /// Errors of the workspace computations (bad options; a computation whose
 /// workspace is empty is not an error but a [`VolumeStatus`]).

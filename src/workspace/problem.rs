@@ -154,8 +154,8 @@ fn azimuth(c: &Ctx, field: &str, v: &Sp<i64>, default: usize) -> Result<usize, P
     }
 }
 
-/// Refuse requests whose estimated work ([`crate::estimate`]) under the
-/// initial rule exceeds [`crate::estimate::MAX_LINE_SOLVES`], before any
+/// Refuse requests whose estimated work ([`super::work`]) under the
+/// initial rule exceeds [`MAX_LINE_SOLVES`], before any
 /// work, naming the field that drives it.
 fn work_caps(
     c: &Ctx,
@@ -163,8 +163,9 @@ fn work_caps(
     workspace: &WorkspaceSpec,
     sweeps: &[SweepSpec],
 ) -> Result<(), ProblemError> {
-    use crate::estimate::{thousands, MAX_LINE_SOLVES};
-    let too_much = |e: crate::estimate::Estimate| {
+    use super::work::{convergence_line_solves, MAX_LINE_SOLVES};
+    use crate::estimate::{thousands, Estimate};
+    let too_much = |e: Estimate| {
         format!(
             "asks for about {} line solves ({}), more than the cap of {}; ask for fewer samples, azimuths or values",
             thousands(e.units),
@@ -177,7 +178,7 @@ fn work_caps(
         ..Default::default()
     };
     if let Some(w) = &raw.workspace {
-        let one = crate::estimate::volume(workspace.rpy.sample_count(workspace.samples), &opts);
+        let one = opts.line_solves(workspace.rpy.sample_count(workspace.samples));
         if one.units > MAX_LINE_SOLVES {
             let (field, span) = match (&w.samples, &w.azimuth) {
                 (Some(s), _) => ("workspace.samples", s.span()),
@@ -186,13 +187,13 @@ fn work_caps(
             };
             return c.err(field, span, too_much(one));
         }
-        let conv = crate::estimate::convergence(&workspace.rpy, &workspace.convergence, &opts);
+        let conv = convergence_line_solves(&workspace.rpy, &workspace.convergence, &opts);
         if let (true, Some(v)) = (conv.units > MAX_LINE_SOLVES, &w.convergence) {
             return c.err("workspace.convergence", v.span(), too_much(conv));
         }
     }
     for (k, (s, raw_s)) in sweeps.iter().zip(&raw.sweep).enumerate() {
-        let e = crate::estimate::sweep(s);
+        let e = s.line_solves();
         if e.units > MAX_LINE_SOLVES {
             let (field, span) = match &raw_s.samples {
                 Some(n) if s.kind == super::sweep::SweepKind::OrientationBox => {

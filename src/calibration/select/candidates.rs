@@ -35,9 +35,9 @@ impl CandidateOptions {
     /// Check ranges.
     pub fn validate(&self) -> Result<(), SelectError> {
         let bad = |s: String| Err(SelectError::BadOption(s));
-        if self.count == 0 || self.count > MAX_CANDIDATES {
+        if self.count == 0 || self.count > MAX_SELECTION_CANDIDATES {
             return bad(format!(
-                "--candidates must be in 1..={MAX_CANDIDATES} (got {})",
+                "--candidates must be in 1..={MAX_SELECTION_CANDIDATES} (got {})",
                 self.count
             ));
         }
@@ -222,4 +222,27 @@ pub fn scaled_blocks<M: KinematicModel + ?Sized>(
             Ok(h)
         })
         .collect()
+}
+
+/// Seconds per candidate pose of a selection (drawn, checked, its
+/// identification Jacobian, its share of the greedy start and exchange):
+/// 2,000 candidates in 1.02 s (BENCHMARKS.md, "Pose selection").
+pub const SECONDS_PER_CANDIDATE: f64 = 5.1e-4;
+
+impl CandidateOptions {
+    /// Work of a pose selection: `count` candidate poses drawn (of at most
+    /// `max_attempts` draws), each with its identification Jacobian.
+    pub fn work(&self) -> crate::estimate::Estimate {
+        crate::estimate::Estimate::new(
+            "select-poses",
+            "candidates",
+            self.count as u64,
+            self.count as u64,
+            format!(
+                "(at most {} draws)",
+                crate::estimate::thousands(self.max_attempts as u64)
+            ),
+            SECONDS_PER_CANDIDATE,
+        )
+    }
 }

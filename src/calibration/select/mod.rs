@@ -90,7 +90,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 /// Largest number of candidates.
-pub const MAX_CANDIDATES: usize = 100_000;
+pub const MAX_SELECTION_CANDIDATES: usize = 100_000;
 /// Largest number of poses to select.
 pub const MAX_COUNT: usize = 10_000;
 

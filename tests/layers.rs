@@ -1,0 +1,603 @@
+//! The library's layers (/work/shared/notes/architecture.md, the README's
+//! library map), enforced from the source: every `crate::…` and `super::…`
+//! path in `src/` (and, in a module's own files, the paths through its
+//! child modules) is resolved to the file it points at. A file may use
+//! only modules of lower layers (or its own module), and the files of one
+//! module may not import each other in a circle.
+//!
+//! The checker reads the text, not the compiler's resolution: comments and
+//! string literals are removed, `mod name { … }` blocks written inline (the
+//! unit tests) are tracked so that their `super::` means their file, and a
+//! path is resolved to the longest prefix that names a file module. A
+//! module's `mod.rs`'s `pub use` lines are its façade (the re-exports), not
+//! a dependency of the module on its children, and are not counted as edges.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::Path;
+
+/// Layer of every top-level module: each may use only lower layers. The
+/// same table as the README's library map.
+const LAYERS: &[(&str, u32)] = &[
+    ("units", 0),
+    ("input", 0),
+    ("pose", 0),
+    ("progress", 0),
+    ("sampling", 0),
+    ("estimate", 0),
+    ("error", 0),
+    ("platform", 1),
+    ("solve", 1),
+    ("constraints", 2),
+    ("model", 2),
+    ("workspace", 3),
+    ("poses", 3),
+    ("tolerance", 4),
+    ("design", 4),
+    ("calibration", 5),
+    ("report", 6),
+    ("cli", 7),
+];
+
+/// KNOWN CIRCLES, to be removed by the lead after merging: the files of
+/// `workspace/{boundary,quadrature,volume}` (branch `ws` puts the ray
+/// geometry in a leaf `rays.rs`) and of `design/{scp,evaluation,
+/// subproblem,bundle,starts}` (branch `des` makes the SCP a state with a
+/// pure subproblem) still import each other. A circle is allowed only if
+/// every file on it is listed here, in one group.
+const KNOWN_CIRCLES_TO_REMOVE_AFTER_MERGE: &[&[&str]] = &[
+    &[
+        "workspace/boundary.rs",
+        "workspace/quadrature.rs",
+        "workspace/volume.rs",
+    ],
+    &[
+        "design/scp.rs",
+        "design/evaluation.rs",
+        "design/subproblem.rs",
+        "design/bundle.rs",
+        "design/starts.rs",
+    ],
+];
+
+/// One source file: its path under `src/` and its text.
+struct Source {
+    path: String,
+    text: String,
+}
+
+/// A file's module path: `workspace/line.rs` → `[workspace, line]`,
+/// `workspace/mod.rs` → `[workspace]`; `main.rs` and `cli/…` are the
+/// binary's (`[cli, …]`), where `crate::` means the binary crate.
+fn module_of(path: &str) -> Vec<String> {
+    let p = path.trim_end_matches(".rs");
+    let mut segs: Vec<String> = p.split('/').map(String::from).collect();
+    if segs.last().map(|s| s == "mod").unwrap_or(false) {
+        segs.pop();
+    }
+    if segs == ["lib"] {
+        return vec![];
+    }
+    if segs == ["main"] {
+        return vec!["cli".into()];
+    }
+    segs
+}
+
+/// Remove comments, string and character literals (kept as empty `""` and
+/// `' '`), so that only code remains; line breaks are kept.
+fn strip(text: &str) -> String {
+    let c: Vec<char> = text.chars().collect();
+    let mut out = String::with_capacity(text.len());
+    let mut i = 0;
+    while i < c.len() {
+        let at = |k: usize| c.get(k).copied().unwrap_or('\0');
+        if c[i] == '/' && at(i + 1) == '/' {
+            while i < c.len() && c[i] != '\n' {
+                i += 1;
+            }
+        } else if c[i] == '/' && at(i + 1) == '*' {
+            let mut depth = 1;
+            i += 2;
+            while i < c.len() && depth > 0 {
+                if c[i] == '/' && at(i + 1) == '*' {
+                    depth += 1;
+                    i += 1;
+                } else if c[i] == '*' && at(i + 1) == '/' {
+                    depth -= 1;
+                    i += 1;
+                } else if c[i] == '\n' {
+                    out.push('\n');
+                }
+                i += 1;
+            }
+        } else if c[i] == 'r'
+            && (at(i + 1) == '"' || (at(i + 1) == '#' && (at(i + 2) == '"' || at(i + 2) == '#')))
+            && !(i > 0 && (c[i - 1].is_alphanumeric() || c[i - 1] == '_'))
+        {
+            // raw string r#"…"#
+            let mut j = i + 1;
+            let mut hashes = 0;
+            while at(j) == '#' {
+                hashes += 1;
+                j += 1;
+            }
+            j += 1; // the quote
+            loop {
+                if j >= c.len() {
+                    break;
+                }
+                if c[j] == '"' && (0..hashes).all(|h| at(j + 1 + h) == '#') {
+                    j += 1 + hashes;
+                    break;
+                }
+                if c[j] == '\n' {
+                    out.push('\n');
+                }
+                j += 1;
+            }
+            out.push_str("\"\"");
+            i = j;
+        } else if c[i] == '"' {
+            let mut j = i + 1;
+            while j < c.len() && c[j] != '"' {
+                if c[j] == '\\' {
+                    j += 1;
+                }
+                if at(j) == '\n' {
+                    out.push('\n');
+                }
+                j += 1;
+            }
+            out.push_str("\"\"");
+            i = j + 1;
+        } else if c[i] == '\'' && (at(i + 2) == '\'' || (at(i + 1) == '\\' && at(i + 3) == '\'')) {
+            // a character literal ('x', '\n'); lifetimes ('a) are left alone
+            out.push_str("' '");
+            i += if at(i + 1) == '\\' { 4 } else { 3 };
+            if at(i - 1) != '\'' {
+                // '\u{…}': skip to the closing quote
+                while i < c.len() && c[i] != '\'' {
+                    i += 1;
+                }
+                i += 1;
+            }
+        } else {
+            out.push(c[i]);
+            i += 1;
+        }
+    }
+    out
+}
+
+/// A use tree after `crate::`/`super::`: `a::b`, `a::{b, c::d}`, `a::*`,
+/// flattened to its paths (a glob or a group stops at its prefix).
+fn use_tree(s: &[char], mut i: usize, prefix: &[String], out: &mut Vec<Vec<String>>) -> usize {
+    let mut path = prefix.to_vec();
+    loop {
+        while i < s.len() && s[i].is_whitespace() {
+            i += 1;
+        }
+        if i < s.len() && s[i] == '{' {
+            i += 1;
+            loop {
+                while i < s.len() && (s[i].is_whitespace() || s[i] == ',') {
+                    i += 1;
+                }
+                if i >= s.len() || s[i] == '}' {
+                    return i + 1;
+                }
+                i = use_tree(s, i, &path, out);
+            }
+        }
+        let start = i;
+        while i < s.len() && (s[i].is_alphanumeric() || s[i] == '_') {
+            i += 1;
+        }
+        if i == start {
+            // `*` or anything else ends the path at its prefix
+            if i < s.len() && s[i] == '*' {
+                i += 1;
+            }
+            out.push(path);
+            return i;
+        }
+        path.push(s[start..i].iter().collect());
+        let mut j = i;
+        while j < s.len() && s[j].is_whitespace() {
+            j += 1;
+        }
+        if s.get(j) == Some(&':') && s.get(j + 1) == Some(&':') {
+            i = j + 2;
+        } else {
+            out.push(path);
+            return i;
+        }
+    }
+}
+
+/// Every module path a file refers to, absolute (from the crate root),
+/// with whether it sits on a `pub use` line (a re-export).
+fn references(
+    file_module: &[String],
+    children: &BTreeSet<String>,
+    code: &str,
+) -> Vec<(Vec<String>, bool)> {
+    let s: Vec<char> = code.chars().collect();
+    let mut out = Vec::new();
+    // inline `mod name {` blocks: (brace depth at which they close)
+    let mut inline: Vec<usize> = Vec::new();
+    let mut depth = 0usize;
+    let mut line_start = 0usize;
+    let mut i = 0;
+    let word_at = |i: usize, w: &str| -> bool {
+        let wc: Vec<char> = w.chars().collect();
+        s.len() >= i + wc.len()
+            && s[i..i + wc.len()] == wc[..]
+            && (i == 0 || !(s[i - 1].is_alphanumeric() || s[i - 1] == '_' || s[i - 1] == ':'))
+            && s.get(i + wc.len())
+                .map(|c| !(c.is_alphanumeric() || *c == '_'))
+                .unwrap_or(true)
+    };
+    while i < s.len() {
+        match s[i] {
+            '\n' => {
+                line_start = i + 1;
+                i += 1;
+                continue;
+            }
+            '{' => {
+                depth += 1;
+                i += 1;
+                continue;
+            }
+            '}' => {
+                if inline.last() == Some(&depth) {
+                    inline.pop();
+                }
+                depth = depth.saturating_sub(1);
+                i += 1;
+                continue;
+            }
+            _ => {}
+        }
+        if word_at(i, "mod") {
+            // `mod name {`: an inline module
+            let mut j = i + 3;
+            while j < s.len() && s[j].is_whitespace() {
+                j += 1;
+            }
+            while j < s.len() && (s[j].is_alphanumeric() || s[j] == '_') {
+                j += 1;
+            }
+            while j < s.len() && s[j].is_whitespace() {
+                j += 1;
+            }
+            if s.get(j) == Some(&'{') {
+                inline.push(depth + 1);
+            }
+            i += 3;
+            continue;
+        }
+        let line: String = s[line_start..i].iter().collect();
+        let reexport = line.trim_start().starts_with("pub use")
+            || line.trim_start().starts_with("pub(crate) use");
+        // the module the path starts from, and where its tree begins
+        let mut base: Option<(Vec<String>, usize)> = None;
+        if word_at(i, "crate") && s.get(i + 5) == Some(&':') && s.get(i + 6) == Some(&':') {
+            base = Some((vec![], i + 7));
+        } else if word_at(i, "self") && s.get(i + 4) == Some(&':') && s.get(i + 5) == Some(&':') {
+            base = Some((file_module.to_vec(), i + 6));
+        } else if word_at(i, "super") {
+            let mut m = file_module.to_vec();
+            // inside an inline module, the first `super` is the file itself
+            let mut skip = inline.len();
+            let mut j = i;
+            while word_at(j, "super") && s.get(j + 5) == Some(&':') && s.get(j + 6) == Some(&':') {
+                if skip > 0 {
+                    skip -= 1;
+                } else {
+                    m.pop();
+                }
+                j += 7;
+            }
+            if j > i {
+                base = Some((m, j));
+            }
+        } else if s[i].is_alphabetic() {
+            // a path through a child module: `line::LegFrame`
+            let start = i;
+            let mut j = i;
+            while j < s.len() && (s[j].is_alphanumeric() || s[j] == '_') {
+                j += 1;
+            }
+            let w: String = s[start..j].iter().collect();
+            if children.contains(&w)
+                && word_at(start, &w)
+                && s.get(j) == Some(&':')
+                && s.get(j + 1) == Some(&':')
+                && inline.is_empty()
+            {
+                base = Some((file_module.to_vec(), start));
+            } else {
+                i = j.max(i + 1);
+                continue;
+            }
+        }
+        match base {
+            Some((m, start)) => {
+                let mut paths = Vec::new();
+                i = use_tree(&s, start, &m, &mut paths);
+                out.extend(paths.into_iter().map(|p| (p, reexport)));
+            }
+            None => i += 1,
+        }
+    }
+    out
+}
+
+/// An import the layers forbid, or a circle, as a message.
+fn check(sources: &[Source]) -> Vec<String> {
+    let layer: BTreeMap<&str, u32> = LAYERS.iter().copied().collect();
+    // file modules, by module path
+    let files: BTreeMap<Vec<String>, &str> = sources
+        .iter()
+        .map(|s| (module_of(&s.path), s.path.as_str()))
+        .collect();
+    let mut problems = Vec::new();
+    let mut edges: BTreeMap<&str, BTreeSet<&str>> = BTreeMap::new();
+    for src in sources {
+        let me = module_of(&src.path);
+        let in_bin = src.path == "main.rs" || src.path.starts_with("cli/");
+        let children: BTreeSet<String> = files
+            .keys()
+            .filter(|k| k.len() == me.len() + 1 && k[..me.len()] == me[..])
+            .map(|k| k[me.len()].clone())
+            .collect();
+        let Some(top) = me.first() else { continue };
+        let Some(&mine) = layer.get(top.as_str()) else {
+            problems.push(format!(
+                "{}: module `{top}` has no layer in LAYERS",
+                src.path
+            ));
+            continue;
+        };
+        for (path, reexport) in references(&me, &children, &strip(&src.text)) {
+            if in_bin && !path.first().map(|p| p == "cli").unwrap_or(false) {
+                // `crate::` in the binary is the binary crate; its modules
+                // all live under cli/ (main.rs declares `mod cli`)
+                continue;
+            }
+            let Some(target_top) = path.first() else {
+                continue;
+            };
+            let Some(&theirs) = layer.get(target_top.as_str()) else {
+                continue; // a crate-root item (`crate::Platform`) or an external name
+            };
+            if target_top != top && theirs >= mine {
+                problems.push(format!(
+                    "{}: uses `{}` (layer {theirs}) from `{top}` (layer {mine}): only lower layers may be used",
+                    src.path,
+                    path.join("::")
+                ));
+            }
+            if target_top == top {
+                // the file it points at: the longest prefix naming a file
+                let target = (1..=path.len())
+                    .rev()
+                    .find_map(|k| files.get(&path[..k]).copied());
+                if let Some(t) = target {
+                    let is_parent_facade = reexport && me.len() < path.len();
+                    if t != src.path && !is_parent_facade {
+                        edges.entry(src.path.as_str()).or_default().insert(t);
+                    }
+                }
+            }
+        }
+    }
+    for cycle in circles(&edges) {
+        let allowed = KNOWN_CIRCLES_TO_REMOVE_AFTER_MERGE
+            .iter()
+            .any(|group| cycle.iter().all(|f| group.contains(f)));
+        if !allowed {
+            problems.push(format!(
+                "files import each other in a circle: {}",
+                cycle.join(" → ")
+            ));
+        }
+    }
+    problems
+}
+
+/// The strongly connected components of more than one file (Tarjan).
+fn circles<'a>(edges: &BTreeMap<&'a str, BTreeSet<&'a str>>) -> Vec<Vec<&'a str>> {
+    struct T<'a, 'e> {
+        edges: &'e BTreeMap<&'a str, BTreeSet<&'a str>>,
+        index: BTreeMap<&'a str, usize>,
+        low: BTreeMap<&'a str, usize>,
+        stack: Vec<&'a str>,
+        on: BTreeSet<&'a str>,
+        out: Vec<Vec<&'a str>>,
+    }
+    fn visit<'a>(t: &mut T<'a, '_>, v: &'a str) {
+        let n = t.index.len();
+        t.index.insert(v, n);
+        t.low.insert(v, n);
+        t.stack.push(v);
+        t.on.insert(v);
+        let next: Vec<&'a str> = t
+            .edges
+            .get(v)
+            .map(|s| s.iter().copied().collect())
+            .unwrap_or_default();
+        for w in next {
+            if !t.index.contains_key(w) {
+                visit(t, w);
+                let l = t.low[v].min(t.low[w]);
+                t.low.insert(v, l);
+            } else if t.on.contains(w) {
+                let l = t.low[v].min(t.index[w]);
+                t.low.insert(v, l);
+            }
+        }
+        if t.low[v] == t.index[v] {
+            let mut comp = Vec::new();
+            while let Some(w) = t.stack.pop() {
+                t.on.remove(w);
+                comp.push(w);
+                if w == v {
+                    break;
+                }
+            }
+            if comp.len() > 1 {
+                comp.sort_unstable();
+                t.out.push(comp);
+            }
+        }
+    }
+    let mut t = T {
+        edges,
+        index: BTreeMap::new(),
+        low: BTreeMap::new(),
+        stack: Vec::new(),
+        on: BTreeSet::new(),
+        out: Vec::new(),
+    };
+    let nodes: Vec<&str> = edges.keys().copied().collect();
+    for v in nodes {
+        if !t.index.contains_key(v) {
+            visit(&mut t, v);
+        }
+    }
+    t.out
+}
+
+fn read_tree(root: &Path, dir: &Path, out: &mut Vec<Source>) {
+    let mut entries: Vec<_> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    entries.sort();
+    for p in entries {
+        if p.is_dir() {
+            read_tree(root, &p, out);
+        } else if p.extension().map(|e| e == "rs").unwrap_or(false) {
+            out.push(Source {
+                path: p
+                    .strip_prefix(root)
+                    .unwrap()
+                    .to_string_lossy()
+                    .replace('\\', "/"),
+                text: std::fs::read_to_string(&p).unwrap(),
+            });
+        }
+    }
+}
+
+#[test]
+fn the_library_has_no_upward_import_and_no_circle() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let mut sources = Vec::new();
+    read_tree(&root, &root, &mut sources);
+    assert!(sources.len() > 100, "read {} files", sources.len());
+    let problems = check(&sources);
+    assert!(problems.is_empty(), "{}", problems.join("\n"));
+}
+
+#[test]
+fn every_top_level_module_has_a_layer() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let lib = std::fs::read_to_string(root.join("lib.rs")).unwrap();
+    let layer: BTreeMap<&str, u32> = LAYERS.iter().copied().collect();
+    for line in strip(&lib).lines() {
+        if let Some(name) = line.trim().strip_prefix("pub mod ") {
+            let name = name.trim_end_matches(';').trim();
+            assert!(layer.contains_key(name), "`{name}` has no layer");
+        }
+    }
+}
+
+fn src(path: &str, text: &str) -> Source {
+    Source {
+        path: path.into(),
+        text: text.into(),
+    }
+}
+
+#[test]
+fn the_checker_finds_an_upward_import() {
+    let ok = [
+        src("workspace/mod.rs", "pub mod line;\npub use line::*;\n"),
+        src(
+            "workspace/line.rs",
+            "use crate::platform::Platform;\nuse super::super::pose::Pose;\n",
+        ),
+        src("platform/mod.rs", "use crate::{units::Unit, input};\n"),
+    ];
+    assert_eq!(check(&ok), Vec::<String>::new());
+    // an upward path in a use group, in code, and through `super::super`
+    for text in [
+        "use crate::{units::Unit, calibration::study};",
+        "fn f() { let x = crate::design::run(); }",
+        "use super::super::tolerance::draw;",
+    ] {
+        let bad = [src("workspace/line.rs", text)];
+        let p = check(&bad);
+        assert_eq!(p.len(), 1, "{text}: {p:?}");
+        assert!(p[0].contains("only lower layers"), "{p:?}");
+    }
+    // the same layer is not lower
+    assert_eq!(
+        check(&[src("poses/mod.rs", "use crate::workspace::line;")]).len(),
+        1
+    );
+    // comments, strings and doc links are not imports
+    assert!(check(&[src(
+        "workspace/line.rs",
+        "/// see [`crate::calibration`]\n// crate::design\nconst S: &str = \"crate::report\";\n"
+    )])
+    .is_empty());
+    // an inline test module's `super` is its file
+    assert!(check(&[src(
+        "units.rs",
+        "#[cfg(test)]\nmod tests {\n    use super::*;\n    fn f() { let s = format!(\"{{}}\"); }\n}\n"
+    )])
+    .is_empty());
+    // a module without a layer
+    assert_eq!(check(&[src("newthing.rs", "")]).len(), 1);
+}
+
+#[test]
+fn the_checker_finds_a_circle_between_files_of_one_module() {
+    let files = |a: &str, b: &str| {
+        vec![
+            src(
+                "tolerance/mod.rs",
+                "pub mod a;\npub mod b;\npub use a::*;\npub use b::*;\n",
+            ),
+            src("tolerance/a.rs", a),
+            src("tolerance/b.rs", b),
+        ]
+    };
+    assert!(check(&files("use super::b::X;", "pub struct X;")).is_empty());
+    let p = check(&files("use super::b::X;", "use crate::tolerance::a::Y;"));
+    assert_eq!(p.len(), 1, "{p:?}");
+    assert!(
+        p[0].contains("circle") && p[0].contains("tolerance/a.rs"),
+        "{p:?}"
+    );
+    // through the parent: b uses the façade's item, and mod.rs uses a in code
+    let mut f = files("use super::b::X;", "use super::Z;");
+    f[0].text.push_str("pub struct Z;\nfn g() { a::h(); }\n");
+    assert_eq!(check(&f).len(), 1, "{:?}", check(&f));
+    // the known circles are allowed, a new file in them is not
+    let known = [
+        src("workspace/volume.rs", "use super::boundary::B;"),
+        src("workspace/boundary.rs", "use super::volume::V;"),
+    ];
+    assert!(check(&known).is_empty());
+    let new = [
+        src("workspace/volume.rs", "use super::line::B;"),
+        src("workspace/line.rs", "use super::volume::V;"),
+    ];
+    assert_eq!(check(&new).len(), 1);
+}
