@@ -44,6 +44,15 @@ const LAYERS: &[(&str, u32)] = &[
 /// subproblem,bundle,starts}` (branch `des` makes the SCP a state with a
 /// pure subproblem) still import each other. A circle is allowed only if
 /// every file on it is listed here, in one group.
+///
+/// The last three groups are a module root and its child using each other
+/// (found by this test, in no one's brief): `model/mod.rs` defines
+/// `KinematicModel`, whose default `forward` calls `forward.rs`, which uses
+/// the trait; `platform/mod.rs` parses through `file.rs`'s schema, which
+/// builds `Platform`; `report/svg.rs` returns `report/mod.rs`'s
+/// `ReportError` (branch `user` rewrites `svg.rs`). Each is broken by moving
+/// the shared type into a leaf file (`model/kinematic.rs`,
+/// `platform/types.rs`, `report/error.rs`).
 const KNOWN_CIRCLES_TO_REMOVE_AFTER_MERGE: &[&[&str]] = &[
     &[
         "workspace/boundary.rs",
@@ -57,6 +66,9 @@ const KNOWN_CIRCLES_TO_REMOVE_AFTER_MERGE: &[&[&str]] = &[
         "design/bundle.rs",
         "design/starts.rs",
     ],
+    &["model/mod.rs", "model/forward.rs"],
+    &["platform/mod.rs", "platform/file.rs"],
+    &["report/mod.rs", "report/svg.rs"],
 ];
 
 /// One source file: its path under `src/` and its text.
@@ -216,7 +228,7 @@ fn use_tree(s: &[char], mut i: usize, prefix: &[String], out: &mut Vec<Vec<Strin
 }
 
 /// Every module path a file refers to, absolute (from the crate root),
-/// with whether it sits on a `pub use` line (a re-export).
+/// with whether it sits on a `use` line.
 fn references(
     file_module: &[String],
     children: &BTreeSet<String>,
@@ -279,8 +291,9 @@ fn references(
             continue;
         }
         let line: String = s[line_start..i].iter().collect();
-        let reexport = line.trim_start().starts_with("pub use")
-            || line.trim_start().starts_with("pub(crate) use");
+        let t = line.trim_start();
+        let on_use_line =
+            t.starts_with("use ") || t.starts_with("pub use ") || t.starts_with("pub(");
         // the module the path starts from, and where its tree begins
         let mut base: Option<(Vec<String>, usize)> = None;
         if word_at(i, "crate") && s.get(i + 5) == Some(&':') && s.get(i + 6) == Some(&':') {
@@ -292,7 +305,11 @@ fn references(
             // inside an inline module, the first `super` is the file itself
             let mut skip = inline.len();
             let mut j = i;
-            while word_at(j, "super") && s.get(j + 5) == Some(&':') && s.get(j + 6) == Some(&':') {
+            while s
+                .get(j..j + 7)
+                .map(|w| w.iter().collect::<String>() == "super::")
+                == Some(true)
+            {
                 if skip > 0 {
                     skip -= 1;
                 } else {
@@ -327,7 +344,7 @@ fn references(
             Some((m, start)) => {
                 let mut paths = Vec::new();
                 i = use_tree(&s, start, &m, &mut paths);
-                out.extend(paths.into_iter().map(|p| (p, reexport)));
+                out.extend(paths.into_iter().map(|p| (p, on_use_line)));
             }
             None => i += 1,
         }
@@ -343,6 +360,7 @@ fn check(sources: &[Source]) -> Vec<String> {
         .iter()
         .map(|s| (module_of(&s.path), s.path.as_str()))
         .collect();
+    let facades = facades(sources, &files);
     let mut problems = Vec::new();
     let mut edges: BTreeMap<&str, BTreeSet<&str>> = BTreeMap::new();
     for src in sources {
@@ -361,7 +379,7 @@ fn check(sources: &[Source]) -> Vec<String> {
             ));
             continue;
         };
-        for (path, reexport) in references(&me, &children, &strip(&src.text)) {
+        for (path, on_use_line) in references(&me, &children, &strip(&src.text)) {
             if in_bin && !path.first().map(|p| p == "cli").unwrap_or(false) {
                 // `crate::` in the binary is the binary crate; its modules
                 // all live under cli/ (main.rs declares `mod cli`)
@@ -385,9 +403,20 @@ fn check(sources: &[Source]) -> Vec<String> {
                 let target = (1..=path.len())
                     .rev()
                     .find_map(|k| files.get(&path[..k]).copied());
+                // a name a module's façade imports from one of its children
+                // is that child's: `super::Active` → `design/outcome.rs`
+                let target = target.map(|t| {
+                    let k = module_of(t).len();
+                    path.get(k)
+                        .and_then(|name| facades.get(t).and_then(|f| f.get(name)))
+                        .copied()
+                        .unwrap_or(t)
+                });
                 if let Some(t) = target {
-                    let is_parent_facade = reexport && me.len() < path.len();
-                    if t != src.path && !is_parent_facade {
+                    // a module's `use` lines into its own children are its
+                    // façade (wiring), not a dependency of its code
+                    let facade = on_use_line && path.len() > me.len() && path[..me.len()] == me[..];
+                    if t != src.path && !facade {
                         edges.entry(src.path.as_str()).or_default().insert(t);
                     }
                 }
@@ -406,6 +435,69 @@ fn check(sources: &[Source]) -> Vec<String> {
         }
     }
     problems
+}
+
+/// For every file with child modules, the names its `use` lines import from
+/// a child, with that child's file: `pub use outcome::{Active, Kkt}` maps
+/// `Active` and `Kkt` to `outcome.rs`; a glob maps the `pub` items the child
+/// defines.
+fn facades<'a>(
+    sources: &'a [Source],
+    files: &BTreeMap<Vec<String>, &'a str>,
+) -> BTreeMap<&'a str, BTreeMap<String, &'a str>> {
+    let text: BTreeMap<&str, String> = sources
+        .iter()
+        .map(|s| (s.path.as_str(), strip(&s.text)))
+        .collect();
+    let mut out: BTreeMap<&str, BTreeMap<String, &str>> = BTreeMap::new();
+    for src in sources {
+        let me = module_of(&src.path);
+        let children: BTreeSet<String> = files
+            .keys()
+            .filter(|k| k.len() == me.len() + 1 && k[..me.len()] == me[..])
+            .map(|k| k[me.len()].clone())
+            .collect();
+        if children.is_empty() {
+            continue;
+        }
+        let map = out.entry(src.path.as_str()).or_default();
+        for stmt in text[src.path.as_str()].split(';') {
+            let t = stmt.trim_start();
+            if !(t.starts_with("use ") || t.starts_with("pub")) {
+                continue;
+            }
+            let Some(rest) = t.find("use ").map(|k| &t[k + 4..]) else {
+                continue;
+            };
+            let chars: Vec<char> = rest.chars().collect();
+            let mut paths = Vec::new();
+            use_tree(&chars, 0, &[], &mut paths);
+            for p in paths {
+                let Some(child) = p.first().filter(|c| children.contains(*c)) else {
+                    continue;
+                };
+                let mut cm = me.clone();
+                cm.push(child.clone());
+                let Some(&cf) = files.get(&cm) else { continue };
+                if p.len() >= 2 {
+                    map.insert(p[p.len() - 1].clone(), cf);
+                } else {
+                    // a glob: the child's own pub items
+                    let words: Vec<&str> = text[cf]
+                        .split(|c: char| !(c.is_alphanumeric() || c == '_'))
+                        .filter(|w| !w.is_empty())
+                        .collect();
+                    for w in words.windows(3) {
+                        let kinds = ["fn", "struct", "enum", "const", "trait", "type", "static"];
+                        if w[0] == "pub" && kinds.contains(&w[1]) {
+                            map.insert(w[2].to_string(), cf);
+                        }
+                    }
+                }
+            }
+        }
+    }
+    out
 }
 
 /// The strongly connected components of more than one file (Tarjan).

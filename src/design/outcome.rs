@@ -5,7 +5,6 @@
 //! start ([`LocalOptimum`]), so that a non-converged run says so with its
 //! residuals.
 
-use super::stationarity::Stationarity;
 use serde::Serialize;
 
 /// Why a local run stopped.
@@ -153,4 +152,30 @@ pub struct LocalOptimum {
     pub almost_solved: usize,
     /// History.
     pub history: Vec<Iteration>,
+}
+
+/// The nonsmooth stationarity measure at a design, as reported (computed
+/// by [`super::stationarity`]).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Stationarity {
+    /// Sampling radius `ε` (scaled variables, the box is `[0, 1]ⁿ`).
+    pub epsilon: f64,
+    /// `‖d*‖₂`: the min-norm element of the sampled gradients' hull plus the
+    /// active constraints' cone (scaled variables, relative volume
+    /// `f = −V/V₀`).
+    pub measure: f64,
+    /// The tolerance the measure is tested against.
+    pub tolerance: f64,
+    /// Whether `measure ≤ tolerance`: ε-Clarke stationary.
+    pub stationary: bool,
+    /// Sampled points besides the design itself.
+    pub samples: usize,
+    /// The design and the sampled points (file values of the free
+    /// variables; the design first).
+    pub points: Vec<Vec<f64>>,
+    /// Convex weights of their gradients (same order; sum 1).
+    pub weights: Vec<f64>,
+    /// Multipliers of the ε-active constraints and bounds, in the units of
+    /// [`Active`] (volume per unit relaxation).
+    pub active: Vec<Active>,
 }

@@ -35,7 +35,6 @@
 use crate::solve::cone::{self, Accuracy, Cone, ConeError, ConeSettings, StatusPolicy, Triplets};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use serde::Serialize;
 
 /// Errors of the min-norm computation.
 #[derive(Debug, thiserror::Error)]
@@ -214,30 +213,9 @@ pub fn ball_samples(x: &[f64], epsilon: f64, m: usize, seed: u64) -> Vec<Vec<f64
         .collect()
 }
 
-/// The nonsmooth stationarity measure at a design, as reported.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Stationarity {
-    /// Sampling radius `ε` (scaled variables, the box is `[0, 1]ⁿ`).
-    pub epsilon: f64,
-    /// `‖d*‖₂`: the min-norm element of the sampled gradients' hull plus the
-    /// active constraints' cone (scaled variables, relative volume
-    /// `f = −V/V₀`).
-    pub measure: f64,
-    /// The tolerance the measure is tested against.
-    pub tolerance: f64,
-    /// Whether `measure ≤ tolerance`: ε-Clarke stationary.
-    pub stationary: bool,
-    /// Sampled points besides the design itself.
-    pub samples: usize,
-    /// The design and the sampled points (file values of the free
-    /// variables; the design first).
-    pub points: Vec<Vec<f64>>,
-    /// Convex weights of their gradients (same order; sum 1).
-    pub weights: Vec<f64>,
-    /// Multipliers of the ε-active constraints and bounds, in the units of
-    /// [`super::Active`] (volume per unit relaxation).
-    pub active: Vec<super::Active>,
-}
+/// The reported measure lives with the other results of a local run
+/// ([`super::outcome`]); re-exported here, where it is computed.
+pub use super::outcome::Stationarity;
 
 #[cfg(test)]
 mod tests {
