@@ -94,11 +94,22 @@ fn noise_free_conventional_compensation_reaches_the_targets() {
         );
         assert!(t.rotation_distance(&reached) < 1e-9);
         assert!(residual.position < 1e-9 && residual.rotation_deg < 1e-7);
-        // the closed form directly, from the parameter vector
+        // the model built from the bare parameter vector is the same model
+        // (a round trip through `conventional_from_array`), and its readings
+        // are the leg lengths of the geometry: |plate joint in {B} − base
+        // joint| − offset, with the plate joint moved by the pose as a point
         let mut u = [0.0; 42];
         u.copy_from_slice(actual.parameters().as_slice());
-        let direct = conventional_readings(&conventional_from_array(&u).unwrap(), t);
-        assert!((direct - r).norm() < 1e-12);
+        let rebuilt = conventional_from_array(&u).unwrap();
+        assert_eq!(rebuilt.parameters(), actual.parameters());
+        let direct = conventional_readings(&rebuilt, t);
+        for i in 0..6 {
+            let joint = nalgebra::Point3::from(actual.plate[i]);
+            let in_base = t.rotation.transform_point(&joint) + t.position;
+            let length = (in_base - nalgebra::Point3::from(actual.base[i])).norm();
+            assert!((direct[i] - (length - actual.offsets[i])).abs() < 1e-12);
+            assert!((r[i] - direct[i]).abs() < 1e-12);
+        }
         // predicted uncompensated error = the real platform at nominal readings
         let rn = nominal.readings(t).unwrap();
         let at_nominal = actual.forward(&rn, None, &tight()).unwrap().pose;

@@ -148,6 +148,8 @@ fn with_noise_parameter_errors_shrink_as_poses_are_added() {
     };
     let all: Vec<usize> = (0..42).collect();
     let mut means = Vec::new();
+    // normalised errors (identified − true)/σ of every parameter and trial
+    let mut z = Vec::new();
     for n in [10, 20, 40] {
         let mut total = 0.0;
         for trial in 0..3u64 {
@@ -169,12 +171,26 @@ fn with_noise_parameter_errors_shrink_as_poses_are_added() {
                     "{n} poses, {}: error {e:e} > 5·{se:e}",
                     r.names[k]
                 );
+                z.push((v - truth.parameters()[k]) / se);
             }
             total += (r.model.parameters() - truth.parameters()).norm();
         }
         means.push(total / 3.0);
     }
     assert!(means[1] < means[0] && means[2] < means[1], "{means:?}");
+    // ... and are not overestimated either (the one-sided 5σ bound above
+    // passes any σ too large): the normalised errors have RMS ≈ 1 and about
+    // 68 % of them lie within ±1σ, as for a calibrated standard error. 378
+    // values, correlated within a trial: bounds of ±30 % on the RMS and
+    // 50–85 % within 1σ (a σ twice too large gives RMS 0.5 and ~95 %).
+    let rms = (z.iter().map(|v| v * v).sum::<f64>() / z.len() as f64).sqrt();
+    let within = z.iter().filter(|v| v.abs() < 1.0).count() as f64 / z.len() as f64;
+    eprintln!(
+        "normalised errors: RMS {rms:.3}, {:.1} % within 1σ",
+        100.0 * within
+    );
+    assert!((0.7..=1.3).contains(&rms), "RMS of (error/σ) = {rms}");
+    assert!((0.5..=0.85).contains(&within), "{within} within 1σ");
 }
 
 #[test]

@@ -35,13 +35,11 @@ pub const MAX_COMPENSATION_TARGETS: usize = 1_000_000;
 
 /// Readings of the conventional model with parameters `(b_i, p_i, off_i)`
 /// at `pose`: `r_i = |R p_i + q − b_i| − off_i`, section 6.1 with
-/// eqs. (2.2)–(2.3). No allocation, no iteration (≈ 40 ns).
+/// eqs. (2.2)–(2.3), the model's own [`ConventionalModel::leg_readings`].
+/// No allocation, no iteration (≈ 40 ns).
 #[inline]
 pub fn conventional_readings(model: &ConventionalModel, pose: &Pose) -> Vector6<f64> {
-    let r = pose.rotation.matrix();
-    Vector6::from_fn(|i, _| {
-        (r * model.plate[i] + pose.position - model.base[i]).norm() - model.offsets[i]
-    })
+    model.leg_readings(pose)
 }
 
 /// The conventional model of a parameter vector in the order of

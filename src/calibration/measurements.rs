@@ -462,3 +462,91 @@ mod tests {
         assert!(e.contains(":3:") && e.contains("more than 1"), "{e}");
     }
 }
+
+/// The name [`Measurements::new`] gives a set built in memory (in place of
+/// a file name in its errors).
+pub const IN_MEMORY: &str = "<in memory>";
+
+impl Measurements {
+    /// Measurements built by a program, validated as the CSV reader
+    /// validates a file ([`Measurements::from_csv_str`]) with the same
+    /// `limits`: at most `max_rows` rows, every coordinate and reading
+    /// finite, coordinates within `±max_coordinate`, rotations orthonormal
+    /// within `quaternion_tolerance`, readings within `limits.readings`,
+    /// and one kind of observation for all rows (a file has one layout).
+    /// Errors name the field (`x`, `rotation`, `l4`) and the row (1-based,
+    /// as the line of a file; a row's own `line`, if non-zero, is kept).
+    pub fn new(rows: Vec<Measurement>, limits: &MeasurementLimits) -> Result<Self, FileError> {
+        let file = Path::new(IN_MEMORY);
+        if rows.len() > limits.max_rows {
+            return Err(invalid(
+                file,
+                "rows",
+                None,
+                format!("more than {} measurement rows", limits.max_rows),
+            ));
+        }
+        let mut rows = rows;
+        let first_is_pose = rows.first().map(|r| r.pose().is_some());
+        for (k, row) in rows.iter_mut().enumerate() {
+            if row.line == 0 {
+                row.line = k + 1;
+            }
+            let line = Some(row.line);
+            let bad = |field: &str, message: String| Err(invalid(file, field, line, message));
+            let (position, rotation) = match &row.observation {
+                Observation::Pose(p) => (p.position, Some(*p.rotation.matrix())),
+                Observation::Position(q) => (*q, None),
+            };
+            if Some(rotation.is_some()) != first_is_pose {
+                return bad(
+                    "observation",
+                    "mixes full poses and target positions (one kind for all rows)".into(),
+                );
+            }
+            for (c, name) in ["x", "y", "z"].iter().enumerate() {
+                let v = position[c];
+                if !v.is_finite() {
+                    return bad(name, format!("must be finite (got {v})"));
+                }
+                if v.abs() > limits.max_coordinate {
+                    return bad(name, format!("{v} is beyond ±{}", limits.max_coordinate));
+                }
+            }
+            if let Some(r) = rotation {
+                if !r.iter().all(|v| v.is_finite()) {
+                    return bad("rotation", "must be finite".into());
+                }
+                let off = (r.transpose() * r - nalgebra::Matrix3::identity()).amax();
+                if off > limits.quaternion_tolerance {
+                    return bad(
+                        "rotation",
+                        format!(
+                            "is not a rotation: |RᵀR − I| = {off:.3e} (tolerance {})",
+                            limits.quaternion_tolerance
+                        ),
+                    );
+                }
+            }
+            for i in 0..6 {
+                let v = row.readings[i];
+                let name = format!("l{}", i + 1);
+                if !v.is_finite() {
+                    return bad(&name, format!("must be finite (got {v})"));
+                }
+                if let Some((lo, hi)) = limits.readings {
+                    if v < lo || v > hi {
+                        return bad(
+                            &name,
+                            format!("reading {v} is outside the plausible range [{lo}, {hi}]"),
+                        );
+                    }
+                }
+            }
+        }
+        Ok(Measurements {
+            file: file.to_path_buf(),
+            rows,
+        })
+    }
+}

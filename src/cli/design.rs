@@ -35,10 +35,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     // Checked before any work: a bad path, or a folder with a user's files
     // (without --force), is refused here.
     let out = output_dir(&dir, global)?;
-    let opts = ScpOptions {
-        max_iterations: problem.solver.max_iterations,
-        ..Default::default()
-    };
+    let opts = ScpOptions::for_problem(&problem);
     let estimate = stewart_opt::design::scp_work(problem.solver.starts, opts.max_iterations);
     super::announce(&estimate, global);
     let progress = bar(global.quiet, "design (SCP iterations over all starts)");

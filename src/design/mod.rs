@@ -260,3 +260,15 @@ pub fn scp_work(starts: usize, max_iterations: usize) -> crate::estimate::Estima
         SECONDS_PER_SCP_ITERATION,
     )
 }
+
+impl ScpOptions {
+    /// The defaults with the problem file's `[solver]` settings
+    /// (`max_iterations`): what [`optimise`] should run unless a program
+    /// chooses otherwise.
+    pub fn for_problem(problem: &DesignProblem) -> Self {
+        ScpOptions {
+            max_iterations: problem.solver.max_iterations,
+            ..Default::default()
+        }
+    }
+}

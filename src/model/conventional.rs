@@ -22,6 +22,17 @@ pub struct ConventionalModel {
 }
 
 impl ConventionalModel {
+    /// The readings at `pose` in closed form, `r_i = |R p_i + q − b_i| −
+    /// off_i` (eqs. 2.2–2.3): infallible, no allocation, no iteration (the
+    /// controller's compensation path calls it directly).
+    #[inline]
+    pub fn leg_readings(&self, pose: &Pose) -> Vector6<f64> {
+        let r = pose.rotation.matrix();
+        Vector6::from_fn(|i, _| {
+            (r * self.plate[i] + pose.position - self.base[i]).norm() - self.offsets[i]
+        })
+    }
+
     /// The nominal model of a platform (zero offsets).
     pub fn new(platform: &Platform) -> Self {
         Self::from_parts(*platform.base_joints(), *platform.plate_joints(), [0.0; 6])
@@ -104,10 +115,7 @@ impl KinematicModel for ConventionalModel {
     /// `r_i = |R p_i + q − b_i| − off_i`, eqs. (2.2)–(2.3).
     #[inline]
     fn readings(&self, pose: &Pose) -> Result<Vector6<f64>, ModelError> {
-        let r = pose.rotation.matrix();
-        Ok(Vector6::from_fn(|i, _| {
-            (r * self.plate[i] + pose.position - self.base[i]).norm() - self.offsets[i]
-        }))
+        Ok(self.leg_readings(pose))
     }
 
     /// Row `i`: `[u_iᵀ, (R p_i × u_i)ᵀ]` with `u_i = l_i/|l_i|`.
