@@ -252,12 +252,12 @@ fn accuracy_estimate_is_the_solve_count_of_a_run() {
     .unwrap();
     let model = AccurateModel::new(&platform);
     let tol = Tolerances::dissertation(Unit::Ft);
-    let poses = vec![
+    let poses = [
         Pose::from_rpy_deg(0.0, 0.0, 5.5, 0.0, 0.0, 0.0),
         Pose::from_rpy_deg(2.0, -1.0, 5.0, 10.0, -5.0, 5.0),
         Pose::from_rpy_deg(-0.5, 1.5, 6.5, -8.0, 6.0, 0.0),
     ];
-    let sets = vec![
+    let sets = [
         PoseSet::new("a", PoseSetKind::Listed, poses[..2].to_vec()),
         PoseSet::new("b", PoseSetKind::Listed, poses[2..].to_vec()),
     ];

@@ -380,89 +380,6 @@ fn invalid(file: &Path, field: &str, line: Option<usize>, message: String) -> Fi
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn parse(text: &str) -> Result<Measurements, FileError> {
-        Measurements::from_csv_str(text, Path::new("m.csv"), &MeasurementLimits::default())
-    }
-
-    #[test]
-    fn layouts_and_round_trip() {
-        let m = parse("# comment\nx,y,z,roll_deg,pitch_deg,yaw_deg,l1,l2,l3,l4,l5,l6\n0,0,5,10,0,0,1,2,3,4,5,6\n\n").unwrap();
-        assert_eq!(m.rows.len(), 1);
-        assert_eq!(m.rows[0].line, 3);
-        let back = parse(&m.to_csv()).unwrap();
-        let (a, b) = (m.rows[0].pose().unwrap(), back.rows[0].pose().unwrap());
-        assert!(a.rotation_distance(b) < 1e-15 && a.position_distance(b) == 0.0);
-        let q = parse("l1,l2,l3,l4,l5,l6,x,y,z,qw,qx,qy,qz\n1,2,3,4,5,6,0,0,5,1,0,0,0\n").unwrap();
-        assert_eq!(q.rows[0].readings[5], 6.0);
-        assert!(
-            q.rows[0]
-                .pose()
-                .unwrap()
-                .rotation_distance(&Pose::identity())
-                < 1e-15
-        );
-        let p = parse("x,y,z,l1,l2,l3,l4,l5,l6\n1,2,3,1,1,1,1,1,1\n").unwrap();
-        assert!(p.all_positions());
-    }
-
-    #[test]
-    fn bad_rows_name_file_line_and_column() {
-        let h = "x,y,z,roll_deg,pitch_deg,yaw_deg,l1,l2,l3,l4,l5,l6\n";
-        let e = parse(&format!("{h}0,0,5,0,0,0,1,2,x3,4,5,6\n"))
-            .unwrap_err()
-            .to_string();
-        assert!(
-            e.starts_with("m.csv:2:") && e.contains("`l3`") && e.contains("x3"),
-            "{e}"
-        );
-        let e = parse(&format!("{h}0,0,5,0,0,0,1,2,NaN,4,5,6\n"))
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains(":2:") && e.contains("finite"), "{e}");
-        let e = parse(&format!("{h}0,0,5,0,0,0,1,2\n"))
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains(":2:") && e.contains("8 values"), "{e}");
-        let e = parse("x,y,z,qw,qx,qy,qz,l1,l2,l3,l4,l5,l6\n0,0,5,1,0.1,0,0,1,1,1,1,1,1\n")
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains(":2:") && e.contains("quaternion norm"), "{e}");
-        let e = parse("x,y,z,a\n").unwrap_err().to_string();
-        assert!(e.contains(":1:") && e.contains("header"), "{e}");
-        let limits = MeasurementLimits {
-            readings: Some((0.0, 3.0)),
-            ..Default::default()
-        };
-        let e = Measurements::from_csv_str(
-            &format!("{h}0,0,5,0,0,0,1,2,3,4,5,6\n"),
-            Path::new("m.csv"),
-            &limits,
-        )
-        .unwrap_err()
-        .to_string();
-        assert!(
-            e.contains(":2:") && e.contains("`l4`") && e.contains("plausible"),
-            "{e}"
-        );
-        let limits = MeasurementLimits {
-            max_rows: 1,
-            ..Default::default()
-        };
-        let e = Measurements::from_csv_str(
-            &format!("{h}0,0,5,0,0,0,1,1,1,1,1,1\n0,0,5,0,0,0,1,1,1,1,1,1\n"),
-            Path::new("m.csv"),
-            &limits,
-        )
-        .unwrap_err()
-        .to_string();
-        assert!(e.contains(":3:") && e.contains("more than 1"), "{e}");
-    }
-}
-
 /// The name [`Measurements::new`] gives a set built in memory (in place of
 /// a file name in its errors).
 pub const IN_MEMORY: &str = "<in memory>";
@@ -548,5 +465,88 @@ impl Measurements {
             file: file.to_path_buf(),
             rows,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(text: &str) -> Result<Measurements, FileError> {
+        Measurements::from_csv_str(text, Path::new("m.csv"), &MeasurementLimits::default())
+    }
+
+    #[test]
+    fn layouts_and_round_trip() {
+        let m = parse("# comment\nx,y,z,roll_deg,pitch_deg,yaw_deg,l1,l2,l3,l4,l5,l6\n0,0,5,10,0,0,1,2,3,4,5,6\n\n").unwrap();
+        assert_eq!(m.rows.len(), 1);
+        assert_eq!(m.rows[0].line, 3);
+        let back = parse(&m.to_csv()).unwrap();
+        let (a, b) = (m.rows[0].pose().unwrap(), back.rows[0].pose().unwrap());
+        assert!(a.rotation_distance(b) < 1e-15 && a.position_distance(b) == 0.0);
+        let q = parse("l1,l2,l3,l4,l5,l6,x,y,z,qw,qx,qy,qz\n1,2,3,4,5,6,0,0,5,1,0,0,0\n").unwrap();
+        assert_eq!(q.rows[0].readings[5], 6.0);
+        assert!(
+            q.rows[0]
+                .pose()
+                .unwrap()
+                .rotation_distance(&Pose::identity())
+                < 1e-15
+        );
+        let p = parse("x,y,z,l1,l2,l3,l4,l5,l6\n1,2,3,1,1,1,1,1,1\n").unwrap();
+        assert!(p.all_positions());
+    }
+
+    #[test]
+    fn bad_rows_name_file_line_and_column() {
+        let h = "x,y,z,roll_deg,pitch_deg,yaw_deg,l1,l2,l3,l4,l5,l6\n";
+        let e = parse(&format!("{h}0,0,5,0,0,0,1,2,x3,4,5,6\n"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("m.csv:2:") && e.contains("`l3`") && e.contains("x3"),
+            "{e}"
+        );
+        let e = parse(&format!("{h}0,0,5,0,0,0,1,2,NaN,4,5,6\n"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(":2:") && e.contains("finite"), "{e}");
+        let e = parse(&format!("{h}0,0,5,0,0,0,1,2\n"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(":2:") && e.contains("8 values"), "{e}");
+        let e = parse("x,y,z,qw,qx,qy,qz,l1,l2,l3,l4,l5,l6\n0,0,5,1,0.1,0,0,1,1,1,1,1,1\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(":2:") && e.contains("quaternion norm"), "{e}");
+        let e = parse("x,y,z,a\n").unwrap_err().to_string();
+        assert!(e.contains(":1:") && e.contains("header"), "{e}");
+        let limits = MeasurementLimits {
+            readings: Some((0.0, 3.0)),
+            ..Default::default()
+        };
+        let e = Measurements::from_csv_str(
+            &format!("{h}0,0,5,0,0,0,1,2,3,4,5,6\n"),
+            Path::new("m.csv"),
+            &limits,
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains(":2:") && e.contains("`l4`") && e.contains("plausible"),
+            "{e}"
+        );
+        let limits = MeasurementLimits {
+            max_rows: 1,
+            ..Default::default()
+        };
+        let e = Measurements::from_csv_str(
+            &format!("{h}0,0,5,0,0,0,1,1,1,1,1,1\n0,0,5,0,0,0,1,1,1,1,1,1\n"),
+            Path::new("m.csv"),
+            &limits,
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains(":3:") && e.contains("more than 1"), "{e}");
     }
 }
