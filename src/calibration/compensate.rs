@@ -31,17 +31,15 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 /// Largest number of targets of one call.
-pub const MAX_TARGETS: usize = 1_000_000;
+pub const MAX_COMPENSATION_TARGETS: usize = 1_000_000;
 
 /// Readings of the conventional model with parameters `(b_i, p_i, off_i)`
 /// at `pose`: `r_i = |R p_i + q − b_i| − off_i`, section 6.1 with
-/// eqs. (2.2)–(2.3). No allocation, no iteration (≈ 40 ns).
+/// eqs. (2.2)–(2.3), the model's own [`ConventionalModel::leg_readings`].
+/// No allocation, no iteration (≈ 40 ns).
 #[inline]
 pub fn conventional_readings(model: &ConventionalModel, pose: &Pose) -> Vector6<f64> {
-    let r = pose.rotation.matrix();
-    Vector6::from_fn(|i, _| {
-        (r * model.plate[i] + pose.position - model.base[i]).norm() - model.offsets[i]
-    })
+    model.leg_readings(pose)
 }
 
 /// The conventional model of a parameter vector in the order of
@@ -156,9 +154,9 @@ where
     I: KinematicModel + ?Sized,
     N: KinematicModel + ?Sized,
 {
-    if targets.len() > MAX_TARGETS {
+    if targets.len() > MAX_COMPENSATION_TARGETS {
         return Err(ModelError::BadInput(format!(
-            "at most {MAX_TARGETS} targets (got {})",
+            "at most {MAX_COMPENSATION_TARGETS} targets (got {})",
             targets.len()
         )));
     }

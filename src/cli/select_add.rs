@@ -71,7 +71,16 @@ pub fn run(
         Some(d) => Some(super::output_dir(d, global)?),
         None => None,
     };
-    let estimate = stewart_opt::estimate::select_poses(copts.count, copts.max_attempts);
+    // Work counted by every factor: candidates × poses of the union.
+    stewart_opt::work::check_product(
+        "candidate-pose pairs",
+        &[
+            ("candidates", copts.count as u64),
+            ("add", (add + fixed.len()) as u64),
+        ],
+        stewart_opt::work::MAX_SELECTION_PAIRS,
+    )?;
+    let estimate = copts.work_with_count(add + fixed.len());
     super::announce(&estimate, global);
     let progress = bar(global.quiet, "candidates");
     let set = sample_candidates(platform, copts, &progress).map_err(input)?;
