@@ -178,8 +178,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         ],
         stewart_opt::work::MAX_SELECTION_PAIRS,
     )?;
-    let estimate =
-        copts.work_with_count(sopts.count);
+    let estimate = copts.work_with_count(sopts.count);
     super::announce(&estimate, global);
     let progress = bar(global.quiet, "candidates");
     let set = sample_candidates(&platform, &copts, &progress).map_err(input)?;
