@@ -18,6 +18,9 @@ use stewart_opt::tolerance::{
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
+    // --force (report folders only)
+    #[command(flatten)]
+    pub write: super::ForceArg,
     /// Tolerance problem file (TOML).
     pub problem: PathBuf,
     /// Number of Monte Carlo draws (default: the problem's `draws`; at most 10000000).

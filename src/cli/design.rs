@@ -13,6 +13,9 @@ use stewart_opt::report::design::write_design_report;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
+    // --force (report folders only)
+    #[command(flatten)]
+    pub write: super::ForceArg,
     /// Design problem file (TOML).
     pub problem: PathBuf,
     /// Report folder (default: reports/<problem name>/).

@@ -49,7 +49,7 @@ pub struct Args {
     #[arg(long, default_value_t = 50)]
     pub max_iterations: usize,
     /// Tolerance on the leg residual, relative to the mean leg length.
-    #[arg(long, default_value_t = 1e-12)]
+    #[arg(long, default_value = "1e-12")]
     pub tolerance: f64,
     #[command(flatten)]
     pub model: ModelArgs,

@@ -13,7 +13,7 @@ use stewart_opt::calibration::{
 };
 use stewart_opt::model::accurate::ParamsMode;
 use stewart_opt::model::{Model, ParameterKind};
-use stewart_opt::report::svg::{Plot, Series};
+use stewart_opt::report::svg::{Mark, Plot, Series};
 use stewart_opt::report::Report;
 use stewart_opt::tolerance::ToleranceProblem;
 use stewart_opt::{KinematicModel, Platform};
@@ -60,6 +60,9 @@ pub struct FreeArgs {
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
+    // --force (report folders only)
+    #[command(flatten)]
+    pub write: super::ForceArg,
     /// Platform file (TOML).
     pub platform: PathBuf,
     /// Measurements CSV: x,y,z,roll_deg,pitch_deg,yaw_deg,l1..l6 (or qw,qx,qy,qz for the angles, or x,y,z of a target only).
@@ -78,10 +81,10 @@ pub struct Args {
     #[arg(long, value_enum, default_value = "none")]
     pub regularise: RegulariseArg,
     /// Tikhonov weight (prior rows √w·(u − nominal)/scale).
-    #[arg(long, default_value_t = 1e-6)]
+    #[arg(long, default_value = "1e-6")]
     pub tikhonov_weight: f64,
     /// Relative singular value threshold of --regularise tsvd.
-    #[arg(long, default_value_t = 1e-6)]
+    #[arg(long, default_value = "1e-6")]
     pub tsvd_tolerance: f64,
     /// Identify the tracker-to-{B} and target-to-{P} transforms too (6 + 6 unknowns, full-pose rows); their gauge freedom is fixed by holding as many joint parameters at their start values (listed as gauge_fixed).
     #[arg(long)]
@@ -193,17 +196,18 @@ pub fn spectrum_plot(o: &Observability) -> Plot {
         .singular_values
         .iter()
         .enumerate()
-        .map(|(i, s)| ((i + 1) as f64, s.max(1e-300).log10().max(-20.0)))
+        .map(|(i, s)| ((i + 1) as f64, s.max(1e-20)))
         .collect();
     let n = o.singular_values.len() as f64;
-    let t = o.threshold.max(1e-300).log10().max(-20.0);
+    let t = o.threshold.max(1e-20);
     Plot::new(
         "Singular values of the scaled identification Jacobian",
-        "index",
-        "log10 singular value",
+        "singular value index (1 = largest)",
+        "singular value (scaled units)",
     )
-    .with(Series::new("singular values", pts))
-    .with(Series::new("rank threshold", vec![(1.0, t), (n, t)]))
+    .log_y()
+    .with(Series::points("singular values", pts))
+    .with(Series::new("rank threshold", vec![(1.0, t), (n, t)]).with_mark(Mark::Line))
 }
 
 pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
@@ -365,31 +369,41 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         ));
     }
     let fail = |e: stewart_opt::report::ReportError| CliError::Failed(e.to_string());
-    let mut conv = Plot::new("Convergence", "iteration", "log10 value").with(Series::new(
+    // one quantity per axis: the residual and (with --truth) the parameter
+    // error in panels of their own, each on a log axis
+    let mut conv = vec![Plot::new(
+        "residual RMS",
+        "iteration",
         format!("residual RMS [{units}]"),
+    )
+    .log_y()
+    .with(Series::new(
+        "residual RMS",
         r.history
             .iter()
-            .map(|h| {
-                (
-                    h.iteration as f64,
-                    h.residual_rms.max(1e-300).log10().max(-20.0),
-                )
-            })
+            .map(|h| (h.iteration as f64, h.residual_rms.max(1e-20)))
             .collect(),
-    ));
+    ))];
     if truth_u.is_some() {
-        conv = conv.with(Series::new(
-            "parameter error norm (scaled)",
-            r.history
-                .iter()
-                .filter_map(|h| {
-                    free_error(&h.free_values)
-                        .map(|e| (h.iteration as f64, e.max(1e-300).log10().max(-20.0)))
-                })
-                .collect(),
-        ));
+        conv.push(
+            Plot::new(
+                "parameter error against the truth",
+                "iteration",
+                "parameter error norm (in parameter scales)",
+            )
+            .log_y()
+            .with(Series::new(
+                "parameter error norm",
+                r.history
+                    .iter()
+                    .filter_map(|h| {
+                        free_error(&h.free_values).map(|e| (h.iteration as f64, e.max(1e-20)))
+                    })
+                    .collect(),
+            )),
+        );
     }
-    rep.plot("identify_convergence.svg", &conv, "residual RMS (and parameter error norm with --truth) vs iteration, as the seed's Figs. 5.3, 5.8, 5.9").map_err(fail)?;
+    rep.panels("identify_convergence.svg", "Identification convergence", &conv, "residual RMS (and parameter error norm with --truth) vs iteration, as the seed's Figs. 5.3, 5.8, 5.9").map_err(fail)?;
     rep.csv(
         "identify_history.csv",
         &["iteration", "residual_rms", "parameter_error_scaled"],
@@ -441,14 +455,17 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
             r.free
                 .iter()
                 .enumerate()
-                .map(|(c, &k)| ((c + 1) as f64, (vals(c) - t[k]) / scales[k]))
+                .map(|(c, &k)| (c as f64, (vals(c) - t[k]) / scales[k]))
                 .collect()
         };
+        // parameters are discrete items: markers on a named axis
         let plot = Plot::new(
             "Parameter errors before and after identification (in units of the parameter scales)",
-            "parameter index",
-            "error / scale",
+            "parameter",
+            "error / scale (dimensionless)",
         )
+        .linear_y()
+        .named_x(r.names[..r.free.len()].to_vec())
         .with(
             Series::new("initial", pts(&|c| start[r.free[c]]))
                 .with_mark(stewart_opt::report::svg::Mark::Points),

@@ -36,10 +36,6 @@ pub struct Cli {
     /// Hide progress bars.
     #[arg(long, short, global = true)]
     pub quiet: bool,
-    /// Commands that write a report folder: write into a folder that holds
-    /// files this program did not write (files of the same names are replaced).
-    #[arg(long, global = true)]
-    pub force: bool,
     #[command(subcommand)]
     pub command: Command,
 }
@@ -58,7 +54,7 @@ pub enum Command {
     Workspace(workspace::Args),
     /// The parameter studies of section 2.3 defined in a problem file, with figures and data.
     Sweep(sweep::Args),
-    /// Design optimisation: the platform with the largest workspace under bounds and constraints (issue 9).
+    /// Design optimisation: the platform with the largest workspace under bounds and constraints (section 2.3).
     Design(design::Args),
     /// Pose accuracy under manufacturing tolerances (section 4.2): Monte Carlo, first order, figures.
     Accuracy(accuracy::Args),
@@ -66,12 +62,21 @@ pub enum Command {
     Observe(observe::Args),
     /// Parameter identification from measured poses and readings (chapter 5).
     Identify(identify::Args),
-    /// Choose K measurement poses that maximise an observability criterion (issue 11).
+    /// Choose K measurement poses that maximise an observability criterion (sections 5.2-5.3).
     SelectPoses(select_poses::Args),
     /// Leg readings that put the identified platform at target poses (chapter 6).
     Compensate(compensate::Args),
     /// The end-to-end calibration study: simulate, identify, compensate (section 5.3, chapter 6).
     SimulateCalibration(simulate_calibration::Args),
+}
+
+/// `--force`, on the commands that write a report folder only.
+#[derive(Debug, Clone, Copy, clap::Args)]
+pub struct ForceArg {
+    /// Write into a report folder that holds files this program did not
+    /// write (files of the same names are replaced).
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// Global flags every command sees.
@@ -540,7 +545,17 @@ pub fn main() -> ExitCode {
     let global = Global {
         json: cli.json,
         quiet: cli.quiet,
-        force: cli.force,
+        force: match &cli.command {
+            Command::Workspace(a) => a.write.force,
+            Command::Sweep(a) => a.write.force,
+            Command::Design(a) => a.write.force,
+            Command::Accuracy(a) => a.write.force,
+            Command::Observe(a) => a.write.force,
+            Command::Identify(a) => a.write.force,
+            Command::SelectPoses(a) => a.write.force,
+            Command::SimulateCalibration(a) => a.write.force,
+            _ => false,
+        },
     };
     if global.json {
         // A bug must still leave one JSON object on stdout for scripts

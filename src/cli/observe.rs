@@ -16,6 +16,9 @@ use stewart_opt::{FkOptions, KinematicModel};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
+    // --force (report folders only)
+    #[command(flatten)]
+    pub write: super::ForceArg,
     /// Platform file (TOML).
     pub platform: PathBuf,
     /// CSV file of poses (x,y,z,roll_deg,pitch_deg,yaw_deg) at which the parameters would be identified.
@@ -29,7 +32,7 @@ pub struct Args {
     #[arg(long)]
     pub frames: bool,
     /// Relative rank threshold (σ_i > tol·σ_1).
-    #[arg(long, default_value_t = 1e-9)]
+    #[arg(long, default_value = "1e-9")]
     pub rank_tolerance: f64,
     /// Report folder (default: reports/<platform name>_calibration/).
     #[arg(long, value_name = "DIR")]

@@ -36,6 +36,9 @@ pub enum Method {
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
+    // --force (report folders only)
+    #[command(flatten)]
+    pub write: super::ForceArg,
     /// Platform file (TOML).
     pub platform: PathBuf,
     /// Number of poses K to select.
@@ -395,7 +398,7 @@ fn write_report(
             args.count
         ),
         format!("criterion {name} (scaled identification Jacobian)"),
-        "fraction of random sets below",
+        "fraction of random sets below (0 to 1)",
     )
     .with(Series::new("random sets", cdf.clone()).with_mark(Mark::Line));
     if selection.value.is_finite() {
@@ -421,21 +424,24 @@ fn write_report(
         "The random sets' criterion values, sorted (a value of -inf, i.e. a rank-deficient set, is left out).",
     )?;
 
-    // 2. the chosen poses in XY and XZ, coloured by tilt
-    let bins = [0.0, 2.5, 5.0, 7.5, 10.0, f64::INFINITY];
+    // 2. the chosen poses in XY and XZ (large, coloured by tilt on a
+    // continuous scale) over the candidates (small, grey)
     for (file, (a, b), label) in [
         ("poses_xy.svg", (0usize, 1usize), ("x", "y")),
         ("poses_xz.svg", (0usize, 2usize), ("x", "z")),
     ] {
         let mut plot = Plot::new(
             format!(
-                "selected poses ({} of {} candidates), {label:?} view, coloured by tilt",
+                "{} selected poses of {} candidates, {}{} view",
                 args.count,
-                poses.len()
+                poses.len(),
+                label.0.to_uppercase(),
+                label.1.to_uppercase()
             ),
             format!("{} [{unit}]", label.0),
             format!("{} [{unit}]", label.1),
-        );
+        )
+        .colour_label("tilt of the selected pose [deg]");
         plot.equal_aspect = true;
         plot = plot.with(
             Series::new(
@@ -446,32 +452,21 @@ fn write_report(
                     .collect(),
             )
             .with_mark(Mark::Points)
-            .with_colour(7),
+            .with_colour(7)
+            .with_size(1),
         );
-        for w in 0..bins.len() - 1 {
-            let pts: Vec<(f64, f64)> = selection
-                .indices
-                .iter()
-                .map(|&i| &poses[i])
-                .filter(|p| {
-                    let t = tilt_deg(p);
-                    t >= bins[w] && t < bins[w + 1]
-                })
-                .map(|p| (p.position[a], p.position[b]))
-                .collect();
-            if !pts.is_empty() {
-                let label = if bins[w + 1].is_finite() {
-                    format!("selected, tilt {}–{} deg", bins[w], bins[w + 1])
-                } else {
-                    format!("selected, tilt >= {} deg", bins[w])
-                };
-                plot = plot.with(
-                    Series::new(label, pts)
-                        .with_mark(Mark::Points)
-                        .with_colour(w),
-                );
-            }
-        }
+        let chosen: Vec<_> = selection.indices.iter().map(|&i| &poses[i]).collect();
+        plot = plot.with(
+            Series::points(
+                "selected",
+                chosen
+                    .iter()
+                    .map(|p| (p.position[a], p.position[b]))
+                    .collect(),
+            )
+            .with_values(chosen.iter().map(|p| tilt_deg(p)).collect())
+            .with_size(6),
+        );
         report.plot(
             file,
             &plot,

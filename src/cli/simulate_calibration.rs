@@ -10,11 +10,14 @@ use super::{print_json, CliError, Global};
 use serde_json::json;
 use std::path::PathBuf;
 use stewart_opt::calibration::study::{load_problem, run, StudyResult};
-use stewart_opt::report::svg::{Mark, Plot, Series};
+use stewart_opt::report::svg::{Plot, Series};
 use stewart_opt::report::Report;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
+    // --force (report folders only)
+    #[command(flatten)]
+    pub write: super::ForceArg,
     /// Study problem file (TOML).
     pub problem: PathBuf,
     /// Report folder (default: reports/<problem file name>/).
@@ -222,32 +225,44 @@ fn write_report(
         })
         .collect();
     rep.csv("targets.csv", &header, rows, &format!("pose errors of each compensated target (position in {u}, rotation in degrees); empty: forward kinematics failed"))?;
+    // Position errors of a platform in feet are drawn in inches, the unit of
+    // the seed's Figs. 6.1-6.3 and of the reports' text (the CSV keeps feet).
+    let (fu, ff) = if u == "ft" {
+        ("in", 12.0)
+    } else {
+        (u.as_str(), 1.0)
+    };
+    // targets are discrete items (markers, no lines); before and after
+    // differ by decades (log axis)
     let series =
         |name: &str,
          k: usize,
          f: &dyn Fn(&stewart_opt::calibration::study::TargetErrors) -> Option<[f64; 2]>| {
-            Series::new(
+            Series::points(
                 name,
                 r.targets
                     .iter()
                     .enumerate()
-                    .filter_map(|(i, t)| f(t).map(|e| ((i + 1) as f64, e[k])))
+                    .filter_map(|(i, t)| {
+                        f(t).map(|e| ((i + 1) as f64, e[k] * if k == 0 { ff } else { 1.0 }))
+                    })
                     .collect(),
             )
-            .with_mark(Mark::LinePoints)
         };
     let mut pos = Plot::new(
         "Position error of the targets before and after compensation (Figs. 6.1-6.3)",
-        "target",
-        format!("position error [{u}]"),
+        "target (number)",
+        format!("position error [{fu}]"),
     )
+    .log_y()
     .with(series("before", 0, &|t| t.before))
     .with(series("after (ours)", 0, &|t| t.after));
     let mut rot = Plot::new(
         "Rotation error of the targets before and after compensation",
-        "target",
+        "target (number)",
         "rotation error [deg]",
     )
+    .log_y()
     .with(series("before", 1, &|t| t.before))
     .with(series("after (ours)", 1, &|t| t.after));
     for (k, x) in r.references.iter().enumerate() {
@@ -369,7 +384,7 @@ fn write_report(
         };
         let plot = Plot::new(
             "Parameter error against the number of measured poses (Figs. 5.4, 5.6)",
-            "poses",
+            "measured poses (count)",
             format!("|u_id - u_actual| [{u}]"),
         )
         .with(Series::new("random poses (mean)", pts(&|c| c.random_mean)))

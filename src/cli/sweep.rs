@@ -25,6 +25,9 @@ const WORKSPACE_FILE_STEMS: [&str; 8] = [
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
+    // --force (report folders only)
+    #[command(flatten)]
+    pub write: super::ForceArg,
     /// Problem file (TOML) with [[sweep]] sections.
     pub problem: PathBuf,
     /// Report folder (default: reports/<problem name>/).

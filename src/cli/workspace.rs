@@ -16,6 +16,9 @@ use stewart_opt::workspace::{
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
+    // --force (report folders only)
+    #[command(flatten)]
+    pub write: super::ForceArg,
     /// Problem file (TOML) with a [workspace] section.
     pub problem: PathBuf,
     /// Report folder (default: reports/<problem name>/).

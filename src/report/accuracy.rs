@@ -238,40 +238,30 @@ pub fn write_accuracy_report(
         let values: Vec<Option<f64>> = (0..set.poses.len())
             .map(|k| rms_dl(all, g, k).map(|v| v * lf))
             .collect();
-        let present: Vec<f64> = values.iter().flatten().copied().collect();
-        let vmax = present.iter().copied().fold(0.0, f64::max);
-        let vmin = present
-            .iter()
-            .copied()
-            .fold(f64::INFINITY, f64::min)
-            .min(vmax);
-        let bins = 6;
+        // a continuous value: the colour map with its bar
         let mut map = Plot::new(
             format!(
-                "rms dl over the workspace slice z = {:.3} {unit} (all sources)",
-                set.poses.first().map(|p| p.position.z).unwrap_or(0.0)
+                "rms dl over the workspace slice z = {} {unit} (all sources)",
+                super::svg::show(set.poses.first().map(|p| p.position.z).unwrap_or(0.0))
             ),
             format!("x [{unit}]"),
             format!("y [{unit}]"),
-        );
+        )
+        .colour_label(format!("rms dl [{eu}]"));
         map.equal_aspect = true;
-        for b in 0..bins {
-            let (lo, hi) = (
-                vmin + (vmax - vmin) * b as f64 / bins as f64,
-                vmin + (vmax - vmin) * (b + 1) as f64 / bins as f64,
-            );
-            let pts: Vec<(f64, f64)> = (0..set.poses.len())
-                .filter(|&k| values[k].is_some_and(|v| v >= lo && (v < hi || b == bins - 1)))
-                .map(|k| (set.poses[k].position.x, set.poses[k].position.y))
-                .collect();
-            if !pts.is_empty() {
-                map = map.with(
-                    Series::new(format!("rms dl {lo:.3}-{hi:.3} {eu}"), pts)
-                        .with_mark(Mark::Points),
-                );
-            }
-        }
-        report.plot("map_rms_dl.svg", &map, "Map of the rms translation error (all sources) over the workspace slice of the grid, in six bands of equal width between its smallest and largest value (where it is largest: see the table above).")?;
+        let ks: Vec<usize> = (0..set.poses.len())
+            .filter(|&k| values[k].is_some())
+            .collect();
+        map = map.with(
+            Series::points(
+                "",
+                ks.iter()
+                    .map(|&k| (set.poses[k].position.x, set.poses[k].position.y))
+                    .collect(),
+            )
+            .with_values(ks.iter().filter_map(|&k| values[k]).collect()),
+        );
+        report.plot("map_rms_dl.svg", &map, "Map of the rms translation error (all sources) over the workspace slice of the grid, on a continuous colour scale (where it is largest: see the table above).")?;
         let margins = relative_margins(platform, set);
         let scatter = Plot::new(
             "rms dl against the relative margin of the binding constraint (grid)",

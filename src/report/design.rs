@@ -201,12 +201,24 @@ pub fn write_design_report(
         .with(Series::new("volume", pts(&|i| i.volume))),
         "volume of the iterate per SCP iteration (best start)",
     )?;
-    rep.plot(
+    // two quantities, two panels; both span decades: log axes (a zero
+    // violation, i.e. feasible, is not drawn on the log axis)
+    rep.panels(
         "convergence_radius.svg",
-        &Plot::new("SCP: trust radius and constraint violation", "iteration", "scaled units")
-            .with(Series::new("trust radius", pts(&|i| i.radius)))
-            .with(Series::new("max relative violation", pts(&|i| i.violation))),
-        "trust radius (scaled variables) and the largest relative constraint violation per iteration",
+        "SCP: trust radius and constraint violation (best start)",
+        &[
+            Plot::new("trust radius", "iteration", "trust radius (scaled variables)")
+                .log_y()
+                .with(Series::new("trust radius", pts(&|i| i.radius))),
+            Plot::new(
+                "largest relative constraint violation (0 = feasible, not drawn)",
+                "iteration",
+                "violation (relative to the limit)",
+            )
+            .log_y()
+            .with(Series::points("max relative violation", pts(&|i| i.violation))),
+        ],
+        "trust radius (scaled variables) and the largest relative constraint violation per iteration, each on its own log axis",
     )?;
     rep.csv(
         "convergence.csv",

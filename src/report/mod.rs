@@ -364,6 +364,19 @@ impl Report {
         self.file(name, s.as_bytes(), description)
     }
 
+    /// Draw plots as panels of one figure to `name` (SVG, see
+    /// [`svg::render_panels`]) and list it.
+    pub fn panels(
+        &mut self,
+        name: &str,
+        title: &str,
+        panels: &[svg::Plot],
+        description: &str,
+    ) -> Result<(), ReportError> {
+        let s = svg::render_panels(title, panels)?;
+        self.file(name, s.as_bytes(), description)
+    }
+
     /// Write CSV data and list it.
     pub fn csv(
         &mut self,
@@ -386,6 +399,28 @@ impl Report {
         let text =
             serde_json::to_string_pretty(value).map_err(|e| ReportError::Data(e.to_string()))?;
         self.file(name, text.as_bytes(), description)
+    }
+
+    /// The section of the same key as the folder's index holds it now
+    /// (written by an earlier run), if any: a partial run (e.g. `sweep
+    /// --only`) merges its part into it instead of replacing it.
+    pub fn previous(&self) -> Option<Section> {
+        let text = std::fs::read_to_string(self.dir.join("index.json")).ok()?;
+        let mut index: Index = serde_json::from_str(&text).ok()?;
+        index.sections.remove(&self.key)
+    }
+
+    /// Replace the section's files list and text (after a merge with
+    /// [`Report::previous`]; files must have been written by this or an
+    /// earlier run).
+    pub fn set_contents(&mut self, text: String, entries: Vec<Entry>) {
+        self.section.text = text;
+        self.section.entries = entries;
+    }
+
+    /// The section being written.
+    pub fn section(&self) -> &Section {
+        &self.section
     }
 
     /// Store the section in the folder's index and regenerate README.md

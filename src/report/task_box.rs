@@ -230,7 +230,10 @@ pub fn write_task_box_report(
     let y0 = 0.5 * (t.ranges[1][0] + t.ranges[1][1]);
     let line = LineOptions::default();
     let mut plot = Plot::new(
-        format!("XZ section at y = {y0} (all task orientations)"),
+        format!(
+            "XZ section at y = {} {u} (all task orientations)",
+            super::svg::show(y0)
+        ),
         format!("x ({u})"),
         format!("z ({u})"),
     );

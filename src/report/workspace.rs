@@ -143,12 +143,17 @@ pub fn write_workspace_report(
             format!("XY slices of the workspace of {}", p.name()),
             format!("x ({u})"),
             format!("y ({u})"),
-        );
+        )
+        .colour_label(format!("slice height z ({u})"));
         slice_plot.equal_aspect = true;
         for (k, &z) in heights.iter().enumerate() {
             let (pts, area) = section(p, &run.set, Plane::Xy(z), 160, &lines)?;
             let mut plot = Plot::new(
-                format!("XY slice at z = {z:.3} {u} (area {area:.4} {u}²)"),
+                format!(
+                    "XY slice at z = {} {u} (area {} {u}²)",
+                    svg::show(z),
+                    svg::show(area)
+                ),
                 format!("x ({u})"),
                 format!("y ({u})"),
             );
@@ -156,12 +161,11 @@ pub fn write_workspace_report(
             plot.series = categorised(&pts);
             let name = format!("slice_xy_{k}.svg");
             rep.plot(&name, &plot, &format!("boundary of the XY slice at z = {z:.4} {u}, coloured by the binding constraint (data: slices_xy.csv)"))?;
+            // heights are continuous: the colour map and its bar, no legend
             slice_plot.series.push(
-                Series::new(
-                    format!("z = {z:.3}"),
-                    pts.iter().map(|q| (q.a, q.b)).collect(),
-                )
-                .with_mark(Mark::Points),
+                Series::points("", pts.iter().map(|q| (q.a, q.b)).collect())
+                    .with_value(z)
+                    .with_size(2),
             );
             rows.extend(pts.iter().map(|q| {
                 vec![
@@ -190,21 +194,22 @@ pub fn write_workspace_report(
                 "section_xz",
                 "x",
                 "z",
-                format!("y = {:.4}", c.y),
+                format!("y = {}", svg::show(c.y)),
             ),
             (
                 Plane::Yz(c.x),
                 "section_yz",
                 "y",
                 "z",
-                format!("x = {:.4}", c.x),
+                format!("x = {}", svg::show(c.x)),
             ),
         ] {
             let (pts, area) = section(p, &run.set, plane, 200, &lines)?;
             let mut plot = Plot::new(
                 format!(
-                    "{} section at {what} {u} (area {area:.4} {u}²)",
-                    name[8..].to_uppercase()
+                    "{} section at {what} {u} (area {} {u}²)",
+                    name[8..].to_uppercase(),
+                    svg::show(area)
                 ),
                 format!("{a} ({u})"),
                 format!("{b} ({u})"),
@@ -272,12 +277,17 @@ pub fn write_workspace_report(
             .iter()
             .map(|c| (c.n as f64, c.volume))
             .collect();
+        // the differences between samplings against the stated error: bars
         let plot = Plot::new(
-            "Volume vs orientation samples per axis",
+            "Volume vs orientation samples per axis (bars: ± the stated error)",
             "samples per axis n (n³ orientations)",
             format!("volume ({u}³)"),
         )
-        .with(Series::new("dexterous volume", pts));
+        .linear_y()
+        .with(
+            Series::points("dexterous volume ± error estimate", pts)
+                .with_errors(run.convergence.iter().map(|c| c.volume_error).collect()),
+        );
         rep.plot(
             "convergence.svg",
             &plot,
@@ -327,11 +337,21 @@ pub fn write_sweep_report(
     let mut rep = Report::new(out, "sweep", "Parameter studies (stewart-opt sweep)")?;
     let mut text = String::new();
     for r in results {
+        let mounting = problem
+            .sweeps
+            .iter()
+            .find(|s| s.name == r.name)
+            .and_then(|s| s.mounting)
+            .unwrap_or(problem.platform.mounting());
         let mut plot = Plot::new(
-            format!("{} ({})", r.name, kind_title(r.kind)),
+            format!("{}: {}, {mounting} mounting", r.name, kind_title(r.kind)),
             r.x_label.clone(),
             r.y_label.clone(),
         );
+        if r.kind == SweepKind::Stroke {
+            // a power law is a straight line on log–log axes
+            plot = plot.log_x().log_y();
+        }
         for s in &r.series {
             let mark = if s.name.contains('=') && r.kind == SweepKind::RotationZ {
                 Mark::Line
@@ -347,27 +367,57 @@ pub fn write_sweep_report(
             );
         }
         if let Some(f) = r.fit {
+            // over the points the fit used (positive volumes)
             let xs: Vec<f64> = r.series[0]
                 .points
                 .iter()
+                .filter(|p| p.x > 0.0 && p.y > 0.0)
                 .map(|p| p.x)
-                .filter(|&x| x > 0.0)
                 .collect();
-            plot.series.push(
-                Series::new(
-                    format!("fit {:.3}·S^{:.3}", f.prefactor, f.exponent),
-                    xs.iter()
-                        .map(|&x| (x, f.prefactor * x.powf(f.exponent)))
-                        .collect(),
-                )
-                .with_mark(Mark::Line),
+            let (lo, hi) = (
+                xs.iter().copied().fold(f64::INFINITY, f64::min),
+                xs.iter().copied().fold(0.0, f64::max),
             );
+            if lo < hi {
+                // the fitted law over the swept range (straight on log–log)
+                plot.series.push(
+                    Series::new(
+                        format!(
+                            "fit V = {}·S^{}",
+                            svg::show(f.prefactor),
+                            svg::show(f.exponent)
+                        ),
+                        [lo, hi]
+                            .iter()
+                            .map(|&x| (x, f.prefactor * x.powf(f.exponent)))
+                            .collect(),
+                    )
+                    .with_mark(Mark::Line),
+                );
+            }
         }
-        rep.plot(
-            &format!("{}.svg", r.name),
-            &plot,
-            &format!("{} (data: {}.csv)", kind_title(r.kind), r.name),
-        )?;
+        let description = format!("{} (data: {}.csv)", kind_title(r.kind), r.name);
+        if r.kind == SweepKind::RotationZ && plot.series.len() == 6 {
+            // one quantity per axis: distances, leg lengths, joint angles
+            let u = problem.platform.units().as_str();
+            let panel = |k: usize, what: &str, unit: &str| {
+                let mut p = Plot::new(what, r.x_label.clone(), format!("{what} ({unit})"));
+                p.series = plot.series[2 * k..2 * k + 2].to_vec();
+                for (j, s) in p.series.iter_mut().enumerate() {
+                    s.colour = Some(2 * k + j);
+                }
+                p.linear_y()
+            };
+            let panels = [
+                panel(0, "link distance", u),
+                panel(1, "leg length", u),
+                panel(2, "joint angle", "deg"),
+            ];
+            let svg = svg::render_panels(&plot.title, &panels)?;
+            rep.file(&format!("{}.svg", r.name), svg.as_bytes(), &description)?;
+        } else {
+            rep.plot(&format!("{}.svg", r.name), &plot, &description)?;
+        }
         let mut rows = Vec::new();
         for s in &r.series {
             for p in &s.points {
@@ -408,10 +458,53 @@ pub fn write_sweep_report(
         text.push('\n');
     }
     rep.text(&text);
+    merge_sweeps(&mut rep, problem, results);
     Ok(rep.finish(
         &format!("Reports of problem `{}`", problem.name),
         problem.notes.as_deref(),
     )?)
+}
+
+/// A run of some of the problem's sweeps (`sweep --only NAME`) keeps the
+/// other sweeps of the folder's index: their files and text lines stay
+/// listed, in the problem file's order, with this run's sweeps replaced.
+/// A full run lists exactly its own sweeps (what an earlier run listed for
+/// a sweep no longer in the problem file is dropped from the index).
+fn merge_sweeps(rep: &mut Report, problem: &Problem, results: &[SweepResult]) {
+    let ran = |n: &str| results.iter().any(|r| r.name == n);
+    if problem.sweeps.iter().all(|s| ran(&s.name)) {
+        return;
+    }
+    let Some(old) = rep.previous() else {
+        return;
+    };
+    let new = rep.section().clone();
+    let owner = |file: &str, name: &str| {
+        [".svg", ".csv", ".json"]
+            .iter()
+            .any(|e| file == format!("{name}{e}"))
+    };
+    let line_of = |text: &str, name: &str| {
+        text.lines()
+            .find(|l| l.starts_with(&format!("* `{name}`:")))
+            .map(str::to_string)
+    };
+    let mut entries = Vec::new();
+    let mut text = String::new();
+    for s in &problem.sweeps {
+        let from = if ran(&s.name) { &new } else { &old };
+        entries.extend(
+            from.entries
+                .iter()
+                .filter(|e| owner(&e.file, &s.name))
+                .cloned(),
+        );
+        if let Some(l) = line_of(&from.text, &s.name) {
+            text.push_str(&l);
+            text.push('\n');
+        }
+    }
+    rep.set_contents(text, entries);
 }
 
 fn kind_title(k: SweepKind) -> &'static str {

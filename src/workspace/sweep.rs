@@ -37,7 +37,7 @@ impl SweepKind {
             SweepKind::Stroke => "stroke S",
             SweepKind::RotationZ => "rotation about Z, roll (deg)",
             SweepKind::PlateAngle => "plate joint angle αp (deg)",
-            SweepKind::RadiusRatio => "Rb / Rp",
+            SweepKind::RadiusRatio => "radius ratio Rb / Rp (dimensionless)",
             SweepKind::OrientationBox => {
                 "orientation box half-range v (deg): roll, pitch, yaw in [0, v] or [-v, 0]"
             }
@@ -282,7 +282,10 @@ pub fn run_sweep(
     Ok(SweepResult {
         name: spec.name.clone(),
         kind: spec.kind,
-        x_label: spec.kind.x_label().into(),
+        x_label: match spec.kind {
+            SweepKind::Stroke => format!("stroke S ({})", base.units().as_str()),
+            k => k.x_label().into(),
+        },
         y_label: format!("workspace volume V ({}³)", base.units().as_str()),
         series,
         fit,
@@ -415,28 +418,22 @@ fn rotation_sweep(
             points: flat(lim.l_max),
         },
         SweepSeries {
-            name: "max joint angle / 10 (deg)".into(),
-            points: t
-                .iter()
-                .map(|p| SweepPoint {
-                    y: p.y / 10.0,
-                    ..*p
-                })
-                .collect(),
+            name: "max joint angle (deg)".into(),
+            points: t,
         },
         SweepSeries {
             name: format!(
-                "θmax / 10 = {:.1} (deg)",
-                lim.theta_b_max.min(lim.theta_p_max).to_degrees() / 10.0
+                "θmax = {} (deg)",
+                lim.theta_b_max.min(lim.theta_p_max).to_degrees()
             ),
-            points: flat(lim.theta_b_max.min(lim.theta_p_max).to_degrees() / 10.0),
+            points: flat(lim.theta_b_max.min(lim.theta_p_max).to_degrees()),
         },
     ];
     Ok(SweepResult {
         name: spec.name.clone(),
         kind: spec.kind,
         x_label: spec.kind.x_label().into(),
-        y_label: format!("constraint value ({u}; angles in deg / 10)"),
+        y_label: format!("constraint value ({u} for distances and lengths, deg for angles)"),
         series,
         fit: None,
         first_violation_deg: Some(first),
