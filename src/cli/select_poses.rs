@@ -529,8 +529,8 @@ fn write_report(
         };
     let plot = Plot::new(
         format!("criterion {name} against the number of poses K"),
-        "number of poses K",
-        format!("criterion {name}"),
+        "number of poses K (count)",
+        format!("criterion {name} (scaled identification Jacobian)"),
     )
     .with(Series::new("selected (exchange)", finite(&rows, |t| t.1)))
     .with(Series::new(

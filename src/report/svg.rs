@@ -1063,6 +1063,58 @@ fn draw_side<DB: DrawingBackend>(
     Ok(())
 }
 
+fn escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+/// Put the figure's title and its axes into the SVG as `<title>` and
+/// `<desc>` (read by screen readers and by the figure tests): one line
+/// `x: LABEL | y: LABEL` per panel.
+fn describe(svg: String, title: &str, panels: &[&Plot]) -> String {
+    let Some(end) = svg.find('>').map(|i| i + 1) else {
+        return svg;
+    };
+    let mut meta = format!("\n<title>{}</title>\n<desc>", escape(title));
+    for (k, p) in panels.iter().enumerate() {
+        if k > 0 {
+            meta.push('\n');
+        }
+        meta.push_str(&format!(
+            "x: {} | y: {}",
+            escape(&p.x_label),
+            escape(&p.y_label)
+        ));
+        if has_colour_values(p) {
+            meta.push_str(&format!(" | colour: {}", escape(&p.colour_label)));
+        }
+    }
+    meta.push_str("</desc>");
+    format!("{}{meta}{}", &svg[..end], &svg[end..])
+}
+
+/// The axis labels of a figure, from its `<desc>` (see [`render`]):
+/// `(x, y)` per panel.
+pub fn axes_of(svg: &str) -> Vec<(String, String)> {
+    let Some(d) = svg
+        .split_once("<desc>")
+        .and_then(|(_, r)| r.split_once("</desc>"))
+        .map(|(d, _)| d)
+    else {
+        return Vec::new();
+    };
+    d.lines()
+        .filter_map(|l| {
+            let mut parts = l.split(" | ");
+            let x = parts.next()?.strip_prefix("x: ")?;
+            let y = parts.next()?.strip_prefix("y: ")?;
+            Some((x.to_string(), y.to_string()))
+        })
+        .collect()
+}
+
 /// Render a plot to an SVG string.
 pub fn render(plot: &Plot) -> Result<String, ReportError> {
     let mut out = String::new();
@@ -1072,7 +1124,7 @@ pub fn render(plot: &Plot) -> Result<String, ReportError> {
         draw_plot(&root, plot, Some(22), None)?;
         root.present().map_err(err)?;
     }
-    Ok(out)
+    Ok(describe(out, &plot.title, &[plot]))
 }
 
 /// Render several plots as panels of one figure, stacked top to bottom
@@ -1098,7 +1150,7 @@ pub fn render_panels(title: &str, panels: &[Plot]) -> Result<String, ReportError
         }
         root.present().map_err(err)?;
     }
-    Ok(out)
+    Ok(describe(out, title, &panels.iter().collect::<Vec<_>>()))
 }
 
 /// A category of 3-D points for [`view_3d`].
@@ -1322,6 +1374,10 @@ mod tests {
         assert!(svg.matches("<polyline").count() + svg.matches("<path").count() >= 6);
         let two = render_panels("two", &[p.clone(), p.clone().linear_y()]).unwrap();
         assert_eq!(texts(&two).iter().filter(|s| *s == "error (in)").count(), 2);
+        assert_eq!(
+            axes_of(&two),
+            vec![("parameter".to_string(), "error (in)".to_string()); 2]
+        );
         // an axis without a label is refused
         assert!(render(&Plot::new("t", "", "y (in)")).is_err());
     }
