@@ -435,6 +435,22 @@ impl Report {
         if let Some(n) = notes {
             index.notes = Some(n.into());
         }
+        // Files this section listed before and no longer writes would be
+        // left behind unlisted (e.g. `identify_errors.svg` of a run with
+        // `--truth`, then a run without): remove them, unless another
+        // section lists them. Only files this program listed are touched.
+        if let Some(old) = index.sections.get(&self.key) {
+            for e in &old.entries {
+                let kept = self.section.entries.iter().any(|n| n.file == e.file)
+                    || index
+                        .sections
+                        .iter()
+                        .any(|(k, s)| k != &self.key && s.entries.iter().any(|n| n.file == e.file));
+                if !kept && check_entry_name(&e.file).is_ok() {
+                    let _ = std::fs::remove_file(self.dir.join(&e.file));
+                }
+            }
+        }
         index.sections.insert(self.key.clone(), self.section);
         let text =
             serde_json::to_string_pretty(&index).map_err(|e| ReportError::Data(e.to_string()))?;
@@ -526,7 +542,16 @@ mod tests {
         a.finish("Title", Some("Notes here.")).unwrap();
         let mut b = Report::new(&dir, "b", "Second").unwrap();
         b.file("b.txt", b"hi", "greeting").unwrap();
+        b.file("orphan.txt", b"old", "only in the first run")
+            .unwrap();
         b.finish("Title", None).unwrap();
+        assert!(dir.join("orphan.txt").exists());
+        // the same section again without orphan.txt: the file goes too
+        let mut b = Report::new(&dir, "b", "Second").unwrap();
+        b.file("b.txt", b"hi", "greeting").unwrap();
+        b.finish("Title", None).unwrap();
+        assert!(!dir.join("orphan.txt").exists() && dir.join("b.txt").exists());
+        assert!(dir.join("a.csv").exists(), "another section's file stays");
         let md = std::fs::read_to_string(dir.join("README.md")).unwrap();
         assert!(
             md.contains("## First")
