@@ -236,7 +236,7 @@ pub(super) fn ticks(axis: &Axis, values: &[f64], pixels: f64, r: &mut Resolved) 
     let n = (pixels / 90.0).clamp(3.0, 8.0);
     if r.log {
         let (a, b) = (lo.ceil() as i32, hi.floor() as i32);
-        if b >= a + 1 {
+        if b > a {
             let every = (((b - a) as f64) / n).ceil().max(1.0) as i32;
             // decades a multiple of `every` (10⁻⁶, 10⁻³, 1 rather than 10⁻⁷, 10⁻⁴, …)
             let mut e = a.div_euclid(every) * every;
