@@ -30,6 +30,9 @@ const PILOT_POSES: usize = 8;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
+    // --force (report folders only)
+    #[command(flatten)]
+    pub write: super::ForceArg,
     /// Platform file (TOML).
     pub platform: PathBuf,
     /// CSV file(s) of poses (x,y,z,roll_deg,pitch_deg,yaw_deg) at which the parameters would be identified; several files (`--poses a.csv --poses b.csv` or `--poses a.csv b.csv`) are compared side by side.
@@ -45,7 +48,7 @@ pub struct Args {
     #[arg(long)]
     pub frames: bool,
     /// Relative rank threshold (σ_i > tol·σ_1).
-    #[arg(long, default_value_t = 1e-9)]
+    #[arg(long, default_value = "1e-9")]
     pub rank_tolerance: f64,
     /// Report folder (default: reports/<platform name>_calibration/).
     #[arg(long, value_name = "DIR")]

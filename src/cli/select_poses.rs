@@ -35,6 +35,9 @@ pub enum Method {
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
+    // --force (report folders only)
+    #[command(flatten)]
+    pub write: super::ForceArg,
     /// Platform file (TOML).
     pub platform: PathBuf,
     /// Number of poses K to select.

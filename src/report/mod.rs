@@ -364,6 +364,19 @@ impl Report {
         self.file(name, s.as_bytes(), description)
     }
 
+    /// Draw plots as panels of one figure to `name` (SVG, see
+    /// [`svg::render_panels`]) and list it.
+    pub fn panels(
+        &mut self,
+        name: &str,
+        title: &str,
+        panels: &[svg::Plot],
+        description: &str,
+    ) -> Result<(), ReportError> {
+        let s = svg::render_panels(title, panels)?;
+        self.file(name, s.as_bytes(), description)
+    }
+
     /// Write CSV data and list it.
     pub fn csv(
         &mut self,
@@ -388,6 +401,28 @@ impl Report {
         self.file(name, text.as_bytes(), description)
     }
 
+    /// The section of the same key as the folder's index holds it now
+    /// (written by an earlier run), if any: a partial run (e.g. `sweep
+    /// --only`) merges its part into it instead of replacing it.
+    pub fn previous(&self) -> Option<Section> {
+        let text = std::fs::read_to_string(self.dir.join("index.json")).ok()?;
+        let mut index: Index = serde_json::from_str(&text).ok()?;
+        index.sections.remove(&self.key)
+    }
+
+    /// Replace the section's files list and text (after a merge with
+    /// [`Report::previous`]; files must have been written by this or an
+    /// earlier run).
+    pub fn set_contents(&mut self, text: String, entries: Vec<Entry>) {
+        self.section.text = text;
+        self.section.entries = entries;
+    }
+
+    /// The section being written.
+    pub fn section(&self) -> &Section {
+        &self.section
+    }
+
     /// Store the section in the folder's index and regenerate README.md
     /// (`title` heads the README; `notes`, if given, are placed under it).
     pub fn finish(self, title: &str, notes: Option<&str>) -> Result<PathBuf, ReportError> {
@@ -399,6 +434,22 @@ impl Report {
         index.title = title.into();
         if let Some(n) = notes {
             index.notes = Some(n.into());
+        }
+        // Files this section listed before and no longer writes would be
+        // left behind unlisted (e.g. `identify_errors.svg` of a run with
+        // `--truth`, then a run without): remove them, unless another
+        // section lists them. Only files this program listed are touched.
+        if let Some(old) = index.sections.get(&self.key) {
+            for e in &old.entries {
+                let kept = self.section.entries.iter().any(|n| n.file == e.file)
+                    || index
+                        .sections
+                        .iter()
+                        .any(|(k, s)| k != &self.key && s.entries.iter().any(|n| n.file == e.file));
+                if !kept && check_entry_name(&e.file).is_ok() {
+                    let _ = std::fs::remove_file(self.dir.join(&e.file));
+                }
+            }
         }
         index.sections.insert(self.key.clone(), self.section);
         let text =
@@ -491,7 +542,16 @@ mod tests {
         a.finish("Title", Some("Notes here.")).unwrap();
         let mut b = Report::new(&dir, "b", "Second").unwrap();
         b.file("b.txt", b"hi", "greeting").unwrap();
+        b.file("orphan.txt", b"old", "only in the first run")
+            .unwrap();
         b.finish("Title", None).unwrap();
+        assert!(dir.join("orphan.txt").exists());
+        // the same section again without orphan.txt: the file goes too
+        let mut b = Report::new(&dir, "b", "Second").unwrap();
+        b.file("b.txt", b"hi", "greeting").unwrap();
+        b.finish("Title", None).unwrap();
+        assert!(!dir.join("orphan.txt").exists() && dir.join("b.txt").exists());
+        assert!(dir.join("a.csv").exists(), "another section's file stays");
         let md = std::fs::read_to_string(dir.join("README.md")).unwrap();
         assert!(
             md.contains("## First")
