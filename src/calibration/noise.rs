@@ -7,6 +7,8 @@
 //! least-squares fit is the maximum-likelihood fit for independent Gaussian
 //! noise and `σ̂²·(JᵀWJ)⁻¹` is the covariance of the estimate.
 
+use super::identify::ResidualKind;
+use super::measurements::{Measurement, Observation};
 use crate::units::Unit;
 use serde::Serialize;
 
@@ -56,5 +58,134 @@ impl NoiseModel {
             }
         }
         Ok(())
+    }
+}
+
+/// The channel a residual row measures.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Channel {
+    /// A position coordinate (platform unit).
+    Position,
+    /// A rotation axis (radians).
+    Rotation,
+    /// A leg reading (platform unit).
+    Reading,
+}
+
+impl Channel {
+    /// Every channel, in the order of [`NoiseModel`]'s fields.
+    pub const ALL: [Channel; 3] = [Channel::Position, Channel::Rotation, Channel::Reading];
+
+    /// Name (`position`, `rotation`, `reading`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Channel::Position => "position",
+            Channel::Rotation => "rotation",
+            Channel::Reading => "reading",
+        }
+    }
+}
+
+/// The channels of the residual rows of one measurement, in row order, for
+/// a residual kind: pose rows `(δp, δr)` = 3 position + 3 rotation, the
+/// inverse residual 6 readings, position-only rows 3 positions.
+pub fn row_channels(kind: ResidualKind, observation: &Observation) -> &'static [Channel] {
+    use Channel::*;
+    match (kind, observation) {
+        (ResidualKind::Inverse, _) => &[Reading; 6],
+        (ResidualKind::Pose, Observation::Pose(_)) => {
+            &[Position, Position, Position, Rotation, Rotation, Rotation]
+        }
+        (ResidualKind::Pose, Observation::Position(_)) => &[Position; 3],
+    }
+}
+
+impl NoiseModel {
+    /// The 1σ of a channel, if given.
+    pub fn sigma(&self, channel: Channel) -> Option<f64> {
+        match channel {
+            Channel::Position => self.position,
+            Channel::Rotation => self.rotation,
+            Channel::Reading => self.reading,
+        }
+    }
+
+    /// Set the 1σ of a channel.
+    pub fn set(&mut self, channel: Channel, sigma: Option<f64>) {
+        match channel {
+            Channel::Position => self.position = sigma,
+            Channel::Rotation => self.rotation = sigma,
+            Channel::Reading => self.reading = sigma,
+        }
+    }
+
+    /// Every channel not given here taken from `fallback`.
+    pub fn or(&self, fallback: &NoiseModel) -> NoiseModel {
+        NoiseModel {
+            position: self.position.or(fallback.position),
+            rotation: self.rotation.or(fallback.rotation),
+            reading: self.reading.or(fallback.reading),
+        }
+    }
+
+    /// The weights `1/σ` of the rows of the **unweighted** residual vector
+    /// of `kind` on `data` (rotation rows in radians, i.e. rotation weight
+    /// 1; position and reading rows in the length unit), in the order of
+    /// the residual: measurement by measurement, rows as [`row_channels`].
+    /// Multiplying row `i` of the residual and of its Jacobian by `w_i`
+    /// makes every row unit variance (the maximum-likelihood weighting for
+    /// independent Gaussian noise). A channel the data use but this model
+    /// does not give is an `Err` naming it.
+    pub fn row_weights(
+        &self,
+        kind: ResidualKind,
+        data: &[Measurement],
+    ) -> Result<Vec<f64>, Channel> {
+        let mut w = Vec::with_capacity(6 * data.len());
+        for m in data {
+            for &c in row_channels(kind, &m.observation) {
+                let s = self.sigma(c).filter(|s| s.is_finite() && *s > 0.0);
+                w.push(1.0 / s.ok_or(c)?);
+            }
+        }
+        Ok(w)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::pose::Pose;
+    use nalgebra::{Vector3, Vector6};
+
+    #[test]
+    fn row_weights_follow_the_channels_of_each_row() {
+        let pose = Measurement {
+            line: 1,
+            observation: Observation::Pose(Pose::identity()),
+            readings: Vector6::zeros(),
+        };
+        let point = Measurement {
+            observation: Observation::Position(Vector3::zeros()),
+            ..pose
+        };
+        let n = NoiseModel {
+            position: Some(0.5),
+            rotation: Some(0.25),
+            reading: Some(0.125),
+        };
+        let w = n.row_weights(ResidualKind::Pose, &[pose]).unwrap();
+        assert_eq!(w, vec![2.0, 2.0, 2.0, 4.0, 4.0, 4.0]);
+        let w = n.row_weights(ResidualKind::Inverse, &[pose]).unwrap();
+        assert_eq!(w, vec![8.0; 6]);
+        let w = n.row_weights(ResidualKind::Pose, &[point, point]).unwrap();
+        assert_eq!(w, vec![2.0; 6]);
+        let case2 = NoiseModel::case2(Unit::In);
+        assert_eq!(
+            case2.row_weights(ResidualKind::Inverse, &[pose]),
+            Err(Channel::Reading)
+        );
+        assert!((case2.position.unwrap() - 0.0024 / 3f64.sqrt()).abs() < 1e-15);
     }
 }
