@@ -19,10 +19,12 @@ pub mod study;
 pub mod tsvd;
 
 pub use identify::{
-    identification_jacobian, identification_jacobian_with_frames, identify, Identification,
-    IdentifyOptions, IdentifyStatus, Method, Regularisation, ResidualKind, FRAME_NAMES,
+    identification_jacobian, identification_jacobian_with_frames, identify, register, Frames,
+    Identification, IdentifyOptions, IdentifyStatus, Loss, Method, NoiseEstimate, Outlier,
+    Regularisation, ResidualKind, RowResidual, FRAME_NAMES,
 };
 pub use measurements::{Measurement, MeasurementLimits, Measurements, Observation};
+pub use noise::{Channel, NoiseModel};
 pub use observability::{analyse, Observability, ObservabilityOptions};
 
 use crate::model::{ModelError, SelectionError};

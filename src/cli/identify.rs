@@ -7,9 +7,11 @@ use super::{
 use clap::ValueEnum;
 use serde_json::{json, Map, Value};
 use std::path::{Path, PathBuf};
+use stewart_opt::calibration::identify::sanity;
+use stewart_opt::calibration::measurements::declared_unit;
 use stewart_opt::calibration::{
-    identify, scales, Identification, IdentifyOptions, MeasurementLimits, Measurements, Method,
-    Observability, Regularisation, ResidualKind,
+    identify, scales, Frames, Identification, IdentifyOptions, Loss, MeasurementLimits,
+    Measurements, Method, NoiseModel, Observability, Observation, Regularisation, ResidualKind,
 };
 use stewart_opt::model::accurate::ParamsMode;
 use stewart_opt::model::{Model, ParameterKind};
@@ -36,6 +38,15 @@ pub enum ResidualArg {
 pub enum MethodArg {
     GaussNewton,
     LevenbergMarquardt,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum LossArg {
+    /// Plain least squares.
+    Linear,
+    Huber,
+    Cauchy,
+    SoftL1,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -83,9 +94,39 @@ pub struct Args {
     /// Relative singular value threshold of --regularise tsvd.
     #[arg(long, default_value_t = 1e-6)]
     pub tsvd_tolerance: f64,
-    /// Identify the tracker-to-{B} and target-to-{P} transforms too (6 + 6 unknowns, full-pose rows); their gauge freedom is fixed by holding as many joint parameters at their start values (listed as gauge_fixed).
+    /// Identify the tracker frame and the target's frame too (6 + 6 unknowns for full-pose rows, 6 + target offset for position-only rows), from a closed-form registration (any tracker pose); their gauge freedom is fixed by the program, which holds as many joint parameters at their start values (listed as gauge_fixed). Leave --free at its default.
     #[arg(long)]
     pub frames: bool,
+    /// With --frames: a known start of the tracker frame, the pose of {B} in the tracker's frame: x,y,z,roll,pitch,yaw (platform unit, degrees).
+    #[arg(long, value_name = "X,Y,Z,ROLL,PITCH,YAW")]
+    pub tracker_frame: Option<String>,
+    /// Start of the target's offset in {P}: x,y,z (platform unit).
+    #[arg(long, value_name = "X,Y,Z")]
+    pub target_offset: Option<String>,
+    /// Position noise per coordinate, 1σ (platform unit); default: estimated from the residuals.
+    #[arg(long, value_name = "S")]
+    pub noise_position: Option<f64>,
+    /// Rotation noise per axis, 1σ (degrees); default: estimated from the residuals.
+    #[arg(long, value_name = "S")]
+    pub noise_rotation_deg: Option<f64>,
+    /// Leg-reading noise, 1σ (platform unit; the inverse residual); default: estimated.
+    #[arg(long, value_name = "S")]
+    pub noise_reading: Option<f64>,
+    /// Robust loss (per measurement row, by iteratively reweighted least squares).
+    #[arg(long, value_enum, default_value = "linear")]
+    pub loss: LossArg,
+    /// Scale of the robust loss, in σ of a row's standardised residual.
+    #[arg(long, value_name = "K", default_value_t = 2.0)]
+    pub loss_scale: f64,
+    /// Unit of the measurement file's lengths (positions and readings), converted to the platform's; default: a `# units = mm` header comment, else the platform's unit.
+    #[arg(long, value_name = "UNIT")]
+    pub units: Option<String>,
+    /// Held-out measurements (same format): predicted pose errors before and after identification.
+    #[arg(long, value_name = "FILE.csv")]
+    pub validate: Option<PathBuf>,
+    /// Write no report folder (the JSON and text output only).
+    #[arg(long)]
+    pub no_report: bool,
     /// Iteration limit (1..=1000).
     #[arg(long, default_value_t = 50)]
     pub max_iterations: u64,
@@ -224,12 +265,64 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
             )));
         }
     }
+    for (flag, v) in [
+        ("--noise-position", args.noise_position),
+        ("--noise-rotation-deg", args.noise_rotation_deg),
+        ("--noise-reading", args.noise_reading),
+        ("--loss-scale", Some(args.loss_scale)),
+    ] {
+        if let Some(v) = v {
+            if !(v.is_finite() && v > 0.0 && v < 1e12) {
+                return Err(CliError::Arg {
+                    arg: flag.into(),
+                    message: format!("must be a positive number, got {v}"),
+                });
+            }
+        }
+    }
+    let tracker_start = match &args.tracker_frame {
+        Some(t) => {
+            let v = numbers(t, 6, "--tracker-frame")?;
+            Some(stewart_opt::Pose::from_rpy_deg(
+                v[0], v[1], v[2], v[3], v[4], v[5],
+            ))
+        }
+        None => None,
+    };
+    if tracker_start.is_some() && !args.frames {
+        return Err(CliError::Arg {
+            arg: "--tracker-frame".into(),
+            message: "needs --frames".into(),
+        });
+    }
+    let target_start = match &args.target_offset {
+        Some(t) => {
+            let v = numbers(t, 3, "--target-offset")?;
+            nalgebra::Vector3::new(v[0], v[1], v[2])
+        }
+        None => nalgebra::Vector3::zeros(),
+    };
+    let file_unit = match &args.units {
+        Some(u) => Some(parse_unit(u).ok_or_else(|| CliError::Arg {
+            arg: "--units".into(),
+            message: format!("unknown unit `{u}` (one of in, ft, mm, m)"),
+        })?),
+        None => None,
+    };
     let out = args.out.clone().unwrap_or_else(|| {
         PathBuf::from("reports").join(format!("{}_calibration", platform.name()))
     });
-    let out_dir = check_out_dir(&out, global)?;
+    let out_dir = if args.no_report {
+        None
+    } else {
+        Some(check_out_dir(&out, global)?)
+    };
     if let Some(p) = &args.out_params {
         check_new_file(p, "--out-params")?;
+        check_new_file(
+            &not_converged_name(p),
+            "--out-params (its not-converged name)",
+        )?;
     }
     let model = build_model(&platform, &args.model)?;
     let truth = match &args.truth {
@@ -251,8 +344,73 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         max_coordinate: 100.0 * (lmax + model.characteristic_length()),
         ..Default::default()
     };
-    let data = Measurements::from_file(&args.measurements, &limits)
-        .map_err(|e| CliError::Input(e.to_string()))?;
+    let units_of = |path: &Path| -> Result<stewart_opt::units::Unit, CliError> {
+        if let Some(u) = file_unit {
+            return Ok(u);
+        }
+        let text = stewart_opt::input::read_text(path).map_err(CliError::File)?;
+        match declared_unit(&text) {
+            None => Ok(platform.units()),
+            Some(Ok(u)) => Ok(u),
+            Some(Err((line, v))) => Err(CliError::Input(format!(
+                "{}: line {line}: unknown unit `{v}` in the units comment (one of in, ft, mm, m)",
+                path.display()
+            ))),
+        }
+    };
+    let typical = 0.5 * (lmin + lmax);
+    let read = |path: &Path| -> Result<Measurements, CliError> {
+        let unit = units_of(path)?;
+        let factor = unit.factor_to(platform.units());
+        // Read in the file's unit, then convert; the plausibility limits
+        // apply after the conversion, and a failure hints at a unit slip.
+        let raw_limits = MeasurementLimits {
+            readings: None,
+            max_coordinate: limits.max_coordinate / factor,
+            ..limits
+        };
+        let mut d = Measurements::from_file(path, &raw_limits)
+            .map_err(|e| CliError::Input(e.to_string()))?;
+        d.scale_lengths(factor);
+        if let Some((lo, hi)) = limits.readings {
+            for m in &d.rows {
+                if let Some(k) = (0..6).find(|&k| !(lo..=hi).contains(&m.readings[k])) {
+                    let hint = sanity::unit_hint(&d, typical, platform.units())
+                        .map(|h| format!("; {h}"))
+                        .unwrap_or_default();
+                    return Err(CliError::Input(format!(
+                        "{}: line {}: l{}: reading {} {} outside the plausible range [{lo}, {hi}] {}{hint}",
+                        path.display(),
+                        m.line,
+                        k + 1,
+                        m.readings[k],
+                        platform.units().as_str(),
+                        platform.units().as_str(),
+                    )));
+                }
+            }
+        }
+        Ok(d)
+    };
+    let data = read(&args.measurements)?;
+    let validation_data = match &args.validate {
+        Some(p) => Some(read(p)?),
+        None => None,
+    };
+    let hints = |d: &Measurements| -> String {
+        let mut h = String::new();
+        if let Some(u) = sanity::unit_hint(d, typical, platform.units()) {
+            h.push_str(&format!("; hint: {u}"));
+        }
+        if !args.frames {
+            if let Some((i, j)) = sanity::swapped_legs(&model, d) {
+                h.push_str(&format!(
+                    "; hint: the readings fit far better with columns l{i} and l{j} swapped (legs {i} and {j} swapped in the file?)"
+                ));
+            }
+        }
+        h
+    };
     let options = IdentifyOptions {
         residual: match args.residual {
             ResidualArg::Pose => ResidualKind::Pose,
@@ -274,10 +432,40 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         max_iterations: args.max_iterations,
         scales: Some(scales.clone()),
         frames: args.frames,
+        tracker_start,
+        target_start,
+        noise: NoiseModel {
+            position: args.noise_position,
+            rotation: args.noise_rotation_deg.map(f64::to_radians),
+            reading: args.noise_reading,
+        },
+        loss: match args.loss {
+            LossArg::Linear => Loss::Linear,
+            LossArg::Huber => Loss::Huber,
+            LossArg::Cauchy => Loss::Cauchy,
+            LossArg::SoftL1 => Loss::SoftL1,
+        },
+        loss_scale: args.loss_scale,
         ..Default::default()
     };
-    let r = identify(&model, &data, &free, &options)
-        .map_err(|e| CliError::Input(format!("{}: {e}", args.measurements.display())))?;
+    let r = identify(&model, &data, &free, &options).map_err(|e| {
+        CliError::Input(format!(
+            "{}: {e}{}",
+            args.measurements.display(),
+            hints(&data)
+        ))
+    })?;
+    for w in &r.warnings {
+        super::warn(w);
+    }
+    let hint_text = if r.status.is_success() && r.outliers.len() * 3 < data.rows.len() {
+        String::new()
+    } else {
+        hints(&data)
+    };
+    let validation = validation_data
+        .as_ref()
+        .map(|v| validate(&model, &r, v, &options.fk));
     let units = platform.units().as_str();
     let kinds = model.parameter_kinds();
     let kind_of = |c: usize| unknown_kind(&r, &kinds, c);
@@ -330,7 +518,14 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         "residual_rms_after": r.residual_rms_after,
         "final_step_scaled": r.final_step,
         "determined": determined,
-        "frames": args.frames,
+        "frames": frames_json(&r, units),
+        "noise": noise_json(&r),
+        "loss": {"kind": r.loss.name(), "scale_sigma": options.loss_scale},
+        "residuals": r.residuals,
+        "outliers": r.outliers,
+        "validation": validation,
+        "warnings": r.warnings,
+        "hint": (!hint_text.is_empty()).then(|| hint_text.trim_start_matches("; ").to_string()),
         "gauge_fixed": r.gauge_fixed,
         "undetermined": undetermined,
         "null_space": observability_json(&r.observability)["null_space"],
@@ -338,113 +533,121 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         "out_params": args.out_params.as_ref().map(|p| p.display().to_string()),
     });
     // Report folder.
-    out_dir
-        .create()
-        .map_err(|e| CliError::Failed(e.to_string()))?;
-    let mut rep = Report::new(&out, "identify", "Parameter identification")
-        .map_err(|e| CliError::Failed(e.to_string()))?;
-    rep.text(&format!(
-        "Model `{}`, {} free parameters, {} measurements from `{}`, residual `{}` ({}), solver `{:?}`, regularisation `{:?}`.\n\nStatus: **{}**; rank {} of {}; {} iterations; residual RMS {:.4e} → {:.4e} {units} (rotation residuals weighted by the characteristic length).\n\nThe pose residual is the right choice when the pose measurement carries the noise; the inverse residual when the leg readings do. Lengths in {units}, angles in degrees; standard errors from the residual variance.\n",
+    let dir = match &out_dir {
+        None => None,
+        Some(out_dir) => {
+            let mut rep = Report::in_dir(out_dir, "identify", "Parameter identification")
+                .map_err(|e| CliError::Failed(e.to_string()))?;
+            rep.text(&format!(
+        "Model `{}`, {} free parameters, {} measurements from `{}`, residual `{}` ({}), solver `{:?}`, regularisation `{:?}`.\n\nStatus: **{}**; rank {} of {}; {} iterations; residual RMS {:.4e} → {:.4e} {units} (unweighted; rotation rows in rad).\n\nThe pose residual is the right choice when the pose measurement carries the noise; the inverse residual when the leg readings do. Lengths in {units}, angles in degrees; residual rows weighted by 1/σ of their channel; standard errors from the weighted fit.\n\nNoise model (1σ): {}.\n",
         model.model_name(), r.names.len(), data.rows.len(), args.measurements.display(),
         match options.residual { ResidualKind::Pose => "pose", ResidualKind::Inverse => "inverse" },
         match options.residual { ResidualKind::Pose => "measured pose vs forward kinematics, eqs. 5.3-5.12", ResidualKind::Inverse => "readings vs inverse kinematics of the measured pose" },
-        options.method, options.regularisation, r.status.name(), r.rank, r.names.len(), r.iterations, r.residual_rms_before, r.residual_rms_after,
+        options.method, options.regularisation, r.status.name(), r.rank, r.names.len(), r.iterations, r.residual_rms_before, r.residual_rms_after, noise_text(&r, units),
     ));
-    if args.frames {
-        rep.text(&format!("Measurement frames identified (`tracker.*`: pose of {{B}} in the tracker frame; `plate_target.*`: target frame in {{P}}; translations in {units}, rotation vectors in degrees). Their gauge freedom (rigid motions of the base and plate joints that the frames absorb) was fixed by holding {} at their start values.\n", if r.gauge_fixed.is_empty() { "nothing".to_string() } else { r.gauge_fixed.join(", ") }));
-    }
-    if !undetermined.is_empty() {
-        rep.text(&format!(
-            "Not determined by the data (null-space combinations, scaled units): {}\n",
-            r.observability
-                .null_space
-                .iter()
-                .map(Observability::combination_text)
-                .collect::<Vec<_>>()
-                .join("; ")
-        ));
-    }
-    let fail = |e: stewart_opt::report::ReportError| CliError::Failed(e.to_string());
-    let mut conv = Plot::new("Convergence", "iteration", "log10 value").with(Series::new(
-        format!("residual RMS [{units}]"),
-        r.history
-            .iter()
-            .map(|h| {
-                (
-                    h.iteration as f64,
-                    h.residual_rms.max(1e-300).log10().max(-20.0),
-                )
-            })
-            .collect(),
-    ));
-    if truth_u.is_some() {
-        conv = conv.with(Series::new(
-            "parameter error norm (scaled)",
-            r.history
-                .iter()
-                .filter_map(|h| {
-                    free_error(&h.free_values)
-                        .map(|e| (h.iteration as f64, e.max(1e-300).log10().max(-20.0)))
-                })
-                .collect(),
-        ));
-    }
-    rep.plot("identify_convergence.svg", &conv, "residual RMS (and parameter error norm with --truth) vs iteration, as the seed's Figs. 5.3, 5.8, 5.9").map_err(fail)?;
-    rep.csv(
-        "identify_history.csv",
-        &["iteration", "residual_rms", "parameter_error_scaled"],
-        r.history.iter().map(|h| {
-            vec![
-                h.iteration.to_string(),
-                format!("{:e}", h.residual_rms),
-                free_error(&h.free_values)
-                    .map(|e| format!("{e:e}"))
-                    .unwrap_or_default(),
-            ]
-        }),
-        "the data of identify_convergence.svg",
-    )
-    .map_err(fail)?;
-    rep.csv(
-        "identify_parameters.csv",
-        &["name", "kind", "start", "identified", "std_error", "truth"],
-        r.names.iter().enumerate().map(|(c, n)| {
-            let k = kind_of(c);
-            let st = if c < r.free.len() {
-                shown(k, start[r.free[c]])
-            } else {
-                f64::NAN
-            };
-            let tr = truth_u
-                .as_ref()
-                .and_then(|t| (c < r.free.len()).then(|| shown(k, t[r.free[c]])));
-            vec![
-                n.clone(),
-                format!("{k:?}").to_lowercase(),
-                if st.is_finite() {
-                    format!("{st:?}")
-                } else {
-                    String::new()
-                },
-                format!("{:?}", shown(k, r.values[c])),
-                r.std_errors[c]
-                    .map(|s| format!("{:e}", shown(k, s)))
-                    .unwrap_or_default(),
-                tr.map(|t| format!("{t:?}")).unwrap_or_default(),
-            ]
-        }),
-        &format!("identified parameters ({units}, degrees), standard errors, start and truth"),
-    )
-    .map_err(fail)?;
-    if let Some(t) = &truth_u {
-        let pts = |vals: &dyn Fn(usize) -> f64| -> Vec<(f64, f64)> {
-            r.free
-                .iter()
-                .enumerate()
-                .map(|(c, &k)| ((c + 1) as f64, (vals(c) - t[k]) / scales[k]))
-                .collect()
-        };
-        let plot = Plot::new(
+            if !r.outliers.is_empty() {
+                rep.text(&format!("Outliers (standardised residual beyond the χ² 99.9 % quantile of their row): {}.\n", r.outliers.iter().map(|o| format!("row {} (line {}, score {:.1})", o.row, o.line, o.score)).collect::<Vec<_>>().join(", ")));
+            }
+            for w in &r.warnings {
+                rep.text(&format!("**Warning:** {w}\n"));
+            }
+            if args.frames {
+                rep.text(&format!("Measurement frames identified (`tracker.*`: pose of {{B}} in the tracker frame; `plate_target.*`: target frame in {{P}}; translations in {units}, rotation vectors in degrees). Their gauge freedom (rigid motions of the base and plate joints that the frames absorb) was fixed by holding {} at their start values.\n", if r.gauge_fixed.is_empty() { "nothing".to_string() } else { r.gauge_fixed.join(", ") }));
+            }
+            if !undetermined.is_empty() {
+                rep.text(&format!(
+                    "Not determined by the data (null-space combinations, scaled units): {}\n",
+                    r.observability
+                        .null_space
+                        .iter()
+                        .map(Observability::combination_text)
+                        .collect::<Vec<_>>()
+                        .join("; ")
+                ));
+            }
+            let fail = |e: stewart_opt::report::ReportError| CliError::Failed(e.to_string());
+            let mut conv = Plot::new("Convergence", "iteration", "log10 value").with(Series::new(
+                format!("residual RMS [{units}]"),
+                r.history
+                    .iter()
+                    .map(|h| {
+                        (
+                            h.iteration as f64,
+                            h.residual_rms.max(1e-300).log10().max(-20.0),
+                        )
+                    })
+                    .collect(),
+            ));
+            if truth_u.is_some() {
+                conv = conv.with(Series::new(
+                    "parameter error norm (scaled)",
+                    r.history
+                        .iter()
+                        .filter_map(|h| {
+                            free_error(&h.free_values)
+                                .map(|e| (h.iteration as f64, e.max(1e-300).log10().max(-20.0)))
+                        })
+                        .collect(),
+                ));
+            }
+            rep.plot("identify_convergence.svg", &conv, "residual RMS (and parameter error norm with --truth) vs iteration, as the seed's Figs. 5.3, 5.8, 5.9").map_err(fail)?;
+            rep.csv(
+                "identify_history.csv",
+                &["iteration", "residual_rms", "parameter_error_scaled"],
+                r.history.iter().map(|h| {
+                    vec![
+                        h.iteration.to_string(),
+                        format!("{:e}", h.residual_rms),
+                        free_error(&h.free_values)
+                            .map(|e| format!("{e:e}"))
+                            .unwrap_or_default(),
+                    ]
+                }),
+                "the data of identify_convergence.svg",
+            )
+            .map_err(fail)?;
+            rep.csv(
+                "identify_parameters.csv",
+                &["name", "kind", "start", "identified", "std_error", "truth"],
+                r.names.iter().enumerate().map(|(c, n)| {
+                    let k = kind_of(c);
+                    let st = if c < r.free.len() {
+                        shown(k, start[r.free[c]])
+                    } else {
+                        f64::NAN
+                    };
+                    let tr = truth_u
+                        .as_ref()
+                        .and_then(|t| (c < r.free.len()).then(|| shown(k, t[r.free[c]])));
+                    vec![
+                        n.clone(),
+                        format!("{k:?}").to_lowercase(),
+                        if st.is_finite() {
+                            format!("{st:?}")
+                        } else {
+                            String::new()
+                        },
+                        format!("{:?}", shown(k, r.values[c])),
+                        r.std_errors[c]
+                            .map(|s| format!("{:e}", shown(k, s)))
+                            .unwrap_or_default(),
+                        tr.map(|t| format!("{t:?}")).unwrap_or_default(),
+                    ]
+                }),
+                &format!(
+                    "identified parameters ({units}, degrees), standard errors, start and truth"
+                ),
+            )
+            .map_err(fail)?;
+            if let Some(t) = &truth_u {
+                let pts = |vals: &dyn Fn(usize) -> f64| -> Vec<(f64, f64)> {
+                    r.free
+                        .iter()
+                        .enumerate()
+                        .map(|(c, &k)| ((c + 1) as f64, (vals(c) - t[k]) / scales[k]))
+                        .collect()
+                };
+                let plot = Plot::new(
             "Parameter errors before and after identification (in units of the parameter scales)",
             "parameter index",
             "error / scale",
@@ -457,29 +660,43 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
             Series::new("final", pts(&|c| r.values[c]))
                 .with_mark(stewart_opt::report::svg::Mark::Points),
         );
-        rep.plot(
-            "identify_errors.svg",
-            &plot,
-            "initial and final parameter errors, as the seed's Figs. 5.5 and 5.7",
-        )
-        .map_err(fail)?;
-    }
-    rep.json("identify.json", &doc, "the JSON result of identify")
-        .map_err(fail)?;
-    let dir = rep
-        .finish(&format!("stewart-opt reports: {}", platform.name()), None)
-        .map_err(fail)?;
-    // Parameter file.
-    if let Some(p) = &args.out_params {
-        if !r.status.is_success() {
-            return Err(CliError::Failed(format!(
-                "identification {} (rank {} of {}); {} not written",
-                r.status.name(),
-                r.rank,
-                r.names.len(),
-                p.display()
-            )));
+                rep.plot(
+                    "identify_errors.svg",
+                    &plot,
+                    "initial and final parameter errors, as the seed's Figs. 5.5 and 5.7",
+                )
+                .map_err(fail)?;
+            }
+            rep.csv(
+        "identify_residuals.csv",
+        &["row", "line", "score", "weight", "s1", "s2", "s3", "s4", "s5", "s6"],
+        r.residuals.iter().map(|q| {
+            let mut v = vec![q.row.to_string(), q.line.to_string(), format!("{:e}", q.score), format!("{:e}", q.weight)];
+            let comps: Vec<f64> = q.position.iter().flatten().chain(q.rotation.iter().flatten()).chain(q.reading.iter().flatten()).copied().collect();
+            v.extend(comps.iter().map(|c| format!("{c:e}")));
+            v.resize(10, String::new());
+            v
+        }),
+        "standardised residuals per measurement row (position then rotation components, or readings), their RMS score and robust weight",
+    )
+    .map_err(fail)?;
+            rep.json("identify.json", &doc, "the JSON result of identify")
+                .map_err(fail)?;
+            Some(
+                rep.finish(&format!("stewart-opt reports: {}", platform.name()), None)
+                    .map_err(fail)?,
+            )
         }
+    };
+    // Parameter file: under a name that says not-converged when it is not.
+    let mut doc = doc;
+    if let Some(p) = &args.out_params {
+        let target = if r.status.is_success() {
+            p.clone()
+        } else {
+            not_converged_name(p)
+        };
+        doc["out_params"] = json!(target.display().to_string());
         let text = match &r.model {
             Model::Conventional(m) => {
                 m.to_params_toml(ParamsMode::Full, platform.units(), platform.units())
@@ -488,22 +705,234 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
                 m.to_params_toml(ParamsMode::Full, platform.units(), platform.units())
             }
         };
-        write_new(p, &text)?;
+        write_new(&target, &text)?;
     }
-    if global.json {
-        print_json(&doc);
-    } else {
-        print_text(&r, &platform, &kinds, &dir);
-    }
-    if r.status.is_success() {
-        Ok(())
-    } else {
-        Err(CliError::Failed(format!(
-            "identification {}: {:?}",
+    let failure = (!r.status.is_success()).then(|| {
+        CliError::Failed(format!(
+            "identification {}: {:?}{hint_text}",
             r.status.name(),
             r.status
-        )))
+        ))
+    });
+    if global.json {
+        match &failure {
+            // The result beside the error: nothing is lost.
+            Some(e) => {
+                let mut err = e.to_json();
+                err["result"] = doc;
+                print_json(&err);
+            }
+            None => print_json(&doc),
+        }
+    } else {
+        print_text(&r, &platform, &kinds, dir.as_deref());
     }
+    match failure {
+        Some(e) => Err(e),
+        None => Ok(()),
+    }
+}
+
+/// `name.not-converged.ext` beside `path`: where the parameters of a run
+/// that did not converge are written.
+pub fn not_converged_name(path: &Path) -> PathBuf {
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let ext = path
+        .extension()
+        .map(|e| format!(".{}", e.to_string_lossy()))
+        .unwrap_or_default();
+    path.with_file_name(format!("{stem}.not-converged{ext}"))
+}
+
+fn parse_unit(u: &str) -> Option<stewart_opt::units::Unit> {
+    use stewart_opt::units::Unit;
+    match u {
+        "ft" => Some(Unit::Ft),
+        "in" => Some(Unit::In),
+        "mm" => Some(Unit::Mm),
+        "m" => Some(Unit::M),
+        _ => None,
+    }
+}
+
+/// `k` comma-separated finite numbers of `flag`.
+fn numbers(text: &str, k: usize, flag: &str) -> Result<Vec<f64>, CliError> {
+    let bad = |m: String| CliError::Arg {
+        arg: flag.into(),
+        message: m,
+    };
+    let v: Vec<f64> = text
+        .split(',')
+        .map(|c| {
+            c.trim()
+                .parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite() && v.abs() < 1e9)
+                .ok_or_else(|| bad(format!("`{}` is not a finite number", c.trim())))
+        })
+        .collect::<Result<_, _>>()?;
+    if v.len() != k {
+        return Err(bad(format!(
+            "needs {k} comma-separated numbers, got {}",
+            v.len()
+        )));
+    }
+    Ok(v)
+}
+
+/// The identified frames with standard errors (translations in the
+/// platform unit, roll/pitch/yaw and rotation vectors in degrees).
+fn frames_json(r: &Identification<Model>, units: &str) -> Value {
+    let Some(f) = &r.frames else {
+        return Value::Null;
+    };
+    let se = |name: &str| -> Value {
+        let c = r.names.iter().position(|n| n == name);
+        match c.and_then(|c| r.std_errors[c].map(|s| (c, s))) {
+            Some((c, s))
+                if name.ends_with(".rx") || name.ends_with(".ry") || name.ends_with(".rz") =>
+            {
+                let _ = c;
+                json!(s.to_degrees())
+            }
+            Some((_, s)) => json!(s),
+            None => Value::Null,
+        }
+    };
+    let pose = |p: &stewart_opt::Pose, prefix: &str, rotation: bool| -> Value {
+        let a = p.to_array_deg();
+        let mut o = json!({
+            "x": a[0], "y": a[1], "z": a[2],
+            "std_errors": {
+                "x": se(&format!("{prefix}.x")), "y": se(&format!("{prefix}.y")), "z": se(&format!("{prefix}.z")),
+            },
+        });
+        if rotation {
+            let v = stewart_opt::pose::log_so3(p.rotation.matrix());
+            o["roll_deg"] = json!(a[3]);
+            o["pitch_deg"] = json!(a[4]);
+            o["yaw_deg"] = json!(a[5]);
+            o["rotation_vector_deg"] =
+                json!([v.x.to_degrees(), v.y.to_degrees(), v.z.to_degrees()]);
+            o["std_errors"]["rx_deg"] = se(&format!("{prefix}.rx"));
+            o["std_errors"]["ry_deg"] = se(&format!("{prefix}.ry"));
+            o["std_errors"]["rz_deg"] = se(&format!("{prefix}.rz"));
+        }
+        o
+    };
+    let point = r.target.is_some();
+    let start = r.frames_start.map(|s| {
+        let a = s.tracker.to_array_deg();
+        json!({"x": a[0], "y": a[1], "z": a[2], "roll_deg": a[3], "pitch_deg": a[4], "yaw_deg": a[5]})
+    });
+    json!({
+        "tracker": pose(&f.tracker, "tracker", true),
+        "target": if point { pose(&f.target, "target", false) } else { pose(&f.target, "plate_target", true) },
+        "tracker_start": start,
+        "units": units,
+        "meaning": "tracker: pose of {B} in the tracker frame (a measurement is tracker·X·target); target: the target frame (or point) in {P}",
+    })
+}
+
+/// The noise model used, per channel (given or estimated).
+fn noise_json(r: &Identification<Model>) -> Value {
+    let n = &r.noise;
+    let e = n.estimated;
+    json!({
+        "position": n.sigma.position,
+        "rotation_deg": n.sigma.rotation.map(f64::to_degrees),
+        "reading": n.sigma.reading,
+        "estimated": {"position": e[0], "rotation": e[1], "reading": e[2]},
+        "variance_factor": n.variance_factor.is_finite().then_some(n.variance_factor),
+        "passes": n.passes,
+    })
+}
+
+fn noise_text(r: &Identification<Model>, units: &str) -> String {
+    let n = &r.noise;
+    let mut parts = Vec::new();
+    let tag = |e: bool| if e { "estimated" } else { "given" };
+    if let Some(s) = n.sigma.position {
+        parts.push(format!(
+            "position {s:.3e} {units} ({})",
+            tag(n.estimated[0])
+        ));
+    }
+    if let Some(s) = n.sigma.rotation {
+        parts.push(format!(
+            "rotation {:.3e}° ({})",
+            s.to_degrees(),
+            tag(n.estimated[1])
+        ));
+    }
+    if let Some(s) = n.sigma.reading {
+        parts.push(format!("reading {s:.3e} {units} ({})", tag(n.estimated[2])));
+    }
+    format!(
+        "{}; variance factor {:.3}",
+        parts.join(", "),
+        n.variance_factor
+    )
+}
+
+/// Predicted pose errors on held-out rows: the start model (through the
+/// frames registered for it) and the identified model (through the
+/// identified frames).
+fn validate(
+    start: &Model,
+    r: &Identification<Model>,
+    data: &Measurements,
+    fk: &stewart_opt::FkOptions,
+) -> Value {
+    let before_frames = r.frames.map(|_| {
+        stewart_opt::calibration::register(start, data, fk, r.target.unwrap_or_default())
+            .unwrap_or_default()
+    });
+    let errors = |m: &Model, frames: Option<Frames>, target: Option<nalgebra::Vector3<f64>>| {
+        let (mut sp, mut sr, mut ok, mut worst) = (0.0, 0.0, 0usize, 0.0f64);
+        for row in &data.rows {
+            let Ok(x) = m.forward(&row.readings, Some(&m.default_start(&row.readings)), fk) else {
+                continue;
+            };
+            let f = frames.unwrap_or_default();
+            match row.observation {
+                Observation::Pose(y) => {
+                    let p = f.measure(&x.pose);
+                    let e = p.position_distance(&y);
+                    sp += e * e;
+                    sr += p.rotation_distance(&y).powi(2);
+                    worst = worst.max(e);
+                }
+                Observation::Position(c) => {
+                    let t = target.unwrap_or_default();
+                    let q = f.tracker.position
+                        + f.tracker.rotation * (x.pose.position + x.pose.rotation * t);
+                    let e = (q - c).norm();
+                    sp += e * e;
+                    worst = worst.max(e);
+                }
+            }
+            ok += 1;
+        }
+        let n = ok.max(1) as f64;
+        json!({
+            "position_rms": (sp / n).sqrt(),
+            "rotation_rms_deg": data.all_poses().then(|| (sr / n).sqrt().to_degrees()),
+            "position_max": worst,
+            "rows": ok,
+            "failed": data.rows.len() - ok,
+        })
+    };
+    let before_target = before_frames.map(|f| f.target.position);
+    json!({
+        "file": data.file.display().to_string(),
+        "rows": data.rows.len(),
+        "before": errors(start, before_frames, before_target.or(Some(nalgebra::Vector3::zeros()))),
+        "after": errors(&r.model, r.frames, r.target),
+    })
 }
 
 /// Kind of unknown `c`: a model parameter's, an angle for the frames'
@@ -521,7 +950,12 @@ fn unknown_kind(r: &Identification<Model>, kinds: &[ParameterKind], c: usize) ->
     }
 }
 
-fn print_text(r: &Identification<Model>, platform: &Platform, kinds: &[ParameterKind], dir: &Path) {
+fn print_text(
+    r: &Identification<Model>,
+    platform: &Platform,
+    kinds: &[ParameterKind],
+    dir: Option<&Path>,
+) {
     let units = platform.units().as_str();
     println!(
         "status: {}  rank {} of {}  iterations {}",
@@ -551,5 +985,14 @@ fn print_text(r: &Identification<Model>, platform: &Platform, kinds: &[Parameter
     if !r.gauge_fixed.is_empty() {
         println!("gauge fixed by holding: {}", r.gauge_fixed.join(", "));
     }
-    println!("report: {}", dir.display());
+    println!("noise (1σ): {}", noise_text(r, units));
+    for o in &r.outliers {
+        println!(
+            "outlier: row {} (line {}), standardised residual {:.1}",
+            o.row, o.line, o.score
+        );
+    }
+    if let Some(d) = dir {
+        println!("report: {}", d.display());
+    }
 }
