@@ -163,7 +163,9 @@ fn frames_from_any_tracker_pose_position_only_rows() {
     };
     let r = identify(&nominal, &data, &all, &options).unwrap();
     assert_eq!(r.status, IdentifyStatus::Converged, "{:?}", r.status);
-    assert_eq!(r.names.len() - r.gauge_fixed.len(), 42 + 3 + 6 - 12);
+    // 42 joints + target point + tracker frame, less the 12 gauge directions.
+    assert_eq!(r.gauge_fixed.len(), 12, "{:?}", r.gauge_fixed);
+    assert_eq!(r.names.len(), 42 + 3 + 6 - 12);
     assert!(r.residual_rms_after < 1e-9, "{}", r.residual_rms_after);
     let frames = r.frames.unwrap();
     // The predicted target point at fresh poses.

@@ -728,7 +728,7 @@ pub fn identify<M: KinematicModel + Clone>(
     let mut warnings = Vec::new();
     // Gauge fixing for the frames (see IdentifyOptions::frames).
     let mut gauge_fixed = Vec::new();
-    let probe = |set: &[usize]| -> Result<Observability, CalibrationError> {
+    let probe = |set: &[usize]| -> Result<(Observability, DMatrix<f64>), CalibrationError> {
         let pr = Problem {
             start,
             u0: u0.clone(),
@@ -744,16 +744,13 @@ pub fn identify<M: KinematicModel + Clone>(
         };
         let z = DVector::zeros(pr.unknowns());
         let (_, j) = pr.evaluate(&z, true)?;
+        let j = j.unwrap_or_default();
         let names: Vec<String> = (0..pr.unknowns()).map(|c| format!("u{c}")).collect();
-        observability::analyse(
-            &j.unwrap_or_default(),
-            &names,
-            data.rows.len(),
-            &options.observability,
-        )
+        let o = observability::analyse(&j, &names, data.rows.len(), &options.observability)?;
+        Ok((o, j))
     };
     let free_owned: Vec<usize> = if frames.is_some() {
-        let o = probe(free)?;
+        let (o, _) = probe(free)?;
         let k = o.null_vectors.len();
         let held: Vec<usize> = if k > 0 {
             let nm = DMatrix::from_fn(k, free.len(), |r, c| o.null_vectors[r][c]);
@@ -773,8 +770,17 @@ pub fn identify<M: KinematicModel + Clone>(
         // directions held at their start values.
         if free.len() < m {
             let all: Vec<usize> = (0..m).collect();
-            let oa = probe(&all)?;
+            let (oa, ja) = probe(&all)?;
             let lost = oa.rank.saturating_sub(o.rank);
+            // The gauge: the null directions the frame columns add.
+            let cols = m + if positions { 3 } else { 0 };
+            let jm = ja.columns(0, cols).into_owned();
+            let names_m: Vec<String> = (0..cols).map(|c| format!("u{c}")).collect();
+            let nullity_model =
+                observability::analyse(&jm, &names_m, data.rows.len(), &options.observability)?
+                    .null_vectors
+                    .len();
+            let gauge = oa.null_vectors.len().saturating_sub(nullity_model);
             if lost > 0 {
                 let held_by_user: Vec<String> = (0..m)
                     .filter(|k| !free.contains(k))
@@ -784,7 +790,7 @@ pub fn identify<M: KinematicModel + Clone>(
                     "--free holds {} parameters ({}), {lost} identifiable direction(s) more than the frames' gauge needs ({} directions, which the program fixes itself): those parameters are assumed exact and their errors go into the others; use the default free set with --frames",
                     held_by_user.len(),
                     held_by_user.join(", "),
-                    oa.null_vectors.len().saturating_sub(probe_nullity_without_frames(start, data, &all, &scales_all, kind, &options.fk, target, &options.observability)?),
+                    gauge,
                 ));
             }
         }
@@ -927,14 +933,27 @@ pub fn identify<M: KinematicModel + Clone>(
         let h = svd.leverage(n, tol);
         let raw: Vec<f64> = (0..n).map(|i| f[i] / problem.weights[i]).collect();
         let mut change: f64 = 0.0;
+        let robust = options.loss != Loss::Linear;
         for &c in &estimated {
             let (mut num, mut den) = (0.0, 0.0);
+            let mut abs = Vec::new();
             for i in 0..n {
                 if channel_of[i] == c {
                     let b = spans.partition_point(|s| s.0 <= i) - 1;
-                    num += omega[b] * raw[i] * raw[i];
-                    den += (1.0 - h[i]).max(0.0);
+                    // ψ(r)² = (ω r)² over Σ ω(1 − h): outliers add at most
+                    // their bounded influence (Huber's proposal 2).
+                    num += (omega[b] * raw[i]).powi(2);
+                    den += omega[b] * (1.0 - h[i]).max(0.0);
+                    abs.push(raw[i].abs() / (1.0 - h[i]).max(1e-12).sqrt());
                 }
+            }
+            if robust && passes == 1 && !abs.is_empty() {
+                // The first (plain) fit's σ from the median absolute
+                // residual, which a few bad rows do not move.
+                abs.sort_by(|a, b| a.partial_cmp(b).unwrap_or(std::cmp::Ordering::Equal));
+                let mad = 1.4826 * abs[abs.len() / 2];
+                num = mad * mad;
+                den = 1.0;
             }
             if den >= 0.5 && num > 0.0 {
                 // A floor at round-off (exact data): the σ then stop moving.
@@ -1156,39 +1175,4 @@ pub fn identify<M: KinematicModel + Clone>(
         outliers,
         warnings,
     })
-}
-
-/// Nullity of the data Jacobian without frames (for the gauge count).
-#[allow(clippy::too_many_arguments)]
-fn probe_nullity_without_frames<M: KinematicModel + Clone>(
-    start: &M,
-    data: &Measurements,
-    set: &[usize],
-    scales_all: &DVector<f64>,
-    kind: ResidualKind,
-    fk: &FkOptions,
-    target: Option<(Vector3<f64>, f64)>,
-    oo: &ObservabilityOptions,
-) -> Result<usize, CalibrationError> {
-    let pr = Problem {
-        start,
-        u0: start.parameters(),
-        free: set,
-        scales: set.iter().map(|&k| scales_all[k]).collect(),
-        data: &data.rows,
-        kind,
-        weights: unit_weights(kind, &data.rows, start.characteristic_length()),
-        fk: *fk,
-        target,
-        prior: None,
-        frames: None,
-    };
-    let z = DVector::zeros(pr.unknowns());
-    let (_, j) = pr.evaluate(&z, true)?;
-    let names: Vec<String> = (0..pr.unknowns()).map(|c| format!("u{c}")).collect();
-    Ok(
-        observability::analyse(&j.unwrap_or_default(), &names, data.rows.len(), oo)?
-            .null_vectors
-            .len(),
-    )
 }
