@@ -458,11 +458,10 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     for w in &r.warnings {
         super::warn(w);
     }
-    let hint_text = if r.status.is_success() && r.outliers.len() * 3 < data.rows.len() {
-        String::new()
-    } else {
-        hints(&data)
-    };
+    let hint_text = hints(&data);
+    if r.status.is_success() && !hint_text.is_empty() {
+        super::warn(hint_text.trim_start_matches("; "));
+    }
     let validation = validation_data
         .as_ref()
         .map(|v| validate(&model, &r, v, &options.fk));

@@ -541,12 +541,13 @@ fn solve<M: KinematicModel + Clone>(
     options: &IdentifyOptions,
     record: &problem::Iterates,
     offset: u64,
+    budget: u64,
 ) -> Run {
     let f0 = problem
         .evaluate(z0, false)
         .map(|(f, _)| f.norm())
         .unwrap_or(1.0);
-    let iters = options.max_iterations;
+    let iters = budget;
     let run: Result<(DVector<f64>, u64, Option<TerminationReason>), argmin::core::Error> = (|| {
         let obs = Recorder(record.clone(), offset);
         macro_rules! go {
@@ -917,7 +918,12 @@ pub fn identify<M: KinematicModel + Clone>(
         problem.weights = (0..n)
             .map(|i| nw[i] * omega[spans.partition_point(|s| s.0 <= i) - 1].sqrt())
             .collect();
-        let (zn, it, rs, fail) = solve(&problem, &z, options, &record, iterations);
+        // One iteration budget over all passes.
+        let budget = options.max_iterations.saturating_sub(iterations);
+        if budget == 0 {
+            break;
+        }
+        let (zn, it, rs, fail) = solve(&problem, &z, options, &record, iterations, budget);
         iterations += it;
         reason = rs;
         z = zn;

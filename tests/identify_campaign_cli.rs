@@ -1,0 +1,277 @@
+//! `identify` on a tracker campaign through the command line (issue 16):
+//! `--frames` from a tracker standing anywhere, position-only rows, the
+//! noise/residuals/outliers/frames/validation JSON keys, `--no-report`,
+//! unit slips and swapped legs named, and a failing run that still reports
+//! its result and writes its parameters under a not-converged name.
+
+use nalgebra::{Rotation3, Vector3};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use stewart_opt::calibration::simulate::{measure, perturbed_parameters, spread_poses, Noise};
+use stewart_opt::calibration::{scales, Frames, Measurements, Observation};
+use stewart_opt::tolerance::Tolerances;
+use stewart_opt::units::Unit;
+use stewart_opt::{ConventionalModel, KinematicModel, Platform, Pose};
+
+const BIN: &str = env!("CARGO_BIN_EXE_stewart-opt");
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!(
+        "stewart-campaign-cli-{}-{name}",
+        std::process::id()
+    ));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn run(args: &[&str]) -> (i32, serde_json::Value, String) {
+    let o = Command::new(BIN).args(args).output().unwrap();
+    let out = String::from_utf8_lossy(&o.stdout).into_owned();
+    (
+        o.status.code().unwrap_or(-1),
+        serde_json::from_str(&out).unwrap_or(serde_json::Value::Null),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
+
+fn truth() -> ConventionalModel {
+    let nominal =
+        ConventionalModel::new(&Platform::from_file(Path::new("problems/fau.toml")).unwrap());
+    let s = scales::from_tolerances(&nominal, &Tolerances::dissertation(Unit::Ft));
+    nominal
+        .with_parameters(&perturbed_parameters(&nominal.parameters(), &s, 5))
+        .unwrap()
+}
+
+fn frames() -> Frames {
+    Frames {
+        tracker: Pose::new(
+            Vector3::new(-7.0, 3.0, 1.5),
+            Rotation3::from_axis_angle(&Vector3::z_axis(), 1.7)
+                * Rotation3::from_axis_angle(&Vector3::y_axis(), -0.3),
+        ),
+        target: Pose::new(
+            Vector3::new(0.1, 0.2, 0.05),
+            Rotation3::from_euler_angles(0.2, 0.1, -0.4),
+        ),
+    }
+}
+
+fn write(data: &Measurements, path: &Path) {
+    std::fs::write(path, data.to_csv()).unwrap();
+}
+
+fn in_tracker(mut data: Measurements) -> Measurements {
+    let f = frames();
+    for m in &mut data.rows {
+        m.observation = match m.observation {
+            Observation::Pose(x) => Observation::Pose(f.measure(&x)),
+            Observation::Position(c) => {
+                Observation::Position(f.tracker.position + f.tracker.rotation * c)
+            }
+        };
+    }
+    data
+}
+
+#[test]
+fn frames_from_anywhere_with_the_campaign_keys_and_no_report() {
+    let d = tmp("frames");
+    let t = truth();
+    let noise = Noise {
+        position: 0.0024 / 12.0,
+        angle: 0.0285f64.to_radians(),
+        reading: 0.0,
+    };
+    let data = in_tracker(
+        measure(
+            &t,
+            &spread_poses(24, 5.8, 1.2, 0.7, 12.0, 3),
+            None,
+            &noise,
+            4,
+        )
+        .unwrap(),
+    );
+    let m = d.join("tracker.csv");
+    write(&data, &m);
+    let held = in_tracker(
+        measure(
+            &t,
+            &spread_poses(10, 5.8, 1.0, 0.6, 10.0, 9),
+            None,
+            &noise,
+            5,
+        )
+        .unwrap(),
+    );
+    let v = d.join("held.csv");
+    write(&held, &v);
+    let out = d.join("report");
+    let (code, j, stderr) = run(&[
+        "identify",
+        "problems/fau.toml",
+        m.to_str().unwrap(),
+        "--frames",
+        "--validate",
+        v.to_str().unwrap(),
+        "--no-report",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    assert_eq!(j["status"], "converged", "{j}");
+    assert!(!out.exists(), "--no-report wrote {}", out.display());
+    // The identified tracker frame is the true one within a few σ.
+    let fr = &j["frames"]["tracker"];
+    let f = frames().tracker;
+    for (k, key) in ["x", "y", "z"].iter().enumerate() {
+        let e = (fr[key].as_f64().unwrap() - f.position[k]).abs();
+        let se = fr["std_errors"][key].as_f64().unwrap();
+        assert!(e < 5.0 * se + 1e-3, "{key}: {e} vs σ {se}");
+    }
+    assert_eq!(j["noise"]["estimated"]["position"], true);
+    let sp = j["noise"]["position"].as_f64().unwrap();
+    let truth_sp = 0.0024 / 12.0 / 3f64.sqrt();
+    assert!((sp / truth_sp - 1.0).abs() < 0.3, "{sp} vs {truth_sp}");
+    assert_eq!(j["residuals"].as_array().unwrap().len(), 24);
+    assert!(j["residuals"][0]["position"].is_array() && j["residuals"][0]["line"] == 2);
+    assert!(j["outliers"].is_array());
+    let val = &j["validation"];
+    let (b, a) = (
+        val["before"]["position_rms"].as_f64().unwrap(),
+        val["after"]["position_rms"].as_f64().unwrap(),
+    );
+    assert!(a < 0.2 * b, "validation {b} -> {a}");
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn position_only_rows_from_anywhere() {
+    let d = tmp("points");
+    let t = truth();
+    let data = in_tracker(
+        measure(
+            &t,
+            &spread_poses(24, 5.8, 1.2, 0.7, 12.0, 3),
+            Some(Vector3::new(0.3, -0.1, 0.05)),
+            &Noise::default(),
+            0,
+        )
+        .unwrap(),
+    );
+    let m = d.join("points.csv");
+    write(&data, &m);
+    let (code, j, stderr) = run(&[
+        "identify",
+        "problems/fau.toml",
+        m.to_str().unwrap(),
+        "--frames",
+        "--no-report",
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    assert_eq!(j["status"], "converged", "{j}");
+    assert!(j["frames"]["target"]["x"].as_f64().is_some());
+    assert!(j["residual_rms_after"].as_f64().unwrap() < 1e-8);
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn unit_slips_and_swapped_legs_are_named() {
+    let d = tmp("units");
+    let t = truth();
+    let mut data = measure(
+        &t,
+        &spread_poses(12, 5.8, 1.2, 0.7, 12.0, 3),
+        None,
+        &Noise::default(),
+        0,
+    )
+    .unwrap();
+    data.scale_lengths(304.8); // a file in mm against a platform in ft
+    let m = d.join("mm.csv");
+    write(&data, &m);
+    let (code, _, stderr) = run(&[
+        "identify",
+        "problems/fau.toml",
+        m.to_str().unwrap(),
+        "--no-report",
+    ]);
+    assert_eq!(code, 2);
+    assert!(stderr.contains("--units mm"), "{stderr}");
+    let (code, j, stderr) = run(&[
+        "identify",
+        "problems/fau.toml",
+        m.to_str().unwrap(),
+        "--units",
+        "mm",
+        "--no-report",
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    assert_eq!(j["status"], "converged");
+    // The same with a header comment.
+    let text = format!("# units = mm\n{}", std::fs::read_to_string(&m).unwrap());
+    let m2 = d.join("mm2.csv");
+    std::fs::write(&m2, text).unwrap();
+    let (code, _, stderr) = run(&[
+        "identify",
+        "problems/fau.toml",
+        m2.to_str().unwrap(),
+        "--no-report",
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    // Swapped leg columns.
+    let mut sw = measure(
+        &t,
+        &spread_poses(12, 5.8, 1.2, 0.7, 12.0, 3),
+        None,
+        &Noise::default(),
+        0,
+    )
+    .unwrap();
+    for r in &mut sw.rows {
+        r.readings.swap_rows(0, 3);
+    }
+    let m3 = d.join("swapped.csv");
+    write(&sw, &m3);
+    let (_, _, stderr) = run(&[
+        "identify",
+        "problems/fau.toml",
+        m3.to_str().unwrap(),
+        "--no-report",
+    ]);
+    assert!(stderr.contains("l1 and l4 swapped"), "{stderr}");
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn a_failing_run_reports_its_result_and_keeps_its_parameters() {
+    let d = tmp("fail");
+    let p = d.join("id.toml");
+    let (code, j, _) = run(&[
+        "identify",
+        "problems/fau.toml",
+        "problems/calibration_case2/measurements.csv",
+        "--max-iterations",
+        "1",
+        "--no-report",
+        "--json",
+        "--out-params",
+        p.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1);
+    assert_eq!(j["error"]["kind"], "failed", "{j}");
+    assert_eq!(j["result"]["status"], "not-converged", "{j}");
+    assert!(!j["result"]["status_detail"]["reason"]
+        .as_str()
+        .unwrap()
+        .contains("Solver converged"));
+    assert!(!p.exists());
+    assert!(d.join("id.not-converged.toml").exists());
+    let _ = std::fs::remove_dir_all(&d);
+}
