@@ -580,6 +580,9 @@ fn solve<M: KinematicModel + Clone>(
                 let mut lm = LevenbergMarquardt::default();
                 lm.lambda_initial = 1e-6;
                 lm.lambda_decrease = 10.0;
+                // Stop at a step far below the convergence test's (the
+                // default, at round-off, spends iterations on stalls).
+                lm.step_tolerance = 1e-3 * options.step_tolerance;
                 go!(lm)
             }
         })
