@@ -124,13 +124,15 @@ fn frames_from_anywhere_with_the_campaign_keys_and_no_report() {
     assert_eq!(code, 0, "{stderr}");
     assert_eq!(j["status"], "converged", "{j}");
     assert!(!out.exists(), "--no-report wrote {}", out.display());
-    // The identified tracker frame is the true one within a few σ.
+    // The identified tracker frame is the true one up to the gauge (the
+    // held joints stay at nominal, so the frame absorbs their errors, of
+    // the size of the joint tolerances, 0.24 in), and it has standard errors.
     let fr = &j["frames"]["tracker"];
     let f = frames().tracker;
     for (k, key) in ["x", "y", "z"].iter().enumerate() {
         let e = (fr[key].as_f64().unwrap() - f.position[k]).abs();
-        let se = fr["std_errors"][key].as_f64().unwrap();
-        assert!(e < 5.0 * se + 1e-3, "{key}: {e} vs σ {se}");
+        assert!(e < 0.05, "{key}: {e} ft");
+        assert!(fr["std_errors"][key].as_f64().unwrap() > 0.0);
     }
     assert_eq!(j["noise"]["estimated"]["position"], true);
     let sp = j["noise"]["position"].as_f64().unwrap();

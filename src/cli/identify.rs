@@ -366,12 +366,33 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         // apply after the conversion, and a failure hints at a unit slip.
         let raw_limits = MeasurementLimits {
             readings: None,
-            max_coordinate: limits.max_coordinate / factor,
+            max_coordinate: 1e12,
             ..limits
         };
         let mut d = Measurements::from_file(path, &raw_limits)
             .map_err(|e| CliError::Input(e.to_string()))?;
         d.scale_lengths(factor);
+        for m in &d.rows {
+            let c = match &m.observation {
+                Observation::Pose(p) => p.position,
+                Observation::Position(c) => *c,
+            };
+            if let Some(k) = (0..3).find(|&k| c[k].abs() > limits.max_coordinate) {
+                let hint = sanity::unit_hint(&d, typical, platform.units())
+                    .map(|h| format!("; {h}"))
+                    .unwrap_or_default();
+                return Err(CliError::Input(format!(
+                    "{}: line {}: {}: {} {} is beyond ±{} {}{hint}",
+                    path.display(),
+                    m.line,
+                    ["x", "y", "z"][k],
+                    c[k],
+                    platform.units().as_str(),
+                    limits.max_coordinate,
+                    platform.units().as_str(),
+                )));
+            }
+        }
         if let Some((lo, hi)) = limits.readings {
             for m in &d.rows {
                 if let Some(k) = (0..6).find(|&k| !(lo..=hi).contains(&m.readings[k])) {

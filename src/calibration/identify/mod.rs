@@ -921,12 +921,16 @@ pub fn identify<M: KinematicModel + Clone>(
         problem.weights = (0..n)
             .map(|i| nw[i] * omega[spans.partition_point(|s| s.0 <= i) - 1].sqrt())
             .collect();
-        // One iteration budget over all passes.
-        let budget = options.max_iterations.saturating_sub(iterations);
-        if budget == 0 {
-            break;
-        }
-        let (zn, it, rs, fail) = solve(&problem, &z, options, &record, iterations, budget);
+        // The iteration limit holds per pass; a pass that reaches it ends
+        // the passes (the status then says not-converged).
+        let (zn, it, rs, fail) = solve(
+            &problem,
+            &z,
+            options,
+            &record,
+            iterations,
+            options.max_iterations,
+        );
         iterations += it;
         reason = rs;
         z = zn;
@@ -935,6 +939,7 @@ pub fn identify<M: KinematicModel + Clone>(
             analysed = None;
             break;
         }
+        let limit_reached = matches!(reason, Some(TerminationReason::MaxItersReached));
         let (f, j) = problem.evaluate(&z, true)?;
         let j = j.unwrap_or_default();
         let jaug = problem.with_prior_jacobian(j.clone());
@@ -987,7 +992,7 @@ pub fn identify<M: KinematicModel + Clone>(
             }
         }
         analysed = Some((f, j, svd));
-        if change < 1e-4 {
+        if change < 1e-4 || limit_reached {
             break;
         }
     }
