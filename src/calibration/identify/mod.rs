@@ -580,9 +580,11 @@ fn solve<M: KinematicModel + Clone>(
                 let mut lm = LevenbergMarquardt::default();
                 lm.lambda_initial = 1e-6;
                 lm.lambda_decrease = 10.0;
-                // Stop at a step far below the convergence test's (the
-                // default, at round-off, spends iterations on stalls).
-                lm.step_tolerance = 1e-3 * options.step_tolerance;
+                // Stop at a relative step of 1e-7 (the default, at round-off,
+                // spends iterations on stalls); Gauss–Newton's next step is
+                // then far below the convergence test on exact data
+                // (quadratic) and far inside the noise on noisy data.
+                lm.step_tolerance = 1e-7;
                 go!(lm)
             }
         })
@@ -992,7 +994,8 @@ pub fn identify<M: KinematicModel + Clone>(
             }
         }
         analysed = Some((f, j, svd));
-        if change < 1e-4 || limit_reached {
+        // σ settled to 0.1 % (standard errors to 0.05 %).
+        if change < 1e-3 || limit_reached {
             break;
         }
     }
