@@ -277,3 +277,38 @@ fn a_failing_run_reports_its_result_and_keeps_its_parameters() {
     assert!(d.join("id.not-converged.toml").exists());
     let _ = std::fs::remove_dir_all(&d);
 }
+
+#[test]
+fn a_zero_tolerance_is_held_under_the_tikhonov_prior() {
+    let o = Command::new(BIN)
+        .args([
+            "identify",
+            "problems/fau.toml",
+            "problems/calibration_case1/measurements.csv",
+            "--model",
+            "accurate",
+            "--free",
+            "leg*.theta0,leg*.off",
+            "--regularise",
+            "tikhonov",
+            "--tolerances",
+            "problems/tolerances.toml",
+            "--no-report",
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        stderr.contains("zero tolerance") && stderr.contains("leg1.theta0"),
+        "{stderr}"
+    );
+    let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let result = if j["result"].is_object() {
+        &j["result"]
+    } else {
+        &j
+    };
+    let p = result["parameters"].as_object().unwrap();
+    assert!(p.contains_key("leg1.off") && !p.contains_key("leg1.theta0"));
+}

@@ -13,14 +13,21 @@ use crate::model::KinematicModel;
 use crate::tolerance::{ErrorSource, Tolerances};
 use nalgebra::DVector;
 
-/// The scale of every parameter of `model` (model order) from `tolerances`
-/// (lengths in the model's unit, angles in radians).
-pub fn from_tolerances<M: KinematicModel + ?Sized>(
+/// The parameters (model indices) whose tolerance in `tolerances` is zero:
+/// known exactly, so a Tikhonov prior holds them instead of giving them
+/// the default scale as prior width.
+pub fn exact_parameters<M: KinematicModel + ?Sized>(
     model: &M,
     tolerances: &Tolerances,
-) -> DVector<f64> {
-    let default = model.default_scales();
-    let t = match model.model_name() {
+) -> Vec<usize> {
+    let t = raw_tolerances(model, tolerances);
+    (0..model.parameter_count())
+        .filter(|&k| t.get(k).copied() == Some(0.0))
+        .collect()
+}
+
+fn raw_tolerances<M: KinematicModel + ?Sized>(model: &M, tolerances: &Tolerances) -> DVector<f64> {
+    match model.model_name() {
         "accurate" => tolerances.half_widths(ErrorSource::All),
         _ => DVector::from_fn(model.parameter_count(), |k, _| match k {
             0..=17 => {
@@ -33,7 +40,17 @@ pub fn from_tolerances<M: KinematicModel + ?Sized>(
             18..=35 => tolerances.plate,
             _ => tolerances.offset,
         }),
-    };
+    }
+}
+
+/// The scale of every parameter of `model` (model order) from `tolerances`
+/// (lengths in the model's unit, angles in radians).
+pub fn from_tolerances<M: KinematicModel + ?Sized>(
+    model: &M,
+    tolerances: &Tolerances,
+) -> DVector<f64> {
+    let default = model.default_scales();
+    let t = raw_tolerances(model, tolerances);
     DVector::from_fn(default.len(), |k, _| {
         let v = t.get(k).copied().unwrap_or(0.0);
         if v > 0.0 && v.is_finite() {

@@ -335,8 +335,28 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         )?),
         None => None,
     };
-    let free = free_set(&model, &args.free, args.model.model)?;
+    let mut free = free_set(&model, &args.free, args.model.model)?;
     let scales = parameter_scales(&model, &args.free)?;
+    // A zero tolerance is an exactly known parameter: with the Tikhonov
+    // prior it is held, not given the default scale as prior width.
+    if let (RegulariseArg::Tikhonov, Some(p)) = (args.regularise, &args.free.tolerances) {
+        let t = ToleranceProblem::from_file(p).map_err(|e| CliError::Input(e.to_string()))?;
+        let exact = scales::exact_parameters(&model, &t.tolerances);
+        let names = model.parameter_names();
+        let held: Vec<String> = free
+            .iter()
+            .filter(|k| exact.contains(k))
+            .map(|&k| names[k].clone())
+            .collect();
+        if !held.is_empty() {
+            free.retain(|k| !exact.contains(k));
+            super::warn(&format!(
+                "held at their start values (zero tolerance in {}): {}",
+                p.display(),
+                held.join(", ")
+            ));
+        }
+    }
     let (lmin, lmax) = (platform.limits().l_min, platform.limits().l_max);
     let span = lmax - lmin;
     let limits = MeasurementLimits {
