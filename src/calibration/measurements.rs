@@ -380,6 +380,49 @@ fn invalid(file: &Path, field: &str, line: Option<usize>, message: String) -> Fi
     }
 }
 
+/// The unit declared by a header comment `# units = mm` (also `# unit:
+/// mm`) before the first data line: `None` when there is none, `Err` with
+/// the line for an unknown unit.
+pub fn declared_unit(text: &str) -> Option<Result<crate::units::Unit, (usize, String)>> {
+    use crate::units::Unit;
+    for (k, raw) in text.lines().enumerate() {
+        let t = raw.trim();
+        if t.is_empty() {
+            continue;
+        }
+        let c = t.strip_prefix('#')?.trim();
+        let rest = c
+            .strip_prefix("units")
+            .or_else(|| c.strip_prefix("unit"))
+            .map(|r| r.trim_start());
+        if let Some(r) = rest.and_then(|r| r.strip_prefix(['=', ':'])) {
+            let v = r.trim().trim_matches('"');
+            return Some(match v {
+                "ft" => Ok(Unit::Ft),
+                "in" => Ok(Unit::In),
+                "mm" => Ok(Unit::Mm),
+                "m" => Ok(Unit::M),
+                _ => Err((k + 1, v.to_string())),
+            });
+        }
+    }
+    None
+}
+
+impl Measurements {
+    /// Every length (positions, target points, readings) multiplied by
+    /// `factor` (a unit conversion); rotations unchanged.
+    pub fn scale_lengths(&mut self, factor: f64) {
+        for m in &mut self.rows {
+            m.readings *= factor;
+            match &mut m.observation {
+                Observation::Pose(p) => p.position *= factor,
+                Observation::Position(c) => *c *= factor,
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -460,51 +503,5 @@ mod tests {
         .unwrap_err()
         .to_string();
         assert!(e.contains(":3:") && e.contains("more than 1"), "{e}");
-    }
-}
-
-/// The unit declared by a header comment `# units = mm` (also `# unit:
-/// mm`) before the first data line: `None` when there is none, `Err` with
-/// the line for an unknown unit.
-pub fn declared_unit(text: &str) -> Option<Result<crate::units::Unit, (usize, String)>> {
-    use crate::units::Unit;
-    for (k, raw) in text.lines().enumerate() {
-        let t = raw.trim();
-        if t.is_empty() {
-            continue;
-        }
-        let Some(c) = t.strip_prefix('#') else {
-            return None;
-        };
-        let c = c.trim();
-        let rest = c
-            .strip_prefix("units")
-            .or_else(|| c.strip_prefix("unit"))
-            .map(|r| r.trim_start());
-        if let Some(r) = rest.and_then(|r| r.strip_prefix(['=', ':'])) {
-            let v = r.trim().trim_matches('"');
-            return Some(match v {
-                "ft" => Ok(Unit::Ft),
-                "in" => Ok(Unit::In),
-                "mm" => Ok(Unit::Mm),
-                "m" => Ok(Unit::M),
-                _ => Err((k + 1, v.to_string())),
-            });
-        }
-    }
-    None
-}
-
-impl Measurements {
-    /// Every length (positions, target points, readings) multiplied by
-    /// `factor` (a unit conversion); rotations unchanged.
-    pub fn scale_lengths(&mut self, factor: f64) {
-        for m in &mut self.rows {
-            m.readings *= factor;
-            match &mut m.observation {
-                Observation::Pose(p) => p.position *= factor,
-                Observation::Position(c) => *c *= factor,
-            }
-        }
     }
 }

@@ -105,7 +105,7 @@ fn kabsch(c: &Matrix3<f64>) -> Option<Matrix3<f64>> {
     let smax = s.max();
     let mut sorted = [s[0], s[1], s[2]];
     sorted.sort_by(|a, b| b.partial_cmp(a).unwrap_or(std::cmp::Ordering::Equal));
-    if !(smax > 0.0) || sorted[1] < 1e-9 * smax {
+    if smax.is_nan() || smax <= 0.0 || sorted[1] < 1e-9 * smax {
         return None;
     }
     let d = (u * vt).determinant().signum();
