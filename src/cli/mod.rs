@@ -162,6 +162,12 @@ pub const FLAGS: &[(&str, &str)] = &[
     ("pose", "--pose"),
     ("poses", "--poses"),
     ("measurements", "MEASUREMENTS"),
+    ("noise_position", "--noise-position"),
+    ("noise_rotation", "--noise-rotation-deg"),
+    ("noise_reading", "--noise-reading"),
+    ("loss_scale", "--loss-scale"),
+    ("tracker_start", "--tracker-frame"),
+    ("target_start", "--target-offset"),
 ];
 
 /// The flag that sets library field `field`, from [`FLAGS`].
