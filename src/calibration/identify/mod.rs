@@ -225,7 +225,10 @@ impl IdentifyOptions {
         }
         if let Some(w) = self.rotation_weight {
             if !(w.is_finite() && w > 0.0) {
-                return bad("rotation_weight", format!("must be positive, got {}", show(w)));
+                return bad(
+                    "rotation_weight",
+                    format!("must be positive, got {}", show(w)),
+                );
             }
         }
         match self.regularisation {
@@ -257,7 +260,10 @@ impl IdentifyOptions {
                 "rotation" => "noise_rotation",
                 _ => "noise_reading",
             };
-            return bad(field, format!("must be finite and positive, got {}", show(v)));
+            return bad(
+                field,
+                format!("must be finite and positive, got {}", show(v)),
+            );
         }
         if !(self.loss_scale.is_finite() && self.loss_scale > 0.0) {
             return bad(
@@ -862,7 +868,12 @@ pub fn identify<M: KinematicModel + Clone>(
     if let Some(f) = frames {
         names.extend(FRAME_NAMES.iter().take(f.count).map(|n| n.to_string()));
     }
-    let kinds = unknown_kinds(start, free, positions, frames.as_ref().map_or(0, |f| f.count));
+    let kinds = unknown_kinds(
+        start,
+        free,
+        positions,
+        frames.as_ref().map_or(0, |f| f.count),
+    );
     let p = problem.unknowns();
     let n = problem.data_rows();
     let z0 = DVector::zeros(p);
