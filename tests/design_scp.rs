@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 use stewart_opt::design::{
-    optimise, DesignError, DesignProblem, DesignStatus, ScpOptions, StopReason,
+    optimise, DesignError, DesignProblem, DesignStatus, ScpOptions, StopReason, SubproblemStatus,
 };
 use stewart_opt::workspace::{volume, DesignVar, VolumeOptions};
 
@@ -33,7 +33,9 @@ fn one_variable_optimum_matches_a_dense_grid() {
     .unwrap();
     let r = optimise(&p, &ScpOptions::default(), 1e-3, &()).unwrap();
     let best = r.optimum();
-    // dense grid of the same fixed-rule objective
+    // dense grid of the quantity the result reports: the adaptive volume
+    // (the optimiser's own fixed-rule objective is checked against it by
+    // the result's own agreement test)
     let mut grid_best = (0.0, 0.0);
     for k in 0..=100 {
         let a = 5.0 + 0.5 * k as f64;
@@ -230,9 +232,10 @@ fn a_clarabel_failure_is_an_error_not_a_design() {
         ..Default::default()
     };
     match optimise(&p, &opts, 1e-3, &()) {
-        Err(DesignError::Subproblem { status, .. }) => {
-            assert!(status.contains("MaxIterations"), "{status}")
-        }
+        Err(DesignError::Subproblem { status, .. }) => assert_eq!(
+            status,
+            SubproblemStatus::Solver(clarabel::solver::SolverStatus::MaxIterations)
+        ),
         other => panic!("expected a subproblem error, got {other:?}"),
     }
 }

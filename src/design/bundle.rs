@@ -20,12 +20,11 @@
 //! with the measure stated) or the iteration limit stops it, and the status
 //! says so.
 
-use super::error::DesignError;
-use super::evaluation::{constraint_names, Eval};
-use super::scp::{fmt_x, Scp};
+use super::evaluation::{Eval, Evaluator};
+use super::rows::{record_active, Row, RowKind};
 use super::stationarity::{ball_samples, min_norm_element, Stationarity};
-use super::subproblem::RowKind;
 use crate::workspace::gradient::{volume_gradient, FrozenRule};
+use crate::workspace::WorkspaceError;
 use rayon::prelude::*;
 
 /// A point of the bundle: scaled design `y`, `f(y) = −V(y)/V₀` on the
@@ -76,188 +75,125 @@ pub(super) fn prune(bundle: &mut Vec<BundlePoint>, s: &[f64]) {
     }
 }
 
-impl Scp<'_> {
-    /// The nonsmooth stationarity measure at the design with free-variable
-    /// values `x` (file units) and sampling radius `eps` (scaled), on a
-    /// frozen rule centred in its workspace, in relative volume
-    /// `f = −V/V(x)`; `seed` draws the sample. For checks and studies: the
-    /// optimiser computes the same measure at its iterates.
-    pub fn stationarity_at(
-        &self,
-        x: &[f64],
-        eps: f64,
-        seed: u64,
-    ) -> Result<Stationarity, DesignError> {
-        if x.len() != self.n() || x.iter().any(|v| !v.is_finite()) {
-            return Err(DesignError::InvalidOption {
-                field: "x",
-                message: format!("{} finite values expected", self.n()),
-            });
-        }
-        if !(eps > 0.0 && eps <= 0.5) {
-            return Err(DesignError::InvalidOption {
-                field: "eps",
-                message: format!("must be in (0, 0.5] (got {eps})"),
-            });
-        }
-        let s: Vec<f64> = self.scale(x).iter().map(|v| v.clamp(0.0, 1.0)).collect();
-        let Some(rule) = self.rule(&s)? else {
-            return Err(DesignError::EmptyStart {
-                which: fmt_x(&self.problem.variables, x),
-            });
-        };
-        let e = self.evaluate(&s, &rule, true)?;
-        if e.volume <= 0.0 {
-            return Err(DesignError::EmptyStart {
-                which: fmt_x(&self.problem.variables, x),
-            });
-        }
-        Ok(self
-            .sampled(&s, &e, &rule, e.volume, eps, seed, &[], 0, 0)?
-            .0)
-    }
+/// Why a gradient sample failed.
+#[derive(Debug)]
+pub(super) enum SampleError {
+    /// A workspace computation failed.
+    Workspace(WorkspaceError),
+    /// The min-norm subproblem failed (its message).
+    MinNorm(String),
+}
 
-    /// The seed of the gradient sample of iteration `k` of start `start`.
-    pub(super) fn sample_seed(&self, start: usize, k: usize) -> u64 {
-        self.problem
-            .solver
-            .seed
-            .wrapping_mul(0x9E37_79B9_7F4A_7C15)
-            .wrapping_add(((start as u64) << 32) | k as u64)
-    }
-
-    /// The gradient sample at `s` with radius `eps`: the gradients of
-    /// `f = −V/V₀` (scaled) at `s` and at the sampled points (same frozen
-    /// rule), and the nonsmooth stationarity measure with the ε-active
-    /// constraints' cone ([`super::stationarity`]). A constraint is ε-active
-    /// when its linearisation reaches zero inside the ε-ball
-    /// (`c_j ≤ ε‖∇c_j‖`, a bound within `ε`, a linear constraint's slack
-    /// within `ε‖a‖`).
-    #[allow(clippy::too_many_arguments)]
-    pub(super) fn sampled(
-        &self,
-        s: &[f64],
-        e: &Eval,
-        rule: &FrozenRule,
-        v0: f64,
-        eps: f64,
-        seed: u64,
-        extra: &[BundlePoint],
-        start: usize,
-        iteration: usize,
-    ) -> Result<(Stationarity, Vec<BundlePoint>), DesignError> {
-        let n = self.n();
-        let m = if self.opts.samples == 0 {
-            2 * n
-        } else {
-            self.opts.samples
-        };
-        let vars: Vec<_> = self.problem.variables.iter().map(|v| v.var).collect();
-        let pts: Vec<Vec<f64>> = ball_samples(s, eps, m, seed)
-            .into_iter()
-            .filter(|p| self.design(p).platform().is_ok())
-            .collect();
-        let others: Vec<Result<BundlePoint, DesignError>> = pts
-            .par_iter()
-            .map(|p| {
-                let g = volume_gradient(
-                    &self.design(p),
-                    &vars,
-                    &self.problem.objective,
-                    rule,
-                    &self.line,
-                )?;
-                Ok(BundlePoint {
-                    y: p.clone(),
-                    f: -g.volume / v0,
-                    g: g.gradient
-                        .iter()
-                        .zip(&self.w)
-                        .map(|(g, w)| -g * w / v0)
-                        .collect(),
-                })
+/// The gradient sample at `s` with radius `eps`: the gradients of
+/// `f = −V/V₀` (scaled) at `s` and at `m` sampled points (same frozen rule;
+/// `m = 0` means `2n`), and the nonsmooth stationarity measure with the
+/// ε-active constraints' cone ([`super::stationarity`], tolerance `tol`). A
+/// constraint is ε-active when its linearisation reaches zero inside the
+/// ε-ball (`c_j ≤ ε‖∇c_j‖`, a bound within `ε`, a linear constraint's slack
+/// within `ε‖a‖`); `hard` are the bound and linear rows at `s`.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn sample(
+    ev: &Evaluator,
+    s: &[f64],
+    e: &Eval,
+    hard: &[Row],
+    rule: &FrozenRule,
+    v0: f64,
+    eps: f64,
+    (m, tol): (usize, f64),
+    seed: u64,
+    extra: &[BundlePoint],
+) -> Result<(Stationarity, Vec<BundlePoint>), SampleError> {
+    let n = ev.n();
+    let m = if m == 0 { 2 * n } else { m };
+    let vars: Vec<_> = ev.problem.variables.iter().map(|v| v.var).collect();
+    let pts: Vec<Vec<f64>> = ball_samples(s, eps, m, seed)
+        .into_iter()
+        .filter(|p| ev.design(p).platform().is_ok())
+        .collect();
+    let others: Vec<Result<BundlePoint, WorkspaceError>> = pts
+        .par_iter()
+        .map(|p| {
+            let g = volume_gradient(&ev.design(p), &vars, &ev.problem.objective, rule, &ev.line)?;
+            Ok(BundlePoint {
+                y: p.clone(),
+                f: -g.volume / v0,
+                g: g.gradient
+                    .iter()
+                    .zip(ev.scaling.widths())
+                    .map(|(g, w)| -g * w / v0)
+                    .collect(),
             })
-            .collect();
-        let mut sample = vec![BundlePoint {
-            y: s.to_vec(),
-            f: -e.volume / v0,
-            g: e.grad.iter().map(|g| -g / v0).collect(),
-        }];
-        for g in others {
-            sample.push(g?);
-        }
-        // earlier bundle points inside the ball are points of it too
-        let inside: Vec<&BundlePoint> = extra
-            .iter()
-            .filter(|p| dist(&p.y, s) <= eps && dist(&p.y, s) > 0.0)
-            .collect();
-        let grads: Vec<Vec<f64>> = sample
-            .iter()
-            .chain(inside.iter().copied())
-            .map(|p| p.g.clone())
-            .collect();
-        let mut normals = Vec::new();
-        let mut kinds = Vec::new();
-        for (j, (c, g)) in e.cons.iter().zip(&e.cons_grad).enumerate() {
-            let gn = g.iter().map(|x| x * x).sum::<f64>().sqrt();
-            if *c <= eps * gn + 1e-9 {
-                normals.push(g.iter().map(|x| -x).collect::<Vec<f64>>());
-                kinds.push(RowKind::Nonlinear(j));
-            }
-        }
-        for (i, &si) in s.iter().enumerate() {
-            let mut a = vec![0.0; n];
-            if si <= eps {
-                a[i] = -1.0;
-                normals.push(a.clone());
-                kinds.push(RowKind::Lower(i));
-            }
-            if si >= 1.0 - eps {
-                a[i] = 1.0;
-                normals.push(a);
-                kinds.push(RowKind::Upper(i));
-            }
-        }
-        let x = self.unscale(s);
-        for (k, l) in self.problem.linear.iter().enumerate() {
-            let a: Vec<f64> = (0..n).map(|i| l.coefficients[i] * self.w[i]).collect();
-            let slack = l.max - (0..n).map(|i| l.coefficients[i] * x[i]).sum::<f64>();
-            let an = a.iter().map(|x| x * x).sum::<f64>().sqrt();
-            if slack <= eps * an + 1e-12 {
-                normals.push(a);
-                kinds.push(RowKind::Linear(k));
-            }
-        }
-        let mn = min_norm_element(&grads, &normals).map_err(|err| DesignError::Subproblem {
-            start,
-            iteration,
-            status: err.to_string(),
-        })?;
-        let names = constraint_names(self.problem);
-        let mut active = Vec::new();
-        for (kind, &mu) in kinds.iter().zip(&mn.multipliers) {
-            if mu > 1e-7 {
-                self.push_active(&mut active, *kind, mu, v0, &names);
-            }
-        }
-        let tol = self.opts.stationarity_tolerance;
-        let points = sample
-            .iter()
-            .chain(inside.iter().copied())
-            .map(|p| self.unscale(&p.y))
-            .collect();
-        Ok((
-            Stationarity {
-                epsilon: eps,
-                measure: mn.measure,
-                tolerance: tol,
-                stationary: mn.measure <= tol,
-                samples: grads.len() - 1,
-                points,
-                weights: mn.weights,
-                active,
-            },
-            sample,
-        ))
+        })
+        .collect();
+    let mut sample = vec![BundlePoint {
+        y: s.to_vec(),
+        f: -e.volume / v0,
+        g: e.grad.iter().map(|g| -g / v0).collect(),
+    }];
+    for g in others {
+        sample.push(g.map_err(SampleError::Workspace)?);
     }
+    // earlier bundle points inside the ball are points of it too
+    let inside: Vec<&BundlePoint> = extra
+        .iter()
+        .filter(|p| dist(&p.y, s) <= eps && dist(&p.y, s) > 0.0)
+        .collect();
+    let grads: Vec<Vec<f64>> = sample
+        .iter()
+        .chain(inside.iter().copied())
+        .map(|p| p.g.clone())
+        .collect();
+    let mut normals = Vec::new();
+    let mut kinds = Vec::new();
+    for ((j, (c, g)), id) in e.cons.iter().zip(&e.cons_grad).enumerate().zip(&ev.ids) {
+        let gn = g.iter().map(|x| x * x).sum::<f64>().sqrt();
+        if *c <= eps * gn + 1e-9 {
+            normals.push(g.iter().map(|x| -x).collect::<Vec<f64>>());
+            kinds.push(RowKind::Nonlinear(j, *id));
+        }
+    }
+    // the bound rows come as (Upper(i), Lower(i)) pairs
+    for (i, &si) in s.iter().enumerate() {
+        if si <= eps {
+            normals.push(hard[2 * i + 1].a.clone());
+            kinds.push(hard[2 * i + 1].kind);
+        }
+        if si >= 1.0 - eps {
+            normals.push(hard[2 * i].a.clone());
+            kinds.push(hard[2 * i].kind);
+        }
+    }
+    for r in hard.iter().filter(|r| matches!(r.kind, RowKind::Linear(_))) {
+        let an = r.a.iter().map(|x| x * x).sum::<f64>().sqrt();
+        if r.b <= eps * an + 1e-12 {
+            normals.push(r.a.clone());
+            kinds.push(r.kind);
+        }
+    }
+    let mn = min_norm_element(&grads, &normals).map_err(|e| SampleError::MinNorm(e.to_string()))?;
+    let mut active = Vec::new();
+    for (kind, &mu) in kinds.iter().zip(&mn.multipliers) {
+        if mu > 1e-7 {
+            record_active(&mut active, ev.problem, &ev.scaling, *kind, mu, v0);
+        }
+    }
+    let points = sample
+        .iter()
+        .chain(inside.iter().copied())
+        .map(|p| ev.scaling.unscale(&p.y))
+        .collect();
+    Ok((
+        Stationarity {
+            epsilon: eps,
+            measure: mn.measure,
+            tolerance: tol,
+            stationary: mn.measure <= tol,
+            samples: grads.len() - 1,
+            points,
+            weights: mn.weights,
+            active,
+        },
+        sample,
+    ))
 }

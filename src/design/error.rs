@@ -26,10 +26,38 @@ pub enum DesignError {
     #[error("the start design {which} has an empty workspace (volume 0): no gradient to follow")]
     EmptyStart { which: String },
     /// clarabel did not solve a subproblem.
-    #[error("the convex subproblem at iteration {iteration} of start {start} was not solved: clarabel status {status}")]
+    #[error(
+        "the convex subproblem at iteration {iteration} of start {start} was not solved: {status}"
+    )]
     Subproblem {
         start: usize,
         iteration: usize,
-        status: String,
+        status: SubproblemStatus,
     },
+}
+
+/// How a convex subproblem of the SCP failed (typed, so a caller matches
+/// the status rather than a message).
+#[derive(Debug, Clone, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum SubproblemStatus {
+    /// clarabel refused the problem data (its message).
+    Setup(String),
+    /// clarabel ended with this status (neither `Solved` nor `AlmostSolved`).
+    Solver(clarabel::solver::SolverStatus),
+    /// clarabel returned a non-finite solution.
+    NonFinite,
+    /// The min-norm problem of a gradient sample failed (its message).
+    MinNorm(String),
+}
+
+impl std::fmt::Display for SubproblemStatus {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SubproblemStatus::Setup(m) => write!(f, "clarabel setup failed: {m}"),
+            SubproblemStatus::Solver(s) => write!(f, "clarabel status {s:?}"),
+            SubproblemStatus::NonFinite => write!(f, "clarabel returned a non-finite solution"),
+            SubproblemStatus::MinNorm(m) => write!(f, "min-norm subproblem: {m}"),
+        }
+    }
 }

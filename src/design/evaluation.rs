@@ -4,46 +4,94 @@
 //! `c_j ≥ 0` (relative: `value/min − 1`; joint distances of eq. (2.1) and the
 //! inverse condition numbers of [`super::conditioning`]) with their central
 //! differences (both are cheap, quadrature-free functions of the design, so
-//! the differences are accurate), and the constraints' names.
+//! the differences are accurate).
 
 use super::conditioning::{inverse_conditions, CONDITION_SAMPLE};
+use super::constraint::{constraint_ids, ConstraintId};
 use super::error::DesignError;
 use super::problem::DesignProblem;
-use super::scp::Scp;
+use super::scaling::Scaling;
 use crate::input::FileError;
-use crate::workspace::gradient::{volume_gradient, FrozenRule};
+use crate::workspace::design::Design;
+use crate::workspace::find_centre;
+use crate::workspace::gradient::{fixed_node_volume, volume_gradient, FrozenRule};
+use crate::workspace::line::LineOptions;
+use crate::workspace::set::frames;
 
 /// One evaluation of the design functions at a point.
+#[derive(Debug, Clone, PartialEq)]
 pub(super) struct Eval {
     pub(super) volume: f64,
     /// `∂V/∂s` (scaled).
     pub(super) grad: Vec<f64>,
-    /// Nonlinear constraint margins `c_j ≥ 0` and their names.
+    /// Nonlinear constraint margins `c_j ≥ 0` (in the order of
+    /// [`Evaluator::ids`]).
     pub(super) cons: Vec<f64>,
     pub(super) cons_grad: Vec<Vec<f64>>,
 }
 
-/// Names of the nonlinear constraints of a problem, in order.
-pub fn constraint_names(p: &DesignProblem) -> Vec<String> {
-    let mut out = Vec::new();
-    if p.joint_gap.is_some() {
-        for s in ["base 1-2", "base 6-1", "plate 1-2", "plate 6-1"] {
-            out.push(format!("joint_gap ({s})"));
-        }
+impl Eval {
+    /// The largest relative violation of a nonlinear constraint.
+    pub(super) fn violation(&self) -> f64 {
+        self.cons.iter().map(|c| (-c).max(0.0)).fold(0.0, f64::max)
     }
-    if p.min_inverse_condition.is_some() {
-        for k in 0..CONDITION_SAMPLE * p.objective.rotations.len() {
-            out.push(format!("min_inverse_condition (pose {})", k + 1));
-        }
-    }
-    out
 }
 
-impl Scp<'_> {
+/// The design functions of a problem in scaled variables.
+pub(super) struct Evaluator<'a> {
+    pub(super) problem: &'a DesignProblem,
+    pub(super) scaling: Scaling,
+    pub(super) line: LineOptions,
+    /// The nonlinear constraints, in the order of [`Eval::cons`].
+    pub(super) ids: Vec<ConstraintId>,
+}
+
+impl<'a> Evaluator<'a> {
+    pub(super) fn new(problem: &'a DesignProblem) -> Self {
+        Evaluator {
+            problem,
+            scaling: Scaling::new(problem),
+            line: LineOptions::default(),
+            ids: constraint_ids(problem),
+        }
+    }
+
+    pub(super) fn n(&self) -> usize {
+        self.scaling.len()
+    }
+
+    /// The design at scaled `s`.
+    pub(super) fn design(&self, s: &[f64]) -> Design {
+        let vars: Vec<_> = self.problem.variables.iter().map(|v| v.var).collect();
+        self.problem
+            .start
+            .with_values(&vars, &self.scaling.unscale(s))
+    }
+
+    /// A frozen rule of `panels` × `azimuth` nodes centred in the workspace
+    /// of the design at `s` (`None`: the workspace is empty).
+    pub(super) fn rule(
+        &self,
+        s: &[f64],
+        panels: usize,
+        azimuth: usize,
+    ) -> Result<Option<FrozenRule>, DesignError> {
+        let p = self.design(s).platform().map_err(FileError::from)?;
+        let fr = frames(&p, &self.problem.objective)?;
+        let c = find_centre(&fr, self.problem.objective.mode, 12, &self.line);
+        Ok(c.map(|centre| FrozenRule {
+            centre,
+            panels,
+            azimuth,
+        }))
+    }
+
+    /// The nonlinear constraint margins at `s` (conditioning sample about
+    /// the rule's centre).
     pub(super) fn constraints(&self, s: &[f64], rule: &FrozenRule) -> Vec<f64> {
         let p = &self.problem;
         let d = self.design(s);
-        let mut out = Vec::new();
+        let mut out = Vec::with_capacity(self.ids.len());
         if let Some(g) = p.joint_gap {
             for x in d.joint_distances() {
                 out.push(x / g - 1.0);
@@ -59,6 +107,8 @@ impl Scp<'_> {
         out
     }
 
+    /// The volume (and, with `with_grad`, its gradient and the constraints'
+    /// central differences) at `s` on `rule`.
     pub(super) fn evaluate(
         &self,
         s: &[f64],
@@ -69,19 +119,11 @@ impl Scp<'_> {
         let design = self.design(s);
         let (volume, grad) = if with_grad {
             let g = volume_gradient(&design, &vars, &self.problem.objective, rule, &self.line)?;
-            (
-                g.volume,
-                g.gradient.iter().zip(&self.w).map(|(g, w)| g * w).collect(),
-            )
+            (g.volume, self.scaling.to_scaled_gradient(&g.gradient))
         } else {
             let p = design.platform().map_err(FileError::from)?;
             (
-                crate::workspace::gradient::fixed_node_volume(
-                    &p,
-                    &self.problem.objective,
-                    rule,
-                    &self.line,
-                )?,
+                fixed_node_volume(&p, &self.problem.objective, rule, &self.line)?,
                 Vec::new(),
             )
         };
@@ -106,9 +148,5 @@ impl Scp<'_> {
             cons,
             cons_grad,
         })
-    }
-
-    pub(super) fn violation(c: &[f64]) -> f64 {
-        c.iter().map(|c| (-c).max(0.0)).fold(0.0, f64::max)
     }
 }

@@ -5,11 +5,14 @@
 
 mod bundle;
 pub mod conditioning;
+mod constraint;
 mod error;
 mod evaluation;
 mod options;
 mod outcome;
 pub mod problem;
+mod rows;
+mod scaling;
 pub mod scp;
 mod starts;
 pub mod stationarity;
@@ -19,7 +22,8 @@ pub mod task;
 
 pub use problem::DesignProblem;
 pub use scp::{
-    Active, DesignError, Iteration, Kkt, LocalOptimum, Scp, ScpOptions, StepKind, StopReason,
+    Active, ConstraintId, DesignError, Iteration, Kkt, LocalOptimum, LocalRun, Scaling, Scp,
+    ScpOptions, StepKind, StopReason, SubproblemStatus,
 };
 pub use stationarity::Stationarity;
 pub use synthesis::{
@@ -97,7 +101,7 @@ pub fn optimise(
     progress: &dyn Progress,
 ) -> Result<DesignResult, DesignError> {
     let scp = Scp::new(problem, *opts)?;
-    let starts = scp::starts(&scp, problem.solver.starts, problem.solver.seed);
+    let starts = scp::starts(problem, problem.solver.starts, problem.solver.seed);
     progress.set_total((starts.len() * opts.max_iterations) as u64);
     let total = starts.len();
     let results: Vec<Result<LocalOptimum, DesignError>> = starts
@@ -105,13 +109,16 @@ pub fn optimise(
         .enumerate()
         .map(|(k, s)| {
             let mut done = 0u64;
-            let r = scp.local(k, s, |it| {
-                done += 1;
-                progress.message(&progress_message(k, total, it));
-                progress.advance(1);
-            });
+            let mut run = scp.start(k, s)?;
+            while !run.done() {
+                if let Some(it) = run.step()? {
+                    done += 1;
+                    progress.message(&progress_message(k, total, &it));
+                    progress.advance(1);
+                }
+            }
             progress.advance(opts.max_iterations as u64 - done.min(opts.max_iterations as u64));
-            r
+            run.finish()
         })
         .collect();
     let mut local = Vec::new();
@@ -141,7 +148,7 @@ pub fn optimise(
         DesignStatus::NotConverged
     };
     let platform = scp
-        .design(&scale(problem, &l.x))
+        .design(&scp.scaling().scale(&l.x))
         .platform()
         .map_err(crate::input::FileError::from)?;
     let start_platform = problem
@@ -179,14 +186,6 @@ pub fn progress_message(start: usize, starts: usize, it: &Iteration) -> String {
         it.iteration,
         it.volume
     )
-}
-
-fn scale(p: &DesignProblem, x: &[f64]) -> Vec<f64> {
-    p.variables
-        .iter()
-        .zip(x)
-        .map(|(v, x)| (x - v.min) / (v.max - v.min))
-        .collect()
 }
 
 /// The platform file of a design (eq. 2.1 geometry, `Lmin`/`Lmax`, the

@@ -52,40 +52,40 @@
 //!
 //! # Modules
 //!
-//! This file holds the iteration and its acceptance; the options are in
-//! `options.rs`, the results in `outcome.rs`, the function
-//! evaluations in `evaluation.rs`, the conditioning sample in
-//! [`super::conditioning`], the clarabel subproblem in
-//! `subproblem.rs`, the bundle phase in `bundle.rs` and the
-//! multistart set in `starts.rs`; their public items are re-exported here so the paths
-//! `design::scp::…` keep working.
+//! This file holds the iteration as a state ([`LocalRun`], one
+//! [`LocalRun::step`] per iteration, so a caller observes or stops a run
+//! between steps) and its acceptance. Below it, with no import back up: the
+//! leaf types `scaling.rs` ([`Scaling`]), `constraint.rs` (the typed
+//! [`ConstraintId`]), `rows.rs` (the bound, linear and linearised rows, built
+//! once per iterate), `evaluation.rs` (the design functions at a point),
+//! `subproblem.rs` (the clarabel subproblem, a pure function of the
+//! linearisation), `bundle.rs` (the gradient sample and cutting planes),
+//! `starts.rs` (the multistart set), the options in `options.rs` and the
+//! results in `outcome.rs`; their public items are re-exported here so the
+//! paths `design::scp::…` keep working.
 
 pub use super::conditioning::{inverse_conditions, min_inverse_condition, CONDITION_SAMPLE};
-pub use super::error::DesignError;
-pub use super::evaluation::constraint_names;
+pub use super::constraint::{constraint_ids, constraint_names, ConstraintId, Family, JointPair};
+pub use super::error::{DesignError, SubproblemStatus};
 pub use super::options::ScpOptions;
 pub use super::outcome::{Active, Iteration, Kkt, LocalOptimum, StepKind, StopReason};
+pub use super::scaling::Scaling;
 pub use super::starts::starts;
 
-use super::bundle::{cutting_planes, prune, BundlePoint};
-use super::evaluation::Eval;
+use super::bundle::{cutting_planes, prune, sample, BundlePoint, SampleError};
+use super::evaluation::{Eval, Evaluator};
 use super::problem::DesignProblem;
+use super::rows::{box_and_linear_rows, nonlinear_rows, Row};
 use super::stationarity::Stationarity;
-use crate::input::FileError;
+use super::subproblem::{self, Linearisation, Model, Sub};
 use crate::workspace::design::Design;
-use crate::workspace::find_centre;
 use crate::workspace::gradient::FrozenRule;
-use crate::workspace::line::LineOptions;
-use crate::workspace::set::frames;
 use nalgebra::{DMatrix, DVector};
 
 /// The problem as the optimiser sees it.
 pub struct Scp<'a> {
-    pub(super) problem: &'a DesignProblem,
-    pub(super) opts: ScpOptions,
-    pub(super) line: LineOptions,
-    pub(super) lo: Vec<f64>,
-    pub(super) w: Vec<f64>,
+    ev: Evaluator<'a>,
+    opts: ScpOptions,
 }
 
 impl<'a> Scp<'a> {
@@ -103,374 +103,583 @@ impl<'a> Scp<'a> {
                 ),
             });
         }
-        let lo = problem.variables.iter().map(|v| v.min).collect();
-        let w = problem.variables.iter().map(|v| v.max - v.min).collect();
         Ok(Scp {
-            problem,
+            ev: Evaluator::new(problem),
             opts,
-            line: LineOptions::default(),
-            lo,
-            w,
         })
     }
 
-    pub(super) fn n(&self) -> usize {
-        self.problem.variables.len()
+    /// The scaling of the variables.
+    pub fn scaling(&self) -> &Scaling {
+        &self.ev.scaling
     }
 
     /// File values of the free variables at scaled `s`.
     pub fn unscale(&self, s: &[f64]) -> Vec<f64> {
-        s.iter()
-            .zip(&self.lo)
-            .zip(&self.w)
-            .map(|((s, l), w)| l + w * s)
-            .collect()
-    }
-
-    pub(super) fn scale(&self, x: &[f64]) -> Vec<f64> {
-        x.iter()
-            .zip(&self.lo)
-            .zip(&self.w)
-            .map(|((x, l), w)| (x - l) / w)
-            .collect()
+        self.ev.scaling.unscale(s)
     }
 
     /// The design at scaled `s`.
     pub fn design(&self, s: &[f64]) -> Design {
-        let vars: Vec<_> = self.problem.variables.iter().map(|v| v.var).collect();
-        self.problem.start.with_values(&vars, &self.unscale(s))
+        self.ev.design(s)
     }
 
-    /// A frozen rule centred in the workspace of the design at `s`.
-    pub(super) fn rule(&self, s: &[f64]) -> Result<Option<FrozenRule>, DesignError> {
-        let p = self.design(s).platform().map_err(FileError::from)?;
-        let fr = frames(&p, &self.problem.objective)?;
-        let c = find_centre(&fr, self.problem.objective.mode, 12, &self.line);
-        Ok(c.map(|centre| FrozenRule {
-            centre,
-            panels: self.opts.panels,
-            azimuth: self.opts.azimuth,
-        }))
+    fn rule(&self, s: &[f64]) -> Result<Option<FrozenRule>, DesignError> {
+        self.ev.rule(s, self.opts.panels, self.opts.azimuth)
     }
 
-    /// The design's fixed-node evaluation at accepted `st` (trial `t`), with
-    /// the rule renewed only when the workspace's centre has moved by more
-    /// than 5 % of Lmax: every renewal changes the fixed-node objective by
-    /// its quadrature error, which near the optimum is larger than the gains
-    /// left.
-    /// Returns whether the rule was renewed.
-    fn accept(
+    /// The seed of the gradient sample of iteration `k` of start `start`.
+    fn sample_seed(&self, start: usize, k: usize) -> u64 {
+        self.ev
+            .problem
+            .solver
+            .seed
+            .wrapping_mul(0x9E37_79B9_7F4A_7C15)
+            .wrapping_add(((start as u64) << 32) | k as u64)
+    }
+
+    fn empty_start(&self, x: &[f64], start: Option<usize>) -> DesignError {
+        DesignError::EmptyStart {
+            which: match start {
+                Some(k) => format!("{} (start {k})", fmt_x(&self.ev.problem.variables, x)),
+                None => fmt_x(&self.ev.problem.variables, x),
+            },
+        }
+    }
+
+    /// The gradient sample of radius `eps` at `s` (see [`sample`]).
+    #[allow(clippy::too_many_arguments)]
+    fn sampled(
         &self,
-        st: &[f64],
-        t: Eval,
-        rule: &mut FrozenRule,
-    ) -> Result<(Eval, bool), DesignError> {
-        let renewed = self.rule(st)?.filter(|r| {
-            (r.centre - rule.centre).norm() > 0.05 * self.problem.platform.limits().l_max
-        });
+        s: &[f64],
+        e: &Eval,
+        rule: &FrozenRule,
+        v0: f64,
+        eps: f64,
+        seed: u64,
+        extra: &[BundlePoint],
+        (start, iteration): (usize, usize),
+    ) -> Result<(Stationarity, Vec<BundlePoint>), DesignError> {
+        let hard = box_and_linear_rows(self.ev.problem, &self.ev.scaling, s);
+        sample(
+            &self.ev,
+            s,
+            e,
+            &hard,
+            rule,
+            v0,
+            eps,
+            (self.opts.samples, self.opts.stationarity_tolerance),
+            seed,
+            extra,
+        )
+        .map_err(|err| match err {
+            SampleError::Workspace(w) => DesignError::Workspace(w),
+            SampleError::MinNorm(m) => DesignError::Subproblem {
+                start,
+                iteration,
+                status: SubproblemStatus::MinNorm(m),
+            },
+        })
+    }
+
+    /// The nonsmooth stationarity measure at the design with free-variable
+    /// values `x` (file units) and sampling radius `eps` (scaled), on a
+    /// frozen rule centred in its workspace, in relative volume
+    /// `f = −V/V(x)`; `seed` draws the sample. For checks and studies: the
+    /// optimiser computes the same measure at its iterates.
+    pub fn stationarity_at(
+        &self,
+        x: &[f64],
+        eps: f64,
+        seed: u64,
+    ) -> Result<Stationarity, DesignError> {
+        if x.len() != self.ev.n() || x.iter().any(|v| !v.is_finite()) {
+            return Err(DesignError::InvalidOption {
+                field: "x",
+                message: format!("{} finite values expected", self.ev.n()),
+            });
+        }
+        if !(eps > 0.0 && eps <= 0.5) {
+            return Err(DesignError::InvalidOption {
+                field: "eps",
+                message: format!("must be in (0, 0.5] (got {eps})"),
+            });
+        }
+        let s: Vec<f64> = self
+            .ev
+            .scaling
+            .scale(x)
+            .iter()
+            .map(|v| v.clamp(0.0, 1.0))
+            .collect();
+        let Some(rule) = self.rule(&s)? else {
+            return Err(self.empty_start(x, None));
+        };
+        let e = self.ev.evaluate(&s, &rule, true)?;
+        if e.volume <= 0.0 {
+            return Err(self.empty_start(x, None));
+        }
+        Ok(self
+            .sampled(&s, &e, &rule, e.volume, eps, seed, &[], (0, 0))?
+            .0)
+    }
+
+    /// Solve the subproblem at `s` (evaluation `e`, metric `b`, radius
+    /// `radius`, the smooth or bundle model).
+    #[allow(clippy::too_many_arguments)]
+    fn subproblem(
+        &self,
+        s: &[f64],
+        e: &Eval,
+        v0: f64,
+        b: &DMatrix<f64>,
+        radius: f64,
+        model: Model,
+        (start, iteration): (usize, usize),
+    ) -> Result<(Sub, Rows), DesignError> {
+        let rows = Rows {
+            nonlinear: nonlinear_rows(&self.ev.ids, &e.cons, &e.cons_grad),
+            hard: box_and_linear_rows(self.ev.problem, &self.ev.scaling, s),
+        };
+        let lin = rows.linearisation(e, v0);
+        let settings = subproblem::Settings {
+            penalty: self.opts.penalty,
+            max_iter: self.opts.subproblem_max_iter,
+        };
+        let sub = subproblem::solve(&lin, b, model, radius, settings).map_err(|status| {
+            DesignError::Subproblem {
+                start,
+                iteration,
+                status,
+            }
+        })?;
+        Ok((sub, rows))
+    }
+
+    /// Start a local run from scaled `s0` (start number `start_index`).
+    pub fn start(&self, start_index: usize, s0: &[f64]) -> Result<LocalRun<'_, 'a>, DesignError> {
+        let n = self.ev.n();
+        let o = self.opts;
+        let s = s0.to_vec();
+        let Some(rule) = self.rule(&s)? else {
+            return Err(self.empty_start(&self.unscale(&s), Some(start_index)));
+        };
+        let e = self.ev.evaluate(&s, &rule, true)?;
+        if e.volume <= 0.0 {
+            return Err(self.empty_start(&self.unscale(&s), Some(start_index)));
+        }
+        Ok(LocalRun {
+            scp: self,
+            start_index,
+            s0: s0.to_vec(),
+            s,
+            v0: e.volume,
+            e,
+            rule,
+            b: DMatrix::<f64>::identity(n, n),
+            radius: o.initial_radius,
+            history: Vec::new(),
+            almost: 0,
+            stop: None,
+            last_sub: None,
+            iterations: 0,
+            eps: o.sampling_radius,
+            kink: false,
+            bradius: o.sampling_radius,
+            certificate: None,
+            bundle: Vec::new(),
+        })
+    }
+
+    /// One local run from scaled start `s0`, to its stop.
+    pub fn local(&self, start_index: usize, s0: &[f64]) -> Result<LocalOptimum, DesignError> {
+        let mut run = self.start(start_index, s0)?;
+        while !run.done() {
+            run.step()?;
+        }
+        run.finish()
+    }
+}
+
+/// The rows of one linearisation (kept with the subproblem's duals).
+struct Rows {
+    nonlinear: Vec<Row>,
+    hard: Vec<Row>,
+}
+
+impl Rows {
+    fn linearisation<'r>(&'r self, e: &'r Eval, v0: f64) -> Linearisation<'r> {
+        Linearisation {
+            grad: &e.grad,
+            v0,
+            nonlinear: &self.nonlinear,
+            hard: &self.hard,
+        }
+    }
+}
+
+/// One local SCP run as a state: [`LocalRun::step`] performs one iteration
+/// and returns it, [`LocalRun::done`] says whether the run has stopped and
+/// [`LocalRun::finish`] gives its result.
+///
+/// Smooth phase: the trust-region SQP step with the BFGS model. When its
+/// trust radius falls below the sampling radius `ε` (the smooth model
+/// keeps failing: a kink), the run switches to the nonsmooth phase for
+/// good: at each iterate it samples the gradients in the ε-ball
+/// (gradient sampling, Burke–Lewis–Overton 2005) and
+/// - if the min-norm measure is below its tolerance, shrinks `ε` by 10
+///   (down to `ε_min`; at `ε_min` the run stops `nonsmooth_stationary`);
+/// - otherwise takes a bundle step: the subproblem with the cutting-plane
+///   model `max_j g_jᵀd` of the sampled gradients (the kink's pieces, a
+///   variable-metric bundle step in the BFGS metric of the smooth phase,
+///   cf. Lukšan & Vlček 1998) in place of `gᵀd`, under the same
+///   linearised constraints and SOC trust region, accepted by actual vs
+///   predicted merit reduction like the smooth step.
+pub struct LocalRun<'s, 'a> {
+    scp: &'s Scp<'a>,
+    start_index: usize,
+    s0: Vec<f64>,
+    /// The iterate (scaled).
+    s: Vec<f64>,
+    /// Its evaluation on `rule`.
+    e: Eval,
+    rule: FrozenRule,
+    /// The objective's scale: the start's fixed-node volume.
+    v0: f64,
+    /// The BFGS metric.
+    b: DMatrix<f64>,
+    /// The smooth trust radius.
+    radius: f64,
+    history: Vec<Iteration>,
+    almost: usize,
+    stop: Option<StopReason>,
+    /// The subproblem of a first-order stop (and its rows).
+    last_sub: Option<(Sub, Rows)>,
+    iterations: usize,
+    /// The sampling radius of the nonsmooth phase.
+    eps: f64,
+    /// In the nonsmooth phase.
+    kink: bool,
+    /// The bundle trust radius.
+    bradius: f64,
+    certificate: Option<Stationarity>,
+    bundle: Vec<BundlePoint>,
+}
+
+impl LocalRun<'_, '_> {
+    /// Whether the run has stopped.
+    pub fn done(&self) -> bool {
+        self.stop.is_some()
+    }
+
+    /// The iterations so far.
+    pub fn history(&self) -> &[Iteration] {
+        &self.history
+    }
+
+    /// The merit `φ = f + ρ Σ max(0, −c_j)`.
+    fn merit(&self, e: &Eval) -> f64 {
+        -e.volume / self.v0
+            + self.scp.opts.penalty * e.cons.iter().map(|c| (-c).max(0.0)).sum::<f64>()
+    }
+
+    /// The fixed-node evaluation at accepted `st` (trial `t`), with the rule
+    /// renewed only when the workspace's centre has moved by more than 5 %
+    /// of Lmax: every renewal changes the fixed-node objective by its
+    /// quadrature error, which near the optimum is larger than the gains
+    /// left. Returns whether the rule was renewed.
+    fn accept(&mut self, st: &[f64], t: Eval) -> Result<(Eval, bool), DesignError> {
+        let scp = self.scp;
+        let l_max = scp.ev.problem.platform.limits().l_max;
+        let renewed = scp
+            .rule(st)?
+            .filter(|r| (r.centre - self.rule.centre).norm() > 0.05 * l_max);
         Ok(match renewed {
             Some(r) => {
-                *rule = r;
-                (self.evaluate(st, rule, true)?, true)
+                self.rule = r;
+                (scp.ev.evaluate(st, &self.rule, true)?, true)
             }
             None => (t, false),
         })
     }
 
-    /// One local run from scaled start `s0`.
-    ///
-    /// Smooth phase: the trust-region SQP step with the BFGS model. When its
-    /// trust radius falls below the sampling radius `ε` (the smooth model
-    /// keeps failing: a kink), the run switches to the nonsmooth phase for
-    /// good: at each iterate it samples the gradients in the ε-ball
-    /// (gradient sampling, Burke–Lewis–Overton 2005) and
-    /// - if the min-norm measure is below its tolerance, shrinks `ε` by 10
-    ///   (down to `ε_min`; at `ε_min` the run stops `nonsmooth_stationary`);
-    /// - otherwise takes a bundle step: the subproblem with the cutting-plane
-    ///   model `max_j g_jᵀd` of the sampled gradients (the kink's pieces, a
-    ///   variable-metric bundle step in the BFGS metric of the smooth phase,
-    ///   cf. Lukšan & Vlček 1998) in place of `gᵀd`, under the same
-    ///   linearised constraints and SOC trust region, accepted by actual vs
-    ///   predicted merit reduction like the smooth step.
-    pub fn local(
-        &self,
-        start_index: usize,
-        s0: &[f64],
-        mut on_iter: impl FnMut(&Iteration),
-    ) -> Result<LocalOptimum, DesignError> {
-        let n = self.n();
-        let o = self.opts;
-        let mut s = s0.to_vec();
-        let Some(mut rule) = self.rule(&s)? else {
-            return Err(DesignError::EmptyStart {
-                which: format!(
-                    "{} (start {start_index})",
-                    fmt_x(&self.problem.variables, &self.unscale(&s))
-                ),
-            });
-        };
-        let mut e = self.evaluate(&s, &rule, true)?;
-        if e.volume <= 0.0 {
-            return Err(DesignError::EmptyStart {
-                which: format!(
-                    "{} (start {start_index})",
-                    fmt_x(&self.problem.variables, &self.unscale(&s))
-                ),
-            });
+    fn record(&mut self, it: Iteration) -> Option<Iteration> {
+        self.history.push(it);
+        Some(it)
+    }
+
+    /// One iteration: returns it (`None` when the run stopped without one,
+    /// on a first-order test or the iteration limit).
+    pub fn step(&mut self) -> Result<Option<Iteration>, DesignError> {
+        if self.stop.is_some() {
+            return Ok(None);
         }
-        let v0 = e.volume;
-        let start_volume = e.volume;
-        let mut b = DMatrix::<f64>::identity(n, n);
-        let mut radius = o.initial_radius;
-        let mut history = Vec::new();
-        let mut almost = 0;
-        let mut stop = StopReason::MaxIterations;
-        let rho = o.penalty;
-        let merit =
-            |e: &Eval| -e.volume / v0 + rho * e.cons.iter().map(|c| (-c).max(0.0)).sum::<f64>();
-        let mut last_sub = None;
-        let mut iterations = 0;
-        // nonsmooth phase: sampling radius, bundle trust radius, certificate
-        let mut eps = o.sampling_radius;
-        let mut kink = false;
-        let mut bradius = eps;
-        let mut certificate: Option<Stationarity> = None;
-        let mut bundle: Vec<BundlePoint> = Vec::new();
-        for k in 1..=o.max_iterations {
-            iterations = k;
-            let viol = Self::violation(&e.cons);
-            let mut measure = None;
-            let mut step = StepKind::Smooth;
-            let pieces = if kink {
-                let (st, sample) = self.sampled(
-                    &s,
-                    &e,
-                    &rule,
-                    v0,
-                    eps,
-                    self.sample_seed(start_index, k),
-                    &bundle,
-                    start_index,
-                    k,
-                )?;
-                bundle.extend(sample);
-                measure = Some(st.measure);
-                if st.stationary && viol <= 1e-9 {
-                    let last = eps <= o.min_sampling_radius * (1.0 + 1e-9);
-                    if !last {
-                        eps = (0.1 * eps).max(o.min_sampling_radius);
-                    }
-                    let it = Iteration {
-                        iteration: k,
-                        volume: e.volume,
-                        radius: bradius,
-                        violation: viol,
-                        ratio: 0.0,
-                        accepted: false,
-                        step: if last {
-                            StepKind::Certify
-                        } else {
-                            StepKind::ShrinkEpsilon
-                        },
-                        epsilon: eps,
-                        measure,
-                    };
-                    on_iter(&it);
-                    history.push(it);
-                    if last {
-                        stop = StopReason::NonsmoothStationary;
-                        certificate = Some(st);
-                        break;
-                    }
-                    continue;
-                }
-                step = StepKind::Bundle;
-                Some(cutting_planes(&bundle, &s, -e.volume / v0))
-            } else {
-                None
-            };
-            let tr = if kink { bradius } else { radius };
-            let sub = self.subproblem(
-                &s,
-                &e,
-                v0,
-                &b,
-                tr,
-                pieces.as_deref(),
-                start_index,
-                k,
-                &mut almost,
+        let scp = self.scp;
+        let o = scp.opts;
+        let n = scp.ev.n();
+        let k = self.iterations + 1;
+        if k > o.max_iterations {
+            self.stop = Some(StopReason::MaxIterations);
+            return Ok(None);
+        }
+        self.iterations = k;
+        let viol = self.e.violation();
+        let mut measure = None;
+        let mut step = StepKind::Smooth;
+        let pieces = if self.kink {
+            let (st, sample) = scp.sampled(
+                &self.s,
+                &self.e,
+                &self.rule,
+                self.v0,
+                self.eps,
+                scp.sample_seed(self.start_index, k),
+                &self.bundle,
+                (self.start_index, k),
             )?;
-            let dn = sub.d.iter().map(|x| x * x).sum::<f64>().sqrt();
-            let lin_viol: f64 = e
-                .cons
-                .iter()
-                .zip(&e.cons_grad)
-                .map(|(c, g)| {
-                    (-(c + g.iter().zip(&sub.d).map(|(a, b)| a * b).sum::<f64>())).max(0.0)
-                })
-                .sum();
-            let dv = DVector::from_column_slice(&sub.d);
-            let linear = if kink {
-                sub.tau
-            } else {
-                -e.grad.iter().zip(&sub.d).map(|(g, d)| g * d).sum::<f64>() / v0
-            };
-            let model = linear + 0.5 * (dv.transpose() * &b * &dv)[(0, 0)];
-            let pred = merit(&e) - (-e.volume / v0 + model + rho * lin_viol);
-            if !kink {
-                if dn <= o.step_tolerance && viol <= 1e-9 && dn < 0.5 * radius {
-                    stop = StopReason::FirstOrderStep;
-                    last_sub = Some(sub);
-                    break;
+            self.bundle.extend(sample);
+            measure = Some(st.measure);
+            if st.stationary && viol <= 1e-9 {
+                let last = self.eps <= o.min_sampling_radius * (1.0 + 1e-9);
+                if !last {
+                    self.eps = (0.1 * self.eps).max(o.min_sampling_radius);
                 }
-                if pred <= o.gain_tolerance && viol <= 1e-9 {
-                    stop = StopReason::FirstOrderGain;
-                    last_sub = Some(sub);
-                    break;
+                let it = Iteration {
+                    iteration: k,
+                    volume: self.e.volume,
+                    radius: self.bradius,
+                    violation: viol,
+                    ratio: 0.0,
+                    accepted: false,
+                    step: if last {
+                        StepKind::Certify
+                    } else {
+                        StepKind::ShrinkEpsilon
+                    },
+                    epsilon: self.eps,
+                    measure,
+                };
+                if last {
+                    self.stop = Some(StopReason::NonsmoothStationary);
+                    self.certificate = Some(st);
                 }
+                return Ok(self.record(it));
             }
-            let st: Vec<f64> = s
-                .iter()
-                .zip(&sub.d)
-                .map(|(a, b)| (a + b).clamp(0.0, 1.0))
-                .collect();
-            // a bundle model without predicted gain is a failed step (the
-            // sample says no descent within the radius: shrink it)
-            let trial = if pred <= 0.0 {
-                None
-            } else {
-                match self.design(&st).platform() {
-                    Ok(_) => Some(self.evaluate(&st, &rule, true)?),
-                    Err(_) => None,
-                }
-            };
-            let (ratio, accepted) = match &trial {
-                Some(t) => {
-                    let ared = merit(&e) - merit(t);
-                    let r = if pred > 0.0 { ared / pred } else { -1.0 };
-                    (r, r >= 0.1)
-                }
-                None => (-1.0, false),
-            };
-            if accepted {
-                let t = trial.expect("accepted trials exist");
-                if !kink {
-                    // damped BFGS on f = −V/V0 (Powell): keeps B positive
-                    // definite; the bundle phase keeps the smooth phase's
-                    // metric (gradient differences across a kink are no
-                    // curvature)
-                    let sv = DVector::from_iterator(n, st.iter().zip(&s).map(|(a, b)| a - b));
-                    let yv = DVector::from_iterator(
-                        n,
-                        t.grad.iter().zip(&e.grad).map(|(a, b)| -(a - b) / v0),
-                    );
-                    let bs = &b * &sv;
-                    let sbs = sv.dot(&bs);
-                    let sy = sv.dot(&yv);
-                    if sbs > 1e-300 {
-                        let theta = if sy >= 0.2 * sbs {
-                            1.0
-                        } else {
-                            0.8 * sbs / (sbs - sy)
-                        };
-                        let r = &yv * theta + &bs * (1.0 - theta);
-                        let sr = sv.dot(&r);
-                        if sr > 1e-300 {
-                            b = &b - (&bs * bs.transpose()) / sbs + (&r * r.transpose()) / sr;
-                        }
-                    }
-                }
-                let r = if kink { &mut bradius } else { &mut radius };
-                if ratio > 0.75 && dn > 0.9 * *r {
-                    *r = (2.0 * *r).min(1.0);
-                } else if ratio < 0.25 {
-                    *r *= 0.5;
-                }
-                if kink {
-                    bundle.push(BundlePoint {
-                        y: st.clone(),
-                        f: -t.volume / v0,
-                        g: t.grad.iter().map(|g| -g / v0).collect(),
-                    });
-                }
-                let (ev, renewed) = self.accept(&st, t, &mut rule)?;
-                e = ev;
-                s = st;
-                if renewed {
-                    // another objective: the bundle's values no longer apply
-                    bundle.clear();
-                }
-                prune(&mut bundle, &s);
-            } else if kink {
-                // a null step: the trial's gradient (the piece the model
-                // missed) joins the bundle
-                if let Some(t) = &trial {
-                    bundle.push(BundlePoint {
-                        y: st.clone(),
-                        f: -t.volume / v0,
-                        g: t.grad.iter().map(|g| -g / v0).collect(),
-                    });
-                }
-                bradius = 0.5 * dn.min(bradius);
-            } else {
-                radius = 0.25 * dn.min(radius);
+            step = StepKind::Bundle;
+            Some(cutting_planes(
+                &self.bundle,
+                &self.s,
+                -self.e.volume / self.v0,
+            ))
+        } else {
+            None
+        };
+        let tr = if self.kink { self.bradius } else { self.radius };
+        let model = match &pieces {
+            Some(p) => Model::Bundle(p),
+            None => Model::Smooth,
+        };
+        let (sub, rows) = scp.subproblem(
+            &self.s,
+            &self.e,
+            self.v0,
+            &self.b,
+            tr,
+            model,
+            (self.start_index, k),
+        )?;
+        self.almost += usize::from(sub.almost);
+        let e = &self.e;
+        let dn = sub.d.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let lin_viol: f64 = e
+            .cons
+            .iter()
+            .zip(&e.cons_grad)
+            .map(|(c, g)| (-(c + g.iter().zip(&sub.d).map(|(a, b)| a * b).sum::<f64>())).max(0.0))
+            .sum();
+        let dv = DVector::from_column_slice(&sub.d);
+        let linear = if self.kink {
+            sub.tau
+        } else {
+            -e.grad.iter().zip(&sub.d).map(|(g, d)| g * d).sum::<f64>() / self.v0
+        };
+        let model = linear + 0.5 * (dv.transpose() * &self.b * &dv)[(0, 0)];
+        let rho = o.penalty;
+        let pred = self.merit(e) - (-e.volume / self.v0 + model + rho * lin_viol);
+        if !self.kink {
+            if dn <= o.step_tolerance && viol <= 1e-9 && dn < 0.5 * self.radius {
+                self.stop = Some(StopReason::FirstOrderStep);
+                self.last_sub = Some((sub, rows));
+                return Ok(None);
             }
-            if !kink && radius < eps {
-                // the smooth model keeps failing: a kink
-                kink = true;
-                bradius = eps;
-            }
-            let it = Iteration {
-                iteration: k,
-                volume: e.volume,
-                radius: if kink && step == StepKind::Bundle {
-                    bradius
-                } else {
-                    radius
-                },
-                violation: Self::violation(&e.cons),
-                ratio,
-                accepted,
-                step,
-                epsilon: eps,
-                measure,
-            };
-            on_iter(&it);
-            history.push(it);
-            if (kink && bradius < o.min_radius) || radius < o.min_radius {
-                stop = StopReason::TrustRegionCollapsed;
-                break;
+            if pred <= o.gain_tolerance && viol <= 1e-9 {
+                self.stop = Some(StopReason::FirstOrderGain);
+                self.last_sub = Some((sub, rows));
+                return Ok(None);
             }
         }
-        let sub = match last_sub {
-            Some(s) => s,
-            None => self.subproblem(
-                &s,
-                &e,
-                v0,
-                &b,
-                radius.max(o.min_radius),
-                None,
-                start_index,
-                iterations + 1,
-                &mut almost,
-            )?,
+        let st: Vec<f64> = self
+            .s
+            .iter()
+            .zip(&sub.d)
+            .map(|(a, b)| (a + b).clamp(0.0, 1.0))
+            .collect();
+        // a bundle model without predicted gain is a failed step (the
+        // sample says no descent within the radius: shrink it)
+        let trial = if pred <= 0.0 {
+            None
+        } else {
+            match scp.design(&st).platform() {
+                Ok(_) => Some(scp.ev.evaluate(&st, &self.rule, true)?),
+                Err(_) => None,
+            }
         };
-        let (mut active, kkt) = self.multipliers(&e, &sub, v0);
-        let stationarity = match certificate {
+        let (ratio, accepted) = match &trial {
+            Some(t) => {
+                let ared = self.merit(&self.e) - self.merit(t);
+                let r = if pred > 0.0 { ared / pred } else { -1.0 };
+                (r, r >= 0.1)
+            }
+            None => (-1.0, false),
+        };
+        if accepted {
+            let t = trial.expect("accepted trials exist");
+            if !self.kink {
+                self.update_bfgs(&st, &t, n);
+            }
+            let r = if self.kink {
+                &mut self.bradius
+            } else {
+                &mut self.radius
+            };
+            if ratio > 0.75 && dn > 0.9 * *r {
+                *r = (2.0 * *r).min(1.0);
+            } else if ratio < 0.25 {
+                *r *= 0.5;
+            }
+            if self.kink {
+                self.bundle.push(BundlePoint {
+                    y: st.clone(),
+                    f: -t.volume / self.v0,
+                    g: t.grad.iter().map(|g| -g / self.v0).collect(),
+                });
+            }
+            let (ev, renewed) = self.accept(&st, t)?;
+            self.e = ev;
+            self.s = st;
+            if renewed {
+                // another objective: the bundle's values no longer apply
+                self.bundle.clear();
+            }
+            prune(&mut self.bundle, &self.s);
+        } else if self.kink {
+            // a null step: the trial's gradient (the piece the model
+            // missed) joins the bundle
+            if let Some(t) = &trial {
+                self.bundle.push(BundlePoint {
+                    y: st.clone(),
+                    f: -t.volume / self.v0,
+                    g: t.grad.iter().map(|g| -g / self.v0).collect(),
+                });
+            }
+            self.bradius = 0.5 * dn.min(self.bradius);
+        } else {
+            self.radius = 0.25 * dn.min(self.radius);
+        }
+        if !self.kink && self.radius < self.eps {
+            // the smooth model keeps failing: a kink
+            self.kink = true;
+            self.bradius = self.eps;
+        }
+        let it = Iteration {
+            iteration: k,
+            volume: self.e.volume,
+            radius: if self.kink && step == StepKind::Bundle {
+                self.bradius
+            } else {
+                self.radius
+            },
+            violation: self.e.violation(),
+            ratio,
+            accepted,
+            step,
+            epsilon: self.eps,
+            measure,
+        };
+        if (self.kink && self.bradius < o.min_radius) || self.radius < o.min_radius {
+            self.stop = Some(StopReason::TrustRegionCollapsed);
+        }
+        Ok(self.record(it))
+    }
+
+    /// Damped BFGS on `f = −V/V₀` (Powell) after the step to `st` with
+    /// trial evaluation `t`: keeps `B` positive definite; the bundle phase
+    /// keeps the smooth phase's metric (gradient differences across a kink
+    /// are no curvature).
+    fn update_bfgs(&mut self, st: &[f64], t: &Eval, n: usize) {
+        let v0 = self.v0;
+        let sv = DVector::from_iterator(n, st.iter().zip(&self.s).map(|(a, b)| a - b));
+        let yv = DVector::from_iterator(
+            n,
+            t.grad.iter().zip(&self.e.grad).map(|(a, b)| -(a - b) / v0),
+        );
+        let b = &self.b;
+        let bs = b * &sv;
+        let sbs = sv.dot(&bs);
+        let sy = sv.dot(&yv);
+        if sbs > 1e-300 {
+            let theta = if sy >= 0.2 * sbs {
+                1.0
+            } else {
+                0.8 * sbs / (sbs - sy)
+            };
+            let r = &yv * theta + &bs * (1.0 - theta);
+            let sr = sv.dot(&r);
+            if sr > 1e-300 {
+                self.b = b - (&bs * bs.transpose()) / sbs + (&r * r.transpose()) / sr;
+            }
+        }
+    }
+
+    /// The result of the run (stopped or not: an unfinished run reports
+    /// `max_iterations`): the multipliers of the last subproblem and the
+    /// nonsmooth measure at `ε_min` unless the stop certified it.
+    pub fn finish(mut self) -> Result<LocalOptimum, DesignError> {
+        let scp = self.scp;
+        let o = scp.opts;
+        let stop = self.stop.unwrap_or(StopReason::MaxIterations);
+        let (sub, rows) = match self.last_sub.take() {
+            Some(s) => s,
+            None => {
+                let (sub, rows) = scp.subproblem(
+                    &self.s,
+                    &self.e,
+                    self.v0,
+                    &self.b,
+                    self.radius.max(o.min_radius),
+                    Model::Smooth,
+                    (self.start_index, self.iterations + 1),
+                )?;
+                self.almost += usize::from(sub.almost);
+                (sub, rows)
+            }
+        };
+        let lin = rows.linearisation(&self.e, self.v0);
+        let (mut active, kkt) =
+            subproblem::multipliers(&lin, &sub, scp.ev.problem, &scp.ev.scaling);
+        let stationarity = match self.certificate.take() {
             Some(c) => c,
             None => {
-                self.sampled(
-                    &s,
-                    &e,
-                    &rule,
-                    v0,
+                scp.sampled(
+                    &self.s,
+                    &self.e,
+                    &self.rule,
+                    self.v0,
                     o.min_sampling_radius,
-                    self.sample_seed(start_index, iterations + 1),
-                    &bundle,
-                    start_index,
-                    iterations + 1,
+                    scp.sample_seed(self.start_index, self.iterations + 1),
+                    &self.bundle,
+                    (self.start_index, self.iterations + 1),
                 )?
                 .0
             }
@@ -481,24 +690,24 @@ impl<'a> Scp<'a> {
             active = stationarity.active.clone();
         }
         Ok(LocalOptimum {
-            start_index,
-            start: self.unscale(s0),
-            x: self.unscale(&s),
-            start_volume,
-            volume: e.volume,
+            start_index: self.start_index,
+            start: scp.unscale(&self.s0),
+            x: scp.unscale(&self.s),
+            start_volume: self.v0,
+            volume: self.e.volume,
             stop,
-            iterations,
-            violation: Self::violation(&e.cons),
+            iterations: self.iterations,
+            violation: self.e.violation(),
             active,
             kkt,
             stationarity,
-            almost_solved: almost,
-            history,
+            almost_solved: self.almost,
+            history: self.history,
         })
     }
 }
 
-pub(super) fn fmt_x(vars: &[super::problem::VariableSpec], x: &[f64]) -> String {
+fn fmt_x(vars: &[super::problem::VariableSpec], x: &[f64]) -> String {
     vars.iter()
         .zip(x)
         .map(|(v, x)| format!("{} = {x:.4}", v.var.name()))

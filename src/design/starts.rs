@@ -2,17 +2,20 @@
 //! (a seeded, shifted Halton sequence, so runs are reproducible) that
 //! satisfy the problem's linear constraints.
 
-use super::scp::Scp;
+use super::evaluation::Evaluator;
+use super::problem::DesignProblem;
 
 /// A small space-filling set of `k` scaled starts in `[0, 1]ⁿ` satisfying the
 /// problem's linear constraints: the file's start first, then points of a
 /// Halton sequence (bases 2, 3, 5, …) shifted by the seed, skipping those that
 /// violate a linear constraint (at most 1,000 candidates).
-pub fn starts(scp: &Scp, k: usize, seed: u64) -> Vec<Vec<f64>> {
+pub fn starts(p: &DesignProblem, k: usize, seed: u64) -> Vec<Vec<f64>> {
     const PRIMES: [u64; 7] = [2, 3, 5, 7, 11, 13, 17];
-    let p = scp.problem;
-    let n = scp.n();
-    let s0 = scp.scale(&p.variables.iter().map(|v| v.start).collect::<Vec<_>>());
+    let ev = Evaluator::new(p);
+    let n = ev.n();
+    let s0 = ev
+        .scaling
+        .scale(&p.variables.iter().map(|v| v.start).collect::<Vec<_>>());
     let mut out = vec![s0];
     let radical = |mut i: u64, b: u64| {
         let (mut f, mut r) = (1.0, 0.0);
@@ -34,7 +37,7 @@ pub fn starts(scp: &Scp, k: usize, seed: u64) -> Vec<Vec<f64>> {
             .map(|j| (radical(i, PRIMES[j]) + shift[j]).fract() * 0.9 + 0.05)
             .collect();
         i += 1;
-        let x = scp.unscale(&s);
+        let x = ev.scaling.unscale(&s);
         let ok = p.linear.iter().all(|l| {
             l.coefficients
                 .iter()
@@ -43,7 +46,7 @@ pub fn starts(scp: &Scp, k: usize, seed: u64) -> Vec<Vec<f64>> {
                 .sum::<f64>()
                 <= l.max
         });
-        if ok && scp.design(&s).platform().is_ok() {
+        if ok && ev.design(&s).platform().is_ok() {
             out.push(s);
         }
     }
