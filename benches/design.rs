@@ -1,6 +1,7 @@
 //! Design optimisation (issue 9): `design problems/max_volume.toml` against a
-//! 1,000-design random search over the same variables and constraints (time
-//! of each, and the best volume of each, printed to stderr), and the volume
+//! 1,000-design random search and a 1,000-evaluation differential evolution
+//! over the same variables and constraints (time of each, and the best volume
+//! of each, printed to stderr), and the volume
 //! gradient by the shape derivative against one fixed-node volume and
 //! against central differences (2n + 1 fixed-node volumes), n = 7.
 
@@ -17,6 +18,45 @@ use stewart_opt::workspace::{
     LineOptions, VolumeOptions,
 };
 
+/// The volume of the design `x` (adaptive quadrature, tolerance 1e-3) when
+/// it meets the linear constraints, the joint gap and the conditioning bound
+/// (sample about its own centre), else `None`: the black-box objective of
+/// the random search and of differential evolution.
+fn feasible_volume(p: &DesignProblem, x: &[f64]) -> Option<f64> {
+    let vars: Vec<DesignVar> = p.variables.iter().map(|v| v.var).collect();
+    let line = LineOptions::default();
+    let opts = VolumeOptions {
+        boundary: false,
+        ..Default::default()
+    };
+    if p.linear.iter().any(|l| {
+        l.coefficients
+            .iter()
+            .zip(x)
+            .map(|(a, x)| a * x)
+            .sum::<f64>()
+            > l.max
+    }) {
+        return None;
+    }
+    let d = p.start.with_values(&vars, x);
+    if let Some(g) = p.joint_gap {
+        let (a, b) = d.joint_gaps();
+        if a < g || b < g {
+            return None;
+        }
+    }
+    let pl = d.platform().ok()?;
+    let fr = frames(&pl, &p.objective).ok()?;
+    let c = find_centre(&fr, p.objective.mode, 12, &line)?;
+    if let Some(m) = p.min_inverse_condition {
+        if min_inverse_condition(&pl, &p.objective, &c, &line) < m {
+            return None;
+        }
+    }
+    Some(volume(&pl, &p.objective, &opts).ok()?.volume)
+}
+
 /// Best feasible volume of `n` uniform random designs in the box (seeded),
 /// each checked against the linear constraints, the joint gap and the
 /// conditioning bound, each volume by the adaptive quadrature (tolerance 1e-3).
@@ -30,45 +70,73 @@ fn random_search(p: &DesignProblem, n: usize, seed: u64) -> (f64, usize) {
                 .collect()
         })
         .collect();
-    let vars: Vec<DesignVar> = p.variables.iter().map(|v| v.var).collect();
-    let line = LineOptions::default();
-    let opts = VolumeOptions {
-        boundary: false,
-        ..Default::default()
-    };
-    let results: Vec<Option<f64>> = draws
-        .par_iter()
-        .map(|x| {
-            if p.linear.iter().any(|l| {
-                l.coefficients
-                    .iter()
-                    .zip(x)
-                    .map(|(a, x)| a * x)
-                    .sum::<f64>()
-                    > l.max
-            }) {
-                return None;
-            }
-            let d = p.start.with_values(&vars, x);
-            if let Some(g) = p.joint_gap {
-                let (a, b) = d.joint_gaps();
-                if a < g || b < g {
-                    return None;
-                }
-            }
-            let pl = d.platform().ok()?;
-            let fr = frames(&pl, &p.objective).ok()?;
-            let c = find_centre(&fr, p.objective.mode, 12, &line)?;
-            if let Some(m) = p.min_inverse_condition {
-                if min_inverse_condition(&pl, &p.objective, &c, &line) < m {
-                    return None;
-                }
-            }
-            Some(volume(&pl, &p.objective, &opts).ok()?.volume)
-        })
-        .collect();
+    let results: Vec<Option<f64>> = draws.par_iter().map(|x| feasible_volume(p, x)).collect();
     let feasible = results.iter().flatten().count();
     (results.into_iter().flatten().fold(0.0, f64::max), feasible)
+}
+
+/// Differential evolution (DE/rand/1/bin, F = 0.7, CR = 0.9, written here:
+/// the registry has no DE or CMA-ES crate in this build) on the same
+/// black-box objective: `pop` designs for `generations` generations (`pop ×
+/// (generations + 1)` evaluations), infeasible designs never replace a
+/// feasible one; the best feasible volume.
+fn differential_evolution(p: &DesignProblem, pop: usize, generations: usize, seed: u64) -> f64 {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let n = p.variables.len();
+    let mut xs: Vec<Vec<f64>> = (0..pop)
+        .map(|_| {
+            p.variables
+                .iter()
+                .map(|v| rng.random_range(v.min..=v.max))
+                .collect()
+        })
+        .collect();
+    let score = |v: Option<f64>| v.unwrap_or(-1.0);
+    let mut fs: Vec<f64> = xs
+        .par_iter()
+        .map(|x| score(feasible_volume(p, x)))
+        .collect();
+    for _ in 0..generations {
+        let trials: Vec<Vec<f64>> = (0..pop)
+            .map(|i| {
+                let pick = |rng: &mut ChaCha8Rng, not: &[usize]| loop {
+                    let k = rng.random_range(0..pop);
+                    if !not.contains(&k) {
+                        break k;
+                    }
+                };
+                let a = pick(&mut rng, &[i]);
+                let b = pick(&mut rng, &[i, a]);
+                let c = pick(&mut rng, &[i, a, b]);
+                let jr = rng.random_range(0..n);
+                (0..n)
+                    .map(|j| {
+                        let v = &p.variables[j];
+                        if j == jr || rng.random_range(0.0..1.0) < 0.9 {
+                            (xs[a][j] + 0.7 * (xs[b][j] - xs[c][j])).clamp(v.min, v.max)
+                        } else {
+                            xs[i][j]
+                        }
+                    })
+                    .collect()
+            })
+            .collect();
+        let ft: Vec<f64> = trials
+            .par_iter()
+            .map(|x| score(feasible_volume(p, x)))
+            .collect();
+        for ((x, f), (t, g)) in xs
+            .iter_mut()
+            .zip(fs.iter_mut())
+            .zip(trials.into_iter().zip(ft))
+        {
+            if g >= *f {
+                *x = t;
+                *f = g;
+            }
+        }
+    }
+    fs.into_iter().fold(0.0, f64::max)
 }
 
 fn bench(c: &mut Criterion) {
@@ -80,8 +148,9 @@ fn bench(c: &mut Criterion) {
     };
     let r = optimise(&p, &opts, 1e-3, &()).unwrap();
     let (best, feasible) = random_search(&p, 1000, 7);
+    let de = differential_evolution(&p, 20, 49, 7);
     eprintln!(
-        "design: V = {:.4} ± {:.1e} (status {}); random search of 1000 designs: best V = {best:.4} ({feasible} feasible)",
+        "design: V = {:.4} ± {:.1e} (status {}); random search of 1000 designs: best V = {best:.4} ({feasible} feasible); differential evolution, 20 x 50 designs: best V = {de:.4}",
         r.volume.volume,
         r.volume.volume_error,
         r.status.as_str()
@@ -93,6 +162,9 @@ fn bench(c: &mut Criterion) {
     });
     g.bench_function("random search, 1000 designs", |b| {
         b.iter(|| black_box(random_search(&p, 1000, 7)))
+    });
+    g.bench_function("differential evolution, 20 x 50 designs", |b| {
+        b.iter(|| black_box(differential_evolution(&p, 20, 49, 7)))
     });
     g.finish();
 

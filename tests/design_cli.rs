@@ -162,3 +162,39 @@ fn bad_problem_exits_2_naming_file_field_and_line() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn an_infeasible_design_exits_1_without_a_platform_file() {
+    // no platform of the box has 1/κ ≥ 0.95 at every pose of the sample
+    let dir = temp("infeasible");
+    std::fs::create_dir_all(&dir).unwrap();
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems");
+    std::fs::copy(root.join("standard.toml"), dir.join("standard.toml")).unwrap();
+    let f = dir.join("inf.toml");
+    std::fs::write(
+        &f,
+        "name = \"inf\"\nplatform = \"standard.toml\"\n[variables]\nRp = { min = 0.6, max = 2.0 }\n[constraints]\nmin_inverse_condition = 0.95\n[solver]\nstarts = 1\nmax_iterations = 5\n",
+    )
+    .unwrap();
+    let out = dir.join("report");
+    let o = bin()
+        .args(["design", "--quiet", "--out"])
+        .arg(&out)
+        .arg(&f)
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("infeasible"), "{err}");
+    assert!(!out.join("design.toml").exists());
+    let readme = std::fs::read_to_string(out.join("README.md")).unwrap();
+    assert!(
+        readme.contains("infeasible") && readme.contains("no platform file"),
+        "{readme}"
+    );
+}

@@ -84,6 +84,7 @@ fn two_variable_optimum_matches_a_dense_grid_and_satisfies_kkt() {
     .unwrap();
     let r = optimise(&p, &ScpOptions::default(), 1e-3, &()).unwrap();
     assert_kkt(&r);
+    assert_unbiased(&r);
     let best = r.optimum();
     let mut grid_best = (0.0, 0.0, 0.0);
     for i in 0..=14 {
@@ -172,6 +173,62 @@ fn the_shipped_problem_improves_the_start_feasibly_and_says_how_it_stopped() {
     let (gb, gp) = d.joint_gaps();
     assert!(gb >= 0.25 - 1e-6 && gp >= 0.25 - 1e-6);
     assert_eq!(r.local_optima.len(), p.solver.starts);
+    assert_meets_constraints_at_own_centre(&p, &r);
+    assert_unbiased(&r);
+}
+
+/// The result meets every constraint with the conditioning sample renewed
+/// about its own workspace centre (found afresh, independently of the
+/// optimiser's rule), and its reported violation says so.
+fn assert_meets_constraints_at_own_centre(
+    p: &DesignProblem,
+    r: &stewart_opt::design::DesignResult,
+) {
+    let fr = stewart_opt::workspace::set::frames(&r.platform, &p.objective).unwrap();
+    let line = stewart_opt::workspace::LineOptions::default();
+    let c = stewart_opt::workspace::find_centre(&fr, p.objective.mode, 12, &line).unwrap();
+    if let Some(bound) = p.min_inverse_condition {
+        let m =
+            stewart_opt::design::scp::min_inverse_condition(&r.platform, &p.objective, &c, &line);
+        assert!(
+            m >= bound * (1.0 - 1e-6),
+            "min 1/κ {m} < {bound} at the own centre"
+        );
+    }
+    let l = r.optimum();
+    assert!(l.violation <= 1e-6, "{}", l.violation);
+    assert!(
+        l.margins.iter().all(|m| m.margin >= -1e-6),
+        "{:?}",
+        l.margins
+    );
+}
+
+/// The optimiser's own volume agrees with the reported adaptive volume
+/// within its stated error, every start is ranked by its adaptive volume,
+/// and the last iteration shows that same quantity.
+fn assert_unbiased(r: &stewart_opt::design::DesignResult) {
+    let l = r.optimum();
+    assert_eq!(l.final_volume, r.volume);
+    assert!(
+        (l.volume - r.volume.volume).abs() <= r.volume.volume_error,
+        "frozen {} vs adaptive {} ± {}",
+        l.volume,
+        r.volume.volume,
+        r.volume.volume_error
+    );
+    assert!((l.objective_error - (l.volume - r.volume.volume).abs()).abs() < 1e-12);
+    for o in &r.local_optima {
+        if o.violation <= 1e-6 {
+            assert!(
+                o.final_volume.volume <= r.volume.volume,
+                "start {} beats the best",
+                o.start_index
+            );
+        }
+    }
+    let last = l.history.last().unwrap();
+    assert!((last.volume - r.volume.volume).abs() <= r.volume.volume_error);
 }
 
 #[test]

@@ -8,7 +8,9 @@ use super::progress::bar;
 use super::{output_dir, print_json, CliError, Global};
 use serde_json::json;
 use std::path::PathBuf;
-use stewart_opt::design::{optimise, platform_file_text, DesignProblem, ScpOptions};
+use stewart_opt::design::{
+    check_sensitivity, optimise, platform_file_text, DesignProblem, DesignStatus, ScpOptions,
+};
 use stewart_opt::report::design::write_design_report;
 
 #[derive(Debug, clap::Args)]
@@ -51,6 +53,12 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         other => CliError::Failed(other.to_string()),
     })?;
     progress.finish_and_clear();
+    let mut result = result;
+    if result.status != DesignStatus::Infeasible {
+        // the largest multiplier checked by one re-solve with its bound relaxed
+        result.sensitivity = check_sensitivity(&problem, &opts, result.optimum())
+            .map_err(|e| CliError::Failed(e.to_string()))?;
+    }
     let text = platform_file_text(
         &result.platform,
         &format!("{}_design", problem.name),
@@ -63,11 +71,30 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     .map_err(|e| CliError::Failed(e.to_string()))?;
     out.create().map_err(|e| CliError::Failed(e.to_string()))?;
     let design_file = dir.join("design.toml");
-    stewart_opt::report::write_atomic(&design_file, text.as_bytes())
-        .map_err(|e| CliError::Failed(e.to_string()))?;
-    write_design_report(&problem, &result, "design.toml", &out)
-        .map_err(|e| CliError::Failed(e.to_string()))?;
+    // an infeasible result is no design: no platform file, a report that
+    // says why, exit 1
+    let infeasible = result.status == DesignStatus::Infeasible;
+    if !infeasible {
+        stewart_opt::report::write_atomic(&design_file, text.as_bytes())
+            .map_err(|e| CliError::Failed(e.to_string()))?;
+    }
+    write_design_report(
+        &problem,
+        &result,
+        (!infeasible).then_some("design.toml"),
+        &out,
+    )
+    .map_err(|e| CliError::Failed(e.to_string()))?;
     let best = result.optimum();
+    if infeasible {
+        return Err(CliError::Failed(format!(
+            "design {}: infeasible: no start ended with every constraint met (best: start {}, largest relative violation {:.3e}); no design file written; report: {}",
+            problem.name,
+            best.start_index,
+            best.violation,
+            dir.display()
+        )));
+    }
     let u = problem.platform.units().as_str();
     let values: serde_json::Map<String, serde_json::Value> = problem
         .variables
@@ -86,7 +113,9 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
                     .zip(&l.x)
                     .map(|(v, x)| (v.var.name().to_string(), json!(x)))
                     .collect();
-                json!({ "start": l.start_index, "variables": vals, "volume": l.volume,
+                json!({ "start": l.start_index, "variables": vals,
+                        "volume": l.final_volume.volume, "volume_error": l.final_volume.volume_error,
+                        "frozen_rule_volume": l.volume,
                         "stop": l.stop, "iterations": l.iterations, "violation": l.violation })
             })
             .collect();
@@ -103,6 +132,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
             "active": best.active,
             "kkt": best.kkt,
             "stationarity": best.stationarity,
+            "sensitivity": result.sensitivity,
             "local_optima": local,
             "design_file": design_file.display().to_string(),
             "report_dir": dir.display().to_string(),
@@ -124,6 +154,23 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         result.start_volume.volume,
         result.start_volume.volume_error
     );
+    if result.volume.status != stewart_opt::workspace::VolumeStatus::Solved {
+        println!(
+            "volume status: {:?}: the volume's tolerance was not met (error {:.1e})",
+            result.volume.status, result.volume.volume_error
+        );
+    }
+    println!(
+        "optimiser's frozen-rule volume {:.6} {u}^3 ({} panels x {} azimuths): {} the reported volume",
+        best.volume,
+        best.rule_panels,
+        best.rule_azimuth,
+        if best.objective_error <= result.volume.volume_error {
+            "within the stated error of"
+        } else {
+            "NOT within the stated error of"
+        }
+    );
     println!(
         "nonsmooth stationarity: measure {:.1e} at epsilon {:.0e} (tolerance {:.0e}, {} samples)",
         best.stationarity.measure,
@@ -138,6 +185,12 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         println!(
             "  binds: {} (volume per unit relaxation {:.4})",
             a.name, a.multiplier
+        );
+    }
+    if let Some(c) = &result.sensitivity {
+        println!(
+            "  check: {} relaxed by {:.4}: predicted {:+.4}, re-solve {:+.4} ± {:.1e} {u}^3",
+            c.name, c.relaxation, c.predicted, c.actual, c.actual_error
         );
     }
     println!("local optima: {}", result.local_optima.len());

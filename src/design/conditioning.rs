@@ -65,22 +65,41 @@ pub fn inverse_conditions(
     let mut out = Vec::with_capacity(n);
     for r in &set.rotations {
         for q in &points {
-            let pose = Pose::new(*q, *r);
-            let ic = match model.readings_jacobian(&pose) {
-                Ok(j) => {
-                    let c = condition_number(&j, scale);
-                    if c.is_finite() {
-                        1.0 / c
-                    } else {
-                        0.0
-                    }
-                }
-                Err(_) => 0.0,
-            };
-            out.push(ic);
+            out.push(inverse_condition(&model, scale, &Pose::new(*q, *r)));
         }
     }
     out
+}
+
+/// The inverse condition number at `pose` (rotational columns scaled by
+/// `scale`, the plate radius); 0 at a singular pose.
+fn inverse_condition(model: &ConventionalModel, scale: f64, pose: &Pose) -> f64 {
+    match model.readings_jacobian(pose) {
+        Ok(j) => {
+            let c = condition_number(&j, scale);
+            if c.is_finite() {
+                1.0 / c
+            } else {
+                0.0
+            }
+        }
+        Err(_) => 0.0,
+    }
+}
+
+/// The smallest inverse condition number over the orientations of `set` at
+/// the position `q` (as `ik` reports it; 0 at a singular pose).
+pub fn inverse_condition_at(
+    platform: &Platform,
+    set: &crate::workspace::OrientationSet,
+    q: &Vector3<f64>,
+) -> f64 {
+    let model = ConventionalModel::new(platform);
+    let scale = platform.plate_radius();
+    set.rotations
+        .iter()
+        .map(|r| inverse_condition(&model, scale, &Pose::new(*q, *r)))
+        .fold(f64::INFINITY, f64::min)
 }
 
 /// The smallest inverse condition number over the conditioning sample.

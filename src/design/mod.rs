@@ -14,6 +14,7 @@ pub mod problem;
 mod rows;
 mod scaling;
 pub mod scp;
+mod sensitivity;
 mod starts;
 pub mod stationarity;
 mod subproblem;
@@ -22,9 +23,10 @@ pub mod task;
 
 pub use problem::DesignProblem;
 pub use scp::{
-    Active, ConstraintId, DesignError, Iteration, Kkt, LocalOptimum, LocalRun, Scaling, Scp,
-    ScpOptions, StepKind, StopReason, SubproblemStatus,
+    Active, Binding, ConstraintId, DesignError, Iteration, Kkt, LocalOptimum, LocalRun, Margin,
+    Scaling, Scp, ScpOptions, StepKind, StopReason, SubproblemStatus,
 };
+pub use sensitivity::{check_sensitivity, SensitivityCheck};
 pub use stationarity::Stationarity;
 pub use synthesis::{
     synthesise, Synthesis, SynthesisError, SynthesisOptions, SynthesisResult, SynthesisStatus,
@@ -45,7 +47,9 @@ pub enum DesignStatus {
     /// constraint.
     Solved,
     /// The best result stopped for another reason (trust region collapsed or
-    /// iteration limit): it is the best design found, not a certified optimum.
+    /// iteration limit), or its optimised frozen-rule volume still disagrees
+    /// with the adaptive volume beyond the stated error: it is the best design
+    /// found, not a certified optimum.
     NotConverged,
     /// No start ended with every nonlinear constraint satisfied.
     Infeasible,
@@ -60,7 +64,8 @@ pub struct DesignResult {
     pub best: usize,
     /// Every start's result.
     pub local_optima: Vec<LocalOptimum>,
-    /// Adaptive volume of the optimum at the report tolerance.
+    /// Adaptive volume of the optimum at the report tolerance (the best local
+    /// optimum's `final_volume`).
     pub volume: VolumeResult,
     /// Adaptive volume of the start design.
     pub start_volume: VolumeResult,
@@ -70,6 +75,9 @@ pub struct DesignResult {
     /// The start platform.
     #[serde(skip)]
     pub start_platform: Platform,
+    /// The largest multiplier checked by a re-solve with its bound relaxed
+    /// ([`check_sensitivity`]; filled by the caller that wants it, the CLI).
+    pub sensitivity: Option<SensitivityCheck>,
 }
 
 impl DesignStatus {
@@ -92,14 +100,22 @@ impl DesignResult {
 
 /// Run the SCP from the problem's start and a small space-filling set of
 /// further starts (in parallel with rayon), and report every local optimum.
-/// The volumes of the start and of the optimum are then computed by the
-/// adaptive quadrature at relative tolerance `report_tolerance`.
+/// Every local optimum's volume is computed by the adaptive quadrature at
+/// relative tolerance `report_tolerance` (it replaces
+/// `opts.volume_tolerance`), its converged stop checked against it, and the
+/// starts ranked by it; the status is `solved` only when the best stop is
+/// first-order, its frozen-rule volume agrees with the adaptive one within
+/// the stated error and every constraint holds at its own centre.
 pub fn optimise(
     problem: &DesignProblem,
     opts: &ScpOptions,
     report_tolerance: f64,
     progress: &dyn Progress,
 ) -> Result<DesignResult, DesignError> {
+    let opts = &ScpOptions {
+        volume_tolerance: report_tolerance,
+        ..*opts
+    };
     let scp = Scp::new(problem, *opts)?;
     let starts = scp::starts(problem, problem.solver.starts, problem.solver.seed);
     progress.set_total((starts.len() * opts.max_iterations) as u64);
@@ -131,18 +147,26 @@ pub fn optimise(
             Err(e) => return Err(e),
         }
     }
+    // feasible at its own centre, ranked by the adaptive volume (the
+    // quantity reported), never by a frozen rule's
     let feasible = |l: &LocalOptimum| l.violation <= 1e-6;
     let best = (0..local.len())
         .filter(|&i| feasible(&local[i]))
-        .max_by(|&a, &b| local[a].volume.total_cmp(&local[b].volume))
+        .max_by(|&a, &b| {
+            local[a]
+                .final_volume
+                .volume
+                .total_cmp(&local[b].final_volume.volume)
+        })
         .or_else(|| {
             (0..local.len()).min_by(|&a, &b| local[a].violation.total_cmp(&local[b].violation))
         })
         .unwrap_or(0);
     let l = &local[best];
-    let status = if !feasible(l) {
+    let volume_opt = l.final_volume.clone();
+    let status = if !feasible(l) || volume_opt.status == VolumeStatus::Empty {
         DesignStatus::Infeasible
-    } else if l.stop.converged() {
+    } else if l.stop.converged() && l.objective_error <= volume_opt.volume_error {
         DesignStatus::Solved
     } else {
         DesignStatus::NotConverged
@@ -156,16 +180,10 @@ pub fn optimise(
         .platform()
         .map_err(crate::input::FileError::from)?;
     let vo = VolumeOptions {
-        tolerance: report_tolerance,
+        tolerance: opts.volume_tolerance,
         ..Default::default()
     };
-    let volume_opt = volume(&platform, &problem.objective, &vo)?;
     let start_volume = volume(&start_platform, &problem.objective, &vo)?;
-    let status = if volume_opt.status == VolumeStatus::Empty {
-        DesignStatus::Infeasible
-    } else {
-        status
-    };
     Ok(DesignResult {
         status,
         best,
@@ -174,6 +192,7 @@ pub fn optimise(
         start_volume,
         platform,
         start_platform,
+        sensitivity: None,
     })
 }
 

@@ -37,6 +37,10 @@ pub struct ScpOptions {
     /// Tolerance on the nonsmooth stationarity measure `‖d*‖₂` (scaled
     /// variables, relative volume).
     pub stationarity_tolerance: f64,
+    /// Relative tolerance of the adaptive volume that a converged stop is
+    /// checked against (the frozen rule is refined until it agrees within
+    /// the adaptive volume's stated error) and that the result reports.
+    pub volume_tolerance: f64,
 }
 
 impl Default for ScpOptions {
@@ -55,6 +59,7 @@ impl Default for ScpOptions {
             min_sampling_radius: 1e-4,
             samples: 0,
             stationarity_tolerance: 2e-3,
+            volume_tolerance: 1e-3,
         }
     }
 }
@@ -117,6 +122,12 @@ impl ScpOptions {
             return bad(
                 "stationarity_tolerance",
                 format!("must be > 0 (got {})", self.stationarity_tolerance),
+            );
+        }
+        if !(self.volume_tolerance >= 1e-6 && self.volume_tolerance < 1.0) {
+            return bad(
+                "volume_tolerance",
+                format!("must be in [1e-6, 1) (got {})", self.volume_tolerance),
             );
         }
         Ok(())

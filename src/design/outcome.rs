@@ -5,7 +5,9 @@
 //! start ([`LocalOptimum`]), so that a non-converged run says so with its
 //! residuals.
 
+use super::constraint::{ConstraintId, Family};
 use super::stationarity::Stationarity;
+use crate::workspace::VolumeResult;
 use serde::Serialize;
 
 /// Why a local run stopped.
@@ -73,6 +75,10 @@ pub struct Iteration {
     pub epsilon: f64,
     /// The nonsmooth measure at `ε`, where this iteration sampled it.
     pub measure: Option<f64>,
+    /// Polar panels of the frozen rule the volume is computed on.
+    pub panels: usize,
+    /// Azimuths of that rule.
+    pub azimuth: usize,
 }
 
 /// The kind of an SCP iteration.
@@ -87,6 +93,11 @@ pub enum StepKind {
     ShrinkEpsilon,
     /// The measure at `ε_min` was below its tolerance: the stop.
     Certify,
+    /// A first-order stop was checked at the design itself and failed: the
+    /// frozen rule's volume disagreed with the adaptive volume beyond its
+    /// stated error (the rule was refined) or a constraint failed with the
+    /// conditioning sample about the design's own centre (re-centred).
+    Refine,
 }
 
 impl StepKind {
@@ -97,8 +108,27 @@ impl StepKind {
             StepKind::Bundle => "bundle",
             StepKind::ShrinkEpsilon => "shrink_epsilon",
             StepKind::Certify => "certify",
+            StepKind::Refine => "refine",
         }
     }
+}
+
+/// What an [`Active`] entry is (typed, so a caller relaxes it without
+/// reading its name).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Binding {
+    /// The upper bound of variable `i`.
+    Upper(usize),
+    /// The lower bound of variable `i`.
+    Lower(usize),
+    /// Linear constraint `k` of the problem file.
+    Linear(usize),
+    /// A nonlinear constraint family (all its rows relaxed together).
+    Family(Family),
+    /// The trust region of the last subproblem (not a constraint of the
+    /// design problem: the result is not first-order optimal).
+    TrustRegion,
 }
 
 /// An active bound or constraint with its multiplier.
@@ -106,6 +136,8 @@ impl StepKind {
 pub struct Active {
     /// What binds (`Rb <= 3.5`, `joint_gap (base)`, a linear constraint).
     pub name: String,
+    /// The same, typed.
+    pub binding: Binding,
     /// Volume gained per unit relaxation of that bound or budget (unit³ per
     /// unit of the bound, degrees for angles).
     pub multiplier: f64,
@@ -123,6 +155,18 @@ pub struct Kkt {
     pub min_multiplier: f64,
 }
 
+/// A nonlinear constraint's relative margin `value/bound − 1` at a result
+/// (the conditioning sample about the result's own centre).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Margin {
+    /// Which constraint.
+    pub id: ConstraintId,
+    /// Its name in reports.
+    pub name: String,
+    /// `value/bound − 1` (≥ 0 where it holds; 0 where it binds).
+    pub margin: f64,
+}
+
 /// The result of one start.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct LocalOptimum {
@@ -134,14 +178,32 @@ pub struct LocalOptimum {
     pub x: Vec<f64>,
     /// Fixed-node volume at the start.
     pub start_volume: f64,
-    /// Fixed-node volume at the result.
+    /// Fixed-node volume at the result (on the final frozen rule).
     pub volume: f64,
+    /// Adaptive volume of the result at the problem's tolerance: what
+    /// starts are ranked by and what the report states.
+    pub final_volume: VolumeResult,
+    /// `|volume − final_volume.volume|`: the frozen rule's bias at the
+    /// result (within `final_volume.volume_error` unless the checks ran
+    /// out).
+    pub objective_error: f64,
+    /// Polar panels of the final frozen rule.
+    pub rule_panels: usize,
+    /// Azimuths of the final frozen rule.
+    pub rule_azimuth: usize,
+    /// How often the checks at the design itself refined or re-centred the
+    /// rule.
+    pub refinements: usize,
     /// Why it stopped.
     pub stop: StopReason,
     /// Iterations.
     pub iterations: usize,
-    /// Largest relative violation of a nonlinear constraint at the result.
+    /// Largest relative violation of a nonlinear constraint at the result,
+    /// on the final rule and with the conditioning sample about the result's
+    /// own centre (the larger).
     pub violation: f64,
+    /// Every nonlinear constraint's margin at the result.
+    pub margins: Vec<Margin>,
     /// Active bounds and constraints with multipliers.
     pub active: Vec<Active>,
     /// KKT residuals (of the smooth problem).

@@ -6,7 +6,7 @@
 //! gradient sample and by the multipliers' report ([`record_active`]).
 
 use super::constraint::ConstraintId;
-use super::outcome::Active;
+use super::outcome::{Active, Binding};
 use super::problem::DesignProblem;
 use super::scaling::Scaling;
 
@@ -98,28 +98,34 @@ pub(super) fn record_active(
 ) {
     let vars = &problem.variables;
     let w = sc.widths();
-    let (name, mult) = match kind {
+    let (name, mult, binding) = match kind {
         RowKind::Upper(i) => (
             format!("{} <= {}", vars[i].var.name(), vars[i].max),
             z * v0 / w[i],
+            Binding::Upper(i),
         ),
         RowKind::Lower(i) => (
             format!("{} >= {}", vars[i].var.name(), vars[i].min),
             z * v0 / w[i],
+            Binding::Lower(i),
         ),
-        RowKind::Linear(j) => (problem.linear[j].label.clone(), z * v0),
+        RowKind::Linear(j) => (problem.linear[j].label.clone(), z * v0, Binding::Linear(j)),
         RowKind::Nonlinear(_, id) => {
             let family = id.family();
             let m = z * v0 / family.bound(problem);
-            if let Some(a) = active.iter_mut().find(|a| a.name == family.as_str()) {
+            if let Some(a) = active
+                .iter_mut()
+                .find(|a| a.binding == Binding::Family(family))
+            {
                 a.multiplier += m;
                 return;
             }
-            (family.as_str().to_string(), m)
+            (family.as_str().to_string(), m, Binding::Family(family))
         }
     };
     active.push(Active {
         name,
+        binding,
         multiplier: mult,
     });
 }

@@ -68,7 +68,9 @@ pub use super::conditioning::{inverse_conditions, min_inverse_condition, CONDITI
 pub use super::constraint::{constraint_ids, constraint_names, ConstraintId, Family, JointPair};
 pub use super::error::{DesignError, SubproblemStatus};
 pub use super::options::ScpOptions;
-pub use super::outcome::{Active, Iteration, Kkt, LocalOptimum, StepKind, StopReason};
+pub use super::outcome::{
+    Active, Binding, Iteration, Kkt, LocalOptimum, Margin, StepKind, StopReason,
+};
 pub use super::scaling::Scaling;
 pub use super::starts::starts;
 
@@ -78,8 +80,10 @@ use super::problem::DesignProblem;
 use super::rows::{box_and_linear_rows, nonlinear_rows, Row};
 use super::stationarity::Stationarity;
 use super::subproblem::{self, Linearisation, Model, Sub};
+use crate::input::FileError;
 use crate::workspace::design::Design;
 use crate::workspace::gradient::FrozenRule;
+use crate::workspace::{volume, VolumeOptions, VolumeResult, MAX_AZIMUTH};
 use nalgebra::{DMatrix, DVector};
 
 /// The problem as the optimiser sees it.
@@ -289,6 +293,8 @@ impl<'a> Scp<'a> {
             bradius: o.sampling_radius,
             certificate: None,
             bundle: Vec::new(),
+            checks: 0,
+            refinements: 0,
         })
     }
 
@@ -365,6 +371,29 @@ pub struct LocalRun<'s, 'a> {
     bradius: f64,
     certificate: Option<Stationarity>,
     bundle: Vec<BundlePoint>,
+    /// The checks at the design itself before a converged stop
+    /// ([`LocalRun::confirm`]) done so far.
+    checks: usize,
+    /// The rule was refined (or re-centred) this many times by the checks.
+    refinements: usize,
+}
+
+/// Most checks before a converged stop ([`LocalRun::confirm`]): each
+/// refines the frozen rule (twice the panels and azimuths) or re-centres the
+/// conditioning sample; the result says whether the last one passed.
+const MAX_CHECKS: usize = 5;
+
+/// The outcome of the checks at the result's own design.
+struct Check {
+    adaptive: VolumeResult,
+    /// `|V_frozen − V_adaptive|`.
+    bias: f64,
+    /// The largest relative violation with the conditioning sample about the
+    /// design's own centre.
+    violation: f64,
+    /// The margins themselves (empty when the workspace has no centre).
+    margins: Vec<f64>,
+    fresh: Option<FrozenRule>,
 }
 
 impl LocalRun<'_, '_> {
@@ -404,6 +433,71 @@ impl LocalRun<'_, '_> {
         })
     }
 
+    /// The checks at the design itself: its adaptive volume at the
+    /// problem's tolerance against the frozen-rule volume the run optimises,
+    /// and the nonlinear constraints with the conditioning sample renewed
+    /// about the design's own centre.
+    fn check(&self) -> Result<Check, DesignError> {
+        let scp = self.scp;
+        let platform = scp.design(&self.s).platform().map_err(FileError::from)?;
+        let vo = VolumeOptions {
+            tolerance: scp.opts.volume_tolerance,
+            ..Default::default()
+        };
+        let adaptive = volume(&platform, &scp.ev.problem.objective, &vo)?;
+        let fresh = scp.ev.rule(&self.s, self.rule.panels, self.rule.azimuth)?;
+        let margins = match &fresh {
+            Some(r) => scp.ev.constraints(&self.s, r),
+            None => self.e.cons.clone(),
+        };
+        let violation = margins.iter().map(|c| (-c).max(0.0)).fold(0.0, f64::max);
+        Ok(Check {
+            bias: (self.e.volume - adaptive.volume).abs(),
+            adaptive,
+            violation,
+            margins,
+            fresh,
+        })
+    }
+
+    /// Before a converged stop: the stop stands (`true`) when the frozen
+    /// rule's volume agrees with the adaptive volume within the latter's
+    /// stated error and every constraint holds with the conditioning sample
+    /// about the design's own centre. Otherwise the rule is re-centred
+    /// there, refined (twice the panels and azimuths) when the volumes
+    /// disagree, the iterate re-evaluated on it and the run goes on (at most
+    /// [`MAX_CHECKS`] times; the result then states the disagreement).
+    fn confirm(&mut self) -> Result<bool, DesignError> {
+        if self.checks >= MAX_CHECKS {
+            return Ok(true);
+        }
+        self.checks += 1;
+        let c = self.check()?;
+        let agree = c.bias <= c.adaptive.volume_error;
+        if agree && c.violation <= 1e-9 {
+            return Ok(true);
+        }
+        let Some(mut rule) = c.fresh else {
+            return Ok(true);
+        };
+        if !agree {
+            rule.panels = (2 * self.rule.panels).min(64);
+            rule.azimuth = (2 * self.rule.azimuth).min(MAX_AZIMUTH);
+            if rule.panels == self.rule.panels
+                && rule.azimuth == self.rule.azimuth
+                && c.violation <= 1e-9
+            {
+                return Ok(true);
+            }
+        }
+        self.rule = rule;
+        self.e = self.scp.ev.evaluate(&self.s, &self.rule, true)?;
+        // another objective: the bundle's values no longer apply
+        self.bundle.clear();
+        self.refinements += 1;
+        Ok(false)
+    }
+
     fn record(&mut self, it: Iteration) -> Option<Iteration> {
         self.history.push(it);
         Some(it)
@@ -441,7 +535,12 @@ impl LocalRun<'_, '_> {
             self.bundle.extend(sample);
             measure = Some(st.measure);
             if st.stationary && viol <= 1e-9 {
-                let last = self.eps <= o.min_sampling_radius * (1.0 + 1e-9);
+                let mut last = self.eps <= o.min_sampling_radius * (1.0 + 1e-9);
+                if last && !self.confirm()? {
+                    // the objective or the sample changed: sample again
+                    last = false;
+                    measure = None;
+                }
                 if !last {
                     self.eps = (0.1 * self.eps).max(o.min_sampling_radius);
                 }
@@ -454,11 +553,15 @@ impl LocalRun<'_, '_> {
                     accepted: false,
                     step: if last {
                         StepKind::Certify
+                    } else if measure.is_none() {
+                        StepKind::Refine
                     } else {
                         StepKind::ShrinkEpsilon
                     },
                     epsilon: self.eps,
                     measure,
+                    panels: self.rule.panels,
+                    azimuth: self.rule.azimuth,
                 };
                 if last {
                     self.stop = Some(StopReason::NonsmoothStationary);
@@ -508,15 +611,21 @@ impl LocalRun<'_, '_> {
         let rho = o.penalty;
         let pred = self.merit(e) - (-e.volume / self.v0 + model + rho * lin_viol);
         if !self.kink {
-            if dn <= o.step_tolerance && viol <= 1e-9 && dn < 0.5 * self.radius {
-                self.stop = Some(StopReason::FirstOrderStep);
-                self.last_sub = Some((sub, rows));
-                return Ok(None);
-            }
-            if pred <= o.gain_tolerance && viol <= 1e-9 {
-                self.stop = Some(StopReason::FirstOrderGain);
-                self.last_sub = Some((sub, rows));
-                return Ok(None);
+            let first_order = if dn <= o.step_tolerance && viol <= 1e-9 && dn < 0.5 * self.radius {
+                Some(StopReason::FirstOrderStep)
+            } else if pred <= o.gain_tolerance && viol <= 1e-9 {
+                Some(StopReason::FirstOrderGain)
+            } else {
+                None
+            };
+            if let Some(stop) = first_order {
+                if self.confirm()? {
+                    self.stop = Some(stop);
+                    self.last_sub = Some((sub, rows));
+                    return Ok(None);
+                }
+                let it = self.refine_iteration(k);
+                return Ok(self.record(it));
             }
         }
         let st: Vec<f64> = self
@@ -606,11 +715,30 @@ impl LocalRun<'_, '_> {
             step,
             epsilon: self.eps,
             measure,
+            panels: self.rule.panels,
+            azimuth: self.rule.azimuth,
         };
         if (self.kink && self.bradius < o.min_radius) || self.radius < o.min_radius {
             self.stop = Some(StopReason::TrustRegionCollapsed);
         }
         Ok(self.record(it))
+    }
+
+    /// The iteration that re-centred or refined the rule.
+    fn refine_iteration(&self, k: usize) -> Iteration {
+        Iteration {
+            iteration: k,
+            volume: self.e.volume,
+            radius: if self.kink { self.bradius } else { self.radius },
+            violation: self.e.violation(),
+            ratio: 0.0,
+            accepted: false,
+            step: StepKind::Refine,
+            epsilon: self.eps,
+            measure: None,
+            panels: self.rule.panels,
+            azimuth: self.rule.azimuth,
+        }
     }
 
     /// Damped BFGS on `f = −V/V₀` (Powell) after the step to `st` with
@@ -689,6 +817,10 @@ impl LocalRun<'_, '_> {
             // report the cone multipliers of the certificate
             active = stationarity.active.clone();
         }
+        // the result's own numbers: its adaptive volume and the constraints
+        // with the conditioning sample about its own centre
+        let check = self.check()?;
+        let violation = self.e.violation().max(check.violation);
         Ok(LocalOptimum {
             start_index: self.start_index,
             start: scp.unscale(&self.s0),
@@ -697,7 +829,23 @@ impl LocalRun<'_, '_> {
             volume: self.e.volume,
             stop,
             iterations: self.iterations,
-            violation: self.e.violation(),
+            violation,
+            margins: scp
+                .ev
+                .ids
+                .iter()
+                .zip(&check.margins)
+                .map(|(id, m)| Margin {
+                    id: *id,
+                    name: id.name(),
+                    margin: *m,
+                })
+                .collect(),
+            final_volume: check.adaptive,
+            objective_error: check.bias,
+            rule_panels: self.rule.panels,
+            rule_azimuth: self.rule.azimuth,
+            refinements: self.refinements,
             active,
             kkt,
             stationarity,

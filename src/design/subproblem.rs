@@ -7,7 +7,7 @@
 //! [`Kkt`]).
 
 use super::error::SubproblemStatus;
-use super::outcome::{Active, Kkt};
+use super::outcome::{Active, Binding, Kkt};
 use super::problem::DesignProblem;
 use super::rows::{record_active, Row};
 use super::scaling::Scaling;
@@ -245,6 +245,7 @@ pub(super) fn multipliers(
     if sub.tr_dual > 1e-6 {
         active.push(Active {
             name: "trust region (the result is not first-order optimal)".into(),
+            binding: Binding::TrustRegion,
             multiplier: sub.tr_dual * v0,
         });
     }

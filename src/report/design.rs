@@ -1,8 +1,12 @@
-//! The design report (issue 9): the design table (start vs optimum), the
-//! convergence of the SCP, XZ sections and XY slices of the start and of the
-//! optimum overlaid, the multistart results, and a README written for a
-//! design review.
+//! The design report (issues 9, 18): the design table (start vs optimum),
+//! what binds (each constraint's margin at the optimum's own centre), the
+//! convergence of the SCP on the same volume as the headline, XZ sections
+//! and XY slices of the start and of the optimum overlaid, the joint layouts
+//! and the inverse condition number over a slice (figures of
+//! [`super::design_figures`]), the multistart results ranked by adaptive
+//! volume, and a README written for a design review.
 
+use super::design_figures::{condition_map, condition_plot, layout_plots};
 use super::svg::{Mark, Plot, Series};
 use super::{Report, ReportError};
 use crate::design::{scp::constraint_names, DesignProblem, DesignResult};
@@ -14,12 +18,13 @@ fn data<E: std::fmt::Display>(e: E) -> ReportError {
     ReportError::Data(e.to_string())
 }
 
-/// Write the report of `result` into `out` (with `design.toml` beside it,
-/// written by the caller).
+/// Write the report of `result` into `out` (with the platform file
+/// `design_file` beside it, written by the caller; `None` for an infeasible
+/// result, which has none).
 pub fn write_design_report(
     problem: &DesignProblem,
     result: &DesignResult,
-    design_file: &str,
+    design_file: Option<&str>,
     out: &super::OutputDir,
 ) -> Result<PathBuf, ReportError> {
     let u = problem.platform.units().as_str();
@@ -46,21 +51,44 @@ pub fn write_design_report(
         problem.joint_gap.map(|g| format!(", joint gap ≥ {g} {u}")).unwrap_or_default(),
         problem
             .min_inverse_condition
-            .map(|g| format!(", inverse condition number ≥ {g} over the conditioning sample"))
+            .map(|g| format!(", inverse condition number ≥ {g} over the conditioning sample (the centre of the workspace and 14 points half-way to its boundary, per orientation; checked again about the result's own centre before a status is given)"))
             .unwrap_or_default(),
         result.local_optima.len()
     ));
+    let file_text = match design_file {
+        Some(f) => format!("The platform file is [{f}]({f})."),
+        None => "**No start met every constraint: no platform file was written.**".to_string(),
+    };
     t.push_str(&format!(
-        "**What was found.** Status `{}` (stop: `{}` after {} iterations). Volume **{:.5} ± {:.1e} {u}³** \
-         against {:.5} ± {:.1e} {u}³ at the start ({:+.1}%). The platform file is [{design_file}]({design_file}).\n\n",
+        "**What was found.** Status `{}` (stop: `{}` after {} iterations). Volume **{:.5} ± {:.1e} {u}³** (adaptive quadrature, `{}`) \
+         against {:.5} ± {:.1e} {u}³ at the start ({:+.1}%). {file_text}\n\n",
         result.status.as_str(),
         best.stop.as_str(),
         best.iterations,
         v1.volume,
         v1.volume_error,
+        serde_json::to_value(v1.status)
+            .ok()
+            .and_then(|v| v.as_str().map(String::from))
+            .unwrap_or_default(),
         v0.volume,
         v0.volume_error,
         if v0.volume > 0.0 { 100.0 * (v1.volume / v0.volume - 1.0) } else { 0.0 }
+    ));
+    let agrees = best.objective_error <= v1.volume_error;
+    t.push_str(&format!(
+        "**The optimised quantity is the reported one.** The SCP maximises the volume on a frozen rule (fixed centre, uniform nodes); \
+         before it accepts a first-order stop it computes the adaptive volume of the design itself and refines the rule (twice the panels \
+         and azimuths) until the two agree within the adaptive volume's stated error, and renews the conditioning sample about the design's \
+         own centre. At the optimum the frozen rule ({} panels × {} azimuths, refined {} time(s)) gives {:.5} {u}³: {} by {:.1e} {u}³ \
+         (stated error {:.1e} {u}³). Starts are ranked by their adaptive volumes.\n\n",
+        best.rule_panels,
+        best.rule_azimuth,
+        best.refinements,
+        best.volume,
+        if agrees { "it agrees with the headline" } else { "**it still differs from the headline** (the checks ran out)" },
+        best.objective_error,
+        v1.volume_error
     ));
     let st = &best.stationarity;
     let weights_text = {
@@ -115,7 +143,10 @@ pub fn write_design_report(
              sampled gradients (the kink's pieces). It stopped on Clarke ε-stationarity: {measure_text}. \
              The convex weights: {weights_text}. The smooth stationarity residual below is large because \
              the gradient jumps across the kink; it does not apply here. The multipliers below are those of the \
-             certificate's constraint cone.\n\n"
+             certificate's constraint cone. A `nonsmooth_stationary` stop counts as `solved`: it certifies that no direction \
+             within ε of the design (inside the constraints and bounds active there) increases the volume by more than the tolerance \
+             per unit step, the nonsmooth form of the first-order conditions; it does not certify a global optimum (the multistart \
+             table below is the evidence for that).\n\n"
         )),
         crate::design::StopReason::FirstOrderStep | crate::design::StopReason::FirstOrderGain => t.push_str(&format!(
             "**Certified by the smooth first-order test** (KKT residuals below). The nonsmooth test agrees: {measure_text}.\n\n"
@@ -155,17 +186,44 @@ pub fn write_design_report(
             t.push_str(&format!("| {} | {:.4} |\n", a.name, a.multiplier));
         }
     }
+    if let Some(c) = &result.sensitivity {
+        t.push_str(&format!(
+            "\n**The largest predicted gain checked by a re-solve.** `{}` relaxed by {:.4} (1 % of its scale): the multiplier predicts {:+.4} {u}³; \
+             the SCP re-run from the optimum on the relaxed problem (stop `{}`, violation {:.1e}) gains {:+.4} ± {:.1e} {u}³ (adaptive volumes).\n",
+            c.name,
+            c.relaxation,
+            c.predicted,
+            c.stop.as_str(),
+            c.violation,
+            c.actual,
+            c.actual_error
+        ));
+    }
+    if !best.margins.is_empty() {
+        let mut m: Vec<&crate::design::Margin> = best.margins.iter().collect();
+        m.sort_by(|a, b| a.margin.total_cmp(&b.margin));
+        t.push_str(
+            "\n**Nonlinear constraints at the optimum** (relative margin `value/bound − 1`, conditioning sample about the optimum's own centre; the five smallest, 0 where a constraint binds):\n\n| constraint | margin |\n|---|---|\n",
+        );
+        for c in m.iter().take(5) {
+            t.push_str(&format!("| {} | {:.2e} |\n", c.name, c.margin));
+        }
+    }
     t.push_str(&format!(
         "\nFirst-order check at the optimum (scaled variables, relative volume): stationarity {:.1e}, complementarity {:.1e}, smallest multiplier {:.1e}.\n",
         best.kkt.stationarity, best.kkt.complementarity, best.kkt.min_multiplier
     ));
-    t.push_str("\n**Multistart.** Every start's local optimum (the nonsmooth measure at its ε):\n\n| start | stop | iterations | fixed-rule volume | violation | nonsmooth measure (ε) | values |\n|---|---|---|---|---|---|---|\n");
-    for l in &result.local_optima {
+    t.push_str(&format!("\n**Multistart.** Every start's local optimum, ranked by adaptive volume (the best is start {}; the nonsmooth measure at its ε):\n\n| start | stop | iterations | volume ({u}³, adaptive) | frozen-rule volume | violation | nonsmooth measure (ε) | values |\n|---|---|---|---|---|---|---|---|\n", best.start_index));
+    let mut ranked: Vec<&crate::design::LocalOptimum> = result.local_optima.iter().collect();
+    ranked.sort_by(|a, b| b.final_volume.volume.total_cmp(&a.final_volume.volume));
+    for l in ranked {
         t.push_str(&format!(
-            "| {} | {} | {} | {:.5} | {:.1e} | {:.1e} ({:.0e}) | {} |\n",
+            "| {} | {} | {} | {:.5} ± {:.1e} | {:.5} | {:.1e} | {:.1e} ({:.0e}) | {} |\n",
             l.start_index,
             l.stop.as_str(),
             l.iterations,
+            l.final_volume.volume,
+            l.final_volume.volume_error,
             l.volume,
             l.violation,
             l.stationarity.measure,
@@ -191,15 +249,30 @@ pub fn write_design_report(
             .map(|i| (i.iteration as f64, f(i)))
             .collect::<Vec<_>>()
     };
+    let last = h.last().map(|i| i.iteration as f64).unwrap_or(1.0);
     rep.plot(
         "convergence_volume.svg",
         &Plot::new(
-            "SCP: fixed-rule volume per iteration (best start)",
+            "SCP: volume per iteration (best start) and the headline",
             "iteration",
             format!("volume ({u}³)"),
         )
-        .with(Series::new("volume", pts(&|i| i.volume))),
-        "volume of the iterate per SCP iteration (best start)",
+        .with(Series::new("volume on the optimiser's frozen rule", pts(&|i| i.volume)))
+        .with(
+            Series::new(
+                "headline (adaptive) − error",
+                vec![(1.0, v1.volume - v1.volume_error), (last, v1.volume - v1.volume_error)],
+            )
+            .with_mark(Mark::Line),
+        )
+        .with(
+            Series::new(
+                "headline (adaptive) + error",
+                vec![(1.0, v1.volume + v1.volume_error), (last, v1.volume + v1.volume_error)],
+            )
+            .with_mark(Mark::Line),
+        ),
+        "volume of the iterate per SCP iteration (best start) on the frozen rule in use (refined at the `refine` steps of convergence.csv), between the lines of the headline's adaptive volume ± its stated error at the end",
     )?;
     rep.plot(
         "convergence_radius.svg",
@@ -220,6 +293,8 @@ pub fn write_design_report(
             "step",
             "epsilon",
             "measure",
+            "panels",
+            "azimuth",
         ],
         h.iter().map(|i| {
             vec![
@@ -232,9 +307,11 @@ pub fn write_design_report(
                 i.step.as_str().to_string(),
                 i.epsilon.to_string(),
                 i.measure.map(|m| m.to_string()).unwrap_or_default(),
+                i.panels.to_string(),
+                i.azimuth.to_string(),
             ]
         }),
-        "the SCP history of the best start (step: smooth, bundle, shrink_epsilon, certify; the nonsmooth measure where sampled)",
+        "the SCP history of the best start (step: smooth, bundle, shrink_epsilon, certify, refine; the nonsmooth measure where sampled; the frozen rule's panels and azimuths)",
     )?;
     // sections of start and optimum overlaid
     let line = LineOptions::default();
@@ -276,6 +353,90 @@ pub fn write_design_report(
             &plot,
             &format!("{title}: boundary points of the start and of the optimum"),
         )?;
+    }
+    // joint layouts
+    let [top, side] = layout_plots(
+        &[
+            ("start", &result.start_platform),
+            ("optimum", &result.platform),
+        ],
+        u,
+    );
+    rep.plot(
+        "layout_top.svg",
+        &top,
+        "joint layout of the start and the optimum, top view: base joints with the legs drawn to the plate joints at mid-stroke (plate centred, no rotation), and the plate hexagon",
+    )?;
+    rep.plot(
+        "layout_side.svg",
+        &side,
+        "the same layouts seen from the side (x–z)",
+    )?;
+    // the inverse condition number over the mid-height slice
+    let bound = problem.min_inverse_condition.unwrap_or(0.05);
+    let mut map_rows = Vec::new();
+    let mut map_text = String::new();
+    for (name, p, v) in [
+        ("start", &result.start_platform, v0),
+        ("optimum", &result.platform, v1),
+    ] {
+        if v.volume <= 0.0 {
+            continue;
+        }
+        let z = 0.5 * (v.z_min + v.z_max);
+        let rb = p.base_joints().iter().map(|b| b.norm()).fold(0.0, f64::max);
+        let half = 1.2 * rb.max(p.limits().l_max * 0.5);
+        let map = condition_map(
+            p,
+            &problem.objective,
+            (v.centre[0], v.centre[1], z),
+            half,
+            61,
+        )
+        .map_err(data)?;
+        if map.is_empty() {
+            continue;
+        }
+        let below = map.iter().filter(|m| m.inverse_condition < bound).count();
+        let min = map
+            .iter()
+            .map(|m| m.inverse_condition)
+            .fold(f64::INFINITY, f64::min);
+        map_text.push_str(&format!(
+            "- {name}: {} lattice points of the slice z = {z:.4} {u} lie in the workspace; smallest 1/κ {min:.4}, {:.1}% below {bound}.\n",
+            map.len(),
+            100.0 * below as f64 / map.len() as f64
+        ));
+        rep.plot(
+            &format!("condition_{name}.svg"),
+            &condition_plot(
+                &format!("{name}: 1/κ over the slice z = {z:.3} {u}"),
+                &map,
+                bound,
+                u,
+            ),
+            &format!("the inverse condition number (as `ik` reports it, smallest over the orientation set) of the {name} on a 61 × 61 lattice of its mid-height slice, in three classes about the bound {bound}"),
+        )?;
+        map_rows.extend(map.iter().map(|m| {
+            vec![
+                name.to_string(),
+                m.x.to_string(),
+                m.y.to_string(),
+                z.to_string(),
+                m.inverse_condition.to_string(),
+            ]
+        }));
+    }
+    if !map_rows.is_empty() {
+        rep.csv(
+            "condition_map.csv",
+            &["design", "x", "y", "z", "inverse_condition"],
+            map_rows,
+            "the lattice points of the conditioning maps with their inverse condition numbers",
+        )?;
+        rep.text(&format!(
+            "\n**Conditioning over the workspace, not only the sample.** The `min_inverse_condition` constraint above holds on the conditioning sample; the inverse condition number over the mid-height slice of the whole workspace (figures `condition_start.svg`, `condition_optimum.svg`) shows where it does not hold between the sample's poses:\n\n{map_text}"
+        ));
     }
     rep.json(
         "design.json",

@@ -32,6 +32,7 @@
 
 pub mod accuracy;
 pub mod design;
+pub mod design_figures;
 pub mod svg;
 pub mod task_box;
 pub mod workspace;
