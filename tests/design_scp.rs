@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 use stewart_opt::design::{
     optimise, DesignError, DesignProblem, DesignStatus, ScpOptions, StopReason, SubproblemStatus,
 };
+use stewart_opt::solve::cone::{ConeError, ConeStatus};
 use stewart_opt::workspace::{volume, DesignVar, VolumeOptions};
 
 fn problems() -> PathBuf {
@@ -289,9 +290,15 @@ fn a_clarabel_failure_is_an_error_not_a_design() {
         ..Default::default()
     };
     match optimise(&p, &opts, 1e-3, &()) {
-        Err(DesignError::Subproblem { status, .. }) => assert_eq!(
-            status,
-            SubproblemStatus::Solver(clarabel::solver::SolverStatus::MaxIterations)
+        Err(DesignError::Subproblem { status, .. }) => assert!(
+            matches!(
+                status,
+                SubproblemStatus::Cone(ConeError::Rejected {
+                    status: ConeStatus::MaxIterations,
+                    ..
+                })
+            ),
+            "{status:?}"
         ),
         other => panic!("expected a subproblem error, got {other:?}"),
     }

@@ -4,6 +4,7 @@
 //! exit code and message.
 
 use crate::input::FileError;
+use crate::solve::cone::ConeError;
 use crate::workspace::WorkspaceError;
 
 /// Errors of design optimisation.
@@ -38,15 +39,13 @@ pub enum DesignError {
 
 /// How a convex subproblem of the SCP failed (typed, so a caller matches
 /// the status rather than a message).
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
 pub enum SubproblemStatus {
-    /// clarabel refused the problem data (its message).
-    Setup(String),
-    /// clarabel ended with this status (neither `Solved` nor `AlmostSolved`).
-    Solver(clarabel::solver::SolverStatus),
-    /// clarabel returned a non-finite solution.
-    NonFinite,
+    /// The cone program failed ([`crate::solve::cone`]: a setup error, a
+    /// status other than `Solved`/`AlmostSolved` with its iterations and
+    /// residuals, or a non-finite solution).
+    Cone(ConeError),
     /// The min-norm problem of a gradient sample failed (its message).
     MinNorm(String),
 }
@@ -54,9 +53,7 @@ pub enum SubproblemStatus {
 impl std::fmt::Display for SubproblemStatus {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            SubproblemStatus::Setup(m) => write!(f, "clarabel setup failed: {m}"),
-            SubproblemStatus::Solver(s) => write!(f, "clarabel status {s:?}"),
-            SubproblemStatus::NonFinite => write!(f, "clarabel returned a non-finite solution"),
+            SubproblemStatus::Cone(e) => write!(f, "clarabel: {e}"),
             SubproblemStatus::MinNorm(m) => write!(f, "min-norm subproblem: {m}"),
         }
     }

@@ -11,8 +11,7 @@ use super::outcome::{Active, Binding, Kkt};
 use super::problem::DesignProblem;
 use super::rows::{record_active, Row};
 use super::scaling::Scaling;
-use clarabel::algebra::CscMatrix;
-use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+use crate::solve::cone::{self, Accuracy, Cone, ConeSettings, StatusPolicy, Triplets};
 use nalgebra::DMatrix;
 
 /// The problem linearised at an iterate: the objective `f = −V/V₀`'s
@@ -93,20 +92,16 @@ pub(super) fn solve(
     // the bundle step has one more variable, τ (the model's linear part)
     let nv = n + m + usize::from(pieces.is_some());
     // objective: g_f = −∇V/V0 (scaled), P = B (upper triangle), ρ on σ
-    let mut pi = Vec::new();
-    let mut pj = Vec::new();
-    let mut pv = Vec::new();
+    let mut pt = Triplets::new(nv, nv);
     for j in 0..n {
         for i in 0..=j {
             let x = b[(i, j)];
             if x != 0.0 {
-                pi.push(i);
-                pj.push(j);
-                pv.push(x);
+                pt.push(i, j, x);
             }
         }
     }
-    let pm = CscMatrix::new_from_triplets(nv, nv, pi, pj, pv);
+    let pm = pt.upper_triangle().map_err(SubproblemStatus::Cone)?;
     let mut q = vec![0.0; nv];
     if pieces.is_some() {
         q[n + m] = 1.0;
@@ -145,14 +140,12 @@ pub(super) fn solve(
         rows.push((a, r.b, ConeRow::Row));
     }
     let nn = rows.len();
-    let (mut ai, mut aj, mut av) = (Vec::new(), Vec::new(), Vec::new());
+    let mut at = Triplets::new(nn + 1 + n, nv);
     let mut bvec = Vec::with_capacity(nn + n + 1);
     for (r, (a, bb, _)) in rows.iter().enumerate() {
         for (c, &x) in a.iter().enumerate() {
             if x != 0.0 {
-                ai.push(r);
-                aj.push(c);
-                av.push(x);
+                at.push(r, c, x);
             }
         }
         bvec.push(*bb);
@@ -160,33 +153,29 @@ pub(super) fn solve(
     // SOC: s0 = Δ ≥ ‖d‖: rows (0; −I) d + s = (Δ; 0)
     bvec.push(radius);
     for i in 0..n {
-        ai.push(nn + 1 + i);
-        aj.push(i);
-        av.push(-1.0);
+        at.push(nn + 1 + i, i, -1.0);
         bvec.push(0.0);
     }
-    let am = CscMatrix::new_from_triplets(nn + 1 + n, nv, ai, aj, av);
-    let cones = [
-        SupportedConeT::NonnegativeConeT(nn),
-        SupportedConeT::SecondOrderConeT(n + 1),
-    ];
-    let cs = DefaultSettings {
-        verbose: false,
-        max_iter: settings.max_iter,
-        ..DefaultSettings::default()
+    let am = at.to_csc().map_err(SubproblemStatus::Cone)?;
+    let cones = [Cone::NonnegativeConeT(nn), Cone::SecondOrderConeT(n + 1)];
+    let sol = cone::solve(
+        &pm,
+        &q,
+        &am,
+        &bvec,
+        &cones,
+        &ConeSettings::with_max_iter(settings.max_iter),
+    )
+    .map_err(SubproblemStatus::Cone)?;
+    // clarabel's reduced-accuracy optimum is a usable step (counted and
+    // reported as `almost_solved`)
+    let almost = match sol
+        .accept(StatusPolicy::AcceptAlmostSolved)
+        .map_err(SubproblemStatus::Cone)?
+    {
+        Accuracy::Full => false,
+        Accuracy::Reduced => true,
     };
-    let mut solver = DefaultSolver::new(&pm, &q, &am, &bvec, &cones, cs)
-        .map_err(|e| SubproblemStatus::Setup(e.to_string()))?;
-    solver.solve();
-    let sol = &solver.solution;
-    let almost = match sol.status {
-        SolverStatus::Solved => false,
-        SolverStatus::AlmostSolved => true,
-        other => return Err(SubproblemStatus::Solver(other)),
-    };
-    if !sol.x.iter().all(|v| v.is_finite()) {
-        return Err(SubproblemStatus::NonFinite);
-    }
     let d = sol.x[..n].to_vec();
     let tau = if pieces.is_some() { sol.x[n + m] } else { 0.0 };
     let z = &sol.z[..nn];
