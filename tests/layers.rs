@@ -40,9 +40,8 @@ const LAYERS: &[(&str, u32)] = &[
 
 /// KNOWN CIRCLES, to be removed by the lead after merging: the files of
 /// `workspace/{boundary,quadrature,volume}` (branch `ws` puts the ray
-/// geometry in a leaf `rays.rs`) and of `design/{scp,evaluation,
-/// subproblem,bundle,starts}` (branch `des` makes the SCP a state with a
-/// pure subproblem) still import each other. A circle is allowed only if
+/// geometry in a leaf `rays.rs`) still import each other (the circle of
+/// `design/{scp,evaluation,subproblem,bundle,starts}` is gone: branch `des`). A circle is allowed only if
 /// every file on it is listed here, in one group.
 ///
 /// The last three groups are a module root and its child using each other
@@ -58,13 +57,6 @@ const KNOWN_CIRCLES_TO_REMOVE_AFTER_MERGE: &[&[&str]] = &[
         "workspace/boundary.rs",
         "workspace/quadrature.rs",
         "workspace/volume.rs",
-    ],
-    &[
-        "design/scp.rs",
-        "design/evaluation.rs",
-        "design/subproblem.rs",
-        "design/bundle.rs",
-        "design/starts.rs",
     ],
     &["model/mod.rs", "model/forward.rs"],
     &["platform/mod.rs", "platform/file.rs"],
