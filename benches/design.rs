@@ -75,8 +75,8 @@ fn random_search(p: &DesignProblem, n: usize, seed: u64) -> (f64, usize) {
     (results.into_iter().flatten().fold(0.0, f64::max), feasible)
 }
 
-/// Differential evolution (DE/rand/1/bin, F = 0.7, CR = 0.9, written here:
-/// the registry has no DE or CMA-ES crate in this build) on the same
+/// Differential evolution (DE/rand/1/bin, F = 0.7, CR = 0.9, written here so
+/// that it runs in the same process and on the same black box) on the same
 /// black-box objective: `pop` designs for `generations` generations (`pop ×
 /// (generations + 1)` evaluations), infeasible designs never replace a
 /// feasible one; the best feasible volume.
