@@ -3,8 +3,9 @@
 
 use std::path::{Path, PathBuf};
 use stewart_opt::design::{
-    optimise, DesignError, DesignProblem, DesignStatus, ScpOptions, StopReason,
+    optimise, DesignError, DesignProblem, DesignStatus, ScpOptions, StopReason, SubproblemStatus,
 };
+use stewart_opt::solve::cone::{ConeError, ConeStatus};
 use stewart_opt::workspace::{volume, DesignVar, VolumeOptions};
 
 fn problems() -> PathBuf {
@@ -33,7 +34,9 @@ fn one_variable_optimum_matches_a_dense_grid() {
     .unwrap();
     let r = optimise(&p, &ScpOptions::default(), 1e-3, &()).unwrap();
     let best = r.optimum();
-    // dense grid of the same fixed-rule objective
+    // dense grid of the quantity the result reports: the adaptive volume
+    // (the optimiser's own fixed-rule objective is checked against it by
+    // the result's own agreement test)
     let mut grid_best = (0.0, 0.0);
     for k in 0..=100 {
         let a = 5.0 + 0.5 * k as f64;
@@ -82,6 +85,7 @@ fn two_variable_optimum_matches_a_dense_grid_and_satisfies_kkt() {
     .unwrap();
     let r = optimise(&p, &ScpOptions::default(), 1e-3, &()).unwrap();
     assert_kkt(&r);
+    assert_unbiased(&r);
     let best = r.optimum();
     let mut grid_best = (0.0, 0.0, 0.0);
     for i in 0..=14 {
@@ -170,6 +174,62 @@ fn the_shipped_problem_improves_the_start_feasibly_and_says_how_it_stopped() {
     let (gb, gp) = d.joint_gaps();
     assert!(gb >= 0.25 - 1e-6 && gp >= 0.25 - 1e-6);
     assert_eq!(r.local_optima.len(), p.solver.starts);
+    assert_meets_constraints_at_own_centre(&p, &r);
+    assert_unbiased(&r);
+}
+
+/// The result meets every constraint with the conditioning sample renewed
+/// about its own workspace centre (found afresh, independently of the
+/// optimiser's rule), and its reported violation says so.
+fn assert_meets_constraints_at_own_centre(
+    p: &DesignProblem,
+    r: &stewart_opt::design::DesignResult,
+) {
+    let fr = stewart_opt::workspace::set::frames(&r.platform, &p.objective).unwrap();
+    let line = stewart_opt::workspace::LineOptions::default();
+    let c = stewart_opt::workspace::find_centre(&fr, p.objective.mode, 12, &line).unwrap();
+    if let Some(bound) = p.min_inverse_condition {
+        let m =
+            stewart_opt::design::scp::min_inverse_condition(&r.platform, &p.objective, &c, &line);
+        assert!(
+            m >= bound * (1.0 - 1e-6),
+            "min 1/κ {m} < {bound} at the own centre"
+        );
+    }
+    let l = r.optimum();
+    assert!(l.violation <= 1e-6, "{}", l.violation);
+    assert!(
+        l.margins.iter().all(|m| m.margin >= -1e-6),
+        "{:?}",
+        l.margins
+    );
+}
+
+/// The optimiser's own volume agrees with the reported adaptive volume
+/// within its stated error, every start is ranked by its adaptive volume,
+/// and the last iteration shows that same quantity.
+fn assert_unbiased(r: &stewart_opt::design::DesignResult) {
+    let l = r.optimum();
+    assert_eq!(l.final_volume, r.volume);
+    assert!(
+        (l.volume - r.volume.volume).abs() <= r.volume.volume_error,
+        "frozen {} vs adaptive {} ± {}",
+        l.volume,
+        r.volume.volume,
+        r.volume.volume_error
+    );
+    assert!((l.objective_error - (l.volume - r.volume.volume).abs()).abs() < 1e-12);
+    for o in &r.local_optima {
+        if o.violation <= 1e-6 {
+            assert!(
+                o.final_volume.volume <= r.volume.volume,
+                "start {} beats the best",
+                o.start_index
+            );
+        }
+    }
+    let last = l.history.last().unwrap();
+    assert!((last.volume - r.volume.volume).abs() <= r.volume.volume_error);
 }
 
 #[test]
@@ -230,9 +290,16 @@ fn a_clarabel_failure_is_an_error_not_a_design() {
         ..Default::default()
     };
     match optimise(&p, &opts, 1e-3, &()) {
-        Err(DesignError::Subproblem { status, .. }) => {
-            assert!(status.contains("MaxIterations"), "{status}")
-        }
+        Err(DesignError::Subproblem { status, .. }) => assert!(
+            matches!(
+                status,
+                SubproblemStatus::Cone(ConeError::Rejected {
+                    status: ConeStatus::MaxIterations,
+                    ..
+                })
+            ),
+            "{status:?}"
+        ),
         other => panic!("expected a subproblem error, got {other:?}"),
     }
 }

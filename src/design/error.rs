@@ -4,6 +4,7 @@
 //! exit code and message.
 
 use crate::input::FileError;
+use crate::solve::cone::ConeError;
 use crate::workspace::WorkspaceError;
 
 /// Errors of design optimisation.
@@ -26,10 +27,34 @@ pub enum DesignError {
     #[error("the start design {which} has an empty workspace (volume 0): no gradient to follow")]
     EmptyStart { which: String },
     /// clarabel did not solve a subproblem.
-    #[error("the convex subproblem at iteration {iteration} of start {start} was not solved: clarabel status {status}")]
+    #[error(
+        "the convex subproblem at iteration {iteration} of start {start} was not solved: {status}"
+    )]
     Subproblem {
         start: usize,
         iteration: usize,
-        status: String,
+        status: SubproblemStatus,
     },
+}
+
+/// How a convex subproblem of the SCP failed (typed, so a caller matches
+/// the status rather than a message).
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum SubproblemStatus {
+    /// The cone program failed ([`crate::solve::cone`]: a setup error, a
+    /// status other than `Solved`/`AlmostSolved` with its iterations and
+    /// residuals, or a non-finite solution).
+    Cone(ConeError),
+    /// The min-norm problem of a gradient sample failed (its message).
+    MinNorm(String),
+}
+
+impl std::fmt::Display for SubproblemStatus {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SubproblemStatus::Cone(e) => write!(f, "clarabel: {e}"),
+            SubproblemStatus::MinNorm(m) => write!(f, "min-norm subproblem: {m}"),
+        }
+    }
 }
