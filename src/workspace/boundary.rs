@@ -3,7 +3,7 @@
 
 use super::line::{Bound, IntervalSet, LineOptions};
 use super::orientation::OrientationSet;
-use super::quadrature::{direction, ray_length};
+use super::rays::{direction, ray_length};
 use super::set::{frames, set_bounding_box, set_on_line};
 use super::WorkspaceError;
 use crate::constraints::ConstraintKind;
@@ -27,6 +27,15 @@ pub struct BoundaryShare {
     pub plate_joint: f64,
     /// Link interference.
     pub interference: f64,
+    /// The conditioning bound `κ⁻¹ ≥ c` (`LineOptions::min_inverse_condition`);
+    /// not written when 0 (no bound), so that outputs without the bound are
+    /// unchanged.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub conditioning: f64,
+}
+
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
 }
 
 impl BoundaryShare {
@@ -45,9 +54,15 @@ impl BoundaryShare {
         self.base_joint += o.base_joint;
         self.plate_joint += o.plate_joint;
         self.interference += o.interference;
+        self.conditioning += o.conditioning;
     }
     pub(super) fn total(&self) -> f64 {
-        self.leg_max + self.leg_min + self.base_joint + self.plate_joint + self.interference
+        self.leg_max
+            + self.leg_min
+            + self.base_joint
+            + self.plate_joint
+            + self.interference
+            + self.conditioning
     }
     pub(super) fn normalised(mut self) -> Self {
         let t = self.total();
@@ -57,6 +72,7 @@ impl BoundaryShare {
             self.base_joint /= t;
             self.plate_joint /= t;
             self.interference /= t;
+            self.conditioning /= t;
         }
         self
     }

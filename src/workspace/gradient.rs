@@ -22,6 +22,7 @@
 //! | base joint (2.5/2.6) | `cos θb |l| − l·n_b` | `cos θb l̂ − n_b` | `∇ₓg·δl − l·δn_b` |
 //! | plate joint | `cos θp |l| − l·R n_p` | `cos θp l̂ − R n_p` | `∇ₓg·δl − l·R δn_p` |
 //! | interference (2.7) | `D − d_ij` | `−(s − t) e` | `−e·((1−s)δb_i + s R δp_i − (1−t)δb_j − t R δp_j)` |
+//! | conditioning `κ⁻¹ ≥ c` | `c − κ⁻¹` | `−∇ₓκ⁻¹` | `−∂κ⁻¹/∂θ` (perturbation of σ_min, σ_max) |
 //!
 //! with `d_ij` the distance of the leg segments, `s`, `t` the parameters of
 //! the closest points and `e` the unit vector between them (envelope
@@ -42,10 +43,12 @@
 //! Where a ray grazes the boundary (`∇ₓg·u → 0`) one ray's term is unbounded
 //! although the integral is not; `|n̂·u|` is floored at [`GRAZING_FLOOR`].
 
+use super::conditioning::{inverse_condition_derivatives, inverse_condition_gradient};
 use super::design::{Design, DesignVar, GeometryDerivative};
 use super::line::{Bound, IntervalSet, LegFrame, LineOptions};
 use super::orientation::OrientationSet;
-use super::quadrature::{direction, kronrod_nodes, ray_length};
+use super::quadrature::kronrod_nodes;
+use super::rays::{direction, ray_length};
 use super::set::{frames, set_bounding_box, set_on_line};
 use super::WorkspaceError;
 use crate::constraints::interference::segment_distance;
@@ -123,6 +126,10 @@ impl Differ<'_> {
     /// `bound`, written to `out[..n]`.
     fn root_derivative(&self, bound: Bound, q: &Vector3<f64>, u: &Vector3<f64>, out: &mut [f64]) {
         out.iter_mut().for_each(|x| *x = 0.0);
+        if let Bound::Conditioning { orientation } = bound {
+            self.conditioning_root_derivative(orientation, q, u, out);
+            return;
+        }
         let Bound::Constraint {
             kind,
             index,
@@ -194,6 +201,70 @@ impl Differ<'_> {
                 ConstraintKind::Interference => 0.0,
             };
             *o = -dg / den;
+        }
+    }
+}
+
+impl Differ<'_> {
+    /// `∂t*/∂θ` where the conditioning bound `κ⁻¹ ≥ c` binds:
+    /// `g = c − κ⁻¹(x; θ)`, so `∂t*/∂θ = −(∂κ⁻¹/∂θ)/(∇ₓκ⁻¹·u)` with both
+    /// derivatives from the perturbation of the extreme singular values of
+    /// the scaled Jacobian ([`inverse_condition_derivatives`]): a variable
+    /// moves `l_i` by `R δp_i − δb_i`, the plate joint `R p_i` by `R δp_i`
+    /// and the plate radius `s = mean |p_i|` by `mean(p̂_i·δp_i)`. Zero where
+    /// an extreme singular value is multiple (a measure-zero set of ends).
+    fn conditioning_root_derivative(
+        &self,
+        orientation: u16,
+        q: &Vector3<f64>,
+        u: &Vector3<f64>,
+        out: &mut [f64],
+    ) {
+        let k = (orientation as usize).min(self.frames.len() - 1);
+        let fr = &self.frames[k];
+        let r = self.rotations[k].matrix();
+        let Some((_, gx)) = inverse_condition_gradient(fr, q) else {
+            return;
+        };
+        let gn = gx.norm();
+        let den = gx.dot(u);
+        let den = if den.abs() < GRAZING_FLOOR * gn {
+            GRAZING_FLOOR * gn * if den < 0.0 { -1.0 } else { 1.0 }
+        } else {
+            den
+        };
+        if gn == 0.0 || !den.is_finite() {
+            return;
+        }
+        let p = self.platform.plate_joints();
+        let ds: Vec<f64> = self
+            .derivs
+            .iter()
+            .map(|d| {
+                (0..6)
+                    .map(|i| p[i].dot(&d.plate_joints[i]) / p[i].norm())
+                    .sum::<f64>()
+                    / 6.0
+            })
+            .collect();
+        let n = self.derivs.len();
+        if inverse_condition_derivatives(
+            fr,
+            q,
+            n,
+            |v, i| {
+                let drp = r * self.derivs[v].plate_joints[i];
+                (drp - self.derivs[v].base_joints[i], drp)
+            },
+            &ds,
+            out,
+        )
+        .is_none()
+        {
+            return;
+        }
+        for o in out.iter_mut().take(n) {
+            *o = -*o / den;
         }
     }
 }

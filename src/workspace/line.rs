@@ -45,6 +45,10 @@ pub enum Bound {
         index: u8,
         orientation: u16,
     },
+    /// The conditioning bound `κ⁻¹ ≥ c` ([`LineOptions::min_inverse_condition`],
+    /// [`conditioning`](super::conditioning)) at orientation number
+    /// `orientation` of the set.
+    Conditioning { orientation: u16 },
 }
 
 /// An interval end: line parameter and what bounds it.
@@ -143,6 +147,23 @@ impl IntervalSet {
         self.iter()
             .map(|(a, b)| (b.t.powi(k + 1) - a.t.powi(k + 1)) / kp)
             .sum()
+    }
+
+    /// Empty `self`, keeping the overflow flag of `from` (the start of a
+    /// cut of `from` written to `self`).
+    pub(super) fn clear_from(&mut self, from: &IntervalSet) {
+        self.len = 0;
+        self.overflowed = from.overflowed;
+    }
+
+    /// Mark the set as over-estimated (a search ran out of its budget).
+    pub(super) fn mark_overflowed(&mut self) {
+        self.overflowed = true;
+    }
+
+    /// [`IntervalSet::push`] for the cuts of sibling modules.
+    pub(super) fn push_end(&mut self, lo: End, hi: End) {
+        self.push(lo, hi);
     }
 
     /// Append an interval after the last one (ignored when empty or reversed).
@@ -409,6 +430,9 @@ pub struct LegFrame {
     link_diameter: f64,
     /// Length scale (`Lmax`) for tolerances.
     pub scale: f64,
+    /// Plate radius `s` (mean `|p_i|`), the scale of the rotational columns
+    /// of the manipulator Jacobian (as `ik` reports its condition number).
+    plate_scale: f64,
     /// Number of this orientation in its set (written into the bounds).
     pub orientation: u16,
     /// A point from which many lines start (the ray centre) and the pair
@@ -436,6 +460,7 @@ impl LegFrame {
             cos_p: lim.theta_p_max.cos(),
             link_diameter: lim.link_diameter,
             scale: lim.l_max,
+            plate_scale: platform.plate_radius(),
             orientation: 0,
             origin: Vector3::repeat(f64::NAN),
             origin_margins: [f64::NAN; 6],
@@ -448,6 +473,16 @@ impl LegFrame {
         self.origin_margins = std::array::from_fn(|i| self.pair_margin(i, &o));
         self.origin = o;
         self
+    }
+
+    /// The shortest leg length `Lmin`.
+    pub fn l_min(&self) -> f64 {
+        self.l_min2.sqrt()
+    }
+
+    /// Plate radius (mean `|p_i|`), the scale of the conditioning bound.
+    pub fn plate_scale(&self) -> f64 {
+        self.plate_scale
     }
 
     /// The same frame numbered `k` in an orientation set.
@@ -506,7 +541,9 @@ impl LegFrame {
     }
 
     /// Outward normal (unnormalised direction of increasing violation) of the
-    /// constraint `bound` at the point `q`, for boundary-area weights.
+    /// constraint `bound` at the point `q`, for boundary-area weights (`None`
+    /// for the conditioning bound: see
+    /// [`conditioning::outward_normal`](super::conditioning::outward_normal)).
     pub fn outward_normal(&self, bound: Bound, q: &Vector3<f64>) -> Option<Vector3<f64>> {
         let Bound::Constraint { kind, index, .. } = bound else {
             return None;
@@ -544,6 +581,14 @@ pub struct LineOptions {
     pub interference: bool,
     /// Absolute tolerance of interference roots, relative to `Lmax`.
     pub root_tolerance: f64,
+    /// Lower bound `c` on the inverse condition number `κ⁻¹` of the
+    /// manipulator Jacobian (as `ik` reports it: rotational columns scaled by
+    /// the plate radius) at every pose counted; `0` (the default) is no
+    /// bound. Found along each line by the certified search of
+    /// [`conditioning`](super::conditioning), after the other constraints
+    /// (in [`set_on_line`](super::set::set_on_line); [`feasible_on_line`]
+    /// is the closed-form part only).
+    pub min_inverse_condition: f64,
 }
 
 impl Default for LineOptions {
@@ -551,6 +596,7 @@ impl Default for LineOptions {
         LineOptions {
             interference: true,
             root_tolerance: 1e-10,
+            min_inverse_condition: 0.0,
         }
     }
 }

@@ -64,6 +64,7 @@
 
 pub mod boundary;
 pub mod centre;
+pub mod conditioning;
 pub mod convergence;
 pub mod design;
 pub mod extent;
@@ -73,6 +74,7 @@ pub mod montecarlo;
 pub mod orientation;
 pub mod problem;
 pub mod quadrature;
+pub mod rays;
 pub mod sections;
 pub mod set;
 pub mod slice;
@@ -81,6 +83,7 @@ pub mod volume;
 
 pub use boundary::{boundary_points, BoundaryPoint, BoundaryShare};
 pub use centre::find_centre;
+pub use conditioning::inverse_condition;
 pub use convergence::{
     orientation_convergence, orientation_convergence_with_progress, ConvergencePoint,
 };
@@ -88,7 +91,8 @@ pub use design::{Design, DesignVar};
 pub use gradient::{fixed_node_volume, volume_gradient, FrozenRule, VolumeGradient};
 pub use line::{feasible_on_line, Bound, End, IntervalSet, LegFrame, LineOptions};
 pub use orientation::{OrientationSet, RpyBox, SetMode};
-pub use quadrature::{direction, MAX_AZIMUTH};
+pub use quadrature::MAX_AZIMUTH;
+pub use rays::direction;
 pub use set::{frames, set_bounding_box, set_on_line};
 pub use volume::{volume, volume_with_progress, VolumeOptions, VolumeResult, VolumeStatus};
 

@@ -4,10 +4,12 @@
 //! [`workspace`](crate::workspace)).
 
 use super::boundary::BoundaryShare;
+use super::conditioning;
+use super::line::LineOptions;
 use super::line::{Bound, IntervalSet, LegFrame};
 use super::orientation::SetMode;
+use super::rays::direction;
 use super::set::set_on_line;
-use super::volume::VolumeOptions;
 use nalgebra::Vector3;
 use rayon::prelude::*;
 use std::f64::consts::PI;
@@ -88,6 +90,8 @@ pub(super) fn signature(set: &IntervalSet) -> u64 {
                     index,
                     orientation,
                 } => 1 + kind as u64 + 8 * (index as u64 + 8 * orientation as u64),
+                // 7 is no ConstraintKind code (1..=5) and index 7 no leg
+                Bound::Conditioning { orientation } => 7 + 8 * (7 + 8 * orientation as u64),
             };
             h = h.wrapping_mul(0x100000001b3).wrapping_add(code);
         }
@@ -112,6 +116,11 @@ pub(super) struct Sums {
     pub(super) row_runs: u64,
     pub(super) xy_min: [f64; 2],
     pub(super) xy_max: [f64; 2],
+    /// `∫ κ̄ dV` by the Kronrod and Gauss weights and its azimuthal error
+    /// (zero unless the rays integrate `κ⁻¹`).
+    pub(super) gci_volume: f64,
+    pub(super) gci_gauss: f64,
+    pub(super) gci_azimuth_error: f64,
 }
 
 impl Sums {
@@ -129,12 +138,18 @@ impl Sums {
             row_runs: 0,
             xy_min: [0.0; 2],
             xy_max: [0.0; 2],
+            gci_volume: 0.0,
+            gci_gauss: 0.0,
+            gci_azimuth_error: 0.0,
         }
     }
     pub(super) fn merge(mut self, o: Sums) -> Self {
         self.volume += o.volume;
         self.gauss += o.gauss;
         self.azimuth_error += o.azimuth_error;
+        self.gci_volume += o.gci_volume;
+        self.gci_gauss += o.gci_gauss;
+        self.gci_azimuth_error += o.gci_azimuth_error;
         self.share.merge(&o.share);
         if o.z_min < self.z_min {
             self.z_min = o.z_min;
@@ -150,35 +165,19 @@ impl Sums {
     }
 }
 
-/// Unit direction for `μ = cos(polar)` and azimuth `φ`.
-#[inline]
-pub fn direction(mu: f64, phi: f64) -> Vector3<f64> {
-    let s = (1.0 - mu * mu).max(0.0).sqrt();
-    let (sp, cp) = phi.sin_cos();
-    Vector3::new(s * cp, s * sp, mu)
-}
-
-/// Ray length that reaches every corner of the box from `o`.
-pub(super) fn ray_length(o: &Vector3<f64>, lo: &Vector3<f64>, hi: &Vector3<f64>) -> f64 {
-    let mut m: f64 = 0.0;
-    for k in 0..8 {
-        let c = Vector3::new(
-            if k & 1 == 0 { lo.x } else { hi.x },
-            if k & 2 == 0 { lo.y } else { hi.y },
-            if k & 4 == 0 { lo.z } else { hi.z },
-        );
-        m = m.max((c - o).norm());
-    }
-    m * (1.0 + 1e-12) + 1e-12
-}
-
 /// Everything a row needs.
 pub(super) struct Rays<'a> {
     pub(super) frames: &'a [LegFrame],
     pub(super) mode: SetMode,
     pub(super) centre: Vector3<f64>,
     pub(super) t_max: f64,
-    pub(super) opts: &'a VolumeOptions,
+    /// The row rule's three fields: azimuths per row, the floor of `|n·u|`
+    /// in the boundary-area weight, and the line options.
+    pub(super) azimuth: usize,
+    pub(super) grazing_floor: f64,
+    pub(super) line: LineOptions,
+    /// Also integrate `κ⁻¹` for the global conditioning index.
+    pub(super) gci: bool,
     /// Advanced by one as each row finishes.
     pub(super) progress: &'a dyn crate::progress::Progress,
 }
@@ -194,7 +193,7 @@ impl Rays<'_> {
             &u,
             0.0,
             self.t_max,
-            &self.opts.line,
+            &self.line,
             set,
         );
     }
@@ -212,11 +211,12 @@ impl Rays<'_> {
     /// one-sided differences of the neighbouring nodes; the correction makes
     /// the row error `O(h³)` instead of `O(h²)`.
     pub(super) fn row(&self, mu: f64, wk: f64, wg: f64, with_boundary: bool) -> Sums {
-        let n = self.opts.azimuth;
+        let n = self.azimuth;
         let h = 2.0 * PI / n as f64;
         let mut f = [0.0f64; MAX_AZIMUTH];
         let mut sig = [0u64; MAX_AZIMUTH];
         let mut cnt = [0u8; MAX_AZIMUTH];
+        let mut fk = [0.0f64; MAX_AZIMUTH];
         let mut set = IntervalSet::empty();
         let mut out = Sums::empty();
         for k in 0..n {
@@ -225,16 +225,25 @@ impl Rays<'_> {
             f[k] = set.moment(2);
             sig[k] = signature(&set);
             cnt[k] = set.len() as u8;
+            if self.gci {
+                fk[k] = conditioning::ray_condition_moment(
+                    self.frames,
+                    &self.centre,
+                    &direction(mu, phi),
+                    &set,
+                );
+            }
             out.overflowed += set.overflowed() as usize;
             if with_boundary {
                 let u = direction(mu, phi);
                 for (a, b) in set.iter() {
                     for e in [a, b] {
-                        let Bound::Constraint {
-                            kind, orientation, ..
-                        } = e.bound
-                        else {
-                            continue;
+                        let (kind, orientation) = match e.bound {
+                            Bound::Constraint {
+                                kind, orientation, ..
+                            } => (Some(kind), orientation),
+                            Bound::Conditioning { orientation } => (None, orientation),
+                            Bound::Domain => continue,
                         };
                         let q = self.centre + u * e.t;
                         if q.z < out.z_min {
@@ -246,12 +255,18 @@ impl Rays<'_> {
                             out.xy_max = [q.x, q.y];
                         }
                         let fr = &self.frames[(orientation as usize).min(self.frames.len() - 1)];
-                        let cos = fr
-                            .outward_normal(e.bound, &q)
+                        let normal = match kind {
+                            Some(_) => fr.outward_normal(e.bound, &q),
+                            None => conditioning::outward_normal(fr, &q),
+                        };
+                        let cos = normal
                             .map(|nrm| nrm.dot(&u).abs())
                             .unwrap_or(1.0)
-                            .max(self.opts.grazing_floor);
-                        out.share.add(kind, wk * h * e.t * e.t / cos);
+                            .max(self.grazing_floor);
+                        match kind {
+                            Some(kind) => out.share.add(kind, wk * h * e.t * e.t / cos),
+                            None => out.share.conditioning += wk * h * e.t * e.t / cos,
+                        }
                     }
                 }
             }
@@ -326,6 +341,13 @@ impl Rays<'_> {
             })
             .map(|k| mix(sig[k]))
             .fold(0u64, u64::wrapping_add);
+        if self.gci {
+            let gf = h * fk[..n].iter().sum::<f64>();
+            let gc = 2.0 * h * fk[..n].iter().step_by(2).sum::<f64>();
+            out.gci_volume = wk * gf;
+            out.gci_gauss = wg * gf;
+            out.gci_azimuth_error = wk * (gf - gc).abs();
+        }
         out.row_value = fine;
         out.volume = wk * fine;
         out.gauss = wg * fine;
@@ -383,6 +405,7 @@ impl Rays<'_> {
             a,
             b,
             error: (sums.volume - sums.gauss).abs() + kink,
+            gci_error: (sums.gci_volume - sums.gci_gauss).abs(),
             sums,
         }
     }
@@ -394,6 +417,8 @@ pub(super) struct Panel {
     pub(super) a: f64,
     pub(super) b: f64,
     pub(super) error: f64,
+    /// `|K15 − G7|` of `∫ κ̄ dV` (0 unless integrated).
+    pub(super) gci_error: f64,
     pub(super) sums: Sums,
 }
 

@@ -2,6 +2,7 @@
 //! leg frames, their bounding box, and the feasible set along a line as the
 //! intersection (mode All) or union (mode Any) of the per-orientation sets.
 
+use super::conditioning::trace_conditioning;
 use super::line::{feasible_on_line, IntervalSet, LegFrame, LineOptions};
 use super::orientation::{OrientationSet, SetMode};
 use super::WorkspaceError;
@@ -48,6 +49,30 @@ pub fn set_bounding_box(
     acc
 }
 
+/// Feasible set of one orientation along `o + t u`, `t ∈ [t0, t1]`: the
+/// closed-form constraints ([`feasible_on_line`]) and then, when
+/// [`LineOptions::min_inverse_condition`] is set, the conditioning bound
+/// ([`trace_conditioning`]). `tmp` is scratch space.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub fn orientation_on_line(
+    frame: &LegFrame,
+    o: &Vector3<f64>,
+    u: &Vector3<f64>,
+    t0: f64,
+    t1: f64,
+    opts: &LineOptions,
+    out: &mut IntervalSet,
+    tmp: &mut IntervalSet,
+) {
+    feasible_on_line(frame, o, u, t0, t1, opts, out, tmp);
+    let c = opts.min_inverse_condition;
+    if c > 0.0 && !out.is_empty() {
+        trace_conditioning(frame, o, u, out, tmp, c, opts.root_tolerance * frame.scale);
+        *out = *tmp;
+    }
+}
+
 /// Feasible set of the whole orientation set along `o + t u`, `t ∈ [t0, t1]`:
 /// the intersection (All) or union (Any) of the per-orientation sets. For
 /// All, later orientations are evaluated only on the hull of what is left.
@@ -64,7 +89,7 @@ pub fn set_on_line(
 ) {
     let mut tmp = IntervalSet::empty();
     if let [f] = frames {
-        feasible_on_line(f, o, u, t0, t1, opts, out, &mut tmp);
+        orientation_on_line(f, o, u, t0, t1, opts, out, &mut tmp);
         return;
     }
     let mut one = IntervalSet::empty();
@@ -73,12 +98,12 @@ pub fn set_on_line(
         match mode {
             SetMode::All => {
                 if first {
-                    feasible_on_line(f, o, u, t0, t1, opts, out, &mut tmp);
+                    orientation_on_line(f, o, u, t0, t1, opts, out, &mut tmp);
                     first = false;
                 } else {
                     let (a, _) = out.get(0);
                     let (_, b) = out.get(out.len() - 1);
-                    feasible_on_line(f, o, u, a.t, b.t, opts, &mut one, &mut tmp);
+                    orientation_on_line(f, o, u, a.t, b.t, opts, &mut one, &mut tmp);
                     out.intersect_set_into(&one, &mut tmp);
                     *out = tmp;
                 }
@@ -88,10 +113,10 @@ pub fn set_on_line(
             }
             SetMode::Any => {
                 if first {
-                    feasible_on_line(f, o, u, t0, t1, opts, out, &mut tmp);
+                    orientation_on_line(f, o, u, t0, t1, opts, out, &mut tmp);
                     first = false;
                 } else {
-                    feasible_on_line(f, o, u, t0, t1, opts, &mut one, &mut tmp);
+                    orientation_on_line(f, o, u, t0, t1, opts, &mut one, &mut tmp);
                     out.union_set_into(&one, &mut tmp);
                     *out = tmp;
                 }

@@ -9,7 +9,8 @@ use super::extent::z_extent;
 pub const Z_EXTENT_GRID: usize = 40;
 use super::line::{LegFrame, LineOptions};
 use super::orientation::OrientationSet;
-use super::quadrature::{ray_length, Panel, Rays, Sums, MAX_AZIMUTH};
+use super::quadrature::{Panel, Rays, Sums, MAX_AZIMUTH};
+use super::rays::ray_length;
 use super::set::{frames, set_bounding_box};
 use super::WorkspaceError;
 use crate::platform::Platform;
@@ -60,6 +61,10 @@ pub struct VolumeOptions {
     /// Lower bound on `|n·u|` in the boundary-area weight `t²/|n·u|`, which
     /// is singular where rays graze the boundary.
     pub grazing_floor: f64,
+    /// Also compute the global conditioning index ([`VolumeResult::gci`]) by
+    /// the same quadrature (about 16 condition numbers per ray interval and
+    /// orientation: slower).
+    pub gci: bool,
 }
 
 impl Default for VolumeOptions {
@@ -74,6 +79,7 @@ impl Default for VolumeOptions {
             centre: None,
             centre_grid: 12,
             grazing_floor: 0.1,
+            gci: false,
         }
     }
 }
@@ -135,6 +141,13 @@ impl VolumeOptions {
                 message: format!("must be in (0, 1e-2) (got {})", self.line.root_tolerance),
             });
         }
+        let c = self.line.min_inverse_condition;
+        if !(c.is_finite() && (0.0..1.0).contains(&c)) {
+            return Err(WorkspaceError::InvalidOption {
+                field: "line.min_inverse_condition",
+                message: format!("must be in [0, 1) (got {c})"),
+            });
+        }
         if !(self.grazing_floor > 0.0 && self.grazing_floor <= 1.0) {
             return Err(WorkspaceError::InvalidOption {
                 field: "grazing_floor",
@@ -186,6 +199,18 @@ pub struct VolumeResult {
     pub boundary_area: f64,
     /// Rays on which an interval set overflowed its capacity.
     pub overflowed_rays: usize,
+    /// Global conditioning index (Gosselin–Angeles): the workspace mean of
+    /// the inverse condition number `κ⁻¹` (as `ik` reports it), averaged over
+    /// the orientations of the set, `∫_W κ̄ dV / V`, by the same quadrature
+    /// as the volume ([`VolumeOptions::gci`]; `None` when not asked for or
+    /// the workspace is empty). With [`LineOptions::min_inverse_condition`]
+    /// it is the mean over the well-conditioned workspace.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gci: Option<f64>,
+    /// Estimated absolute error of `gci`: `(e_K + gci·e_V)/V` from the
+    /// numerator's polar and azimuthal estimates `e_K` and the volume's `e_V`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gci_error: Option<f64>,
 }
 
 /// Workspace volume of `platform` for the orientation set `set`, with its
@@ -232,6 +257,8 @@ pub fn volume_with_progress(
         boundary_share: BoundaryShare::default(),
         boundary_area: 0.0,
         overflowed_rays: 0,
+        gci: None,
+        gci_error: None,
     };
     let Some((lo, hi)) = set_bounding_box(&frames, set.mode) else {
         progress.set_total(0);
@@ -253,7 +280,10 @@ pub fn volume_with_progress(
         mode: set.mode,
         centre,
         t_max: ray_length(&centre, &lo, &hi),
-        opts,
+        azimuth: opts.azimuth,
+        grazing_floor: opts.grazing_floor,
+        line: opts.line,
+        gci: opts.gci,
         progress,
     };
     let wb = opts.boundary;
@@ -325,6 +355,16 @@ pub fn volume_with_progress(
     } else {
         VolumeStatus::Empty
     };
+    let (gci, gci_error) = if opts.gci && sums.volume > 0.0 {
+        let num_err: f64 = panels.iter().map(|q| q.gci_error).sum::<f64>() + sums.gci_azimuth_error;
+        let g = sums.gci_volume / sums.volume;
+        (
+            Some(g),
+            Some((num_err + g * (polar_error + sums.azimuth_error)) / sums.volume),
+        )
+    } else {
+        (None, None)
+    };
     Ok(VolumeResult {
         status,
         volume: sums.volume,
@@ -340,6 +380,8 @@ pub fn volume_with_progress(
         boundary_share: sums.share.normalised(),
         boundary_area: area,
         overflowed_rays: sums.overflowed,
+        gci,
+        gci_error,
     })
 }
 

@@ -1,0 +1,579 @@
+//! Conditioning as a workspace property (issue 18): the inverse condition
+//! number of the manipulator Jacobian as `ik` reports it, the certified
+//! search for where it crosses a bound `c` along a line, and its derivatives
+//! (for boundary normals and the shape-derivative gradient).
+//!
+//! # The quantity
+//!
+//! Row `i` of the conventional manipulator Jacobian is `[û_iᵀ, (R p_i × û_i)ᵀ]`
+//! with `û_i = l_i/|l_i|`, `l_i = q + R p_i − b_i` (eq. 2.2); with its
+//! rotational columns divided by the plate radius `s`
+//! ([`Platform::plate_radius`](crate::platform::Platform::plate_radius)) it is
+//! `M(q)`, and `κ⁻¹ = σ_min(M)/σ_max(M)` (0 at a singular pose), exactly
+//! [`crate::model::condition_number`]'s inverse. On the line `κ⁻¹` is
+//! computed from the extreme eigenvalues of the 6×6 Gram matrix `MᵀM`
+//! (`κ⁻¹ = √(λ_min/λ_max)`): the same number to about `1e-16/κ⁻²` relative,
+//! checked against `condition_number` in the tests, and about three times
+//! cheaper than the SVD.
+//!
+//! # The certified search
+//!
+//! There is no closed form for `{t : κ⁻¹(o + t u) ≥ c}`. The search rests on
+//! a Lipschitz bound: moving `q` by `δ` changes `û_i` by at most
+//! `|δ|/ρ_i` when `|l_i| ≥ ρ_i` along the way (radial projection onto the
+//! ball is 1-Lipschitz), hence row `i` of `M` by at most
+//! `|δ|/ρ_i·√(1 + |p_i|²/s²)`, hence (Weyl) every singular value by at most
+//! `Λ|δ|` with `Λ = (Σ_i (1 + |p_i|²/s²)/ρ_i²)^{1/2}` (a Frobenius bound of
+//! the change of `M`). `ρ_i` is the exact distance from the apex `c_i` to
+//! the interval's segment of the line. If `σ_min − cσ_max = m` at `t`, then
+//! `(σ_min ∓ Λh)/(σ_max ± Λh)` stays on the side of `c` of `t` for
+//! `h < r(t) = |m|/((1 + c)Λ)`. So `[a, b]` with the same sign at both ends and
+//! `r(a) + r(b) ≥ b − a` cannot contain a crossing; other intervals are
+//! halved, and a sign change is closed in by the Illinois (safeguarded
+//! regula falsi) iteration to the line's root tolerance. No crossing wider
+//! than that tolerance can be missed.
+
+use super::line::{Bound, End, IntervalSet, LegFrame};
+use nalgebra::{Matrix6, Vector3};
+
+/// Evaluations allowed per line and orientation; only degenerate lines
+/// (`κ⁻¹` within rounding of `c` over a stretch) reach it, and the set is
+/// then flagged [`IntervalSet::overflowed`].
+const TRACE_BUDGET: usize = 4096;
+
+/// Stretches narrower than this (relative to `Lmax`) next to a located
+/// crossing are not certified: a second and third crossing closer together
+/// than that could be missed. Certifying to the root tolerance itself would
+/// cost a bisection down to it beside every crossing (the Lipschitz radius
+/// vanishes there).
+pub const CERTIFIED_WIDTH: f64 = 1e-6;
+
+/// The scaled manipulator Jacobian `M(q)` of `frame`'s orientation at plate
+/// centre `q` (rows `[û_i, (R p_i × û_i)/s]`), see the module docs.
+#[inline]
+pub fn scaled_jacobian(frame: &LegFrame, q: &Vector3<f64>) -> Matrix6<f64> {
+    let inv_s = 1.0 / frame.plate_scale();
+    let mut j = Matrix6::zeros();
+    for i in 0..6 {
+        let rp = frame.plate_offsets[i];
+        let l = q - frame.centres[i];
+        let u = l / l.norm();
+        let m = rp.cross(&u) * inv_s;
+        for c in 0..3 {
+            j[(i, c)] = u[c];
+            j[(i, c + 3)] = m[c];
+        }
+    }
+    j
+}
+
+/// `κ⁻¹` at `q` from the Gram matrix's extreme eigenvalues, with `σ_min`
+/// and `σ_max` (module docs). Does not allocate.
+#[inline]
+pub fn singular_extremes(frame: &LegFrame, q: &Vector3<f64>) -> (f64, f64) {
+    let j = scaled_jacobian(frame, q);
+    let g = j.transpose() * j;
+    let ev = g.symmetric_eigenvalues();
+    let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+    for &x in ev.iter() {
+        lo = lo.min(x);
+        hi = hi.max(x);
+    }
+    (lo.max(0.0).sqrt(), hi.max(0.0).sqrt())
+}
+
+/// The inverse condition number `κ⁻¹ = σ_min/σ_max` at plate centre `q`
+/// for `frame`'s orientation (0 at a singular pose).
+#[inline]
+pub fn inverse_condition(frame: &LegFrame, q: &Vector3<f64>) -> f64 {
+    let (lo, hi) = singular_extremes(frame, q);
+    if !(hi > 0.0) || lo <= hi * 1e-15 {
+        0.0
+    } else {
+        lo / hi
+    }
+}
+
+/// `∇_q κ⁻¹` at `q` by first-order perturbation of the extreme singular
+/// values (`δσ_k = u_kᵀ δM v_k`), with `κ⁻¹`. `None` where `σ_min` or
+/// `σ_max` is not simple (not differentiable) or the pose is singular.
+pub fn inverse_condition_gradient(
+    frame: &LegFrame,
+    q: &Vector3<f64>,
+) -> Option<(f64, Vector3<f64>)> {
+    let mut d = [0.0; 3];
+    let k = inverse_condition_derivatives(
+        frame,
+        q,
+        3,
+        |n, _| {
+            let mut e = Vector3::zeros();
+            e[n] = 1.0;
+            (e, Vector3::zeros())
+        },
+        &[0.0; 3],
+        &mut d,
+    )?;
+    Some((k, Vector3::new(d[0], d[1], d[2])))
+}
+
+/// Outward unit normal of the conditioning boundary at `q` (`κ⁻¹`
+/// decreases outward), for boundary-area weights.
+pub fn outward_normal(frame: &LegFrame, q: &Vector3<f64>) -> Option<Vector3<f64>> {
+    let (_, g) = inverse_condition_gradient(frame, q)?;
+    let nn = g.norm();
+    (nn > 0.0 && nn.is_finite()).then(|| -g / nn)
+}
+
+/// `κ⁻¹` at `q` and its derivatives in `out.len()` directions. Direction
+/// `n` moves leg `i`'s vector `l_i` by `dir(n, i).0` and its plate joint
+/// `R p_i` (in {B}) by `dir(n, i).1`, and the plate radius by `ds[n]`; the
+/// rows `[û_i, (R p_i × û_i)/s]` are differentiated in full and
+/// `δσ_k = u_kᵀ δM v_k` for the simple extreme singular values. `None` at a
+/// singular pose or where an extreme singular value is (numerically, 1e-9
+/// relative) multiple; `out` is then zero.
+pub fn inverse_condition_derivatives(
+    frame: &LegFrame,
+    q: &Vector3<f64>,
+    directions: usize,
+    dir: impl Fn(usize, usize) -> (Vector3<f64>, Vector3<f64>),
+    ds: &[f64],
+    out: &mut [f64],
+) -> Option<f64> {
+    out.iter_mut().for_each(|x| *x = 0.0);
+    let s = frame.plate_scale();
+    let m = scaled_jacobian(frame, q);
+    let svd = m.svd(true, true);
+    let (u, vt) = (svd.u?, svd.v_t?);
+    let sv = svd.singular_values;
+    let (mut imin, mut imax) = (0, 0);
+    for k in 0..6 {
+        if sv[k] < sv[imin] {
+            imin = k;
+        }
+        if sv[k] > sv[imax] {
+            imax = k;
+        }
+    }
+    let (smin, smax) = (sv[imin], sv[imax]);
+    if !(smax > 0.0) || smin <= smax * 1e-15 {
+        return None;
+    }
+    for k in 0..6 {
+        if (k != imin && (sv[k] - smin).abs() <= 1e-9 * smax)
+            || (k != imax && (sv[k] - smax).abs() <= 1e-9 * smax)
+        {
+            return None;
+        }
+    }
+    let (vmin, vmax) = (vt.row(imin), vt.row(imax));
+    for i in 0..6 {
+        let rp = frame.plate_offsets[i];
+        let l = q - frame.centres[i];
+        let ln = l.norm();
+        let uh = l / ln;
+        let mrow = rp.cross(&uh);
+        for (n, o) in out.iter_mut().enumerate().take(directions) {
+            let (dl, drp) = dir(n, i);
+            let du = (dl - uh * uh.dot(&dl)) / ln;
+            let dm = (rp.cross(&du) + drp.cross(&uh)) / s - mrow * (ds[n] / (s * s));
+            let row = |v: &nalgebra::Matrix1x6<f64>| {
+                du.x * v[0] + du.y * v[1] + du.z * v[2] + dm.x * v[3] + dm.y * v[4] + dm.z * v[5]
+            };
+            let dmin = u[(i, imin)] * row(&vmin.into_owned());
+            let dmax = u[(i, imax)] * row(&vmax.into_owned());
+            *o += (dmin * smax - smin * dmax) / (smax * smax);
+        }
+    }
+    Some(smin / smax)
+}
+
+/// Gauss–Legendre 8-point abscissae (≥ 0) and weights on `[−1, 1]`.
+#[allow(clippy::excessive_precision)]
+const GL8: [(f64, f64); 4] = [
+    (
+        0.183434642495649804939476142360184,
+        0.362683783378361982965150449277196,
+    ),
+    (
+        0.525532409916328985817739049189246,
+        0.313706645877887287337962201986601,
+    ),
+    (
+        0.796666477413626739591553936475830,
+        0.222381034453374470544355994426241,
+    ),
+    (
+        0.960289856497536231683560868569473,
+        0.101228536290376259152531354309962,
+    ),
+];
+
+/// `Σ_k ∫_{lo_k}^{hi_k} κ̄(o + t u) t² dt` over the intervals of `set`, with
+/// `κ̄` the mean of `κ⁻¹` over the orientations `frames`: a ray's share of
+/// `∫_W κ̄ dV` (the numerator of the global conditioning index, Gosselin and
+/// Angeles). Each interval is cut into pieces no longer than `Lmin/2` (the
+/// scale on which `κ⁻¹` varies is the distance to the joints, at least
+/// `Lmin` in the workspace) and integrated by 8-point Gauss–Legendre, exact
+/// for `t²` times a polynomial of degree 13. Does not allocate.
+pub fn ray_condition_moment(
+    frames: &[LegFrame],
+    o: &Vector3<f64>,
+    u: &Vector3<f64>,
+    set: &IntervalSet,
+) -> f64 {
+    let Some(f0) = frames.first() else {
+        return 0.0;
+    };
+    let piece = 0.5 * f0.l_min();
+    let inv = 1.0 / frames.len() as f64;
+    let mean = |t: f64| -> f64 {
+        let q = o + u * t;
+        frames.iter().map(|f| inverse_condition(f, &q)).sum::<f64>() * inv
+    };
+    let mut total = 0.0;
+    for (lo, hi) in set.iter() {
+        let len = hi.t - lo.t;
+        if !(len > 0.0) {
+            continue;
+        }
+        let n = ((len / piece).ceil() as usize).clamp(1, 64);
+        let h = len / n as f64;
+        for k in 0..n {
+            let c = lo.t + (k as f64 + 0.5) * h;
+            let mut acc = 0.0;
+            for &(x, w) in &GL8 {
+                for t in [c - 0.5 * h * x, c + 0.5 * h * x] {
+                    acc += w * mean(t) * t * t;
+                }
+            }
+            total += 0.5 * h * acc;
+        }
+    }
+    total
+}
+
+/// `(σ_min − c σ_max, r)`: the signed margin of `κ⁻¹ ≥ c` scaled by
+/// `σ_max` and the radius `r` around `t` on which its sign cannot change
+/// (module docs), for the Lipschitz constant `lip`.
+#[inline]
+fn margin(frame: &LegFrame, q: &Vector3<f64>, c: f64, lip: f64) -> (f64, f64) {
+    let (lo, hi) = singular_extremes(frame, q);
+    let m = lo - c * hi;
+    (m, m.abs() / ((1.0 + c) * lip))
+}
+
+/// Cut `set` by `κ⁻¹ ≥ c` along `o + t u` (module docs), writing the result
+/// to `out`; `tol` is the absolute root tolerance. Returns the number of
+/// condition numbers evaluated.
+pub fn trace_conditioning(
+    frame: &LegFrame,
+    o: &Vector3<f64>,
+    u: &Vector3<f64>,
+    set: &IntervalSet,
+    out: &mut IntervalSet,
+    c: f64,
+    tol: f64,
+) -> usize {
+    out.clear_from(set);
+    let mut budget = TRACE_BUDGET;
+    let s = frame.plate_scale();
+    let weights: [f64; 6] = std::array::from_fn(|i| {
+        let p = frame.plate_offsets[i].norm() / s;
+        1.0 + p * p
+    });
+    for (lo, hi) in set.iter() {
+        // Λ from the exact distances of the apexes to this segment
+        let mut lip2 = 0.0;
+        for (i, w) in weights.iter().enumerate() {
+            let a = o - frame.centres[i];
+            let b = a.dot(u);
+            let t = (-b).clamp(lo.t, hi.t);
+            let rho2 = (a + u * t).norm_squared();
+            lip2 += w / rho2.max(1e-300);
+        }
+        let lip = lip2.sqrt();
+        let tr = Tracer {
+            frame,
+            o,
+            u,
+            c,
+            lip,
+            tol,
+            cert: tol.max(CERTIFIED_WIDTH * frame.scale),
+            orientation: frame.orientation,
+        };
+        let (ga, ra) = tr.at(lo.t, &mut budget);
+        let (gb, rb) = tr.at(hi.t, &mut budget);
+        let mut open = (ga >= 0.0).then_some(lo);
+        tr.refine((lo.t, ga, ra), (hi.t, gb, rb), &mut open, out, &mut budget);
+        if let Some(st) = open {
+            out.push_end(st, hi);
+        }
+    }
+    if budget == 0 {
+        out.mark_overflowed();
+    }
+    TRACE_BUDGET - budget
+}
+
+struct Tracer<'a> {
+    frame: &'a LegFrame,
+    o: &'a Vector3<f64>,
+    u: &'a Vector3<f64>,
+    c: f64,
+    lip: f64,
+    tol: f64,
+    cert: f64,
+    orientation: u16,
+}
+
+impl Tracer<'_> {
+    #[inline]
+    fn at(&self, t: f64, budget: &mut usize) -> (f64, f64) {
+        *budget = budget.saturating_sub(1);
+        margin(self.frame, &(self.o + self.u * t), self.c, self.lip)
+    }
+
+    fn end(&self, t: f64) -> End {
+        End {
+            t,
+            bound: Bound::Conditioning {
+                orientation: self.orientation,
+            },
+        }
+    }
+
+    /// Process `[a, b]` left to right; `open` holds the start of the
+    /// feasible interval in progress (`Some` exactly when `g(a) ≥ 0`).
+    fn refine(
+        &self,
+        (a, ga, ra): (f64, f64, f64),
+        (b, gb, rb): (f64, f64, f64),
+        open: &mut Option<End>,
+        out: &mut IntervalSet,
+        budget: &mut usize,
+    ) {
+        let same = (ga >= 0.0) == (gb >= 0.0);
+        if same {
+            // certified, or a sliver narrower than the certification width
+            if ra + rb >= b - a || b - a <= self.cert || *budget == 0 {
+                return;
+            }
+            // split in the middle of what the end radii leave uncertified
+            let m = 0.5 * ((a + ra) + (b - rb));
+            let (gm, rm) = self.at(m, budget);
+            self.refine((a, ga, ra), (m, gm, rm), open, out, budget);
+            self.refine((m, gm, rm), (b, gb, rb), open, out, budget);
+            return;
+        }
+        // a sign change: first the parts certified by the end radii
+        let (a1, b1) = (a + ra, b - rb);
+        if a1 < b1 && b1 - a1 < 0.5 * (b - a) {
+            let (ga1, ra1) = self.at(a1, budget);
+            let (gb1, rb1) = self.at(b1, budget);
+            self.refine((a, ga, ra), (a1, ga1, ra1), open, out, budget);
+            self.refine((a1, ga1, ra1), (b1, gb1, rb1), open, out, budget);
+            self.refine((b1, gb1, rb1), (b, gb, rb), open, out, budget);
+            return;
+        }
+        // locate one crossing, then certify what is left on either side
+        let ((xl, gl, rl), (xr, gr, rr)) = self.illinois((a, ga, ra), (b, gb, rb), budget);
+        self.refine((a, ga, ra), (xl, gl, rl), open, out, budget);
+        let root = self.end(0.5 * (xl + xr));
+        if gl >= 0.0 {
+            if let Some(s) = open.take() {
+                out.push_end(s, root);
+            }
+        } else {
+            *open = Some(root);
+        }
+        self.refine((xr, gr, rr), (b, gb, rb), open, out, budget);
+    }
+
+    /// Illinois (safeguarded regula falsi) iteration on a sign change of
+    /// `g` between `a` and `b`, to a bracket of width `tol`.
+    #[allow(clippy::type_complexity)]
+    fn illinois(
+        &self,
+        mut a: (f64, f64, f64),
+        mut b: (f64, f64, f64),
+        budget: &mut usize,
+    ) -> ((f64, f64, f64), (f64, f64, f64)) {
+        let (mut fa, mut fb) = (a.1, b.1);
+        let mut side = 0i8;
+        while b.0 - a.0 > self.tol && *budget > 0 {
+            let w = b.0 - a.0;
+            let d = 0.25 * self.tol.min(0.5 * w);
+            let mut x = (a.0 * fb - b.0 * fa) / (fb - fa);
+            if !x.is_finite() {
+                x = 0.5 * (a.0 + b.0);
+            }
+            // strictly inside, and never within d of an end (so that the
+            // bracket closes from both sides)
+            let x = x.clamp(a.0 + d, b.0 - d);
+            let (gx, rx) = self.at(x, budget);
+            if (gx >= 0.0) == (a.1 >= 0.0) {
+                a = (x, gx, rx);
+                fa = gx;
+                if side == -1 {
+                    fb *= 0.5;
+                }
+                side = -1;
+            } else {
+                b = (x, gx, rx);
+                fb = gx;
+                if side == 1 {
+                    fa *= 0.5;
+                }
+                side = 1;
+            }
+        }
+        (a, b)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::{condition_number, ConventionalModel, KinematicModel};
+    use crate::platform::Platform;
+    use crate::pose::{rotation_from_rpy, Pose};
+    use crate::workspace::line::LineOptions;
+    use crate::workspace::set::orientation_on_line;
+    use nalgebra::Rotation3;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// `1/condition_number` of the model's Jacobian, as `ik` computes it.
+    fn ik_inverse_condition(p: &Platform, q: &Vector3<f64>, r: &Rotation3<f64>) -> f64 {
+        let j = ConventionalModel::new(p)
+            .readings_jacobian(&Pose::new(*q, *r))
+            .unwrap();
+        let c = condition_number(&j, p.plate_radius());
+        if c.is_finite() {
+            1.0 / c
+        } else {
+            0.0
+        }
+    }
+
+    #[test]
+    fn agrees_with_ik_condition_number() {
+        let p = Platform::standard();
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        for _ in 0..200 {
+            let r = rotation_from_rpy(
+                rng.random_range(-0.3..0.3),
+                rng.random_range(-0.3..0.3),
+                rng.random_range(-0.3..0.3),
+            );
+            let q = Vector3::new(
+                rng.random_range(-2.0..2.0),
+                rng.random_range(-2.0..2.0),
+                rng.random_range(3.5..7.5),
+            );
+            let f = LegFrame::new(&p, &r);
+            let (a, b) = (inverse_condition(&f, &q), ik_inverse_condition(&p, &q, &r));
+            assert!((a - b).abs() < 1e-12 * b.max(1e-3), "{a} vs {b}");
+        }
+    }
+
+    #[test]
+    fn gradient_matches_central_differences() {
+        let p = Platform::standard();
+        let r = rotation_from_rpy(0.1, -0.05, 0.08);
+        let f = LegFrame::new(&p, &r);
+        let q = Vector3::new(0.4, -0.3, 5.2);
+        let (k, g) = inverse_condition_gradient(&f, &q).unwrap();
+        assert!((k - inverse_condition(&f, &q)).abs() < 1e-13);
+        for c in 0..3 {
+            let mut e = Vector3::zeros();
+            e[c] = 1e-5;
+            let fd = (inverse_condition(&f, &(q + e)) - inverse_condition(&f, &(q - e))) / 2e-5;
+            assert!((fd - g[c]).abs() < 1e-7, "{c}: {fd} vs {}", g[c]);
+        }
+    }
+
+    /// The traced set against a dense evaluation of `ik`'s condition number
+    /// on random lines, with a bound in the middle of the values met.
+    #[test]
+    fn traced_set_matches_dense_evaluation() {
+        let p = Platform::standard();
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let r = rotation_from_rpy(0.05, 0.1, -0.05);
+        let frame = LegFrame::new(&p, &r);
+        // a bound that cuts: the median of κ⁻¹ over feasible random points
+        let mut ks = Vec::new();
+        while ks.len() < 200 {
+            let q = Vector3::new(
+                rng.random_range(-2.0..2.0),
+                rng.random_range(-2.0..2.0),
+                rng.random_range(4.0..7.5),
+            );
+            if crate::constraints::is_feasible(&p, &Pose::new(q, r)) {
+                ks.push(inverse_condition(&frame, &q));
+            }
+        }
+        ks.sort_by(f64::total_cmp);
+        let c = ks[100];
+        let opts = LineOptions {
+            min_inverse_condition: c,
+            ..Default::default()
+        };
+        let (mut out, mut tmp, mut plain) = (
+            IntervalSet::empty(),
+            IntervalSet::empty(),
+            IntervalSet::empty(),
+        );
+        let (mut cut, mut crossings) = (0, 0);
+        for _ in 0..100 {
+            let o = Vector3::new(
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+                rng.random_range(4.5..6.5),
+            );
+            let u = Vector3::new(
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+            )
+            .normalize();
+            orientation_on_line(&frame, &o, &u, 0.0, 4.0, &opts, &mut out, &mut tmp);
+            let plain_opts = LineOptions::default();
+            orientation_on_line(&frame, &o, &u, 0.0, 4.0, &plain_opts, &mut plain, &mut tmp);
+            crossings += out
+                .iter()
+                .flat_map(|(a, b)| [a, b])
+                .filter(|e| matches!(e.bound, Bound::Conditioning { .. }))
+                .count();
+            for k in 0..400 {
+                let t = 4.0 * (k as f64 + 0.5) / 400.0;
+                let near = out
+                    .iter()
+                    .chain(plain.iter())
+                    .any(|(a, b)| (a.t - t).abs() < 1e-7 || (b.t - t).abs() < 1e-7);
+                if near {
+                    continue;
+                }
+                let q = o + u * t;
+                let expect = plain.contains(t) && ik_inverse_condition(&p, &q, &r) >= c;
+                assert_eq!(out.contains(t), expect, "t = {t}, c = {c}");
+                cut += (plain.contains(t) && !expect) as usize;
+            }
+            // every conditioning end is a root of κ⁻¹ − c
+            for (a, b) in out.iter() {
+                for e in [a, b] {
+                    if let Bound::Conditioning { .. } = e.bound {
+                        let k = ik_inverse_condition(&p, &(o + u * e.t), &r);
+                        assert!((k - c).abs() < 1e-8, "{k} vs {c}");
+                    }
+                }
+            }
+        }
+        assert!(
+            cut > 1000 && crossings > 20,
+            "{cut} points cut, {crossings} crossings"
+        );
+    }
+}
