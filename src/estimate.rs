@@ -198,9 +198,17 @@ fn volume_rays(opts: &VolumeOptions) -> (u64, u64) {
     let max_rows = (2 * opts.max_panels as u64)
         .saturating_sub(opts.initial_panels as u64)
         .saturating_mul(ROWS_PER_PANEL);
+    // an adaptive rule may refine its rows in azimuth (issue 18): each row
+    // then casts n + 2n + … ≤ 2·MAX_AZIMUTH rays, and every panel may be
+    // recomputed once per doubling (at most log2(MAX_AZIMUTH/8) = 7 times)
+    let max_rays_per_row = if opts.max_panels > opts.initial_panels {
+        2 * crate::workspace::MAX_AZIMUTH as u64 * 8
+    } else {
+        az
+    };
     (
         rows.saturating_mul(az),
-        max_rows.saturating_mul(az).saturating_mul(5),
+        max_rows.saturating_mul(max_rays_per_row).saturating_mul(5),
     )
 }
 

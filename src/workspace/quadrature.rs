@@ -121,6 +121,11 @@ pub(super) struct Sums {
     pub(super) gci_volume: f64,
     pub(super) gci_gauss: f64,
     pub(super) gci_azimuth_error: f64,
+    /// For one row: the part of its estimate from signature changes the
+    /// kink correction did not remove (unweighted).
+    pub(super) row_unresolved: f64,
+    /// Largest azimuth count used by a row.
+    pub(super) azimuth_used: usize,
 }
 
 impl Sums {
@@ -141,6 +146,8 @@ impl Sums {
             gci_volume: 0.0,
             gci_gauss: 0.0,
             gci_azimuth_error: 0.0,
+            row_unresolved: 0.0,
+            azimuth_used: 0,
         }
     }
     pub(super) fn merge(mut self, o: Sums) -> Self {
@@ -161,6 +168,7 @@ impl Sums {
         }
         self.overflowed += o.overflowed;
         self.rays += o.rays;
+        self.azimuth_used = self.azimuth_used.max(o.azimuth_used);
         self
     }
 }
@@ -210,8 +218,37 @@ impl Rays<'_> {
     /// bisection on the signature, and their slope jumps are taken from
     /// one-sided differences of the neighbouring nodes; the correction makes
     /// the row error `O(h³)` instead of `O(h²)`.
-    pub(super) fn row(&self, mu: f64, wk: f64, wg: f64, with_boundary: bool) -> Sums {
-        let n = self.azimuth;
+    pub(super) fn row(&self, mu: f64, wk: f64, wg: f64, with_boundary: bool, target: f64) -> Sums {
+        let mut n = self.azimuth;
+        let mut out = self.row_at(mu, wk, wg, with_boundary, n);
+        // Adaptive azimuth (issue 18): while the row's estimate exceeds its
+        // target, the rule is doubled (recast from scratch: the offset nodes
+        // `(k + ½)h` do not nest) and the estimate becomes the difference of
+        // the corrected rules at `n` and `2n`, the error of the coarser one
+        // (conservative for the finer by `2^p` for a rule of order `p`),
+        // plus what the finer rule leaves unresolved.
+        // The one-level estimate (corrected and uncorrected rules on every
+        // other azimuth) is kept only for the base rule: on the standard
+        // platform it missed a bias of 1.6e-4 in some rows at 32 azimuths,
+        // which the two-level difference sees; so a refined row is always
+        // compared with its doubling.
+        let mut first = target.is_finite();
+        while (first || out.azimuth_error > wk * target) && 2 * n <= MAX_AZIMUTH {
+            first = false;
+            n *= 2;
+            let mut fine = self.row_at(mu, wk, wg, with_boundary, n);
+            fine.azimuth_error =
+                wk * ((fine.row_value - out.row_value).abs() / 3.0 + fine.row_unresolved);
+            fine.gci_azimuth_error = (fine.gci_volume - out.gci_volume).abs() / 3.0;
+            fine.rays += out.rays;
+            out = fine;
+        }
+        out.azimuth_used = n;
+        out
+    }
+
+    /// One row on `n` azimuths (see [`Rays::row`]).
+    fn row_at(&self, mu: f64, wk: f64, wg: f64, with_boundary: bool, n: usize) -> Sums {
         let h = 2.0 * PI / n as f64;
         let mut f = [0.0f64; MAX_AZIMUTH];
         let mut sig = [0u64; MAX_AZIMUTH];
@@ -359,6 +396,7 @@ impl Rays<'_> {
         // about three times the uncorrected fine rule's error for a
         // second-order row, bounds the corrected rule's error too.
         out.azimuth_error = wk * ((fine - coarse).abs().max(raw_difference) + unresolved);
+        out.row_unresolved = unresolved;
         out
     }
 
@@ -371,12 +409,15 @@ impl Rays<'_> {
     /// apart can hide from any rule that does not resolve it; `[G']` comes
     /// from one-sided differences. `|K15 − G7|` alone can vanish for some
     /// kink positions.
-    pub(super) fn panel(&self, a: f64, b: f64, with_boundary: bool) -> Panel {
+    ///
+    /// `target` is each row's azimuthal target (unweighted; `∞` for the
+    /// base rule).
+    pub(super) fn panel(&self, a: f64, b: f64, with_boundary: bool, target: f64) -> Panel {
         let nodes = kronrod_nodes(a, b);
         let rows: Vec<(f64, Sums)> = nodes
             .par_iter()
             .map(|&(mu, wk, wg)| {
-                let row = self.row(mu, wk, wg, with_boundary);
+                let row = self.row(mu, wk, wg, with_boundary, target);
                 self.progress.advance(1);
                 (mu, row)
             })
@@ -406,6 +447,7 @@ impl Rays<'_> {
             b,
             error: (sums.volume - sums.gauss).abs() + kink,
             gci_error: (sums.gci_volume - sums.gci_gauss).abs(),
+            target,
             sums,
         }
     }
@@ -419,6 +461,8 @@ pub(super) struct Panel {
     pub(super) error: f64,
     /// `|K15 − G7|` of `∫ κ̄ dV` (0 unless integrated).
     pub(super) gci_error: f64,
+    /// The rows' azimuthal target it was computed with.
+    pub(super) target: f64,
     pub(super) sums: Sums,
 }
 

@@ -179,8 +179,12 @@ pub struct VolumeResult {
     pub azimuth_error: f64,
     /// Polar part: `Σ (|K15 − G7| + kink bounds)` over the panels.
     pub polar_error: f64,
-    /// Azimuths per row.
+    /// Azimuths per row of the base rule.
     pub azimuth: usize,
+    /// The largest azimuth count a row was refined to when the base rule did
+    /// not meet the tolerance (issue 18); `None` when no row was refined.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub azimuth_refined: Option<usize>,
     /// Gauss–Kronrod panels in `μ` (15 rows each).
     pub panels: usize,
     /// Rays traced.
@@ -249,6 +253,7 @@ pub fn volume_with_progress(
         azimuth_error: 0.0,
         polar_error: 0.0,
         azimuth: opts.azimuth,
+        azimuth_refined: None,
         panels: 0,
         rays: 0,
         centre: centre.into(),
@@ -295,20 +300,54 @@ pub fn volume_with_progress(
         .map(|k| {
             let a = -1.0 + 2.0 * k as f64 / p as f64;
             let b = -1.0 + 2.0 * (k + 1) as f64 / p as f64;
-            rays.panel(a, b, wb)
+            rays.panel(a, b, wb, f64::INFINITY)
         })
         .collect();
+    // the rows' azimuthal target: the base rule until the tolerance needs more
+    let mut row_target = f64::INFINITY;
     loop {
         let total: f64 = panels.iter().map(|q| q.sums.volume).sum();
         let err: f64 = panels.iter().map(|q| q.error).sum();
         let az: f64 = panels.iter().map(|q| q.sums.azimuth_error).sum();
         // refine in μ until polar + azimuthal error meets the tolerance; the
         // azimuthal part does not shrink with panels, so when it alone
-        // exceeds the tolerance refine only the polar part to it (the status
-        // then says the tolerance was not met)
+        // exceeds the tolerance refine only the polar part to it
         let goal = opts.tolerance * total.abs();
         let target = if az < goal { goal - az } else { goal };
         if err <= target || panels.len() >= opts.max_panels {
+            // Adaptive azimuth (issue 18): when the azimuthal part keeps the
+            // total above the tolerance, the rows of every panel are refined
+            // (Rays::row) to a target of goal/8 each — every panel, not only
+            // those above their share: the one-level estimate of a base row
+            // can miss its error (a bias of 1.6e-4 on the standard platform
+            // at 32 azimuths, which only the two-level difference sees) — so
+            // that (Σ w = 2 over μ) the azimuthal part falls to goal/2 or
+            // below, unless a row reaches MAX_AZIMUTH (then the status says
+            // the tolerance was not met); the polar loop then resumes. A
+            // frozen rule (max_panels = initial_panels) is refined in
+            // neither direction.
+            if err + az > goal && goal > 0.0 && opts.max_panels > opts.initial_panels {
+                let t = 0.125 * goal;
+                let redo: Vec<usize> = (0..panels.len())
+                    .filter(|&i| {
+                        let q = &panels[i];
+                        q.target > 2.0 * t && q.sums.azimuth_used < MAX_AZIMUTH
+                    })
+                    .collect();
+                if !redo.is_empty() {
+                    row_target = t;
+                    total_rows += redo.len() as u64 * ROWS_PER_PANEL;
+                    progress.set_total(total_rows);
+                    let fresh: Vec<Panel> = redo
+                        .par_iter()
+                        .map(|&i| rays.panel(panels[i].a, panels[i].b, wb, t))
+                        .collect();
+                    for (&i, q) in redo.iter().zip(fresh) {
+                        panels[i] = q;
+                    }
+                    continue;
+                }
+            }
             break;
         }
         let worst = panels
@@ -321,7 +360,10 @@ pub fn volume_with_progress(
         total_rows += 2 * ROWS_PER_PANEL;
         progress.set_total(total_rows);
         let mid = 0.5 * (q.a + q.b);
-        let (l, r) = rayon::join(|| rays.panel(q.a, mid, wb), || rays.panel(mid, q.b, wb));
+        let (l, r) = rayon::join(
+            || rays.panel(q.a, mid, wb, row_target),
+            || rays.panel(mid, q.b, wb, row_target),
+        );
         panels.push(l);
         panels.push(r);
     }
@@ -372,6 +414,7 @@ pub fn volume_with_progress(
         azimuth_error: sums.azimuth_error,
         polar_error,
         azimuth: opts.azimuth,
+        azimuth_refined: (sums.azimuth_used > opts.azimuth).then_some(sums.azimuth_used),
         panels: panels.len(),
         rays: sums.rays,
         centre: centre.into(),
