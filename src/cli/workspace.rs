@@ -35,6 +35,11 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     let opts = VolumeOptions {
         azimuth: w.azimuth,
         tolerance: w.tolerance,
+        line: stewart_opt::workspace::LineOptions {
+            min_inverse_condition: w.min_inverse_condition,
+            ..Default::default()
+        },
+        gci: w.min_inverse_condition > 0.0,
         ..Default::default()
     };
     // the work, estimated before it starts (one line on stderr)
@@ -91,7 +96,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     progress.finish_and_clear();
     let u = problem.platform.units().as_str();
     if global.json {
-        print_json(&json!({
+        let mut out = json!({
             "command": "workspace",
             "problem": problem.name,
             "platform": problem.platform.name(),
@@ -109,7 +114,14 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
             "convergence": run.convergence,
             "report_dir": dir.display().to_string(),
             "estimate": estimate,
-        }));
+        });
+        // only with the conditioning bound, so other outputs are unchanged
+        if let (Some(g), Some(e)) = (result.gci, result.gci_error) {
+            out["min_inverse_condition"] = json!(w.min_inverse_condition);
+            out["gci"] = json!(g);
+            out["gci_error"] = json!(e);
+        }
+        print_json(&out);
         return Ok(());
     }
     let s = result.boundary_share;
@@ -130,6 +142,18 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         },
         result.rays
     );
+    if result.status == stewart_opt::workspace::VolumeStatus::ToleranceNotMet {
+        println!(
+            "tolerance not met: the stated error is above the requested relative {:.1e}",
+            w.tolerance
+        );
+    }
+    if let (Some(g), Some(e)) = (result.gci, result.gci_error) {
+        println!(
+            "well-conditioned workspace (inverse condition number >= {}): global conditioning index {g:.6} ± {e:.1e}",
+            w.min_inverse_condition
+        );
+    }
     println!("z range: {:.4} .. {:.4} {u}", result.z_min, result.z_max);
     println!(
         "boundary bound by: Lmax dome {:.1}%, base joint cones {:.1}%, plate joint cones {:.1}%, Lmin dome {:.1}%, interference {:.1}%",

@@ -18,6 +18,9 @@
 //! tolerance = 1e-3
 //! slices = [4.5, 5.5, 6.5]          # XY slice heights; default five across z
 //!
+//! [constraints]                     # optional; the same table as in design files
+//! min_inverse_condition = 0.05      # every pose counted has κ⁻¹ ≥ this (as `ik` reports it)
+//!
 //! [[sweep]]                         # `stewart-opt sweep`
 //! name = "fig_2_9"
 //! kind = "joint_angle"              # joint_angle | stroke | rotation_z | plate_angle | radius_ratio | orientation_box
@@ -64,6 +67,9 @@ pub struct WorkspaceSpec {
     pub tolerance: f64,
     /// XY slice heights (`None`: five across the z-range).
     pub slices: Option<Vec<f64>>,
+    /// `[constraints] min_inverse_condition`: the bound `κ⁻¹ ≥ c` on every
+    /// pose counted (0: none), [`LineOptions::min_inverse_condition`](super::LineOptions::min_inverse_condition).
+    pub min_inverse_condition: f64,
 }
 
 impl Default for WorkspaceSpec {
@@ -76,6 +82,7 @@ impl Default for WorkspaceSpec {
             azimuth: 32,
             tolerance: 1e-3,
             slices: None,
+            min_inverse_condition: 0.0,
         }
     }
 }
@@ -106,8 +113,33 @@ struct RawProblem {
     platform: Spanned<String>,
     notes: Sp<String>,
     workspace: Option<RawWorkspace>,
+    constraints: Option<RawConstraints>,
     #[serde(default)]
     sweep: Vec<RawSweep>,
+}
+
+/// The `[constraints]` table of a workspace problem file (the same key as
+/// the design file's).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawConstraints {
+    min_inverse_condition: Sp<f64>,
+}
+
+/// `constraints.min_inverse_condition`: in `[0, 1)` (0: no bound).
+pub fn min_inverse_condition(c: &Ctx, v: &Spanned<f64>) -> Result<f64, ProblemError> {
+    let x = *v.get_ref();
+    if !(x.is_finite() && (0.0..1.0).contains(&x)) {
+        return c.err(
+            "constraints.min_inverse_condition",
+            v.span(),
+            format!(
+                "must be in [0, 1) (an inverse condition number; got {})",
+                crate::input::show(x)
+            ),
+        );
+    }
+    Ok(x)
 }
 
 #[derive(Debug, Deserialize)]
@@ -316,9 +348,18 @@ impl Problem {
                     azimuth: azimuth(&c, "workspace.azimuth", &w.azimuth, 32)?,
                     tolerance: c.tolerance("workspace.tolerance", &w.tolerance, 1e-3)?,
                     slices,
+                    min_inverse_condition: 0.0,
                 }
             }
         };
+        let mut workspace = workspace;
+        if let Some(v) = raw
+            .constraints
+            .as_ref()
+            .and_then(|k| k.min_inverse_condition.as_ref())
+        {
+            workspace.min_inverse_condition = min_inverse_condition(&c, v)?;
+        }
         let mut sweeps = Vec::new();
         for (k, s) in raw.sweep.iter().enumerate() {
             let f = |x: &str| format!("sweep[{k}].{x}");
@@ -556,5 +597,14 @@ mod tests {
         assert!(e.contains(":7") && e.contains("sweep[0].C"), "{e}");
         let e = parse("name = \"a\"\nplatform = \"standard.toml\"\n[[sweep]]\nname = \"s\"\nkind = \"stroke\"\nvalues = [0.0]\n").unwrap_err().to_string();
         assert!(e.contains(":6") && e.contains("sweep[0].values"), "{e}");
+        let e = parse("name = \"a\"\nplatform = \"standard.toml\"\n[constraints]\nmin_inverse_condition = 1.5\n")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains(":4") && e.contains("constraints.min_inverse_condition"),
+            "{e}"
+        );
+        let p = parse("name = \"a\"\nplatform = \"standard.toml\"\n[constraints]\nmin_inverse_condition = 0.05\n").unwrap();
+        assert_eq!(p.workspace.min_inverse_condition, 0.05);
     }
 }
