@@ -30,6 +30,10 @@ fn line_code_does_not_allocate() {
         &Rotation3::from_axis_angle(&Vector3::z_axis(), 170f64.to_radians()),
     );
     let opts = LineOptions::default();
+    let conditioned = LineOptions {
+        min_inverse_condition: 0.085,
+        ..Default::default()
+    };
     let (mut out, mut tmp) = (IntervalSet::empty(), IntervalSet::empty());
     let (allocs, sink) = counting_alloc::allocations(|| {
         let mut sink = 0.0;
@@ -52,6 +56,9 @@ fn line_code_does_not_allocate() {
             sink += out.measure();
             for mode in [SetMode::All, SetMode::Any] {
                 set_on_line(&frames, mode, &o, &u, 0.0, 8.0, &opts, &mut out);
+                sink += out.moment(2);
+                // the certified conditioning search (issue 18) too
+                set_on_line(&frames, mode, &o, &u, 0.0, 8.0, &conditioned, &mut out);
                 sink += out.moment(2);
             }
         }
