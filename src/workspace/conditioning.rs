@@ -87,7 +87,7 @@ pub fn singular_extremes(frame: &LegFrame, q: &Vector3<f64>) -> (f64, f64) {
 #[inline]
 pub fn inverse_condition(frame: &LegFrame, q: &Vector3<f64>) -> f64 {
     let (lo, hi) = singular_extremes(frame, q);
-    if !(hi > 0.0) || lo <= hi * 1e-15 {
+    if hi.is_nan() || hi <= 0.0 || lo <= hi * 1e-15 {
         0.0
     } else {
         lo / hi
@@ -156,7 +156,7 @@ pub fn inverse_condition_derivatives(
         }
     }
     let (smin, smax) = (sv[imin], sv[imax]);
-    if !(smax > 0.0) || smin <= smax * 1e-15 {
+    if smax.is_nan() || smax <= 0.0 || smin <= smax * 1e-15 {
         return None;
     }
     for k in 0..6 {
@@ -234,7 +234,7 @@ pub fn ray_condition_moment(
     let mut total = 0.0;
     for (lo, hi) in set.iter() {
         let len = hi.t - lo.t;
-        if !(len > 0.0) {
+        if len.is_nan() || len <= 0.0 {
             continue;
         }
         let n = ((len / piece).ceil() as usize).clamp(1, 64);
