@@ -44,6 +44,19 @@
 //! true error in every case of the tests, typically by a factor 3–10) and
 //! against the seed's method and Monte Carlo.
 //!
+//! When the base azimuth count cannot meet the tolerance, every row is
+//! refined in azimuth by doubling (up to [`MAX_AZIMUTH`]), its estimate
+//! becoming `|T_2n − T_n|/3` ([`volume`](mod@volume), issue 18); tested to
+//! 1e-6 in `tests/workspace_tolerance.rs`.
+//!
+//! # Conditioning
+//!
+//! [`LineOptions::min_inverse_condition`] adds the bound `κ⁻¹ ≥ c` on the
+//! inverse condition number (as `ik` reports it) to every pose counted; it
+//! is found along each line by the certified search of [`conditioning`] and
+//! enters the volume, the boundary shares and the shape-derivative
+//! gradient. [`VolumeOptions::gci`] adds the global conditioning index.
+//!
 //! # Reference methods
 //!
 //! [`slice`](mod@slice) is the seed's program (slices in `z`, polar search, eqs.
@@ -54,6 +67,9 @@
 //!
 //! - [`set`]: the per-orientation leg frames and the feasible set of an
 //!   orientation set along one line (intersection or union);
+//! - [`conditioning`]: the inverse condition number, its certified search
+//!   along a line, its derivatives and the GCI integrand;
+//! - [`rays`]: ray directions and lengths (a leaf);
 //! - [`centre`]: the search for a central feasible point;
 //! - [`quadrature`]: the Gauss–Kronrod panels in `μ` and the kink-corrected
 //!   azimuthal rows;

@@ -27,8 +27,8 @@ pub enum VolumeStatus {
     /// the requested tolerance (`volume_error <= tolerance·volume`).
     Solved,
     /// A non-empty workspace was integrated, but the panel budget
-    /// (`max_panels`) ran out before the error estimate reached the
-    /// requested tolerance: `volume` and `volume_error` are still what was
+    /// (`max_panels`) ran out, or the rows reached [`MAX_AZIMUTH`] azimuths,
+    /// before the error estimate reached the requested tolerance: `volume` and `volume_error` are still what was
     /// computed (issue 8, class 8: never "solved" when the tolerance was
     /// missed).
     ToleranceNotMet,
