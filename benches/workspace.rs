@@ -101,6 +101,57 @@ fn bench(c: &mut Criterion) {
     g.finish();
 }
 
+/// Issue 18: the well-conditioned workspace (the certified search of
+/// `κ⁻¹ ≥ c` along every ray), the GCI, and the volume at tolerance 1e-6
+/// (adaptive azimuth), each against the default volume in the same run.
+fn bench_issue18(c: &mut Criterion) {
+    let p = Platform::standard();
+    let set = OrientationSet::identity();
+    let conditioned = |min: f64, gci: bool| VolumeOptions {
+        line: stewart_opt::workspace::LineOptions {
+            min_inverse_condition: min,
+            ..Default::default()
+        },
+        gci,
+        ..Default::default()
+    };
+    let tight = VolumeOptions {
+        tolerance: 1e-6,
+        max_panels: 256,
+        boundary: false,
+        ..Default::default()
+    };
+    for (name, o) in [
+        ("c=0.085", conditioned(0.085, false)),
+        ("gci", conditioned(0.0, true)),
+        ("tol 1e-6", tight),
+    ] {
+        let r = volume(&p, &set, &o).unwrap();
+        eprintln!(
+            "{name}: V = {:.7} ± {:.1e} ({:?}), {} rays, gci {:?}",
+            r.volume, r.volume_error, r.status, r.rays, r.gci
+        );
+    }
+    let mut g = c.benchmark_group("workspace_issue18");
+    g.sample_size(10);
+    g.bench_function("default_baseline", |b| {
+        b.iter(|| volume(black_box(&p), &set, &VolumeOptions::default()).unwrap())
+    });
+    g.bench_function("min_inverse_condition_0.05_no_crossing", |b| {
+        b.iter(|| volume(black_box(&p), &set, &conditioned(0.05, false)).unwrap())
+    });
+    g.bench_function("min_inverse_condition_0.085_cutting", |b| {
+        b.iter(|| volume(black_box(&p), &set, &conditioned(0.085, false)).unwrap())
+    });
+    g.bench_function("gci", |b| {
+        b.iter(|| volume(black_box(&p), &set, &conditioned(0.0, true)).unwrap())
+    });
+    g.bench_function("tolerance_1e-6", |b| {
+        b.iter(|| volume(black_box(&p), &set, &tight).unwrap())
+    });
+    g.finish();
+}
+
 /// A progress sink that counts rows with atomics, as the CLI's bar does.
 struct Counter(AtomicU64);
 impl Progress for Counter {
@@ -112,5 +163,5 @@ impl Progress for Counter {
     }
 }
 
-criterion_group!(benches, bench);
+criterion_group!(benches, bench, bench_issue18);
 criterion_main!(benches);
