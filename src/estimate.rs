@@ -379,7 +379,8 @@ mod tests {
         let o = VolumeOptions::default();
         let e = volume(8, &o);
         assert_eq!(e.units, 2 * 15 * 32 * 8);
-        assert_eq!(e.max_units, (2 * 64 - 2) * 15 * 32 * 5 * 8);
+        // the adaptive azimuth may take each row to 2·1024·8 rays (issue 18)
+        assert_eq!(e.max_units, (2 * 64 - 2) * 15 * (2 * 1024 * 8) * 5 * 8);
         assert!(e.seconds.is_finite() && e.max_seconds >= e.seconds);
         let l = e.line();
         assert!(
