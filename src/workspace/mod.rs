@@ -44,6 +44,19 @@
 //! true error in every case of the tests, typically by a factor 3–10) and
 //! against the seed's method and Monte Carlo.
 //!
+//! When the base azimuth count cannot meet the tolerance, every row is
+//! refined in azimuth by doubling (up to [`MAX_AZIMUTH`]), its estimate
+//! becoming `|T_2n − T_n|/3` ([`volume`](mod@volume), issue 18); tested to
+//! 1e-6 in `tests/workspace_tolerance.rs`.
+//!
+//! # Conditioning
+//!
+//! [`LineOptions::min_inverse_condition`] adds the bound `κ⁻¹ ≥ c` on the
+//! inverse condition number (as `ik` reports it) to every pose counted; it
+//! is found along each line by the certified search of [`conditioning`] and
+//! enters the volume, the boundary shares and the shape-derivative
+//! gradient. [`VolumeOptions::gci`] adds the global conditioning index.
+//!
 //! # Reference methods
 //!
 //! [`slice`](mod@slice) is the seed's program (slices in `z`, polar search, eqs.
@@ -54,6 +67,9 @@
 //!
 //! - [`set`]: the per-orientation leg frames and the feasible set of an
 //!   orientation set along one line (intersection or union);
+//! - [`conditioning`]: the inverse condition number, its certified search
+//!   along a line, its derivatives and the GCI integrand;
+//! - [`rays`]: ray directions and lengths (a leaf);
 //! - [`centre`]: the search for a central feasible point;
 //! - [`quadrature`]: the Gauss–Kronrod panels in `μ` and the kink-corrected
 //!   azimuthal rows;
@@ -64,6 +80,7 @@
 
 pub mod boundary;
 pub mod centre;
+pub mod conditioning;
 pub mod convergence;
 pub mod design;
 pub mod extent;
@@ -73,6 +90,7 @@ pub mod montecarlo;
 pub mod orientation;
 pub mod problem;
 pub mod quadrature;
+pub mod rays;
 pub mod sections;
 pub mod set;
 pub mod slice;
@@ -82,6 +100,7 @@ pub mod work;
 
 pub use boundary::{boundary_points, BoundaryPoint, BoundaryShare};
 pub use centre::find_centre;
+pub use conditioning::inverse_condition;
 pub use convergence::{
     orientation_convergence, orientation_convergence_with_progress, ConvergencePoint,
 };
@@ -89,7 +108,8 @@ pub use design::{Design, DesignVar};
 pub use gradient::{fixed_node_volume, volume_gradient, FrozenRule, VolumeGradient};
 pub use line::{feasible_on_line, Bound, End, IntervalSet, LegFrame, LineOptions};
 pub use orientation::{OrientationSet, RpyBox, SetMode};
-pub use quadrature::{direction, MAX_AZIMUTH};
+pub use quadrature::MAX_AZIMUTH;
+pub use rays::direction;
 pub use set::{frames, set_bounding_box, set_on_line};
 pub use volume::{volume, volume_with_progress, VolumeOptions, VolumeResult, VolumeStatus};
 pub use work::{convergence_line_solves, MAX_LINE_SOLVES};

@@ -9,7 +9,8 @@ use super::extent::z_extent;
 pub const Z_EXTENT_GRID: usize = 40;
 use super::line::{LegFrame, LineOptions};
 use super::orientation::OrientationSet;
-use super::quadrature::{ray_length, Panel, Rays, Sums, MAX_AZIMUTH};
+use super::quadrature::{Panel, Rays, Sums, MAX_AZIMUTH};
+use super::rays::ray_length;
 use super::set::{frames, set_bounding_box};
 use super::WorkspaceError;
 use crate::platform::Platform;
@@ -26,8 +27,8 @@ pub enum VolumeStatus {
     /// the requested tolerance (`volume_error <= tolerance·volume`).
     Solved,
     /// A non-empty workspace was integrated, but the panel budget
-    /// (`max_panels`) ran out before the error estimate reached the
-    /// requested tolerance: `volume` and `volume_error` are still what was
+    /// (`max_panels`) ran out, or the rows reached [`MAX_AZIMUTH`] azimuths,
+    /// before the error estimate reached the requested tolerance: `volume` and `volume_error` are still what was
     /// computed (issue 8, class 8: never "solved" when the tolerance was
     /// missed).
     ToleranceNotMet,
@@ -60,6 +61,10 @@ pub struct VolumeOptions {
     /// Lower bound on `|n·u|` in the boundary-area weight `t²/|n·u|`, which
     /// is singular where rays graze the boundary.
     pub grazing_floor: f64,
+    /// Also compute the global conditioning index ([`VolumeResult::gci`]) by
+    /// the same quadrature (about 16 condition numbers per ray interval and
+    /// orientation: slower).
+    pub gci: bool,
 }
 
 impl Default for VolumeOptions {
@@ -74,6 +79,7 @@ impl Default for VolumeOptions {
             centre: None,
             centre_grid: 12,
             grazing_floor: 0.1,
+            gci: false,
         }
     }
 }
@@ -135,6 +141,13 @@ impl VolumeOptions {
                 message: format!("must be in (0, 1e-2) (got {})", self.line.root_tolerance),
             });
         }
+        let c = self.line.min_inverse_condition;
+        if !(c.is_finite() && (0.0..1.0).contains(&c)) {
+            return Err(WorkspaceError::InvalidOption {
+                field: "line.min_inverse_condition",
+                message: format!("must be in [0, 1) (got {c})"),
+            });
+        }
         if !(self.grazing_floor > 0.0 && self.grazing_floor <= 1.0) {
             return Err(WorkspaceError::InvalidOption {
                 field: "grazing_floor",
@@ -166,8 +179,12 @@ pub struct VolumeResult {
     pub azimuth_error: f64,
     /// Polar part: `Σ (|K15 − G7| + kink bounds)` over the panels.
     pub polar_error: f64,
-    /// Azimuths per row.
+    /// Azimuths per row of the base rule.
     pub azimuth: usize,
+    /// The largest azimuth count a row was refined to when the base rule did
+    /// not meet the tolerance (issue 18); `None` when no row was refined.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub azimuth_refined: Option<usize>,
     /// Gauss–Kronrod panels in `μ` (15 rows each).
     pub panels: usize,
     /// Rays traced.
@@ -186,6 +203,18 @@ pub struct VolumeResult {
     pub boundary_area: f64,
     /// Rays on which an interval set overflowed its capacity.
     pub overflowed_rays: usize,
+    /// Global conditioning index (Gosselin–Angeles): the workspace mean of
+    /// the inverse condition number `κ⁻¹` (as `ik` reports it), averaged over
+    /// the orientations of the set, `∫_W κ̄ dV / V`, by the same quadrature
+    /// as the volume ([`VolumeOptions::gci`]; `None` when not asked for or
+    /// the workspace is empty). With [`LineOptions::min_inverse_condition`]
+    /// it is the mean over the well-conditioned workspace.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gci: Option<f64>,
+    /// Estimated absolute error of `gci`: `(e_K + gci·e_V)/V` from the
+    /// numerator's polar and azimuthal estimates `e_K` and the volume's `e_V`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gci_error: Option<f64>,
 }
 
 /// Workspace volume of `platform` for the orientation set `set`, with its
@@ -224,6 +253,7 @@ pub fn volume_with_progress(
         azimuth_error: 0.0,
         polar_error: 0.0,
         azimuth: opts.azimuth,
+        azimuth_refined: None,
         panels: 0,
         rays: 0,
         centre: centre.into(),
@@ -232,6 +262,8 @@ pub fn volume_with_progress(
         boundary_share: BoundaryShare::default(),
         boundary_area: 0.0,
         overflowed_rays: 0,
+        gci: None,
+        gci_error: None,
     };
     let Some((lo, hi)) = set_bounding_box(&frames, set.mode) else {
         progress.set_total(0);
@@ -253,7 +285,10 @@ pub fn volume_with_progress(
         mode: set.mode,
         centre,
         t_max: ray_length(&centre, &lo, &hi),
-        opts,
+        azimuth: opts.azimuth,
+        grazing_floor: opts.grazing_floor,
+        line: opts.line,
+        gci: opts.gci,
         progress,
     };
     let wb = opts.boundary;
@@ -265,20 +300,54 @@ pub fn volume_with_progress(
         .map(|k| {
             let a = -1.0 + 2.0 * k as f64 / p as f64;
             let b = -1.0 + 2.0 * (k + 1) as f64 / p as f64;
-            rays.panel(a, b, wb)
+            rays.panel(a, b, wb, f64::INFINITY)
         })
         .collect();
+    // the rows' azimuthal target: the base rule until the tolerance needs more
+    let mut row_target = f64::INFINITY;
     loop {
         let total: f64 = panels.iter().map(|q| q.sums.volume).sum();
         let err: f64 = panels.iter().map(|q| q.error).sum();
         let az: f64 = panels.iter().map(|q| q.sums.azimuth_error).sum();
         // refine in μ until polar + azimuthal error meets the tolerance; the
         // azimuthal part does not shrink with panels, so when it alone
-        // exceeds the tolerance refine only the polar part to it (the status
-        // then says the tolerance was not met)
+        // exceeds the tolerance refine only the polar part to it
         let goal = opts.tolerance * total.abs();
         let target = if az < goal { goal - az } else { goal };
         if err <= target || panels.len() >= opts.max_panels {
+            // Adaptive azimuth (issue 18): when the azimuthal part keeps the
+            // total above the tolerance, the rows of every panel are refined
+            // (Rays::row) to a target of goal/8 each — every panel, not only
+            // those above their share: the one-level estimate of a base row
+            // can miss its error (a bias of 1.6e-4 on the standard platform
+            // at 32 azimuths, which only the two-level difference sees) — so
+            // that (Σ w = 2 over μ) the azimuthal part falls to goal/2 or
+            // below, unless a row reaches MAX_AZIMUTH (then the status says
+            // the tolerance was not met); the polar loop then resumes. A
+            // frozen rule (max_panels = initial_panels) is refined in
+            // neither direction.
+            if err + az > goal && goal > 0.0 && opts.max_panels > opts.initial_panels {
+                let t = 0.125 * goal;
+                let redo: Vec<usize> = (0..panels.len())
+                    .filter(|&i| {
+                        let q = &panels[i];
+                        q.target > 2.0 * t && q.sums.azimuth_used < MAX_AZIMUTH
+                    })
+                    .collect();
+                if !redo.is_empty() {
+                    row_target = t;
+                    total_rows += redo.len() as u64 * ROWS_PER_PANEL;
+                    progress.set_total(total_rows);
+                    let fresh: Vec<Panel> = redo
+                        .par_iter()
+                        .map(|&i| rays.panel(panels[i].a, panels[i].b, wb, t))
+                        .collect();
+                    for (&i, q) in redo.iter().zip(fresh) {
+                        panels[i] = q;
+                    }
+                    continue;
+                }
+            }
             break;
         }
         let worst = panels
@@ -291,7 +360,10 @@ pub fn volume_with_progress(
         total_rows += 2 * ROWS_PER_PANEL;
         progress.set_total(total_rows);
         let mid = 0.5 * (q.a + q.b);
-        let (l, r) = rayon::join(|| rays.panel(q.a, mid, wb), || rays.panel(mid, q.b, wb));
+        let (l, r) = rayon::join(
+            || rays.panel(q.a, mid, wb, row_target),
+            || rays.panel(mid, q.b, wb, row_target),
+        );
         panels.push(l);
         panels.push(r);
     }
@@ -325,6 +397,16 @@ pub fn volume_with_progress(
     } else {
         VolumeStatus::Empty
     };
+    let (gci, gci_error) = if opts.gci && sums.volume > 0.0 {
+        let num_err: f64 = panels.iter().map(|q| q.gci_error).sum::<f64>() + sums.gci_azimuth_error;
+        let g = sums.gci_volume / sums.volume;
+        (
+            Some(g),
+            Some((num_err + g * (polar_error + sums.azimuth_error)) / sums.volume),
+        )
+    } else {
+        (None, None)
+    };
     Ok(VolumeResult {
         status,
         volume: sums.volume,
@@ -332,6 +414,7 @@ pub fn volume_with_progress(
         azimuth_error: sums.azimuth_error,
         polar_error,
         azimuth: opts.azimuth,
+        azimuth_refined: (sums.azimuth_used > opts.azimuth).then_some(sums.azimuth_used),
         panels: panels.len(),
         rays: sums.rays,
         centre: centre.into(),
@@ -340,6 +423,8 @@ pub fn volume_with_progress(
         boundary_share: sums.share.normalised(),
         boundary_area: area,
         overflowed_rays: sums.overflowed,
+        gci,
+        gci_error,
     })
 }
 

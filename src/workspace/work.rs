@@ -27,9 +27,17 @@ impl VolumeOptions {
         let max_rows = (2 * self.max_panels as u64)
             .saturating_sub(self.initial_panels as u64)
             .saturating_mul(ROWS_PER_PANEL);
+        // an adaptive rule may refine its rows in azimuth: each row then
+        // casts n + 2n + … ≤ 2·MAX_AZIMUTH rays, and every panel may be
+        // recomputed once per doubling (at most log2(MAX_AZIMUTH/8) = 7 times)
+        let max_rays_per_row = if self.max_panels > self.initial_panels {
+            2 * super::MAX_AZIMUTH as u64 * 8
+        } else {
+            az
+        };
         (
             rows.saturating_mul(az),
-            max_rows.saturating_mul(az).saturating_mul(5),
+            max_rows.saturating_mul(max_rays_per_row).saturating_mul(5),
         )
     }
 
@@ -113,7 +121,8 @@ mod tests {
         let o = VolumeOptions::default();
         let e = o.line_solves(8);
         assert_eq!(e.units, 2 * 15 * 32 * 8);
-        assert_eq!(e.max_units, (2 * 64 - 2) * 15 * 32 * 5 * 8);
+        // the adaptive azimuth may take each row to 2·1024·8 rays
+        assert_eq!(e.max_units, (2 * 64 - 2) * 15 * (2 * 1024 * 8) * 5 * 8);
         assert!(e.seconds.is_finite() && e.max_seconds >= e.seconds);
         let l = e.line();
         assert!(
