@@ -14,6 +14,7 @@ pub mod noise;
 pub mod observability;
 pub mod pose_set;
 pub mod precision;
+pub mod residual;
 pub mod scales;
 pub mod select;
 pub mod simulate;

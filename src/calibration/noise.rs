@@ -7,8 +7,8 @@
 //! least-squares fit is the maximum-likelihood fit for independent Gaussian
 //! noise and `σ̂²·(JᵀWJ)⁻¹` is the covariance of the estimate.
 
-use super::identify::ResidualKind;
 use super::measurements::{Measurement, Observation};
+use super::residual::ResidualKind;
 use crate::units::Unit;
 use serde::Serialize;
 

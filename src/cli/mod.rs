@@ -768,6 +768,7 @@ pub fn main() -> ExitCode {
         Command::Accuracy(a) => accuracy::run(a, global),
         Command::Observe(a) => observe::run(a, global),
         Command::Identify(a) => identify::run(a, global),
+        Command::SelectPoses(a) if a.add.is_some() => select_add::run(a, global),
         Command::SelectPoses(a) => select_poses::run(a, global),
         Command::Compensate(a) => compensate::run(a, global),
         Command::Design(a) => design::run(a, global),

@@ -8,37 +8,39 @@ use super::progress::bar;
 use super::select_poses::{criteria_json, input, num, pose_row, show, Args};
 use super::{check_new_file, print_json, write_new_file, CliError, Global};
 use serde_json::json;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use stewart_opt::calibration::select::{
-    augment, criteria, information, random_set, sample_candidates, scaled_blocks, CandidateOptions,
-    Criterion, SelectOptions, SelectStatus,
+    augment, criteria, information, random_set, sample_candidates, scaled_blocks, SelectOptions,
+    SelectStatus,
 };
-use stewart_opt::model::Model;
 use stewart_opt::pose::Pose;
-use stewart_opt::poses::{read_poses, CsvLimits, POSE_COLUMNS};
+use stewart_opt::poses::POSE_COLUMNS;
 use stewart_opt::report::svg::{Mark, Plot, Series};
 use stewart_opt::report::Report;
-use stewart_opt::Platform;
 
 /// Random additions the augmentation is compared with.
 const RANDOM_ADDITIONS: usize = 200;
 
 #[allow(clippy::too_many_arguments)]
-pub fn run(
-    args: &Args,
-    global: Global,
-    platform: &Platform,
-    model: &Model,
-    free: &[usize],
-    criterion: Criterion,
-    copts: &CandidateOptions,
-    add: usize,
-    existing: &Path,
-) -> Result<(), CliError> {
-    let fixed: Vec<Pose> = read_poses(existing, &CsvLimits::default())
-        .map_err(CliError::File)?
+pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
+    let (Some(add), Some(existing)) = (args.add, args.poses.as_deref()) else {
+        return Err(CliError::Arg {
+            arg: "--add".into(),
+            message: "needs --poses EXISTING.csv".into(),
+        });
+    };
+    let super::select_poses::Setup {
+        platform,
+        criterion,
+        copts,
+        model,
+        free,
+    } = super::select_poses::setup(args)?;
+    let (platform, model, free, copts) = (&platform, &model, &free[..], &copts);
+    // The one pose reader and its range rules (as ik and check).
+    let fixed: Vec<Pose> = super::io::read_pose_rows_for(existing, platform)?
         .into_iter()
-        .map(|(_, p)| p)
+        .map(|(_, a)| super::io::pose_from(a))
         .collect();
     let sopts = SelectOptions {
         count: add + fixed.len(),

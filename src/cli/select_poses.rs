@@ -106,7 +106,19 @@ pub(super) fn criteria_json(c: &CriteriaValues) -> Value {
     })
 }
 
-pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
+/// What `select-poses` and `select-poses --add` both start from, checked
+/// before any work.
+pub(super) struct Setup {
+    pub platform: stewart_opt::Platform,
+    pub criterion: Criterion,
+    pub copts: CandidateOptions,
+    pub model: stewart_opt::model::Model,
+    pub free: Vec<usize>,
+}
+
+/// Read and check the platform, criterion, method, output paths, candidate
+/// options, model and free set.
+pub(super) fn setup(args: &Args) -> Result<Setup, CliError> {
     let platform = load_platform(&args.platform)?;
     let criterion = Criterion::parse(&args.criterion).ok_or_else(|| CliError::Arg {
         arg: "--criterion".into(),
@@ -141,13 +153,26 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     };
     copts.validate().map_err(input)?;
     let model = build_model(&platform, &args.model)?;
-    let names = model.parameter_names();
     let free = free_parameters(&model, args.free.as_deref()).map_err(input)?;
-    if let (Some(add), Some(existing)) = (args.add, &args.poses) {
-        return super::select_add::run(
-            args, global, &platform, &model, &free, criterion, &copts, add, existing,
-        );
-    }
+    Ok(Setup {
+        platform,
+        criterion,
+        copts,
+        model,
+        free,
+    })
+}
+
+/// `select-poses` without `--add` (that is [`super::select_add::run`]).
+pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
+    let Setup {
+        platform,
+        criterion,
+        copts,
+        model,
+        free,
+    } = setup(args)?;
+    let names = model.parameter_names();
     let count = args.count.unwrap_or(0);
     let sopts = SelectOptions {
         count,

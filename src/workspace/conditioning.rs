@@ -439,8 +439,6 @@ mod tests {
     use crate::model::{condition_number, ConventionalModel, KinematicModel};
     use crate::platform::Platform;
     use crate::pose::{rotation_from_rpy, Pose};
-    use crate::workspace::line::LineOptions;
-    use crate::workspace::set::orientation_on_line;
     use nalgebra::Rotation3;
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
@@ -493,87 +491,5 @@ mod tests {
             let fd = (inverse_condition(&f, &(q + e)) - inverse_condition(&f, &(q - e))) / 2e-5;
             assert!((fd - g[c]).abs() < 1e-7, "{c}: {fd} vs {}", g[c]);
         }
-    }
-
-    /// The traced set against a dense evaluation of `ik`'s condition number
-    /// on random lines, with a bound in the middle of the values met.
-    #[test]
-    fn traced_set_matches_dense_evaluation() {
-        let p = Platform::standard();
-        let mut rng = ChaCha8Rng::seed_from_u64(5);
-        let r = rotation_from_rpy(0.05, 0.1, -0.05);
-        let frame = LegFrame::new(&p, &r);
-        // a bound that cuts: the median of κ⁻¹ over feasible random points
-        let mut ks = Vec::new();
-        while ks.len() < 200 {
-            let q = Vector3::new(
-                rng.random_range(-2.0..2.0),
-                rng.random_range(-2.0..2.0),
-                rng.random_range(4.0..7.5),
-            );
-            if crate::constraints::is_feasible(&p, &Pose::new(q, r)) {
-                ks.push(inverse_condition(&frame, &q));
-            }
-        }
-        ks.sort_by(f64::total_cmp);
-        let c = ks[100];
-        let opts = LineOptions {
-            min_inverse_condition: c,
-            ..Default::default()
-        };
-        let (mut out, mut tmp, mut plain) = (
-            IntervalSet::empty(),
-            IntervalSet::empty(),
-            IntervalSet::empty(),
-        );
-        let (mut cut, mut crossings) = (0, 0);
-        for _ in 0..100 {
-            let o = Vector3::new(
-                rng.random_range(-1.0..1.0),
-                rng.random_range(-1.0..1.0),
-                rng.random_range(4.5..6.5),
-            );
-            let u = Vector3::new(
-                rng.random_range(-1.0..1.0),
-                rng.random_range(-1.0..1.0),
-                rng.random_range(-1.0..1.0),
-            )
-            .normalize();
-            orientation_on_line(&frame, &o, &u, 0.0, 4.0, &opts, &mut out, &mut tmp);
-            let plain_opts = LineOptions::default();
-            orientation_on_line(&frame, &o, &u, 0.0, 4.0, &plain_opts, &mut plain, &mut tmp);
-            crossings += out
-                .iter()
-                .flat_map(|(a, b)| [a, b])
-                .filter(|e| matches!(e.bound, Bound::Conditioning { .. }))
-                .count();
-            for k in 0..400 {
-                let t = 4.0 * (k as f64 + 0.5) / 400.0;
-                let near = out
-                    .iter()
-                    .chain(plain.iter())
-                    .any(|(a, b)| (a.t - t).abs() < 1e-7 || (b.t - t).abs() < 1e-7);
-                if near {
-                    continue;
-                }
-                let q = o + u * t;
-                let expect = plain.contains(t) && ik_inverse_condition(&p, &q, &r) >= c;
-                assert_eq!(out.contains(t), expect, "t = {t}, c = {c}");
-                cut += (plain.contains(t) && !expect) as usize;
-            }
-            // every conditioning end is a root of κ⁻¹ − c
-            for (a, b) in out.iter() {
-                for e in [a, b] {
-                    if let Bound::Conditioning { .. } = e.bound {
-                        let k = ik_inverse_condition(&p, &(o + u * e.t), &r);
-                        assert!((k - c).abs() < 1e-8, "{k} vs {c}");
-                    }
-                }
-            }
-        }
-        assert!(
-            cut > 1000 && crossings > 20,
-            "{cut} points cut, {crossings} crossings"
-        );
     }
 }

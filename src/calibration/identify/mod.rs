@@ -88,16 +88,7 @@ use problem::{unit_weights, Borrowed, FrameUnknowns, Problem, Recorder};
 use serde::Serialize;
 use std::sync::{Arc, Mutex};
 
-/// Which residual to minimise (see the module docs).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Default)]
-#[serde(rename_all = "kebab-case")]
-pub enum ResidualKind {
-    /// Measured pose against forward kinematics of the readings (eqs. 5.3–5.12).
-    #[default]
-    Pose,
-    /// Readings against inverse kinematics of the measured pose.
-    Inverse,
-}
+pub use super::residual::ResidualKind;
 
 /// The least-squares solver.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Default)]

@@ -4,8 +4,8 @@
 //! row multiplied by its weight (`1/σ` of its channel, times the square
 //! root of its robust weight).
 
-use super::ResidualKind;
 use crate::calibration::measurements::{Measurement, Observation};
+use crate::calibration::residual::ResidualKind;
 use crate::model::forward::forward_kinematics;
 use crate::model::sensitivity::{pose_error_jacobian, twist_jacobian};
 use crate::model::{FkOptions, KinematicModel, ModelError};
