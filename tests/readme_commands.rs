@@ -297,7 +297,17 @@ fn every_flag_the_readme_names_exists_and_help_is_clean() {
     // flags aside)
     let all: String = helps.values().chain([&top]).cloned().collect();
     for f in flags_in(&md) {
-        if ["--release", "--locked", "--path", "--example", "--help"].contains(&f.as_str()) {
+        if [
+            "--release",
+            "--locked",
+            "--path",
+            "--example",
+            "--help",
+            "--lib",
+            "--no-default-features",
+        ]
+        .contains(&f.as_str())
+        {
             continue;
         }
         assert!(
