@@ -752,7 +752,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         "standardised residuals per measurement row (position then rotation components, or readings), their RMS score and robust weight",
     )
     .map_err(fail)?;
-            rep.json("identify.json", &doc, "the JSON result of identify")
+            rep.json("identify.json", &super::without_timing(&doc), "the JSON result of identify (without the timed work estimate, so the report is reproducible)")
                 .map_err(fail)?;
             Some(
                 rep.finish(&format!("stewart-opt reports: {}", platform.name()), None)

@@ -205,6 +205,17 @@ fn lib_flag(e: &stewart_opt::Error) -> Option<&'static str> {
         .map(|(_, g)| g)
 }
 
+/// `doc` without its `estimate` key: a pilot-timed estimate differs from run
+/// to run, so report files (which `reports/regenerate.sh` rebuilds byte for
+/// byte) leave it out; the `--json` output keeps it.
+pub fn without_timing(doc: &serde_json::Value) -> serde_json::Value {
+    let mut d = doc.clone();
+    if let Some(m) = d.as_object_mut() {
+        m.remove("estimate");
+    }
+    d
+}
+
 /// Print a work estimate on stderr before long work, unless `--quiet`
 /// (with `--json` too: stdout stays one object, which carries the estimate).
 pub fn announce(estimate: &stewart_opt::estimate::Estimate, global: Global) {

@@ -380,7 +380,11 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     };
     let mut rep = Report::in_dir(&out_dir, "observe", "Observability").map_err(fail)?;
     stewart_opt::report::observe::write(&mut rep, &view).map_err(fail)?;
-    rep.json("observe.json", &doc, "the JSON result of observe")
+    rep.json(
+        "observe.json",
+        &super::without_timing(&doc),
+        "the JSON result of observe (without the timed work estimate, so the report is reproducible)",
+    )
         .map_err(fail)?;
     let dir = rep
         .finish(&format!("stewart-opt reports: {}", platform.name()), None)
