@@ -433,28 +433,33 @@ impl Tracer<'_> {
     }
 }
 
+/// `1/condition_number` of the model's Jacobian as `ik` computes it: the
+/// independent reference of this file's tests and of `set.rs`'s.
+#[cfg(test)]
+pub(crate) fn ik_inverse_condition(
+    p: &crate::platform::Platform,
+    q: &Vector3<f64>,
+    r: &nalgebra::Rotation3<f64>,
+) -> f64 {
+    use crate::model::{condition_number, ConventionalModel, KinematicModel};
+    let j = ConventionalModel::new(p)
+        .readings_jacobian(&crate::pose::Pose::new(*q, *r))
+        .unwrap();
+    let c = condition_number(&j, p.plate_radius());
+    if c.is_finite() {
+        1.0 / c
+    } else {
+        0.0
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::{condition_number, ConventionalModel, KinematicModel};
     use crate::platform::Platform;
-    use crate::pose::{rotation_from_rpy, Pose};
-    use nalgebra::Rotation3;
+    use crate::pose::rotation_from_rpy;
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
-
-    /// `1/condition_number` of the model's Jacobian, as `ik` computes it.
-    fn ik_inverse_condition(p: &Platform, q: &Vector3<f64>, r: &Rotation3<f64>) -> f64 {
-        let j = ConventionalModel::new(p)
-            .readings_jacobian(&Pose::new(*q, *r))
-            .unwrap();
-        let c = condition_number(&j, p.plate_radius());
-        if c.is_finite() {
-            1.0 / c
-        } else {
-            0.0
-        }
-    }
 
     #[test]
     fn agrees_with_ik_condition_number() {

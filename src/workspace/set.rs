@@ -129,28 +129,14 @@ pub fn set_on_line(
 /// (moved here from `conditioning.rs`: that file is below this one).
 #[cfg(test)]
 mod conditioning_tests {
-    use crate::model::{condition_number, ConventionalModel, KinematicModel};
     use crate::platform::Platform;
     use crate::pose::{rotation_from_rpy, Pose};
-    use crate::workspace::conditioning::inverse_condition;
+    use crate::workspace::conditioning::{ik_inverse_condition, inverse_condition};
     use crate::workspace::line::{Bound, IntervalSet, LegFrame, LineOptions};
     use crate::workspace::set::orientation_on_line;
-    use nalgebra::{Rotation3, Vector3};
+    use nalgebra::Vector3;
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
-
-    /// `1/condition_number` of the model's Jacobian, as `ik` computes it.
-    fn ik_inverse_condition(p: &Platform, q: &Vector3<f64>, r: &Rotation3<f64>) -> f64 {
-        let j = ConventionalModel::new(p)
-            .readings_jacobian(&Pose::new(*q, *r))
-            .unwrap();
-        let c = condition_number(&j, p.plate_radius());
-        if c.is_finite() {
-            1.0 / c
-        } else {
-            0.0
-        }
-    }
 
     /// The traced set against a dense evaluation of `ik`'s condition number
     /// on random lines, with a bound in the middle of the values met.
