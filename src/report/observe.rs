@@ -6,7 +6,7 @@
 //! observability (spectrum with the noise floor, O1–O5).
 //!
 //! Figures use the helpers of [`super::svg`]; values that span decades are
-//! drawn as log10 with the axis saying so.
+//! drawn on log axes.
 
 use super::svg::{Mark, Plot, Series};
 use super::{Report, ReportError};
@@ -65,10 +65,6 @@ pub fn unit_of(kind: ParameterKind, unit: &str) -> &str {
         ParameterKind::Angle => "deg",
         _ => unit,
     }
-}
-
-fn log10(v: f64) -> f64 {
-    v.max(1e-300).log10()
 }
 
 fn fmt_opt(v: Option<f64>) -> String {
@@ -136,9 +132,10 @@ pub fn write(rep: &mut Report, v: &ObserveView) -> Result<(), ReportError> {
         let mut t = String::from("\n### Pose sets side by side\n\n| set | file | poses | rank | effective rank | determined | poor | undetermined | median σ/scale | worst σ/scale | O1 |\n|---|---|---|---|---|---|---|---|---|---|---|\n");
         let mut plot = Plot::new(
             "Expected standard error of each parameter, sorted, per pose set (lower is better)",
-            "parameters, best determined first",
-            "log10 (expected standard error / scale)",
-        );
+            "parameters, best determined first (count)",
+            "expected standard error / scale (dimensionless)",
+        )
+        .log_y();
         for (k, s) in v.sets.iter().enumerate() {
             let p = &s.assessment.precision;
             let (d, po, u) = p.counts();
@@ -161,7 +158,8 @@ pub fn write(rep: &mut Report, v: &ObserveView) -> Result<(), ReportError> {
                     format!("{} ({})", s.key, s.label),
                     r.iter()
                         .enumerate()
-                        .map(|(i, x)| ((i + 1) as f64, log10(*x)))
+                        .filter(|(_, x)| **x > 0.0)
+                        .map(|(i, x)| ((i + 1) as f64, *x))
                         .collect(),
                 )
                 .with_colour(k),
@@ -169,7 +167,7 @@ pub fn write(rep: &mut Report, v: &ObserveView) -> Result<(), ReportError> {
         }
         let n = v.sets[0].assessment.names.len() as f64;
         plot = plot.with(
-            Series::new("scale (tolerance)", vec![(1.0, 0.0), (n, 0.0)])
+            Series::new("scale (tolerance)", vec![(1.0, 1.0), (n, 1.0)])
                 .with_mark(Mark::Line)
                 .with_colour(7),
         );
@@ -237,15 +235,27 @@ fn write_set(
         ));
     }
     rep.text(&t);
+    // parameters are discrete items: markers, on an axis named by parameter
+    // where the names fit (else by their row in the table)
+    let named = m <= 48;
+    let x_of = |c: usize| if named { c as f64 } else { (c + 1) as f64 };
     let mut plot = Plot::new(
         format!("Expected standard error per parameter{head}"),
-        "parameter index (order of the table)",
-        "log10 (expected standard error / scale)",
-    );
+        if named {
+            "parameter"
+        } else {
+            "parameter (row of the table)"
+        },
+        "expected standard error / scale (dimensionless)",
+    )
+    .log_y();
+    if named {
+        plot = plot.named_x(a.names.clone());
+    }
     for (status, colour) in [(ParameterStatus::Determined, 2), (ParameterStatus::Poor, 1)] {
         let pts: Vec<(f64, f64)> = (0..m)
             .filter(|&c| p.status[c] == status)
-            .filter_map(|c| p.ratios[c].map(|r| ((c + 1) as f64, log10(r))))
+            .filter_map(|c| p.ratios[c].filter(|r| *r > 0.0).map(|r| (x_of(c), r)))
             .collect();
         if !pts.is_empty() {
             plot = plot.with(
@@ -256,14 +266,17 @@ fn write_set(
         }
     }
     plot = plot.with(
-        Series::new("scale (tolerance)", vec![(1.0, 0.0), (m as f64, 0.0)])
-            .with_mark(Mark::Line)
-            .with_colour(7),
+        Series::new(
+            "scale (tolerance)",
+            vec![(x_of(0), 1.0), (x_of(m.saturating_sub(1)), 1.0)],
+        )
+        .with_mark(Mark::Line)
+        .with_colour(7),
     );
     rep.plot(
         &format!("observe_parameters{sfx}.svg"),
         &plot,
-        "each parameter's expected standard error over its scale (log10; below 0: determined to better than its tolerance); undetermined parameters are not drawn",
+        "each parameter's expected standard error over its scale (log axis; below 1: determined to better than its tolerance); undetermined parameters are not drawn",
     )?;
     rep.csv(
         &format!("observe_parameters{sfx}.csv"),
@@ -466,9 +479,10 @@ fn write_spectrum(rep: &mut Report, v: &ObserveView) -> Result<(), ReportError> 
     let several = v.sets.len() > 1;
     let mut plot = Plot::new(
         "Spectrum of the whitened scaled identification Jacobian, with the noise floor",
-        "direction (strongest first)",
-        "log10 whitened singular value (signal per unit of noise)",
-    );
+        "direction, strongest first (count)",
+        "whitened singular value (signal per unit of noise)",
+    )
+    .log_y();
     let mut m = 1.0f64;
     for (k, s) in v.sets.iter().enumerate() {
         let p = &s.assessment.precision;
@@ -478,7 +492,7 @@ fn write_spectrum(rep: &mut Report, v: &ObserveView) -> Result<(), ReportError> 
             .iter()
             .enumerate()
             .filter(|(_, x)| **x > 0.0)
-            .map(|(i, x)| ((i + 1) as f64, log10(*x)))
+            .map(|(i, x)| ((i + 1) as f64, *x))
             .collect();
         let name = if several {
             format!("{} whitened singular values", s.key)
@@ -488,7 +502,7 @@ fn write_spectrum(rep: &mut Report, v: &ObserveView) -> Result<(), ReportError> 
         plot = plot.with(Series::new(name, pts).with_colour(k));
     }
     let p0 = &v.sets[0].assessment.precision;
-    let f = log10(p0.noise_floor);
+    let f = p0.noise_floor;
     plot = plot.with(
         Series::new(
             "noise floor (standard error = 1 scale unit)",
@@ -500,7 +514,7 @@ fn write_spectrum(rep: &mut Report, v: &ObserveView) -> Result<(), ReportError> 
     // the round-off line only where something is below it (else it only
     // squeezes the scale)
     if p0.threshold > 0.0 && p0.rank < p0.whitened_singular_values.len() {
-        let th = log10(p0.threshold);
+        let th = p0.threshold;
         plot = plot.with(
             Series::new(
                 "round-off threshold (numerical rank)",
@@ -536,7 +550,7 @@ fn write_spectrum(rep: &mut Report, v: &ObserveView) -> Result<(), ReportError> 
     rep.plot(
         "observe_spectrum.svg",
         &plot,
-        "singular values of the whitened scaled Jacobian (log10) with the noise floor (directions above it are resolvable: the effective rank) and the round-off threshold (the numerical rank)",
+        "singular values of the whitened scaled Jacobian (log axis) with the noise floor (directions above it are resolvable: the effective rank) and the round-off threshold (the numerical rank)",
     )?;
     let rows: Vec<Vec<String>> = v
         .sets
