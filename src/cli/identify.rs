@@ -185,10 +185,9 @@ pub fn shown(kind: ParameterKind, v: f64) -> f64 {
     }
 }
 
-/// The observability part of the JSON (keys of the issue).
-pub fn observability_json(o: &Observability) -> Value {
-    let combos: Vec<Value> = o
-        .null_space
+/// The null-space combinations, one `{name: coefficient}` object each.
+pub fn null_space_json(o: &Observability) -> Vec<Value> {
+    o.null_space
         .iter()
         .map(|c| {
             let mut m = Map::new();
@@ -197,7 +196,12 @@ pub fn observability_json(o: &Observability) -> Value {
             }
             Value::Object(m)
         })
-        .collect();
+        .collect()
+}
+
+/// The observability part of the JSON (keys of the issue).
+pub fn observability_json(o: &Observability) -> Value {
+    let combos = null_space_json(o);
     json!({
         "rank": o.rank,
         "parameters": o.names.len(),

@@ -89,17 +89,7 @@ fn set_json(a: &Assessment, kinds: &[ParameterKind], recommendation: &str) -> Va
         }
         Value::Object(m)
     };
-    let null_space: Vec<Value> = o
-        .null_space
-        .iter()
-        .map(|c| {
-            let mut m = Map::new();
-            for (n, v) in c {
-                m.insert(n.clone(), json!(v));
-            }
-            Value::Object(m)
-        })
-        .collect();
+    let null_space = super::identify::null_space_json(o);
     json!({
         "rank": o.rank,
         "effective_rank": p.effective_rank,

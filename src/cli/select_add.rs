@@ -6,9 +6,8 @@
 
 use super::progress::bar;
 use super::select_poses::{criteria_json, input, num, pose_row, show, Args};
-use super::{check_new_file, print_json, write_new_file, CliError, Global};
+use super::{print_json, write_new_file, CliError, Global};
 use serde_json::json;
-use std::path::PathBuf;
 use stewart_opt::calibration::select::{
     augment, criteria, information, random_set, sample_candidates, scaled_blocks, SelectOptions,
     SelectStatus,
@@ -59,20 +58,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
             ),
         });
     }
-    if let Some(out) = &args.out {
-        check_new_file(out, "--out")?;
-    }
-    let report_dir = (!args.no_report).then(|| {
-        args.report.clone().unwrap_or_else(|| {
-            PathBuf::from("reports")
-                .join(platform.name())
-                .join("select_poses")
-        })
-    });
-    let report_out = match &report_dir {
-        Some(d) => Some(super::output_dir(d, global)?),
-        None => None,
-    };
+    let (report_dir, report_out) = super::select_poses::check_outputs(args, platform, global)?;
     // Work counted by every factor: candidates × poses of the union.
     stewart_opt::work::check_product(
         "candidate-pose pairs",

@@ -163,6 +163,32 @@ pub(super) fn setup(args: &Args) -> Result<Setup, CliError> {
     })
 }
 
+/// The output paths of `select-poses` (with or without `--add`), checked
+/// before any work: `--out` must be a new file, the report folder
+/// (`--report`, default `reports/<platform>/select_poses/`) one this
+/// program may write. `None` with `--no-report`.
+pub(super) fn check_outputs(
+    args: &Args,
+    platform: &stewart_opt::Platform,
+    global: Global,
+) -> Result<(Option<PathBuf>, Option<stewart_opt::report::OutputDir>), CliError> {
+    if let Some(out) = &args.out {
+        check_new_file(out, "--out")?;
+    }
+    let report_dir = (!args.no_report).then(|| {
+        args.report.clone().unwrap_or_else(|| {
+            PathBuf::from("reports")
+                .join(platform.name())
+                .join("select_poses")
+        })
+    });
+    let report_out = match &report_dir {
+        Some(d) => Some(super::output_dir_for(d, global, "--report")?),
+        None => None,
+    };
+    Ok((report_dir, report_out))
+}
+
 /// `select-poses` without `--add` (that is [`super::select_add::run`]).
 pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     let Setup {
@@ -181,21 +207,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     };
     // K against the parameters and N before any work
     sopts.validate(args.candidates, free.len()).map_err(input)?;
-    if let Some(out) = &args.out {
-        check_new_file(out, "--out")?;
-    }
-    let report_dir = (!args.no_report).then(|| {
-        args.report.clone().unwrap_or_else(|| {
-            PathBuf::from("reports")
-                .join(platform.name())
-                .join("select_poses")
-        })
-    });
-    // The report folder is checked before any work (the one mechanism).
-    let report_out = match &report_dir {
-        Some(d) => Some(super::output_dir_for(d, global, "--report")?),
-        None => None,
-    };
+    let (report_dir, report_out) = check_outputs(args, &platform, global)?;
 
     // Work counted by every factor: candidates × selected poses.
     stewart_opt::work::check_product(
