@@ -242,7 +242,33 @@ pub fn analyse(
             names.len()
         )));
     }
-    let (mut sv, v) = svd(j)?;
+    let (sv, v) = svd(j)?;
+    analyse_with_svd(j, names, poses, options, sv, &v)
+}
+
+/// [`analyse`] with the SVD of `j` already computed (as [`svd`] returns
+/// it: singular values descending, right singular vectors as the columns
+/// of an `m × m` matrix): identification analyses its final Jacobian with
+/// the one SVD it also takes the step, leverages and covariance from.
+pub fn analyse_with_svd(
+    j: &DMatrix<f64>,
+    names: &[String],
+    poses: usize,
+    options: &ObservabilityOptions,
+    mut sv: Vec<f64>,
+    v: &DMatrix<f64>,
+) -> Result<Observability, CalibrationError> {
+    options.validate()?;
+    let m = j.ncols();
+    if names.len() != m || v.nrows() != m || v.ncols() != m || sv.is_empty() || sv.len() > m {
+        return Err(CalibrationError::BadInput(format!(
+            "{} names, a {}×{} V and {} singular values for {m} columns",
+            names.len(),
+            v.nrows(),
+            v.ncols(),
+            sv.len()
+        )));
+    }
     sv.resize(m, 0.0);
     let s1 = sv[0];
     let threshold = options.rank_tolerance * s1;

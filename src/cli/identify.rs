@@ -14,6 +14,7 @@ use stewart_opt::calibration::{
     Measurements, Method, NoiseModel, Observability, Observation, Regularisation, ResidualKind,
 };
 use stewart_opt::model::{Model, ParameterKind};
+use stewart_opt::report::identify::{noise_text, parameter_error, IdentifyView};
 use stewart_opt::report::svg::{Mark, Plot, Series};
 use stewart_opt::report::Report;
 use stewart_opt::tolerance::ToleranceProblem;
@@ -543,13 +544,9 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     }
     let truth_u = truth.as_ref().map(|t| t.parameters());
     let free_error = |vals: &[f64]| -> Option<f64> {
-        truth_u.as_ref().map(|t| {
-            vals.iter()
-                .zip(&r.free)
-                .map(|(v, &k)| ((v - t[k]) / scales[k]).powi(2))
-                .sum::<f64>()
-                .sqrt()
-        })
+        truth_u
+            .as_ref()
+            .map(|t| parameter_error(t.as_slice(), scales.as_slice(), &r.free, vals))
     };
     let history: Vec<Value> = r
         .history
@@ -599,163 +596,23 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     let dir = match &out_dir {
         None => None,
         Some(out_dir) => {
-            let mut rep = Report::in_dir(out_dir, "identify", "Parameter identification")
-                .map_err(|e| CliError::Failed(e.to_string()))?;
-            rep.text(&format!(
-        "Model `{}`, {} free parameters, {} measurements from `{}`, residual `{}` ({}), solver `{:?}`, regularisation `{:?}`.\n\nStatus: **{}**; rank {} of {}; {} iterations; residual RMS {:.4e} → {:.4e} {units} (unweighted; rotation rows in rad).\n\nThe pose residual is the right choice when the pose measurement carries the noise; the inverse residual when the leg readings do. Lengths in {units}, angles in degrees; residual rows weighted by 1/σ of their channel; standard errors from the weighted fit.\n\nNoise model (1σ): {}.\n",
-        model.model_name(), r.names.len(), data.rows.len(), args.measurements.display(),
-        match options.residual { ResidualKind::Pose => "pose", ResidualKind::Inverse => "inverse" },
-        match options.residual { ResidualKind::Pose => "measured pose vs forward kinematics, eqs. 5.3-5.12", ResidualKind::Inverse => "readings vs inverse kinematics of the measured pose" },
-        options.method, options.regularisation, r.status.name(), r.rank, r.names.len(), r.iterations, r.residual_rms_before, r.residual_rms_after, noise_text(&r, units),
-    ));
-            if !r.outliers.is_empty() {
-                rep.text(&format!("Outliers (standardised residual beyond the χ² 99.9 % quantile of their row): {}.\n", r.outliers.iter().map(|o| format!("row {} (line {}, score {:.1})", o.row, o.line, o.score)).collect::<Vec<_>>().join(", ")));
-            }
-            for w in &r.warnings {
-                rep.text(&format!("**Warning:** {w}\n"));
-            }
-            if args.frames {
-                rep.text(&format!("Measurement frames identified (`tracker.*`: pose of {{B}} in the tracker frame; `plate_target.*`: target frame in {{P}}; translations in {units}, rotation vectors in degrees). Their gauge freedom (rigid motions of the base and plate joints that the frames absorb) was fixed by holding {} at their start values.\n", if r.gauge_fixed.is_empty() { "nothing".to_string() } else { r.gauge_fixed.join(", ") }));
-            }
-            if !undetermined.is_empty() {
-                rep.text(&format!(
-                    "Not determined by the data (null-space combinations, scaled units): {}\n",
-                    r.observability
-                        .null_space
-                        .iter()
-                        .map(Observability::combination_text)
-                        .collect::<Vec<_>>()
-                        .join("; ")
-                ));
-            }
             let fail = |e: stewart_opt::report::ReportError| CliError::Failed(e.to_string());
-            // one quantity per axis: the residual and (with --truth) the
-            // parameter error in panels of their own, each on a log axis
-            let mut conv = vec![Plot::new(
-                "residual RMS",
-                "iteration",
-                format!("residual RMS [{units}]"),
-            )
-            .log_y()
-            .with(Series::new(
-                "residual RMS",
-                r.history
-                    .iter()
-                    .map(|h| (h.iteration as f64, h.residual_rms.max(1e-20)))
-                    .collect(),
-            ))];
-            if truth_u.is_some() {
-                conv.push(
-                    Plot::new(
-                        "parameter error against the truth",
-                        "iteration",
-                        "parameter error norm (in parameter scales)",
-                    )
-                    .log_y()
-                    .with(Series::new(
-                        "parameter error norm",
-                        r.history
-                            .iter()
-                            .filter_map(|h| {
-                                free_error(&h.free_values)
-                                    .map(|e| (h.iteration as f64, e.max(1e-20)))
-                            })
-                            .collect(),
-                    )),
-                );
-            }
-            rep.panels("identify_convergence.svg", "Identification convergence", &conv, "residual RMS (and parameter error norm with --truth) vs iteration, as the seed's Figs. 5.3, 5.8, 5.9").map_err(fail)?;
-            rep.csv(
-                "identify_history.csv",
-                &["iteration", "residual_rms", "parameter_error_scaled"],
-                r.history.iter().map(|h| {
-                    vec![
-                        h.iteration.to_string(),
-                        format!("{:e}", h.residual_rms),
-                        free_error(&h.free_values)
-                            .map(|e| format!("{e:e}"))
-                            .unwrap_or_default(),
-                    ]
-                }),
-                "the data of identify_convergence.svg",
-            )
-            .map_err(fail)?;
-            rep.csv(
-                "identify_parameters.csv",
-                &["name", "kind", "start", "identified", "std_error", "truth"],
-                r.names.iter().enumerate().map(|(c, n)| {
-                    let k = kind_of(c);
-                    let st = if c < r.free.len() {
-                        shown(k, start[r.free[c]])
-                    } else {
-                        f64::NAN
-                    };
-                    let tr = truth_u
-                        .as_ref()
-                        .and_then(|t| (c < r.free.len()).then(|| shown(k, t[r.free[c]])));
-                    vec![
-                        n.clone(),
-                        format!("{k:?}").to_lowercase(),
-                        if st.is_finite() {
-                            format!("{st:?}")
-                        } else {
-                            String::new()
-                        },
-                        format!("{:?}", shown(k, r.values[c])),
-                        r.std_errors[c]
-                            .map(|s| format!("{:e}", shown(k, s)))
-                            .unwrap_or_default(),
-                        tr.map(|t| format!("{t:?}")).unwrap_or_default(),
-                    ]
-                }),
-                &format!(
-                    "identified parameters ({units}, degrees), standard errors, start and truth"
-                ),
-            )
-            .map_err(fail)?;
-            if let Some(t) = &truth_u {
-                let pts = |vals: &dyn Fn(usize) -> f64| -> Vec<(f64, f64)> {
-                    r.free
-                        .iter()
-                        .enumerate()
-                        .map(|(c, &k)| (c as f64, (vals(c) - t[k]) / scales[k]))
-                        .collect()
-                };
-                let plot = Plot::new(
-            "Parameter errors before and after identification (in units of the parameter scales)",
-            "parameter",
-            "error / scale (dimensionless)",
-        )
-        .linear_y()
-        .named_x(r.names[..r.free.len()].to_vec())
-        .with(
-            Series::new("initial", pts(&|c| start[r.free[c]]))
-                .with_mark(stewart_opt::report::svg::Mark::Points),
-        )
-        .with(
-            Series::new("final", pts(&|c| r.values[c]))
-                .with_mark(stewart_opt::report::svg::Mark::Points),
-        );
-                rep.plot(
-                    "identify_errors.svg",
-                    &plot,
-                    "initial and final parameter errors, as the seed's Figs. 5.5 and 5.7",
-                )
-                .map_err(fail)?;
-            }
-            rep.csv(
-        "identify_residuals.csv",
-        &["row", "line", "score", "weight", "s1", "s2", "s3", "s4", "s5", "s6"],
-        r.residuals.iter().map(|q| {
-            let mut v = vec![q.row.to_string(), q.line.to_string(), format!("{:e}", q.score), format!("{:e}", q.weight)];
-            let comps: Vec<f64> = q.position.iter().flatten().chain(q.rotation.iter().flatten()).chain(q.reading.iter().flatten()).copied().collect();
-            v.extend(comps.iter().map(|c| format!("{c:e}")));
-            v.resize(10, String::new());
-            v
-        }),
-        "standardised residuals per measurement row (position then rotation components, or readings), their RMS score and robust weight",
-    )
-    .map_err(fail)?;
+            let mut rep =
+                Report::in_dir(out_dir, "identify", "Parameter identification").map_err(fail)?;
+            let view = IdentifyView {
+                result: &r,
+                options: &options,
+                model: model.model_name(),
+                unit: units,
+                measurements: args.measurements.display().to_string(),
+                poses: data.rows.len(),
+                frames: args.frames,
+                start: start.as_slice(),
+                truth: truth_u.as_ref().map(|t| t.as_slice()),
+                scales: scales.as_slice(),
+                noise_source: None,
+            };
+            stewart_opt::report::identify::write(&mut rep, &view).map_err(fail)?;
             rep.json("identify.json", &super::without_timing(&doc), "the JSON result of identify (without the timed work estimate, so the report is reproducible)")
                 .map_err(fail)?;
             Some(
@@ -920,33 +777,6 @@ fn noise_json(r: &Identification<Model>) -> Value {
         "variance_factor": n.variance_factor.is_finite().then_some(n.variance_factor),
         "passes": n.passes,
     })
-}
-
-fn noise_text(r: &Identification<Model>, units: &str) -> String {
-    let n = &r.noise;
-    let mut parts = Vec::new();
-    let tag = |e: bool| if e { "estimated" } else { "given" };
-    if let Some(s) = n.sigma.position {
-        parts.push(format!(
-            "position {s:.3e} {units} ({})",
-            tag(n.estimated[0])
-        ));
-    }
-    if let Some(s) = n.sigma.rotation {
-        parts.push(format!(
-            "rotation {:.3e}° ({})",
-            s.to_degrees(),
-            tag(n.estimated[1])
-        ));
-    }
-    if let Some(s) = n.sigma.reading {
-        parts.push(format!("reading {s:.3e} {units} ({})", tag(n.estimated[2])));
-    }
-    format!(
-        "{}; variance factor {:.3}",
-        parts.join(", "),
-        n.variance_factor
-    )
 }
 
 /// Predicted pose errors on held-out rows: the start model (through the

@@ -17,8 +17,10 @@
 //!    program leaves in every folder it writes; anything else is refused
 //!    unless the user passes `--force` ([`OutputDir::check`] with `force`).
 //! 3. **Atomic files.** Every file is written to a temporary name in the
-//!    same folder and renamed into place ([`write_atomic`]), so a reader
-//!    never sees half a file and a crash leaves the old file intact.
+//!    same folder and renamed into place, so a reader never sees half a
+//!    file. A lone file ([`write_atomic`]) is flushed before its rename; a
+//!    report's files are not flushed one by one: [`Report::finish`] flushes
+//!    the folder once ([`sync_dir`]) after the last rename.
 //!
 //! ```no_run
 //! # use stewart_opt::report::{OutputDir, Report};
@@ -33,6 +35,7 @@
 pub mod accuracy;
 pub mod design;
 pub mod design_figures;
+pub mod identify;
 pub mod observe;
 pub mod select;
 pub mod svg;
@@ -243,6 +246,31 @@ pub struct Report {
 /// Write `bytes` to `path` through a temporary file in the same folder,
 /// flushed to disk, and a rename: the file is replaced whole or not at all.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
+    write_renamed(path, bytes, true)
+}
+
+/// Flush the folder `dir` itself to disk (its entries: the renames into
+/// it). A report's files are written without a flush each and the folder
+/// is flushed once, by [`Report::finish`] (issue 16, item 7: a sync per
+/// file was most of a short command's time).
+pub fn sync_dir(dir: &Path) -> Result<(), ReportError> {
+    let io = |source| ReportError::Io {
+        path: dir.to_path_buf(),
+        source,
+    };
+    let d = std::fs::File::open(dir).map_err(io)?;
+    match d.sync_all() {
+        // Some filesystems cannot flush a folder handle; the renames are
+        // then as durable as that filesystem makes them.
+        Err(e) if e.kind() == std::io::ErrorKind::InvalidInput => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::PermissionDenied => Ok(()),
+        r => r.map_err(io),
+    }
+}
+
+/// Write through a temporary name in the same folder and a rename (whole
+/// or not at all); `sync`: flush the file's data before the rename.
+fn write_renamed(path: &Path, bytes: &[u8], sync: bool) -> Result<(), ReportError> {
     use std::io::Write;
     let io = |source| ReportError::Io {
         path: path.to_path_buf(),
@@ -256,7 +284,10 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
     let written = (|| {
         let mut f = std::fs::File::create(&tmp)?;
         f.write_all(bytes)?;
-        f.sync_all()
+        if sync {
+            f.sync_all()?;
+        }
+        Ok(())
     })();
     if let Err(e) = written {
         let _ = std::fs::remove_file(&tmp);
@@ -345,7 +376,7 @@ impl Report {
                 "report file name `{name}` is reserved for the report's own index"
             )));
         }
-        write_atomic(&self.dir.join(name), bytes)?;
+        write_renamed(&self.dir.join(name), bytes, false)?;
         self.section.entries.retain(|e| e.file != name);
         self.section.entries.push(Entry {
             file: name.into(),
@@ -455,7 +486,7 @@ impl Report {
         index.sections.insert(self.key.clone(), self.section);
         let text =
             serde_json::to_string_pretty(&index).map_err(|e| ReportError::Data(e.to_string()))?;
-        write_atomic(&index_path, text.as_bytes())?;
+        write_renamed(&index_path, text.as_bytes(), false)?;
         let mut md = format!("# {}\n\n", index.title);
         if let Some(n) = &index.notes {
             md.push_str(n.trim_end());
@@ -477,7 +508,9 @@ impl Report {
                 ));
             }
         }
-        write_atomic(&self.dir.join("README.md"), md.as_bytes())?;
+        write_renamed(&self.dir.join("README.md"), md.as_bytes(), false)?;
+        // One flush of the folder for every file of the section.
+        sync_dir(&self.dir)?;
         Ok(self.dir)
     }
 }

@@ -518,7 +518,19 @@ pub fn identify<M: KinematicModel + Clone>(
             (f, j, svd)
         }
     };
-    let obs = observability::analyse(&j, &names, data.rows.len(), &options.observability)?;
+    // The data Jacobian's rank and null space from the same SVD when it is
+    // the one factorised (no prior rows), else from its own.
+    let obs = match (problem.prior.is_none(), svd.sorted()) {
+        (true, Some((sv, v))) => observability::analyse_with_svd(
+            &j,
+            &names,
+            data.rows.len(),
+            &options.observability,
+            sv,
+            &v,
+        )?,
+        _ => observability::analyse(&j, &names, data.rows.len(), &options.observability)?,
+    };
     let faug = problem.with_prior(&z, f.clone());
     let step = svd.step(&faug, tol);
     let final_step = step.amax();

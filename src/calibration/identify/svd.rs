@@ -2,6 +2,8 @@
 //! Jacobian, shared by the final step, the hat-matrix diagonal, the
 //! covariance and the rank.
 
+#[cfg(doc)]
+use super::super::observability;
 use super::super::CalibrationError;
 use faer::Mat;
 use nalgebra::{DMatrix, DVector};
@@ -34,6 +36,26 @@ impl Svd {
             s: (0..k).map(|i| sv[i].abs()).collect(),
             v: DMatrix::from_fn(p, k, |r, c| vv[(r, c)]),
         })
+    }
+
+    /// The singular values descending and the right singular vectors in
+    /// that order as a `p × p` matrix, as [`observability::svd`] gives
+    /// them (so the rank and null space come from this SVD too); `None`
+    /// when the SVD is thin with fewer rows than columns.
+    pub(super) fn sorted(&self) -> Option<(Vec<f64>, DMatrix<f64>)> {
+        let p = self.v.nrows();
+        if self.v.ncols() != p {
+            return None;
+        }
+        let mut order: Vec<usize> = (0..p).collect();
+        order.sort_by(|&a, &b| {
+            self.s[b]
+                .partial_cmp(&self.s[a])
+                .unwrap_or(std::cmp::Ordering::Equal)
+        });
+        let values = order.iter().map(|&i| self.s[i]).collect();
+        let v = DMatrix::from_fn(p, p, |r, c| self.v[(r, order[c])]);
+        Some((values, v))
     }
 
     fn kept(&self, tol: f64) -> impl Iterator<Item = usize> + '_ {
