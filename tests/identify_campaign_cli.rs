@@ -312,3 +312,117 @@ fn a_zero_tolerance_is_held_under_the_tikhonov_prior() {
     let p = result["parameters"].as_object().unwrap();
     assert!(p.contains_key("leg1.off") && !p.contains_key("leg1.theta0"));
 }
+
+/// `--campaign FILE.toml` gives the noise (and the measurement file's
+/// unit); a flag overrides the file channel by channel; the JSON says where
+/// each σ came from; a bad value names the file, the field and the line.
+#[test]
+fn campaign_file_gives_the_noise_and_flags_override_it() {
+    let d = tmp("campaign");
+    let data = "problems/calibration_case2/measurements.csv";
+    let camp = d.join("campaign.toml");
+    std::fs::write(
+        &camp,
+        "# Case 2 tracker\n[noise]\nposition = 0.0001155\nrotation_deg = 0.016454\n",
+    )
+    .unwrap();
+    let c = camp.to_str().unwrap();
+    let args = |extra: &[&str]| {
+        let mut a = vec![
+            "identify",
+            "problems/fau.toml",
+            data,
+            "--no-report",
+            "--json",
+            "--quiet",
+            "--campaign",
+            c,
+        ];
+        a.extend_from_slice(extra);
+        run(&a)
+    };
+    // Both channels from the file: nothing estimated, one pass, the σ as given.
+    let (code, doc, err) = args(&[]);
+    assert_eq!(code, 0, "{err}");
+    let n = &doc["noise"];
+    assert_eq!(n["estimated"]["position"], false, "{n}");
+    assert_eq!(n["estimated"]["rotation"], false, "{n}");
+    assert_eq!(n["passes"], 1, "{n}");
+    assert_eq!(n["position"].as_f64(), Some(0.0001155));
+    assert!((n["rotation_deg"].as_f64().unwrap() - 0.016454).abs() < 1e-12);
+    let given = n["given_in"]["position"].as_str().unwrap();
+    assert!(given.contains("campaign.toml"), "{given}");
+    // The same fit as the flags give.
+    let (code2, flags, _) = run(&[
+        "identify",
+        "problems/fau.toml",
+        data,
+        "--no-report",
+        "--json",
+        "--quiet",
+        "--noise-position",
+        "0.0001155",
+        "--noise-rotation-deg",
+        "0.016454",
+    ]);
+    assert_eq!(code2, 0);
+    assert_eq!(doc["parameters"], flags["parameters"]);
+    assert_eq!(doc["std_errors"], flags["std_errors"]);
+    // A flag overrides the file for its channel only.
+    let (code, over, _) = args(&["--noise-position", "0.0002"]);
+    assert_eq!(code, 0);
+    assert_eq!(over["noise"]["position"].as_f64(), Some(0.0002));
+    assert_eq!(over["noise"]["given_in"]["position"], "the command line");
+    assert!(over["noise"]["given_in"]["rotation"]
+        .as_str()
+        .unwrap()
+        .contains("campaign.toml"));
+    // The report says which noise model was used and from where.
+    let out = d.join("rep");
+    let (code, _, err) = run(&[
+        "identify",
+        "problems/fau.toml",
+        data,
+        "--quiet",
+        "--campaign",
+        c,
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let readme = std::fs::read_to_string(out.join("README.md")).unwrap();
+    assert!(
+        readme.contains("Noise given in position and rotation from campaign file"),
+        "{readme}"
+    );
+    // A bad value: exit 2, file, field and line.
+    std::fs::write(&camp, "[noise]\nposition = 0.0001\nrotation_deg = -2\n").unwrap();
+    let (code, doc, _) = args(&[]);
+    assert_eq!(code, 2, "{doc}");
+    let msg = doc["error"]["message"]
+        .as_str()
+        .unwrap_or_default()
+        .to_string()
+        + &doc.to_string();
+    assert!(msg.contains("campaign.toml:3"), "{msg}");
+    assert!(msg.contains("noise.rotation_deg"), "{msg}");
+    // The file's unit: readings and positions in inches against the ft platform.
+    let inches = d.join("in.csv");
+    let mut m = Measurements::from_file(Path::new(data), &Default::default()).unwrap();
+    m.scale_lengths(12.0);
+    std::fs::write(&inches, m.to_csv()).unwrap();
+    std::fs::write(&camp, "units = \"in\"\n").unwrap();
+    let (code, doc, err) = run(&[
+        "identify",
+        "problems/fau.toml",
+        inches.to_str().unwrap(),
+        "--no-report",
+        "--json",
+        "--quiet",
+        "--campaign",
+        c,
+    ]);
+    assert_eq!(code, 0, "{err} {doc}");
+    assert_eq!(doc["status"], "converged");
+    let _ = std::fs::remove_dir_all(&d);
+}

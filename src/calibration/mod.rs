@@ -7,6 +7,7 @@
 //! name ([`crate::KinematicModel::select_parameters`]) and scaled by their
 //! tolerances or default scales ([`scales`]).
 
+pub mod campaign;
 pub mod compensate;
 pub mod identify;
 pub mod measurements;

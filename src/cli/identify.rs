@@ -7,6 +7,7 @@ use super::{
 use clap::ValueEnum;
 use serde_json::{json, Map, Value};
 use std::path::{Path, PathBuf};
+use stewart_opt::calibration::campaign::Campaign;
 use stewart_opt::calibration::identify::sanity;
 use stewart_opt::calibration::measurements::declared_unit;
 use stewart_opt::calibration::{
@@ -109,6 +110,9 @@ pub struct Args {
     /// Leg-reading noise, 1σ (platform unit; the inverse residual); default: estimated.
     #[arg(long, value_name = "S")]
     pub noise_reading: Option<f64>,
+    /// Campaign file (TOML): `[noise]` position, rotation_deg, reading (1σ, platform unit / degrees) and the measurement file's `units`; the --noise-* and --units flags override it.
+    #[arg(long, value_name = "FILE.toml")]
+    pub campaign: Option<PathBuf>,
     /// Robust loss (per measurement row, by iteratively reweighted least squares).
     #[arg(long, value_enum, default_value = "linear")]
     pub loss: LossArg,
@@ -243,6 +247,7 @@ pub fn spectrum_plot(o: &Observability) -> Plot {
 }
 
 pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
+    let clock = stewart_opt::calibration::identify::driver::Profile::start();
     let platform = load_platform(&args.platform)?;
     for (flag, v) in [
         ("--noise-position", args.noise_position),
@@ -281,13 +286,26 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         }
         None => nalgebra::Vector3::zeros(),
     };
+    let campaign = match &args.campaign {
+        Some(p) => Some(Campaign::from_file(p).map_err(CliError::File)?),
+        None => None,
+    };
     let file_unit = match &args.units {
         Some(u) => Some(parse_unit(u).ok_or_else(|| CliError::Arg {
             arg: "--units".into(),
             message: format!("unknown unit `{u}` (one of in, ft, mm, m)"),
         })?),
-        None => None,
+        None => campaign.and_then(|c| c.units),
     };
+    // The noise: a flag overrides the campaign file, channel by channel.
+    let flags = NoiseModel {
+        position: args.noise_position,
+        rotation: args.noise_rotation_deg.map(f64::to_radians),
+        reading: args.noise_reading,
+    };
+    let from_file = campaign.map(|c| c.noise).unwrap_or_default();
+    let noise = flags.or(&from_file);
+    let noise_source = noise_sources(&flags, &from_file, args.campaign.as_deref());
     let out = args.out.clone().unwrap_or_else(|| {
         PathBuf::from("reports").join(format!("{}_calibration", platform.name()))
     });
@@ -442,11 +460,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         frames: args.frames,
         tracker_start,
         target_start,
-        noise: NoiseModel {
-            position: args.noise_position,
-            rotation: args.noise_rotation_deg.map(f64::to_radians),
-            reading: args.noise_reading,
-        },
+        noise,
         loss: match args.loss {
             LossArg::Linear => Loss::Linear,
             LossArg::Huber => Loss::Huber,
@@ -506,6 +520,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         },
     );
     super::announce(&estimate, global);
+    clock.mark("CLI: reading, checks, pilot estimate");
     // A library error keeps its kind (bad input 2, failed computation 1);
     // the unit-slip and swapped-leg hints are added to its message.
     let r = identify(&model, &data, &free, &options).map_err(|e| {
@@ -519,6 +534,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
             CliError::Input(format!("{}: {e}{h}", args.measurements.display()))
         }
     })?;
+    clock.mark("CLI: identify() total");
     for w in &r.warnings {
         super::warn(w);
     }
@@ -579,7 +595,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         "final_step_scaled": r.final_step,
         "determined": determined,
         "frames": frames_json(&r, units),
-        "noise": noise_json(&r),
+        "noise": noise_json(&r, &noise_source),
         "loss": {"kind": r.loss.name(), "scale_sigma": options.loss_scale},
         "residuals": r.residuals,
         "outliers": r.outliers,
@@ -592,6 +608,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         "history": history,
         "out_params": args.out_params.as_ref().map(|p| p.display().to_string()),
     });
+    clock.mark("CLI: validation, JSON document");
     // Report folder.
     let dir = match &out_dir {
         None => None,
@@ -610,7 +627,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
                 start: start.as_slice(),
                 truth: truth_u.as_ref().map(|t| t.as_slice()),
                 scales: scales.as_slice(),
-                noise_source: None,
+                noise_source: noise_source_text(&noise_source),
             };
             stewart_opt::report::identify::write(&mut rep, &view).map_err(fail)?;
             rep.json("identify.json", &super::without_timing(&doc), "the JSON result of identify (without the timed work estimate, so the report is reproducible)")
@@ -642,6 +659,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
             stewart_opt::input::show(r.final_step)
         ))
     });
+    clock.mark("CLI: report, parameter file");
     if global.json {
         match &failure {
             // The result beside the error: nothing is lost.
@@ -765,8 +783,51 @@ fn frames_json(r: &Identification<Model>, units: &str) -> Value {
     })
 }
 
-/// The noise model used, per channel (given or estimated).
-fn noise_json(r: &Identification<Model>) -> Value {
+/// Where each channel's σ was given: `command line`, the campaign file,
+/// or `None` (not given: estimated).
+type NoiseSources = [Option<String>; 3];
+
+fn noise_sources(flags: &NoiseModel, file: &NoiseModel, campaign: Option<&Path>) -> NoiseSources {
+    let pick = |f: Option<f64>, c: Option<f64>| {
+        if f.is_some() {
+            Some("the command line".to_string())
+        } else if c.is_some() {
+            campaign.map(|p| format!("campaign file `{}`", p.display()))
+        } else {
+            None
+        }
+    };
+    [
+        pick(flags.position, file.position),
+        pick(flags.rotation, file.rotation),
+        pick(flags.reading, file.reading),
+    ]
+}
+
+/// `position and rotation from the command line; reading from campaign
+/// file `c.toml``, or `None` when nothing was given.
+fn noise_source_text(s: &NoiseSources) -> Option<String> {
+    let names = ["position", "rotation", "reading"];
+    let mut groups: Vec<(String, Vec<&str>)> = Vec::new();
+    for (k, src) in s.iter().enumerate() {
+        if let Some(src) = src {
+            match groups.iter_mut().find(|(g, _)| g == src) {
+                Some((_, v)) => v.push(names[k]),
+                None => groups.push((src.clone(), vec![names[k]])),
+            }
+        }
+    }
+    (!groups.is_empty()).then(|| {
+        groups
+            .iter()
+            .map(|(src, v)| format!("{} from {src}", v.join(" and ")))
+            .collect::<Vec<_>>()
+            .join("; ")
+    })
+}
+
+/// The noise model used, per channel (given or estimated, and where given).
+fn noise_json(r: &Identification<Model>, sources: &NoiseSources) -> Value {
     let n = &r.noise;
     let e = n.estimated;
     json!({
@@ -774,6 +835,7 @@ fn noise_json(r: &Identification<Model>) -> Value {
         "rotation_deg": n.sigma.rotation.map(f64::to_degrees),
         "reading": n.sigma.reading,
         "estimated": {"position": e[0], "rotation": e[1], "reading": e[2]},
+        "given_in": {"position": sources[0], "rotation": sources[1], "reading": sources[2]},
         "variance_factor": n.variance_factor.is_finite().then_some(n.variance_factor),
         "passes": n.passes,
     })

@@ -519,6 +519,40 @@ impl Report {
 mod tests {
     use super::*;
 
+    /// The files of a section are renamed into place without a flush each
+    /// (one flush of the folder at the end): every file whole, no
+    /// temporary left, a rewrite replaces the old contents.
+    #[test]
+    fn files_are_renamed_into_place_and_the_folder_synced_once() {
+        let base = std::env::temp_dir().join(format!("stewart-sync-test-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&base);
+        for round in 0..2 {
+            let mut r = Report::new(&base, "k", "t").unwrap();
+            for i in 0..5 {
+                r.file(
+                    &format!("f{i}.csv"),
+                    format!("{round},{i}\n").as_bytes(),
+                    "d",
+                )
+                .unwrap();
+            }
+            r.finish("T", None).unwrap();
+            for i in 0..5 {
+                let t = std::fs::read_to_string(base.join(format!("f{i}.csv"))).unwrap();
+                assert_eq!(t, format!("{round},{i}\n"));
+            }
+            let names: Vec<String> = std::fs::read_dir(&base)
+                .unwrap()
+                .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+                .collect();
+            assert!(!names.iter().any(|n| n.contains(".tmp")), "{names:?}");
+            assert_eq!(names.len(), 5 + 3, "{names:?}");
+        }
+        sync_dir(&base).unwrap();
+        assert!(sync_dir(&base.join("missing")).is_err());
+        let _ = std::fs::remove_dir_all(&base);
+    }
+
     #[test]
     fn output_dir_rules() {
         let base = std::env::temp_dir().join(format!("stewart-outdir-test-{}", std::process::id()));

@@ -29,6 +29,13 @@ fn rms(f: &DVector<f64>) -> f64 {
     }
 }
 
+/// The variance-component / IRLS passes stop when no σ and no robust
+/// weight changed by more than this (relative) in the last pass: a 3 %
+/// error in a σ changes the standard errors by 1.5 % and moves the answer
+/// by a small fraction of them (issue 16 item 7: the passes were half of
+/// the time; at 1e-3 they took a pass or two more for no visible gain).
+pub const PASS_TOLERANCE: f64 = 0.03;
+
 /// The argmin run of one pass: answer, iterations, termination, failure.
 type Run = (DVector<f64>, u64, Option<TerminationReason>, Option<String>);
 
@@ -123,6 +130,7 @@ pub fn identify<M: KinematicModel + Clone>(
     free: &[usize],
     options: &IdentifyOptions,
 ) -> Result<Identification<M>, CalibrationError> {
+    let clock = Profile::start();
     options.validate()?;
     let m = start.parameter_count();
     let names_all = start.parameter_names();
@@ -301,6 +309,7 @@ pub fn identify<M: KinematicModel + Clone>(
     } else {
         free.to_vec()
     };
+    clock.mark("setup (frames, gauge)");
     let free: &[usize] = &free_owned;
     if free.is_empty() {
         return Err(CalibrationError::Selection(
@@ -445,10 +454,13 @@ pub fn identify<M: KinematicModel + Clone>(
             break;
         }
         let limit_reached = matches!(reason, Some(TerminationReason::MaxItersReached));
+        clock.mark("pass: solve");
         let (f, j) = problem.evaluate(&z, true)?;
         let j = j.unwrap_or_default();
+        clock.mark("pass: Jacobian");
         let jaug = problem.with_prior_jacobian(j.clone());
         let svd = Svd::new(&jaug)?;
+        clock.mark("pass: SVD");
         let h = svd.leverage(n, tol);
         let raw: Vec<f64> = (0..n).map(|i| f[i] / problem.weights[i]).collect();
         let mut change: f64 = 0.0;
@@ -496,9 +508,12 @@ pub fn identify<M: KinematicModel + Clone>(
                 omega[b] = w;
             }
         }
+        clock.mark("pass: noise and weights");
         analysed = Some((f, j, svd));
-        // σ settled to 0.1 % (standard errors to 0.05 %).
-        if change < 1e-3 || limit_reached {
+        // σ settled to a few % (PASS_TOLERANCE): another pass would move
+        // the weights, and so the answer, by far less than its standard
+        // error, and the covariance stays that of the weights used.
+        if change < PASS_TOLERANCE || limit_reached {
             break;
         }
     }
@@ -597,6 +612,7 @@ pub fn identify<M: KinematicModel + Clone>(
     } else {
         IdentifyStatus::Converged
     };
+    clock.mark("analysis (rank, step, covariance)");
     // Standardised residuals and outliers.
     let h = svd.leverage(n, tol);
     let nw = noise_weights(&noise);
@@ -652,6 +668,7 @@ pub fn identify<M: KinematicModel + Clone>(
             },
         }
     });
+    clock.mark("residuals, outliers, model");
     let mut history = Vec::new();
     if options.history {
         history.push(IterationRecord {
@@ -671,6 +688,7 @@ pub fn identify<M: KinematicModel + Clone>(
             }
         }
     }
+    clock.mark("history");
     let mut sigma = NoiseModel::default();
     for &c in &present {
         sigma.set(c, noise.sigma(c));
@@ -729,4 +747,31 @@ fn unknown_kinds<M: KinematicModel + ?Sized>(
     let frame = [Length, Length, Length, Angle, Angle, Angle];
     kinds.extend(frame.iter().cycle().take(frame_unknowns).copied());
     kinds
+}
+
+/// Timing of the driver's phases on stderr when the environment variable
+/// `STEWART_OPT_PROFILE` is set (profiling without a profiler; off, it
+/// costs one environment look-up a run).
+#[doc(hidden)]
+pub struct Profile(Option<std::cell::Cell<std::time::Instant>>);
+
+impl Profile {
+    pub fn start() -> Profile {
+        Profile(
+            std::env::var_os("STEWART_OPT_PROFILE")
+                .map(|_| std::cell::Cell::new(std::time::Instant::now())),
+        )
+    }
+
+    /// Print the time since the last mark under `what`.
+    pub fn mark(&self, what: &str) {
+        if let Some(t) = &self.0 {
+            let now = std::time::Instant::now();
+            eprintln!(
+                "profile: identify {what}: {:.3} ms",
+                (now - t.get()).as_secs_f64() * 1e3
+            );
+            t.set(now);
+        }
+    }
 }

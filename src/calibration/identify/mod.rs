@@ -41,7 +41,7 @@
 //! whose σ is not given ([`IdentifyOptions::noise`]) are estimated from
 //! the residuals by variance components (Helmert/Förstner): after each
 //! weighted fit `σ_c² ← Σ_{i∈c} r_i²/Σ_{i∈c}(1 − h_ii)` with `h` the hat
-//! matrix of the weighted Jacobian, refitting until the σ settle (one
+//! matrix of the weighted Jacobian, refitting until the σ settle to [`driver::PASS_TOLERANCE`] (one
 //! channel alone needs no refit: its σ does not change the fit).
 //!
 //! **Robust losses** ([`loss`]): IRLS weights per measurement row from its

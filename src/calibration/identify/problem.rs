@@ -15,6 +15,10 @@ use nalgebra::{DMatrix, DVector, Matrix3, Rotation3, Vector3};
 use rayon::prelude::*;
 use std::sync::{Arc, Mutex};
 
+/// Measurements from which the residual and Jacobian are evaluated in
+/// parallel (rayon); fewer are evaluated on the calling thread.
+pub(crate) const PARALLEL_ROWS: usize = 64;
+
 /// One measurement's residuals and (optionally) Jacobian rows.
 type Block = (Vec<f64>, Option<DMatrix<f64>>);
 
@@ -193,11 +197,15 @@ impl<M: KinematicModel + Clone> Problem<'_, M> {
         let target = self.target_point(z);
         let frames_now = self.frame_values(z);
         let p = self.unknowns();
-        let blocks: Result<Vec<Block>, ModelError> = self
-            .data
-            .par_iter()
-            .map(|m| self.block(&model, target, frames_now, m, jacobian))
-            .collect();
+        let one = |m: &Measurement| self.block(&model, target, frames_now, m, jacobian);
+        // In parallel only where it pays: a measurement's block costs a few
+        // µs, rayon's fork and join about as much as a few blocks, and a
+        // 28-pose campaign (the seed's Case 2) was no faster on 2 threads.
+        let blocks: Result<Vec<Block>, ModelError> = if self.data.len() >= PARALLEL_ROWS {
+            self.data.par_iter().map(one).collect()
+        } else {
+            self.data.iter().map(one).collect()
+        };
         let blocks = blocks?;
         let n = self.data_rows();
         let mut f = DVector::zeros(n);
