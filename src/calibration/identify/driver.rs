@@ -8,7 +8,7 @@ use super::super::observability::{self, Observability};
 use super::super::tsvd::TruncatedGaussNewton;
 use super::super::CalibrationError;
 use super::problem::{self, Borrowed, FrameUnknowns, Problem, Recorder};
-use super::svd::{chi2_999, Svd};
+use super::svd::{chi2_999, leverage_normal, Svd};
 use super::{
     register, Frames, Identification, IdentifyOptions, IdentifyStatus, IterationRecord, Loss,
     Method, NoiseEstimate, Outlier, Regularisation, ResidualKind, RowResidual, FRAME_NAMES,
@@ -53,7 +53,7 @@ fn solve<M: KinematicModel + Clone>(
         .unwrap_or(1.0);
     let iters = budget;
     let run: Result<(DVector<f64>, u64, Option<TerminationReason>), argmin::core::Error> = (|| {
-        let obs = Recorder(record.clone(), offset);
+        let obs = Recorder(record.clone(), offset, problem.weights.clone());
         macro_rules! go {
             ($solver:expr) => {{
                 let res = Executor::new(Borrowed(problem), $solver)
@@ -109,8 +109,8 @@ fn solve<M: KinematicModel + Clone>(
             let last = record.lock().ok().and_then(|v| {
                 v.iter()
                     .rev()
-                    .find(|(i, _)| *i > offset)
-                    .map(|(i, z)| (*i - offset, z.clone()))
+                    .find(|(i, _, _)| *i > offset)
+                    .map(|(i, z, _)| (*i - offset, z.clone()))
             });
             let (it, z) = last.unwrap_or((0, z0.clone()));
             (z, it, None, Some(msg))
@@ -421,7 +421,7 @@ pub fn identify<M: KinematicModel + Clone>(
     let mut reason = None;
     let mut failure = None;
     let mut passes = 0;
-    let mut analysed: Option<(DVector<f64>, DMatrix<f64>, Svd)> = None;
+    let mut analysed: Option<(DVector<f64>, DMatrix<f64>, DMatrix<f64>)> = None;
     while passes < max_passes {
         passes += 1;
         let nw = noise_weights(&noise);
@@ -459,9 +459,14 @@ pub fn identify<M: KinematicModel + Clone>(
         let j = j.unwrap_or_default();
         clock.mark("pass: Jacobian");
         let jaug = problem.with_prior_jacobian(j.clone());
-        let svd = Svd::new(&jaug)?;
-        clock.mark("pass: SVD");
-        let h = svd.leverage(n, tol);
+        // The passes need the leverages only: from the normal equations
+        // when they are well conditioned, else from an SVD; the answer's
+        // one SVD is taken after the passes.
+        let h = match leverage_normal(&jaug, n) {
+            Some(h) => h,
+            None => Svd::new(&jaug)?.leverage(n, tol),
+        };
+        clock.mark("pass: leverages");
         let raw: Vec<f64> = (0..n).map(|i| f[i] / problem.weights[i]).collect();
         let mut change: f64 = 0.0;
         let robust = options.loss != Loss::Linear;
@@ -509,7 +514,7 @@ pub fn identify<M: KinematicModel + Clone>(
             }
         }
         clock.mark("pass: noise and weights");
-        analysed = Some((f, j, svd));
+        analysed = Some((f, j, jaug));
         // σ settled to a few % (PASS_TOLERANCE): another pass would move
         // the weights, and so the answer, by far less than its standard
         // error, and the covariance stays that of the weights used.
@@ -519,7 +524,7 @@ pub fn identify<M: KinematicModel + Clone>(
     }
     // Analyse the answer (at the last good iterate if the solver failed).
     let (f, j, svd) = match analysed {
-        Some(a) => a,
+        Some((f, j, jaug)) => (f, j, Svd::new(&jaug)?),
         None => {
             let (f, j) = match problem.evaluate(&z, true) {
                 Ok(v) => v,
@@ -677,12 +682,19 @@ pub fn identify<M: KinematicModel + Clone>(
             free_values: problem.free_values(&z0),
         });
         let rec = record.lock().map(|v| v.clone()).unwrap_or_default();
-        for (it, zi) in rec {
-            if let Ok((fi, _)) = problem.evaluate(&zi, false) {
-                let r = DVector::from_fn(n, |i, _| fi[i] / problem.weights[i]);
+        for (it, zi, recorded) in rec {
+            // The solver's own residual when it kept one, else evaluated.
+            let residual_rms = match recorded {
+                Some(v) => Some(v),
+                None => problem
+                    .evaluate(&zi, false)
+                    .ok()
+                    .map(|(fi, _)| rms(&DVector::from_fn(n, |i, _| fi[i] / problem.weights[i]))),
+            };
+            if let Some(residual_rms) = residual_rms {
                 history.push(IterationRecord {
                     iteration: it,
-                    residual_rms: rms(&r),
+                    residual_rms,
                     free_values: problem.free_values(&zi),
                 });
             }

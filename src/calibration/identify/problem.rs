@@ -473,17 +473,28 @@ impl<P: Jacobian> Jacobian for Borrowed<'_, P> {
 
 type St = IterState<DVector<f64>, (), DMatrix<f64>, (), DVector<f64>, f64>;
 
-/// The iterates seen by the observer: (iteration, scaled parameters).
-pub(crate) type Iterates = Arc<Mutex<Vec<(u64, DVector<f64>)>>>;
+/// The iterates seen by the observer: (iteration, scaled parameters, RMS
+/// of the unweighted data residual when the solver's state holds it).
+pub(crate) type Iterates = Arc<Mutex<Vec<(u64, DVector<f64>, Option<f64>)>>>;
 
 /// Records the parameter vector of every iteration, numbered from the
-/// iterations of earlier passes (the second field).
-pub(crate) struct Recorder(pub Iterates, pub u64);
+/// iterations of earlier passes (the second field), and the RMS of its
+/// data residual from the state's residuals divided by the pass's row
+/// weights (the third field), so the history needs no evaluation of its own.
+pub(crate) struct Recorder(pub Iterates, pub u64, pub Vec<f64>);
 
 impl Observe<St> for Recorder {
     fn observe_iter(&mut self, state: &St, _kv: &KV) -> Result<(), argmin::core::Error> {
         if let (Some(p), Ok(mut v)) = (state.get_param(), self.0.lock()) {
-            v.push((self.1 + state.get_iter(), p.clone()));
+            let w = &self.2;
+            let rms = state
+                .get_residuals()
+                .filter(|r| r.len() >= w.len() && !w.is_empty())
+                .map(|r| {
+                    let ss: f64 = (0..w.len()).map(|i| (r[i] / w[i]).powi(2)).sum();
+                    (ss / w.len() as f64).sqrt()
+                });
+            v.push((self.1 + state.get_iter(), p.clone(), rms));
         }
         Ok(())
     }

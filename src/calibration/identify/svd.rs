@@ -103,3 +103,56 @@ pub(super) fn chi2_999(d: usize) -> f64 {
         _ => 10.828 * d as f64,
     }
 }
+
+/// Smallest ratio `min L_ii² / max L_ii²` of the Cholesky factor of `JᵀJ`
+/// at which [`leverage_normal`] trusts the normal equations (their error
+/// grows as the square of the condition number).
+const NORMAL_PIVOT_RATIO: f64 = 1e-10;
+
+/// The hat-matrix diagonal `h_ii = j_iᵀ(JᵀJ)⁻¹j_i` of the first `rows`
+/// rows from the Cholesky factor of the normal equations (`JᵀJ = L·Lᵀ`,
+/// `h_ii = ‖L⁻¹j_i‖²`): a fraction of an SVD's cost, for the passes of the
+/// variance components, which need nothing else. `None` when `JᵀJ` is
+/// singular or badly conditioned (the caller then takes an SVD).
+pub(super) fn leverage_normal(j: &DMatrix<f64>, rows: usize) -> Option<Vec<f64>> {
+    let (n, p) = j.shape();
+    if n < p || p == 0 || rows > n || j.iter().any(|v| !v.is_finite()) {
+        return None;
+    }
+    let chol = j.tr_mul(j).cholesky()?;
+    let l = chol.l();
+    let d: Vec<f64> = (0..p).map(|i| l[(i, i)] * l[(i, i)]).collect();
+    let (lo, hi) = d
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
+    if !(lo > NORMAL_PIVOT_RATIO * hi) {
+        return None;
+    }
+    let x = l.solve_lower_triangular(&j.rows(0, rows).transpose())?;
+    Some((0..rows).map(|r| x.column(r).norm_squared()).collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The leverages of the normal equations are those of the SVD; a
+    /// rank-deficient matrix is left to the SVD.
+    #[test]
+    fn normal_equation_leverages_match_the_svd() {
+        let j = DMatrix::from_fn(30, 7, |r, c| {
+            ((r * 7 + c * 3) as f64 * 0.37).sin() + if r == c { 2.0 } else { 0.0 }
+        });
+        let h = leverage_normal(&j, 25).unwrap();
+        let s = Svd::new(&j).unwrap().leverage(25, 1e-9);
+        for (a, b) in h.iter().zip(&s) {
+            assert!((a - b).abs() < 1e-12, "{a} {b}");
+        }
+        let sum: f64 = Svd::new(&j).unwrap().leverage(30, 1e-9).iter().sum();
+        assert!((sum - 7.0).abs() < 1e-10);
+        let mut k = j.clone();
+        let c0 = k.column(0).into_owned();
+        k.set_column(6, &(c0 * 2.0));
+        assert!(leverage_normal(&k, 30).is_none());
+    }
+}
