@@ -86,9 +86,9 @@ pub struct Args {
     /// Regularisation for rank-deficient parameter sets.
     #[arg(long, value_enum, default_value = "none")]
     pub regularise: RegulariseArg,
-    /// Tikhonov weight (prior rows √w·(u − nominal)/scale).
-    #[arg(long, default_value = "1e-6")]
-    pub tikhonov_weight: f64,
+    /// Tikhonov weight w (prior rows √w·(u − nominal)/scale, in the first channel's unit²); default: chosen by generalised cross-validation in whitened units (noise-aware).
+    #[arg(long)]
+    pub tikhonov_weight: Option<f64>,
     /// Relative singular value threshold of --regularise tsvd.
     #[arg(long, default_value = "1e-6")]
     pub tsvd_tolerance: f64,
@@ -451,8 +451,9 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
             RegulariseArg::Tsvd => Regularisation::TruncatedSvd {
                 tolerance: args.tsvd_tolerance,
             },
-            RegulariseArg::Tikhonov => Regularisation::Tikhonov {
-                weight: args.tikhonov_weight,
+            RegulariseArg::Tikhonov => match args.tikhonov_weight {
+                Some(weight) => Regularisation::Tikhonov { weight },
+                None => Regularisation::TikhonovGcv,
             },
         },
         max_iterations: args.max_iterations,
@@ -582,6 +583,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         "residual": options.residual,
         "method": options.method,
         "regularisation": options.regularisation,
+        "tikhonov_lambda": r.tikhonov_lambda,
         "status": r.status.name(),
         "estimate": estimate,
         "status_detail": r.status,

@@ -8,7 +8,7 @@ use super::super::observability::{self, Observability};
 use super::super::tsvd::TruncatedGaussNewton;
 use super::super::CalibrationError;
 use super::problem::{self, Borrowed, FrameUnknowns, Problem, Recorder};
-use super::svd::{chi2_999, leverage_normal, Svd};
+use super::svd::{chi2_999, gcv_lambda, leverage_normal, Svd};
 use super::{
     register, Frames, Identification, IdentifyOptions, IdentifyStatus, IterationRecord, Loss,
     Method, NoiseEstimate, Outlier, Regularisation, ResidualKind, RowResidual, FRAME_NAMES,
@@ -318,6 +318,13 @@ pub fn identify<M: KinematicModel + Clone>(
     }
     let scales: Vec<f64> = free.iter().map(|&k| scales_all[k]).collect();
     let prior = match options.regularisation {
+        Regularisation::TikhonovGcv => {
+            let un = start.nominal_parameters();
+            Some((
+                1.0,
+                DVector::from_fn(free.len(), |i, _| (u0[free[i]] - un[free[i]]) / scales[i]),
+            ))
+        }
         Regularisation::Tikhonov { weight: w } => {
             let un = start.nominal_parameters();
             Some((
@@ -413,7 +420,9 @@ pub fn identify<M: KinematicModel + Clone>(
     };
     // Passes: solve with the current weights, re-estimate the noise of the
     // channels not given (variance components) and the robust weights.
-    let refit = options.loss != Loss::Linear || (!estimated.is_empty() && present.len() > 1);
+    let gcv = options.regularisation == Regularisation::TikhonovGcv;
+    let refit = options.loss != Loss::Linear || (!estimated.is_empty() && present.len() > 1) || gcv;
+    let mut lambda: Option<f64> = None;
     let max_passes = if refit { 30 } else { 1 };
     let mut omega: Vec<f64> = vec![1.0; data.rows.len()];
     let mut z = z0.clone();
@@ -435,6 +444,27 @@ pub fn identify<M: KinematicModel + Clone>(
         problem.weights = (0..n)
             .map(|i| nw[i] * omega[spans.partition_point(|s| s.0 <= i) - 1].sqrt())
             .collect();
+        // GCV's λ on the problem linearised here, in whitened units; a
+        // pass after which λ moved by more than PASS_TOLERANCE is repeated.
+        let mut lambda_change: f64 = 0.0;
+        if gcv {
+            let (fl, jl) = problem.evaluate(&z, true)?;
+            let jl = jl.unwrap_or_default();
+            let k = free.len();
+            let (_, off) = problem.prior.as_ref().expect("the GCV prior");
+            // x = scaled offset from nominal; b = J·x_c − f (free columns;
+            // the target and frame unknowns are not penalised and held at
+            // their current values for the choice of λ).
+            let xc = DVector::from_fn(k, |i, _| z[i] + off[i]);
+            let jf = jl.columns(0, k).into_owned();
+            let b = &jf * &xc - &fl;
+            let l = gcv_lambda(&jf, &b)?;
+            lambda_change = lambda.map_or(f64::INFINITY, |old| (l / old - 1.0).abs());
+            lambda = Some(l);
+            if let Some((w, _)) = problem.prior.as_mut() {
+                *w = l;
+            }
+        }
         // The iteration limit holds per pass; a pass that reaches it ends
         // the passes (the status then says not-converged).
         let (zn, it, rs, fail) = solve(
@@ -468,7 +498,7 @@ pub fn identify<M: KinematicModel + Clone>(
         };
         clock.mark("pass: leverages");
         let raw: Vec<f64> = (0..n).map(|i| f[i] / problem.weights[i]).collect();
-        let mut change: f64 = 0.0;
+        let mut change: f64 = lambda_change;
         let robust = options.loss != Loss::Linear;
         for &c in &estimated {
             let (mut num, mut den) = (0.0, 0.0);
@@ -734,6 +764,7 @@ pub fn identify<M: KinematicModel + Clone>(
             passes,
         },
         loss: options.loss,
+        tikhonov_lambda: lambda,
         residuals,
         outliers,
         warnings,

@@ -35,6 +35,14 @@ pub enum Regularisation {
     /// Tikhonov rows `√weight·(u_F − u^n_F)/s` toward the nominal
     /// parameters, the scales (tolerances) as the prior's widths.
     Tikhonov { weight: f64 },
+    /// Tikhonov rows `λ·(u_F − u^n_F)/s` in the units of the whitened data
+    /// rows (each `1/σ` of its channel), `λ` chosen at the start of every
+    /// pass by generalised cross-validation on the linearised problem
+    /// (`gcv_lambda` in the `svd` module), and the passes repeated until `λ` settles: the
+    /// noise-aware default for rank-deficient sets (132 parameters of the
+    /// accurate model). Parameters with a zero tolerance are held, not
+    /// given a prior.
+    TikhonovGcv,
 }
 
 /// Identification settings (plain data with [`Default`]).

@@ -115,6 +115,9 @@ pub struct Identification<M> {
     /// The rows whose standardised residual is beyond the 99.9 % quantile
     /// of its χ² distribution.
     pub outliers: Vec<Outlier>,
+    /// With [`super::Regularisation::TikhonovGcv`]: the weight `λ` of the
+    /// prior rows (whitened units) chosen by GCV in the last pass.
+    pub tikhonov_lambda: Option<f64>,
     /// Things the user should know (a `--free` that holds more than the
     /// gauge needs, …).
     pub warnings: Vec<String>,

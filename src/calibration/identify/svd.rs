@@ -104,6 +104,69 @@ pub(super) fn chi2_999(d: usize) -> f64 {
     }
 }
 
+/// The Tikhonov weight `λ` of `min ‖J·x − b‖² + λ²‖x‖²` (standard form:
+/// `J` the whitened, scaled data Jacobian, `x` the scaled offsets from the
+/// nominal parameters) that minimises generalised cross-validation,
+/// `GCV(λ) = ‖J·x_λ − b‖² / (n − Σ f_i)²` with the filter factors
+/// `f_i = s_i²/(s_i² + λ²)` (Golub, Heath & Wahba 1979), from one SVD: a
+/// log grid of 241 points over `[1e-6, 1e2]·s_1`, refined by golden
+/// section in the best grid cell. GCV needs no noise level (it is
+/// invariant to a common scale of the rows), so it also serves where the
+/// noise is being estimated.
+pub(super) fn gcv_lambda(j: &DMatrix<f64>, b: &DVector<f64>) -> Result<f64, CalibrationError> {
+    let n = j.nrows() as f64;
+    let svd = Svd::new(j)?;
+    let beta: Vec<f64> = (0..svd.s.len()).map(|i| svd.u.column(i).dot(b)).collect();
+    let outside = (b.norm_squared() - beta.iter().map(|v| v * v).sum::<f64>()).max(0.0);
+    let gcv = |lambda: f64| -> f64 {
+        let l2 = lambda * lambda;
+        let (mut rss, mut trace) = (outside, 0.0);
+        for (s, be) in svd.s.iter().zip(&beta) {
+            let s2 = s * s;
+            rss += (l2 / (s2 + l2) * be).powi(2);
+            trace += s2 / (s2 + l2);
+        }
+        let t = n - trace;
+        if t > 0.0 {
+            rss / (t * t)
+        } else {
+            f64::INFINITY
+        }
+    };
+    let s1 = svd.s.iter().cloned().fold(0.0, f64::max);
+    if !(s1 > 0.0) {
+        return Err(CalibrationError::Linear(
+            "GCV: the identification Jacobian is zero".into(),
+        ));
+    }
+    let grid: Vec<f64> = (0..=240)
+        .map(|k| s1 * 10f64.powf(-6.0 + 8.0 * k as f64 / 240.0))
+        .collect();
+    let best = (0..grid.len())
+        .min_by(|&a, &b| {
+            gcv(grid[a])
+                .partial_cmp(&gcv(grid[b]))
+                .unwrap_or(std::cmp::Ordering::Equal)
+        })
+        .unwrap_or(0);
+    // Golden section on log λ between the neighbours of the best point.
+    let (mut lo, mut hi) = (
+        grid[best.saturating_sub(1)].ln(),
+        grid[(best + 1).min(grid.len() - 1)].ln(),
+    );
+    let g = 0.5 * (5f64.sqrt() - 1.0);
+    for _ in 0..40 {
+        let a = hi - g * (hi - lo);
+        let c = lo + g * (hi - lo);
+        if gcv(a.exp()) < gcv(c.exp()) {
+            hi = c;
+        } else {
+            lo = a;
+        }
+    }
+    Ok((0.5 * (lo + hi)).exp())
+}
+
 /// Smallest ratio `min L_ii² / max L_ii²` of the Cholesky factor of `JᵀJ`
 /// at which [`leverage_normal`] trusts the normal equations (their error
 /// grows as the square of the condition number).
@@ -138,6 +201,38 @@ mod tests {
 
     /// The leverages of the normal equations are those of the SVD; a
     /// rank-deficient matrix is left to the SVD.
+    /// GCV's λ against a dense scan of the same function written out
+    /// independently (the regularised solution by a normal-equation solve):
+    /// on a problem with noise of known size, the minimiser agrees.
+    #[test]
+    fn gcv_lambda_is_the_minimiser_of_gcv() {
+        let (n, p) = (60, 12);
+        let j = DMatrix::from_fn(n, p, |r, c| {
+            ((r * 13 + c * 7) as f64 * 0.21).sin() * 0.5f64.powi(c as i32)
+        });
+        let x = DVector::from_fn(p, |i, _| 1.0 / (1.0 + i as f64));
+        let noise = DVector::from_fn(n, |r, _| 0.05 * ((r * 31) as f64 * 1.7).cos());
+        let b = &j * &x + noise;
+        let lam = gcv_lambda(&j, &b).unwrap();
+        let gcv = |l: f64| {
+            let a = j.transpose() * &j + DMatrix::identity(p, p) * (l * l);
+            let xl = a.clone().cholesky().unwrap().solve(&(j.transpose() * &b));
+            let h = &j * a.try_inverse().unwrap() * j.transpose();
+            let rss = (&j * xl - &b).norm_squared();
+            rss / (n as f64 - h.trace()).powi(2)
+        };
+        let g0 = gcv(lam);
+        for k in 0..200 {
+            let l = 10f64.powf(-5.0 + 6.0 * k as f64 / 200.0);
+            assert!(
+                gcv(l) >= g0 * (1.0 - 1e-9),
+                "λ {l}: {} < {g0} at {lam}",
+                gcv(l)
+            );
+        }
+        assert!(lam > 1e-4 && lam < 10.0, "{lam}");
+    }
+
     #[test]
     fn normal_equation_leverages_match_the_svd() {
         let j = DMatrix::from_fn(30, 7, |r, c| {
