@@ -90,3 +90,77 @@ fn gcv_tikhonov_132_is_no_worse_on_held_out_poses_than_the_42_parameter_fit() {
     eprintln!("sums: gcv {sum_gcv:.3e}, 42 {sum_42:.3e}, fixed {sum_fixed:.3e}");
     assert!(sum_gcv <= sum_42, "{sum_gcv:e} vs {sum_42:e}");
 }
+
+/// The noise-aware TSVD cutoff (the default of `--regularise tsvd`): all
+/// 132 parameters converge with it and predict held-out poses well, where
+/// the old default (the fixed relative cutoff 1e-6, which keeps directions
+/// far below the noise) failed.
+#[test]
+fn noise_aware_tsvd_132_works_where_the_fixed_cutoff_failed() {
+    let platform = Platform::from_file(Path::new("problems/fau.toml")).unwrap();
+    let nominal = AccurateModel::new(&platform);
+    let s = scales::from_tolerances(&nominal, &Tolerances::dissertation(Unit::Ft));
+    let all: Vec<usize> = (0..132).collect();
+    let set42 = nominal
+        .select_parameters(stewart_opt::model::Model::Accurate(nominal.clone()).default_free())
+        .unwrap();
+    let noise = Noise {
+        position: 0.0024 / 12.0,
+        angle: 0.0285f64.to_radians(),
+        reading: 0.0,
+    };
+    for seed in [5u64, 17] {
+        let truth = nominal
+            .with_parameters(&perturbed_parameters(&nominal.parameters(), &s, seed))
+            .unwrap();
+        let data = measure(
+            &truth,
+            &spread_poses(40, 5.8, 1.2, 0.7, 12.0, seed),
+            None,
+            &noise,
+            seed,
+        )
+        .unwrap();
+        let fit = |free: &[usize], regularisation| {
+            let o = IdentifyOptions {
+                scales: Some(s.clone()),
+                regularisation,
+                history: false,
+                ..Default::default()
+            };
+            identify(&nominal, &data, free, &o).unwrap()
+        };
+        let r42 = fit(&set42, Regularisation::None);
+        let rt = fit(&all, Regularisation::TruncatedSvdNoise);
+        assert!(rt.status.is_success(), "{seed}: {:?}", rt.status);
+        let rf = fit(&all, Regularisation::TruncatedSvd { tolerance: 1e-6 });
+        let (e42, et) = (
+            held_out(&r42.model, &truth, seed),
+            held_out(&rt.model, &truth, seed),
+        );
+        let ef = held_out(&rf.model, &truth, seed);
+        eprintln!(
+            "seed {seed}: 42 {e42:.3e}, 132 tsvd noise-aware {et:.3e} ({} passes, {} iterations, rank {}, status {}), 132 tsvd 1e-6 {ef:.3e} (status {}) ft",
+            rt.noise.passes,
+            rt.iterations,
+            rt.rank,
+            rt.status.name(),
+            rf.status.name()
+        );
+        // Where the fixed cutoff fails (forward kinematics of the fitted
+        // model does not converge, or the fit is far off), the noise-aware
+        // one converges and predicts within 2× of the 42-parameter fit
+        // (measured: 1.5× on seed 5; TSVD does not reach the Tikhonov
+        // prior's accuracy here, see the report of issue 16).
+        assert!(
+            !rf.status.is_success() || ef > 10.0 * e42,
+            "seed {seed}: the fixed cutoff now works: {ef:e}"
+        );
+        assert!(
+            et <= 2.0 * e42,
+            "seed {seed}: 132 (tsvd) {et:e} vs 42 {e42:e}"
+        );
+        let e0 = held_out(&nominal, &truth, seed);
+        assert!(et < 0.02 * e0, "seed {seed}: {et:e} vs nominal {e0:e}");
+    }
+}

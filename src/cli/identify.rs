@@ -89,9 +89,9 @@ pub struct Args {
     /// Tikhonov weight w (prior rows √w·(u − nominal)/scale, in the first channel's unit²); default: chosen by generalised cross-validation in whitened units (noise-aware).
     #[arg(long)]
     pub tikhonov_weight: Option<f64>,
-    /// Relative singular value threshold of --regularise tsvd.
-    #[arg(long, default_value = "1e-6")]
-    pub tsvd_tolerance: f64,
+    /// Relative singular value threshold of --regularise tsvd; default: noise-aware (keep the directions whose whitened singular value is above 1, i.e. above the noise).
+    #[arg(long)]
+    pub tsvd_tolerance: Option<f64>,
     /// Identify the tracker frame and the target's frame too (6 + 6 unknowns for full-pose rows, 6 + target offset for position-only rows), from a closed-form registration (any tracker pose); their gauge freedom is fixed by the program, which holds as many joint parameters at their start values (listed as gauge_fixed). Leave --free at its default.
     #[arg(long)]
     pub frames: bool,
@@ -448,8 +448,9 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         },
         regularisation: match args.regularise {
             RegulariseArg::None => Regularisation::None,
-            RegulariseArg::Tsvd => Regularisation::TruncatedSvd {
-                tolerance: args.tsvd_tolerance,
+            RegulariseArg::Tsvd => match args.tsvd_tolerance {
+                Some(tolerance) => Regularisation::TruncatedSvd { tolerance },
+                None => Regularisation::TruncatedSvdNoise,
             },
             RegulariseArg::Tikhonov => match args.tikhonov_weight {
                 Some(weight) => Regularisation::Tikhonov { weight },

@@ -414,14 +414,19 @@ pub fn identify<M: KinematicModel + Clone>(
     let (f0, _) = problem.evaluate(&z0, false)?;
     let before = rms(&(DVector::from_fn(n, |i, _| f0[i] / problem.weights[i])));
     let record: problem::Iterates = Arc::new(Mutex::new(Vec::new()));
-    let tol = match options.regularisation {
+    let mut tol = match options.regularisation {
         Regularisation::TruncatedSvd { tolerance } => tolerance,
         _ => options.observability.rank_tolerance,
     };
     // Passes: solve with the current weights, re-estimate the noise of the
     // channels not given (variance components) and the robust weights.
     let gcv = options.regularisation == Regularisation::TikhonovGcv;
-    let refit = options.loss != Loss::Linear || (!estimated.is_empty() && present.len() > 1) || gcv;
+    let noise_cut = options.regularisation == Regularisation::TruncatedSvdNoise;
+    let refit = options.loss != Loss::Linear
+        || (!estimated.is_empty() && present.len() > 1)
+        || gcv
+        || (noise_cut && !estimated.is_empty());
+    let mut pass_options = options.clone();
     let mut lambda: Option<f64> = None;
     let max_passes = if refit { 30 } else { 1 };
     let mut omega: Vec<f64> = vec![1.0; data.rows.len()];
@@ -447,6 +452,18 @@ pub fn identify<M: KinematicModel + Clone>(
         // GCV's λ on the problem linearised here, in whitened units; a
         // pass after which λ moved by more than PASS_TOLERANCE is repeated.
         let mut lambda_change: f64 = 0.0;
+        if noise_cut {
+            // Keep the singular values above 1 of the whitened Jacobian:
+            // the relative cutoff 1/σ_1.
+            let (_, jl) = problem.evaluate(&z, true)?;
+            let (sv, _) = observability::svd(&jl.unwrap_or_default())?;
+            let cut = (1.0 / sv[0].max(f64::MIN_POSITIVE)).clamp(1e-15, 0.5);
+            if passes > 1 {
+                lambda_change = (cut / tol - 1.0).abs();
+            }
+            tol = cut;
+            pass_options.regularisation = Regularisation::TruncatedSvd { tolerance: cut };
+        }
         if gcv {
             let (fl, jl) = problem.evaluate(&z, true)?;
             let jl = jl.unwrap_or_default();
@@ -470,7 +487,7 @@ pub fn identify<M: KinematicModel + Clone>(
         let (zn, it, rs, fail) = solve(
             &problem,
             &z,
-            options,
+            &pass_options,
             &record,
             iterations,
             options.max_iterations,

@@ -43,6 +43,12 @@ pub enum Regularisation {
     /// accurate model). Parameters with a zero tolerance are held, not
     /// given a prior.
     TikhonovGcv,
+    /// Truncated-SVD Gauss–Newton with a noise-aware cutoff: a direction is
+    /// kept when its singular value of the whitened, scaled Jacobian is
+    /// above 1, i.e. when moving the parameters by one scale unit along it
+    /// changes the whitened residual by more than the noise (the noise
+    /// floor of `observe`); recomputed every pass until it settles.
+    TruncatedSvdNoise,
 }
 
 /// Identification settings (plain data with [`Default`]).
