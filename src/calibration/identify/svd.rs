@@ -134,7 +134,7 @@ pub(super) fn gcv_lambda(j: &DMatrix<f64>, b: &DVector<f64>) -> Result<f64, Cali
         }
     };
     let s1 = svd.s.iter().cloned().fold(0.0, f64::max);
-    if !(s1 > 0.0) {
+    if s1 <= 0.0 || s1.is_nan() {
         return Err(CalibrationError::Linear(
             "GCV: the identification Jacobian is zero".into(),
         ));
@@ -188,7 +188,7 @@ pub(super) fn leverage_normal(j: &DMatrix<f64>, rows: usize) -> Option<Vec<f64>>
     let (lo, hi) = d
         .iter()
         .fold((f64::INFINITY, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
-    if !(lo > NORMAL_PIVOT_RATIO * hi) {
+    if lo.is_nan() || lo <= NORMAL_PIVOT_RATIO * hi {
         return None;
     }
     let x = l.solve_lower_triangular(&j.rows(0, rows).transpose())?;
