@@ -40,8 +40,9 @@ pub enum Regularisation {
     /// pass by generalised cross-validation on the linearised problem
     /// (`gcv_lambda` in the `svd` module), and the passes repeated until `λ` settles: the
     /// noise-aware default for rank-deficient sets (132 parameters of the
-    /// accurate model). Parameters with a zero tolerance are held, not
-    /// given a prior.
+    /// accurate model). Parameters with a zero tolerance should be held,
+    /// not given a prior: the CLI leaves them out of the free set
+    /// (`scales::exact_parameters`); a library caller does the same.
     TikhonovGcv,
     /// Truncated-SVD Gauss–Newton with a noise-aware cutoff: a direction is
     /// kept when its singular value of the whitened, scaled Jacobian is
