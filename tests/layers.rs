@@ -43,21 +43,6 @@ const LAYERS: &[(&str, u32)] = &[
     ("cli", 9),
 ];
 
-/// KNOWN CIRCLES still to be broken: a module root and its child using each
-/// other (the workspace and design circles are gone: `workspace/rays.rs`
-/// and the SCP state). A circle is allowed only if every file on it is
-/// listed here, in one group. `model/mod.rs` defines `KinematicModel`,
-/// whose default `forward` calls `forward.rs`, which uses the trait;
-/// `platform/mod.rs` parses through `file.rs`'s schema, which builds
-/// `Platform`; `report/svg/mod.rs` returns `report/mod.rs`'s `ReportError`.
-/// Each is broken by moving the shared type into a leaf file
-/// (`model/kinematic.rs`, `platform/types.rs`, `report/error.rs`).
-const KNOWN_CIRCLES_TO_REMOVE_AFTER_MERGE: &[&[&str]] = &[
-    &["model/mod.rs", "model/forward.rs"],
-    &["platform/mod.rs", "platform/file.rs"],
-    &["report/mod.rs", "report/svg.rs", "report/svg/mod.rs"],
-];
-
 /// One source file: its path under `src/` and its text.
 struct Source {
     path: String,
@@ -411,15 +396,10 @@ fn check(sources: &[Source]) -> Vec<String> {
         }
     }
     for cycle in circles(&edges) {
-        let allowed = KNOWN_CIRCLES_TO_REMOVE_AFTER_MERGE
-            .iter()
-            .any(|group| cycle.iter().all(|f| group.contains(f)));
-        if !allowed {
-            problems.push(format!(
-                "files import each other in a circle: {}",
-                cycle.join(" → ")
-            ));
-        }
+        problems.push(format!(
+            "files import each other in a circle: {}",
+            cycle.join(" → ")
+        ));
     }
     problems
 }
@@ -668,6 +648,43 @@ fn the_checker_finds_a_circle_between_files_of_one_module() {
     let mut f = files("use super::b::X;", "use super::Z;");
     f[0].text.push_str("pub struct Z;\nfn g() { a::h(); }\n");
     assert_eq!(check(&f).len(), 1, "{:?}", check(&f));
-    // (the allowlist of known circles is exercised by the library check
-    // itself: its three root ↔ child groups are real circles of `src/`)
+    // a module root and its child: the root's trait calls the child in a
+    // default method, the child names the trait (the old model circle)
+    let root_child = |root: &str, child: &str| {
+        vec![
+            src("model/mod.rs", root),
+            src("model/forward.rs", child),
+            src(
+                "model/kinematic.rs",
+                "use super::forward::Fk;\npub trait K {}\n",
+            ),
+        ]
+    };
+    let p = check(&root_child(
+        "pub mod forward;\npub mod kinematic;\npub trait T { fn f(&self) { forward::go(self) } }\n",
+        "use super::T;\npub fn go<M: super::T + ?Sized>(m: &M) {}\n",
+    ));
+    assert_eq!(p.len(), 1, "{p:?}");
+    assert!(
+        p[0].contains("model/forward.rs") && p[0].contains("model/mod.rs"),
+        "{p:?}"
+    );
+    // the same through a façade re-export: `super::T` is the root's only
+    // when the root defines it; re-exported from a leaf, the circle is gone
+    assert!(check(&root_child(
+        "pub mod forward;\npub mod kinematic;\npub use kinematic::K;\n",
+        "pub trait Fk {}\npub fn go<M: Fk + ?Sized>(m: &M) {}\n",
+    ))
+    .is_empty());
+    // a child using the root's façade name that resolves to a sibling which
+    // uses the child back is a circle too
+    let p = check(&root_child(
+        "pub mod forward;\npub mod kinematic;\npub use kinematic::K;\n",
+        "use super::K;\npub trait Fk {}\n",
+    ));
+    assert_eq!(p.len(), 1, "{p:?}");
+    assert!(
+        p[0].contains("model/forward.rs") && p[0].contains("model/kinematic.rs"),
+        "{p:?}"
+    );
 }

@@ -32,7 +32,7 @@
 //! Every method checks its answer: a solve whose leg residual exceeds the
 //! tolerance is an error ([`ModelError::NotConverged`]) carrying the residual.
 
-use super::{KinematicModel, ModelError};
+use super::error::ModelError;
 use crate::pose::{rpy_rate_matrix, Pose};
 use crate::solve::newton::{self, NewtonStatus, SquareSystem};
 use crate::solve::LevenbergMarquardt;
@@ -40,6 +40,32 @@ use argmin::core::{Executor, Jacobian, Operator, State};
 use argmin::solver::gaussnewton::GaussNewton;
 use nalgebra::{DMatrix, DVector, Matrix6, Vector6};
 use serde::Serialize;
+
+/// What forward kinematics needs of a model: the leg readings of eq. (4.1)
+/// at a pose, the manipulator Jacobian, and the starts. Every
+/// [`KinematicModel`](super::KinematicModel) is one (a blanket
+/// implementation forwards to the trait), so forward kinematics does not
+/// depend on the whole model trait, whose default `forward` calls it.
+pub trait FkModel {
+    /// The six leg readings at `pose`
+    /// ([`KinematicModel::readings`](super::KinematicModel::readings)).
+    fn readings(&self, pose: &Pose) -> Result<Vector6<f64>, ModelError>;
+
+    /// The manipulator Jacobian `∂r/∂(v, ω)` at `pose`.
+    fn readings_jacobian(&self, pose: &Pose) -> Result<Matrix6<f64>, ModelError>;
+
+    /// Readings and Jacobian together.
+    fn readings_and_jacobian(
+        &self,
+        pose: &Pose,
+    ) -> Result<(Vector6<f64>, Matrix6<f64>), ModelError>;
+
+    /// The seed's start of eq. (4.2).
+    fn seed_start(&self, readings: &Vector6<f64>) -> Pose;
+
+    /// The start used when none is given.
+    fn default_start(&self, readings: &Vector6<f64>) -> Pose;
+}
 
 /// Which forward kinematics solver to use.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Default)]
@@ -92,9 +118,9 @@ pub struct FkSolution {
 }
 
 /// Solve forward kinematics for `readings`, from `start` or, when `None`,
-/// from the model's [`KinematicModel::default_start`] (the seed's start of
+/// from the model's [`FkModel::default_start`] (the seed's start of
 /// eq. (4.2) for the conventional model and for the seed's procedure).
-pub fn forward_kinematics<M: KinematicModel + ?Sized>(
+pub fn forward_kinematics<M: FkModel + ?Sized>(
     model: &M,
     readings: &Vector6<f64>,
     start: Option<&Pose>,
@@ -194,7 +220,7 @@ struct FkSystem<'a, M: ?Sized> {
     target: Vector6<f64>,
 }
 
-impl<M: KinematicModel + ?Sized> SquareSystem for FkSystem<'_, M> {
+impl<M: FkModel + ?Sized> SquareSystem for FkSystem<'_, M> {
     type Point = Pose;
     type Error = ModelError;
     #[inline]
@@ -220,7 +246,7 @@ pub struct FkProblem<'a, M: ?Sized> {
     pub readings: Vector6<f64>,
 }
 
-impl<M: KinematicModel + ?Sized> FkProblem<'_, M> {
+impl<M: FkModel + ?Sized> FkProblem<'_, M> {
     fn pose(x: &DVector<f64>) -> Pose {
         Pose::from_rpy(x[0], x[1], x[2], x[3], x[4], x[5])
     }
@@ -236,7 +262,7 @@ impl<M: KinematicModel + ?Sized> FkProblem<'_, M> {
     }
 }
 
-impl<M: KinematicModel + ?Sized> Operator for FkProblem<'_, M> {
+impl<M: FkModel + ?Sized> Operator for FkProblem<'_, M> {
     type Param = DVector<f64>;
     type Output = DVector<f64>;
     fn apply(&self, x: &DVector<f64>) -> Result<DVector<f64>, argmin::core::Error> {
@@ -245,7 +271,7 @@ impl<M: KinematicModel + ?Sized> Operator for FkProblem<'_, M> {
     }
 }
 
-impl<M: KinematicModel + ?Sized> Jacobian for FkProblem<'_, M> {
+impl<M: FkModel + ?Sized> Jacobian for FkProblem<'_, M> {
     type Param = DVector<f64>;
     type Jacobian = DMatrix<f64>;
     /// Fails with [`ModelError::Singular`] where `JᵀJ` has no inverse, the
@@ -276,7 +302,7 @@ fn from_argmin(e: argmin::core::Error) -> ModelError {
     }
 }
 
-fn solve_with_argmin<M: KinematicModel + ?Sized>(
+fn solve_with_argmin<M: FkModel + ?Sized>(
     model: &M,
     readings: &Vector6<f64>,
     start: &Pose,
@@ -352,7 +378,7 @@ fn solve_with_argmin<M: KinematicModel + ?Sized>(
 /// `[x, y, z, roll, pitch, yaw]` with the gradient of eq. (4.3) by forward
 /// differences (step 5), six perturbed inverse solutions (36 leg lengths)
 /// an iteration.
-fn seed_finite_difference<M: KinematicModel + ?Sized>(
+fn seed_finite_difference<M: FkModel + ?Sized>(
     model: &M,
     readings: &Vector6<f64>,
     start: &Pose,

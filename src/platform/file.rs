@@ -312,3 +312,17 @@ impl PlatformFile {
         Platform::new(name, units, joints, limits, mounting)
     }
 }
+
+/// Platforms from files: parsed here, validated by [`Platform::new`].
+impl Platform {
+    /// Read and validate a platform file.
+    pub fn from_file(path: &Path) -> Result<Self, FileError> {
+        Self::from_toml_str(&input::read_text(path)?, path)
+    }
+
+    /// Parse and validate platform TOML; `file` is used in error messages.
+    pub fn from_toml_str(text: &str, file: &Path) -> Result<Self, FileError> {
+        let raw: PlatformFile = input::from_toml(text, file)?;
+        raw.into_platform(text, file)
+    }
+}

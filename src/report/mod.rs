@@ -33,11 +33,14 @@
 pub mod accuracy;
 pub mod design;
 pub mod design_figures;
+pub mod error;
 pub mod observe;
 pub mod select;
 pub mod svg;
 pub mod task_box;
 pub mod workspace;
+
+pub use error::ReportError;
 
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -51,38 +54,6 @@ pub const MARKER: &str = ".stewart-opt-report";
 /// README and the marker): a figure, data file or name from a problem
 /// file may not take them.
 pub const RESERVED: [&str; 3] = ["README.md", "index.json", MARKER];
-
-/// Errors writing a report.
-#[derive(Debug, thiserror::Error)]
-#[non_exhaustive]
-pub enum ReportError {
-    /// A file could not be written.
-    #[error("{}: {source}", path.display())]
-    Io {
-        path: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
-    /// The output path cannot be used (found before any work).
-    #[error("{}: {reason}", path.display())]
-    Refused { path: PathBuf, reason: String },
-    /// A figure could not be drawn.
-    #[error("plot: {0}")]
-    Plot(String),
-    /// Data could not be serialised.
-    #[error("data: {0}")]
-    Data(String),
-}
-
-impl ReportError {
-    /// The path the error is about, when there is one.
-    pub fn path(&self) -> Option<&Path> {
-        match self {
-            ReportError::Io { path, .. } | ReportError::Refused { path, .. } => Some(path),
-            _ => None,
-        }
-    }
-}
 
 /// A report folder that has been checked to be usable (see the module docs).
 #[derive(Debug, Clone, PartialEq, Eq)]

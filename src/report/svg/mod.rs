@@ -46,7 +46,7 @@
 //!   drawn first).
 //! - Non-finite points are dropped; no NaN or inf reaches the SVG.
 
-use super::ReportError;
+use super::error::ReportError;
 use plotters::prelude::*;
 
 mod axis;
