@@ -258,7 +258,7 @@ impl Error {
             },
             Error::Select(s) => match s {
                 SelectError::Model(m) => model_kind(m),
-                SelectError::Relaxation(_) => ErrorKind::Failed,
+                SelectError::Relaxation(_) | SelectError::Solver { .. } => ErrorKind::Failed,
                 _ => ErrorKind::Invalid,
             },
             Error::Design(d) => match d {
@@ -405,6 +405,34 @@ mod tests {
         assert_eq!(count.field(), Some("count"));
         let relax: Error = SelectError::Relaxation("m".into()).into();
         assert_eq!(relax.exit_code(), 1);
+        // a rejected clarabel status is typed, computed (exit 1) and says
+        // the status, iterations and residuals as the message always did
+        let status = crate::solve::cone::ConeStatus::MaxIterations;
+        let solver: Error = SelectError::Solver {
+            status,
+            iterations: 200,
+            residuals: [1.5e-3, 2.0e-4],
+        }
+        .into();
+        assert_eq!(solver.exit_code(), 1);
+        assert_eq!(
+            solver.to_string(),
+            "convex relaxation: clarabel stopped with status MaxIterations after 200 iterations (residuals 1.50e-3, 2.00e-4); no selection from it"
+        );
+        let sub: Error = SynthesisError::Subproblem {
+            iteration: 3,
+            status: crate::solve::cone::ConeError::Rejected {
+                status,
+                iterations: 50,
+                residuals: [1.0, 2.0],
+            },
+        }
+        .into();
+        assert_eq!(sub.exit_code(), 1);
+        assert_eq!(
+            sub.to_string(),
+            "the convex subproblem at iteration 3 was not solved: clarabel status MaxIterations"
+        );
     }
 
     #[test]

@@ -88,6 +88,7 @@ use crate::model::{KinematicModel, ModelError};
 use crate::platform::Platform;
 use crate::pose::Pose;
 use crate::progress::Progress;
+use crate::solve::cone::ConeStatus;
 use crate::tolerance::draw_rng;
 use crate::workspace::line::LegFrame;
 use nalgebra::{DMatrix, DVector, Matrix6};
@@ -130,6 +131,16 @@ pub enum SelectError {
     /// The relaxation is too large or failed.
     #[error("convex relaxation: {0}")]
     Relaxation(String),
+    /// clarabel ended the relaxation with a status it does not accept.
+    #[error("convex relaxation: clarabel stopped with status {status} after {iterations} iterations (residuals {:.2e}, {:.2e}); no selection from it", residuals[0], residuals[1])]
+    Solver {
+        /// clarabel's status.
+        status: ConeStatus,
+        /// Interior-point iterations.
+        iterations: u32,
+        /// Primal and dual residuals.
+        residuals: [f64; 2],
+    },
     /// A model computation failed.
     #[error(transparent)]
     Model(#[from] ModelError),

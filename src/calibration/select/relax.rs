@@ -16,10 +16,12 @@ fn relax_error(e: ConeError) -> SelectError {
         ConeError::Rejected {
             status,
             iterations,
-            residuals: [r_prim, r_dual],
-        } => SelectError::Relaxation(format!(
-            "clarabel stopped with status {status} after {iterations} iterations (residuals {r_prim:.2e}, {r_dual:.2e}); no selection from it"
-        )),
+            residuals,
+        } => SelectError::Solver {
+            status,
+            iterations,
+            residuals,
+        },
         ConeError::Setup(m) => SelectError::Relaxation(format!("setup: {m}")),
         other => SelectError::Relaxation(other.to_string()),
     }

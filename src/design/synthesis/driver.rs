@@ -23,6 +23,8 @@ struct Solved {
     z: Vec<f64>,
     status: ConeStatus,
     iterations: u32,
+    /// clarabel's primal and dual residuals.
+    residuals: [f64; 2],
     duals: Vec<(Row, f64)>,
 }
 
@@ -238,7 +240,7 @@ impl<'a> Synthesis<'a> {
         cones.extend(std::iter::repeat_n(Cone::SecondOrderConeT(4), p.soc.len()));
         let fail = |e: ConeError| SynthesisError::Subproblem {
             iteration,
-            status: e.to_string(),
+            status: e,
         };
         let sol = cone::solve(
             &Triplets::new(n, n).upper_triangle().map_err(fail)?,
@@ -265,6 +267,7 @@ impl<'a> Synthesis<'a> {
             z: sol.x,
             status,
             iterations: sol.iterations,
+            residuals: [sol.r_prim, sol.r_dual],
             duals,
         })
     }
@@ -437,7 +440,11 @@ impl<'a> Synthesis<'a> {
                 other => {
                     return Err(SynthesisError::Subproblem {
                         iteration: it,
-                        status: other.to_string(),
+                        status: ConeError::Rejected {
+                            status: other,
+                            iterations: s.iterations,
+                            residuals: s.residuals,
+                        },
                     })
                 }
             }

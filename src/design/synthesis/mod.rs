@@ -116,8 +116,10 @@ pub enum SynthesisError {
     Subproblem {
         /// Iteration (1-based; 0 = the relaxation).
         iteration: usize,
-        /// clarabel's status.
-        status: String,
+        /// What clarabel did: a status other than `Solved`/`AlmostSolved`
+        /// ([`ConeError::Rejected`], with its iterations and residuals), a
+        /// setup error or a non-finite solution; displayed as the status.
+        status: ConeError,
     },
     /// An option is out of range.
     #[error("synthesis option `{field}`: {message}")]
