@@ -30,11 +30,14 @@ pub fn uniform_deviations(half_widths: &DVector<f64>, rng: &mut impl Rng) -> DVe
 }
 
 /// A standard normal draw by Box–Muller (`rand_distr` is not a dependency
-/// of the crate): two uniform numbers, `u1` in `(0, 1]`, one normal.
+/// of the crate): two uniform numbers, `u1` in `[MIN_POSITIVE, 1)` (so
+/// `ln u1` is finite) and `u2` in `[0, 1)`, one normal
+/// `√(−2 ln u1)·cos(2π u2)`. The crate's one Box–Muller: the design's
+/// stationarity samples and the study's Gaussian noise both draw here.
 pub fn standard_normal(rng: &mut impl Rng) -> f64 {
-    let u1: f64 = 1.0 - rng.random::<f64>();
-    let u2: f64 = rng.random::<f64>();
-    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+    let u1: f64 = rng.random_range(f64::MIN_POSITIVE..1.0);
+    let u2: f64 = rng.random_range(0.0..1.0);
+    (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
 }
 
 #[cfg(test)]

@@ -5,7 +5,7 @@
 
 use nalgebra::DVector;
 use stewart_opt::calibration::select::{
-    criteria, exchange, free_parameters, identification_jacobian, information, random_set_values,
+    criteria, exchange, free_parameters, information, pose_parameter_jacobian, random_set_values,
     relax_a_optimal, round_and_polish, sample_candidates, scaled_blocks, CandidateOptions,
     Criterion, SelectError, SelectOptions, SelectStatus,
 };
@@ -74,7 +74,7 @@ fn candidates_meet_the_margin_and_angle_limits_and_are_reproducible() {
 }
 
 #[test]
-fn identification_jacobian_matches_finite_differences_of_forward_kinematics() {
+fn pose_parameter_jacobian_matches_finite_differences_of_forward_kinematics() {
     let p = fau();
     let pose = Pose::from_rpy_deg(0.3, -0.2, 6.0, 4.0, -3.0, 2.0);
     let fk = FkOptions {
@@ -83,7 +83,7 @@ fn identification_jacobian_matches_finite_differences_of_forward_kinematics() {
     };
     // conventional model, all 42 parameters
     let m = ConventionalModel::new(&p);
-    let j = identification_jacobian(&m, &pose).unwrap();
+    let j = pose_parameter_jacobian(&m, &pose).unwrap();
     let r = m.readings(&pose).unwrap();
     let h = 1e-6;
     // central differences of forward kinematics, parameter by parameter
@@ -100,7 +100,7 @@ fn identification_jacobian_matches_finite_differences_of_forward_kinematics() {
     }
     // accurate model, a few parameters of leg 2 including angles
     let a = AccurateModel::new(&p);
-    let ja = identification_jacobian(&a, &pose).unwrap();
+    let ja = pose_parameter_jacobian(&a, &pose).unwrap();
     let ra = a.readings(&pose).unwrap();
     let some = [22, 24, 25, 30, 40, 43];
     let fda = perturbation_pose_error_jacobian(&a, &pose, &ra, &some, &[1.0; 6], h, &fk).unwrap();

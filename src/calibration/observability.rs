@@ -91,6 +91,39 @@ pub struct Indices {
     pub O5: f64,
 }
 
+impl Indices {
+    /// O1–O5 of the module docs from the singular values `sv` of `poses`
+    /// poses, largest first, those at or below the rank threshold already
+    /// set to 0; `full` when every one is above it. A rank-deficient set has
+    /// O1 = O2 = O4 = O5 = 0 and O3 = `σ_m` (0). The one computation of the
+    /// indices: [`analyse`] and the pose selection's criteria
+    /// ([`super::select::criteria`]) both use it.
+    pub fn from_singular_values(sv: &[f64], poses: usize, full: bool) -> Indices {
+        let m = sv.len();
+        let s1 = sv.first().copied().unwrap_or(0.0);
+        let smin = sv.last().copied().unwrap_or(0.0);
+        if full {
+            let o1 = (sv.iter().map(|s| s.ln()).sum::<f64>() / m as f64).exp()
+                / (poses.max(1) as f64).sqrt();
+            Indices {
+                O1: o1,
+                O2: smin / s1,
+                O3: smin,
+                O4: smin * smin / s1,
+                O5: 1.0 / sv.iter().map(|s| 1.0 / s).sum::<f64>(),
+            }
+        } else {
+            Indices {
+                O1: 0.0,
+                O2: 0.0,
+                O3: smin,
+                O4: 0.0,
+                O5: 0.0,
+            }
+        }
+    }
+}
+
 /// One unidentifiable combination: a null-space vector of `J·S` with its
 /// pivot coefficient 1 ([`canonical_basis`]), as (parameter name,
 /// coefficient) pairs, pivot first, then largest first. Moving the scaled
@@ -254,28 +287,7 @@ pub fn analyse(
     }
     let smin = sv[m - 1];
     let full = rank == m && smin > 0.0;
-    let o1 = if full {
-        (sv.iter().map(|s| s.ln()).sum::<f64>() / m as f64).exp() / (poses.max(1) as f64).sqrt()
-    } else {
-        0.0
-    };
-    let indices = if full {
-        Indices {
-            O1: o1,
-            O2: smin / s1,
-            O3: smin,
-            O4: smin * smin / s1,
-            O5: 1.0 / sv.iter().map(|s| 1.0 / s).sum::<f64>(),
-        }
-    } else {
-        Indices {
-            O1: 0.0,
-            O2: 0.0,
-            O3: smin,
-            O4: 0.0,
-            O5: 0.0,
-        }
-    };
+    let indices = Indices::from_singular_values(&sv, poses, full);
     // Null space: columns rank.. of V, turned into reduced echelon form.
     let k = m - rank;
     let mut basis = DMatrix::zeros(k, m);

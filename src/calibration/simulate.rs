@@ -5,9 +5,10 @@
 use super::measurements::{Measurement, Measurements, Observation};
 use crate::model::{KinematicModel, ModelError};
 use crate::pose::Pose;
-use nalgebra::{DVector, Vector3, Vector6};
+use nalgebra::{DVector, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use std::path::PathBuf;
 
 /// Uniform measurement noise half-widths (the seed's Case 2: ±0.0024 in
 /// and ±0.0285°; Case 3 one tenth of that).
@@ -60,15 +61,29 @@ pub fn measure<M: KinematicModel + ?Sized>(
     seed: u64,
 ) -> Result<Measurements, ModelError> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut u = |h: f64| {
-        if h > 0.0 {
-            rng.random_range(-h..=h)
-        } else {
-            0.0
-        }
-    };
+    measure_with(truth, poses, target, noise, |h| rng.random_range(-h..=h))
+}
+
+/// The one simulation of a measurement campaign, with the noise drawn by
+/// `draw(h)` (one value of half-width `h`; called only for `h > 0`, so a
+/// zero half-width draws nothing and does not shift the stream of the
+/// others): per pose, in this order, six reading noises (added to the true
+/// readings), three position noises `δq`, and for a pose observation three
+/// angle noises `ε`; the observed pose is `(q + δq, R·exp([ε]×))`, the
+/// observed target point `q + R·t + δq`. Rows are numbered from 1 (their
+/// "line"), the file is `<simulated>`. [`measure`] draws uniform noise from
+/// a seed; the study's campaign ([`super::study::campaign`]) its uniform or
+/// Gaussian noise from its own stream.
+pub fn measure_with<M: KinematicModel + ?Sized>(
+    truth: &M,
+    poses: &[Pose],
+    target: Option<Vector3<f64>>,
+    noise: &Noise,
+    mut draw: impl FnMut(f64) -> f64,
+) -> Result<Measurements, ModelError> {
+    let mut u = |h: f64| if h > 0.0 { draw(h) } else { 0.0 };
     let mut rows = Vec::with_capacity(poses.len());
-    for pose in poses {
+    for (k, pose) in poses.iter().enumerate() {
         let mut readings = truth.readings(pose)?;
         for i in 0..6 {
             readings[i] += u(noise.reading);
@@ -77,24 +92,22 @@ pub fn measure<M: KinematicModel + ?Sized>(
         let observation = match target {
             Some(t) => Observation::Position(pose.position + pose.rotation * t + dq),
             None => {
-                let w = Vector6::new(dq.x, dq.y, dq.z, 0.0, 0.0, 0.0);
-                let moved = pose.moved_by(&w);
                 let e = Vector3::new(u(noise.angle), u(noise.angle), u(noise.angle));
                 let r = pose.rotation.matrix() * crate::pose::exp_so3(&e);
                 Observation::Pose(Pose::new(
-                    moved.position,
+                    pose.position + dq,
                     nalgebra::Rotation3::from_matrix_unchecked(r),
                 ))
             }
         };
         rows.push(Measurement {
-            line: 0,
+            line: k + 1,
             observation,
             readings,
         });
     }
     Ok(Measurements {
-        file: Default::default(),
+        file: PathBuf::from("<simulated>"),
         rows,
     })
 }

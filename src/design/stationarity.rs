@@ -197,11 +197,7 @@ pub fn ball_samples(x: &[f64], epsilon: f64, m: usize, seed: u64) -> Vec<Vec<f64
             // a direction uniform on the sphere (Box–Muller normals), a
             // radius with density ∝ rⁿ⁻¹
             let mut u: Vec<f64> = (0..n)
-                .map(|_| {
-                    let a: f64 = rng.random_range(f64::MIN_POSITIVE..1.0);
-                    let b: f64 = rng.random_range(0.0..1.0);
-                    (-2.0 * a.ln()).sqrt() * (2.0 * std::f64::consts::PI * b).cos()
-                })
+                .map(|_| crate::sampling::standard_normal(&mut rng))
                 .collect();
             let norm = u.iter().map(|x| x * x).sum::<f64>().sqrt().max(1e-300);
             let r = epsilon * rng.random_range(0.0f64..1.0).powf(1.0 / n as f64);

@@ -164,10 +164,11 @@ pub fn sample_candidates(
     })
 }
 
-/// The identification Jacobian `∂δx/∂u` (6×m, every parameter) at `pose`
-/// (module docs): [`crate::model::sensitivity::pose_error_jacobian`], rows
-/// `(δp, δr)`.
-pub fn identification_jacobian<M: KinematicModel + ?Sized>(
+/// The pose-error Jacobian `∂δx/∂u` of one pose (6×m, every parameter,
+/// unscaled; module docs): [`crate::model::sensitivity::pose_error_jacobian`],
+/// rows `(δp, δr)`. (Not [`crate::calibration::identification_jacobian`],
+/// the scaled Jacobian of a whole data set's identification residual.)
+pub fn pose_parameter_jacobian<M: KinematicModel + ?Sized>(
     model: &M,
     pose: &Pose,
 ) -> Result<DMatrix<f64>, ModelError> {
@@ -210,7 +211,7 @@ pub fn scaled_blocks<M: KinematicModel + ?Sized>(
     poses
         .par_iter()
         .map(|p| {
-            let j = identification_jacobian(model, p)?;
+            let j = pose_parameter_jacobian(model, p)?;
             let mut h = DMatrix::zeros(6, free.len());
             for (c, &k) in free.iter().enumerate() {
                 let s = if angle[c] { 1.0 } else { length_scale };

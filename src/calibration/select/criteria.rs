@@ -3,6 +3,7 @@
 
 #[allow(unused_imports)]
 use super::*;
+use crate::calibration::observability::Indices;
 
 /// The observability criteria (module docs).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Hash)]
@@ -100,18 +101,24 @@ pub fn criteria(info: &DMatrix<f64>, poses: usize) -> CriteriaValues {
         f64::NEG_INFINITY
     };
     let lmin_eff = if full { lmin } else { 0.0 };
+    // O1, O3, O4 from the singular values of `J_s`, `σ_i = √λ_i` (largest
+    // first; 0 below the rank threshold), as observability computes them
+    let mut sv: Vec<f64> = lam
+        .iter()
+        .map(|&l| {
+            if l > 1e-20 * lmax && l > 0.0 {
+                l.sqrt()
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    sv.sort_unstable_by(|a, b| b.total_cmp(a));
+    let o = Indices::from_singular_values(&sv, poses, full);
     CriteriaValues {
-        o1: if full {
-            (d / (2.0 * m as f64)).exp() / (poses.max(1) as f64).sqrt()
-        } else {
-            0.0
-        },
-        o3: lmin_eff.sqrt(),
-        o4: if lmax > 0.0 {
-            lmin_eff / lmax.sqrt()
-        } else {
-            0.0
-        },
+        o1: o.O1,
+        o3: o.O3,
+        o4: o.O4,
         d,
         a,
         e: lmin_eff,
@@ -128,4 +135,45 @@ pub fn information(blocks: &[DMatrix<f64>], set: &[usize]) -> DMatrix<f64> {
         info.gemm_tr(1.0, &blocks[i], &blocks[i], 1.0);
     }
     info
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::calibration::observability::{analyse, ObservabilityOptions};
+
+    /// A 12×4 Jacobian with entries of both signs (fixed, not random).
+    fn jacobian(zero_column: bool) -> DMatrix<f64> {
+        DMatrix::from_fn(12, 4, |r, c| {
+            if zero_column && c == 2 {
+                0.0
+            } else {
+                ((r * 7 + c * 3) as f64 * 0.37).sin() + if r == c { 2.0 } else { 0.0 }
+            }
+        })
+    }
+
+    #[test]
+    fn o1_o3_o4_from_the_information_matrix_are_observabilitys() {
+        let names: Vec<String> = (0..4).map(|i| format!("u{i}")).collect();
+        for zero_column in [false, true] {
+            let j = jacobian(zero_column);
+            let c = criteria(&(j.transpose() * &j), 2);
+            let o = analyse(&j, &names, 2, &ObservabilityOptions::default())
+                .unwrap()
+                .indices;
+            for (a, b) in [(c.o1, o.O1), (c.o3, o.O3), (c.o4, o.O4)] {
+                assert!((a - b).abs() <= 1e-12 * b.abs().max(1e-300), "{a} vs {b}");
+            }
+            assert_eq!(c.rank, if zero_column { 3 } else { 4 });
+            if zero_column {
+                assert_eq!([c.o1, c.o3, c.o4], [0.0; 3]);
+            } else {
+                assert!(c.o1 > 0.0 && c.o3 > 0.0 && c.o4 > 0.0);
+                // O3 is σ_min: the root of the smallest eigenvalue of JᵀJ
+                let lmin = (j.transpose() * &j).symmetric_eigenvalues().min();
+                assert!((c.o3 - lmin.sqrt()).abs() <= 1e-14 * c.o3);
+            }
+        }
+    }
 }

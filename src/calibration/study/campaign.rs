@@ -3,6 +3,7 @@
 
 #[allow(unused_imports)]
 use super::*;
+use crate::calibration::simulate;
 
 fn draw(r: &mut ChaCha8Rng, h: f64, kind: NoiseKind) -> f64 {
     if h <= 0.0 {
@@ -15,7 +16,8 @@ fn draw(r: &mut ChaCha8Rng, h: f64, kind: NoiseKind) -> f64 {
 }
 
 /// Simulated measurements of `actual` at `poses`: exact readings, measured
-/// poses with noise (module docs), from `seed`.
+/// poses with noise (module docs), from `seed`: [`simulate::measure_with`]
+/// with the study's noise shape on the study's stream of `seed`.
 pub fn campaign<M: KinematicModel + ?Sized>(
     actual: &M,
     poses: &[Pose],
@@ -23,25 +25,18 @@ pub fn campaign<M: KinematicModel + ?Sized>(
     seed: u64,
 ) -> Result<Measurements, CalibrationError> {
     let mut r = crate::sampling::draw_rng(seed, 0x0c4a_3a19);
-    let mut rows = Vec::with_capacity(poses.len());
-    for (k, pose) in poses.iter().enumerate() {
-        let readings = actual.readings(pose)?;
-        let dq = Vector3::from_fn(|_, _| draw(&mut r, noise.position, noise.kind));
-        let e = Vector3::from_fn(|_, _| draw(&mut r, noise.angle, noise.kind));
-        let rot = pose.rotation.matrix() * crate::pose::exp_so3(&e);
-        rows.push(Measurement {
-            line: k + 1,
-            observation: Observation::Pose(Pose::new(
-                pose.position + dq,
-                nalgebra::Rotation3::from_matrix_unchecked(rot),
-            )),
-            readings,
-        });
-    }
-    Ok(Measurements {
-        file: PathBuf::from("<simulated>"),
-        rows,
-    })
+    let half_widths = simulate::Noise {
+        position: noise.position,
+        angle: noise.angle,
+        reading: 0.0,
+    };
+    Ok(simulate::measure_with(
+        actual,
+        poses,
+        None,
+        &half_widths,
+        |h| draw(&mut r, h, noise.kind),
+    )?)
 }
 
 /// `|a − b|` over the length and offset parameters.

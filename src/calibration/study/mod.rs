@@ -19,11 +19,12 @@
 //! Gaussian with the same variance, `σ = h/√3` (a choice: the seed gives only
 //! uniform noise; equal variance makes the two comparable). Orientation
 //! noise is a small rotation `exp([ε]×)` after the true rotation, as in
-//! [`super::simulate::measure`]. Gaussian draws use Box–Muller by hand
-//! because `rand_distr` is not a dependency of the crate.
+//! [`super::simulate::measure`] (the campaign is its
+//! [`super::simulate::measure_with`]). Gaussian draws are
+//! [`crate::sampling::standard_normal`] (Box–Muller).
 
 use super::identify::{identify, IdentifyOptions, IdentifyStatus};
-use super::measurements::{Measurement, Measurements, Observation};
+use super::measurements::Measurements;
 use super::select::{
     exchange, random_set, sample_candidates, scaled_blocks, CandidateOptions, Criterion,
     SelectOptions,
@@ -40,7 +41,7 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// Largest number of measurement poses, targets, candidates, counts, seeds.
 pub const MAX_POSES: usize = 2_000;
