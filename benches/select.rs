@@ -4,6 +4,8 @@
 //!   scaled identification Jacobians, greedy build-up + DETMAX/Fedorov
 //!   exchange) and the exchange alone, against a random-restart exchange
 //!   baseline (exchange from 5 random sets, best kept) in the same run;
+//! - the criteria of one set from its information matrix (O1, O3, O4
+//!   through observability's indices, D, A, E);
 //! - the A-optimal convex relaxation (clarabel SOCP) on 120 candidates;
 //! - compensation per pose: the conventional closed form (controller path)
 //!   against the accurate model's per-leg Newton–Raphson.
@@ -16,8 +18,8 @@ use std::hint::black_box;
 use std::path::Path;
 use stewart_opt::calibration::compensate::{accurate_readings, conventional_readings};
 use stewart_opt::calibration::select::{
-    exchange, random_restart_exchange, relax_a_optimal, sample_candidates, scaled_blocks,
-    CandidateOptions, Criterion, SelectOptions,
+    criteria, exchange, information, random_restart_exchange, relax_a_optimal, sample_candidates,
+    scaled_blocks, CandidateOptions, Criterion, SelectOptions,
 };
 use stewart_opt::model::accurate::AccurateModel;
 use stewart_opt::{ConventionalModel, KinematicModel, Platform, Pose};
@@ -68,6 +70,10 @@ fn selection(c: &mut Bench) {
         "select: greedy+exchange D = {:.6} ({} exchanges); random-restart baseline (5 restarts) D = {:.6}",
         ours.value, ours.exchanges, base.value
     );
+    let info = information(&blocks, &ours.indices);
+    g.bench_function("criteria O1-O4, D, A, E of one set, K=30, m=42", |b| {
+        b.iter(|| black_box(criteria(&info, 30).o1))
+    });
     g.bench_function("greedy + exchange, K=30 of 2000, m=42", |b| {
         b.iter(|| black_box(exchange(&blocks, &so).unwrap().value))
     });
