@@ -38,6 +38,7 @@
 
 pub mod dh;
 pub mod leg;
+pub mod leg_parameters;
 pub mod params;
 
 pub use leg::{
