@@ -24,10 +24,10 @@ use stewart_opt::workspace::{
 /// the random search and of differential evolution.
 fn feasible_volume(p: &DesignProblem, x: &[f64]) -> Option<f64> {
     let vars: Vec<DesignVar> = p.variables.iter().map(|v| v.var).collect();
-    let line = LineOptions::default();
+    let line = p.line_options();
     let opts = VolumeOptions {
         boundary: false,
-        ..Default::default()
+        ..p.volume_options(1e-3)
     };
     if p.linear.iter().any(|l| {
         l.coefficients
@@ -49,7 +49,7 @@ fn feasible_volume(p: &DesignProblem, x: &[f64]) -> Option<f64> {
     let pl = d.platform().ok()?;
     let fr = frames(&pl, &p.objective).ok()?;
     let c = find_centre(&fr, p.objective.mode, 12, &line)?;
-    if let Some(m) = p.min_inverse_condition {
+    if let Some(m) = p.sample_inverse_condition {
         if min_inverse_condition(&pl, &p.objective, &c, &line) < m {
             return None;
         }

@@ -173,7 +173,7 @@ fn an_infeasible_design_exits_1_without_a_platform_file() {
     let f = dir.join("inf.toml");
     std::fs::write(
         &f,
-        "name = \"inf\"\nplatform = \"standard.toml\"\n[variables]\nRp = { min = 0.6, max = 2.0 }\n[constraints]\nmin_inverse_condition = 0.95\n[solver]\nstarts = 1\nmax_iterations = 5\n",
+        "name = \"inf\"\nplatform = \"standard.toml\"\n[variables]\nRp = { min = 0.6, max = 2.0 }\n[constraints]\nsample_inverse_condition = 0.95\n[solver]\nstarts = 1\nmax_iterations = 5\n",
     )
     .unwrap();
     let out = dir.join("report");

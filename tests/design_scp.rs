@@ -186,15 +186,26 @@ fn assert_meets_constraints_at_own_centre(
     r: &stewart_opt::design::DesignResult,
 ) {
     let fr = stewart_opt::workspace::set::frames(&r.platform, &p.objective).unwrap();
-    let line = stewart_opt::workspace::LineOptions::default();
+    let line = p.line_options();
     let c = stewart_opt::workspace::find_centre(&fr, p.objective.mode, 12, &line).unwrap();
-    if let Some(bound) = p.min_inverse_condition {
+    if let Some(bound) = p.sample_inverse_condition {
         let m =
             stewart_opt::design::scp::min_inverse_condition(&r.platform, &p.objective, &c, &line);
         assert!(
             m >= bound * (1.0 - 1e-6),
             "min 1/κ {m} < {bound} at the own centre"
         );
+    }
+    if let Some(bound) = p.min_inverse_condition {
+        // the workspace-side bound: the centre (a counted pose) and every
+        // pose of the sample about it (points half-way to the boundary of
+        // the well-conditioned workspace) meet it, by ik's condition number
+        let at =
+            stewart_opt::design::conditioning::inverse_condition_at(&r.platform, &p.objective, &c);
+        assert!(at >= bound, "1/κ {at} < {bound} at the own centre");
+        let m =
+            stewart_opt::design::scp::min_inverse_condition(&r.platform, &p.objective, &c, &line);
+        assert!(m >= bound * (1.0 - 1e-9), "min 1/κ {m} < {bound} inside");
     }
     let l = r.optimum();
     assert!(l.violation <= 1e-6, "{}", l.violation);
@@ -316,6 +327,7 @@ fn bad_problem_files_name_file_field_and_line() {
         ("[variables]\nRb = { min = 2.0, max = 1e300 }\n", "variables.Rb.max", ":4"),
         ("[variables]\nalpha_b = { min = 0.0, max = 50.0 }\n", "variables.alpha_b.min", ":4"),
         ("[variables]\nRb = { min = 2.0, max = 3.5 }\n[constraints]\nmin_inverse_condition = 2.0\n", "constraints.min_inverse_condition", ":6"),
+        ("[variables]\nRb = { min = 2.0, max = 3.5 }\n[constraints]\nsample_inverse_condition = -1.0\n", "constraints.sample_inverse_condition", ":6"),
         ("[variables]\nRb = { min = 2.0, max = 3.5 }\n[solver]\nstarts = 1000\n", "solver.starts", ":6"),
         ("[variables]\n", "variables", ":3"),
     ];

@@ -1,6 +1,8 @@
 //! The conditioning sample of a design and the inverse condition number of
-//! the manipulator Jacobian on it (the `min_inverse_condition` constraint of
-//! the design problem): a fixed-size set of poses that moves smoothly with
+//! the manipulator Jacobian on it (the optional `sample_inverse_condition`
+//! constraint of the design problem; `min_inverse_condition` is the
+//! workspace-side bound, applied inside the volume by
+//! [`crate::workspace::conditioning`]): a fixed-size set of poses that moves smoothly with
 //! the design, so the constraint is a smooth, quadrature-free function of the
 //! design variables (differentiated by central differences in
 //! `evaluation.rs`).

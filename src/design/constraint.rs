@@ -1,5 +1,5 @@
 //! The identity of the nonlinear constraints of a design problem (a leaf
-//! type): which family (`joint_gap`, `min_inverse_condition`), which joint
+//! type): which family (`joint_gap`, `sample_inverse_condition`), which joint
 //! pair or sample pose, its name in reports and its bound. The optimiser
 //! carries these ids with every constraint row, so nothing is recovered
 //! from a name.
@@ -49,8 +49,10 @@ impl JointPair {
 pub enum Family {
     /// `[constraints] joint_gap`.
     JointGap,
-    /// `[constraints] min_inverse_condition`.
-    MinInverseCondition,
+    /// `[constraints] sample_inverse_condition` (the sampled proxy; the
+    /// workspace-side `min_inverse_condition` is part of the objective's
+    /// volume, not a constraint row).
+    SampleInverseCondition,
 }
 
 impl Family {
@@ -58,7 +60,7 @@ impl Family {
     pub fn as_str(self) -> &'static str {
         match self {
             Family::JointGap => "joint_gap",
-            Family::MinInverseCondition => "min_inverse_condition",
+            Family::SampleInverseCondition => "sample_inverse_condition",
         }
     }
 
@@ -66,7 +68,7 @@ impl Family {
     pub fn bound(self, problem: &DesignProblem) -> f64 {
         match self {
             Family::JointGap => problem.joint_gap,
-            Family::MinInverseCondition => problem.min_inverse_condition,
+            Family::SampleInverseCondition => problem.sample_inverse_condition,
         }
         .unwrap_or(1.0)
     }
@@ -79,7 +81,7 @@ pub enum ConstraintId {
     /// The distance of a pair of neighbouring joints is at least `joint_gap`.
     JointGap(JointPair),
     /// The inverse condition number at pose `pose` (0-based, orientation
-    /// major) of the conditioning sample is at least `min_inverse_condition`.
+    /// major) of the conditioning sample is at least `sample_inverse_condition`.
     InverseCondition { pose: usize },
 }
 
@@ -88,17 +90,17 @@ impl ConstraintId {
     pub fn family(self) -> Family {
         match self {
             ConstraintId::JointGap(_) => Family::JointGap,
-            ConstraintId::InverseCondition { .. } => Family::MinInverseCondition,
+            ConstraintId::InverseCondition { .. } => Family::SampleInverseCondition,
         }
     }
 
     /// The name in reports: `joint_gap (base 1-2)`,
-    /// `min_inverse_condition (pose 3)` (1-based).
+    /// `sample_inverse_condition (pose 3)` (1-based).
     pub fn name(self) -> String {
         match self {
             ConstraintId::JointGap(p) => format!("joint_gap ({})", p.as_str()),
             ConstraintId::InverseCondition { pose } => {
-                format!("min_inverse_condition (pose {})", pose + 1)
+                format!("sample_inverse_condition (pose {})", pose + 1)
             }
         }
     }
@@ -110,7 +112,7 @@ pub fn constraint_ids(p: &DesignProblem) -> Vec<ConstraintId> {
     if p.joint_gap.is_some() {
         out.extend(JointPair::ALL.map(ConstraintId::JointGap));
     }
-    if p.min_inverse_condition.is_some() {
+    if p.sample_inverse_condition.is_some() {
         for pose in 0..CONDITION_SAMPLE * p.objective.rotations.len() {
             out.push(ConstraintId::InverseCondition { pose });
         }

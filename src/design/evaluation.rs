@@ -1,6 +1,9 @@
 //! The design functions at a point, as the SCP sees them: the fixed-node
 //! volume on a frozen rule and its shape derivative
-//! ([`crate::workspace::gradient`]), the nonlinear constraint margins
+//! ([`crate::workspace::gradient`]) — with `[constraints]
+//! min_inverse_condition`, of the well-conditioned workspace (every pose
+//! counted has `κ⁻¹ ≥ c`, the bound found along each line and
+//! differentiated at its roots like the other constraints) — the nonlinear constraint margins
 //! `c_j ≥ 0` (relative: `value/min − 1`; joint distances of eq. (2.1) and the
 //! inverse condition numbers of [`super::conditioning`]) with their central
 //! differences (both are cheap, quadrature-free functions of the design, so
@@ -51,7 +54,7 @@ impl<'a> Evaluator<'a> {
         Evaluator {
             problem,
             scaling: Scaling::new(problem),
-            line: LineOptions::default(),
+            line: problem.line_options(),
             ids: constraint_ids(problem),
         }
     }
@@ -97,7 +100,7 @@ impl<'a> Evaluator<'a> {
                 out.push(x / g - 1.0);
             }
         }
-        if let Some(m) = p.min_inverse_condition {
+        if let Some(m) = p.sample_inverse_condition {
             let ics = match d.platform() {
                 Ok(pl) => inverse_conditions(&pl, &p.objective, &rule.centre, &self.line),
                 Err(_) => vec![0.0; CONDITION_SAMPLE * p.objective.rotations.len()],

@@ -35,7 +35,7 @@ pub use task::{is_task_file, TaskProblem};
 
 use crate::platform::Platform;
 use crate::progress::Progress;
-use crate::workspace::{volume, VolumeOptions, VolumeResult, VolumeStatus};
+use crate::workspace::{volume, VolumeResult, VolumeStatus};
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -179,10 +179,7 @@ pub fn optimise(
         .start
         .platform()
         .map_err(crate::input::FileError::from)?;
-    let vo = VolumeOptions {
-        tolerance: opts.volume_tolerance,
-        ..Default::default()
-    };
+    let vo = problem.volume_options(opts.volume_tolerance);
     let start_volume = volume(&start_platform, &problem.objective, &vo)?;
     Ok(DesignResult {
         status,

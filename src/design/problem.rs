@@ -24,7 +24,8 @@
 //!
 //! [constraints]
 //! joint_gap = 0.25
-//! min_inverse_condition = 0.05
+//! min_inverse_condition = 0.05         # every pose counted has κ⁻¹ ≥ this
+//! sample_inverse_condition = 0.05      # optional: κ⁻¹ ≥ this on the 15-pose sample
 //!
 //! [solver]                             # optional
 //! starts = 4                           # multistart designs (1..=16)
@@ -37,7 +38,9 @@ pub(crate) use crate::input::Spans as Ctx;
 use crate::input::{show, FileError};
 use crate::platform::Platform;
 use crate::workspace::design::{Design, DesignVar};
+use crate::workspace::line::LineOptions;
 use crate::workspace::orientation::{OrientationSet, RpyBox, SetMode};
+use crate::workspace::VolumeOptions;
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -107,8 +110,18 @@ pub struct DesignProblem {
     pub linear: Vec<LinearConstraint>,
     /// Minimum distance between neighbouring joints on each plate.
     pub joint_gap: Option<f64>,
-    /// Minimum inverse condition number over the conditioning sample.
+    /// `[constraints] min_inverse_condition`: the workspace-side bound
+    /// `κ⁻¹ ≥ c` on every pose counted (issue 18): the objective is the
+    /// volume of the well-conditioned workspace, the bound is found along
+    /// each line by the certified search of
+    /// [`crate::workspace::conditioning`] and enters the shape-derivative
+    /// gradient ([`LineOptions::min_inverse_condition`]).
     pub min_inverse_condition: Option<f64>,
+    /// `[constraints] sample_inverse_condition`: the optional sampled proxy,
+    /// `κ⁻¹ ≥ c` at the 15 poses per orientation of
+    /// [`super::conditioning::CONDITION_SAMPLE`] (nonlinear constraint rows,
+    /// checked about the final design's own centre before any status).
+    pub sample_inverse_condition: Option<f64>,
     /// The orientation set of the objective.
     pub objective: OrientationSet,
     /// Its description.
@@ -164,6 +177,7 @@ pub(crate) struct RawLinear {
 struct RawConstraints {
     joint_gap: Sp<f64>,
     min_inverse_condition: Sp<f64>,
+    sample_inverse_condition: Sp<f64>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -207,6 +221,26 @@ fn admissible(var: DesignVar, v: f64, l: f64) -> Result<(), String> {
 }
 
 impl DesignProblem {
+    /// The line options of every volume of this problem (frozen-rule,
+    /// adaptive, start and final): the defaults with the workspace-side
+    /// conditioning bound `min_inverse_condition` (0: none).
+    pub fn line_options(&self) -> LineOptions {
+        LineOptions {
+            min_inverse_condition: self.min_inverse_condition.unwrap_or(0.0),
+            ..LineOptions::default()
+        }
+    }
+
+    /// The adaptive volume options of this problem at relative `tolerance`
+    /// (the defaults with [`Self::line_options`]).
+    pub fn volume_options(&self, tolerance: f64) -> VolumeOptions {
+        VolumeOptions {
+            tolerance,
+            line: self.line_options(),
+            ..VolumeOptions::default()
+        }
+    }
+
     /// Read and validate a design problem file and its platform.
     pub fn from_file(path: &Path) -> Result<Self, FileError> {
         Self::from_toml_str(&crate::input::read_text(path)?, path)
@@ -243,7 +277,7 @@ impl DesignProblem {
         }
         let (variables, start) = variable_specs(&c, vars, &template, scale)?;
         let linear = linear_constraints(&c, &raw.linear, &variables)?;
-        let (mut joint_gap, mut min_ic) = (None, None);
+        let (mut joint_gap, mut min_ic, mut sample_ic) = (None, None, None);
         if let Some(k) = &raw.constraints {
             if let Some(g) = &k.joint_gap {
                 let x = *g.get_ref();
@@ -256,16 +290,29 @@ impl DesignProblem {
                 }
                 joint_gap = Some(x);
             }
-            if let Some(g) = &k.min_inverse_condition {
-                let x = *g.get_ref();
-                if !(x.is_finite() && x > 0.0 && x < 1.0) {
-                    return c.err(
-                        "constraints.min_inverse_condition",
-                        g.span(),
-                        format!("must be in (0, 1) (got {})", show(x)),
-                    );
+            for (key, v, out) in [
+                (
+                    "constraints.min_inverse_condition",
+                    &k.min_inverse_condition,
+                    &mut min_ic,
+                ),
+                (
+                    "constraints.sample_inverse_condition",
+                    &k.sample_inverse_condition,
+                    &mut sample_ic,
+                ),
+            ] {
+                if let Some(g) = v {
+                    let x = *g.get_ref();
+                    if !(x.is_finite() && x > 0.0 && x < 1.0) {
+                        return c.err(
+                            key,
+                            g.span(),
+                            format!("must be in (0, 1) (got {})", show(x)),
+                        );
+                    }
+                    *out = Some(x);
                 }
-                min_ic = Some(x);
             }
         }
         let (mode, rpy, samples) = match &raw.objective {
@@ -315,6 +362,7 @@ impl DesignProblem {
             linear,
             joint_gap,
             min_inverse_condition: min_ic,
+            sample_inverse_condition: sample_ic,
             objective,
             rpy,
             samples,

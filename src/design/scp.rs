@@ -83,7 +83,7 @@ use super::subproblem::{self, Linearisation, Model, Sub};
 use crate::input::FileError;
 use crate::workspace::design::Design;
 use crate::workspace::gradient::FrozenRule;
-use crate::workspace::{volume, VolumeOptions, VolumeResult, MAX_AZIMUTH};
+use crate::workspace::{volume, VolumeResult, MAX_AZIMUTH};
 use nalgebra::{DMatrix, DVector};
 
 /// The problem as the optimiser sees it.
@@ -440,10 +440,7 @@ impl LocalRun<'_, '_> {
     fn check(&self) -> Result<Check, DesignError> {
         let scp = self.scp;
         let platform = scp.design(&self.s).platform().map_err(FileError::from)?;
-        let vo = VolumeOptions {
-            tolerance: scp.opts.volume_tolerance,
-            ..Default::default()
-        };
+        let vo = scp.ev.problem.volume_options(scp.opts.volume_tolerance);
         let adaptive = volume(&platform, &scp.ev.problem.objective, &vo)?;
         let fresh = scp.ev.rule(&self.s, self.rule.panels, self.rule.azimuth)?;
         let margins = match &fresh {

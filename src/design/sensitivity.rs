@@ -78,9 +78,9 @@ pub fn check_sensitivity(
                 p.joint_gap = Some(0.99 * g);
                 0.01 * g
             }
-            Binding::Family(Family::MinInverseCondition) => {
-                let g = problem.min_inverse_condition.unwrap_or(0.0);
-                p.min_inverse_condition = Some(0.99 * g);
+            Binding::Family(Family::SampleInverseCondition) => {
+                let g = problem.sample_inverse_condition.unwrap_or(0.0);
+                p.sample_inverse_condition = Some(0.99 * g);
                 0.01 * g
             }
             Binding::TrustRegion => continue,

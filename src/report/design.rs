@@ -11,7 +11,7 @@ use super::svg::{Mark, Plot, Series};
 use super::{Report, ReportError};
 use crate::design::{scp::constraint_names, DesignProblem, DesignResult};
 use crate::workspace::sections::{section, Plane};
-use crate::workspace::{Design, DesignVar, LineOptions};
+use crate::workspace::{Design, DesignVar};
 use std::path::PathBuf;
 
 fn data<E: std::fmt::Display>(e: E) -> ReportError {
@@ -51,6 +51,10 @@ pub fn write_design_report(
         problem.joint_gap.map(|g| format!(", joint gap ≥ {g} {u}")).unwrap_or_default(),
         problem
             .min_inverse_condition
+            .map(|g| format!(", inverse condition number ≥ {g} at every pose counted (the volume is that of the **well-conditioned workspace**: the bound is found along every ray by a certified root search and enters the shape-derivative gradient)"))
+            .unwrap_or_default()
+            + &problem
+            .sample_inverse_condition
             .map(|g| format!(", inverse condition number ≥ {g} over the conditioning sample (the centre of the workspace and 14 points half-way to its boundary, per orientation; checked again about the result's own centre before a status is given)"))
             .unwrap_or_default(),
         result.local_optima.len()
@@ -325,8 +329,9 @@ pub fn write_design_report(
         }),
         "the SCP history of the best start (step: smooth, bundle, shrink_epsilon, certify, refine; the nonsmooth measure where sampled; the frozen rule's panels and azimuths)",
     )?;
-    // sections of start and optimum overlaid
-    let line = LineOptions::default();
+    // sections of start and optimum overlaid (of the workspace the volume
+    // counts: with a conditioning bound, the well-conditioned one)
+    let line = problem.line_options();
     let zc = 0.5 * (v1.z_min + v1.z_max);
     for (file, plane, title, xl, yl) in [
         (
@@ -385,7 +390,11 @@ pub fn write_design_report(
         "the same layouts seen from the side (x–z)",
     )?;
     // the inverse condition number over the mid-height slice
-    let bound = problem.min_inverse_condition.unwrap_or(0.05);
+    let workspace_bound = problem.min_inverse_condition;
+    let bound = workspace_bound
+        .or(problem.sample_inverse_condition)
+        .unwrap_or(0.05);
+    let counted_line = problem.line_options();
     let mut map_rows = Vec::new();
     let mut map_text = String::new();
     for (name, p, v) in [
@@ -404,6 +413,7 @@ pub fn write_design_report(
             (v.centre[0], v.centre[1], z),
             half,
             61,
+            &counted_line,
         )
         .map_err(data)?;
         if map.is_empty() {
@@ -414,11 +424,29 @@ pub fn write_design_report(
             .iter()
             .map(|m| m.inverse_condition)
             .fold(f64::INFINITY, f64::min);
-        map_text.push_str(&format!(
-            "- {name}: {} lattice points of the slice z = {z:.4} {u} lie in the workspace; smallest 1/κ {min:.4}, {:.1}% below {bound}.\n",
-            map.len(),
-            100.0 * below as f64 / map.len() as f64
-        ));
+        let counted: Vec<&_> = map.iter().filter(|m| m.counted).collect();
+        let counted_min = counted
+            .iter()
+            .map(|m| m.inverse_condition)
+            .fold(f64::INFINITY, f64::min);
+        let counted_below = counted
+            .iter()
+            .filter(|m| m.inverse_condition < bound)
+            .count();
+        map_text.push_str(&match workspace_bound {
+            Some(_) => format!(
+                "- {name}: {} lattice points of the slice z = {z:.4} {u} meet the leg and joint constraints ({:.1}% of them have 1/κ below {bound}, smallest {min:.4}); {} are counted in the well-conditioned workspace, and of those {counted_below} have 1/κ below {bound} (smallest {}).\n",
+                map.len(),
+                100.0 * below as f64 / map.len() as f64,
+                counted.len(),
+                if counted.is_empty() { "none".to_string() } else { format!("{counted_min:.4}") },
+            ),
+            None => format!(
+                "- {name}: {} lattice points of the slice z = {z:.4} {u} lie in the workspace; smallest 1/κ {min:.4}, {:.1}% below {bound}.\n",
+                map.len(),
+                100.0 * below as f64 / map.len() as f64
+            ),
+        });
         rep.plot(
             &format!("condition_{name}.svg"),
             &condition_plot(
@@ -436,19 +464,25 @@ pub fn write_design_report(
                 m.y.to_string(),
                 z.to_string(),
                 m.inverse_condition.to_string(),
+                m.counted.to_string(),
             ]
         }));
     }
     if !map_rows.is_empty() {
         rep.csv(
             "condition_map.csv",
-            &["design", "x", "y", "z", "inverse_condition"],
+            &["design", "x", "y", "z", "inverse_condition", "counted"],
             map_rows,
             "the lattice points of the conditioning maps with their inverse condition numbers",
         )?;
-        rep.text(&format!(
-            "\n**Conditioning over the workspace, not only the sample.** The `min_inverse_condition` constraint above holds on the conditioning sample; the inverse condition number over the mid-height slice of the whole workspace (figures `condition_start.svg`, `condition_optimum.svg`) shows where it does not hold between the sample's poses:\n\n{map_text}"
-        ));
+        rep.text(&match workspace_bound {
+            Some(c) => format!(
+                "\n**Conditioning over the workspace.** `min_inverse_condition = {c}` is a property of the workspace: a pose is counted only where 1/κ ≥ {c} (the certified line search), so the optimised and reported volumes are those of the well-conditioned workspace. The maps of the mid-height slice (figures `condition_start.svg`, `condition_optimum.svg`; `counted` in `condition_map.csv`) check this independently with `ik`'s condition number at the lattice points:\n\n{map_text}"
+            ),
+            None => format!(
+                "\n**Conditioning over the workspace, not only the sample.** The `sample_inverse_condition` constraint above (if any) holds on the conditioning sample; the inverse condition number over the mid-height slice of the whole workspace (figures `condition_start.svg`, `condition_optimum.svg`) shows where it does not hold between the sample's poses:\n\n{map_text}"
+            ),
+        });
     }
     rep.json(
         "design.json",

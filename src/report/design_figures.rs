@@ -99,24 +99,36 @@ pub struct MapPoint {
     pub y: f64,
     /// The smallest inverse condition number over the orientation set.
     pub inverse_condition: f64,
+    /// The point is counted in the volume (it lies in the workspace of the
+    /// problem's line options, i.e. with `min_inverse_condition` in the
+    /// well-conditioned workspace).
+    pub counted: bool,
 }
 
 /// The inverse condition number (as `ik` reports it: rotational columns
 /// scaled by the plate radius; the smallest over the orientation set) on a
 /// `grid × grid` lattice of the horizontal slice `z` of the workspace of
 /// `p`, over the square `[c − half, c + half]²` about `(cx, cy)`; only the
-/// points of the workspace.
+/// points of the workspace of the leg and joint constraints, each marked
+/// whether it is counted by `counted` (the line options of the volume: with
+/// a conditioning bound, whether it lies in the well-conditioned workspace
+/// as the certified line search finds it).
 pub fn condition_map(
     p: &Platform,
     set: &OrientationSet,
     (cx, cy, z): (f64, f64, f64),
     half: f64,
     grid: usize,
+    counted: &LineOptions,
 ) -> Result<Vec<MapPoint>, WorkspaceError> {
     let fr = frames(p, set)?;
-    let line = LineOptions::default();
+    let line = LineOptions {
+        min_inverse_condition: 0.0,
+        ..*counted
+    };
     let mut out = Vec::new();
     let mut ints = IntervalSet::empty();
+    let mut kept = IntervalSet::empty();
     let h = 2.0 * half / (grid - 1) as f64;
     for i in 0..grid {
         let x = cx - half + h * i as f64;
@@ -131,6 +143,16 @@ pub fn condition_map(
             &line,
             &mut ints,
         );
+        set_on_line(
+            &fr,
+            set.mode,
+            &o,
+            &Vector3::y(),
+            0.0,
+            2.0 * half,
+            counted,
+            &mut kept,
+        );
         for j in 0..grid {
             let t = h * j as f64;
             if ints.iter().any(|(a, b)| a.t <= t && t <= b.t) {
@@ -139,6 +161,7 @@ pub fn condition_map(
                     x,
                     y: q.y,
                     inverse_condition: inverse_condition_at(p, set, &q),
+                    counted: kept.iter().any(|(a, b)| a.t <= t && t <= b.t),
                 });
             }
         }
