@@ -697,6 +697,40 @@ pub fn feasible_on_line(
     }
 }
 
+/// Cut `set` in place by the interference condition of every adjacent leg
+/// pair of `frame` (the last step of [`feasible_on_line`], for callers that
+/// run the closed-form part with `interference = false` first, as
+/// [`set_on_line`](super::set::set_on_line) does for an orientation set:
+/// the pairs are then traced only where every orientation's closed-form
+/// conditions allow). `tmp` is scratch space.
+pub fn cut_interference(
+    frame: &LegFrame,
+    o: &Vector3<f64>,
+    u: &Vector3<f64>,
+    opts: &LineOptions,
+    set: &mut IntervalSet,
+    tmp: &mut IntervalSet,
+) {
+    if !(opts.interference && frame.link_diameter > 0.0) {
+        return;
+    }
+    for pair in 0..6 {
+        if set.is_empty() {
+            return;
+        }
+        trace_interference(
+            frame,
+            pair,
+            o,
+            u,
+            set,
+            tmp,
+            opts.root_tolerance * frame.scale,
+        );
+        std::mem::swap(set, tmp);
+    }
+}
+
 /// The joint cone `l·n ≥ k|l|` along `a + t u` (`k = cos θmax`).
 #[inline]
 #[allow(clippy::too_many_arguments)]

@@ -3,7 +3,7 @@
 //! intersection (mode All) or union (mode Any) of the per-orientation sets.
 
 use super::conditioning::trace_conditioning;
-use super::line::{feasible_on_line, IntervalSet, LegFrame, LineOptions};
+use super::line::{cut_interference, feasible_on_line, IntervalSet, LegFrame, LineOptions};
 use super::orientation::{OrientationSet, SetMode};
 use super::WorkspaceError;
 use crate::platform::Platform;
@@ -74,8 +74,16 @@ pub fn orientation_on_line(
 }
 
 /// Feasible set of the whole orientation set along `o + t u`, `t ∈ [t0, t1]`:
-/// the intersection (All) or union (Any) of the per-orientation sets. For
-/// All, later orientations are evaluated only on the hull of what is left.
+/// the intersection (All) or union (Any) of the per-orientation sets.
+///
+/// For All the work is shared between the orientations (issue 18: the
+/// orientation box in seconds). The intersection is the same whatever the
+/// order of its cuts, so the cheap closed-form conditions of every
+/// orientation come first, each orientation's only on the hull of what the
+/// previous ones left; then the interference search of every orientation,
+/// only on what is left of the line; then the conditioning search (the
+/// expensive one: singular values at every node), only there. The first
+/// cut that empties the line ends the work.
 #[allow(clippy::too_many_arguments)]
 pub fn set_on_line(
     frames: &[LegFrame],
@@ -93,17 +101,19 @@ pub fn set_on_line(
         return;
     }
     let mut one = IntervalSet::empty();
-    let mut first = true;
-    for f in frames {
-        match mode {
-            SetMode::All => {
-                if first {
-                    orientation_on_line(f, o, u, t0, t1, opts, out, &mut tmp);
-                    first = false;
+    match mode {
+        SetMode::All => {
+            let closed = LineOptions {
+                interference: false,
+                ..*opts
+            };
+            for (k, f) in frames.iter().enumerate() {
+                if k == 0 {
+                    feasible_on_line(f, o, u, t0, t1, &closed, out, &mut tmp);
                 } else {
                     let (a, _) = out.get(0);
                     let (_, b) = out.get(out.len() - 1);
-                    orientation_on_line(f, o, u, a.t, b.t, opts, &mut one, &mut tmp);
+                    feasible_on_line(f, o, u, a.t, b.t, &closed, &mut one, &mut tmp);
                     out.intersect_set_into(&one, &mut tmp);
                     *out = tmp;
                 }
@@ -111,10 +121,27 @@ pub fn set_on_line(
                     return;
                 }
             }
-            SetMode::Any => {
-                if first {
+            for f in frames {
+                cut_interference(f, o, u, opts, out, &mut tmp);
+                if out.is_empty() {
+                    return;
+                }
+            }
+            let c = opts.min_inverse_condition;
+            if c > 0.0 {
+                for f in frames {
+                    trace_conditioning(f, o, u, out, &mut tmp, c, opts.root_tolerance * f.scale);
+                    *out = tmp;
+                    if out.is_empty() {
+                        return;
+                    }
+                }
+            }
+        }
+        SetMode::Any => {
+            for (k, f) in frames.iter().enumerate() {
+                if k == 0 {
                     orientation_on_line(f, o, u, t0, t1, opts, out, &mut tmp);
-                    first = false;
                 } else {
                     orientation_on_line(f, o, u, t0, t1, opts, &mut one, &mut tmp);
                     out.union_set_into(&one, &mut tmp);
@@ -217,6 +244,98 @@ mod conditioning_tests {
         assert!(
             cut > 1000 && crossings > 20,
             "{cut} points cut, {crossings} crossings"
+        );
+    }
+}
+
+/// The shared-work intersection of [`set_on_line`] against the plain one
+/// (every orientation's whole feasible set, intersected).
+#[cfg(test)]
+mod shared_tests {
+    use super::*;
+    use crate::platform::Limits;
+    use crate::workspace::orientation::RpyBox;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    fn plain_all(
+        frames: &[LegFrame],
+        o: &Vector3<f64>,
+        u: &Vector3<f64>,
+        t1: f64,
+        opts: &LineOptions,
+    ) -> IntervalSet {
+        let (mut out, mut one, mut tmp) = (
+            IntervalSet::domain(0.0, t1),
+            IntervalSet::empty(),
+            IntervalSet::empty(),
+        );
+        for f in frames {
+            orientation_on_line(f, o, u, 0.0, t1, opts, &mut one, &mut tmp);
+            out.intersect_set_into(&one, &mut tmp);
+            out = tmp;
+        }
+        out
+    }
+
+    #[test]
+    fn shared_intersection_equals_plain_intersection() {
+        // thick links so that interference binds, a conditioning bound that
+        // cuts, the [0, 10] degree box's vertices
+        let p = Platform::standard();
+        let p = p
+            .with_limits(Limits {
+                link_diameter: 0.15,
+                ..p.limits()
+            })
+            .unwrap();
+        let set = OrientationSet::sampled_box(&RpyBox::uniform(0.0, 10.0), 2, SetMode::All);
+        let fr = frames(&p, &set).unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let (mut cuts, mut kinds) = (0, [0usize; 3]);
+        for c in [0.0, 0.07] {
+            let opts = LineOptions {
+                min_inverse_condition: c,
+                ..Default::default()
+            };
+            let mut out = IntervalSet::empty();
+            for _ in 0..150 {
+                let o = Vector3::new(
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(4.5..6.5),
+                );
+                let u = Vector3::new(
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                )
+                .normalize();
+                set_on_line(&fr, SetMode::All, &o, &u, 0.0, 4.0, &opts, &mut out);
+                let want = plain_all(&fr, &o, &u, 4.0, &opts);
+                assert!(
+                    (out.measure() - want.measure()).abs() < 1e-8,
+                    "{} vs {}",
+                    out.measure(),
+                    want.measure()
+                );
+                assert_eq!(out.len(), want.len());
+                for ((a, b), (wa, wb)) in out.iter().zip(want.iter()) {
+                    for (e, w) in [(a, wa), (b, wb)] {
+                        assert!((e.t - w.t).abs() < 1e-8);
+                        cuts += 1;
+                        kinds[match e.bound {
+                            super::super::line::Bound::Domain => 0,
+                            super::super::line::Bound::Conditioning { .. } => 2,
+                            _ => 1,
+                        }] += 1;
+                    }
+                }
+            }
+        }
+        assert!(
+            cuts > 100 && kinds[1] > 50 && kinds[2] > 5,
+            "{cuts} {kinds:?}"
         );
     }
 }
