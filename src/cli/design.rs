@@ -85,6 +85,21 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         &out,
     )
     .map_err(|e| CliError::Failed(e.to_string()))?;
+    // the trade-off front (`[objective] front`), every point with its own
+    // status and design file, in the same report
+    let front = match &problem.front {
+        Some(_) => {
+            let progress = bar(global.quiet, "trade-off front (one design per bound)");
+            let f = stewart_opt::design::solve_front(&problem, &opts, 1e-3, &progress);
+            progress.finish_and_clear();
+            if let Some(f) = &f {
+                stewart_opt::report::front::write_front_report(&problem, f, &out)
+                    .map_err(|e| CliError::Failed(e.to_string()))?;
+            }
+            f
+        }
+        None => None,
+    };
     let best = result.optimum();
     if infeasible {
         return Err(CliError::Failed(format!(
@@ -136,6 +151,15 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
             "local_optima": local,
             "design_file": (!infeasible).then(|| design_file.display().to_string()),
             "report_dir": dir.display().to_string(),
+            "front": front.as_ref().map(|f| json!({
+                "against": f.against,
+                "points": f.points.iter().enumerate().map(|(k, p)| json!({
+                    "value": p.value, "attained": p.attained, "status": p.status.as_str(),
+                    "volume": p.volume, "volume_error": p.volume_error,
+                    "dominated": p.dominated, "warm_start": p.warm,
+                    "design_file": p.platform.as_ref().map(|_| dir.join(stewart_opt::report::front::front_design_file(k)).display().to_string()),
+                })).collect::<Vec<_>>(),
+            })),
             "estimate": estimate,
         }));
         return Ok(());
@@ -194,6 +218,24 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         );
     }
     println!("local optima: {}", result.local_optima.len());
+    if let Some(f) = &front {
+        println!("trade-off front against {}:", f.against);
+        for (k, p) in f.points.iter().enumerate() {
+            println!(
+                "  {:>2}. bound {}: {} volume {:.4} ± {:.1e} {u}^3{}{}",
+                k + 1,
+                p.value,
+                p.status.as_str(),
+                p.volume,
+                p.volume_error,
+                if p.dominated { " (dominated)" } else { "" },
+                match &p.status {
+                    stewart_opt::design::PointStatus::Failed(m) => format!(": {m}"),
+                    _ => String::new(),
+                }
+            );
+        }
+    }
     println!("design file: {}", design_file.display());
     println!("report: {}", dir.display());
     Ok(())

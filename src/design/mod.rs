@@ -8,6 +8,7 @@ pub mod conditioning;
 mod constraint;
 mod error;
 mod evaluation;
+pub mod front;
 mod options;
 mod outcome;
 pub mod problem;
@@ -21,6 +22,7 @@ mod subproblem;
 pub mod synthesis;
 pub mod task;
 
+pub use front::{solve_front, Front, FrontAgainst, FrontPoint, FrontSpec, PointStatus};
 pub use problem::DesignProblem;
 pub use scp::{
     Active, Binding, ConstraintId, DesignError, Iteration, Kkt, LocalOptimum, LocalRun, Margin,

@@ -13,6 +13,9 @@
 //! pitch = [0.0, 0.0]
 //! yaw = [0.0, 0.0]
 //! samples = 1
+//! # optional: the trade-off front (design/front.rs), the design re-solved
+//! # with S <= each value (or Rb, or min_inverse_condition = each value)
+//! front = { against = "S", values = [2.0, 2.5, 3.0] }
 //!
 //! [variables]                          # any subset; { min, max, start? }
 //! Rb = { min = 2.0, max = 3.5 }
@@ -130,6 +133,9 @@ pub struct DesignProblem {
     pub samples: usize,
     /// Solver options.
     pub solver: SolverSpec,
+    /// `[objective] front`: the trade-off front to solve after the design
+    /// ([`super::front`]), if any.
+    pub front: Option<super::front::FrontSpec>,
 }
 
 pub(crate) type Sp<T> = Option<Spanned<T>>;
@@ -155,6 +161,7 @@ struct RawObjective {
     pitch: Sp<[f64; 2]>,
     yaw: Sp<[f64; 2]>,
     samples: Sp<i64>,
+    front: Option<super::front::RawFront>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -352,6 +359,10 @@ impl DesignProblem {
             );
         }
         let objective = OrientationSet::sampled_box(&rpy, samples, mode);
+        let front = match raw.objective.as_ref().and_then(|o| o.front.as_ref()) {
+            Some(f) => Some(super::front::front_spec(&c, f, &variables)?),
+            None => None,
+        };
         Ok(DesignProblem {
             name,
             file: file.to_path_buf(),
@@ -367,6 +378,7 @@ impl DesignProblem {
             rpy,
             samples,
             solver,
+            front,
         })
     }
 }

@@ -33,6 +33,7 @@
 pub mod accuracy;
 pub mod design;
 pub mod design_figures;
+pub mod front;
 pub mod observe;
 pub mod select;
 pub mod svg;
