@@ -216,3 +216,78 @@ fn a_point_that_cannot_be_solved_says_so() {
     assert!(!front.points[1].status.has_design() && front.points[1].platform.is_none());
     assert!(!front.points[1].dominated);
 }
+
+/// `stewart-opt design` with a front: the points in the JSON, the figure,
+/// the table and one design file per point that every command reads.
+#[test]
+fn design_cli_writes_the_front() {
+    let dir = std::env::temp_dir().join(format!("stewart-design-front-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::copy(problems().join("standard.toml"), dir.join("standard.toml")).unwrap();
+    let f = dir.join("small_front.toml");
+    std::fs::write(
+        &f,
+        "name = \"small_front\"\nplatform = \"standard.toml\"\n\
+         [objective]\nfront = { against = \"S\", values = [2.0, 1.5] }\n\
+         [variables]\nS = { min = 1.0, max = 3.0 }\nalpha_p = { min = 5.0, max = 55.0, start = 15.0 }\n\
+         [constraints]\njoint_gap = 0.25\n[solver]\nstarts = 1\nmax_iterations = 30\n",
+    )
+    .unwrap();
+    let out = dir.join("report");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_stewart-opt"))
+        .args(["design", "--json", "--quiet", "--out"])
+        .arg(&out)
+        .arg(&f)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("exactly one JSON object");
+    let pts = v["front"]["points"].as_array().expect("front points");
+    assert_eq!(v["front"]["against"], "S");
+    assert_eq!(pts.len(), 2);
+    assert_eq!(pts[0]["value"].as_f64(), Some(1.5));
+    for (k, p) in pts.iter().enumerate() {
+        assert_eq!(
+            p["status"].as_str().map(|s| s != "failed"),
+            Some(true),
+            "{p}"
+        );
+        let file = PathBuf::from(p["design_file"].as_str().unwrap());
+        assert_eq!(
+            file.file_name().unwrap().to_str().unwrap(),
+            format!("design_front_{}.toml", k + 1)
+        );
+        let pl = stewart_opt::platform::Platform::from_file(&file).unwrap();
+        // the design file is the point's optimum: its stroke within the bound
+        let s = pl.limits().l_max - pl.limits().l_min;
+        assert!(s <= p["value"].as_f64().unwrap() + 1e-9, "{s} vs {p}");
+        // and its volume is the reported one (to the stated errors)
+        let w = volume(
+            &pl,
+            &stewart_opt::workspace::OrientationSet::identity(),
+            &stewart_opt::workspace::VolumeOptions {
+                tolerance: 1e-3,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let (vol, err) = (
+            p["volume"].as_f64().unwrap(),
+            p["volume_error"].as_f64().unwrap(),
+        );
+        assert!(
+            (w.volume - vol).abs() <= err + w.volume_error + 1e-9,
+            "{} vs {vol}",
+            w.volume
+        );
+    }
+    for name in ["front.svg", "front.csv", "front.json", "README.md"] {
+        assert!(out.join(name).is_file(), "{name}");
+    }
+    let readme = std::fs::read_to_string(out.join("README.md")).unwrap();
+    assert!(readme.contains("Trade-off front") && readme.contains("design_front_2.toml"));
+    let csv = std::fs::read_to_string(out.join("front.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 3, "{csv}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
