@@ -480,6 +480,13 @@ impl LegFrame {
         self.l_min2.sqrt()
     }
 
+    /// Whether the interference condition applies to this frame with
+    /// `opts` (a link diameter `D > 0` and `opts.interference`), and the
+    /// absolute root tolerance of its search.
+    pub fn interference_tolerance(&self, opts: &LineOptions) -> Option<f64> {
+        (opts.interference && self.link_diameter > 0.0).then(|| opts.root_tolerance * self.scale)
+    }
+
     /// Plate radius (mean `|p_i|`), the scale of the conditioning bound.
     pub fn plate_scale(&self) -> f64 {
         self.plate_scale
@@ -694,40 +701,6 @@ pub fn feasible_on_line(
     }
     if swapped {
         *nxt = *cur;
-    }
-}
-
-/// Cut `set` in place by the interference condition of every adjacent leg
-/// pair of `frame` (the last step of [`feasible_on_line`], for callers that
-/// run the closed-form part with `interference = false` first, as
-/// [`set_on_line`](super::set::set_on_line) does for an orientation set:
-/// the pairs are then traced only where every orientation's closed-form
-/// conditions allow). `tmp` is scratch space.
-pub fn cut_interference(
-    frame: &LegFrame,
-    o: &Vector3<f64>,
-    u: &Vector3<f64>,
-    opts: &LineOptions,
-    set: &mut IntervalSet,
-    tmp: &mut IntervalSet,
-) {
-    if !(opts.interference && frame.link_diameter > 0.0) {
-        return;
-    }
-    for pair in 0..6 {
-        if set.is_empty() {
-            return;
-        }
-        trace_interference(
-            frame,
-            pair,
-            o,
-            u,
-            set,
-            tmp,
-            opts.root_tolerance * frame.scale,
-        );
-        std::mem::swap(set, tmp);
     }
 }
 

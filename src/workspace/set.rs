@@ -3,7 +3,7 @@
 //! intersection (mode All) or union (mode Any) of the per-orientation sets.
 
 use super::conditioning::trace_conditioning;
-use super::line::{cut_interference, feasible_on_line, IntervalSet, LegFrame, LineOptions};
+use super::line::{feasible_on_line, trace_interference, IntervalSet, LegFrame, LineOptions};
 use super::orientation::{OrientationSet, SetMode};
 use super::WorkspaceError;
 use crate::platform::Platform;
@@ -103,39 +103,58 @@ pub fn set_on_line(
     let mut one = IntervalSet::empty();
     match mode {
         SetMode::All => {
-            let closed = LineOptions {
-                interference: false,
-                ..*opts
-            };
-            for (k, f) in frames.iter().enumerate() {
-                if k == 0 {
-                    feasible_on_line(f, o, u, t0, t1, &closed, out, &mut tmp);
-                } else {
-                    let (a, _) = out.get(0);
-                    let (_, b) = out.get(out.len() - 1);
-                    feasible_on_line(f, o, u, a.t, b.t, &closed, &mut one, &mut tmp);
-                    out.intersect_set_into(&one, &mut tmp);
-                    *out = tmp;
-                }
-                if out.is_empty() {
-                    return;
-                }
-            }
-            for f in frames {
-                cut_interference(f, o, u, opts, out, &mut tmp);
-                if out.is_empty() {
-                    return;
-                }
-            }
-            let c = opts.min_inverse_condition;
-            if c > 0.0 {
-                for f in frames {
-                    trace_conditioning(f, o, u, out, &mut tmp, c, opts.root_tolerance * f.scale);
-                    *out = tmp;
-                    if out.is_empty() {
-                        return;
+            // `cur` holds the set so far, `nxt` receives the next cut; the
+            // two are swapped as references (a set is ~1 KB), and the
+            // result copied to `out` at the end if it sits in `tmp`
+            let mut in_out = true;
+            let (mut cur, mut nxt): (&mut IntervalSet, &mut IntervalSet) = (&mut *out, &mut tmp);
+            'cuts: {
+                let closed = LineOptions {
+                    interference: false,
+                    ..*opts
+                };
+                for (k, f) in frames.iter().enumerate() {
+                    if k == 0 {
+                        feasible_on_line(f, o, u, t0, t1, &closed, cur, &mut one);
+                    } else {
+                        let (a, _) = cur.get(0);
+                        let (_, b) = cur.get(cur.len() - 1);
+                        feasible_on_line(f, o, u, a.t, b.t, &closed, &mut one, nxt);
+                        cur.intersect_set_into(&one, nxt);
+                        std::mem::swap(&mut cur, &mut nxt);
+                        in_out = !in_out;
+                    }
+                    if cur.is_empty() {
+                        break 'cuts;
                     }
                 }
+                for f in frames {
+                    let Some(tol) = f.interference_tolerance(opts) else {
+                        continue;
+                    };
+                    for pair in 0..6 {
+                        trace_interference(f, pair, o, u, cur, nxt, tol);
+                        std::mem::swap(&mut cur, &mut nxt);
+                        in_out = !in_out;
+                        if cur.is_empty() {
+                            break 'cuts;
+                        }
+                    }
+                }
+                let c = opts.min_inverse_condition;
+                if c > 0.0 {
+                    for f in frames {
+                        trace_conditioning(f, o, u, cur, nxt, c, opts.root_tolerance * f.scale);
+                        std::mem::swap(&mut cur, &mut nxt);
+                        in_out = !in_out;
+                        if cur.is_empty() {
+                            break 'cuts;
+                        }
+                    }
+                }
+            }
+            if !in_out {
+                *out = tmp;
             }
         }
         SetMode::Any => {
