@@ -484,7 +484,7 @@ impl LegFrame {
     /// `opts` (a link diameter `D > 0` and `opts.interference`), and the
     /// absolute root tolerance of its search.
     pub fn interference_tolerance(&self, opts: &LineOptions) -> Option<f64> {
-        (opts.interference && self.link_diameter > 0.0).then(|| opts.root_tolerance * self.scale)
+        (opts.interference && self.link_diameter > 0.0).then_some(opts.root_tolerance * self.scale)
     }
 
     /// Plate radius (mean `|p_i|`), the scale of the conditioning bound.
