@@ -8,6 +8,7 @@ pub mod conditioning;
 mod constraint;
 mod error;
 mod evaluation;
+pub mod front;
 mod options;
 mod outcome;
 pub mod problem;
@@ -21,6 +22,7 @@ mod subproblem;
 pub mod synthesis;
 pub mod task;
 
+pub use front::{solve_front, Front, FrontAgainst, FrontPoint, FrontSpec, PointStatus};
 pub use problem::DesignProblem;
 pub use scp::{
     Active, Binding, ConstraintId, DesignError, Iteration, Kkt, LocalOptimum, LocalRun, Margin,
@@ -35,7 +37,7 @@ pub use task::{is_task_file, TaskProblem};
 
 use crate::platform::Platform;
 use crate::progress::Progress;
-use crate::workspace::{volume, VolumeOptions, VolumeResult, VolumeStatus};
+use crate::workspace::{volume, VolumeResult, VolumeStatus};
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -179,10 +181,7 @@ pub fn optimise(
         .start
         .platform()
         .map_err(crate::input::FileError::from)?;
-    let vo = VolumeOptions {
-        tolerance: opts.volume_tolerance,
-        ..Default::default()
-    };
+    let vo = problem.volume_options(opts.volume_tolerance);
     let start_volume = volume(&start_platform, &problem.objective, &vo)?;
     Ok(DesignResult {
         status,

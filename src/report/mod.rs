@@ -36,6 +36,7 @@ pub mod accuracy;
 pub mod design;
 pub mod design_figures;
 pub mod error;
+pub mod front;
 pub mod identify;
 pub mod observe;
 pub mod select;

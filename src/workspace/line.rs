@@ -480,6 +480,13 @@ impl LegFrame {
         self.l_min2.sqrt()
     }
 
+    /// Whether the interference condition applies to this frame with
+    /// `opts` (a link diameter `D > 0` and `opts.interference`), and the
+    /// absolute root tolerance of its search.
+    pub fn interference_tolerance(&self, opts: &LineOptions) -> Option<f64> {
+        (opts.interference && self.link_diameter > 0.0).then_some(opts.root_tolerance * self.scale)
+    }
+
     /// Plate radius (mean `|p_i|`), the scale of the conditioning bound.
     pub fn plate_scale(&self) -> f64 {
         self.plate_scale

@@ -3,7 +3,7 @@
 //! intersection (mode All) or union (mode Any) of the per-orientation sets.
 
 use super::conditioning::trace_conditioning;
-use super::line::{feasible_on_line, IntervalSet, LegFrame, LineOptions};
+use super::line::{feasible_on_line, trace_interference, IntervalSet, LegFrame, LineOptions};
 use super::orientation::{OrientationSet, SetMode};
 use super::WorkspaceError;
 use crate::platform::Platform;
@@ -74,8 +74,16 @@ pub fn orientation_on_line(
 }
 
 /// Feasible set of the whole orientation set along `o + t u`, `t ∈ [t0, t1]`:
-/// the intersection (All) or union (Any) of the per-orientation sets. For
-/// All, later orientations are evaluated only on the hull of what is left.
+/// the intersection (All) or union (Any) of the per-orientation sets.
+///
+/// For All the work is shared between the orientations (issue 18: the
+/// orientation box in seconds). The intersection is the same whatever the
+/// order of its cuts, so the cheap closed-form conditions of every
+/// orientation come first, each orientation's only on the hull of what the
+/// previous ones left; then the interference search of every orientation,
+/// only on what is left of the line; then the conditioning search (the
+/// expensive one: singular values at every node), only there. The first
+/// cut that empties the line ends the work.
 #[allow(clippy::too_many_arguments)]
 pub fn set_on_line(
     frames: &[LegFrame],
@@ -93,28 +101,66 @@ pub fn set_on_line(
         return;
     }
     let mut one = IntervalSet::empty();
-    let mut first = true;
-    for f in frames {
-        match mode {
-            SetMode::All => {
-                if first {
-                    orientation_on_line(f, o, u, t0, t1, opts, out, &mut tmp);
-                    first = false;
-                } else {
-                    let (a, _) = out.get(0);
-                    let (_, b) = out.get(out.len() - 1);
-                    orientation_on_line(f, o, u, a.t, b.t, opts, &mut one, &mut tmp);
-                    out.intersect_set_into(&one, &mut tmp);
-                    *out = tmp;
+    match mode {
+        SetMode::All => {
+            // `cur` holds the set so far, `nxt` receives the next cut; the
+            // two are swapped as references (a set is ~1 KB), and the
+            // result copied to `out` at the end if it sits in `tmp`
+            let mut in_out = true;
+            let (mut cur, mut nxt): (&mut IntervalSet, &mut IntervalSet) = (&mut *out, &mut tmp);
+            'cuts: {
+                let closed = LineOptions {
+                    interference: false,
+                    ..*opts
+                };
+                for (k, f) in frames.iter().enumerate() {
+                    if k == 0 {
+                        feasible_on_line(f, o, u, t0, t1, &closed, cur, &mut one);
+                    } else {
+                        let (a, _) = cur.get(0);
+                        let (_, b) = cur.get(cur.len() - 1);
+                        feasible_on_line(f, o, u, a.t, b.t, &closed, &mut one, nxt);
+                        cur.intersect_set_into(&one, nxt);
+                        std::mem::swap(&mut cur, &mut nxt);
+                        in_out = !in_out;
+                    }
+                    if cur.is_empty() {
+                        break 'cuts;
+                    }
                 }
-                if out.is_empty() {
-                    return;
+                for f in frames {
+                    let Some(tol) = f.interference_tolerance(opts) else {
+                        continue;
+                    };
+                    for pair in 0..6 {
+                        trace_interference(f, pair, o, u, cur, nxt, tol);
+                        std::mem::swap(&mut cur, &mut nxt);
+                        in_out = !in_out;
+                        if cur.is_empty() {
+                            break 'cuts;
+                        }
+                    }
+                }
+                let c = opts.min_inverse_condition;
+                if c > 0.0 {
+                    for f in frames {
+                        trace_conditioning(f, o, u, cur, nxt, c, opts.root_tolerance * f.scale);
+                        std::mem::swap(&mut cur, &mut nxt);
+                        in_out = !in_out;
+                        if cur.is_empty() {
+                            break 'cuts;
+                        }
+                    }
                 }
             }
-            SetMode::Any => {
-                if first {
+            if !in_out {
+                *out = tmp;
+            }
+        }
+        SetMode::Any => {
+            for (k, f) in frames.iter().enumerate() {
+                if k == 0 {
                     orientation_on_line(f, o, u, t0, t1, opts, out, &mut tmp);
-                    first = false;
                 } else {
                     orientation_on_line(f, o, u, t0, t1, opts, &mut one, &mut tmp);
                     out.union_set_into(&one, &mut tmp);
@@ -217,6 +263,98 @@ mod conditioning_tests {
         assert!(
             cut > 1000 && crossings > 20,
             "{cut} points cut, {crossings} crossings"
+        );
+    }
+}
+
+/// The shared-work intersection of [`set_on_line`] against the plain one
+/// (every orientation's whole feasible set, intersected).
+#[cfg(test)]
+mod shared_tests {
+    use super::*;
+    use crate::platform::Limits;
+    use crate::workspace::orientation::RpyBox;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    fn plain_all(
+        frames: &[LegFrame],
+        o: &Vector3<f64>,
+        u: &Vector3<f64>,
+        t1: f64,
+        opts: &LineOptions,
+    ) -> IntervalSet {
+        let (mut out, mut one, mut tmp) = (
+            IntervalSet::domain(0.0, t1),
+            IntervalSet::empty(),
+            IntervalSet::empty(),
+        );
+        for f in frames {
+            orientation_on_line(f, o, u, 0.0, t1, opts, &mut one, &mut tmp);
+            out.intersect_set_into(&one, &mut tmp);
+            out = tmp;
+        }
+        out
+    }
+
+    #[test]
+    fn shared_intersection_equals_plain_intersection() {
+        // thick links so that interference binds, a conditioning bound that
+        // cuts, the [0, 10] degree box's vertices
+        let p = Platform::standard();
+        let p = p
+            .with_limits(Limits {
+                link_diameter: 0.15,
+                ..p.limits()
+            })
+            .unwrap();
+        let set = OrientationSet::sampled_box(&RpyBox::uniform(0.0, 10.0), 2, SetMode::All);
+        let fr = frames(&p, &set).unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let (mut cuts, mut kinds) = (0, [0usize; 3]);
+        for c in [0.0, 0.07] {
+            let opts = LineOptions {
+                min_inverse_condition: c,
+                ..Default::default()
+            };
+            let mut out = IntervalSet::empty();
+            for _ in 0..150 {
+                let o = Vector3::new(
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(4.5..6.5),
+                );
+                let u = Vector3::new(
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                )
+                .normalize();
+                set_on_line(&fr, SetMode::All, &o, &u, 0.0, 4.0, &opts, &mut out);
+                let want = plain_all(&fr, &o, &u, 4.0, &opts);
+                assert!(
+                    (out.measure() - want.measure()).abs() < 1e-8,
+                    "{} vs {}",
+                    out.measure(),
+                    want.measure()
+                );
+                assert_eq!(out.len(), want.len());
+                for ((a, b), (wa, wb)) in out.iter().zip(want.iter()) {
+                    for (e, w) in [(a, wa), (b, wb)] {
+                        assert!((e.t - w.t).abs() < 1e-8);
+                        cuts += 1;
+                        kinds[match e.bound {
+                            super::super::line::Bound::Domain => 0,
+                            super::super::line::Bound::Conditioning { .. } => 2,
+                            _ => 1,
+                        }] += 1;
+                    }
+                }
+            }
+        }
+        assert!(
+            cuts > 100 && kinds[1] > 50 && kinds[2] > 5,
+            "{cuts} {kinds:?}"
         );
     }
 }
