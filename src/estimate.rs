@@ -48,7 +48,29 @@ pub struct Estimate {
     pub max_seconds: f64,
     /// Where the per-unit cost comes from.
     pub cost: &'static str,
+    /// The bracket of the command's wall time, low end (seconds): the
+    /// fewest units at the lowest per-unit cost the bracket allows (see
+    /// [`Estimate::high_seconds`]).
+    pub low_seconds: f64,
+    /// The bracket of the command's wall time, high end (seconds): the
+    /// typical units at the highest per-unit cost the bracket allows, plus
+    /// [`OVERHEAD_SECONDS`] for start-up, reading and writing. A
+    /// pilot-timed estimate's bracket is `[units·c/3, 3·typical·c + 1 s]`
+    /// (`crate::work::PILOT_SPREAD`): a factor of 3 either way around the
+    /// cost `c` timed now; one from the benches' costs is
+    /// `[units·c/4, 16·typical·c + 1 s]` (a loaded machine is up to 15×
+    /// slower than the quiet one the benches ran on).
+    pub high_seconds: f64,
 }
+
+/// Seconds a command may spend besides its counted work (process start-up,
+/// reading its files, writing its report): the constant term of every
+/// bracket's high end.
+pub const OVERHEAD_SECONDS: f64 = 1.0;
+
+/// The bracket of an estimate from the benches' per-unit costs:
+/// `[units·c/4, 16·typical·c + OVERHEAD_SECONDS]`.
+pub const BENCH_SPREAD: (f64, f64) = (0.25, 16.0);
 
 impl Estimate {
     /// The estimate of `units` units of work (`max_units` at most, for an
@@ -78,6 +100,8 @@ impl Estimate {
             typical_seconds: typical_units as f64 * per_unit,
             max_seconds: max_units as f64 * per_unit,
             cost: "per-unit cost from the criterion benches in reports/BENCHMARKS.md (2 cores)",
+            low_seconds: BENCH_SPREAD.0 * units as f64 * per_unit,
+            high_seconds: BENCH_SPREAD.1 * typical_units as f64 * per_unit + OVERHEAD_SECONDS,
         }
     }
 
@@ -102,19 +126,48 @@ impl Estimate {
             typical_seconds: parts.iter().map(|e| e.typical_seconds).sum(),
             max_seconds: parts.iter().map(|e| e.max_seconds).sum(),
             cost: parts.first().map(|e| e.cost).unwrap_or(""),
+            low_seconds: parts.iter().map(|e| e.low_seconds).sum(),
+            // one overhead for the whole command, not one a part
+            high_seconds: parts
+                .iter()
+                .map(|e| (e.high_seconds - OVERHEAD_SECONDS).max(0.0))
+                .sum::<f64>()
+                + OVERHEAD_SECONDS,
         }
     }
 
     /// One line for stderr, e.g. `workspace: 7,680 line solves under the
     /// initial rule over 8 orientation(s), typically up to 61,440 with
-    /// refinement, at most 2,949,120 (est. 8 ms to 61 ms, at most 2.9 s)`.
+    /// refinement, at most 2,949,120 (est. 8 ms to 61 ms, at most 2.9 s;
+    /// wall time in [2 ms, 1.9 s])`.
     pub fn line(&self) -> String {
+        let line = self.work_line();
+        format!(
+            "{}; wall time in [{}, {}])",
+            line.strip_suffix(')').unwrap_or(&line),
+            seconds(self.low_seconds),
+            seconds(self.high_seconds)
+        )
+    }
+
+    fn work_line(&self) -> String {
         let detail = if self.detail.is_empty() {
             String::new()
         } else {
             format!(" {}", self.detail)
         };
-        if self.max_units > self.units {
+        if self.max_units > self.units && self.typical_units == self.max_units {
+            // a bounded iteration: from its fewest units to its limit
+            format!(
+                "{}: {} to {} {}{detail} (est. {} to {})",
+                self.what,
+                thousands(self.units),
+                thousands(self.max_units),
+                self.unit,
+                seconds(self.seconds),
+                seconds(self.max_seconds)
+            )
+        } else if self.max_units > self.units {
             format!(
                 "{}: {} {} under the initial rule{detail}, typically up to {} with refinement, at most {} (est. {} to {}, at most {})",
                 self.what,
@@ -193,7 +246,11 @@ mod tests {
             (10, 10, 10)
         );
         assert_eq!(fixed.seconds, 5.0);
-        assert_eq!(fixed.line(), "a: 10 solves (est. 5.0 s)");
+        assert_eq!(
+            fixed.line(),
+            "a: 10 solves (est. 5.0 s; wall time in [1.2 s, 81.0 s])"
+        );
+        assert_eq!((fixed.low_seconds, fixed.high_seconds), (1.25, 81.0));
         let adaptive = Estimate::new("b", "solves", 10, 1000, "x".into(), 1e-3);
         assert_eq!(adaptive.typical_units, 10 * TYPICAL_REFINEMENT);
         let capped = Estimate::new("c", "solves", 10, 20, String::new(), 1e-3);
@@ -203,6 +260,13 @@ mod tests {
         assert_eq!(s.max_units, 1010);
         assert_eq!(s.typical_units, 10 + 10 * TYPICAL_REFINEMENT);
         assert!((s.seconds - (fixed.seconds + adaptive.seconds)).abs() < 1e-12);
+        // The bracket of a sum: the parts' ends added, one overhead.
+        assert!((s.low_seconds - (fixed.low_seconds + adaptive.low_seconds)).abs() < 1e-12);
+        assert!(
+            (s.high_seconds - (fixed.high_seconds + adaptive.high_seconds - OVERHEAD_SECONDS))
+                .abs()
+                < 1e-12
+        );
         let huge = Estimate::new("d", "solves", u64::MAX, 0, String::new(), 1.0);
         assert_eq!(Estimate::sum("", &[huge.clone(), huge]).units, u64::MAX);
     }

@@ -263,6 +263,49 @@ pub fn key_path(text: &str, offset: usize) -> Option<String> {
     Some(path)
 }
 
+/// The 1-based line where the key path `path` (`poses.count`,
+/// `sweep[1].C`, a table `[poses]`) is set in `text`, read as
+/// [`key_path`] reads it (the inverse of it): the location of a field
+/// that a check after reading names (a product of sizes over its cap, an
+/// error raised during the work), when no span was kept.
+pub fn key_line(text: &str, path: &str) -> Option<usize> {
+    let mut table = String::new();
+    let mut counts: std::collections::HashMap<String, usize> = Default::default();
+    for (k, raw) in text.lines().enumerate() {
+        let line = raw.trim();
+        if let Some(h) = line.strip_prefix("[[") {
+            let name = unquote(h.split("]]").next().unwrap_or(""));
+            let n = counts.entry(name.clone()).or_insert(0);
+            table = format!("{name}[{n}]");
+            *n += 1;
+        } else if let Some(h) = line.strip_prefix('[') {
+            table = unquote(h.split(']').next().unwrap_or(""));
+        } else if let Some(eq) = line.find('=') {
+            let key = &line[..eq];
+            if !key.is_empty() && !key.starts_with('#') && !key.contains(['"', '\''])
+                || is_quoted_key(key)
+            {
+                let key = unquote(key);
+                let full = if table.is_empty() {
+                    key
+                } else {
+                    format!("{table}.{key}")
+                };
+                if full == path {
+                    return Some(k + 1);
+                }
+            }
+            continue;
+        } else {
+            continue;
+        }
+        if table == path {
+            return Some(k + 1);
+        }
+    }
+    None
+}
+
 fn is_quoted_key(k: &str) -> bool {
     let k = k.trim();
     (k.starts_with('"') && k.ends_with('"')) || (k.starts_with('\'') && k.ends_with('\''))
@@ -701,6 +744,23 @@ mod tests {
 
     fn err(text: &str) -> FileError {
         from_toml::<T>(text, Path::new("f.toml")).unwrap_err()
+    }
+
+    #[test]
+    fn key_lines_invert_key_paths() {
+        let text = "name = \"a\"\n[poses]\ncount = 3\n\"max_angle_deg\" = 2\n[[sweep]]\nC = 1\n[[sweep]]\nC = 2\n";
+        assert_eq!(key_line(text, "name"), Some(1));
+        assert_eq!(key_line(text, "poses"), Some(2));
+        assert_eq!(key_line(text, "poses.count"), Some(3));
+        assert_eq!(key_line(text, "poses.max_angle_deg"), Some(4));
+        assert_eq!(key_line(text, "sweep[1].C"), Some(8));
+        assert_eq!(key_line(text, "count"), None);
+        // The inverse of key_path at each key.
+        for (k, l) in text.lines().enumerate().filter(|(_, l)| l.contains('=')) {
+            let off: usize = text.lines().take(k).map(|l| l.len() + 1).sum();
+            let path = key_path(text, off + l.len() / 2).unwrap();
+            assert_eq!(key_line(text, &path), Some(k + 1), "{path}");
+        }
     }
 
     #[test]

@@ -28,39 +28,156 @@ pub const MAX_SELECTION_PAIRS: u64 = 40_000_000;
 /// message naming every field that multiplies. `what` names the unit
 /// ("Jacobian entries"). The first named field is the error's field.
 pub fn check_product(what: &str, factors: &[(&str, u64)], cap: u64) -> Result<u64, Error> {
-    let total = factors.iter().fold(1u64, |a, (_, v)| a.saturating_mul(*v));
+    check_sum(what, &[factors], cap)
+}
+
+/// The sum of products `terms` (each a list of `(field, value)` factors as
+/// in [`check_product`]): work that several stages do, each by the product
+/// of its sizes (a study's identifications: poses × identifications, plus
+/// counts × seeds × 2). Refused when above `cap` with a message naming
+/// every term and every field that multiplies; the error's field is the
+/// first named field of the largest term (the one to lower first).
+pub fn check_sum(what: &str, terms: &[&[(&str, u64)]], cap: u64) -> Result<u64, Error> {
+    let product = |t: &[(&str, u64)]| t.iter().fold(1u64, |a, (_, v)| a.saturating_mul(*v));
+    let total = terms.iter().fold(0u64, |a, t| a.saturating_add(product(t)));
     if total <= cap {
         return Ok(total);
     }
-    let text: Vec<String> = factors
+    let show = |t: &[(&str, u64)]| -> String {
+        t.iter()
+            .map(|(f, v)| {
+                if f.is_empty() {
+                    thousands(*v)
+                } else {
+                    format!("`{f}` {}", thousands(*v))
+                }
+            })
+            .collect::<Vec<_>>()
+            .join(" × ")
+    };
+    let text: Vec<String> = terms
         .iter()
-        .map(|(f, v)| {
-            if f.is_empty() {
-                thousands(*v)
-            } else {
-                format!("`{f}` {}", thousands(*v))
-            }
-        })
+        .filter(|t| product(t) > 0)
+        .map(|t| show(t))
         .collect();
-    let field = factors
+    let largest = terms
         .iter()
+        .max_by_key(|t| product(t))
+        .copied()
+        .unwrap_or(&[]);
+    let field = largest
+        .iter()
+        .chain(terms.iter().flat_map(|t| t.iter()))
         .find(|(f, _)| !f.is_empty())
         .map_or("", |(f, _)| *f);
     Err(Error::Invalid {
         field: field.to_string(),
         message: format!(
             "{} = {} {what}, more than the cap of {}; lower one of the factors",
-            text.join(" × "),
+            text.join(" + "),
             thousands(total),
             thousands(cap)
         ),
     })
 }
 
+/// A cap's error ([`check_product`], [`check_sum`]) about the fields of a
+/// file: the file, the field and the line where `text` sets it (or its
+/// table's line), so a product over its cap is reported like any other bad
+/// value of the file. Other errors are returned as they are.
+pub fn located(e: Error, file: &std::path::Path, text: &str) -> Error {
+    match e {
+        Error::Invalid { field, message } => {
+            let table = field.split('.').next().unwrap_or(&field);
+            let line = crate::input::key_line(text, &field)
+                .or_else(|| crate::input::key_line(text, table));
+            Error::File(crate::input::FileError::Invalid {
+                file: file.to_path_buf(),
+                field,
+                line,
+                message,
+            })
+        }
+        e => e,
+    }
+}
+
+/// The spread of a pilot-timed estimate's bracket: the wall time is
+/// expected in `[units·c/3, 3·typical·c + OVERHEAD_SECONDS]` for the cost
+/// `c` a unit timed on the pilot (a width of 9× plus the overhead; the
+/// bracket test, `tests/estimates.rs`, checks it on the shipped problems).
+pub const PILOT_SPREAD: (f64, f64) = (1.0 / 3.0, 3.0);
+
+/// Work counted before it is done: the units of the initial (or fixed)
+/// rule, the units typically done and the most the run may do.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Count {
+    /// What is estimated (the command).
+    pub what: String,
+    /// The unit of work.
+    pub unit: &'static str,
+    /// Units at least (a fixed rule: exactly).
+    pub units: u64,
+    /// Units typically done (the bracket's high end).
+    pub typical_units: u64,
+    /// Units at most.
+    pub max_units: u64,
+    /// Extra detail ("(24 starts × 40 iterations)").
+    pub detail: String,
+}
+
+impl Count {
+    /// A fixed amount of work (`units` = typical = max).
+    pub fn fixed(what: impl Into<String>, unit: &'static str, units: u64, detail: String) -> Self {
+        Count {
+            what: what.into(),
+            unit,
+            units,
+            typical_units: units,
+            max_units: units,
+            detail,
+        }
+    }
+
+    /// The estimate of this work at `per_unit` seconds a unit, timed now
+    /// (the bracket of [`PILOT_SPREAD`]).
+    pub fn at(self, per_unit: f64) -> Estimate {
+        let max_units = self.max_units.max(self.units);
+        let typical_units = self.typical_units.clamp(self.units, max_units);
+        let per_unit = if per_unit.is_finite() { per_unit } else { 0.0 };
+        Estimate {
+            what: self.what,
+            unit: self.unit,
+            units: self.units,
+            typical_units,
+            max_units,
+            detail: self.detail,
+            seconds: self.units as f64 * per_unit,
+            typical_seconds: typical_units as f64 * per_unit,
+            max_seconds: max_units as f64 * per_unit,
+            cost: "per-unit cost timed on a pilot of the same work at start-up",
+            low_seconds: PILOT_SPREAD.0 * self.units as f64 * per_unit,
+            high_seconds: PILOT_SPREAD.1 * typical_units as f64 * per_unit
+                + crate::estimate::OVERHEAD_SECONDS,
+        }
+    }
+}
+
+/// Time `run`, which does `pilot_units` units of the same work as the job
+/// `count`, and make the estimate of the whole from it: the seconds per
+/// unit of this machine now, loaded or not.
+pub fn timed<T>(count: Count, pilot_units: u64, run: impl FnOnce() -> T) -> (Estimate, T) {
+    let t = std::time::Instant::now();
+    let out = run();
+    let per_unit = t.elapsed().as_secs_f64() / pilot_units.max(1) as f64;
+    (count.at(per_unit), out)
+}
+
 /// Time `run` over a pilot of `pilot_units` of a job of `units` (and at
 /// most `max_units`) units, and make the estimate of the whole from it:
 /// the seconds per unit of this machine now. `run` does the same work as
-/// the job, on its first `pilot_units` units.
+/// the job, on its first `pilot_units` units. (A [`Count`] whose typical
+/// work is its `units`: see [`timed`].)
 pub fn pilot<T>(
     what: impl Into<String>,
     unit: &'static str,
@@ -70,23 +187,15 @@ pub fn pilot<T>(
     detail: String,
     run: impl FnOnce() -> T,
 ) -> (Estimate, T) {
-    let t = std::time::Instant::now();
-    let out = run();
-    let per_unit = t.elapsed().as_secs_f64() / pilot_units.max(1) as f64;
-    let max_units = max_units.max(units);
-    let e = Estimate {
+    let count = Count {
         what: what.into(),
         unit,
         units,
         typical_units: units,
         max_units,
         detail,
-        seconds: units as f64 * per_unit,
-        typical_seconds: units as f64 * per_unit,
-        max_seconds: max_units as f64 * per_unit,
-        cost: "per-unit cost timed on a pilot of the same work at start-up",
     };
-    (e, out)
+    timed(count, pilot_units, run)
 }
 
 #[cfg(test)]
@@ -108,6 +217,26 @@ mod tests {
         );
         assert_eq!(e.field(), Some("candidates"));
         assert_eq!(e.exit_code(), 2);
+        // A sum of products names every term; the field is the largest term's.
+        let e = check_sum(
+            "rows",
+            &[
+                &[("poses", 10), ("", 7)],
+                &[("counts", 50), ("", 2), ("seeds", 100)],
+            ],
+            1000,
+        )
+        .unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("`poses` 10 × 7 + `counts` 50 × 2 × `seeds` 100 = 10,070 rows"),
+            "{e}"
+        );
+        assert_eq!(e.field(), Some("counts"));
+        assert_eq!(
+            check_sum("rows", &[&[("a", 3)], &[("b", 4)]], 7).unwrap(),
+            7
+        );
         // Saturating: no overflow past u64.
         assert!(check_product("x", &[("a", u64::MAX), ("b", 3)], u64::MAX - 1).is_err());
     }
@@ -122,5 +251,10 @@ mod tests {
         // 20 ms for 10 units: 2 s for 1000 and 4 s for 2000.
         assert!(e.seconds >= 2.0 && e.seconds < 20.0, "{e:?}");
         assert!((e.max_seconds / e.seconds - 2.0).abs() < 1e-9);
+        // The bracket: a third of the units' time to three times it, plus the overhead.
+        assert!((e.low_seconds - e.seconds / 3.0).abs() < 1e-9, "{e:?}");
+        assert!(
+            (e.high_seconds - 3.0 * e.seconds - crate::estimate::OVERHEAD_SECONDS).abs() < 1e-9
+        );
     }
 }

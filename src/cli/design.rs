@@ -41,17 +41,22 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     // (without --force), is refused here.
     let out = output_dir(&dir, global)?;
     let opts = ScpOptions::for_problem(&problem);
-    let estimate = stewart_opt::design::scp_work(problem.solver.starts, opts.max_iterations);
-    super::announce(&estimate, global);
-    let progress = bar(global.quiet, "design (SCP iterations over all starts)");
-    let result = optimise(&problem, &opts, 1e-3, &progress).map_err(|e| match e {
+    let design_error = |e| match e {
         stewart_opt::design::DesignError::File(f) => CliError::File(f),
         stewart_opt::design::DesignError::EmptyStart { .. } => CliError::Input(format!(
             "{}: field `variables`: {e}",
             args.problem.display()
         )),
         other => CliError::Failed(other.to_string()),
-    })?;
+    };
+    // The work counted by every factor (starts × iterations × orientations
+    // × rays) and capped, then estimated from a pilot of its first step.
+    stewart_opt::design::check_design_work(&problem, &opts)
+        .map_err(|e| stewart_opt::work::located(e, &args.problem, &text))?;
+    let estimate = stewart_opt::design::design_estimate(&problem, &opts).map_err(design_error)?;
+    super::announce(&estimate, global);
+    let progress = bar(global.quiet, "design (SCP iterations over all starts)");
+    let result = optimise(&problem, &opts, 1e-3, &progress).map_err(design_error)?;
     progress.finish_and_clear();
     let mut result = result;
     if result.status != DesignStatus::Infeasible {

@@ -68,7 +68,15 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         ],
         stewart_opt::work::MAX_SELECTION_PAIRS,
     )?;
-    let estimate = copts.work_with_count(add + fixed.len());
+    // The estimate from a pilot of the same work (draws and a selection).
+    let estimate = stewart_opt::calibration::select::selection_estimate(
+        platform,
+        model,
+        free,
+        platform.plate_radius(),
+        copts,
+        &sopts,
+    );
     super::announce(&estimate, global);
     let progress = bar(global.quiet, "candidates");
     let set = sample_candidates(platform, copts, &progress).map_err(input)?;

@@ -41,12 +41,16 @@ pub fn run_cmd(args: &Args, global: Global) -> Result<(), CliError> {
         .clone()
         .unwrap_or_else(|| PathBuf::from("reports").join(&stem));
     let out_dir = check_out_dir(&out, global)?;
-    let estimate = problem.options.identifications();
+    // The work counted by every factor and capped, then estimated from a
+    // pilot of the same work.
+    problem.check_work()?;
+    let estimate = problem.estimate();
     super::announce(&estimate, global);
     let pb = bar(global.quiet, "calibration study");
+    // A bad value met during the run names the file, its field and line.
     let r = run(&problem, &pb).map_err(|e| match e {
         stewart_opt::calibration::CalibrationError::BadInput(m) => {
-            CliError::Input(format!("{}: {m}", args.problem.display()))
+            CliError::File(problem.file_error(m))
         }
         e => CliError::Failed(e.to_string()),
     })?;

@@ -62,6 +62,28 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
             w.convergence.len()
         )
     };
+    // priced by a pilot of the same work, timed now: one volume on the
+    // initial rule (frozen) at the set's first orientation
+    let pilot_set = OrientationSet {
+        rotations: set.rotations[..1.min(set.rotations.len())].to_vec(),
+        mode: set.mode,
+    };
+    let pilot_opts = VolumeOptions {
+        max_panels: opts.initial_panels,
+        ..opts
+    };
+    let pilot_units = pilot_opts.line_solves(1).units;
+    let count = stewart_opt::work::Count {
+        what: estimate.what.clone(),
+        unit: estimate.unit,
+        units: estimate.units,
+        typical_units: estimate.typical_units,
+        max_units: estimate.max_units,
+        detail: estimate.detail.clone(),
+    };
+    let (estimate, _) = stewart_opt::work::timed(count, pilot_units, || {
+        stewart_opt::workspace::volume(&problem.platform, &pilot_set, &pilot_opts)
+    });
     super::announce(&estimate, global);
     // the bar counts quadrature rows (each `azimuth` rays through every
     // orientation): the volume's, then each sampling's of the convergence

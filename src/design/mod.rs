@@ -20,6 +20,7 @@ pub mod stationarity;
 mod subproblem;
 pub mod synthesis;
 pub mod task;
+mod work;
 
 pub use problem::DesignProblem;
 pub use scp::{
@@ -32,6 +33,9 @@ pub use synthesis::{
     synthesise, Synthesis, SynthesisError, SynthesisOptions, SynthesisResult, SynthesisStatus,
 };
 pub use task::{is_task_file, TaskProblem};
+pub use work::{
+    check_design_work, design_estimate, design_factors, MAX_DESIGN_LINE_SOLVES, MIN_ITERATIONS,
+};
 
 use crate::platform::Platform;
 use crate::progress::Progress;

@@ -75,6 +75,7 @@ mod criteria;
 mod exchange;
 mod relax;
 pub mod study;
+mod work;
 
 pub use augment::*;
 pub use candidates::*;
@@ -82,6 +83,7 @@ pub use criteria::*;
 pub use exchange::*;
 pub use relax::*;
 pub use study::{compare_with_random, criterion_against_k, KRow, RandomComparison};
+pub use work::selection_estimate;
 
 use crate::constraints::check;
 use crate::model::{KinematicModel, ModelError};

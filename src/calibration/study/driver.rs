@@ -156,7 +156,7 @@ pub fn run(
         Some(u) if u.len() == m && u.iter().all(|v| v.is_finite()) => u.clone(),
         Some(u) => {
             return Err(CalibrationError::BadInput(format!(
-                "actual parameters: need {m} finite values, got {}",
+                "actual.params: need {m} finite values, got {}",
                 u.len()
             )))
         }
@@ -170,7 +170,7 @@ pub fn run(
     for (name, u) in &problem.references {
         if u.len() != m || u.iter().any(|v| !v.is_finite()) {
             return Err(CalibrationError::BadInput(format!(
-                "reference {name}: need {m} finite values"
+                "reference.{name}: need {m} finite values"
             )));
         }
     }
@@ -187,16 +187,21 @@ pub fn run(
         seed: o.seed,
         ..Default::default()
     };
-    let sel =
-        |e: crate::calibration::select::SelectError| CalibrationError::BadInput(e.to_string());
+    // Errors met during the run name the file's field they come from
+    // (`StudyProblem::file_error` adds the file and the line).
+    let sel = |field: &'static str| {
+        move |e: crate::calibration::select::SelectError| {
+            CalibrationError::BadInput(format!("{field}: {e}"))
+        }
+    };
     let sampling = problem.sampling_platform().map_err(|e| {
         CalibrationError::BadInput(format!(
-            "the platform with its plate frame turned by plate_frame_turn_deg: {e}"
+            "plate_frame_turn_deg: the platform with its plate frame turned by it: {e}"
         ))
     })?;
     let candidates: Vec<Pose> = if need_candidates {
         sample_candidates(&sampling, &cand_opts, &())
-            .map_err(sel)?
+            .map_err(sel("poses.candidates"))?
             .candidates
             .iter()
             .map(|c| problem.to_file_frame(&c.pose))
@@ -213,7 +218,7 @@ pub fn run(
         },
         &(),
     )
-    .map_err(sel)?
+    .map_err(sel("compensation.targets"))?
     .candidates
     .iter()
     .map(|c| problem.to_file_frame(&c.pose))
@@ -228,12 +233,15 @@ pub fn run(
                 &free,
                 nominal.characteristic_length(),
             )
-            .map_err(sel)?,
+            .map_err(sel("poses.candidates"))?,
         )
     } else {
         None
     };
-    let select_at = |count: usize, criterion: Criterion| -> Result<Vec<Pose>, CalibrationError> {
+    let select_at = |count: usize,
+                     criterion: Criterion,
+                     field: &'static str|
+     -> Result<Vec<Pose>, CalibrationError> {
         let b = blocks.as_ref().expect("candidates exist");
         let s = exchange(
             b,
@@ -243,7 +251,7 @@ pub fn run(
                 ..Default::default()
             },
         )
-        .map_err(sel)?;
+        .map_err(sel(field))?;
         Ok(s.indices.iter().map(|&i| candidates[i]).collect())
     };
     let random_at = |count: usize, draw: u64| -> Vec<Pose> {
@@ -274,7 +282,7 @@ pub fn run(
             }
             p.clone()
         }
-        PoseSource::Selected(c) => select_at(o.poses, *c)?,
+        PoseSource::Selected(c) => select_at(o.poses, *c, "poses.count")?,
         PoseSource::Random => random_at(o.poses, 0),
     };
     progress.advance(1);
@@ -328,7 +336,7 @@ pub fn run(
     let selected_sets: Vec<Vec<Pose>> = o
         .counts
         .iter()
-        .map(|&c| select_at(c, criterion))
+        .map(|&c| select_at(c, criterion, "convergence.counts"))
         .collect::<Result<_, _>>()?;
     type Outcome = (usize, Option<(f64, bool)>, Option<(f64, bool)>);
     let outcomes: Vec<Outcome> = jobs
@@ -386,7 +394,7 @@ pub fn run(
         PoseSource::Listed(_) => None,
         _ => {
             // The study's count: selected set against random sets, same noise seed.
-            let sel_poses = select_at(o.poses, criterion)?;
+            let sel_poses = select_at(o.poses, criterion, "poses.count")?;
             let s = identify_at(&nominal, &actual, &sel_poses, &o.noise, o.seed, &o.identify)?;
             let draws = o.seeds_per_count.max(5);
             let rnd: Vec<Option<f64>> = (0..draws as u64)

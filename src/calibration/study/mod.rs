@@ -62,8 +62,10 @@ mod campaign;
 mod driver;
 mod options;
 mod schema;
+mod work;
 
 pub use campaign::*;
 pub use driver::*;
 pub use options::*;
 pub use schema::*;
+pub use work::*;

@@ -199,6 +199,12 @@ impl StudyOptions {
         if angle > 1f64.to_radians() {
             return bad("noise.angle_deg: must be at most 1 degree".into());
         }
-        self.identify.validate()
+        // The study file's `[identify]` table sets these options.
+        self.identify.validate().map_err(|e| match e {
+            CalibrationError::InvalidOption { field, message } => {
+                CalibrationError::BadInput(format!("identify.{field}: {message}"))
+            }
+            e => e,
+        })
     }
 }

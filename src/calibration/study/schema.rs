@@ -28,6 +28,11 @@ pub struct StudyProblem {
     pub notes: Option<String>,
     /// Settings.
     pub options: StudyOptions,
+    /// The problem file (empty for a problem built in code) and its text:
+    /// where an error found after reading (a product of sizes over its
+    /// cap, a bad value met during the run) is located
+    /// ([`StudyProblem::file_error`]).
+    pub source: (PathBuf, String),
 }
 
 /// Longest `notes` text of a problem file (bytes).
@@ -40,6 +45,42 @@ impl StudyProblem {
     pub fn sampling_platform(&self) -> Result<Platform, PlatformError> {
         let r = nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), -self.plate_frame_turn);
         self.platform.rotated_plate(&r)
+    }
+
+    /// An error about this problem's file, from a message that starts with
+    /// the field it is about as spelt in the file (`poses.count: …`,
+    /// `reference.Iden1: …`, the convention of every study check): the
+    /// file, that field and the line where the file sets it (the table's
+    /// line, or none when the field is left at its default). A message
+    /// without a leading field is about the file as a whole.
+    pub fn file_error(&self, message: String) -> FileError {
+        let (file, text) = &self.source;
+        let head = message.split([':', ' ']).next().unwrap_or("");
+        let is_key = !head.is_empty()
+            && head
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || "._[]".contains(c))
+            && head.chars().next().is_some_and(|c| c.is_ascii_lowercase());
+        if !is_key {
+            return FileError::Parse {
+                file: file.clone(),
+                line: None,
+                field: None,
+                message,
+            };
+        }
+        let table = head.split('.').next().unwrap_or(head);
+        let line =
+            crate::input::key_line(text, head).or_else(|| crate::input::key_line(text, table));
+        FileError::Invalid {
+            file: file.clone(),
+            field: head.to_string(),
+            line,
+            message: message[head.len()..]
+                .trim_start_matches(':')
+                .trim_start()
+                .to_string(),
+        }
     }
 
     /// A pose of the sampling platform in the file's plate frame.
@@ -380,19 +421,6 @@ pub fn load_problem(path: &Path, seed: Option<u64>) -> Result<StudyProblem, File
     for (name, s) in &raw.reference {
         references.push((name.clone(), params(&format!("reference.{name}"), s)?));
     }
-    // Cross-field checks, reported against the file.
-    options.validate().map_err(|e| {
-        let msg = e.to_string();
-        let field = msg.split_whitespace().next().unwrap_or("poses");
-        let field = field.trim_end_matches(':').to_string();
-        let known = field.contains('.') && !field.contains(' ');
-        FileError::Invalid {
-            file: path.to_path_buf(),
-            field: if known { field } else { "identify".into() },
-            line: None,
-            message: msg,
-        }
-    })?;
     let plate_frame_turn = match &raw.plate_frame_turn_deg {
         Some(v) => real("plate_frame_turn_deg", v, -180.0, 180.0)?.to_radians(),
         None => 0.0,
@@ -402,7 +430,7 @@ pub fn load_problem(path: &Path, seed: Option<u64>) -> Result<StudyProblem, File
             return Err(inv("notes", n.span(), format!("at most {MAX_NOTES} bytes")));
         }
     }
-    Ok(StudyProblem {
+    let problem = StudyProblem {
         notes: raw.notes.map(|n| n.into_inner()),
         plate_frame_turn,
         platform,
@@ -410,5 +438,12 @@ pub fn load_problem(path: &Path, seed: Option<u64>) -> Result<StudyProblem, File
         actual_half_width,
         references,
         options,
-    })
+        source: (path.to_path_buf(), text.clone()),
+    };
+    // Cross-field checks, reported against the file with their line.
+    problem
+        .options
+        .validate()
+        .map_err(|e| problem.file_error(e.to_string()))?;
+    Ok(problem)
 }

@@ -1,0 +1,107 @@
+//! The design optimiser's work, counted by every factor (issue 20, class
+//! 6) and estimated from a pilot of the same work (class 7).
+//!
+//! Each SCP iteration evaluates the volume and its shape derivative on the
+//! frozen rule (`panels × 15` rows of `azimuth` rays) at every orientation
+//! of the objective, so a run does up to `solver.starts ×
+//! solver.max_iterations × orientations × rays` line solves (with their
+//! derivatives), the orientations being `objective.samples` a non-degenerate
+//! axis. That product is capped before any work; the estimate times the
+//! first iteration of the first start (its start evaluation and one step)
+//! and prices the run's iterations at it.
+
+use super::problem::DesignProblem;
+use super::scp::{starts, Scp};
+use super::{DesignError, ScpOptions};
+use crate::estimate::{thousands, Estimate};
+use crate::work::{check_product, timed, Count};
+use crate::workspace::volume::ROWS_PER_PANEL;
+
+/// Largest number of line solves (with derivatives) of a design run,
+/// starts × iterations × orientations × rays: about 5 minutes at the cost
+/// the pilot measures on the standard platform (a few µs a solve).
+pub const MAX_DESIGN_LINE_SOLVES: u64 = 60_000_000;
+
+/// Iterations a start typically takes, as a share of `max_iterations`:
+/// the estimate's typical work (and its bracket's high end) is every start
+/// running to its limit, the low end every start stopping after
+/// [`MIN_ITERATIONS`].
+pub const MIN_ITERATIONS: u64 = 2;
+
+/// The factors of a design run's line solves, named by the problem file's
+/// fields: `solver.starts`, `solver.max_iterations`, `objective.samples`
+/// once per non-degenerate axis, and the frozen rule's rays.
+pub fn design_factors(problem: &DesignProblem, opts: &ScpOptions) -> Vec<(&'static str, u64)> {
+    let mut f = vec![
+        ("solver.starts", problem.solver.starts as u64),
+        ("solver.max_iterations", opts.max_iterations as u64),
+    ];
+    let axes = [problem.rpy.roll, problem.rpy.pitch, problem.rpy.yaw];
+    let n = problem.samples as u64;
+    let mut orientations = 1u64;
+    for r in axes {
+        if r[0] != r[1] && n > 1 {
+            f.push(("objective.samples", n));
+            orientations = orientations.saturating_mul(n);
+        }
+    }
+    // the set really used (a mode may keep fewer): the count is its size
+    let used = problem.objective.rotations.len() as u64;
+    if used != orientations {
+        f.retain(|(k, _)| *k != "objective.samples");
+        f.push(("objective.samples", used));
+    }
+    f.push((
+        "",
+        opts.panels as u64 * ROWS_PER_PANEL * opts.azimuth as u64,
+    ));
+    f
+}
+
+/// Refuse a design run over [`MAX_DESIGN_LINE_SOLVES`] before any work,
+/// naming the fields that multiply (the file and the line are the
+/// caller's: [`crate::input::key_line`]).
+pub fn check_design_work(problem: &DesignProblem, opts: &ScpOptions) -> Result<u64, crate::Error> {
+    check_product(
+        "line solves",
+        &design_factors(problem, opts),
+        MAX_DESIGN_LINE_SOLVES,
+    )
+}
+
+/// The estimate of a design run from a pilot: the first start's start
+/// evaluation and first step, timed now, price every start's iterations
+/// (from [`MIN_ITERATIONS`] to `max_iterations`).
+pub fn design_estimate(
+    problem: &DesignProblem,
+    opts: &ScpOptions,
+) -> Result<Estimate, DesignError> {
+    let scp = Scp::new(problem, *opts)?;
+    let s = starts(problem, 1, problem.solver.seed);
+    let k = problem.solver.starts as u64;
+    let it = opts.max_iterations as u64;
+    let factors = design_factors(problem, opts);
+    let solves = factors.iter().fold(1u64, |a, (_, v)| a.saturating_mul(*v));
+    let count = Count {
+        what: "design".into(),
+        unit: "SCP iterations",
+        units: k.saturating_mul(MIN_ITERATIONS.min(it)),
+        typical_units: k.saturating_mul(it),
+        max_units: k.saturating_mul(it),
+        detail: format!(
+            "({k} starts × {it} iterations, {} line solves at most)",
+            thousands(solves)
+        ),
+    };
+    let (e, r) = timed(count, 2, || -> Result<(), DesignError> {
+        if let Some(s0) = s.first() {
+            let mut run = scp.start(0, s0)?;
+            if !run.done() {
+                run.step()?;
+            }
+        }
+        Ok(())
+    });
+    r?;
+    Ok(e)
+}
