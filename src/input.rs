@@ -180,7 +180,10 @@ pub fn parse_error(text: &str, file: &Path, e: &toml::de::Error) -> FileError {
             if let Some(name) = backticked(&message, "missing field `") {
                 // toml reports a key missing from the document itself
                 // with the empty span at 0: the key is then top-level.
-                if s.start == 0 && s.end == 0 {
+                // The same for a span of the whole document (toml 0.9),
+                // which would otherwise read as the first line's key
+                // (`seed.platform` for a missing `platform`).
+                if s.start == 0 && (s.end == 0 || s.end >= text.trim_end().len()) {
                     field = None;
                 }
                 field = Some(match field {
@@ -744,6 +747,30 @@ mod tests {
 
     fn err(text: &str) -> FileError {
         from_toml::<T>(text, Path::new("f.toml")).unwrap_err()
+    }
+
+    #[test]
+    fn a_missing_top_level_key_is_named_alone() {
+        #[derive(Debug, serde::Deserialize)]
+        #[allow(dead_code)]
+        struct T {
+            seed: i64,
+            platform: String,
+            poses: Option<P>,
+        }
+        #[derive(Debug, serde::Deserialize)]
+        #[allow(dead_code)]
+        struct P {
+            count: i64,
+        }
+        let f = Path::new("s.toml");
+        for text in ["seed = 1\n[poses]\ncount = 2\n", "seed = 1\n"] {
+            let e = from_toml::<T>(text, f).unwrap_err();
+            assert_eq!(e.field(), Some("platform"), "{text:?}: {e}");
+        }
+        // ... and a key missing from a table is named with its table.
+        let e = from_toml::<T>("seed = 1\nplatform = \"p\"\n[poses]\n", f).unwrap_err();
+        assert_eq!(e.field(), Some("poses.count"), "{e}");
     }
 
     #[test]

@@ -102,6 +102,11 @@ pub fn located(e: Error, file: &std::path::Path, text: &str) -> Error {
     }
 }
 
+/// Iterations a least-squares identification typically takes (Gauss–Newton
+/// or Levenberg–Marquardt; the shipped Case 2 takes 21): the typical work
+/// of an identification estimate, and its bracket's high end.
+pub const TYPICAL_ITERATIONS: u64 = 30;
+
 /// The spread of a pilot-timed estimate's bracket: the wall time is
 /// expected in `[units·c/3, 3·typical·c + OVERHEAD_SECONDS]` for the cost
 /// `c` a unit timed on the pilot (a width of 9× plus the overhead; the

@@ -550,6 +550,28 @@ fn products(dir: &std::path::Path, p: &str, out: &str, cases: &mut Vec<Case>) {
         .expect("kind", "argument")
         .expect("field", "--poses"),
     );
+    // 30,000 measurements × 6 × (132 + 3) unknowns: refused before any
+    // kinematics, the positional argument named as the usage names it.
+    let mut meas = String::from(MEAS_HEADER);
+    for k in 0..30_000 {
+        meas.push_str(&format!(
+            "0,0,{},0,0,0,5.5,5.5,5.5,5.5,5.5,5.5\n",
+            5.0 + (k % 100) as f64 * 1e-3
+        ));
+    }
+    let meas = write(dir, "many_meas.csv", &meas);
+    cases.push(
+        case(
+            "identify measurements × 6 × unknowns over the cap",
+            &[
+                "identify", p, &meas, "--model", "accurate", "--free", "*", "--out", out,
+            ],
+            2,
+            &["MEASUREMENTS", "Jacobian entries"],
+        )
+        .expect("kind", "argument")
+        .expect("field", "MEASUREMENTS"),
+    );
     let sing = write(
         dir,
         "pitch90.csv",
@@ -566,6 +588,148 @@ fn products(dir: &std::path::Path, p: &str, out: &str, cases: &mut Vec<Case>) {
     ));
 }
 
+/// Class 6 for the study and the design (each size within its own cap,
+/// their product or sum of products not), and class 5 for the study file:
+/// errors found after reading — a cap, a bad value met during the run —
+/// name the file, the field as spelt in it and its line.
+fn study_and_design_work(dir: &std::path::Path, out: &str, cases: &mut Vec<Case>) {
+    let study =
+        |file: &str, body: &str| write(dir, file, &format!("platform = \"good.toml\"\n{body}"));
+    // identification rows: Σ counts × 2 × seeds × 6 (line 5 sets `counts`)
+    let counts = vec!["500"; 10].join(", ");
+    let rows = study(
+        "study_rows.toml",
+        &format!("[poses]\ncandidates = 2000\n[convergence]\ncounts = [{counts}]\nseeds = 100\n"),
+    );
+    cases.push(
+        case(
+            "study counts × seeds over the identification cap",
+            &["simulate-calibration", &rows, "--out", out],
+            2,
+            &[
+                "study_rows.toml:5",
+                "`convergence.counts`",
+                "`convergence.seeds` 100",
+                "identification rows",
+            ],
+        )
+        .expect("kind", "file")
+        .expect("field", "convergence.counts")
+        .expect("line", 5),
+    );
+    // selection pairs: candidates × count × 2 (line 3 sets `candidates`)
+    let pairs = study(
+        "study_pairs.toml",
+        "[poses]\ncandidates = 20000\ncount = 2000\n",
+    );
+    cases.push(
+        case(
+            "study candidates × count over the selection cap",
+            &["simulate-calibration", &pairs, "--out", out],
+            2,
+            &[
+                "study_pairs.toml:3",
+                "`poses.count` 2,000",
+                "candidate-pose pairs",
+            ],
+        )
+        .expect("kind", "file")
+        .expect("field", "poses.candidates")
+        .expect("line", 3),
+    );
+    // A listed pose outside the workspace, found during the run: the
+    // file, `poses.list` and the line of the list.
+    let mut list = String::from("[poses]\nsource = \"listed\"\nlist = [\n");
+    for k in 0..7 {
+        list.push_str(&format!(
+            "  [0.0, 0.0, {}, 0.0, 0.0, 0.0],\n",
+            5.4 + 0.05 * k as f64
+        ));
+    }
+    list.push_str("  [0.0, 0.0, 50.0, 0.0, 0.0, 0.0],\n]\n");
+    let outside = study("study_outside.toml", &list);
+    cases.push(
+        case(
+            "study listed pose outside: file, field, line",
+            &["simulate-calibration", &outside, "--out", out],
+            2,
+            &["study_outside.toml:4", "poses.list", "pose 8"],
+        )
+        .expect("kind", "file")
+        .expect("field", "poses.list")
+        .expect("line", 4),
+    );
+    // Class 1 in the study file: every echo in the short form.
+    for (file, body, field, line) in [
+        (
+            "study_hw.toml",
+            "[actual]\nhalf_width = 1e308\n",
+            "actual.half_width",
+            3,
+        ),
+        (
+            "study_noise.toml",
+            "[noise]\nlevel = \"custom\"\nposition = 1e-320\nangle_deg = 1e308\n",
+            "noise.angle_deg",
+            5,
+        ),
+        (
+            "study_margin.toml",
+            "[poses]\nmargin = 1e308\n",
+            "poses.margin",
+            3,
+        ),
+    ] {
+        let f = study(file, body);
+        cases.push(
+            case(
+                &format!("study {field} echoed short"),
+                &["simulate-calibration", &f, "--out", out],
+                2,
+                &[file, field],
+            )
+            .expect("kind", "file")
+            .expect("field", field)
+            .expect("line", line),
+        );
+    }
+    // A missing `platform` key is `platform`, whatever key comes first.
+    let noplat = write(dir, "study_noplat.toml", "seed = 1\n[poses]\ncount = 28\n");
+    cases.push(
+        case(
+            "study without platform names `platform`",
+            &["simulate-calibration", &noplat, "--out", out],
+            2,
+            &["study_noplat.toml", "platform"],
+        )
+        .expect("kind", "file")
+        .expect("field", "platform"),
+    );
+    // design: starts × iterations × orientations × rays (line 12: starts)
+    let design = write(
+        dir,
+        "design_work.toml",
+        "name = \"w\"\nplatform = \"good.toml\"\n[objective]\nmode = \"all\"\nroll = [0.0, 10.0]\npitch = [0.0, 10.0]\nyaw = [0.0, 10.0]\nsamples = 4\n[variables]\nRb = { min = 2.5, max = 3.5 }\n[solver]\nstarts = 16\nmax_iterations = 200\n",
+    );
+    cases.push(
+        case(
+            "design starts × iterations × orientations over the cap",
+            &["design", &design, "--out", out],
+            2,
+            &[
+                "design_work.toml:12",
+                "`solver.starts` 16",
+                "`solver.max_iterations` 200",
+                "`objective.samples` 4",
+                "line solves",
+            ],
+        )
+        .expect("kind", "file")
+        .expect("field", "solver.starts")
+        .expect("line", 12),
+    );
+}
+
 #[test]
 fn hostile_corpus_ii() {
     let dir = scratch("hostile-ii");
@@ -578,6 +742,7 @@ fn hostile_corpus_ii() {
     failures(&dir, &p, &mut cases);
     leftovers(&dir, &out, &mut cases);
     products(&dir, &p, &out, &mut cases);
+    study_and_design_work(&dir, &out, &mut cases);
     eprintln!("hostile corpus II: {} cases", cases.len());
     run_all(&cases, &dir);
     // No design file that looks like a result was written by the

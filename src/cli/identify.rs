@@ -482,28 +482,35 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         file: data.file.clone(),
         rows: data.rows[..k].to_vec(),
     };
-    let (estimate, _) = stewart_opt::work::pilot(
-        "identify",
-        "Jacobian rows",
-        data.rows.len() as u64,
-        (data.rows.len() as u64).saturating_mul(args.max_iterations.max(1)),
-        k as u64,
-        format!(
-            "per iteration, {} iteration(s) at most, {columns} columns",
+    // The count: a Jacobian of every row each iteration, typically
+    // `TYPICAL_ITERATIONS`, at most --max-iterations.
+    let rows = data.rows.len() as u64;
+    let most = rows.saturating_mul(args.max_iterations.max(1));
+    let count = stewart_opt::work::Count {
+        what: "identify".into(),
+        unit: "Jacobian rows",
+        units: rows,
+        typical_units: rows
+            .saturating_mul(stewart_opt::work::TYPICAL_ITERATIONS)
+            .min(most),
+        max_units: most,
+        detail: format!(
+            "({} rows an iteration, {} iteration(s) at most, {columns} columns)",
+            data.rows.len(),
             args.max_iterations
         ),
-        || {
-            stewart_opt::calibration::identification_jacobian(
-                &model,
-                &pilot_data,
-                &free,
-                &scales,
-                options.residual,
-                model.characteristic_length(),
-                &stewart_opt::FkOptions::default(),
-            )
-        },
-    );
+    };
+    let (estimate, _) = stewart_opt::work::timed(count, k as u64, || {
+        stewart_opt::calibration::identification_jacobian(
+            &model,
+            &pilot_data,
+            &free,
+            &scales,
+            options.residual,
+            model.characteristic_length(),
+            &stewart_opt::FkOptions::default(),
+        )
+    });
     super::announce(&estimate, global);
     // A library error keeps its kind (bad input 2, failed computation 1);
     // the unit-slip and swapped-leg hints are added to its message.

@@ -76,6 +76,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         platform.plate_radius(),
         copts,
         &sopts,
+        &[add + fixed.len()],
     );
     super::announce(&estimate, global);
     let progress = bar(global.quiet, "candidates");

@@ -209,12 +209,23 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     sopts.validate(args.candidates, free.len()).map_err(input)?;
     let (report_dir, report_out) = check_outputs(args, &platform, global)?;
 
-    // Work counted by every factor: candidates × selected poses.
-    stewart_opt::work::check_product(
+    // Work counted by every factor: candidates × selected poses, for the
+    // selection and (with a report) the criterion-against-K figure's.
+    let counts = stewart_opt::calibration::select::selection_counts(
+        free.len(),
+        sopts.count,
+        copts.count,
+        report_dir.is_some(),
+    );
+    let figure: u64 = counts[1..].iter().map(|&k| k as u64).sum();
+    stewart_opt::work::check_sum(
         "candidate-pose pairs",
         &[
-            ("candidates", copts.count as u64),
-            ("count", sopts.count as u64),
+            &[
+                ("candidates", copts.count as u64),
+                ("count", sopts.count as u64),
+            ],
+            &[("candidates", copts.count as u64), ("", figure)],
         ],
         stewart_opt::work::MAX_SELECTION_PAIRS,
     )?;
@@ -226,6 +237,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         platform.plate_radius(),
         &copts,
         &sopts,
+        &counts,
     );
     super::announce(&estimate, global);
     let progress = bar(global.quiet, "candidates");

@@ -82,8 +82,8 @@ pub use candidates::*;
 pub use criteria::*;
 pub use exchange::*;
 pub use relax::*;
-pub use study::{compare_with_random, criterion_against_k, KRow, RandomComparison};
-pub use work::selection_estimate;
+pub use study::{compare_with_random, criterion_against_k, k_values, KRow, RandomComparison};
+pub use work::{selection_counts, selection_estimate};
 
 use crate::constraints::check;
 use crate::model::{KinematicModel, ModelError};

@@ -53,6 +53,22 @@ pub struct KRow {
     pub random_median: f64,
 }
 
+/// The K of [`criterion_against_k`] for `m` free parameters, the
+/// selection's `count` and `candidates` (its work is counted from them
+/// before any: `crate::calibration::select::selection_estimate`).
+pub fn k_values(m: usize, count: usize, candidates: usize) -> Vec<usize> {
+    let kmin = m.div_ceil(6).max(1);
+    let kmax = (2 * count).min(candidates).max(kmin);
+    let steps = 6usize;
+    let mut ks: Vec<usize> = (0..steps)
+        .map(|s| kmin + (kmax - kmin) * s / (steps - 1))
+        .collect();
+    ks.push(count);
+    ks.sort_unstable();
+    ks.dedup();
+    ks
+}
+
 /// The criterion of the exchange and of the median of `random_sets`
 /// random sets against K: six K from the smallest (6K ≥ m) to
 /// `min(2·K₀, N)`, and K₀ itself (whose selection `at_count` is reused).
@@ -67,15 +83,7 @@ pub fn criterion_against_k(
 ) -> Result<Vec<KRow>, SelectError> {
     let count = options.count;
     let m = blocks.first().map(|b| b.ncols()).unwrap_or(0);
-    let kmin = m.div_ceil(6).max(1);
-    let kmax = (2 * count).min(blocks.len()).max(kmin);
-    let steps = 6usize;
-    let mut ks: Vec<usize> = (0..steps)
-        .map(|s| kmin + (kmax - kmin) * s / (steps - 1))
-        .collect();
-    ks.push(count);
-    ks.sort_unstable();
-    ks.dedup();
+    let ks = k_values(m, count, blocks.len());
     progress.set_total(ks.len() as u64);
     let mut rows = Vec::new();
     for &k in &ks {

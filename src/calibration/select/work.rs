@@ -5,7 +5,9 @@
 //! against every selected pose; [`CandidateOptions::work_with_count`]
 //! counts them, and the command line caps them).
 
-use super::{exchange, sample_candidates, scaled_blocks, CandidateOptions, SelectOptions};
+use super::{
+    exchange, k_values, sample_candidates, scaled_blocks, CandidateOptions, SelectOptions,
+};
 use crate::estimate::{thousands, Estimate};
 use crate::model::KinematicModel;
 use crate::platform::Platform;
@@ -14,11 +16,26 @@ use crate::work::{timed, Count};
 /// Candidates of the pilot (at least: three times the pilot's count).
 const PILOT_CANDIDATES: usize = 60;
 
-/// The estimate of drawing `copts.count` candidates and selecting `count`
-/// of them for the `free` parameters of `model` (scaled by `scale`), from
-/// a pilot: `max(60, 3k)` candidates and a selection of `k` of them, `k`
-/// the fewest poses that determine the free parameters (at least 14 and at
-/// most `count`).
+/// The selections a run does from `candidates` candidates: `count`, and
+/// with a report the other K of its criterion-against-K figure
+/// ([`k_values`]), each trying every candidate against every pose.
+pub fn selection_counts(m: usize, count: usize, candidates: usize, report: bool) -> Vec<usize> {
+    let mut v = vec![count];
+    if report {
+        v.extend(
+            k_values(m, count, candidates)
+                .into_iter()
+                .filter(|&k| k != count),
+        );
+    }
+    v
+}
+
+/// The estimate of drawing `copts.count` candidates and making the
+/// selections of `counts` poses ([`selection_counts`]) for the `free`
+/// parameters of `model` (scaled by `scale`), from a pilot: `max(60, 3k)`
+/// candidates and a selection of `k` of them, `k` the fewest poses that
+/// determine the free parameters (at least 14 and at most `sopts.count`).
 pub fn selection_estimate<M: KinematicModel + ?Sized>(
     platform: &Platform,
     model: &M,
@@ -26,6 +43,7 @@ pub fn selection_estimate<M: KinematicModel + ?Sized>(
     scale: f64,
     copts: &CandidateOptions,
     sopts: &SelectOptions,
+    counts: &[usize],
 ) -> Estimate {
     let count = sopts.count.max(1);
     let k = (free.len().div_ceil(6) + 1).max(14).min(count);
@@ -38,7 +56,8 @@ pub fn selection_estimate<M: KinematicModel + ?Sized>(
     let poses: Vec<_> = set
         .map(|s| s.candidates.iter().map(|c| c.pose).collect())
         .unwrap_or_default();
-    let total = (copts.count as u64).saturating_mul(count as u64);
+    let selected: u64 = counts.iter().map(|&c| c as u64).sum();
+    let total = (copts.count as u64).saturating_mul(selected.max(1));
     let pairs = Count::fixed("", "candidate-pose pairs", total, String::new());
     let (pair_e, _) = timed(pairs, (poses.len() * k) as u64, || {
         scaled_blocks(model, &poses, free, scale)
@@ -51,8 +70,10 @@ pub fn selection_estimate<M: KinematicModel + ?Sized>(
     e.typical_units = total;
     e.max_units = total;
     e.detail = format!(
-        "({} candidates × {count} poses, at most {} draws)",
+        "({} candidates × {} poses in {} selection(s), at most {} draws)",
         thousands(copts.count as u64),
+        thousands(selected),
+        counts.len(),
         thousands(copts.max_attempts as u64)
     );
     e

@@ -197,7 +197,12 @@ pub fn load_problem(path: &Path, seed: Option<u64>) -> Result<StudyProblem, File
             Err(inv(
                 field,
                 v.span(),
-                format!("must be finite and in [{lo}, {hi}], got {x}"),
+                format!(
+                    "must be finite and in [{}, {}], got {}",
+                    crate::input::show(lo),
+                    crate::input::show(hi),
+                    crate::input::show(x)
+                ),
             ))
         }
     };

@@ -1,0 +1,138 @@
+//! Estimates that hold (issue 20, class 7): on each shipped problem a
+//! command runs (the README's own commands), the work estimate it prints
+//! before the work — pilot-timed at start-up — states a bracket
+//! `[low_seconds, high_seconds]` of its wall time, and the measured wall
+//! time of the whole run (start-up, work, report) lies in it.
+//!
+//! The bracket is `[units·c/3, 3·typical·c + 1 s]` for the per-unit cost `c`
+//! timed on the pilot (`stewart_opt::work::PILOT_SPREAD`, the 1 s is
+//! `estimate::OVERHEAD_SECONDS` for start-up, reading and writing): a width
+//! of 9× (more for iterations whose count is only bounded: from their
+//! fewest to their limit) plus one second. Each command's estimate is also
+//! printed on stderr, with the same bracket.
+//!
+//! The runs are the shipped problems the README runs, one at a time (the
+//! machine's two cores are not shared with another run of this file).
+
+use std::path::Path;
+use std::process::Command;
+use std::time::Instant;
+
+const BIN: &str = env!("CARGO_BIN_EXE_stewart-opt");
+
+/// Run `args` with `--json` (and `--quiet`) in the crate root; return the
+/// wall time, the estimate object and the stderr of a text run's line.
+fn measured(args: &[&str]) -> (f64, serde_json::Value) {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let t = Instant::now();
+    let out = Command::new(BIN)
+        .args(args)
+        .arg("--json")
+        .current_dir(root)
+        .output()
+        .unwrap();
+    let wall = t.elapsed().as_secs_f64();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        out.status.code().is_some_and(|c| c <= 1),
+        "{args:?}: {stderr}\n{stdout}"
+    );
+    let v: serde_json::Value = serde_json::from_str(&stdout)
+        .unwrap_or_else(|e| panic!("{args:?}: not JSON ({e}): {stdout}"));
+    let e = v["estimate"].clone();
+    assert!(e.is_object(), "{args:?}: no estimate in the JSON: {stdout}");
+    // stderr carries the same estimate, with its bracket, before the work
+    assert!(
+        stderr.contains("wall time in ["),
+        "{args:?}: no estimate on stderr: {stderr}"
+    );
+    (wall, e)
+}
+
+#[test]
+fn printed_estimates_bracket_the_measured_wall_time() {
+    let dir = std::env::temp_dir().join(format!("stewart-opt-estimates-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = |name: &str| dir.join(name).to_string_lossy().into_owned();
+    let runs: Vec<Vec<String>> = vec![
+        vec![
+            "workspace".into(),
+            "problems/standard_workspace.toml".into(),
+            "--out".into(),
+            out("ws"),
+        ],
+        vec![
+            "workspace".into(),
+            "problems/standard_box10.toml".into(),
+            "--out".into(),
+            out("box10"),
+        ],
+        vec![
+            "design".into(),
+            "problems/max_volume.toml".into(),
+            "--out".into(),
+            out("design"),
+        ],
+        vec![
+            "simulate-calibration".into(),
+            "problems/calibration.toml".into(),
+            "--out".into(),
+            out("study"),
+        ],
+        vec![
+            "select-poses".into(),
+            "problems/fau.toml".into(),
+            "--count".into(),
+            "20".into(),
+            "--candidates".into(),
+            "500".into(),
+            "--report".into(),
+            out("select"),
+        ],
+        vec![
+            "observe".into(),
+            "problems/fau.toml".into(),
+            "--poses".into(),
+            "problems/calibration_case2/poses.csv".into(),
+            "--model".into(),
+            "accurate".into(),
+            "--free".into(),
+            "leg2.*".into(),
+            "--out".into(),
+            out("observe"),
+        ],
+        vec![
+            "identify".into(),
+            "problems/fau.toml".into(),
+            "problems/calibration_case2/measurements.csv".into(),
+            "--truth".into(),
+            "problems/calibration_case2/truth.toml".into(),
+            "--out".into(),
+            out("identify"),
+        ],
+    ];
+    let mut failures = Vec::new();
+    for args in &runs {
+        let a: Vec<&str> = args.iter().map(String::as_str).collect();
+        let (wall, e) = measured(&a);
+        let low = e["low_seconds"].as_f64().unwrap();
+        let high = e["high_seconds"].as_f64().unwrap();
+        eprintln!(
+            "{} {}: measured {wall:.3} s, bracket [{low:.3}, {high:.3}] s, point {:.3} s",
+            a[0],
+            a[1],
+            e["seconds"].as_f64().unwrap_or(f64::NAN)
+        );
+        assert!(low.is_finite() && high.is_finite() && low <= high, "{e}");
+        if !(low <= wall && wall <= high) {
+            failures.push(format!(
+                "{}: measured {wall:.3} s outside [{low:.3}, {high:.3}] s: {e}",
+                args.join(" ")
+            ));
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
