@@ -10,6 +10,34 @@
 //! checked for panics, NaN/inf, numbers echoed at full length (1e308 as
 //! 309 digits) and Rust `Debug` text in messages. Every case fails (or
 //! succeeds) before any long work, so the file runs in seconds.
+//!
+//! # The matrix: class × command
+//!
+//! Where each class of the issue is probed for each command (C
+//! `hostile_corpus.rs`, II this file, R `hostile_readers.rs`, A
+//! `hostile_accuracy.rs`, O `output_safety.rs`, E `estimates.rs`; `·` where
+//! the class does not apply: no long work, no file of that kind):
+//!
+//! | command              | 1 echo | 2 readers | 3 args | 4 failed | 5 json | 6 caps | 7 estimate |
+//! |----------------------|--------|-----------|--------|----------|--------|--------|------------|
+//! | ik, check            | C      | II R      | C      | ·        | C      | ·      | ·          |
+//! | fk                   | C      | R         | C      | C        | C      | ·      | ·          |
+//! | platform             | C      | ·         | C      | ·        | II     | ·      | ·          |
+//! | workspace            | C      | ·         | C O    | II       | C      | C      | E          |
+//! | sweep                | C      | ·         | C      | II       | C      | ·      | bench cost |
+//! | design (and task)    | II C   | ·         | C O    | II C     | II C   | II     | E          |
+//! | accuracy             | A      | A         | A      | A        | A      | A      | bench cost |
+//! | observe              | II     | II        | II     | II       | II     | II     | E          |
+//! | identify             | II     | II        | II     | C        | II     | II     | E          |
+//! | select-poses         | II     | ·         | II     | ·        | II     | II     | E          |
+//! | compensate           | II     | II        | II     | II       | II     | ·      | ·          |
+//! | simulate-calibration | II     | ·         | II     | C        | II     | II     | E          |
+//!
+//! Class 8 (the first corpus's left-overs) is [`leftovers`]. Known gaps:
+//! `sweep` and `accuracy` price their counts with the benches' costs (no
+//! pilot, so their bracket is the wider bench bracket and is not tested on
+//! a loaded machine); `compensate` has no estimate or product cap (its
+//! targets are bounded by the pose reader's row cap).
 
 mod hostile;
 
@@ -730,6 +758,133 @@ fn study_and_design_work(dir: &std::path::Path, out: &str, cases: &mut Vec<Case>
     );
 }
 
+/// Gaps of the class × command matrix (see the table at the top of this
+/// file): echoes of flags and design constraints, flags of the study
+/// command, caps of the older commands through the newer readers.
+fn matrix_gaps(dir: &std::path::Path, p: &str, out: &str, cases: &mut Vec<Case>) {
+    // Class 1 through flags: the value echoed in the short form, the flag named.
+    for (cmd, flag, v) in [
+        ("select-poses", "--margin", "1e308"),
+        ("select-poses", "--max-angle", "1e308"),
+        ("select-poses", "--margin", "-1e-320"),
+    ] {
+        cases.push(
+            case(
+                &format!("{cmd} {flag} {v} echoed short"),
+                &[cmd, p, "--count", "10", flag, v, "--no-report"],
+                2,
+                &[flag],
+            )
+            .expect("kind", "argument")
+            .expect("field", flag),
+        );
+    }
+    let poses = write(
+        dir,
+        "gap_poses.csv",
+        "x,y,z,roll_deg,pitch_deg,yaw_deg\n0,0,5.5,0,0,0\n",
+    );
+    for (flag, v) in [
+        ("--noise-position", "1e308"),
+        ("--noise-rotation-deg", "-1e-320"),
+    ] {
+        cases.push(
+            case(
+                &format!("observe {flag} {v} echoed short"),
+                &["observe", p, "--poses", &poses, flag, v, "--out", out],
+                2,
+                &[flag],
+            )
+            .expect("kind", "argument")
+            .expect("field", flag),
+        );
+    }
+    // Class 1 and 5 in a design file's constraints: file, field and line.
+    for (key, v, field) in [
+        ("joint_gap", "1e308", "constraints.joint_gap"),
+        (
+            "min_inverse_condition",
+            "-1e-320",
+            "constraints.min_inverse_condition",
+        ),
+    ] {
+        let f = write(
+            dir,
+            &format!("gap_{key}.toml"),
+            &format!("name = \"g\"\nplatform = \"good.toml\"\n[objective]\nmode = \"all\"\n[variables]\nRb = {{ min = 2.5, max = 3.5 }}\n[constraints]\n{key} = {v}\n"),
+        );
+        cases.push(
+            case(
+                &format!("design {field} = {v}"),
+                &["design", &f, "--out", out],
+                2,
+                &[field],
+            )
+            .expect("kind", "file")
+            .expect("field", field)
+            .expect("line", 8),
+        );
+    }
+    // Class 4: an identification that stops at its iteration limit is a
+    // failure (exit 1, kind `failed`), in identify and in the study.
+    let root = env!("CARGO_MANIFEST_DIR");
+    let fau = format!("{root}/problems/fau.toml");
+    let meas = format!("{root}/problems/calibration_case2/measurements.csv");
+    let id_out = dir.join("gap_id").to_string_lossy().into_owned();
+    cases.push(
+        case(
+            "identify stopped at --max-iterations 1 is a failure",
+            &[
+                "identify",
+                &fau,
+                &meas,
+                "--max-iterations",
+                "1",
+                "--out",
+                &id_out,
+                "--force",
+            ],
+            1,
+            &[],
+        )
+        .expect("kind", "failed"),
+    );
+    let short = write(
+        dir,
+        "gap_short_study.toml",
+        &format!("platform = \"{fau}\"\n[poses]\ncandidates = 60\ncount = 10\n[compensation]\ntargets = 2\n[convergence]\nseeds = 1\n[identify]\nmax_iterations = 1\n"),
+    );
+    let study_out = dir.join("gap_study_out").to_string_lossy().into_owned();
+    cases.push(
+        case(
+            "study identification stopped at its limit is a failure",
+            &[
+                "simulate-calibration",
+                &short,
+                "--out",
+                &study_out,
+                "--force",
+            ],
+            1,
+            &[],
+        )
+        .expect("kind", "failed"),
+    );
+    // Class 3 for the study command: a bad --out is named before any work.
+    let study = write(dir, "gap_study.toml", "platform = \"good.toml\"\n");
+    let existing = write(dir, "gap_existing.txt", "x\n");
+    cases.push(
+        case(
+            "simulate-calibration --out a file is output",
+            &["simulate-calibration", &study, "--out", &existing],
+            2,
+            &["--out"],
+        )
+        .expect("kind", "output")
+        .expect("field", "--out"),
+    );
+}
+
 #[test]
 fn hostile_corpus_ii() {
     let dir = scratch("hostile-ii");
@@ -743,6 +898,7 @@ fn hostile_corpus_ii() {
     leftovers(&dir, &out, &mut cases);
     products(&dir, &p, &out, &mut cases);
     study_and_design_work(&dir, &out, &mut cases);
+    matrix_gaps(&dir, &p, &out, &mut cases);
     eprintln!("hostile corpus II: {} cases", cases.len());
     run_all(&cases, &dir);
     // No design file that looks like a result was written by the

@@ -30,7 +30,8 @@ pub const MIN_ITERATIONS: u64 = 2;
 
 /// The factors of a design run's line solves, named by the problem file's
 /// fields: `solver.starts`, `solver.max_iterations`, `objective.samples`
-/// once per non-degenerate axis, and the frozen rule's rays.
+/// once per non-degenerate axis, the frozen rule's rays and the
+/// evaluations of an iteration ([`evaluations_per_iteration`]).
 pub fn design_factors(problem: &DesignProblem, opts: &ScpOptions) -> Vec<(&'static str, u64)> {
     let mut f = vec![
         ("solver.starts", problem.solver.starts as u64),
@@ -55,7 +56,20 @@ pub fn design_factors(problem: &DesignProblem, opts: &ScpOptions) -> Vec<(&'stat
         "",
         opts.panels as u64 * ROWS_PER_PANEL * opts.azimuth as u64,
     ));
+    f.push(("", evaluations_per_iteration(problem, opts)));
     f
+}
+
+/// Evaluations of the design functions an iteration does at most: the
+/// trial point, and in the nonsmooth (bundle) phase its gradient sample
+/// of `samples` points (`2n` by default).
+pub fn evaluations_per_iteration(problem: &DesignProblem, opts: &ScpOptions) -> u64 {
+    let samples = if opts.samples == 0 {
+        2 * problem.variables.len()
+    } else {
+        opts.samples
+    };
+    1 + samples as u64
 }
 
 /// Refuse a design run over [`MAX_DESIGN_LINE_SOLVES`] before any work,
@@ -82,14 +96,19 @@ pub fn design_estimate(
     let it = opts.max_iterations as u64;
     let factors = design_factors(problem, opts);
     let solves = factors.iter().fold(1u64, |a, (_, v)| a.saturating_mul(*v));
+    // evaluations: every start (and the sensitivity check's re-solve)
+    // runs from MIN_ITERATIONS to its limit, each iteration one evaluation
+    // and at most a gradient sample
+    let per = evaluations_per_iteration(problem, opts);
+    let most = (k + 1).saturating_mul(it).saturating_mul(per);
     let count = Count {
         what: "design".into(),
-        unit: "SCP iterations",
+        unit: "evaluations",
         units: k.saturating_mul(MIN_ITERATIONS.min(it)),
-        typical_units: k.saturating_mul(it),
-        max_units: k.saturating_mul(it),
+        typical_units: most,
+        max_units: most,
         detail: format!(
-            "({k} starts × {it} iterations, {} line solves at most)",
+            "({k} starts and a sensitivity re-solve × {it} iterations × at most {per} evaluations, {} line solves at most)",
             thousands(solves)
         ),
     };
