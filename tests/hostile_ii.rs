@@ -624,7 +624,7 @@ fn study_and_design_work(dir: &std::path::Path, out: &str, cases: &mut Vec<Case>
     let study =
         |file: &str, body: &str| write(dir, file, &format!("platform = \"good.toml\"\n{body}"));
     // identification rows: Σ counts × 2 × seeds × 6 (line 5 sets `counts`)
-    let counts = vec!["500"; 10].join(", ");
+    let counts = ["500"; 10].join(", ");
     let rows = study(
         "study_rows.toml",
         &format!("[poses]\ncandidates = 2000\n[convergence]\ncounts = [{counts}]\nseeds = 100\n"),
@@ -711,7 +711,7 @@ fn study_and_design_work(dir: &std::path::Path, out: &str, cases: &mut Vec<Case>
         let f = study(file, body);
         cases.push(
             case(
-                &format!("study {field} echoed short"),
+                format!("study {field} echoed short"),
                 &["simulate-calibration", &f, "--out", out],
                 2,
                 &[file, field],
@@ -770,7 +770,7 @@ fn matrix_gaps(dir: &std::path::Path, p: &str, out: &str, cases: &mut Vec<Case>)
     ] {
         cases.push(
             case(
-                &format!("{cmd} {flag} {v} echoed short"),
+                format!("{cmd} {flag} {v} echoed short"),
                 &[cmd, p, "--count", "10", flag, v, "--no-report"],
                 2,
                 &[flag],
@@ -790,7 +790,7 @@ fn matrix_gaps(dir: &std::path::Path, p: &str, out: &str, cases: &mut Vec<Case>)
     ] {
         cases.push(
             case(
-                &format!("observe {flag} {v} echoed short"),
+                format!("observe {flag} {v} echoed short"),
                 &["observe", p, "--poses", &poses, flag, v, "--out", out],
                 2,
                 &[flag],
@@ -815,7 +815,7 @@ fn matrix_gaps(dir: &std::path::Path, p: &str, out: &str, cases: &mut Vec<Case>)
         );
         cases.push(
             case(
-                &format!("design {field} = {v}"),
+                format!("design {field} = {v}"),
                 &["design", &f, "--out", out],
                 2,
                 &[field],
