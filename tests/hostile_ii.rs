@@ -733,6 +733,31 @@ fn study_and_design_work(dir: &std::path::Path, out: &str, cases: &mut Vec<Case>
         .expect("kind", "file")
         .expect("field", "platform"),
     );
+    // ... in workspace and design files too (their first key is `name`).
+    for (cmd, file, body) in [
+        (
+            "workspace",
+            "ws_noplat.toml",
+            "name = \"w\"\n[workspace]\nmode = \"all\"\n",
+        ),
+        (
+            "design",
+            "design_noplat.toml",
+            "name = \"d\"\n[variables]\nRb = { min = 2.5, max = 3.5 }\n",
+        ),
+    ] {
+        let f = write(dir, file, body);
+        cases.push(
+            case(
+                &format!("{cmd} file without platform names `platform`"),
+                &[cmd, &f, "--out", out],
+                2,
+                &[file, "platform"],
+            )
+            .expect("kind", "file")
+            .expect("field", "platform"),
+        );
+    }
     // design: starts × iterations × orientations × rays (line 12: starts)
     let design = write(
         dir,
