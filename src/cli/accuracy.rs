@@ -11,6 +11,9 @@ use std::path::PathBuf;
 use stewart_opt::model::accurate::AccurateModel;
 use stewart_opt::report::accuracy::{error_unit, write_accuracy_report, AccuracyRun};
 use stewart_opt::tolerance::montecarlo::{MAX_DRAWS, MAX_EVALUATIONS};
+
+/// Draws of the pilot that prices the Monte Carlo at start-up.
+const PILOT_DRAWS: usize = 8;
 use stewart_opt::tolerance::{
     first_order, monte_carlo, AccuracyFindings, AccuracyOptions, ErrorSource, FirstOrder,
     ToleranceError, ToleranceProblem,
@@ -87,10 +90,47 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         sets.iter().map(|s| s.poses.len()).sum(),
         ErrorSource::EVERY.len(),
     );
-    // beyond the cap the Monte Carlo refuses before any work (exit 2)
-    if estimate.units <= MAX_EVALUATIONS {
+    // beyond the cap the Monte Carlo refuses before any work (exit 2);
+    // within it the count is priced by a pilot of the same work, timed now:
+    // a few draws at the first pose, every error source
+    let estimate = if estimate.units > MAX_EVALUATIONS {
+        estimate
+    } else {
+        let first = sets.iter().find(|s| !s.poses.is_empty()).map(|s| {
+            let mut one = s.clone();
+            one.poses.truncate(1);
+            one
+        });
+        let pilot_draws = draws.min(PILOT_DRAWS);
+        let count = stewart_opt::work::Count::fixed(
+            estimate.what.clone(),
+            estimate.unit,
+            estimate.units,
+            estimate.detail.clone(),
+        );
+        let pilot_options = AccuracyOptions {
+            draws: pilot_draws,
+            ..options
+        };
+        let (estimate, _) = stewart_opt::work::timed(
+            count,
+            (pilot_draws * ErrorSource::EVERY.len()) as u64,
+            || {
+                first.map(|set| {
+                    monte_carlo(
+                        &model,
+                        &problem.tolerances,
+                        &[set],
+                        &ErrorSource::EVERY,
+                        &pilot_options,
+                        &(),
+                    )
+                })
+            },
+        );
         super::announce(&estimate, global);
-    }
+        estimate
+    };
     let progress = bar(global.quiet, "accuracy");
     let mc = monte_carlo(
         &model,

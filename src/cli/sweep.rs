@@ -100,6 +100,32 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         specs.len(),
         specs.iter().map(|s| sweep_points(s)).sum::<u64>()
     );
+    // priced by a pilot of the same work, timed now: one volume of the
+    // platform on the first sweep's initial rule (frozen), zero rotation
+    let pilot_opts = stewart_opt::workspace::VolumeOptions {
+        azimuth: specs[0].azimuth,
+        boundary: false,
+        ..Default::default()
+    };
+    let pilot_opts = stewart_opt::workspace::VolumeOptions {
+        max_panels: pilot_opts.initial_panels,
+        ..pilot_opts
+    };
+    let count = stewart_opt::work::Count {
+        what: estimate.what.clone(),
+        unit: estimate.unit,
+        units: estimate.units,
+        typical_units: estimate.typical_units,
+        max_units: estimate.max_units,
+        detail: estimate.detail.clone(),
+    };
+    let (estimate, _) = stewart_opt::work::timed(count, pilot_opts.line_solves(1).units, || {
+        stewart_opt::workspace::volume(
+            &problem.platform,
+            &stewart_opt::workspace::OrientationSet::identity(),
+            &pilot_opts,
+        )
+    });
     super::announce(&estimate, global);
     let progress = bar(global.quiet, "sweep");
     progress.set_total(specs.iter().map(|s| sweep_points(s)).sum());
