@@ -6,9 +6,16 @@
 //! fields that multiply (in backticks: a program names them by its own
 //! flags or keys).
 //!
-//! [`pilot`] times a short run of the same work at start-up, so that an
-//! estimate is the machine's cost now, loaded or not (class 7), not a
-//! per-unit cost measured on a quiet machine.
+//! Work done in stages is a sum of products ([`check_sum`]: a study's
+//! identifications at each count and seed); a cap on a file's fields is
+//! reported with the file's line ([`located`]).
+//!
+//! [`timed`] (and [`pilot`]) time a short run of the same work at
+//! start-up, so that an estimate is the machine's cost now, loaded or not
+//! (class 7), not a per-unit cost measured on a quiet machine; a [`Count`]
+//! of the units (at least, typically, at most) prices it and states the
+//! bracket of the wall time ([`PILOT_SPREAD`]), which `tests/estimates.rs`
+//! checks on the shipped problems.
 
 use crate::error::Error;
 use crate::estimate::{thousands, Estimate};

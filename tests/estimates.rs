@@ -20,8 +20,8 @@ use std::time::Instant;
 
 const BIN: &str = env!("CARGO_BIN_EXE_stewart-opt");
 
-/// Run `args` with `--json` (and `--quiet`) in the crate root; return the
-/// wall time, the estimate object and the stderr of a text run's line.
+/// Run `args` with `--json` in the crate root; return the wall time and
+/// the estimate object (its line on stderr is checked too).
 fn measured(args: &[&str]) -> (f64, serde_json::Value) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let t = Instant::now();
@@ -68,6 +68,22 @@ fn printed_estimates_bracket_the_measured_wall_time() {
             "problems/standard_box10.toml".into(),
             "--out".into(),
             out("box10"),
+        ],
+        vec![
+            "sweep".into(),
+            "problems/standard_sweeps.toml".into(),
+            "--only".into(),
+            "fig_2_13_stroke".into(),
+            "--out".into(),
+            out("sweep"),
+        ],
+        vec![
+            "accuracy".into(),
+            "problems/tolerances.toml".into(),
+            "--draws".into(),
+            "20".into(),
+            "--out".into(),
+            out("accuracy"),
         ],
         vec![
             "design".into(),

@@ -24,20 +24,22 @@
 //! | fk                   | C      | R         | C      | C        | C      | ·      | ·          |
 //! | platform             | C      | ·         | C      | ·        | II     | ·      | ·          |
 //! | workspace            | C      | ·         | C O    | II       | C      | C      | E          |
-//! | sweep                | C      | ·         | C      | II       | C      | ·      | bench cost |
+//! | sweep                | C      | ·         | C      | II       | C      | ·      | E          |
 //! | design (and task)    | II C   | ·         | C O    | II C     | II C   | II     | E          |
-//! | accuracy             | A      | A         | A      | A        | A      | A      | bench cost |
+//! | accuracy             | A      | A         | A      | A        | A      | A      | E          |
 //! | observe              | II     | II        | II     | II       | II     | II     | E          |
-//! | identify             | II     | II        | II     | C        | II     | II     | E          |
+//! | identify             | II     | II        | II     | II       | II     | II     | E          |
 //! | select-poses         | II     | ·         | II     | ·        | II     | II     | E          |
 //! | compensate           | II     | II        | II     | II       | II     | ·      | ·          |
-//! | simulate-calibration | II     | ·         | II     | C        | II     | II     | E          |
+//! | simulate-calibration | II     | ·         | II     | II       | II     | II     | E          |
 //!
 //! Class 8 (the first corpus's left-overs) is [`leftovers`]. Known gaps:
-//! `sweep` and `accuracy` price their counts with the benches' costs (no
-//! pilot, so their bracket is the wider bench bracket and is not tested on
-//! a loaded machine); `compensate` has no estimate or product cap (its
-//! targets are bounded by the pose reader's row cap).
+//! `compensate` and the prescribed-workspace synthesis (`design` with a
+//! `[task]`) print no estimate (compensate's targets are bounded by the
+//! pose reader's row cap, the synthesis's task and verification poses by
+//! their own caps; neither is pilot-timed); `sweep` has no product cap of
+//! its own (each sweep's volumes are bounded by its value count and the
+//! workspace rule's caps).
 
 mod hostile;
 

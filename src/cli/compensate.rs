@@ -50,6 +50,9 @@ fn dev_json(d: &TargetDeviation) -> Value {
     json!({"position": d.position, "rotation_deg": d.rotation_deg, "vector": d.vector})
 }
 
+/// Targets of the pilot that prices the compensation at start-up.
+const PILOT_TARGETS: usize = 4;
+
 pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     let platform = load_platform(&args.platform)?;
     // The one pose reader and its range rules (as ik and check).
@@ -79,6 +82,19 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     let nominal = identified
         .with_parameters(&identified.nominal_parameters())
         .map_err(|e| CliError::Input(format!("--params: {e}")))?;
+    // The work (a compensation and its check a target), priced by a pilot
+    // of the same work on the first targets, timed now.
+    let k = targets.len().min(PILOT_TARGETS);
+    let count = stewart_opt::work::Count::fixed(
+        "compensate",
+        "targets",
+        targets.len() as u64,
+        format!("({:?} model)", args.model).to_lowercase(),
+    );
+    let (estimate, _) = stewart_opt::work::timed(count, k as u64, || {
+        compensate(&platform, &identified, &nominal, &targets[..k], &fk).ok()
+    });
+    super::announce(&estimate, global);
     let outcomes = compensate(&platform, &identified, &nominal, &targets, &fk)?;
 
     let file = args.poses.display().to_string();
@@ -159,6 +175,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
             "model": format!("{:?}", args.model).to_lowercase(),
             "params": args.params.as_ref().map(|p| p.display().to_string()),
             "ok": complete,
+            "estimate": estimate,
             "compensated": outcomes.iter().filter(|o| matches!(o, TargetOutcome::Compensated { .. })).count(),
             "outside_workspace": outside.len(),
             "failed": failed.len(),
