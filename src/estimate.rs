@@ -10,7 +10,10 @@
 //! `max_units` (the refinement budget); the tests check both
 //! (`tests/progress.rs`).
 //!
-//! This module holds only the type and its formatting (layer 0): each
+//! This module holds the type, its formatting, the pilot-timed [`Count`]
+//! and [`timed`] and the cap arithmetic [`sum_within`] (layer 0, so that
+//! every module prices and caps its own work; `crate::work` makes a cap's
+//! refusal the library's error): each
 //! module counts its own work and returns it as an `Estimate`
 //! (`VolumeOptions::line_solves`, `StudyOptions::identifications`,
 //! `CandidateOptions::work`, `tolerance::accuracy_work`,
@@ -189,6 +192,135 @@ impl Estimate {
             )
         }
     }
+}
+
+/// The spread of a pilot-timed estimate's bracket: the wall time is
+/// expected in `[units·c/3, 3·typical·c + OVERHEAD_SECONDS]` for the cost
+/// `c` a unit timed on the pilot (a width of 9× plus the overhead; the
+/// bracket test, `tests/estimates.rs`, checks it on the shipped problems).
+pub const PILOT_SPREAD: (f64, f64) = (1.0 / 3.0, 3.0);
+
+/// Work counted before it is done: the units of the initial (or fixed)
+/// rule, the units typically done and the most the run may do.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Count {
+    /// What is estimated (the command).
+    pub what: String,
+    /// The unit of work.
+    pub unit: &'static str,
+    /// Units at least (a fixed rule: exactly).
+    pub units: u64,
+    /// Units typically done (the bracket's high end).
+    pub typical_units: u64,
+    /// Units at most.
+    pub max_units: u64,
+    /// Extra detail ("(24 starts × 40 iterations)").
+    pub detail: String,
+}
+
+impl Count {
+    /// A fixed amount of work (`units` = typical = max).
+    pub fn fixed(what: impl Into<String>, unit: &'static str, units: u64, detail: String) -> Self {
+        Count {
+            what: what.into(),
+            unit,
+            units,
+            typical_units: units,
+            max_units: units,
+            detail,
+        }
+    }
+
+    /// The estimate of this work at `per_unit` seconds a unit, timed now
+    /// (the bracket of [`PILOT_SPREAD`]).
+    pub fn at(self, per_unit: f64) -> Estimate {
+        let max_units = self.max_units.max(self.units);
+        let typical_units = self.typical_units.clamp(self.units, max_units);
+        let per_unit = if per_unit.is_finite() { per_unit } else { 0.0 };
+        Estimate {
+            what: self.what,
+            unit: self.unit,
+            units: self.units,
+            typical_units,
+            max_units,
+            detail: self.detail,
+            seconds: self.units as f64 * per_unit,
+            typical_seconds: typical_units as f64 * per_unit,
+            max_seconds: max_units as f64 * per_unit,
+            cost: "per-unit cost timed on a pilot of the same work at start-up",
+            low_seconds: PILOT_SPREAD.0 * self.units as f64 * per_unit,
+            high_seconds: PILOT_SPREAD.1 * typical_units as f64 * per_unit + OVERHEAD_SECONDS,
+        }
+    }
+}
+
+/// Time `run`, which does `pilot_units` units of the same work as the job
+/// `count`, and make the estimate of the whole from it: the seconds per
+/// unit of this machine now, loaded or not.
+pub fn timed<T>(count: Count, pilot_units: u64, run: impl FnOnce() -> T) -> (Estimate, T) {
+    let t = std::time::Instant::now();
+    let out = run();
+    let per_unit = t.elapsed().as_secs_f64() / pilot_units.max(1) as f64;
+    (count.at(per_unit), out)
+}
+
+/// A sum of products of sizes over its cap (see `crate::work::check_sum`):
+/// the field to name (the largest term's first named field) and the
+/// message naming every term and every field that multiplies.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OverCap {
+    /// The field (as the caller names it: a flag's field, a file's key path).
+    pub field: String,
+    /// `` `a` 10 × 7 + `b` 50 × 2 = 1,070 rows, more than the cap of 1,000; … ``
+    pub message: String,
+}
+
+/// The sum of the products `terms` (each a list of `(field, value)`
+/// factors, a field `""` a constant), or the refusal when it is above
+/// `cap` (saturating: no overflow). Layer 0, so that each module checks its
+/// own work by it; `crate::work::check_sum` makes it the library's error.
+pub fn sum_within(what: &str, terms: &[&[(&str, u64)]], cap: u64) -> Result<u64, OverCap> {
+    let product = |t: &[(&str, u64)]| t.iter().fold(1u64, |a, (_, v)| a.saturating_mul(*v));
+    let total = terms.iter().fold(0u64, |a, t| a.saturating_add(product(t)));
+    if total <= cap {
+        return Ok(total);
+    }
+    let show = |t: &[(&str, u64)]| -> String {
+        t.iter()
+            .map(|(f, v)| {
+                if f.is_empty() {
+                    thousands(*v)
+                } else {
+                    format!("`{f}` {}", thousands(*v))
+                }
+            })
+            .collect::<Vec<_>>()
+            .join(" × ")
+    };
+    let text: Vec<String> = terms
+        .iter()
+        .filter(|t| product(t) > 0)
+        .map(|t| show(t))
+        .collect();
+    let largest = terms
+        .iter()
+        .max_by_key(|t| product(t))
+        .copied()
+        .unwrap_or(&[]);
+    let field = largest
+        .iter()
+        .chain(terms.iter().flat_map(|t| t.iter()))
+        .find(|(f, _)| !f.is_empty())
+        .map_or("", |(f, _)| *f);
+    Err(OverCap {
+        field: field.to_string(),
+        message: format!(
+            "{} = {} {what}, more than the cap of {}; lower one of the factors",
+            text.join(" + "),
+            thousands(total),
+            thousands(cap)
+        ),
+    })
 }
 
 /// `1234567` as `1,234,567`.

@@ -17,18 +17,15 @@
 //! bracket of the wall time ([`PILOT_SPREAD`]), which `tests/estimates.rs`
 //! checks on the shipped problems.
 
+pub use crate::calibration::select::MAX_SELECTION_PAIRS;
 use crate::error::Error;
-use crate::estimate::{thousands, Estimate};
+use crate::estimate::Estimate;
+pub use crate::estimate::{timed, Count, OverCap, PILOT_SPREAD};
 
 /// Largest identification (or observability) Jacobian, in entries
 /// (rows × columns): 2·10⁷ entries are 160 MB of `f64`, and the SVD and
 /// the solver hold a few copies; a request beyond it is refused.
 pub const MAX_JACOBIAN_ENTRIES: u64 = 20_000_000;
-
-/// Largest pose-selection work, candidates × selected poses (the exchange
-/// tries every candidate against every selected pose in each sweep): about
-/// 10 minutes at the benchmarked cost.
-pub const MAX_SELECTION_PAIRS: u64 = 40_000_000;
 
 /// The product of `factors` (`(field, value)`; a field `""` is a constant
 /// such as the 6 equations of a pose), refused when above `cap` with a
@@ -45,47 +42,17 @@ pub fn check_product(what: &str, factors: &[(&str, u64)], cap: u64) -> Result<u6
 /// every term and every field that multiplies; the error's field is the
 /// first named field of the largest term (the one to lower first).
 pub fn check_sum(what: &str, terms: &[&[(&str, u64)]], cap: u64) -> Result<u64, Error> {
-    let product = |t: &[(&str, u64)]| t.iter().fold(1u64, |a, (_, v)| a.saturating_mul(*v));
-    let total = terms.iter().fold(0u64, |a, t| a.saturating_add(product(t)));
-    if total <= cap {
-        return Ok(total);
+    crate::estimate::sum_within(what, terms, cap).map_err(Error::from)
+}
+
+impl From<OverCap> for Error {
+    /// A cap's refusal is a bad value of its largest term's first field.
+    fn from(c: OverCap) -> Self {
+        Error::Invalid {
+            field: c.field,
+            message: c.message,
+        }
     }
-    let show = |t: &[(&str, u64)]| -> String {
-        t.iter()
-            .map(|(f, v)| {
-                if f.is_empty() {
-                    thousands(*v)
-                } else {
-                    format!("`{f}` {}", thousands(*v))
-                }
-            })
-            .collect::<Vec<_>>()
-            .join(" × ")
-    };
-    let text: Vec<String> = terms
-        .iter()
-        .filter(|t| product(t) > 0)
-        .map(|t| show(t))
-        .collect();
-    let largest = terms
-        .iter()
-        .max_by_key(|t| product(t))
-        .copied()
-        .unwrap_or(&[]);
-    let field = largest
-        .iter()
-        .chain(terms.iter().flat_map(|t| t.iter()))
-        .find(|(f, _)| !f.is_empty())
-        .map_or("", |(f, _)| *f);
-    Err(Error::Invalid {
-        field: field.to_string(),
-        message: format!(
-            "{} = {} {what}, more than the cap of {}; lower one of the factors",
-            text.join(" + "),
-            thousands(total),
-            thousands(cap)
-        ),
-    })
 }
 
 /// A cap's error ([`check_product`], [`check_sum`]) about the fields of a
@@ -113,77 +80,6 @@ pub fn located(e: Error, file: &std::path::Path, text: &str) -> Error {
 /// or Levenberg–Marquardt; the shipped Case 2 takes 21): the typical work
 /// of an identification estimate, and its bracket's high end.
 pub const TYPICAL_ITERATIONS: u64 = 30;
-
-/// The spread of a pilot-timed estimate's bracket: the wall time is
-/// expected in `[units·c/3, 3·typical·c + OVERHEAD_SECONDS]` for the cost
-/// `c` a unit timed on the pilot (a width of 9× plus the overhead; the
-/// bracket test, `tests/estimates.rs`, checks it on the shipped problems).
-pub const PILOT_SPREAD: (f64, f64) = (1.0 / 3.0, 3.0);
-
-/// Work counted before it is done: the units of the initial (or fixed)
-/// rule, the units typically done and the most the run may do.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Count {
-    /// What is estimated (the command).
-    pub what: String,
-    /// The unit of work.
-    pub unit: &'static str,
-    /// Units at least (a fixed rule: exactly).
-    pub units: u64,
-    /// Units typically done (the bracket's high end).
-    pub typical_units: u64,
-    /// Units at most.
-    pub max_units: u64,
-    /// Extra detail ("(24 starts × 40 iterations)").
-    pub detail: String,
-}
-
-impl Count {
-    /// A fixed amount of work (`units` = typical = max).
-    pub fn fixed(what: impl Into<String>, unit: &'static str, units: u64, detail: String) -> Self {
-        Count {
-            what: what.into(),
-            unit,
-            units,
-            typical_units: units,
-            max_units: units,
-            detail,
-        }
-    }
-
-    /// The estimate of this work at `per_unit` seconds a unit, timed now
-    /// (the bracket of [`PILOT_SPREAD`]).
-    pub fn at(self, per_unit: f64) -> Estimate {
-        let max_units = self.max_units.max(self.units);
-        let typical_units = self.typical_units.clamp(self.units, max_units);
-        let per_unit = if per_unit.is_finite() { per_unit } else { 0.0 };
-        Estimate {
-            what: self.what,
-            unit: self.unit,
-            units: self.units,
-            typical_units,
-            max_units,
-            detail: self.detail,
-            seconds: self.units as f64 * per_unit,
-            typical_seconds: typical_units as f64 * per_unit,
-            max_seconds: max_units as f64 * per_unit,
-            cost: "per-unit cost timed on a pilot of the same work at start-up",
-            low_seconds: PILOT_SPREAD.0 * self.units as f64 * per_unit,
-            high_seconds: PILOT_SPREAD.1 * typical_units as f64 * per_unit
-                + crate::estimate::OVERHEAD_SECONDS,
-        }
-    }
-}
-
-/// Time `run`, which does `pilot_units` units of the same work as the job
-/// `count`, and make the estimate of the whole from it: the seconds per
-/// unit of this machine now, loaded or not.
-pub fn timed<T>(count: Count, pilot_units: u64, run: impl FnOnce() -> T) -> (Estimate, T) {
-    let t = std::time::Instant::now();
-    let out = run();
-    let per_unit = t.elapsed().as_secs_f64() / pilot_units.max(1) as f64;
-    (count.at(per_unit), out)
-}
 
 /// Time `run` over a pilot of `pilot_units` of a job of `units` (and at
 /// most `max_units`) units, and make the estimate of the whole from it:

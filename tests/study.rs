@@ -249,3 +249,30 @@ fn the_seed_reproduces_and_changes_the_study() {
     let c = run(&q, &()).unwrap();
     assert_ne!(a.actual, c.actual);
 }
+
+/// Errors met after reading (a cap, a bad value during the run) are
+/// located in the file: the field as spelt in it and its line; a message
+/// that names no field of the file is about the file as a whole.
+#[test]
+fn errors_after_reading_name_the_file_the_field_and_its_line() {
+    let p = problem("calibration.toml");
+    let e = p.file_error("poses.count: too many".into());
+    assert_eq!(e.field(), Some("poses.count"));
+    assert_eq!(e.line(), Some(36));
+    assert!(e.to_string().contains("calibration.toml:36"), "{e}");
+    assert!(e.to_string().ends_with("too many"), "{e}");
+    // a field left at its default: the line of its table
+    let e = p.file_error("poses.max_exchanges: x".into());
+    assert_eq!(e.line(), Some(33), "{e}");
+    // a table, and a message about no field
+    assert_eq!(p.file_error("noise: bad".into()).field(), Some("noise"));
+    let e = p.file_error("measurement noise too large".into());
+    assert_eq!(e.field(), None);
+    assert!(e.to_string().contains("measurement noise too large"), "{e}");
+    // the work of the shipped study is within its caps, and its estimate
+    // counts every identification row: (28 + 28 + 28·5 + (8+12+20+28)·2·3)·6
+    p.check_work().unwrap();
+    let est = p.estimate();
+    assert_eq!(est.units, (28 + 28 + 28 * 5 + 68 * 2 * 3) * 6);
+    assert!(est.low_seconds > 0.0 && est.low_seconds < est.high_seconds);
+}

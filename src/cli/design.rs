@@ -52,7 +52,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     // The work counted by every factor (starts × iterations × orientations
     // × rays) and capped, then estimated from a pilot of its first step.
     stewart_opt::design::check_design_work(&problem, &opts)
-        .map_err(|e| stewart_opt::work::located(e, &args.problem, &text))?;
+        .map_err(|c| stewart_opt::work::located(c.into(), &args.problem, &text))?;
     let estimate = stewart_opt::design::design_estimate(&problem, &opts).map_err(design_error)?;
     super::announce(&estimate, global);
     let progress = bar(global.quiet, "design (SCP iterations over all starts)");

@@ -13,8 +13,7 @@
 use super::problem::DesignProblem;
 use super::scp::{starts, Scp};
 use super::{DesignError, ScpOptions};
-use crate::estimate::{thousands, Estimate};
-use crate::work::{check_product, timed, Count};
+use crate::estimate::{sum_within, thousands, timed, Count, Estimate, OverCap};
 use crate::workspace::volume::ROWS_PER_PANEL;
 
 /// Largest number of line solves (with derivatives) of a design run,
@@ -75,10 +74,10 @@ pub fn evaluations_per_iteration(problem: &DesignProblem, opts: &ScpOptions) -> 
 /// Refuse a design run over [`MAX_DESIGN_LINE_SOLVES`] before any work,
 /// naming the fields that multiply (the file and the line are the
 /// caller's: [`crate::input::key_line`]).
-pub fn check_design_work(problem: &DesignProblem, opts: &ScpOptions) -> Result<u64, crate::Error> {
-    check_product(
+pub fn check_design_work(problem: &DesignProblem, opts: &ScpOptions) -> Result<u64, OverCap> {
+    sum_within(
         "line solves",
-        &design_factors(problem, opts),
+        &[&design_factors(problem, opts)],
         MAX_DESIGN_LINE_SOLVES,
     )
 }

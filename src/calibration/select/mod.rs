@@ -100,6 +100,11 @@ use serde::Serialize;
 
 /// Largest number of candidates.
 pub const MAX_SELECTION_CANDIDATES: usize = 100_000;
+
+/// Largest pose-selection work, candidates × selected poses (the exchange
+/// tries every candidate against every selected pose in each sweep): about
+/// 10 minutes at the benchmarked cost.
+pub const MAX_SELECTION_PAIRS: u64 = 40_000_000;
 /// Largest number of poses to select.
 pub const MAX_COUNT: usize = 10_000;
 

@@ -9,9 +9,9 @@ use super::{
     exchange, k_values, sample_candidates, scaled_blocks, CandidateOptions, SelectOptions,
 };
 use crate::estimate::{thousands, Estimate};
+use crate::estimate::{timed, Count};
 use crate::model::KinematicModel;
 use crate::platform::Platform;
-use crate::work::{timed, Count};
 
 /// Candidates of the pilot (at least: three times the pilot's count).
 const PILOT_CANDIDATES: usize = 60;

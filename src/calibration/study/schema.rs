@@ -35,6 +35,22 @@ pub struct StudyProblem {
     pub source: (PathBuf, String),
 }
 
+/// The study file's top-level keys and tables (a message that starts with
+/// one, or with a dotted key path, is about that field).
+const KEYS: [&str; 11] = [
+    "platform",
+    "plate_frame_turn_deg",
+    "notes",
+    "seed",
+    "actual",
+    "noise",
+    "poses",
+    "compensation",
+    "convergence",
+    "reference",
+    "identify",
+];
+
 /// Longest `notes` text of a problem file (bytes).
 pub const MAX_NOTES: usize = 20_000;
 
@@ -60,7 +76,8 @@ impl StudyProblem {
             && head
                 .chars()
                 .all(|c| c.is_ascii_alphanumeric() || "._[]".contains(c))
-            && head.chars().next().is_some_and(|c| c.is_ascii_lowercase());
+            && head.chars().next().is_some_and(|c| c.is_ascii_lowercase())
+            && (head.contains('.') || KEYS.contains(&head));
         if !is_key {
             return FileError::Parse {
                 file: file.clone(),

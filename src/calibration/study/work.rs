@@ -15,13 +15,14 @@
 //!   each of `convergence.counts` for each of `convergence.seeds`.
 //!
 //! The selections and the identifications are capped by their sums of
-//! products ([`crate::work::check_sum`]), with the file's field names; the
+//! products ([`crate::estimate::sum_within`]), with the file's field names; the
 //! pilot times the same three kinds of work on a few candidates and poses.
 
 #[allow(unused_imports)]
 use super::*;
+use crate::calibration::select::MAX_SELECTION_PAIRS;
+use crate::estimate::{sum_within, timed, Count};
 use crate::estimate::{thousands, Estimate};
-use crate::work::{check_sum, timed, Count, MAX_SELECTION_PAIRS};
 
 /// Largest number of identification rows of a study (Σ over its
 /// identifications of 6 rows a pose, each row of 42 columns evaluated
@@ -105,14 +106,9 @@ impl StudyProblem {
         let t = self.options.terms();
         let check = |what: &str, terms: &[Vec<(&'static str, u64)>], cap: u64| {
             let slices: Vec<&[(&str, u64)]> = terms.iter().map(Vec::as_slice).collect();
-            check_sum(what, &slices, cap)
+            sum_within(what, &slices, cap)
                 .map(|_| ())
-                .map_err(|e| match e {
-                    crate::Error::Invalid { field, message } => {
-                        self.file_error(format!("{field}: {message}"))
-                    }
-                    e => self.file_error(e.to_string()),
-                })
+                .map_err(|c| self.file_error(format!("{}: {}", c.field, c.message)))
         };
         check("candidate-pose pairs", &t.pairs, MAX_SELECTION_PAIRS)?;
         check("identification rows", &t.rows, MAX_STUDY_ROWS)
