@@ -180,7 +180,10 @@ pub fn parse_error(text: &str, file: &Path, e: &toml::de::Error) -> FileError {
             if let Some(name) = backticked(&message, "missing field `") {
                 // toml reports a key missing from the document itself
                 // with the empty span at 0: the key is then top-level.
-                if s.start == 0 && s.end == 0 {
+                // The same for a span of the whole document (toml 0.9),
+                // which would otherwise read as the first line's key
+                // (`seed.platform` for a missing `platform`).
+                if s.start == 0 && (s.end == 0 || s.end >= text.trim_end().len()) {
                     field = None;
                 }
                 field = Some(match field {
@@ -261,6 +264,49 @@ pub fn key_path(text: &str, offset: usize) -> Option<String> {
         (_, None) => table,
     };
     Some(path)
+}
+
+/// The 1-based line where the key path `path` (`poses.count`,
+/// `sweep[1].C`, a table `[poses]`) is set in `text`, read as
+/// [`key_path`] reads it (the inverse of it): the location of a field
+/// that a check after reading names (a product of sizes over its cap, an
+/// error raised during the work), when no span was kept.
+pub fn key_line(text: &str, path: &str) -> Option<usize> {
+    let mut table = String::new();
+    let mut counts: std::collections::HashMap<String, usize> = Default::default();
+    for (k, raw) in text.lines().enumerate() {
+        let line = raw.trim();
+        if let Some(h) = line.strip_prefix("[[") {
+            let name = unquote(h.split("]]").next().unwrap_or(""));
+            let n = counts.entry(name.clone()).or_insert(0);
+            table = format!("{name}[{n}]");
+            *n += 1;
+        } else if let Some(h) = line.strip_prefix('[') {
+            table = unquote(h.split(']').next().unwrap_or(""));
+        } else if let Some(eq) = line.find('=') {
+            let key = &line[..eq];
+            if !key.is_empty() && !key.starts_with('#') && !key.contains(['"', '\''])
+                || is_quoted_key(key)
+            {
+                let key = unquote(key);
+                let full = if table.is_empty() {
+                    key
+                } else {
+                    format!("{table}.{key}")
+                };
+                if full == path {
+                    return Some(k + 1);
+                }
+            }
+            continue;
+        } else {
+            continue;
+        }
+        if table == path {
+            return Some(k + 1);
+        }
+    }
+    None
 }
 
 fn is_quoted_key(k: &str) -> bool {
@@ -701,6 +747,47 @@ mod tests {
 
     fn err(text: &str) -> FileError {
         from_toml::<T>(text, Path::new("f.toml")).unwrap_err()
+    }
+
+    #[test]
+    fn a_missing_top_level_key_is_named_alone() {
+        #[derive(Debug, serde::Deserialize)]
+        #[allow(dead_code)]
+        struct T {
+            seed: i64,
+            platform: String,
+            poses: Option<P>,
+        }
+        #[derive(Debug, serde::Deserialize)]
+        #[allow(dead_code)]
+        struct P {
+            count: i64,
+        }
+        let f = Path::new("s.toml");
+        for text in ["seed = 1\n[poses]\ncount = 2\n", "seed = 1\n"] {
+            let e = from_toml::<T>(text, f).unwrap_err();
+            assert_eq!(e.field(), Some("platform"), "{text:?}: {e}");
+        }
+        // ... and a key missing from a table is named with its table.
+        let e = from_toml::<T>("seed = 1\nplatform = \"p\"\n[poses]\n", f).unwrap_err();
+        assert_eq!(e.field(), Some("poses.count"), "{e}");
+    }
+
+    #[test]
+    fn key_lines_invert_key_paths() {
+        let text = "name = \"a\"\n[poses]\ncount = 3\n\"max_angle_deg\" = 2\n[[sweep]]\nC = 1\n[[sweep]]\nC = 2\n";
+        assert_eq!(key_line(text, "name"), Some(1));
+        assert_eq!(key_line(text, "poses"), Some(2));
+        assert_eq!(key_line(text, "poses.count"), Some(3));
+        assert_eq!(key_line(text, "poses.max_angle_deg"), Some(4));
+        assert_eq!(key_line(text, "sweep[1].C"), Some(8));
+        assert_eq!(key_line(text, "count"), None);
+        // The inverse of key_path at each key.
+        for (k, l) in text.lines().enumerate().filter(|(_, l)| l.contains('=')) {
+            let off: usize = text.lines().take(k).map(|l| l.len() + 1).sum();
+            let path = key_path(text, off + l.len() / 2).unwrap();
+            assert_eq!(key_line(text, &path), Some(k + 1), "{path}");
+        }
     }
 
     #[test]

@@ -6,61 +6,86 @@
 //! fields that multiply (in backticks: a program names them by its own
 //! flags or keys).
 //!
-//! [`pilot`] times a short run of the same work at start-up, so that an
-//! estimate is the machine's cost now, loaded or not (class 7), not a
-//! per-unit cost measured on a quiet machine.
+//! Work done in stages is a sum of products ([`check_sum`]: a study's
+//! identifications at each count and seed); a cap on a file's fields is
+//! reported with the file's line ([`located`]).
+//!
+//! [`timed`] (and [`pilot`]) time a short run of the same work at
+//! start-up, so that an estimate is the machine's cost now, loaded or not
+//! (class 7), not a per-unit cost measured on a quiet machine; a [`Count`]
+//! of the units (at least, typically, at most) prices it and states the
+//! bracket of the wall time ([`PILOT_SPREAD`]), which `tests/estimates.rs`
+//! checks on the shipped problems.
 
+pub use crate::calibration::select::MAX_SELECTION_PAIRS;
 use crate::error::Error;
-use crate::estimate::{thousands, Estimate};
+use crate::estimate::Estimate;
+pub use crate::estimate::{timed, Count, OverCap, PILOT_SPREAD};
 
 /// Largest identification (or observability) Jacobian, in entries
 /// (rows × columns): 2·10⁷ entries are 160 MB of `f64`, and the SVD and
 /// the solver hold a few copies; a request beyond it is refused.
 pub const MAX_JACOBIAN_ENTRIES: u64 = 20_000_000;
 
-/// Largest pose-selection work, candidates × selected poses (the exchange
-/// tries every candidate against every selected pose in each sweep): about
-/// 10 minutes at the benchmarked cost.
-pub const MAX_SELECTION_PAIRS: u64 = 40_000_000;
-
 /// The product of `factors` (`(field, value)`; a field `""` is a constant
 /// such as the 6 equations of a pose), refused when above `cap` with a
 /// message naming every field that multiplies. `what` names the unit
 /// ("Jacobian entries"). The first named field is the error's field.
 pub fn check_product(what: &str, factors: &[(&str, u64)], cap: u64) -> Result<u64, Error> {
-    let total = factors.iter().fold(1u64, |a, (_, v)| a.saturating_mul(*v));
-    if total <= cap {
-        return Ok(total);
-    }
-    let text: Vec<String> = factors
-        .iter()
-        .map(|(f, v)| {
-            if f.is_empty() {
-                thousands(*v)
-            } else {
-                format!("`{f}` {}", thousands(*v))
-            }
-        })
-        .collect();
-    let field = factors
-        .iter()
-        .find(|(f, _)| !f.is_empty())
-        .map_or("", |(f, _)| *f);
-    Err(Error::Invalid {
-        field: field.to_string(),
-        message: format!(
-            "{} = {} {what}, more than the cap of {}; lower one of the factors",
-            text.join(" × "),
-            thousands(total),
-            thousands(cap)
-        ),
-    })
+    check_sum(what, &[factors], cap)
 }
+
+/// The sum of products `terms` (each a list of `(field, value)` factors as
+/// in [`check_product`]): work that several stages do, each by the product
+/// of its sizes (a study's identifications: poses × identifications, plus
+/// counts × seeds × 2). Refused when above `cap` with a message naming
+/// every term and every field that multiplies; the error's field is the
+/// first named field of the largest term (the one to lower first).
+pub fn check_sum(what: &str, terms: &[&[(&str, u64)]], cap: u64) -> Result<u64, Error> {
+    crate::estimate::sum_within(what, terms, cap).map_err(Error::from)
+}
+
+impl From<OverCap> for Error {
+    /// A cap's refusal is a bad value of its largest term's first field.
+    fn from(c: OverCap) -> Self {
+        Error::Invalid {
+            field: c.field,
+            message: c.message,
+        }
+    }
+}
+
+/// A cap's error ([`check_product`], [`check_sum`]) about the fields of a
+/// file: the file, the field and the line where `text` sets it (or its
+/// table's line), so a product over its cap is reported like any other bad
+/// value of the file. Other errors are returned as they are.
+pub fn located(e: Error, file: &std::path::Path, text: &str) -> Error {
+    match e {
+        Error::Invalid { field, message } => {
+            let table = field.split('.').next().unwrap_or(&field);
+            let line = crate::input::key_line(text, &field)
+                .or_else(|| crate::input::key_line(text, table));
+            Error::File(crate::input::FileError::Invalid {
+                file: file.to_path_buf(),
+                field,
+                line,
+                message,
+            })
+        }
+        e => e,
+    }
+}
+
+/// Iterations a least-squares identification typically takes (Gauss–Newton
+/// or Levenberg–Marquardt; the shipped Case 2 takes 21): the typical work
+/// of an identification estimate, and its bracket's high end.
+pub const TYPICAL_ITERATIONS: u64 = 30;
 
 /// Time `run` over a pilot of `pilot_units` of a job of `units` (and at
 /// most `max_units`) units, and make the estimate of the whole from it:
 /// the seconds per unit of this machine now. `run` does the same work as
-/// the job, on its first `pilot_units` units.
+/// the job, on its first `pilot_units` units. (A [`Count`] whose typical
+/// work is its `units`: see [`timed`].)
 pub fn pilot<T>(
     what: impl Into<String>,
     unit: &'static str,
@@ -70,23 +95,15 @@ pub fn pilot<T>(
     detail: String,
     run: impl FnOnce() -> T,
 ) -> (Estimate, T) {
-    let t = std::time::Instant::now();
-    let out = run();
-    let per_unit = t.elapsed().as_secs_f64() / pilot_units.max(1) as f64;
-    let max_units = max_units.max(units);
-    let e = Estimate {
+    let count = Count {
         what: what.into(),
         unit,
         units,
         typical_units: units,
         max_units,
         detail,
-        seconds: units as f64 * per_unit,
-        typical_seconds: units as f64 * per_unit,
-        max_seconds: max_units as f64 * per_unit,
-        cost: "per-unit cost timed on a pilot of the same work at start-up",
     };
-    (e, out)
+    timed(count, pilot_units, run)
 }
 
 #[cfg(test)]
@@ -108,6 +125,26 @@ mod tests {
         );
         assert_eq!(e.field(), Some("candidates"));
         assert_eq!(e.exit_code(), 2);
+        // A sum of products names every term; the field is the largest term's.
+        let e = check_sum(
+            "rows",
+            &[
+                &[("poses", 10), ("", 7)],
+                &[("counts", 50), ("", 2), ("seeds", 100)],
+            ],
+            1000,
+        )
+        .unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("`poses` 10 × 7 + `counts` 50 × 2 × `seeds` 100 = 10,070 rows"),
+            "{e}"
+        );
+        assert_eq!(e.field(), Some("counts"));
+        assert_eq!(
+            check_sum("rows", &[&[("a", 3)], &[("b", 4)]], 7).unwrap(),
+            7
+        );
         // Saturating: no overflow past u64.
         assert!(check_product("x", &[("a", u64::MAX), ("b", 3)], u64::MAX - 1).is_err());
     }
@@ -122,5 +159,10 @@ mod tests {
         // 20 ms for 10 units: 2 s for 1000 and 4 s for 2000.
         assert!(e.seconds >= 2.0 && e.seconds < 20.0, "{e:?}");
         assert!((e.max_seconds / e.seconds - 2.0).abs() < 1e-9);
+        // The bracket: a third of the units' time to three times it, plus the overhead.
+        assert!((e.low_seconds - e.seconds / 3.0).abs() < 1e-9, "{e:?}");
+        assert!(
+            (e.high_seconds - 3.0 * e.seconds - crate::estimate::OVERHEAD_SECONDS).abs() < 1e-9
+        );
     }
 }

@@ -10,6 +10,36 @@
 //! checked for panics, NaN/inf, numbers echoed at full length (1e308 as
 //! 309 digits) and Rust `Debug` text in messages. Every case fails (or
 //! succeeds) before any long work, so the file runs in seconds.
+//!
+//! # The matrix: class × command
+//!
+//! Where each class of the issue is probed for each command (C
+//! `hostile_corpus.rs`, II this file, R `hostile_readers.rs`, A
+//! `hostile_accuracy.rs`, O `output_safety.rs`, E `estimates.rs`; `·` where
+//! the class does not apply: no long work, no file of that kind):
+//!
+//! | command              | 1 echo | 2 readers | 3 args | 4 failed | 5 json | 6 caps | 7 estimate |
+//! |----------------------|--------|-----------|--------|----------|--------|--------|------------|
+//! | ik, check            | C      | II R      | C      | ·        | C      | ·      | ·          |
+//! | fk                   | C      | R         | C      | C        | C      | ·      | ·          |
+//! | platform             | C      | ·         | C      | ·        | II     | ·      | ·          |
+//! | workspace            | C      | ·         | C O    | II       | C      | C      | E          |
+//! | sweep                | C      | ·         | C      | II       | C      | ·      | E          |
+//! | design (and task)    | II C   | ·         | C O    | II C     | II C   | II     | E          |
+//! | accuracy             | A      | A         | A      | A        | A      | A      | E          |
+//! | observe              | II     | II        | II     | II       | II     | II     | E          |
+//! | identify             | II     | II        | II     | II       | II     | II     | E          |
+//! | select-poses         | II     | ·         | II     | ·        | II     | II     | E          |
+//! | compensate           | II     | II        | II     | II       | II     | ·      | ·          |
+//! | simulate-calibration | II     | ·         | II     | II       | II     | II     | E          |
+//!
+//! Class 8 (the first corpus's left-overs) is [`leftovers`]. Known gaps:
+//! `compensate` and the prescribed-workspace synthesis (`design` with a
+//! `[task]`) print no estimate (compensate's targets are bounded by the
+//! pose reader's row cap, the synthesis's task and verification poses by
+//! their own caps; neither is pilot-timed); `sweep` has no product cap of
+//! its own (each sweep's volumes are bounded by its value count and the
+//! workspace rule's caps).
 
 mod hostile;
 
@@ -550,6 +580,28 @@ fn products(dir: &std::path::Path, p: &str, out: &str, cases: &mut Vec<Case>) {
         .expect("kind", "argument")
         .expect("field", "--poses"),
     );
+    // 30,000 measurements × 6 × (132 + 3) unknowns: refused before any
+    // kinematics, the positional argument named as the usage names it.
+    let mut meas = String::from(MEAS_HEADER);
+    for k in 0..30_000 {
+        meas.push_str(&format!(
+            "0,0,{},0,0,0,5.5,5.5,5.5,5.5,5.5,5.5\n",
+            5.0 + (k % 100) as f64 * 1e-3
+        ));
+    }
+    let meas = write(dir, "many_meas.csv", &meas);
+    cases.push(
+        case(
+            "identify measurements × 6 × unknowns over the cap",
+            &[
+                "identify", p, &meas, "--model", "accurate", "--free", "*", "--out", out,
+            ],
+            2,
+            &["MEASUREMENTS", "Jacobian entries"],
+        )
+        .expect("kind", "argument")
+        .expect("field", "MEASUREMENTS"),
+    );
     let sing = write(
         dir,
         "pitch90.csv",
@@ -566,6 +618,300 @@ fn products(dir: &std::path::Path, p: &str, out: &str, cases: &mut Vec<Case>) {
     ));
 }
 
+/// Class 6 for the study and the design (each size within its own cap,
+/// their product or sum of products not), and class 5 for the study file:
+/// errors found after reading — a cap, a bad value met during the run —
+/// name the file, the field as spelt in it and its line.
+fn study_and_design_work(dir: &std::path::Path, out: &str, cases: &mut Vec<Case>) {
+    let study =
+        |file: &str, body: &str| write(dir, file, &format!("platform = \"good.toml\"\n{body}"));
+    // identification rows: Σ counts × 2 × seeds × 6 (line 5 sets `counts`)
+    let counts = ["500"; 10].join(", ");
+    let rows = study(
+        "study_rows.toml",
+        &format!("[poses]\ncandidates = 2000\n[convergence]\ncounts = [{counts}]\nseeds = 100\n"),
+    );
+    cases.push(
+        case(
+            "study counts × seeds over the identification cap",
+            &["simulate-calibration", &rows, "--out", out],
+            2,
+            &[
+                "study_rows.toml:5",
+                "`convergence.counts`",
+                "`convergence.seeds` 100",
+                "identification rows",
+            ],
+        )
+        .expect("kind", "file")
+        .expect("field", "convergence.counts")
+        .expect("line", 5),
+    );
+    // selection pairs: candidates × count × 2 (line 3 sets `candidates`)
+    let pairs = study(
+        "study_pairs.toml",
+        "[poses]\ncandidates = 20000\ncount = 2000\n",
+    );
+    cases.push(
+        case(
+            "study candidates × count over the selection cap",
+            &["simulate-calibration", &pairs, "--out", out],
+            2,
+            &[
+                "study_pairs.toml:3",
+                "`poses.count` 2,000",
+                "candidate-pose pairs",
+            ],
+        )
+        .expect("kind", "file")
+        .expect("field", "poses.candidates")
+        .expect("line", 3),
+    );
+    // A listed pose outside the workspace, found during the run: the
+    // file, `poses.list` and the line of the list.
+    let mut list = String::from("[poses]\nsource = \"listed\"\nlist = [\n");
+    for k in 0..7 {
+        list.push_str(&format!(
+            "  [0.0, 0.0, {}, 0.0, 0.0, 0.0],\n",
+            5.4 + 0.05 * k as f64
+        ));
+    }
+    list.push_str("  [0.0, 0.0, 50.0, 0.0, 0.0, 0.0],\n]\n");
+    let outside = study("study_outside.toml", &list);
+    cases.push(
+        case(
+            "study listed pose outside: file, field, line",
+            &["simulate-calibration", &outside, "--out", out],
+            2,
+            &["study_outside.toml:4", "poses.list", "pose 8"],
+        )
+        .expect("kind", "file")
+        .expect("field", "poses.list")
+        .expect("line", 4),
+    );
+    // Class 1 in the study file: every echo in the short form.
+    for (file, body, field, line) in [
+        (
+            "study_hw.toml",
+            "[actual]\nhalf_width = 1e308\n",
+            "actual.half_width",
+            3,
+        ),
+        (
+            "study_noise.toml",
+            "[noise]\nlevel = \"custom\"\nposition = 1e-320\nangle_deg = 1e308\n",
+            "noise.angle_deg",
+            5,
+        ),
+        (
+            "study_margin.toml",
+            "[poses]\nmargin = 1e308\n",
+            "poses.margin",
+            3,
+        ),
+    ] {
+        let f = study(file, body);
+        cases.push(
+            case(
+                format!("study {field} echoed short"),
+                &["simulate-calibration", &f, "--out", out],
+                2,
+                &[file, field],
+            )
+            .expect("kind", "file")
+            .expect("field", field)
+            .expect("line", line),
+        );
+    }
+    // A missing `platform` key is `platform`, whatever key comes first.
+    let noplat = write(dir, "study_noplat.toml", "seed = 1\n[poses]\ncount = 28\n");
+    cases.push(
+        case(
+            "study without platform names `platform`",
+            &["simulate-calibration", &noplat, "--out", out],
+            2,
+            &["study_noplat.toml", "platform"],
+        )
+        .expect("kind", "file")
+        .expect("field", "platform"),
+    );
+    // ... in workspace and design files too (their first key is `name`).
+    for (cmd, file, body) in [
+        (
+            "workspace",
+            "ws_noplat.toml",
+            "name = \"w\"\n[workspace]\nmode = \"all\"\n",
+        ),
+        (
+            "design",
+            "design_noplat.toml",
+            "name = \"d\"\n[variables]\nRb = { min = 2.5, max = 3.5 }\n",
+        ),
+    ] {
+        let f = write(dir, file, body);
+        cases.push(
+            case(
+                &format!("{cmd} file without platform names `platform`"),
+                &[cmd, &f, "--out", out],
+                2,
+                &[file, "platform"],
+            )
+            .expect("kind", "file")
+            .expect("field", "platform"),
+        );
+    }
+    // design: starts × iterations × orientations × rays (line 12: starts)
+    let design = write(
+        dir,
+        "design_work.toml",
+        "name = \"w\"\nplatform = \"good.toml\"\n[objective]\nmode = \"all\"\nroll = [0.0, 10.0]\npitch = [0.0, 10.0]\nyaw = [0.0, 10.0]\nsamples = 4\n[variables]\nRb = { min = 2.5, max = 3.5 }\n[solver]\nstarts = 16\nmax_iterations = 200\n",
+    );
+    cases.push(
+        case(
+            "design starts × iterations × orientations over the cap",
+            &["design", &design, "--out", out],
+            2,
+            &[
+                "design_work.toml:12",
+                "`solver.starts` 16",
+                "`solver.max_iterations` 200",
+                "`objective.samples` 4",
+                "line solves",
+            ],
+        )
+        .expect("kind", "file")
+        .expect("field", "solver.starts")
+        .expect("line", 12),
+    );
+}
+
+/// Gaps of the class × command matrix (see the table at the top of this
+/// file): echoes of flags and design constraints, flags of the study
+/// command, caps of the older commands through the newer readers.
+fn matrix_gaps(dir: &std::path::Path, p: &str, out: &str, cases: &mut Vec<Case>) {
+    // Class 1 through flags: the value echoed in the short form, the flag named.
+    for (cmd, flag, v) in [
+        ("select-poses", "--margin", "1e308"),
+        ("select-poses", "--max-angle", "1e308"),
+        ("select-poses", "--margin", "-1e-320"),
+    ] {
+        cases.push(
+            case(
+                format!("{cmd} {flag} {v} echoed short"),
+                &[cmd, p, "--count", "10", flag, v, "--no-report"],
+                2,
+                &[flag],
+            )
+            .expect("kind", "argument")
+            .expect("field", flag),
+        );
+    }
+    let poses = write(
+        dir,
+        "gap_poses.csv",
+        "x,y,z,roll_deg,pitch_deg,yaw_deg\n0,0,5.5,0,0,0\n",
+    );
+    for (flag, v) in [
+        ("--noise-position", "1e308"),
+        ("--noise-rotation-deg", "-1e-320"),
+    ] {
+        cases.push(
+            case(
+                format!("observe {flag} {v} echoed short"),
+                &["observe", p, "--poses", &poses, flag, v, "--out", out],
+                2,
+                &[flag],
+            )
+            .expect("kind", "argument")
+            .expect("field", flag),
+        );
+    }
+    // Class 1 and 5 in a design file's constraints: file, field and line.
+    for (key, v, field) in [
+        ("joint_gap", "1e308", "constraints.joint_gap"),
+        (
+            "min_inverse_condition",
+            "-1e-320",
+            "constraints.min_inverse_condition",
+        ),
+    ] {
+        let f = write(
+            dir,
+            &format!("gap_{key}.toml"),
+            &format!("name = \"g\"\nplatform = \"good.toml\"\n[objective]\nmode = \"all\"\n[variables]\nRb = {{ min = 2.5, max = 3.5 }}\n[constraints]\n{key} = {v}\n"),
+        );
+        cases.push(
+            case(
+                format!("design {field} = {v}"),
+                &["design", &f, "--out", out],
+                2,
+                &[field],
+            )
+            .expect("kind", "file")
+            .expect("field", field)
+            .expect("line", 8),
+        );
+    }
+    // Class 4: an identification that stops at its iteration limit is a
+    // failure (exit 1, kind `failed`), in identify and in the study.
+    let root = env!("CARGO_MANIFEST_DIR");
+    let fau = format!("{root}/problems/fau.toml");
+    let meas = format!("{root}/problems/calibration_case2/measurements.csv");
+    let id_out = dir.join("gap_id").to_string_lossy().into_owned();
+    cases.push(
+        case(
+            "identify stopped at --max-iterations 1 is a failure",
+            &[
+                "identify",
+                &fau,
+                &meas,
+                "--max-iterations",
+                "1",
+                "--out",
+                &id_out,
+                "--force",
+            ],
+            1,
+            &[],
+        )
+        .expect("kind", "failed"),
+    );
+    let short = write(
+        dir,
+        "gap_short_study.toml",
+        &format!("platform = \"{fau}\"\n[poses]\ncandidates = 60\ncount = 10\n[compensation]\ntargets = 2\n[convergence]\nseeds = 1\n[identify]\nmax_iterations = 1\n"),
+    );
+    let study_out = dir.join("gap_study_out").to_string_lossy().into_owned();
+    cases.push(
+        case(
+            "study identification stopped at its limit is a failure",
+            &[
+                "simulate-calibration",
+                &short,
+                "--out",
+                &study_out,
+                "--force",
+            ],
+            1,
+            &[],
+        )
+        .expect("kind", "failed"),
+    );
+    // Class 3 for the study command: a bad --out is named before any work.
+    let study = write(dir, "gap_study.toml", "platform = \"good.toml\"\n");
+    let existing = write(dir, "gap_existing.txt", "x\n");
+    cases.push(
+        case(
+            "simulate-calibration --out a file is output",
+            &["simulate-calibration", &study, "--out", &existing],
+            2,
+            &["--out"],
+        )
+        .expect("kind", "output")
+        .expect("field", "--out"),
+    );
+}
+
 #[test]
 fn hostile_corpus_ii() {
     let dir = scratch("hostile-ii");
@@ -578,6 +924,8 @@ fn hostile_corpus_ii() {
     failures(&dir, &p, &mut cases);
     leftovers(&dir, &out, &mut cases);
     products(&dir, &p, &out, &mut cases);
+    study_and_design_work(&dir, &out, &mut cases);
+    matrix_gaps(&dir, &p, &out, &mut cases);
     eprintln!("hostile corpus II: {} cases", cases.len());
     run_all(&cases, &dir);
     // No design file that looks like a result was written by the

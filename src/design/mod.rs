@@ -21,6 +21,7 @@ pub mod stationarity;
 mod subproblem;
 pub mod synthesis;
 pub mod task;
+mod work;
 
 pub use front::{solve_front, Front, FrontAgainst, FrontPoint, FrontSpec, PointStatus};
 pub use problem::DesignProblem;
@@ -34,6 +35,10 @@ pub use synthesis::{
     synthesise, Synthesis, SynthesisError, SynthesisOptions, SynthesisResult, SynthesisStatus,
 };
 pub use task::{is_task_file, TaskProblem};
+pub use work::{
+    check_design_work, design_estimate, design_factors, evaluations_per_iteration,
+    MAX_DESIGN_LINE_SOLVES, MIN_ITERATIONS,
+};
 
 use crate::platform::Platform;
 use crate::progress::Progress;

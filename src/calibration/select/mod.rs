@@ -75,13 +75,15 @@ mod criteria;
 mod exchange;
 mod relax;
 pub mod study;
+mod work;
 
 pub use augment::*;
 pub use candidates::*;
 pub use criteria::*;
 pub use exchange::*;
 pub use relax::*;
-pub use study::{compare_with_random, criterion_against_k, KRow, RandomComparison};
+pub use study::{compare_with_random, criterion_against_k, k_values, KRow, RandomComparison};
+pub use work::{selection_counts, selection_estimate};
 
 use crate::constraints::check;
 use crate::model::{KinematicModel, ModelError};
@@ -99,6 +101,11 @@ use serde::Serialize;
 
 /// Largest number of candidates.
 pub const MAX_SELECTION_CANDIDATES: usize = 100_000;
+
+/// Largest pose-selection work, candidates × selected poses (the exchange
+/// tries every candidate against every selected pose in each sweep): about
+/// 10 minutes at the benchmarked cost.
+pub const MAX_SELECTION_PAIRS: u64 = 40_000_000;
 /// Largest number of poses to select.
 pub const MAX_COUNT: usize = 10_000;
 

@@ -63,8 +63,10 @@ mod campaign;
 mod driver;
 mod options;
 mod schema;
+mod work;
 
 pub use campaign::*;
 pub use driver::*;
 pub use options::*;
 pub use schema::*;
+pub use work::*;
