@@ -2,6 +2,7 @@
 //! validated reading into a [`StudyProblem`].
 
 #[allow(unused_imports)]
+use std::path::PathBuf;
 use super::*;
 
 /// A study: the nominal platform, the actual parameters (or how to draw
