@@ -1,9 +1,9 @@
 //! The study problem file (TOML, `deny_unknown_fields`): its schema and its
 //! validated reading into a [`StudyProblem`].
 
+use super::*;
 #[allow(unused_imports)]
 use std::path::PathBuf;
-use super::*;
 
 /// A study: the nominal platform, the actual parameters (or how to draw
 /// them), reference identified sets to compare with, and the settings.
