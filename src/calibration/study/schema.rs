@@ -1,8 +1,8 @@
 //! The study problem file (TOML, `deny_unknown_fields`): its schema and its
 //! validated reading into a [`StudyProblem`].
 
-use super::*;
 #[allow(unused_imports)]
+use super::*;
 use std::path::PathBuf;
 
 /// A study: the nominal platform, the actual parameters (or how to draw
