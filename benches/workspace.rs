@@ -143,6 +143,30 @@ fn bench_issue18(c: &mut Criterion) {
     g.bench_function("min_inverse_condition_0.085_cutting", |b| {
         b.iter(|| volume(black_box(&p), &set, &conditioned(0.085, false)).unwrap())
     });
+    // the same two volumes with the Lipschitz certificate alone (the
+    // search before the pencil certificate), in the same run
+    let lipschitz = |min: f64| {
+        let mut o = conditioned(min, false);
+        o.line.conditioning_certificate =
+            stewart_opt::workspace::conditioning::Certificate::Lipschitz;
+        o
+    };
+    for min in [0.05, 0.085] {
+        let (a, b) = (
+            volume(&p, &set, &conditioned(min, false)).unwrap(),
+            volume(&p, &set, &lipschitz(min)).unwrap(),
+        );
+        eprintln!(
+            "c={min}: pencil V = {:.9} ({} rays), Lipschitz V = {:.9} ({} rays)",
+            a.volume, a.rays, b.volume, b.rays
+        );
+    }
+    g.bench_function("min_inverse_condition_0.05_no_crossing_lipschitz", |b| {
+        b.iter(|| volume(black_box(&p), &set, &lipschitz(0.05)).unwrap())
+    });
+    g.bench_function("min_inverse_condition_0.085_cutting_lipschitz", |b| {
+        b.iter(|| volume(black_box(&p), &set, &lipschitz(0.085)).unwrap())
+    });
     g.bench_function("gci", |b| {
         b.iter(|| volume(black_box(&p), &set, &conditioned(0.0, true)).unwrap())
     });

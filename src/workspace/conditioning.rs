@@ -34,7 +34,7 @@
 //! than that tolerance can be missed.
 
 use super::line::{Bound, End, IntervalSet, LegFrame};
-use nalgebra::{Matrix6, Vector3};
+use nalgebra::{Matrix6, Vector3, Vector6};
 
 /// Evaluations allowed per line and orientation; only degenerate lines
 /// (`κ⁻¹` within rounding of `c` over a stretch) reach it, and the set is
@@ -263,9 +263,28 @@ fn margin(frame: &LegFrame, q: &Vector3<f64>, c: f64, lip: f64) -> (f64, f64) {
     (m, m.abs() / ((1.0 + c) * lip))
 }
 
+/// `|f''| ≤ F2/|l|²` for the radial projection `f = l/|l|` of a point moving
+/// at unit speed along a line: `f'' = −(2 f' cos θ + f sin²θ/|l|)/|l|` with
+/// `θ` the angle between `l` and the line and `f' ⟂ f`, `|f'| = sin θ/|l|`,
+/// so `|f''| = sin θ √(1 + 3cos²θ)/|l|² ≤ √(4/3)/|l|²` (the maximum at
+/// `cos²θ = 1/3`); rounded up.
+const F2: f64 = 1.154_701;
+
+/// Which certificate excludes crossings between evaluated points.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Certificate {
+    /// The Lipschitz radius alone (module docs, "the certified search"):
+    /// the search of issue 18's first version, kept for comparison.
+    Lipschitz,
+    /// The pencil certificate beside the Lipschitz radius (module docs,
+    /// "the pencil certificate"): what [`trace_conditioning`] uses.
+    Pencil,
+}
+
 /// Cut `set` by `κ⁻¹ ≥ c` along `o + t u` (module docs), writing the result
 /// to `out`; `tol` is the absolute root tolerance. Returns the number of
-/// condition numbers evaluated.
+/// condition numbers evaluated (each certificate test counted as one). The
+/// pencil certificate.
 pub fn trace_conditioning(
     frame: &LegFrame,
     o: &Vector3<f64>,
@@ -275,6 +294,21 @@ pub fn trace_conditioning(
     c: f64,
     tol: f64,
 ) -> usize {
+    trace_conditioning_with(frame, o, u, set, out, c, tol, Certificate::Pencil)
+}
+
+/// [`trace_conditioning`] with the choice of certificate.
+#[allow(clippy::too_many_arguments)]
+pub fn trace_conditioning_with(
+    frame: &LegFrame,
+    o: &Vector3<f64>,
+    u: &Vector3<f64>,
+    set: &IntervalSet,
+    out: &mut IntervalSet,
+    c: f64,
+    tol: f64,
+    certificate: Certificate,
+) -> usize {
     out.clear_from(set);
     let mut budget = TRACE_BUDGET;
     let s = frame.plate_scale();
@@ -283,30 +317,32 @@ pub fn trace_conditioning(
         1.0 + p * p
     });
     for (lo, hi) in set.iter() {
-        // Λ from the exact distances of the apexes to this segment
-        let mut lip2 = 0.0;
+        // Λ and ‖M''‖ from the exact distances of the apexes to this segment
+        let (mut lip2, mut d2) = (0.0, 0.0);
         for (i, w) in weights.iter().enumerate() {
             let a = o - frame.centres[i];
             let b = a.dot(u);
             let t = (-b).clamp(lo.t, hi.t);
-            let rho2 = (a + u * t).norm_squared();
-            lip2 += w / rho2.max(1e-300);
+            let rho2 = (a + u * t).norm_squared().max(1e-300);
+            lip2 += w / rho2;
+            d2 += w * (F2 / rho2).powi(2);
         }
-        let lip = lip2.sqrt();
         let tr = Tracer {
             frame,
             o,
             u,
             c,
-            lip,
+            lip: lip2.sqrt(),
+            d2: d2.sqrt(),
             tol,
             cert: tol.max(CERTIFIED_WIDTH * frame.scale),
             orientation: frame.orientation,
+            pencil: certificate == Certificate::Pencil,
         };
-        let (ga, ra) = tr.at(lo.t, &mut budget);
-        let (gb, rb) = tr.at(hi.t, &mut budget);
-        let mut open = (ga >= 0.0).then_some(lo);
-        tr.refine((lo.t, ga, ra), (hi.t, gb, rb), &mut open, out, &mut budget);
+        let pa = tr.point(lo.t, &mut budget);
+        let pb = tr.point(hi.t, &mut budget);
+        let mut open = (pa.m >= 0.0).then_some(lo);
+        tr.refine(&pa, &pb, &mut open, out, &mut budget);
         if let Some(st) = open {
             out.push_end(st, hi);
         }
@@ -317,22 +353,125 @@ pub fn trace_conditioning(
     TRACE_BUDGET - budget
 }
 
+/// The first-order model of `M` at a point (module docs, "the pencil
+/// certificate"): `M(t₀ + s) = M₀ + s E + R(s)`, `‖R(s)‖ ≤ d₂ s²/2`.
+#[derive(Clone, Copy)]
+struct Pencil {
+    /// `G₀ = M₀ᵀ M₀`.
+    g: Matrix6<f64>,
+    /// `H = M₀ᵀ E + Eᵀ M₀`.
+    h: Matrix6<f64>,
+    /// `‖E‖_F²`.
+    e2: f64,
+    /// The extreme eigenvalues of `G₀`.
+    lam1: f64,
+    lam6: f64,
+    /// `M₀ x₁` and `E x₁` for the unit eigenvector `x₁` of `λ₁`.
+    w1: Vector6<f64>,
+    ew1: Vector6<f64>,
+    /// `σ_max` and the slope `(M₀x₆)·(E x₆)/σ_max` of `|M(t) x₆|`.
+    s6: f64,
+    ds6: f64,
+}
+
+/// One evaluated point of the search.
+#[derive(Clone, Copy)]
+struct Point {
+    t: f64,
+    /// The margin `σ_min − c σ_max`.
+    m: f64,
+    /// The Lipschitz radius about `t` (module docs).
+    r: f64,
+    /// The pencil (the pencil certificate only, and not at a singular pose).
+    d: Option<Pencil>,
+}
+
 struct Tracer<'a> {
     frame: &'a LegFrame,
     o: &'a Vector3<f64>,
     u: &'a Vector3<f64>,
     c: f64,
     lip: f64,
+    /// `‖M''‖_F ≤ d2` on the segment.
+    d2: f64,
     tol: f64,
     cert: f64,
     orientation: u16,
+    pencil: bool,
 }
 
 impl Tracer<'_> {
+    /// The margin and Lipschitz radius at `t` (eigenvalues only).
     #[inline]
-    fn at(&self, t: f64, budget: &mut usize) -> (f64, f64) {
+    fn at(&self, t: f64, budget: &mut usize) -> Point {
         *budget = budget.saturating_sub(1);
-        margin(self.frame, &(self.o + self.u * t), self.c, self.lip)
+        let (m, r) = margin(self.frame, &(self.o + self.u * t), self.c, self.lip);
+        Point { t, m, r, d: None }
+    }
+
+    /// [`Self::at`] with the pencil where the pencil certificate is used.
+    fn point(&self, t: f64, budget: &mut usize) -> Point {
+        if !self.pencil {
+            return self.at(t, budget);
+        }
+        *budget = budget.saturating_sub(1);
+        let q = self.o + self.u * t;
+        let inv_s = 1.0 / self.frame.plate_scale();
+        let mut mm = Matrix6::zeros();
+        let mut e = Matrix6::zeros();
+        for i in 0..6 {
+            let rp = self.frame.plate_offsets[i];
+            let l = q - self.frame.centres[i];
+            let ln = l.norm();
+            let uh = l / ln;
+            let du = (self.u - uh * uh.dot(self.u)) / ln;
+            let a = rp.cross(&uh) * inv_s;
+            let b = rp.cross(&du) * inv_s;
+            for k in 0..3 {
+                mm[(i, k)] = uh[k];
+                mm[(i, k + 3)] = a[k];
+                e[(i, k)] = du[k];
+                e[(i, k + 3)] = b[k];
+            }
+        }
+        let g = mm.transpose() * mm;
+        let eig = g.symmetric_eigen();
+        let (mut i1, mut i6) = (0, 0);
+        for k in 0..6 {
+            if eig.eigenvalues[k] < eig.eigenvalues[i1] {
+                i1 = k;
+            }
+            if eig.eigenvalues[k] > eig.eigenvalues[i6] {
+                i6 = k;
+            }
+        }
+        let (lam1, lam6) = (eig.eigenvalues[i1].max(0.0), eig.eigenvalues[i6].max(0.0));
+        let (s1, s6) = (lam1.sqrt(), lam6.sqrt());
+        let m = s1 - self.c * s6;
+        let r = m.abs() / ((1.0 + self.c) * self.lip);
+        if !(m.is_finite() && s6 > 0.0) {
+            return Point { t, m, r, d: None };
+        }
+        let x1 = eig.eigenvectors.column(i1).into_owned();
+        let x6 = eig.eigenvectors.column(i6).into_owned();
+        let w6 = mm * x6;
+        let met = mm.transpose() * e;
+        Point {
+            t,
+            m,
+            r,
+            d: Some(Pencil {
+                g,
+                h: met + met.transpose(),
+                e2: e.norm_squared(),
+                lam1,
+                lam6,
+                w1: mm * x1,
+                ew1: e * x1,
+                s6,
+                ds6: w6.dot(&(e * x6)) / s6,
+            }),
+        }
     }
 
     fn end(&self, t: f64) -> End {
@@ -344,85 +483,135 @@ impl Tracer<'_> {
         }
     }
 
+    /// Whether the pencil at `p` certifies that `m` keeps its sign from
+    /// `p.t` to `te` (module docs, "the pencil certificate").
+    fn certifies(&self, p: &Point, te: f64, budget: &mut usize) -> bool {
+        let Some(d) = &p.d else {
+            return false;
+        };
+        let c = self.c;
+        let s = te - p.t;
+        let rem = (1.0 + c) * self.d2 * s * s * 0.5;
+        if p.m > 0.0 {
+            // σ_min − cσ_max ≥ (ψ_lin(s) − c²s²‖E‖²)/D − (1+c) d₂ s²/2 with
+            // ψ = λ_min − c²λ_max of G₀ + sH (concave), D ≥ σ_min + cσ_max
+            let psi0 = d.lam1 - c * c * d.lam6;
+            if psi0 <= 0.0 {
+                return false;
+            }
+            *budget = budget.saturating_sub(1);
+            let ev = (d.g + d.h * s).symmetric_eigenvalues();
+            let (mut a, mut b) = (f64::INFINITY, f64::NEG_INFINITY);
+            for &x in ev.iter() {
+                a = a.min(x);
+                b = b.max(x);
+            }
+            let num = a - c * c * (b + s * s * d.e2);
+            let den = (1.0 + c) * (d.lam6.max(b) + s * s * d.e2).sqrt();
+            num > 0.0 && num / den - rem > 0.0
+        } else {
+            // σ_min ≤ |M x₁| (convex in s), σ_max ≥ its tangent at s = 0
+            let n1 = (d.w1 + d.ew1 * s).norm();
+            n1 - c * (d.s6 + s * d.ds6) + rem < 0.0
+        }
+    }
+
     /// Process `[a, b]` left to right; `open` holds the start of the
     /// feasible interval in progress (`Some` exactly when `g(a) ≥ 0`).
     fn refine(
         &self,
-        (a, ga, ra): (f64, f64, f64),
-        (b, gb, rb): (f64, f64, f64),
+        a: &Point,
+        b: &Point,
         open: &mut Option<End>,
         out: &mut IntervalSet,
         budget: &mut usize,
     ) {
-        let same = (ga >= 0.0) == (gb >= 0.0);
+        let same = (a.m >= 0.0) == (b.m >= 0.0);
         if same {
             // certified, or a sliver narrower than the certification width
-            if ra + rb >= b - a || b - a <= self.cert || *budget == 0 {
+            if a.r + b.r >= b.t - a.t || b.t - a.t <= self.cert || *budget == 0 {
+                return;
+            }
+            if self.pencil && (self.certifies(a, b.t, budget) || self.certifies(b, a.t, budget)) {
                 return;
             }
             // split in the middle of what the end radii leave uncertified
-            let m = 0.5 * ((a + ra) + (b - rb));
-            let (gm, rm) = self.at(m, budget);
-            self.refine((a, ga, ra), (m, gm, rm), open, out, budget);
-            self.refine((m, gm, rm), (b, gb, rb), open, out, budget);
+            let m = self.point(0.5 * ((a.t + a.r) + (b.t - b.r)), budget);
+            self.refine(a, &m, open, out, budget);
+            self.refine(&m, b, open, out, budget);
             return;
         }
         // a sign change: first the parts certified by the end radii
-        let (a1, b1) = (a + ra, b - rb);
-        if a1 < b1 && b1 - a1 < 0.5 * (b - a) {
-            let (ga1, ra1) = self.at(a1, budget);
-            let (gb1, rb1) = self.at(b1, budget);
-            self.refine((a, ga, ra), (a1, ga1, ra1), open, out, budget);
-            self.refine((a1, ga1, ra1), (b1, gb1, rb1), open, out, budget);
-            self.refine((b1, gb1, rb1), (b, gb, rb), open, out, budget);
+        let (a1, b1) = (a.t + a.r, b.t - b.r);
+        if a1 < b1 && b1 - a1 < 0.5 * (b.t - a.t) {
+            let pa1 = self.point(a1, budget);
+            let pb1 = self.point(b1, budget);
+            self.refine(a, &pa1, open, out, budget);
+            self.refine(&pa1, &pb1, open, out, budget);
+            self.refine(&pb1, b, open, out, budget);
             return;
         }
         // locate one crossing, then certify what is left on either side
-        let ((xl, gl, rl), (xr, gr, rr)) = self.illinois((a, ga, ra), (b, gb, rb), budget);
-        self.refine((a, ga, ra), (xl, gl, rl), open, out, budget);
-        let root = self.end(0.5 * (xl + xr));
-        if gl >= 0.0 {
+        let (xl, xr) = self.illinois(a, b, budget);
+        let (xl, xr) = (self.upgrade(xl, budget), self.upgrade(xr, budget));
+        self.refine(a, &xl, open, out, budget);
+        let root = self.end(0.5 * (xl.t + xr.t));
+        if xl.m >= 0.0 {
             if let Some(s) = open.take() {
                 out.push_end(s, root);
             }
         } else {
             *open = Some(root);
         }
-        self.refine((xr, gr, rr), (b, gb, rb), open, out, budget);
+        self.refine(&xr, b, open, out, budget);
+    }
+
+    /// `p` with its pencil (the Illinois iteration evaluates eigenvalues
+    /// only); the cheap margin's sign is kept, and the pencil dropped in the
+    /// rare case that the two evaluations disagree on it.
+    fn upgrade(&self, p: Point, budget: &mut usize) -> Point {
+        if !self.pencil || p.d.is_some() {
+            return p;
+        }
+        let q = self.point(p.t, budget);
+        if (q.m >= 0.0) == (p.m >= 0.0) {
+            Point {
+                m: p.m,
+                r: p.r,
+                ..q
+            }
+        } else {
+            p
+        }
     }
 
     /// Illinois (safeguarded regula falsi) iteration on a sign change of
     /// `g` between `a` and `b`, to a bracket of width `tol`.
-    #[allow(clippy::type_complexity)]
-    fn illinois(
-        &self,
-        mut a: (f64, f64, f64),
-        mut b: (f64, f64, f64),
-        budget: &mut usize,
-    ) -> ((f64, f64, f64), (f64, f64, f64)) {
-        let (mut fa, mut fb) = (a.1, b.1);
+    fn illinois(&self, a: &Point, b: &Point, budget: &mut usize) -> (Point, Point) {
+        let (mut a, mut b) = (*a, *b);
+        let (mut fa, mut fb) = (a.m, b.m);
         let mut side = 0i8;
-        while b.0 - a.0 > self.tol && *budget > 0 {
-            let w = b.0 - a.0;
+        while b.t - a.t > self.tol && *budget > 0 {
+            let w = b.t - a.t;
             let d = 0.25 * self.tol.min(0.5 * w);
-            let mut x = (a.0 * fb - b.0 * fa) / (fb - fa);
+            let mut x = (a.t * fb - b.t * fa) / (fb - fa);
             if !x.is_finite() {
-                x = 0.5 * (a.0 + b.0);
+                x = 0.5 * (a.t + b.t);
             }
             // strictly inside, and never within d of an end (so that the
             // bracket closes from both sides)
-            let x = x.clamp(a.0 + d, b.0 - d);
-            let (gx, rx) = self.at(x, budget);
-            if (gx >= 0.0) == (a.1 >= 0.0) {
-                a = (x, gx, rx);
-                fa = gx;
+            let x = x.clamp(a.t + d, b.t - d);
+            let px = self.at(x, budget);
+            if (px.m >= 0.0) == (a.m >= 0.0) {
+                a = px;
+                fa = px.m;
                 if side == -1 {
                     fb *= 0.5;
                 }
                 side = -1;
             } else {
-                b = (x, gx, rx);
-                fb = gx;
+                b = px;
+                fb = px.m;
                 if side == 1 {
                     fa *= 0.5;
                 }
@@ -496,5 +685,63 @@ mod tests {
             let fd = (inverse_condition(&f, &(q + e)) - inverse_condition(&f, &(q - e))) / 2e-5;
             assert!((fd - g[c]).abs() < 1e-7, "{c}: {fd} vs {}", g[c]);
         }
+    }
+
+    /// The second-order certificate finds the same set as the Lipschitz one
+    /// on random lines through the workspace (both are certified; ends
+    /// agree to the root tolerance) with far fewer evaluations.
+    #[test]
+    fn second_order_certificate_agrees_with_lipschitz_and_is_cheaper() {
+        use crate::workspace::line::feasible_on_line;
+        use crate::workspace::LineOptions;
+        let p = Platform::standard();
+        let mut rng = ChaCha8Rng::seed_from_u64(17);
+        let (mut n_lip, mut n_two, mut crossings) = (0usize, 0usize, 0usize);
+        let opts = LineOptions::default();
+        for k in 0..200 {
+            let r = if k % 2 == 0 {
+                nalgebra::Rotation3::identity()
+            } else {
+                rotation_from_rpy(
+                    rng.random_range(-0.1..0.1),
+                    rng.random_range(-0.1..0.1),
+                    rng.random_range(-0.1..0.1),
+                )
+            };
+            let f = LegFrame::new(&p, &r);
+            let o = Vector3::new(
+                rng.random_range(-0.5..0.5),
+                rng.random_range(-0.5..0.5),
+                rng.random_range(5.0..6.0),
+            );
+            let u = Vector3::new(
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+            )
+            .normalize();
+            let (mut set, mut tmp) = (IntervalSet::empty(), IntervalSet::empty());
+            feasible_on_line(&f, &o, &u, 0.0, 6.0, &opts, &mut set, &mut tmp);
+            let c = [0.05, 0.085, 0.1][k % 3];
+            let tol = 1e-10 * f.scale;
+            let (mut a, mut b) = (IntervalSet::empty(), IntervalSet::empty());
+            n_lip +=
+                trace_conditioning_with(&f, &o, &u, &set, &mut a, c, tol, Certificate::Lipschitz);
+            n_two += trace_conditioning_with(&f, &o, &u, &set, &mut b, c, tol, Certificate::Pencil);
+            assert!(!a.overflowed() && !b.overflowed());
+            assert_eq!(a.len(), b.len(), "line {k}: {a:?} vs {b:?}");
+            for ((a0, a1), (b0, b1)) in a.iter().zip(b.iter()) {
+                assert!((a0.t - b0.t).abs() < 1e-8 && (a1.t - b1.t).abs() < 1e-8);
+                assert_eq!(a0.bound, b0.bound);
+                assert_eq!(a1.bound, b1.bound);
+                crossings += [a0, a1]
+                    .iter()
+                    .filter(|e| matches!(e.bound, Bound::Conditioning { .. }))
+                    .count();
+            }
+        }
+        eprintln!("evaluations: Lipschitz {n_lip}, second order {n_two}, {crossings} crossings");
+        assert!(crossings > 50, "{crossings}");
+        assert!(4 * n_two < n_lip, "{n_two} vs {n_lip}");
     }
 }

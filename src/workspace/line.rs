@@ -589,6 +589,9 @@ pub struct LineOptions {
     /// (in [`set_on_line`](super::set::set_on_line); [`feasible_on_line`]
     /// is the closed-form part only).
     pub min_inverse_condition: f64,
+    /// The certificate of that search (the pencil certificate by default;
+    /// the Lipschitz one is kept for comparison).
+    pub conditioning_certificate: super::conditioning::Certificate,
 }
 
 impl Default for LineOptions {
@@ -597,6 +600,7 @@ impl Default for LineOptions {
             interference: true,
             root_tolerance: 1e-10,
             min_inverse_condition: 0.0,
+            conditioning_certificate: super::conditioning::Certificate::Pencil,
         }
     }
 }

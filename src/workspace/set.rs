@@ -2,7 +2,7 @@
 //! leg frames, their bounding box, and the feasible set along a line as the
 //! intersection (mode All) or union (mode Any) of the per-orientation sets.
 
-use super::conditioning::trace_conditioning;
+use super::conditioning::trace_conditioning_with;
 use super::line::{feasible_on_line, IntervalSet, LegFrame, LineOptions};
 use super::orientation::{OrientationSet, SetMode};
 use super::WorkspaceError;
@@ -52,7 +52,7 @@ pub fn set_bounding_box(
 /// Feasible set of one orientation along `o + t u`, `t ∈ [t0, t1]`: the
 /// closed-form constraints ([`feasible_on_line`]) and then, when
 /// [`LineOptions::min_inverse_condition`] is set, the conditioning bound
-/// ([`trace_conditioning`]). `tmp` is scratch space.
+/// ([`trace_conditioning_with`]). `tmp` is scratch space.
 #[allow(clippy::too_many_arguments)]
 #[inline]
 pub fn orientation_on_line(
@@ -68,7 +68,16 @@ pub fn orientation_on_line(
     feasible_on_line(frame, o, u, t0, t1, opts, out, tmp);
     let c = opts.min_inverse_condition;
     if c > 0.0 && !out.is_empty() {
-        trace_conditioning(frame, o, u, out, tmp, c, opts.root_tolerance * frame.scale);
+        trace_conditioning_with(
+            frame,
+            o,
+            u,
+            out,
+            tmp,
+            c,
+            opts.root_tolerance * frame.scale,
+            opts.conditioning_certificate,
+        );
         *out = *tmp;
     }
 }
