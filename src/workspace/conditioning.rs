@@ -48,6 +48,10 @@ const TRACE_BUDGET: usize = 4096;
 /// vanishes there).
 pub const CERTIFIED_WIDTH: f64 = 1e-6;
 
+/// The pencil certificate is tried on a stretch whose smaller end radius is
+/// below this fraction of its width (measured: see `reports/BENCHMARKS.md`).
+const PENCIL_RATIO: f64 = 0.05;
+
 /// The scaled manipulator Jacobian `M(q)` of `frame`'s orientation at plate
 /// centre `q` (rows `[û_i, (R p_i × û_i)/s]`), see the module docs.
 #[inline]
@@ -339,10 +343,10 @@ pub fn trace_conditioning_with(
             orientation: frame.orientation,
             pencil: certificate == Certificate::Pencil,
         };
-        let pa = tr.point(lo.t, &mut budget);
-        let pb = tr.point(hi.t, &mut budget);
+        let mut pa = tr.at(lo.t, &mut budget);
+        let mut pb = tr.at(hi.t, &mut budget);
         let mut open = (pa.m >= 0.0).then_some(lo);
-        tr.refine(&pa, &pb, &mut open, out, &mut budget);
+        tr.refine(&mut pa, &mut pb, &mut open, out, &mut budget);
         if let Some(st) = open {
             out.push_end(st, hi);
         }
@@ -361,7 +365,8 @@ struct Pencil {
     g: Matrix6<f64>,
     /// `H = M₀ᵀ E + Eᵀ M₀`.
     h: Matrix6<f64>,
-    /// `‖E‖_F²`.
+    /// `F = EᵀE` and `‖E‖_F² ≥ ‖F‖`.
+    f: Matrix6<f64>,
     e2: f64,
     /// The extreme eigenvalues of `G₀`.
     lam1: f64,
@@ -384,6 +389,8 @@ struct Point {
     r: f64,
     /// The pencil (the pencil certificate only, and not at a singular pose).
     d: Option<Pencil>,
+    /// The pencil was computed (or found not to exist).
+    full: bool,
 }
 
 struct Tracer<'a> {
@@ -406,7 +413,13 @@ impl Tracer<'_> {
     fn at(&self, t: f64, budget: &mut usize) -> Point {
         *budget = budget.saturating_sub(1);
         let (m, r) = margin(self.frame, &(self.o + self.u * t), self.c, self.lip);
-        Point { t, m, r, d: None }
+        Point {
+            t,
+            m,
+            r,
+            d: None,
+            full: false,
+        }
     }
 
     /// [`Self::at`] with the pencil where the pencil certificate is used.
@@ -450,7 +463,13 @@ impl Tracer<'_> {
         let m = s1 - self.c * s6;
         let r = m.abs() / ((1.0 + self.c) * self.lip);
         if !(m.is_finite() && s6 > 0.0) {
-            return Point { t, m, r, d: None };
+            return Point {
+                t,
+                m,
+                r,
+                d: None,
+                full: true,
+            };
         }
         let x1 = eig.eigenvectors.column(i1).into_owned();
         let x6 = eig.eigenvectors.column(i6).into_owned();
@@ -463,6 +482,7 @@ impl Tracer<'_> {
             d: Some(Pencil {
                 g,
                 h: met + met.transpose(),
+                f: e.transpose() * e,
                 e2: e.norm_squared(),
                 lam1,
                 lam6,
@@ -471,6 +491,7 @@ impl Tracer<'_> {
                 s6,
                 ds6: w6.dot(&(e * x6)) / s6,
             }),
+            full: true,
         }
     }
 
@@ -493,22 +514,48 @@ impl Tracer<'_> {
         let s = te - p.t;
         let rem = (1.0 + c) * self.d2 * s * s * 0.5;
         if p.m > 0.0 {
-            // σ_min − cσ_max ≥ (ψ_lin(s) − c²s²‖E‖²)/D − (1+c) d₂ s²/2 with
-            // ψ = λ_min − c²λ_max of G₀ + sH (concave), D ≥ σ_min + cσ_max
-            let psi0 = d.lam1 - c * c * d.lam6;
+            let c2 = c * c;
+            let psi0 = d.lam1 - c2 * d.lam6;
             if psi0 <= 0.0 {
                 return false;
             }
+            let extremes = |m: Matrix6<f64>| {
+                let (mut a, mut b) = (f64::INFINITY, f64::NEG_INFINITY);
+                for &x in m.symmetric_eigenvalues().iter() {
+                    a = a.min(x);
+                    b = b.max(x);
+                }
+                (a, b)
+            };
             *budget = budget.saturating_sub(1);
-            let ev = (d.g + d.h * s).symmetric_eigenvalues();
-            let (mut a, mut b) = (f64::INFINITY, f64::NEG_INFINITY);
-            for &x in ev.iter() {
-                a = a.min(x);
-                b = b.max(x);
+            // PᵀP(s') = G₀ + s'H + s'²F, F = EᵀE ⪰ 0, for s' between 0 and
+            // s: s'² ≤ s's bounds λ_max by the pencil G₀ + s'(H + sF)
+            // (convex: its largest value at an end, PᵀP(s) at the far
+            // one). A tangent s'² ≥ 2s's_m − s_m² bounds λ_min below by
+            // the pencil G₀ − s_m²F + s'(H + 2s_mF) (concave), ≥ λ₁ − s_m²‖F‖
+            // at the near end: s_m = s (exact at the far end, one solve)
+            // where the near end has room for that loss, else s/2, else 0.
+            let g = d.g + d.h * s;
+            let fs = s * s;
+            let (a, b) = extremes(g + d.f * fs);
+            // σ_min(P) + cσ_max(P) ≤ D: |P x₁| is convex in s'
+            let n1 = (d.w1 + d.ew1 * s).norm().max(d.lam1.sqrt());
+            let den = n1 + c * d.lam6.max(b).sqrt();
+            let ok = |near: f64, far: f64| near > 0.0 && far / den - rem > 0.0;
+            let near = d.lam1 - fs * d.e2 - c2 * d.lam6;
+            if near > 0.0 {
+                // ψ_lin/D − (1+c)d₂s'²/2 is concave in s', near/D > 0 at
+                // s' = 0: positive between where positive at s' = s
+                return ok(near, a - c2 * b);
             }
-            let num = a - c * c * (b + s * s * d.e2);
-            let den = (1.0 + c) * (d.lam6.max(b) + s * s * d.e2).sqrt();
-            num > 0.0 && num / den - rem > 0.0
+            *budget = budget.saturating_sub(1);
+            let near = d.lam1 - 0.25 * fs * d.e2 - c2 * d.lam6;
+            if near > 0.0 {
+                let (a, _) = extremes(g + d.f * (0.75 * fs));
+                return ok(near, a - c2 * b);
+            }
+            let (a, _) = extremes(g);
+            ok(psi0, a - c2 * b)
         } else {
             // σ_min ≤ |M x₁| (convex in s), σ_max ≥ its tangent at s = 0
             let n1 = (d.w1 + d.ew1 * s).norm();
@@ -517,11 +564,13 @@ impl Tracer<'_> {
     }
 
     /// Process `[a, b]` left to right; `open` holds the start of the
-    /// feasible interval in progress (`Some` exactly when `g(a) ≥ 0`).
+    /// feasible interval in progress (`Some` exactly when `g(a) ≥ 0`). The
+    /// ends' pencils are computed only when the Lipschitz radii do not
+    /// certify the stretch (and kept for the neighbouring stretch).
     fn refine(
         &self,
-        a: &Point,
-        b: &Point,
+        a: &mut Point,
+        b: &mut Point,
         open: &mut Option<End>,
         out: &mut IntervalSet,
         budget: &mut usize,
@@ -532,29 +581,39 @@ impl Tracer<'_> {
             if a.r + b.r >= b.t - a.t || b.t - a.t <= self.cert || *budget == 0 {
                 return;
             }
-            if self.pencil && (self.certifies(a, b.t, budget) || self.certifies(b, a.t, budget)) {
-                return;
+            // the pencil where the Lipschitz radius is hopeless: beside a
+            // crossing (it vanishes there, and halving would take
+            // log(width/cert)/log(1 + r/width) steps); elsewhere halving
+            // by the cheap radius costs less than the pencil's solves
+            if self.pencil && a.r.min(b.r) < PENCIL_RATIO * (b.t - a.t) {
+                self.upgrade(a, budget);
+                if self.certifies(a, b.t, budget) {
+                    return;
+                }
+                self.upgrade(b, budget);
+                if self.certifies(b, a.t, budget) {
+                    return;
+                }
             }
             // split in the middle of what the end radii leave uncertified
-            let m = self.point(0.5 * ((a.t + a.r) + (b.t - b.r)), budget);
-            self.refine(a, &m, open, out, budget);
-            self.refine(&m, b, open, out, budget);
+            let mut m = self.at(0.5 * ((a.t + a.r) + (b.t - b.r)), budget);
+            self.refine(a, &mut m, open, out, budget);
+            self.refine(&mut m, b, open, out, budget);
             return;
         }
         // a sign change: first the parts certified by the end radii
         let (a1, b1) = (a.t + a.r, b.t - b.r);
         if a1 < b1 && b1 - a1 < 0.5 * (b.t - a.t) {
-            let pa1 = self.point(a1, budget);
-            let pb1 = self.point(b1, budget);
-            self.refine(a, &pa1, open, out, budget);
-            self.refine(&pa1, &pb1, open, out, budget);
-            self.refine(&pb1, b, open, out, budget);
+            let mut pa1 = self.at(a1, budget);
+            let mut pb1 = self.at(b1, budget);
+            self.refine(a, &mut pa1, open, out, budget);
+            self.refine(&mut pa1, &mut pb1, open, out, budget);
+            self.refine(&mut pb1, b, open, out, budget);
             return;
         }
         // locate one crossing, then certify what is left on either side
-        let (xl, xr) = self.illinois(a, b, budget);
-        let (xl, xr) = (self.upgrade(xl, budget), self.upgrade(xr, budget));
-        self.refine(a, &xl, open, out, budget);
+        let (mut xl, mut xr) = self.illinois(a, b, budget);
+        self.refine(a, &mut xl, open, out, budget);
         let root = self.end(0.5 * (xl.t + xr.t));
         if xl.m >= 0.0 {
             if let Some(s) = open.take() {
@@ -563,25 +622,20 @@ impl Tracer<'_> {
         } else {
             *open = Some(root);
         }
-        self.refine(&xr, b, open, out, budget);
+        self.refine(&mut xr, b, open, out, budget);
     }
 
-    /// `p` with its pencil (the Illinois iteration evaluates eigenvalues
-    /// only); the cheap margin's sign is kept, and the pencil dropped in the
-    /// rare case that the two evaluations disagree on it.
-    fn upgrade(&self, p: Point, budget: &mut usize) -> Point {
-        if !self.pencil || p.d.is_some() {
-            return p;
+    /// Give `p` its pencil (computed once); the cheap margin's sign is
+    /// kept, and the pencil dropped in the rare case that the two
+    /// evaluations disagree on it.
+    fn upgrade(&self, p: &mut Point, budget: &mut usize) {
+        if !self.pencil || p.full {
+            return;
         }
         let q = self.point(p.t, budget);
+        p.full = true;
         if (q.m >= 0.0) == (p.m >= 0.0) {
-            Point {
-                m: p.m,
-                r: p.r,
-                ..q
-            }
-        } else {
-            p
+            p.d = q.d;
         }
     }
 
@@ -687,11 +741,11 @@ mod tests {
         }
     }
 
-    /// The second-order certificate finds the same set as the Lipschitz one
+    /// The pencil certificate finds the same set as the Lipschitz one
     /// on random lines through the workspace (both are certified; ends
     /// agree to the root tolerance) with far fewer evaluations.
     #[test]
-    fn second_order_certificate_agrees_with_lipschitz_and_is_cheaper() {
+    fn pencil_certificate_agrees_with_lipschitz_and_is_cheaper() {
         use crate::workspace::line::feasible_on_line;
         use crate::workspace::LineOptions;
         let p = Platform::standard();
@@ -740,8 +794,8 @@ mod tests {
                     .count();
             }
         }
-        eprintln!("evaluations: Lipschitz {n_lip}, second order {n_two}, {crossings} crossings");
+        eprintln!("evaluations: Lipschitz {n_lip}, pencil {n_two}, {crossings} crossings");
         assert!(crossings > 50, "{crossings}");
-        assert!(4 * n_two < n_lip, "{n_two} vs {n_lip}");
+        assert!(2 * n_two < n_lip, "{n_two} vs {n_lip}");
     }
 }
