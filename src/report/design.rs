@@ -11,7 +11,7 @@ use super::svg::{Mark, Plot, Series};
 use super::{Report, ReportError};
 use crate::design::{scp::constraint_names, DesignProblem, DesignResult};
 use crate::workspace::sections::{section, Plane};
-use crate::workspace::{Design, DesignVar};
+use crate::workspace::{volume, Design, DesignVar, VolumeOptions};
 use std::path::PathBuf;
 
 fn data<E: std::fmt::Display>(e: E) -> ReportError {
@@ -64,11 +64,15 @@ pub fn write_design_report(
         None => "**No start met every constraint: no platform file was written.**".to_string(),
     };
     t.push_str(&format!(
-        "**What was found.** Status `{}` (stop: `{}` after {} iterations). Volume **{:.5} ± {:.1e} {u}³** (adaptive quadrature, `{}`) \
+        "**What was found.** Status `{}` (stop: `{}` after {} iterations). Volume{} **{:.5} ± {:.1e} {u}³** (adaptive quadrature, `{}`) \
          against {:.5} ± {:.1e} {u}³ at the start ({:+.1}%). {file_text}\n\n",
         result.status.as_str(),
         best.stop.as_str(),
         best.iterations,
+        problem
+            .min_inverse_condition
+            .map(|c| format!(" of the well-conditioned workspace (every pose counted has 1/κ ≥ {c})"))
+            .unwrap_or_default(),
         v1.volume,
         v1.volume_error,
         serde_json::to_value(v1.status)
@@ -483,6 +487,28 @@ pub fn write_design_report(
                 "\n**Conditioning over the workspace, not only the sample.** The `sample_inverse_condition` constraint above (if any) holds on the conditioning sample; the inverse condition number over the mid-height slice of the whole workspace (figures `condition_start.svg`, `condition_optimum.svg`) shows where it does not hold between the sample's poses:\n\n{map_text}"
             ),
         });
+    }
+    if let Some(c) = problem.min_inverse_condition {
+        // the global conditioning index (Gosselin–Angeles) of the counted
+        // workspace: reported, not optimised
+        let vo = VolumeOptions {
+            gci: true,
+            boundary: false,
+            ..problem.volume_options(1e-3)
+        };
+        let mut lines = String::new();
+        for (name, p) in [
+            ("start", &result.start_platform),
+            ("optimum", &result.platform),
+        ] {
+            let r = volume(p, &problem.objective, &vo).map_err(data)?;
+            if let (Some(g), Some(e)) = (r.gci, r.gci_error) {
+                lines.push_str(&format!("- {name}: GCI {g:.5} ± {e:.1e}\n"));
+            }
+        }
+        rep.text(&format!(
+            "\n**Global conditioning index.** The mean of 1/κ over the well-conditioned workspace (1/κ ≥ {c}; Gosselin–Angeles), by the same quadrature at tolerance 1e-3 (a reported quantity: the optimiser maximises the volume, not the GCI):\n\n{lines}"
+        ));
     }
     rep.json(
         "design.json",
