@@ -32,6 +32,27 @@
 //! halved, and a sign change is closed in by the Illinois (safeguarded
 //! regula falsi) iteration to the line's root tolerance. No crossing wider
 //! than that tolerance can be missed.
+//!
+//! # The pencil certificate
+//!
+//! Beside a crossing the Lipschitz radius vanishes, so halving by it alone
+//! costs about 300 evaluations per crossing ray. There ([`Certificate::Pencil`],
+//! the default) the stretch from an evaluated point `t₀` to `t₀ + s` is
+//! certified by a first-order model along the line: `M(t₀ + s') = P(s') +
+//! R(s')` with `P = M₀ + s'E` (`E = dM/dt`, exact) and `‖R‖ ≤ d₂ s'²/2`
+//! (`|û_i''| ≤ √(4/3)/|l_i|²`, so `d₂ = (Σ w_i (√(4/3)/ρ_i²)²)^{1/2}`).
+//! Where `m > 0`: `PᵀP = G₀ + s'H + s'²F` (`F = EᵀE ⪰ 0`); a tangent of
+//! `s'²` bounds `λ_min` below by a linear pencil (concave in `s'`), the
+//! secant bounds `λ_max` above by a linear pencil (convex), so
+//! `ψ = λ_min − c²λ_max` is bounded below by its values at the two ends,
+//! and `σ_min − cσ_max ≥ ψ/D − (1+c)d₂s'²/2` with `D ≥ σ_min + cσ_max`
+//! (`|P x₁|` is convex in `s'`): positive on the stretch where positive at
+//! both ends (one or two 6×6 eigenvalue solves). Where `m < 0`:
+//! `σ_min ≤ |P x₁|` (convex), `σ_max ≥ |P x₆|` ≥ its tangent, so the upper
+//! bound of `m` is convex and negative where negative at both ends (no
+//! solve). Gap-based second-derivative bounds were tried and fail here: the
+//! two smallest singular values of the Standard Platform are within
+//! 0.001–0.01 of each other almost everywhere.
 
 use super::line::{Bound, End, IntervalSet, LegFrame};
 use nalgebra::{Matrix6, Vector3, Vector6};
