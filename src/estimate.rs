@@ -195,10 +195,19 @@ impl Estimate {
 }
 
 /// The spread of a pilot-timed estimate's bracket: the wall time is
-/// expected in `[units·c/3, 3·typical·c + OVERHEAD_SECONDS]` for the cost
-/// `c` a unit timed on the pilot (a width of 9× plus the overhead; the
-/// bracket test, `tests/estimates.rs`, checks it on the shipped problems).
+/// expected in `[units·c/(3·T), 3·typical·c + OVERHEAD_SECONDS]` for the
+/// cost `c` a unit timed on the pilot and `T` the threads the work may run
+/// on ([`parallelism`]): the pilot runs on one thread, the work in parallel,
+/// so it can go up to `T` times faster than the pilot's rate (a width of
+/// 9·T× plus the overhead; the bracket test, `tests/estimates.rs`, checks it
+/// on the shipped problems).
 pub const PILOT_SPREAD: (f64, f64) = (1.0 / 3.0, 3.0);
+
+/// Threads the work of an estimate may run on: the machine's available
+/// parallelism (rayon's default pool is that size), at least 1.
+pub fn parallelism() -> f64 {
+    std::thread::available_parallelism().map_or(1, |n| n.get()) as f64
+}
 
 /// Work counted before it is done: the units of the initial (or fixed)
 /// rule, the units typically done and the most the run may do.
@@ -248,7 +257,7 @@ impl Count {
             typical_seconds: typical_units as f64 * per_unit,
             max_seconds: max_units as f64 * per_unit,
             cost: "per-unit cost timed on a pilot of the same work at start-up",
-            low_seconds: PILOT_SPREAD.0 * self.units as f64 * per_unit,
+            low_seconds: PILOT_SPREAD.0 * self.units as f64 * per_unit / parallelism(),
             high_seconds: PILOT_SPREAD.1 * typical_units as f64 * per_unit + OVERHEAD_SECONDS,
         }
     }

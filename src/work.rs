@@ -160,7 +160,10 @@ mod tests {
         assert!(e.seconds >= 2.0 && e.seconds < 20.0, "{e:?}");
         assert!((e.max_seconds / e.seconds - 2.0).abs() < 1e-9);
         // The bracket: a third of the units' time to three times it, plus the overhead.
-        assert!((e.low_seconds - e.seconds / 3.0).abs() < 1e-9, "{e:?}");
+        assert!(
+            (e.low_seconds - e.seconds / 3.0 / crate::estimate::parallelism()).abs() < 1e-9,
+            "{e:?}"
+        );
         assert!(
             (e.high_seconds - 3.0 * e.seconds - crate::estimate::OVERHEAD_SECONDS).abs() < 1e-9
         );

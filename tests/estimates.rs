@@ -4,8 +4,8 @@
 //! `[low_seconds, high_seconds]` of its wall time, and the measured wall
 //! time of the whole run (start-up, work, report) lies in it.
 //!
-//! The bracket is `[units·c/3, 3·typical·c + 1 s]` for the per-unit cost `c`
-//! timed on the pilot (`stewart_opt::work::PILOT_SPREAD`, the 1 s is
+//! The bracket is `[units·c/(3·T), 3·typical·c + 1 s]` for the per-unit cost `c`
+//! timed on the pilot (one thread) and `T` the threads the work runs on (`stewart_opt::work::PILOT_SPREAD`, the 1 s is
 //! `estimate::OVERHEAD_SECONDS` for start-up, reading and writing): a width
 //! of 9× (more for iterations whose count is only bounded: from their
 //! fewest to their limit) plus one second. Each command's estimate is also
