@@ -295,16 +295,7 @@ fn margin(frame: &LegFrame, q: &Vector3<f64>, c: f64, lip: f64) -> (f64, f64) {
 /// `cos²θ = 1/3`); rounded up.
 const F2: f64 = 1.154_701;
 
-/// Which certificate excludes crossings between evaluated points.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Certificate {
-    /// The Lipschitz radius alone (module docs, "the certified search"):
-    /// the search of issue 18's first version, kept for comparison.
-    Lipschitz,
-    /// The pencil certificate beside the Lipschitz radius (module docs,
-    /// "the pencil certificate"): what [`trace_conditioning`] uses.
-    Pencil,
-}
+pub use super::certificate::Certificate;
 
 /// Cut `set` by `κ⁻¹ ≥ c` along `o + t u` (module docs), writing the result
 /// to `out`; `tol` is the absolute root tolerance. Returns the number of

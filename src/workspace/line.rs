@@ -598,7 +598,7 @@ pub struct LineOptions {
     pub min_inverse_condition: f64,
     /// The certificate of that search (the pencil certificate by default;
     /// the Lipschitz one is kept for comparison).
-    pub conditioning_certificate: super::conditioning::Certificate,
+    pub conditioning_certificate: super::certificate::Certificate,
 }
 
 impl Default for LineOptions {
@@ -607,7 +607,7 @@ impl Default for LineOptions {
             interference: true,
             root_tolerance: 1e-10,
             min_inverse_condition: 0.0,
-            conditioning_certificate: super::conditioning::Certificate::Pencil,
+            conditioning_certificate: super::certificate::Certificate::Pencil,
         }
     }
 }

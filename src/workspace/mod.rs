@@ -80,6 +80,7 @@
 
 pub mod boundary;
 pub mod centre;
+pub mod certificate;
 pub mod conditioning;
 pub mod convergence;
 pub mod design;
