@@ -228,6 +228,19 @@ pub struct Count {
 }
 
 impl Count {
+    /// The work counted by `estimate` (its units, typical and most, and
+    /// detail), to be priced again by a pilot ([`timed`]).
+    pub fn of(estimate: &Estimate) -> Self {
+        Count {
+            what: estimate.what.clone(),
+            unit: estimate.unit,
+            units: estimate.units,
+            typical_units: estimate.typical_units,
+            max_units: estimate.max_units,
+            detail: estimate.detail.clone(),
+        }
+    }
+
     /// A fixed amount of work (`units` = typical = max).
     pub fn fixed(what: impl Into<String>, unit: &'static str, units: u64, detail: String) -> Self {
         Count {

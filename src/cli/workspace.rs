@@ -73,14 +73,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         ..opts
     };
     let pilot_units = pilot_opts.line_solves(1).units;
-    let count = stewart_opt::work::Count {
-        what: estimate.what.clone(),
-        unit: estimate.unit,
-        units: estimate.units,
-        typical_units: estimate.typical_units,
-        max_units: estimate.max_units,
-        detail: estimate.detail.clone(),
-    };
+    let count = stewart_opt::work::Count::of(&estimate);
     let (estimate, _) = stewart_opt::work::timed(count, pilot_units, || {
         stewart_opt::workspace::volume(&problem.platform, &pilot_set, &pilot_opts)
     });
