@@ -24,7 +24,7 @@
 //! | fk                   | C      | R         | C      | C        | C      | ·      | ·          |
 //! | platform             | C      | ·         | C      | ·        | II     | ·      | ·          |
 //! | workspace            | C      | ·         | C O    | II       | C      | C      | E          |
-//! | sweep                | C      | ·         | C      | II       | C      | ·      | E          |
+//! | sweep                | C      | ·         | C      | II       | C      | II     | E          |
 //! | design (and task)    | II C   | ·         | C O    | II C     | II C   | II     | E          |
 //! | accuracy             | A      | A         | A      | A        | A      | A      | E          |
 //! | observe              | II     | II        | II     | II       | II     | II     | E          |
@@ -37,9 +37,8 @@
 //! `compensate` and the prescribed-workspace synthesis (`design` with a
 //! `[task]`) print no estimate (compensate's targets are bounded by the
 //! pose reader's row cap, the synthesis's task and verification poses by
-//! their own caps; neither is pilot-timed); `sweep` has no product cap of
-//! its own (each sweep's volumes are bounded by its value count and the
-//! workspace rule's caps).
+//! their own caps; neither is pilot-timed). `sweep` caps each sweep and
+//! the sum over the file's sweeps ([`products`]).
 
 mod hostile;
 
@@ -543,6 +542,31 @@ fn leftovers(dir: &std::path::Path, out: &str, cases: &mut Vec<Case>) {
 /// Class 6 and 4: work bounded by the product of the sizes (each factor
 /// within its own cap), and a warning where the answer is not meaningful.
 fn products(dir: &std::path::Path, p: &str, out: &str, cases: &mut Vec<Case>) {
+    // Two sweeps each within the cap of line solves, their sum over it: the
+    // larger share's values named with file and line.
+    let sweeps = write(
+        dir,
+        "two_sweeps.toml",
+        "name = \"s\"\nplatform = \"good.toml\"\n[[sweep]]\nname = \"a\"\nkind = \"orientation_box\"\nsamples = 50\nvalues = [1.0, 2.0, 3.0]\n[[sweep]]\nname = \"b\"\nkind = \"orientation_box\"\nsamples = 50\nvalues = [1.0, 2.0, 3.0]\n",
+    );
+    let sweep_out = format!("{out}_two_sweeps");
+    cases.push(
+        case(
+            "sweep: two sweeps within the cap each, over it together",
+            &["sweep", &sweeps, "--out", &sweep_out],
+            2,
+            &[
+                "two_sweeps.toml:12",
+                "sweep[0]",
+                "sweep[1]",
+                "together",
+                "line solves",
+            ],
+        )
+        .expect("kind", "file")
+        .expect("field", "sweep[1].values")
+        .expect("line", 12),
+    );
     cases.push(
         case(
             "select-poses candidates × count over the cap",

@@ -236,6 +236,36 @@ fn work_caps(
             return c.err(field, span, too_much(e));
         }
     }
+    // The sweeps run one after another: their sum is capped too, naming
+    // every sweep's share (each within the cap alone is not enough).
+    let total: u64 = sweeps
+        .iter()
+        .map(|s| s.line_solves().units)
+        .fold(0, u64::saturating_add);
+    if total > MAX_LINE_SOLVES {
+        let shares: Vec<String> = sweeps
+            .iter()
+            .enumerate()
+            .map(|(k, s)| format!("sweep[{k}] {}", thousands(s.line_solves().units)))
+            .collect();
+        let (k, raw_s) = sweeps
+            .iter()
+            .zip(&raw.sweep)
+            .enumerate()
+            .max_by_key(|(_, (s, _))| s.line_solves().units)
+            .map(|(k, (_, r))| (k, r))
+            .expect("a sum over the cap has a sweep");
+        return c.err(
+            format!("sweep[{k}].values"),
+            raw_s.values.span(),
+            format!(
+                "the sweeps together ask for about {} line solves ({}), more than the cap of {}; ask for fewer sweeps, values, samples or azimuths",
+                thousands(total),
+                shares.join(" + "),
+                thousands(MAX_LINE_SOLVES)
+            ),
+        );
+    }
     Ok(())
 }
 
