@@ -213,3 +213,47 @@ fn observe_json_has_the_issue_keys() {
     assert!(out.join("observe_spectrum.svg").exists() && out.join("README.md").exists());
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// A pass of the noise estimation that reaches the iteration limit ends the
+/// passes; the answer's status is judged by its remaining step, but the run
+/// says that the noise was not re-estimated to its tolerance (the shipped
+/// 132-parameter Case 2 run: the first pass takes all 50 iterations). With
+/// the noise given there are no passes and no such warning.
+#[test]
+fn a_noise_pass_stopped_by_the_iteration_limit_is_said() {
+    let base = [
+        "identify",
+        "problems/fau.toml",
+        "problems/calibration_case2/measurements.csv",
+        "--model",
+        "accurate",
+        "--free",
+        "leg*.*",
+        "--regularise",
+        "tikhonov",
+        "--tolerances",
+        "problems/tolerances.toml",
+        "--no-report",
+        "--json",
+    ];
+    let warned = |extra: &[&str]| {
+        let mut args = base.to_vec();
+        args.extend_from_slice(extra);
+        let (code, stdout, stderr) = run(&args);
+        assert_eq!(code, 0, "{stdout}{stderr}");
+        let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+        let w = v["warnings"].as_array().unwrap();
+        w.iter().any(|s| {
+            s.as_str()
+                .unwrap()
+                .contains("reached the iteration limit (50)")
+        })
+    };
+    assert!(warned(&[]));
+    assert!(!warned(&[
+        "--noise-position",
+        "1.1547e-4",
+        "--noise-rotation-deg",
+        "0.016454"
+    ]));
+}

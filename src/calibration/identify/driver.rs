@@ -566,6 +566,24 @@ pub fn identify<M: KinematicModel + Clone>(
         // the weights, and so the answer, by far less than its standard
         // error, and the covariance stays that of the weights used.
         if change < PASS_TOLERANCE || limit_reached {
+            if limit_reached && refit && change >= PASS_TOLERANCE {
+                // Say so: the status below judges the answer by its
+                // remaining step, but the noise (and robust weights) were
+                // not re-estimated to their tolerance.
+                let settled = if change.is_finite() {
+                    format!(
+                        "with the noise estimates still changing by {:.1} % (tolerance {:.0} %)",
+                        100.0 * change,
+                        100.0 * PASS_TOLERANCE
+                    )
+                } else {
+                    "before a second pass could check the noise estimates".to_string()
+                };
+                warnings.push(format!(
+                    "pass {passes} of the noise estimation reached the iteration limit ({}): the passes stopped there, {settled}; raise the iteration limit or give the noise",
+                    options.max_iterations,
+                ));
+            }
             break;
         }
     }
