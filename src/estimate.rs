@@ -139,6 +139,31 @@ impl Estimate {
         }
     }
 
+    /// This estimate and `other`, work of another unit done once besides
+    /// it (a final dense check after an iteration): `other`'s seconds are
+    /// added to every time and to both ends of the bracket (one overhead
+    /// for the whole command), and its count is named in the detail; the
+    /// units stay this estimate's.
+    pub fn and(mut self, other: &Estimate) -> Estimate {
+        let part = format!(
+            "then {} {} (est. {})",
+            thousands(other.units),
+            other.unit,
+            seconds(other.seconds)
+        );
+        self.detail = if self.detail.is_empty() {
+            part
+        } else {
+            format!("{}, {part}", self.detail)
+        };
+        self.seconds += other.seconds;
+        self.typical_seconds += other.typical_seconds;
+        self.max_seconds += other.max_seconds;
+        self.low_seconds += other.low_seconds;
+        self.high_seconds += (other.high_seconds - OVERHEAD_SECONDS).max(0.0);
+        self
+    }
+
     /// One line for stderr, e.g. `workspace: 7,680 line solves under the
     /// initial rule over 8 orientation(s), typically up to 61,440 with
     /// refinement, at most 2,949,120 (est. 8 ms to 61 ms, at most 2.9 s;
@@ -285,6 +310,51 @@ pub fn timed<T>(count: Count, pilot_units: u64, run: impl FnOnce() -> T) -> (Est
     let per_unit = t.elapsed().as_secs_f64() / pilot_units.max(1) as f64;
     (count.at(per_unit), out)
 }
+
+/// Time two pilots of the same work, `small` of `small_units` units and
+/// `large` of `large_units` (more) units, and make the estimate of the
+/// whole from the difference: work with a fixed part (a factorisation of
+/// the columns, whatever the rows) and a part per unit (each row), where
+/// one pilot's time divided by its units would price the fixed part once a
+/// unit. The per-unit cost is `(t_large − t_small)/(large − small units)`
+/// (at least a tenth of the large pilot's average, so a noisy difference
+/// cannot make the work free), the fixed part what is left of the large
+/// pilot, added to every time of the estimate `fixed_times` times (once a
+/// set of the work: several pose sets are factorised one by one).
+pub fn timed_affine<T>(
+    count: Count,
+    fixed_times: u64,
+    (small_units, small): (u64, impl FnOnce() -> T),
+    (large_units, large): (u64, impl FnOnce() -> T),
+) -> (Estimate, T) {
+    let t = std::time::Instant::now();
+    let _ = small();
+    let t_small = t.elapsed().as_secs_f64();
+    let t = std::time::Instant::now();
+    let out = large();
+    let t_large = t.elapsed().as_secs_f64();
+    let large_units = large_units.max(1);
+    let average = t_large / large_units as f64;
+    let per_unit = if large_units > small_units {
+        ((t_large - t_small) / (large_units - small_units) as f64).max(0.1 * average)
+    } else {
+        average
+    };
+    let fixed = (t_large - per_unit * large_units as f64).max(0.0) * fixed_times.max(1) as f64;
+    let mut e = count.at(per_unit);
+    e.seconds += fixed;
+    e.typical_seconds += fixed;
+    e.max_seconds += fixed;
+    e.low_seconds += PILOT_SPREAD.0 * fixed;
+    e.high_seconds += PILOT_SPREAD.1 * fixed;
+    (e, out)
+}
+
+/// Largest peak memory of a command's linear algebra (bytes): the
+/// identification and observability Jacobians and the copies their
+/// solvers and SVDs hold, counted as rows × columns × 8 bytes × copies.
+/// 768 MiB, a tenth of what a small machine has free.
+pub const MAX_MEMORY_BYTES: u64 = 768 << 20;
 
 /// A sum of products of sizes over its cap (see `crate::work::check_sum`):
 /// the field to name (the largest term's first named field) and the

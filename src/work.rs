@@ -20,12 +20,16 @@
 pub use crate::calibration::select::MAX_SELECTION_PAIRS;
 use crate::error::Error;
 use crate::estimate::Estimate;
-pub use crate::estimate::{timed, Count, OverCap, PILOT_SPREAD};
+pub use crate::estimate::{timed, timed_affine, Count, OverCap, PILOT_SPREAD};
 
-/// Largest identification (or observability) Jacobian, in entries
-/// (rows × columns): 2·10⁷ entries are 160 MB of `f64`, and the SVD and
-/// the solver hold a few copies; a request beyond it is refused.
-pub const MAX_JACOBIAN_ENTRIES: u64 = 20_000_000;
+/// Copies of the observability Jacobian `observe` holds at its peak, in
+/// 8-byte entries: the Jacobian, its whitened copy, the SVD's input and U
+/// and the pivoted QR's copy (measured: 40 bytes an entry above the
+/// process's 10 MB on 8,000 poses of the 132-parameter model), so its
+/// memory is capped at poses × 6 × columns × 8 bytes × this
+/// ([`crate::estimate::MAX_MEMORY_BYTES`]).
+pub const OBSERVE_JACOBIAN_COPIES: u64 = 6;
+pub use crate::estimate::MAX_MEMORY_BYTES;
 
 /// The product of `factors` (`(field, value)`; a field `""` is a constant
 /// such as the 6 equations of a pose), refused when above `cap` with a
@@ -75,11 +79,6 @@ pub fn located(e: Error, file: &std::path::Path, text: &str) -> Error {
         e => e,
     }
 }
-
-/// Iterations a least-squares identification typically takes (Gauss–Newton
-/// or Levenberg–Marquardt; the shipped Case 2 takes 21): the typical work
-/// of an identification estimate, and its bracket's high end.
-pub const TYPICAL_ITERATIONS: u64 = 30;
 
 /// Time `run` over a pilot of `pilot_units` of a job of `units` (and at
 /// most `max_units`) units, and make the estimate of the whole from it:

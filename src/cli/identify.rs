@@ -483,51 +483,17 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     // 6 rows a measurement and a column an unknown (free parameters, the
     // 12 frame unknowns, a target point's 3), each iteration.
     let columns = free.len() + if args.frames { 12 } else { 0 } + 3;
-    stewart_opt::work::check_product(
-        "Jacobian entries",
-        &[
-            ("measurements", data.rows.len() as u64),
-            ("", 6),
-            ("free", columns as u64),
-        ],
-        stewart_opt::work::MAX_JACOBIAN_ENTRIES,
-    )?;
-    // The estimate from a pilot of the same work: one Jacobian of the first
-    // rows; an iteration evaluates one of all rows.
-    let k = data.rows.len().min(8);
-    let pilot_data = Measurements {
-        file: data.file.clone(),
-        rows: data.rows[..k].to_vec(),
-    };
-    // The count: a Jacobian of every row each iteration, typically
-    // `TYPICAL_ITERATIONS`, at most --max-iterations.
-    let rows = data.rows.len() as u64;
-    let most = rows.saturating_mul(args.max_iterations.max(1));
-    let count = stewart_opt::work::Count {
-        what: "identify".into(),
-        unit: "Jacobian rows",
-        units: rows,
-        typical_units: rows
-            .saturating_mul(stewart_opt::work::TYPICAL_ITERATIONS)
-            .min(most),
-        max_units: most,
-        detail: format!(
-            "({} rows an iteration, {} iteration(s) at most, {columns} columns)",
-            data.rows.len(),
-            args.max_iterations
-        ),
-    };
-    let (estimate, _) = stewart_opt::work::timed(count, k as u64, || {
-        stewart_opt::calibration::identification_jacobian(
-            &model,
-            &pilot_data,
-            &free,
-            &scales,
-            options.residual,
-            model.characteristic_length(),
-            &stewart_opt::FkOptions::default(),
-        )
-    });
+    // Memory (rows × columns × the copies held) and time (entries ×
+    // iterations) capped, then estimated from a pilot (issue 20).
+    stewart_opt::calibration::identify::check_identify_work(
+        data.rows.len(),
+        columns,
+        options.max_iterations,
+    )
+    .map_err(stewart_opt::Error::from)?;
+    let estimate = stewart_opt::calibration::identify::identify_estimate(
+        &model, &data, &free, &scales, &options, columns,
+    );
     super::announce(&estimate, global);
     clock.mark("CLI: reading, checks, pilot estimate");
     // A library error keeps its kind (bad input 2, failed computation 1);

@@ -224,30 +224,42 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     // pose and a column a free parameter (12 more with --frames), per set.
     let columns = free.len() + if args.frames { 12 } else { 0 };
     let total_poses: usize = sets.iter().map(Vec::len).sum();
+    // Memory: the Jacobian of every set's poses and the copies held.
     stewart_opt::work::check_product(
-        "Jacobian entries",
+        "bytes of peak memory",
         &[
             ("poses", total_poses as u64),
             ("", 6),
             ("free", columns as u64),
+            ("", 8 * stewart_opt::work::OBSERVE_JACOBIAN_COPIES),
         ],
-        stewart_opt::work::MAX_JACOBIAN_ENTRIES,
+        stewart_opt::work::MAX_MEMORY_BYTES,
     )?;
     let options = AssessOptions {
         frames: args.frames,
         observability,
         ..Default::default()
     };
-    // The estimate from a pilot of the same work (the first poses).
+    // The estimate from two pilots of the same work (the first poses, and
+    // twice as many): a set's factorisations cost the same whatever its
+    // poses, its Jacobian and leverages cost per pose.
     let k = sets[0].len().min(PILOT_POSES);
-    let (estimate, _) = stewart_opt::work::pilot(
+    let k2 = sets[0].len().min(2 * PILOT_POSES);
+    let count = stewart_opt::work::Count::fixed(
         "observe",
         "poses",
         total_poses as u64,
-        total_poses as u64,
-        k as u64,
         format!("({columns} columns, {} set(s))", sets.len()),
-        || assess(&model, &sets[0][..k], &free, &scales, &noise, &options),
+    );
+    let (estimate, _) = stewart_opt::work::timed_affine(
+        count,
+        sets.len() as u64,
+        (k as u64, || {
+            assess(&model, &sets[0][..k], &free, &scales, &noise, &options).is_ok()
+        }),
+        (k2 as u64, || {
+            assess(&model, &sets[0][..k2], &free, &scales, &noise, &options).is_ok()
+        }),
     );
     super::announce(&estimate, global);
     let mut results = Vec::new();

@@ -428,7 +428,7 @@ pub fn identify<M: KinematicModel + Clone>(
         || (noise_cut && !estimated.is_empty());
     let mut pass_options = options.clone();
     let mut lambda: Option<f64> = None;
-    let max_passes = if refit { 30 } else { 1 };
+    let max_passes = if refit { super::work::MAX_PASSES } else { 1 };
     let mut omega: Vec<f64> = vec![1.0; data.rows.len()];
     let mut z = z0.clone();
     let mut iterations = 0;

@@ -72,8 +72,10 @@ mod problem;
 pub mod result;
 pub mod sanity;
 mod svd;
+pub mod work;
 
 pub use driver::identify;
+pub use work::{check_identify_work, identify_estimate};
 pub use frames::{identification_jacobian_with_frames, register, Frames, FRAME_NAMES};
 pub use loss::Loss;
 pub use options::{IdentifyOptions, Method, Regularisation};

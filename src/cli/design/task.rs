@@ -24,6 +24,13 @@ pub fn run(file: &Path, out: &Option<PathBuf>, global: Global) -> Result<(), Cli
         .clone()
         .unwrap_or_else(|| PathBuf::from("reports").join(&problem.name));
     let out = output_dir(&dir, global)?;
+    // The work counted by every factor (iterations × task samples) and
+    // capped, then estimated from a pilot iteration (issue 20).
+    let text = stewart_opt::input::read_text(file)?;
+    stewart_opt::design::synthesis::check_synthesis_work(&problem)
+        .map_err(|c| stewart_opt::work::located(c.into(), file, &text))?;
+    let estimate = stewart_opt::design::synthesis::synthesis_estimate(&problem);
+    super::super::announce(&estimate, global);
     let progress = bar(global.quiet, "synthesis (convex-concave SOCP iterations)");
     let result = synthesise(&problem).map_err(|e| match e {
         SynthesisError::File(f) | SynthesisError::BadStart(f) | SynthesisError::Unbounded(f) => {
@@ -65,6 +72,7 @@ pub fn run(file: &Path, out: &Option<PathBuf>, global: Global) -> Result<(), Cli
         print_json(&json!({
             "status": result.status,
             "problem": "task_box",
+            "estimate": estimate,
             "minimise": match problem.minimise { Minimise::Stroke => "S", Minimise::BaseRadius => "Rb" },
             "units": u,
             "objective": result.objective,

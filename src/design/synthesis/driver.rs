@@ -288,6 +288,28 @@ impl<'a> Synthesis<'a> {
             .collect()
     }
 
+    /// The work estimate's pilot ([`super::work`]): one convex–concave
+    /// iteration at the start on the first `k` task samples, as [`run`]
+    /// does each iteration (the linearisation, the program, its clarabel
+    /// solve and the check of the samples). Its outcome is not used: a
+    /// failure is the run's to report.
+    ///
+    /// [`run`]: Synthesis::run
+    pub(super) fn pilot_iteration(
+        problem: &TaskProblem,
+        opts: SynthesisOptions,
+        k: usize,
+    ) -> Result<(), SynthesisError> {
+        let mut s = Synthesis::new(problem, opts)?;
+        s.poses.truncate(k.max(1));
+        let z = problem.start_values();
+        let uhat = s.directions(&z);
+        let solved = s.solve(&s.program(Some(&uhat)), 1)?;
+        let p = s.platform(&solved.z).or_else(|_| s.platform(&z))?;
+        let _ = Self::verify(&p, &s.poses);
+        Ok(())
+    }
+
     /// The check of `platform` at `poses` with the project's checker
     /// ([`verify`]).
     pub fn verify(platform: &Platform, poses: &[TaskPose]) -> Verification {

@@ -79,6 +79,7 @@ mod options;
 mod program;
 mod result;
 mod verify;
+mod work;
 
 pub use driver::Synthesis;
 pub use options::SynthesisOptions;
@@ -86,6 +87,7 @@ use program::{Frozen, Program, Row};
 pub use result::{Binding, SynthesisIteration, SynthesisResult, SynthesisStatus, Verification};
 use verify::first_failure;
 pub use verify::verify;
+pub use work::{check_synthesis_work, synthesis_estimate, MAX_SYNTHESIS_SAMPLE_SOLVES};
 
 /// Errors of the synthesis.
 #[derive(Debug, thiserror::Error)]

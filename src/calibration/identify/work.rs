@@ -1,0 +1,175 @@
+//! An identification's work, counted as the driver does it (issue 20,
+//! classes 6 and 7): its memory (the Jacobian of every measurement row
+//! and unknown, and the copies the solver and the SVD hold) and its time
+//! (variance-component / IRLS passes × Levenberg–Marquardt iterations, each
+//! a Jacobian of every row and its normal matrix), both capped before any
+//! work with a message naming the fields that multiply, and an estimate
+//! priced by a pilot of the same work at start-up.
+//!
+//! Both caps count a Jacobian of 6 rows a measurement and a column an
+//! unknown: the free parameters, the 12 frame unknowns with `--frames`,
+//! a target point's 3 (the caller's `columns`).
+
+use super::options::IdentifyOptions;
+use crate::calibration::measurements::Measurements;
+use crate::estimate::{sum_within, thousands, timed, Count, Estimate, OverCap};
+use crate::model::KinematicModel;
+use nalgebra::{DMatrix, DVector};
+
+/// Copies of the Jacobian an identification holds at its peak, in 8-byte
+/// entries: the pass's Jacobian and its copy with the prior rows, the
+/// solver's Jacobian, its transpose for the normal matrix and the step's
+/// trial, the SVD's input and its U (measured: the peak resident memory of
+/// `identify --model accurate` on 2,000 and 16,000 rows is 60–80 bytes an
+/// entry above the process's 10 MB).
+pub const JACOBIAN_COPIES: u64 = 10;
+
+/// Largest peak memory of an identification (bytes): rows × 6 × columns ×
+/// 8 bytes × [`JACOBIAN_COPIES`] ([`crate::estimate::MAX_MEMORY_BYTES`]):
+/// 16,000 rows of the 132-parameter model (1.0 GB) are refused, 10,000
+/// (0.6 GB) allowed.
+pub const MAX_IDENTIFY_BYTES: u64 = crate::estimate::MAX_MEMORY_BYTES;
+
+/// Largest Jacobian entries × iterations of one pass (the iteration limit
+/// holds per pass): each iteration evaluates the Jacobian and forms its
+/// normal matrix, about 1 ns an entry on the 2-core machine, so a pass at
+/// the cap is about half a minute.
+pub const MAX_IDENTIFY_ENTRY_ITERATIONS: u64 = 20_000_000_000;
+
+/// Passes of the variance-component / IRLS loop at most (the driver's
+/// limit): the time estimate's high end.
+pub const MAX_PASSES: usize = 30;
+
+/// Passes an identification typically takes when the noise is estimated
+/// or the loss is robust (3 on the shipped Case 2, up to 6 with the GCV
+/// prior on the 132-parameter model).
+pub const TYPICAL_PASSES: u64 = 3;
+
+/// Iterations (over all passes) an identification typically takes: the
+/// shipped Case 2 takes 21, the 132-parameter model on 2,000 rows 26.
+pub const TYPICAL_ITERATIONS: u64 = 30;
+
+/// Units of work besides the iterations, in row-iterations: each pass's
+/// Jacobian and leverages (2), the answer's SVD and analysis (4).
+const PER_PASS: u64 = 2;
+const ANALYSIS: u64 = 4;
+
+/// Refuse an identification whose memory or time is over its cap before
+/// any work, naming the fields that multiply (`measurements` rows, `free`
+/// columns, `max_iterations`; the command line names them by its flags).
+/// Returns the peak memory in bytes.
+pub fn check_identify_work(
+    rows: usize,
+    columns: usize,
+    max_iterations: u64,
+) -> Result<u64, OverCap> {
+    let bytes = sum_within(
+        "bytes of peak memory",
+        &[&[
+            ("measurements", rows as u64),
+            ("", 6),
+            ("free", columns as u64),
+            ("", 8 * JACOBIAN_COPIES),
+        ]],
+        MAX_IDENTIFY_BYTES,
+    )?;
+    sum_within(
+        "Jacobian entries × iterations of a pass",
+        &[&[
+            ("measurements", rows as u64),
+            ("", 6),
+            ("free", columns as u64),
+            ("max_iterations", max_iterations),
+        ]],
+        MAX_IDENTIFY_ENTRY_ITERATIONS,
+    )?;
+    Ok(bytes)
+}
+
+/// Measurement rows of the pilot.
+const PILOT_ROWS: usize = 32;
+
+/// The estimate of `identify(model, data, free, options)` with `columns`
+/// unknowns, in row-iterations (one row through one iteration: its
+/// Jacobian rows and their share of the normal matrix), priced by a pilot
+/// of the same work at start-up: the Jacobian of the first rows and its
+/// normal matrix `JᵀJ` with every column, as each iteration forms them.
+/// At least one iteration and the analysis; typically
+/// [`TYPICAL_ITERATIONS`] over [`TYPICAL_PASSES`] passes; at most
+/// `max_iterations` in each of [`MAX_PASSES`] passes.
+pub fn identify_estimate<M: KinematicModel + Clone>(
+    model: &M,
+    data: &Measurements,
+    free: &[usize],
+    scales: &DVector<f64>,
+    options: &IdentifyOptions,
+    columns: usize,
+) -> Estimate {
+    let rows = data.rows.len() as u64;
+    let it = options.max_iterations.max(1);
+    let passes = MAX_PASSES as u64;
+    let typical = TYPICAL_ITERATIONS.min(it * passes) + TYPICAL_PASSES * PER_PASS + ANALYSIS;
+    let most = passes * (it + PER_PASS) + ANALYSIS;
+    let count = Count {
+        what: "identify".into(),
+        unit: "row-iterations",
+        units: rows.saturating_mul(1 + PER_PASS + ANALYSIS),
+        typical_units: rows.saturating_mul(typical),
+        max_units: rows.saturating_mul(most),
+        detail: format!(
+            "({} rows × {columns} columns; typically {TYPICAL_ITERATIONS} iterations over {TYPICAL_PASSES} passes, at most {it} iterations in each of {MAX_PASSES} passes)",
+            thousands(rows)
+        ),
+    };
+    let k = data.rows.len().min(PILOT_ROWS);
+    let pilot = Measurements {
+        file: data.file.clone(),
+        rows: data.rows[..k].to_vec(),
+    };
+    let (e, _) = timed(count, k as u64, || {
+        let j = super::identification_jacobian(
+            model,
+            &pilot,
+            free,
+            scales,
+            options.residual,
+            model.characteristic_length(),
+            &options.fk,
+        )
+        .unwrap_or_default();
+        // every column, as the run's Jacobian has them
+        let mut full = DMatrix::zeros(j.nrows(), columns.max(j.ncols()));
+        full.columns_mut(0, j.ncols()).copy_from(&j);
+        full.transpose() * &full
+    });
+    e
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn memory_and_time_caps_name_the_fields_that_multiply() {
+        // Case 2 and 10,000 rows of the 132-parameter model pass.
+        assert!(check_identify_work(28, 45, 50).is_ok());
+        let b = check_identify_work(10_000, 135, 50).unwrap();
+        assert_eq!(b, 10_000 * 6 * 135 * 8 * JACOBIAN_COPIES);
+        // 16,000 rows of it: over the memory cap, every factor named.
+        let e = check_identify_work(16_000, 135, 50).unwrap_err();
+        assert_eq!(e.field, "measurements");
+        assert!(
+            e.message
+                .contains("`measurements` 16,000 × 6 × `free` 135 × 80 = 1,036,800,000 bytes of peak memory"),
+            "{}",
+            e.message
+        );
+        // Within memory, over time by the iteration limit.
+        let e = check_identify_work(5_000, 135, 10_000).unwrap_err();
+        assert!(
+            e.message.contains("× `max_iterations` 10,000"),
+            "{}",
+            e.message
+        );
+    }
+}
