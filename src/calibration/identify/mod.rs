@@ -75,13 +75,13 @@ mod svd;
 pub mod work;
 
 pub use driver::identify;
-pub use work::{check_identify_work, identify_estimate};
 pub use frames::{identification_jacobian_with_frames, register, Frames, FRAME_NAMES};
 pub use loss::Loss;
 pub use options::{IdentifyOptions, Method, Regularisation};
 pub use result::{
     Identification, IdentifyStatus, IterationRecord, NoiseEstimate, Outlier, RowResidual,
 };
+pub use work::{check_identify_work, identify_estimate};
 
 use super::measurements::Measurements;
 use super::CalibrationError;

@@ -12,7 +12,7 @@
 
 use super::options::IdentifyOptions;
 use crate::calibration::measurements::Measurements;
-use crate::estimate::{sum_within, thousands, timed, Count, Estimate, OverCap};
+use crate::estimate::{sum_within, thousands, Count, Estimate, OverCap};
 use crate::model::KinematicModel;
 use nalgebra::{DMatrix, DVector};
 
@@ -86,8 +86,10 @@ pub fn check_identify_work(
     Ok(bytes)
 }
 
-/// Measurement rows of the pilot.
+/// Measurement rows of the pilot's Jacobian.
 const PILOT_ROWS: usize = 32;
+/// Rows of the pilot's normal matrix.
+const PILOT_NORMAL_ROWS: usize = 4096;
 
 /// The estimate of `identify(model, data, free, options)` with `columns`
 /// unknowns, in row-iterations (one row through one iteration: its
@@ -121,28 +123,35 @@ pub fn identify_estimate<M: KinematicModel + Clone>(
             thousands(rows)
         ),
     };
+    // The Jacobian of the first rows, timed per row.
     let k = data.rows.len().min(PILOT_ROWS);
     let pilot = Measurements {
         file: data.file.clone(),
         rows: data.rows[..k].to_vec(),
     };
-    let (e, _) = timed(count, k as u64, || {
-        let j = super::identification_jacobian(
-            model,
-            &pilot,
-            free,
-            scales,
-            options.residual,
-            model.characteristic_length(),
-            &options.fk,
-        )
-        .unwrap_or_default();
-        // every column, as the run's Jacobian has them
-        let mut full = DMatrix::zeros(j.nrows(), columns.max(j.ncols()));
-        full.columns_mut(0, j.ncols()).copy_from(&j);
-        full.transpose() * &full
-    });
-    e
+    let t = std::time::Instant::now();
+    let j = super::identification_jacobian(
+        model,
+        &pilot,
+        free,
+        scales,
+        options.residual,
+        model.characteristic_length(),
+        &options.fk,
+    );
+    let jacobian = t.elapsed().as_secs_f64() / k.max(1) as f64;
+    std::hint::black_box(&j);
+    // The normal matrix as each iteration forms it (`Jᵀ·J` with every
+    // column), on up to PILOT_NORMAL_ROWS rows: large enough that the
+    // matrix leaves the cache as the run's does (a small pilot's would
+    // price it 3× too low), timed per measurement row.
+    let m = (6 * data.rows.len()).clamp(1, PILOT_NORMAL_ROWS);
+    let a = DMatrix::<f64>::from_element(m, columns.max(1), 1.0);
+    let t = std::time::Instant::now();
+    let n = a.transpose() * &a;
+    let normal = t.elapsed().as_secs_f64() * 6.0 / m as f64;
+    std::hint::black_box(&n);
+    count.at(jacobian + normal)
 }
 
 #[cfg(test)]
@@ -159,8 +168,9 @@ mod tests {
         let e = check_identify_work(16_000, 135, 50).unwrap_err();
         assert_eq!(e.field, "measurements");
         assert!(
-            e.message
-                .contains("`measurements` 16,000 × 6 × `free` 135 × 80 = 1,036,800,000 bytes of peak memory"),
+            e.message.contains(
+                "`measurements` 16,000 × 6 × `free` 135 × 80 = 1,036,800,000 bytes of peak memory"
+            ),
             "{}",
             e.message
         );

@@ -24,11 +24,11 @@ use crate::estimate::{sum_within, thousands, timed, Count, Estimate, OverCap};
 pub const MAX_SYNTHESIS_SAMPLE_SOLVES: u64 = 100_000;
 
 /// Iterations a synthesis typically takes: the estimate's typical work
-/// (the shipped `problems/task_box.toml` takes 6; the bracket's high end
+/// (the shipped `problems/task_box.toml` takes 2; the bracket's high end
 /// is three times this many at the pilot's cost). Fewer than the limit is
 /// the usual case: the convex–concave procedure converges in a handful of
 /// steps when the start holds the task.
-pub const TYPICAL_SYNTHESIS_ITERATIONS: u64 = 10;
+pub const TYPICAL_SYNTHESIS_ITERATIONS: u64 = 5;
 
 /// The task grid's samples as the file names them: positions
 /// (`task.points`, 1 on a degenerate axis) and orientations
@@ -53,7 +53,10 @@ pub fn check_synthesis_work(problem: &TaskProblem) -> Result<u64, OverCap> {
         &[&[
             ("task.points", positions),
             ("task.samples", orientations),
-            ("solver.max_iterations", problem.solver.max_iterations as u64),
+            (
+                "solver.max_iterations",
+                problem.solver.max_iterations as u64,
+            ),
         ]],
         MAX_SYNTHESIS_SAMPLE_SOLVES,
     )
@@ -119,9 +122,8 @@ mod tests {
         let e = check_synthesis_work(&p).unwrap_err();
         assert_eq!(e.field, "task.points");
         assert!(
-            e.message.contains(
-                "`task.points` 9,261 × `task.samples` 9 × `solver.max_iterations` 200"
-            ),
+            e.message
+                .contains("`task.points` 9,261 × `task.samples` 9 × `solver.max_iterations` 200"),
             "{}",
             e.message
         );
