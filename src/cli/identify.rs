@@ -648,6 +648,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         }
     } else {
         print_text(&r, &platform, &kinds, dir.as_deref());
+        print_before_after(&doc, units);
     }
     match failure {
         Some(e) => Err(e),
@@ -924,5 +925,38 @@ fn print_text(
     }
     if let Some(d) = dir {
         println!("report: {}", d.display());
+    }
+}
+
+/// The before/after lines of the text output (the JSON has the same in
+/// `history` and `validation`): the parameter error against `--truth`
+/// (scaled by the parameters' scales) at the start and at the answer, and
+/// the predicted pose errors on the `--validate` rows before and after.
+fn print_before_after(doc: &Value, units: &str) {
+    let h = doc["history"].as_array();
+    let first = h
+        .and_then(|h| h.first())
+        .map(|e| &e["parameter_error_scaled"]);
+    let last = h
+        .and_then(|h| h.last())
+        .map(|e| &e["parameter_error_scaled"]);
+    if let (Some(a), Some(b)) = (first.and_then(Value::as_f64), last.and_then(Value::as_f64)) {
+        println!("parameter error against --truth (scaled): {a:.4} -> {b:.4}");
+    }
+    let v = &doc["validation"];
+    let (b, a) = (&v["before"], &v["after"]);
+    if let (Some(pb), Some(pa)) = (b["position_rms"].as_f64(), a["position_rms"].as_f64()) {
+        let rot = match (
+            b["rotation_rms_deg"].as_f64(),
+            a["rotation_rms_deg"].as_f64(),
+        ) {
+            (Some(rb), Some(ra)) => format!(", rotation RMS {rb:.4e} -> {ra:.4e} deg"),
+            _ => String::new(),
+        };
+        println!(
+            "validation ({} held-out rows of {}): position RMS {pb:.4e} -> {pa:.4e} {units}{rot}",
+            v["rows"],
+            v["file"].as_str().unwrap_or("")
+        );
     }
 }
