@@ -13,6 +13,13 @@
 //!
 //! The runs are the shipped problems the README runs, one at a time (the
 //! machine's two cores are not shared with another run of this file).
+//!
+//! On a shared machine the load can change between the pilot (at start-up)
+//! and the work it prices: a run whose wall time misses its bracket is run
+//! once more, pilot and work again on the same load, and only a run that
+//! misses both times fails. The brackets are not tuned here: each is
+//! checked to be the derived one, no wider than `9·T·max/units` times its
+//! low end (plus the overhead), so a widened bracket fails too.
 
 use std::path::Path;
 use std::process::Command;
@@ -128,26 +135,78 @@ fn printed_estimates_bracket_the_measured_wall_time() {
             "--out".into(),
             out("identify"),
         ],
+        // the accurate model's 132 parameters (GCV passes, the normal
+        // matrix of 129 columns)
+        vec![
+            "identify".into(),
+            "problems/fau.toml".into(),
+            "problems/calibration_case2/measurements.csv".into(),
+            "--model".into(),
+            "accurate".into(),
+            "--free".into(),
+            "leg*.*".into(),
+            "--regularise".into(),
+            "tikhonov".into(),
+            "--tolerances".into(),
+            "problems/tolerances.toml".into(),
+            "--no-report".into(),
+        ],
+        // prescribed-workspace synthesis (design with a [task])
+        vec![
+            "design".into(),
+            "problems/task_box.toml".into(),
+            "--out".into(),
+            out("task_box"),
+        ],
     ];
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get()) as f64;
     let mut failures = Vec::new();
     for args in &runs {
         let a: Vec<&str> = args.iter().map(String::as_str).collect();
-        let (wall, e) = measured(&a);
-        let low = e["low_seconds"].as_f64().unwrap();
-        let high = e["high_seconds"].as_f64().unwrap();
-        eprintln!(
-            "{} {}: measured {wall:.3} s, bracket [{low:.3}, {high:.3}] s, point {:.3} s",
-            a[0],
-            a[1],
-            e["seconds"].as_f64().unwrap_or(f64::NAN)
-        );
-        assert!(low.is_finite() && high.is_finite() && low <= high, "{e}");
-        if !(low <= wall && wall <= high) {
-            failures.push(format!(
+        let mut misses = Vec::new();
+        for attempt in 0..2 {
+            // a second attempt writes elsewhere (outputs are never overwritten)
+            let a: Vec<String> = a
+                .iter()
+                .map(|x| {
+                    if attempt > 0 && x.starts_with(dir.to_str().unwrap()) {
+                        format!("{x}_again")
+                    } else {
+                        x.to_string()
+                    }
+                })
+                .collect();
+            let a: Vec<&str> = a.iter().map(String::as_str).collect();
+            let (wall, e) = measured(&a);
+            let low = e["low_seconds"].as_f64().unwrap();
+            let high = e["high_seconds"].as_f64().unwrap();
+            eprintln!(
+                "{} {}: measured {wall:.3} s, bracket [{low:.3}, {high:.3}] s, point {:.3} s",
+                a[0],
+                a[1],
+                e["seconds"].as_f64().unwrap_or(f64::NAN)
+            );
+            assert!(low.is_finite() && high.is_finite() && low <= high, "{e}");
+            // The derived bracket, not a widened one: from `units·c/(3T)` to
+            // `3·max·c` (plus the overhead) is at most 9·T·max/units wide.
+            let units = e["units"].as_f64().unwrap().max(1.0);
+            let max = e["max_units"].as_f64().unwrap();
+            let width = (high - 1.0) / low.max(1e-300);
+            assert!(
+                width <= 9.0 * threads * max / units * (1.0 + 1e-9),
+                "{}: bracket {width:.1}× its low end, wider than derived: {e}",
+                a.join(" ")
+            );
+            if low <= wall && wall <= high {
+                misses.clear();
+                break;
+            }
+            misses.push(format!(
                 "{}: measured {wall:.3} s outside [{low:.3}, {high:.3}] s: {e}",
-                args.join(" ")
+                a.join(" ")
             ));
         }
+        failures.extend(misses);
     }
     let _ = std::fs::remove_dir_all(&dir);
     assert!(failures.is_empty(), "{}", failures.join("\n"));

@@ -49,6 +49,12 @@ pub const TYPICAL_PASSES: u64 = 3;
 /// shipped Case 2 takes 21, the 132-parameter model on 2,000 rows 26.
 pub const TYPICAL_ITERATIONS: u64 = 30;
 
+/// Damping tries a Levenberg–Marquardt iteration typically makes, each a
+/// factorisation and a residual at the trial step (measured: an iteration
+/// costs 3 Jacobians on 2,000 rows of the 132-parameter model, 6 on the 28
+/// of Case 2, where the damping stalls).
+pub const TYPICAL_DAMPING_TRIES: u64 = 2;
+
 /// Units of work besides the iterations, in row-iterations: each pass's
 /// Jacobian and leverages (2), the answer's SVD and analysis (4).
 const PER_PASS: u64 = 2;
@@ -150,8 +156,18 @@ pub fn identify_estimate<M: KinematicModel + Clone>(
     let t = std::time::Instant::now();
     let n = a.transpose() * &a;
     let normal = t.elapsed().as_secs_f64() * 6.0 / m as f64;
-    std::hint::black_box(&n);
-    count.at(jacobian + normal)
+    // The step's factorisation, once an iteration whatever the rows (the
+    // cost that dominates few rows of many columns), as a share of a row.
+    let t = std::time::Instant::now();
+    let chol = (n + DMatrix::<f64>::identity(columns.max(1), columns.max(1))).cholesky();
+    let step = t.elapsed().as_secs_f64() / data.rows.len().max(1) as f64;
+    std::hint::black_box(&chol);
+    // An iteration: the Jacobian, the normal matrix, and for each damping
+    // try the step's factorisation and the residual at the trial (a
+    // residual costs about a Jacobian: the forward kinematics of every row
+    // dominates both).
+    let tries = TYPICAL_DAMPING_TRIES as f64;
+    count.at(jacobian * (1.0 + tries) + normal + step * tries)
 }
 
 #[cfg(test)]
