@@ -151,6 +151,16 @@ fn printed_estimates_bracket_the_measured_wall_time() {
             "problems/tolerances.toml".into(),
             "--no-report".into(),
         ],
+        vec![
+            "compensate".into(),
+            "problems/fau.toml".into(),
+            "--params".into(),
+            "problems/calibration_case2/truth.toml".into(),
+            "--poses".into(),
+            "problems/fau_targets.csv".into(),
+            "--out".into(),
+            out("readings.csv"),
+        ],
         // prescribed-workspace synthesis (design with a [task])
         vec![
             "design".into(),

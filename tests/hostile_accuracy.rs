@@ -114,7 +114,9 @@ fn library_counts_failures_and_gives_no_statistic_of_an_empty_set() {
 fn all_draws_failing_exits_1_with_counts_and_no_statistic() {
     let p = problem(
         "all_fail.toml",
-        &format!("draws = 4\n[tolerances]\noffset = 1000.0\n{X}"),
+        // 30 in of leg offset (within the platform's size, 36 in, the
+        // largest tolerance a file may give) puts every draw out of reach
+        &format!("draws = 4\n[tolerances]\noffset = 30.0\n{X}"),
     );
     let out = work().join("all_fail_report");
     let _ = std::fs::remove_dir_all(&out);
@@ -263,7 +265,7 @@ fn caps_refuse_huge_requests_before_any_work() {
     ]);
     assert_eq!(code, Some(2), "{stderr}");
     assert!(
-        stderr.contains("forward kinematics solves") && stderr.contains("100000000"),
+        stderr.contains("forward kinematics solves") && stderr.contains("100,000,000"),
         "{stderr}"
     );
     let grid = problem(

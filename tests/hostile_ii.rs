@@ -14,31 +14,33 @@
 //! # The matrix: class × command
 //!
 //! Where each class of the issue is probed for each command (C
-//! `hostile_corpus.rs`, II this file, R `hostile_readers.rs`, A
-//! `hostile_accuracy.rs`, O `output_safety.rs`, E `estimates.rs`; `·` where
-//! the class does not apply: no long work, no file of that kind):
+//! `hostile_corpus.rs`, II this file, M `hostile_matrix.rs` (one case a
+//! cell, re-verified for the older commands), R `hostile_readers.rs`, A
+//! `hostile_accuracy.rs`, O `output_safety.rs`, E `estimates.rs`, S
+//! `identify_statuses.rs`; `·` where the class does not apply: no long
+//! work, no file of that kind):
 //!
 //! | command              | 1 echo | 2 readers | 3 args | 4 failed | 5 json | 6 caps | 7 estimate |
 //! |----------------------|--------|-----------|--------|----------|--------|--------|------------|
-//! | ik, check            | C      | II R      | C      | ·        | C      | ·      | ·          |
-//! | fk                   | C      | R         | C      | C        | C      | ·      | ·          |
-//! | platform             | C      | ·         | C      | ·        | II     | ·      | ·          |
-//! | workspace            | C      | ·         | C O    | II       | C      | C      | E          |
-//! | sweep                | C      | ·         | C      | II       | C      | II     | E          |
+//! | ik, check            | C M    | II R M    | C M    | ·        | C M    | ·      | ·          |
+//! | fk                   | C M    | R M       | C M    | C M      | C M    | ·      | ·          |
+//! | platform             | C M    | M         | C M    | ·        | II M   | ·      | ·          |
+//! | workspace            | C M    | ·         | C O M  | II       | C M    | C      | E          |
+//! | sweep                | C M    | ·         | C M    | II       | C M    | II     | E          |
 //! | design (and task)    | II C   | ·         | C O    | II C     | II C   | II     | E          |
-//! | accuracy             | A      | A         | A      | A        | A      | A      | E          |
+//! | accuracy             | A M    | A M       | A M    | A        | A M    | A M    | E          |
 //! | observe              | II     | II        | II     | II       | II     | II     | E          |
-//! | identify             | II     | II        | II     | II       | II     | II     | E          |
+//! | identify             | II     | II        | II     | II S     | II S   | II     | E          |
 //! | select-poses         | II     | ·         | II     | ·        | II     | II     | E          |
-//! | compensate           | II     | II        | II     | II       | II     | ·      | ·          |
+//! | compensate           | II     | II        | II     | II       | II     | ·      | E          |
 //! | simulate-calibration | II     | ·         | II     | II       | II     | II     | E          |
 //!
-//! Class 8 (the first corpus's left-overs) is [`leftovers`]. Known gaps:
-//! `compensate` and the prescribed-workspace synthesis (`design` with a
-//! `[task]`) print no estimate (compensate's targets are bounded by the
-//! pose reader's row cap, the synthesis's task and verification poses by
-//! their own caps; neither is pilot-timed). `sweep` caps each sweep and
-//! the sum over the file's sweeps ([`products`]).
+//! Class 8 (the first corpus's left-overs) is [`leftovers`] (and M's
+//! class 8 cases). `compensate`'s work is one factor, its targets, bounded
+//! by the pose reader's row cap; it is pilot-timed like the others. The
+//! synthesis (`design` with a `[task]`) caps its task samples × iterations
+//! and is pilot-timed (`design::synthesis::work`). `sweep` caps each sweep
+//! and the sum over the file's sweeps ([`products`]).
 
 mod hostile;
 
@@ -599,7 +601,7 @@ fn products(dir: &std::path::Path, p: &str, out: &str, cases: &mut Vec<Case>) {
                 "observe", p, "--poses", &many, "--model", "accurate", "--free", "*", "--out", out,
             ],
             2,
-            &["--poses", "Jacobian entries"],
+            &["--poses", "bytes of peak memory"],
         )
         .expect("kind", "argument")
         .expect("field", "--poses"),
@@ -621,7 +623,7 @@ fn products(dir: &std::path::Path, p: &str, out: &str, cases: &mut Vec<Case>) {
                 "identify", p, &meas, "--model", "accurate", "--free", "*", "--out", out,
             ],
             2,
-            &["MEASUREMENTS", "Jacobian entries"],
+            &["MEASUREMENTS", "bytes of peak memory"],
         )
         .expect("kind", "argument")
         .expect("field", "MEASUREMENTS"),

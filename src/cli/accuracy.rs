@@ -39,7 +39,8 @@ pub struct Args {
 
 fn failed(e: ToleranceError) -> CliError {
     match e {
-        ToleranceError::File(_) | ToleranceError::Options(_) => CliError::Input(e.to_string()),
+        ToleranceError::File(_) => CliError::from(e),
+        ToleranceError::Options(_) => CliError::Input(e.to_string()),
         other => CliError::Failed(other.to_string()),
     }
 }
@@ -50,8 +51,8 @@ fn opt(x: Option<f64>, d: usize) -> String {
 }
 
 pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
-    let problem =
-        ToleranceProblem::from_file(&args.problem).map_err(|e| CliError::Input(e.to_string()))?;
+    // A file error keeps its file, line and field (the JSON error too).
+    let problem = ToleranceProblem::from_file(&args.problem).map_err(CliError::from)?;
     let platform = &problem.platform;
     let unit = platform.units();
     let eu = error_unit(unit);
@@ -85,6 +86,25 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         ..AccuracyOptions::default()
     };
     options.validate().map_err(failed)?;
+    // The work by every factor, capped before any work and named as the
+    // user set it: `--draws`, or the file's `draws` with its line.
+    let poses: usize = sets.iter().map(|s| s.poses.len()).sum();
+    stewart_opt::work::check_product(
+        "forward kinematics solves",
+        &[
+            ("draws", draws as u64),
+            ("commanded poses", poses as u64),
+            ("", ErrorSource::EVERY.len() as u64),
+        ],
+        MAX_EVALUATIONS,
+    )
+    .map_err(|e| match args.draws {
+        Some(_) => CliError::from(e),
+        None => {
+            let text = std::fs::read_to_string(&args.problem).unwrap_or_default();
+            CliError::from(stewart_opt::work::located(e, &args.problem, &text))
+        }
+    })?;
     let estimate = stewart_opt::tolerance::accuracy_work(
         draws,
         sets.iter().map(|s| s.poses.len()).sum(),

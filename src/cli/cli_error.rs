@@ -20,6 +20,23 @@ fn lib_flag(e: &stewart_opt::Error) -> Option<&'static str> {
         .map(|(_, g)| g)
 }
 
+/// The flag a message of bad input is about, when the message starts by
+/// naming it (`--draws must be in …`, `--params: …`, `give exactly one of
+/// --pose … or --poses …`): such a message is an argument error, and its
+/// JSON names the flag (`kind: "argument"`, `field`), as [`CliError::Arg`]
+/// does. Advice naming a flag later in a message does not count.
+fn leading_flag(message: &str) -> Option<String> {
+    let m = message
+        .strip_prefix("give exactly one of ")
+        .unwrap_or(message);
+    let rest = m.strip_prefix("--")?;
+    let name: String = rest
+        .chars()
+        .take_while(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || *c == '-')
+        .collect();
+    (!name.is_empty()).then(|| format!("--{name}"))
+}
+
 /// A command's failure, mapped to the exit code: 1 for a computation that
 /// failed, 2 for bad input of any kind (arguments, files, values, output
 /// paths). With `--json` it is printed as one JSON object on stdout,
@@ -78,6 +95,7 @@ impl CliError {
     pub fn kind(&self) -> &'static str {
         use stewart_opt::ErrorKind as K;
         match self {
+            CliError::Input(m) if leading_flag(m).is_some() => "argument",
             CliError::Input(_) => "input",
             CliError::Failed(_) => "failed",
             CliError::Arg { .. } => "argument",
@@ -103,6 +121,7 @@ impl CliError {
                 e.field().map(str::to_string),
             ),
             CliError::Arg { arg, .. } => (None, None, Some(arg.clone())),
+            CliError::Input(m) => (None, None, leading_flag(m)),
             CliError::Output { flag, error } => (
                 error.path().map(|p| p.display().to_string()),
                 None,

@@ -4,6 +4,7 @@
 /// backticks (`` `count` ``); the command line prints the flag instead.
 pub const FLAGS: &[(&str, &str)] = &[
     ("count", "--count"),
+    ("draws", "--draws"),
     ("candidates", "--candidates"),
     ("margin", "--margin"),
     ("max_angle", "--max-angle"),

@@ -78,7 +78,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     if specs.is_empty() {
         return Err(CliError::Input(match &args.only {
             Some(n) => format!(
-                "{}: no sweep named `{n}` (have: {})",
+                "--only: {}: no sweep named `{n}` (have: {})",
                 args.problem.display(),
                 problem
                     .sweeps

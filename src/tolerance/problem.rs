@@ -124,26 +124,44 @@ impl ToleranceProblem {
             .unwrap_or(platform.units());
         let f = units.factor_to(platform.units());
         let t = &raw.tolerances;
-        let check =
-            |field: &str, v: &Option<Spanned<f64>>, angle: bool| -> Result<f64, ToleranceError> {
-                let Some(v) = v else { return Ok(0.0) };
-                let x = *v.get_ref();
-                if !(x.is_finite() && x >= 0.0) {
-                    return Err(invalid(
+        let check = |field: &str,
+                     v: &Option<Spanned<f64>>,
+                     angle: bool|
+         -> Result<f64, ToleranceError> {
+            let Some(v) = v else { return Ok(0.0) };
+            let x = *v.get_ref();
+            if !(x.is_finite() && x >= 0.0) {
+                return Err(invalid(
+                    &format!("tolerances.{field}"),
+                    v.span(),
+                    format!("must be a finite number >= 0 (got {x})"),
+                ));
+            }
+            if angle && x > 90.0 {
+                return Err(invalid(
+                    &format!("tolerances.{field}"),
+                    v.span(),
+                    format!("must be at most 90 degrees (got {x})"),
+                ));
+            }
+            // A length tolerance is a manufacturing error: beyond the
+            // platform's own size it is no tolerance (and the draws
+            // would give platforms no kinematics can solve).
+            let size = platform.size();
+            if !angle && x * f > size {
+                return Err(invalid(
                         &format!("tolerances.{field}"),
                         v.span(),
-                        format!("must be a finite number >= 0 (got {x})"),
+                        format!(
+                            "must be at most the platform size {} {} (the largest joint radius; got {})",
+                            crate::input::show(size / f),
+                            units.as_str(),
+                            crate::input::show(x)
+                        ),
                     ));
-                }
-                if angle && x > 90.0 {
-                    return Err(invalid(
-                        &format!("tolerances.{field}"),
-                        v.span(),
-                        format!("must be at most 90 degrees (got {x})"),
-                    ));
-                }
-                Ok(if angle { x.to_radians() } else { x * f })
-            };
+            }
+            Ok(if angle { x.to_radians() } else { x * f })
+        };
         let tolerances = Tolerances {
             joint_length: check("joint_length", &t.joint_length, false)?,
             joint_angle: check("joint_angle", &t.joint_angle, true)?,
