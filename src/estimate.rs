@@ -463,6 +463,45 @@ mod tests {
     }
 
     #[test]
+    fn a_two_point_pilot_separates_the_fixed_part_and_another_unit_adds_on() {
+        let sleep = |ms: u64| std::thread::sleep(std::time::Duration::from_millis(ms));
+        // 30 ms fixed + 1 ms a unit: pilots of 10 and 20 units.
+        let count = Count::fixed("job", "rows", 1000, String::new());
+        let (e, v) = timed_affine(
+            count,
+            1,
+            (10, || {
+                sleep(40);
+                0
+            }),
+            (20, || {
+                sleep(50);
+                7
+            }),
+        );
+        assert_eq!(v, 7);
+        // one pilot's average (2.5 ms a unit) would say 2.5 s; the fixed
+        // part priced once: about 1 s + 30 ms
+        assert!(e.seconds > 0.5 && e.seconds < 2.0, "{e:?}");
+        assert!(e.low_seconds <= e.seconds && e.seconds <= e.high_seconds);
+        // The fixed part counted once a set.
+        let count = Count::fixed("job", "rows", 0, String::new());
+        let (twice, _) = timed_affine(count, 2, (10, || sleep(30)), (20, || sleep(30)));
+        assert!(twice.seconds >= 2.0 * 0.9 * 0.027, "{twice:?}");
+        // Work of another unit done once besides.
+        let a = Count::fixed("a", "solves", 10, "(x)".into()).at(0.1);
+        let b = Count::fixed("b", "checks", 100, String::new()).at(0.01);
+        let ab = a.clone().and(&b);
+        assert_eq!((ab.unit, ab.units), ("solves", 10));
+        assert!((ab.seconds - 2.0).abs() < 1e-12);
+        assert!((ab.low_seconds - a.low_seconds - b.low_seconds).abs() < 1e-12);
+        assert!(
+            (ab.high_seconds - (a.high_seconds + b.high_seconds - OVERHEAD_SECONDS)).abs() < 1e-12
+        );
+        assert_eq!(ab.detail, "(x), then 100 checks (est. 1.0 s)");
+    }
+
+    #[test]
     fn fixed_and_adaptive_estimates_and_their_sum() {
         let fixed = Estimate::new("a", "solves", 10, 0, String::new(), 0.5);
         assert_eq!(
