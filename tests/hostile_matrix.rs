@@ -136,7 +136,7 @@ fn the_older_commands_cells() {
     let huge = d("huge.csv", &format!("{POSE_HEADER}0,0,1e308,0,0,0\n"));
     for cmd in ["ik", "check"] {
         add(case(
-            &format!("class 1 {cmd}: --pose yaw 1e308 echoed short"),
+            format!("class 1 {cmd}: --pose yaw 1e308 echoed short"),
             &[cmd, &p, "--pose", "0,0,5.5,0,0,1e308"],
             2,
             &["--pose", "1e308"],
@@ -144,19 +144,19 @@ fn the_older_commands_cells() {
         .expect("kind", "argument")
         .expect("field", "--pose"));
         add(case(
-            &format!("class 2 {cmd}: a pose CSV with a BOM"),
+            format!("class 2 {cmd}: a pose CSV with a BOM"),
             &[cmd, &p, "--poses", &pbom],
             0,
             &[],
         ));
         add(case(
-            &format!("class 2 {cmd}: quoted cells"),
+            format!("class 2 {cmd}: quoted cells"),
             &[cmd, &p, "--poses", &quoted],
             0,
             &[],
         ));
         add(case(
-            &format!("class 2 {cmd}: roll 400 refused at its line"),
+            format!("class 2 {cmd}: roll 400 refused at its line"),
             &[cmd, &p, "--poses", &roll],
             2,
             &["roll_deg", "roll.csv"],
@@ -164,7 +164,7 @@ fn the_older_commands_cells() {
         .expect("line", 2)
         .expect("field", "roll_deg"));
         add(case(
-            &format!("class 2 {cmd}: z = 1e308 refused at its line"),
+            format!("class 2 {cmd}: z = 1e308 refused at its line"),
             &[cmd, &p, "--poses", &huge],
             2,
             &["huge.csv"],
@@ -172,14 +172,14 @@ fn the_older_commands_cells() {
         .expect("line", 2)
         .expect("field", "z"));
         add(case(
-            &format!("class 3 {cmd}: a missing poses file"),
+            format!("class 3 {cmd}: a missing poses file"),
             &[cmd, &p, "--poses", &out("nope.csv")],
             2,
             &["nope.csv"],
         )
         .expect("kind", "file"));
         add(case(
-            &format!("class 5 {cmd}: no pose given is an argument error"),
+            format!("class 5 {cmd}: no pose given is an argument error"),
             &[cmd, &p],
             2,
             &["--pose"],
