@@ -64,13 +64,16 @@
 //! whatever else failed; `std(u_c) = s_c·√cov(z)_cc`, none for parameters
 //! in an undetermined combination or when `n = rank`.
 
+mod analysis;
 pub mod driver;
 pub mod frames;
 pub mod loss;
 pub mod options;
+mod passes;
 mod problem;
 pub mod result;
 pub mod sanity;
+mod setup;
 mod svd;
 
 pub use driver::identify;
