@@ -324,9 +324,11 @@ pub fn analyse_with_svd(
     }
     let vectors = canonical_basis(&basis);
     let null_space = combinations(&vectors, names, options.coefficient_cutoff);
-    let order = pivot_order(j);
-    let base_columns: Vec<usize> = {
-        let mut b: Vec<usize> = order.into_iter().take(rank).collect();
+    // Full rank: every column is in the base set (no pivoted QR needed).
+    let base_columns: Vec<usize> = if rank == m {
+        (0..m).collect()
+    } else {
+        let mut b: Vec<usize> = pivot_order(j).into_iter().take(rank).collect();
         b.sort_unstable();
         b
     };

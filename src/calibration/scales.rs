@@ -26,7 +26,13 @@ pub fn exact_parameters<M: KinematicModel + ?Sized>(
         .collect()
 }
 
-fn raw_tolerances<M: KinematicModel + ?Sized>(model: &M, tolerances: &Tolerances) -> DVector<f64> {
+/// The tolerance of every parameter of `model` (model order) as
+/// `tolerances` gives it, zeros included (an exactly known parameter:
+/// [`crate::calibration::IdentifyOptions::tolerances`] holds it).
+pub fn raw_tolerances<M: KinematicModel + ?Sized>(
+    model: &M,
+    tolerances: &Tolerances,
+) -> DVector<f64> {
     match model.model_name() {
         "accurate" => tolerances.half_widths(ErrorSource::All),
         _ => DVector::from_fn(model.parameter_count(), |k, _| match k {

@@ -331,28 +331,16 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         )?),
         None => None,
     };
-    let mut free = free_set(&model, &args.free, args.model.model)?;
+    let free = free_set(&model, &args.free, args.model.model)?;
     let scales = parameter_scales(&model, &args.free)?;
-    // A zero tolerance is an exactly known parameter: with the Tikhonov
-    // prior it is held, not given the default scale as prior width.
-    if let (RegulariseArg::Tikhonov, Some(p)) = (args.regularise, &args.free.tolerances) {
-        let t = ToleranceProblem::from_file(p)?;
-        let exact = scales::exact_parameters(&model, &t.tolerances);
-        let names = model.parameter_names();
-        let held: Vec<String> = free
-            .iter()
-            .filter(|k| exact.contains(k))
-            .map(|&k| names[k].clone())
-            .collect();
-        if !held.is_empty() {
-            free.retain(|k| !exact.contains(k));
-            super::warn(&format!(
-                "held at their start values (zero tolerance in {}): {}",
-                p.display(),
-                held.join(", ")
-            ));
-        }
-    }
+    // A zero tolerance is an exactly known parameter: the library holds it.
+    let tolerances = match &args.free.tolerances {
+        Some(p) => Some(scales::raw_tolerances(
+            &model,
+            &ToleranceProblem::from_file(p)?.tolerances,
+        )),
+        None => None,
+    };
     let (lmin, lmax) = (platform.limits().l_min, platform.limits().l_max);
     let limits = MeasurementLimits::for_platform(&platform, model.characteristic_length());
     let units_of = |path: &Path| -> Result<stewart_opt::units::Unit, CliError> {
@@ -459,6 +447,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         },
         max_iterations: args.max_iterations,
         scales: Some(scales.clone()),
+        tolerances,
         frames: args.frames,
         tracker_start,
         target_start,

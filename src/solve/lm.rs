@@ -37,8 +37,19 @@ pub struct LevenbergMarquardt {
     pub step_tolerance: f64,
     /// Damping increases tried in one iteration before the solver stalls.
     pub max_damping_tries: usize,
+    /// A statistical stop for least-squares fits: stop when an accepted
+    /// step moves every unknown by at most this fraction of its standard
+    /// error `σ0·√((JᵀJ)⁻¹)_cc`, `σ0² = ‖r‖²/(rows − unknowns)` (from the
+    /// damped normal matrix of the step, whose inverse is the smaller, so
+    /// the test is the stricter). Where Gauss–Newton converges only
+    /// linearly (a fit whose residual curvature is comparable with `JᵀJ` in
+    /// weakly determined directions), the relative-step test spends
+    /// iterations moving the answer by far less than its uncertainty.
+    /// `None`: off.
+    pub significance: Option<f64>,
     lambda: f64,
     stalled: bool,
+    significant: bool,
     last_step: f64,
     last_gradient: f64,
 }
@@ -53,8 +64,10 @@ impl Default for LevenbergMarquardt {
             gradient_tolerance: 1e-14,
             step_tolerance: 1e-15,
             max_damping_tries: 30,
+            significance: None,
             lambda: f64::NAN,
             stalled: false,
+            significant: true,
             last_step: f64::INFINITY,
             last_gradient: f64::INFINITY,
         }
@@ -93,6 +106,7 @@ where
         self.last_step = f64::INFINITY;
         self.last_gradient = f64::INFINITY;
         self.stalled = false;
+        self.significant = true;
         if !cost.is_finite() {
             return Err(Error::msg(format!(
                 "Levenberg-Marquardt: the residual at the start is not finite ({cost})"
@@ -125,8 +139,8 @@ where
             for k in 0..m.nrows() {
                 m[(k, k)] += self.lambda * a[(k, k)].max(1e-12 * dmax);
             }
-            let step = match m.cholesky() {
-                Some(c) => -c.solve(&g),
+            let (step, chol) = match m.cholesky() {
+                Some(c) => (-c.solve(&g), c),
                 None => {
                     self.lambda *= self.lambda_increase;
                     continue;
@@ -138,6 +152,9 @@ where
             if cn.is_finite() && cn < cost {
                 self.lambda = (self.lambda / self.lambda_decrease).max(1e-15);
                 self.last_step = step.norm();
+                if let Some(t) = self.significance {
+                    self.significant = significant(&step, &chol, cn, j.nrows(), t);
+                }
                 accepted = Some((xn, rn, cn));
                 break;
             }
@@ -168,7 +185,7 @@ where
                 state.get_cost()
             )));
         }
-        if self.last_gradient <= self.gradient_tolerance {
+        if self.last_gradient <= self.gradient_tolerance || !self.significant {
             return TerminationStatus::Terminated(TerminationReason::SolverConverged);
         }
         let xn = state.get_param().map(|p| p.norm()).unwrap_or(0.0);
@@ -177,6 +194,26 @@ where
         }
         TerminationStatus::NotTerminated
     }
+}
+
+/// Whether `step` moves some unknown by more than `fraction` of its
+/// standard error `σ0·√(M⁻¹)_cc` (`M = L·Lᵀ` the damped normal matrix,
+/// `σ0 = cost/√(rows − unknowns)`); `true` (keep iterating) when there is
+/// no redundancy to estimate `σ0` from.
+fn significant(
+    step: &DVector<f64>,
+    chol: &nalgebra::Cholesky<f64, nalgebra::Dyn>,
+    cost: f64,
+    rows: usize,
+    fraction: f64,
+) -> bool {
+    let p = step.len();
+    if rows <= p {
+        return true;
+    }
+    let sigma0 = cost / ((rows - p) as f64).sqrt();
+    let inv = chol.inverse();
+    (0..p).any(|c| step[c].abs() > fraction * sigma0 * inv[(c, c)].max(0.0).sqrt())
 }
 
 #[cfg(test)]

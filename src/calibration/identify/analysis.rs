@@ -41,6 +41,7 @@ pub(super) fn analyse<M: KinematicModel + Clone>(
     problem: &Problem<'_, M>,
     passes: &mut Passes,
     z0: &DVector<f64>,
+    clock: &Profile,
 ) -> Result<Answer, CalibrationError> {
     let options = setup.options;
     let p = problem.unknowns();
@@ -61,6 +62,7 @@ pub(super) fn analyse<M: KinematicModel + Clone>(
             (f, j, svd)
         }
     };
+    clock.mark("analysis: SVD");
     let z = &passes.z;
     // The data Jacobian's rank and null space from the same SVD when it is
     // the one factorised (no prior rows), else from its own.
@@ -80,6 +82,7 @@ pub(super) fn analyse<M: KinematicModel + Clone>(
             &options.observability,
         )?,
     };
+    clock.mark("analysis: observability");
     let faug = problem.with_prior(z, f.clone());
     let step = svd.step(&faug, tol);
     let final_step = step.amax();

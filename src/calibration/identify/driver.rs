@@ -48,8 +48,8 @@ pub fn identify<M: KinematicModel + Clone>(
     let (f0, _) = problem.evaluate(&z0, false)?;
     let before = rms(&(DVector::from_fn(n, |i, _| f0[i] / problem.weights[i])));
     let mut passes = passes::run(&setup, &mut problem, &z0, &mut warnings, &clock)?;
-    let answer = analysis::analyse(&setup, &problem, &mut passes, &z0)?;
-    clock.mark("analysis (rank, step, covariance)");
+    let answer = analysis::analyse(&setup, &problem, &mut passes, &z0, &clock)?;
+    clock.mark("analysis: step, covariance, status");
     analysis::assemble(
         &setup, &problem, passes, answer, before, &z0, warnings, &clock,
     )

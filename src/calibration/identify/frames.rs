@@ -320,6 +320,7 @@ pub fn identification_jacobian_with_frames<M: KinematicModel + Clone>(
             start: Default::default(),
             count: 12,
         }),
+        cache: Default::default(),
     };
     let z = DVector::zeros(problem.unknowns());
     Ok(problem.evaluate(&z, true)?.1.unwrap_or_default())

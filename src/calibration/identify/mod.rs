@@ -120,6 +120,7 @@ pub fn identification_jacobian<M: KinematicModel + Clone>(
             .then(|| (Vector3::zeros(), model.characteristic_length() * 1e-3)),
         prior: None,
         frames: None,
+        cache: Default::default(),
     };
     let z = DVector::zeros(problem.unknowns());
     Ok(problem.evaluate(&z, true)?.1.unwrap_or_default())

@@ -40,15 +40,18 @@ pub enum Regularisation {
     /// pass by generalised cross-validation on the linearised problem
     /// (`gcv_lambda` in the `svd` module), and the passes repeated until `λ` settles: the
     /// noise-aware default for rank-deficient sets (132 parameters of the
-    /// accurate model). Parameters with a zero tolerance should be held,
-    /// not given a prior: the CLI leaves them out of the free set
-    /// (`scales::exact_parameters`); a library caller does the same.
+    /// accurate model). Parameters with a zero tolerance are held, not
+    /// given a prior ([`IdentifyOptions::tolerances`]).
     TikhonovGcv,
-    /// Truncated-SVD Gauss–Newton with a noise-aware cutoff: a direction is
-    /// kept when its singular value of the whitened, scaled Jacobian is
-    /// above 1, i.e. when moving the parameters by one scale unit along it
-    /// changes the whitened residual by more than the noise (the noise
-    /// floor of `observe`); recomputed every pass until it settles.
+    /// Truncated-SVD Gauss–Newton with a noise-aware cutoff: the
+    /// directions whose singular value of the whitened, scaled Jacobian is
+    /// above the Tikhonov weight GCV would choose (`gcv_truncation` in the
+    /// `svd` module), on the problem linearised at the start of every
+    /// pass, the passes repeated until it settles: the default of `tsvd`.
+    /// (The previous rule, singular values above 1, truncated too much when
+    /// the noise was estimated — the truncated signal inflated the σ
+    /// estimate, which raised the cutoff — and predicted held-out poses up
+    /// to 1.5× worse than the 42-parameter fit, issue 16 item 5.)
     TruncatedSvdNoise,
 }
 
@@ -65,6 +68,14 @@ pub struct IdentifyOptions {
     pub max_iterations: u64,
     /// Scales of all parameters (model order); `None`: default scales.
     pub scales: Option<DVector<f64>>,
+    /// Tolerances (prior widths) of all parameters (model order), as
+    /// [`super::super::scales::raw_tolerances`] gives them: a parameter
+    /// whose tolerance is exactly 0 is known exactly and is held at its
+    /// start value whatever the free set says (a warning names it), so
+    /// that no prior or default scale is invented for it (issue 16: a
+    /// zero `base_theta` silently became a 1e-3 rad prior); `None`: none
+    /// held. Finite and ≥ 0.
+    pub tolerances: Option<DVector<f64>>,
     /// Relative weight `L` of rotation residuals (length unit per radian)
     /// at the start of the variance-component estimation when neither the
     /// position nor the rotation noise is given; `None`: the model's
@@ -116,6 +127,7 @@ impl Default for IdentifyOptions {
             regularisation: Regularisation::None,
             max_iterations: 50,
             scales: None,
+            tolerances: None,
             rotation_weight: None,
             noise: NoiseModel::default(),
             loss: Loss::Linear,
@@ -147,6 +159,11 @@ impl IdentifyOptions {
         if let Some(s) = &self.scales {
             if s.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
                 return bad("scales", "must be finite and positive".into());
+            }
+        }
+        if let Some(t) = &self.tolerances {
+            if t.iter().any(|v| !(v.is_finite() && *v >= 0.0)) {
+                return bad("tolerances", "must be finite and non-negative".into());
             }
         }
         if let Some(w) = self.rotation_weight {

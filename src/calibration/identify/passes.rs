@@ -5,13 +5,12 @@
 //! [`PASS_TOLERANCE`] (see the module docs of [`super`]).
 
 use super::super::noise::{Channel, NoiseModel};
-use super::super::observability;
 use super::super::tsvd::TruncatedGaussNewton;
 use super::super::CalibrationError;
 use super::driver::{Profile, PASS_TOLERANCE};
 use super::problem::{self, Borrowed, Problem, Recorder};
 use super::setup::Setup;
-use super::svd::{gcv_lambda, leverage_normal, Svd};
+use super::svd::{gcv_lambda, gcv_truncation, leverage_normal, Svd};
 use super::{IdentifyOptions, Loss, Method, Regularisation};
 use crate::model::{KinematicModel, ModelError};
 use crate::solve::LevenbergMarquardt;
@@ -19,6 +18,12 @@ use argmin::core::{observers::ObserverMode, ArgminError, Executor, State, Termin
 use argmin::solver::gaussnewton::GaussNewton;
 use nalgebra::{DMatrix, DVector};
 use std::sync::{Arc, Mutex};
+
+/// The solver's statistical stop: a step below this fraction of every
+/// standard error ends the solve; half the fraction of the status's
+/// convergence test (1e-3, `analysis`), so that the remaining step of a
+/// pass stopped by it passes that test.
+pub(super) const SIGNIFICANCE: f64 = 5e-4;
 
 /// The argmin run of one pass: answer, iterations, termination, failure.
 type Run = (DVector<f64>, u64, Option<TerminationReason>, Option<String>);
@@ -89,7 +94,12 @@ fn solve<M: KinematicModel + Clone>(
         }
         Ok(match (options.regularisation, options.method) {
             (Regularisation::TruncatedSvd { tolerance }, _) => {
-                go!(TruncatedGaussNewton::new(tolerance))
+                // A relative step of 1e-10 is converged (the default 1e-13
+                // is below the round-off of the step on 132 parameters: the
+                // solver then ran to its iteration limit, issue 16 item 3).
+                let mut tgn = TruncatedGaussNewton::new(tolerance);
+                tgn.step_tolerance = 1e-10;
+                go!(tgn)
             }
             (_, Method::GaussNewton) => {
                 let tol = 1e-12 * f0.max(f64::MIN_POSITIVE);
@@ -105,6 +115,12 @@ fn solve<M: KinematicModel + Clone>(
                 // then far below the convergence test on exact data
                 // (quadratic) and far inside the noise on noisy data.
                 lm.step_tolerance = 1e-7;
+                // And stop once a step moves every unknown by less than
+                // SIGNIFICANCE of its standard error: Gauss–Newton
+                // converges only linearly on 132 parameters under a weak
+                // prior (issue 16 item 3: rate 0.83 on Case 2, and the
+                // 50-iteration limit reached in pass 1).
+                lm.significance = Some(SIGNIFICANCE);
                 go!(lm)
             }
         })
@@ -188,7 +204,7 @@ pub(super) fn run<M: KinematicModel + Clone>(
         // pass after which λ moved by more than PASS_TOLERANCE is repeated.
         let mut lambda_change: f64 = 0.0;
         if noise_cut {
-            let cut = noise_cutoff(problem, &state.z)?;
+            let cut = gcv_cutoff(problem, &state.z)?;
             if state.passes > 1 {
                 lambda_change = (cut / state.tol - 1.0).abs();
             }
@@ -270,15 +286,19 @@ pub(super) fn run<M: KinematicModel + Clone>(
     Ok(state)
 }
 
-/// The noise-aware truncation: keep the singular values above 1 of the
-/// whitened Jacobian at `z`, i.e. the relative cutoff `1/σ_1`.
-fn noise_cutoff<M: KinematicModel + Clone>(
+/// The noise-aware truncation on the problem linearised at `z`
+/// (`gcv_truncation`: the singular values above GCV's Tikhonov weight):
+/// the relative cutoff.
+fn gcv_cutoff<M: KinematicModel + Clone>(
     problem: &Problem<'_, M>,
     z: &DVector<f64>,
 ) -> Result<f64, CalibrationError> {
-    let (_, jl) = problem.evaluate(z, true)?;
-    let (sv, _) = observability::svd(&jl.unwrap_or_default())?;
-    Ok((1.0 / sv[0].max(f64::MIN_POSITIVE)).clamp(1e-15, 0.5))
+    let (f, j) = problem.evaluate(z, true)?;
+    let j = j.unwrap_or_default();
+    // b = J·z − f: the data of the linearised problem in the offset from
+    // the start (TSVD leaves the dropped directions at their start values).
+    let b = &j * z - &f;
+    gcv_truncation(&j, &b)
 }
 
 /// GCV's Tikhonov weight `λ` on the problem linearised at `z` (the first

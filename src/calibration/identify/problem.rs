@@ -19,8 +19,34 @@ use std::sync::{Arc, Mutex};
 /// parallel (rayon); fewer are evaluated on the calling thread.
 pub(crate) const PARALLEL_ROWS: usize = 64;
 
-/// One measurement's residuals and (optionally) Jacobian rows.
-type Block = (Vec<f64>, Option<DMatrix<f64>>);
+/// One measurement's residuals, (optionally) Jacobian rows, and the
+/// model's pose by forward kinematics (pose residual).
+type Block = (Vec<f64>, Option<DMatrix<f64>>, Option<Pose>);
+
+/// The forward-kinematics poses of the last evaluation and its unknowns:
+/// the Jacobian at the iterate whose residual was just evaluated (every
+/// accepted Levenberg–Marquardt step) reuses them instead of solving the
+/// forward kinematics again (issue 16 item 7; the poses depend on the
+/// unknowns only, not on the row weights, so a change of weights between
+/// passes keeps them valid). The same solves give the same bits.
+#[derive(Debug, Default)]
+pub(crate) struct FkCache(Mutex<Option<(DVector<f64>, Vec<Option<Pose>>)>>);
+
+impl FkCache {
+    fn get(&self, z: &DVector<f64>) -> Option<Vec<Option<Pose>>> {
+        let guard = self.0.lock().ok()?;
+        match guard.as_ref() {
+            Some((key, poses)) if key == z => Some(poses.clone()),
+            _ => None,
+        }
+    }
+
+    fn put(&self, z: &DVector<f64>, poses: Vec<Option<Pose>>) {
+        if let Ok(mut guard) = self.0.lock() {
+            *guard = Some((z.clone(), poses));
+        }
+    }
+}
 
 /// The measurement frames as unknowns: `G` (pose of {B} in the tracker
 /// frame, `(ρ_g, φ_g)`) and, for full-pose rows, `H` (target frame in {P},
@@ -56,6 +82,8 @@ pub(crate) struct Problem<'a, M> {
     pub prior: Option<(f64, DVector<f64>)>,
     /// Measurement frames as unknowns (after the free parameters and target).
     pub frames: Option<FrameUnknowns>,
+    /// The last evaluation's forward kinematics.
+    pub cache: FkCache,
 }
 
 /// `I + a·K + b·K²` with `K = [φ]×`, `a = ±(1 − cos θ)/θ²`,
@@ -197,21 +225,28 @@ impl<M: KinematicModel + Clone> Problem<'_, M> {
         let target = self.target_point(z);
         let frames_now = self.frame_values(z);
         let p = self.unknowns();
-        let one = |m: &Measurement| self.block(&model, target, frames_now, m, jacobian);
+        let cached = self.cache.get(z);
+        let known = |k: usize| cached.as_ref().and_then(|c| c.get(k).copied().flatten());
+        let one = |(k, m): (usize, &Measurement)| {
+            self.block(&model, target, frames_now, m, jacobian, known(k))
+        };
         // In parallel only where it pays: a measurement's block costs a few
         // µs, rayon's fork and join about as much as a few blocks, and a
         // 28-pose campaign (the seed's Case 2) was no faster on 2 threads.
         let blocks: Result<Vec<Block>, ModelError> = if self.data.len() >= PARALLEL_ROWS {
-            self.data.par_iter().map(one).collect()
+            self.data.par_iter().enumerate().map(one).collect()
         } else {
-            self.data.iter().map(one).collect()
+            self.data.iter().enumerate().map(one).collect()
         };
         let blocks = blocks?;
+        if cached.is_none() {
+            self.cache.put(z, blocks.iter().map(|b| b.2).collect());
+        }
         let n = self.data_rows();
         let mut f = DVector::zeros(n);
         let mut j = jacobian.then(|| DMatrix::zeros(n, p));
         let mut at = 0;
-        for (fb, jb) in &blocks {
+        for (fb, jb, _) in &blocks {
             let per = fb.len();
             for r in 0..per {
                 let w = self.weights[at + r];
@@ -228,7 +263,8 @@ impl<M: KinematicModel + Clone> Problem<'_, M> {
     }
 
     /// The unweighted residual `measured − model` of one measurement
-    /// (rotation rows in radians) and its Jacobian.
+    /// (rotation rows in radians) and its Jacobian; `known` is the model's
+    /// pose by forward kinematics when the cache has it.
     fn block(
         &self,
         model: &M,
@@ -236,7 +272,18 @@ impl<M: KinematicModel + Clone> Problem<'_, M> {
         frames_now: Option<[Vector3<f64>; 4]>,
         m: &Measurement,
         jacobian: bool,
+        known: Option<Pose>,
     ) -> Result<Block, ModelError> {
+        let solve_fk = |start: &Pose| -> Result<Pose, ModelError> {
+            match known {
+                Some(x) => Ok(x),
+                None => Ok(
+                    forward_kinematics(model, &m.readings, Some(start), &self.fk)
+                        .map_err(|e| at_line(m, e))?
+                        .pose,
+                ),
+            }
+        };
         let p = self.unknowns();
         let fo = self.frame_offset();
         match (self.kind, &m.observation) {
@@ -255,16 +302,14 @@ impl<M: KinematicModel + Clone> Problem<'_, M> {
                 } else {
                     None
                 };
-                Ok((f, j))
+                Ok((f, j, None))
             }
             (ResidualKind::Pose, Observation::Pose(measured)) if self.frames.is_some() => {
                 let [rhg, phg, rhh, phh] = frames_now.unwrap_or_default();
                 let g = Pose::new(rhg, Rotation3::new(phg));
                 let h = Pose::new(rhh, Rotation3::new(phh));
                 let start = compose(&compose(&inverse(&g), measured), &inverse(&h));
-                let x = forward_kinematics(model, &m.readings, Some(&start), &self.fk)
-                    .map_err(|e| at_line(m, e))?
-                    .pose;
+                let x = solve_fk(&start)?;
                 let y = compose(&compose(&g, &x), &h);
                 let e = y.deviation_to(measured);
                 let f = e.iter().copied().collect();
@@ -320,12 +365,10 @@ impl<M: KinematicModel + Clone> Problem<'_, M> {
                 } else {
                     None
                 };
-                Ok((f, j))
+                Ok((f, j, Some(x)))
             }
             (ResidualKind::Pose, Observation::Pose(measured)) => {
-                let x = forward_kinematics(model, &m.readings, Some(measured), &self.fk)
-                    .map_err(|e| at_line(m, e))?
-                    .pose;
+                let x = solve_fk(measured)?;
                 let e = x.deviation_to(measured);
                 let f = e.iter().copied().collect();
                 let j = if jacobian {
@@ -341,14 +384,14 @@ impl<M: KinematicModel + Clone> Problem<'_, M> {
                 } else {
                     None
                 };
-                Ok((f, j))
+                Ok((f, j, Some(x)))
             }
             (ResidualKind::Pose, Observation::Position(c)) => {
                 let t = target.unwrap_or_default();
-                let start = model.default_start(&m.readings);
-                let x = forward_kinematics(model, &m.readings, Some(&start), &self.fk)
-                    .map_err(|e| at_line(m, e))?
-                    .pose;
+                let x = match known {
+                    Some(x) => x,
+                    None => solve_fk(&model.default_start(&m.readings))?,
+                };
                 let rt = x.rotation * t;
                 let (rg, qg, phg) = match frames_now {
                     Some([rhg, phg, _, _]) => (*Rotation3::new(phg).matrix(), rhg, phg),
@@ -393,7 +436,7 @@ impl<M: KinematicModel + Clone> Problem<'_, M> {
                 } else {
                     None
                 };
-                Ok((f, j))
+                Ok((f, j, Some(x)))
             }
             (ResidualKind::Inverse, Observation::Position(_)) => Err(ModelError::BadInput(
                 "the inverse residual needs full poses; position-only rows need `residual` pose"

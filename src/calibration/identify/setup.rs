@@ -70,6 +70,7 @@ impl<'a, M: KinematicModel + Clone> Setup<'a, M> {
             target: self.target,
             prior: self.prior.clone(),
             frames: self.frames,
+            cache: Default::default(),
         }
     }
 }
@@ -99,6 +100,28 @@ pub(super) fn prepare<'a, M: KinematicModel + Clone>(
                 "free parameter index {k} out of range or repeated"
             )));
         }
+    }
+    let held_exact = exact_parameters(start, free, options)?;
+    if !held_exact.is_empty() {
+        warnings.push(format!(
+            "held at their start values (zero tolerance: known exactly): {}",
+            held_exact
+                .iter()
+                .map(|&k| names_all[k].as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ));
+    }
+    let free_given: Vec<usize> = free
+        .iter()
+        .copied()
+        .filter(|k| !held_exact.contains(k))
+        .collect();
+    let free: &[usize] = &free_given;
+    if free.is_empty() {
+        return Err(CalibrationError::Selection(
+            crate::model::SelectionError::Empty,
+        ));
     }
     if data.rows.is_empty() {
         return Err(CalibrationError::BadInput(format!(
@@ -204,6 +227,7 @@ pub(super) fn prepare<'a, M: KinematicModel + Clone>(
             target,
             prior: None,
             frames,
+            cache: Default::default(),
         };
         let z = DVector::zeros(pr.unknowns());
         let (_, j) = pr.evaluate(&z, true)?;
@@ -333,6 +357,26 @@ pub(super) fn prepare<'a, M: KinematicModel + Clone>(
         spans,
         channel_of,
     })
+}
+
+/// The parameters of `free` whose tolerance in
+/// [`IdentifyOptions::tolerances`] is exactly 0 (known exactly: held).
+fn exact_parameters<M: KinematicModel>(
+    start: &M,
+    free: &[usize],
+    options: &IdentifyOptions,
+) -> Result<Vec<usize>, CalibrationError> {
+    let Some(t) = &options.tolerances else {
+        return Ok(Vec::new());
+    };
+    if t.len() != start.parameter_count() {
+        return Err(CalibrationError::BadInput(format!(
+            "{} tolerances for {} parameters",
+            t.len(),
+            start.parameter_count()
+        )));
+    }
+    Ok(free.iter().copied().filter(|&k| t[k] == 0.0).collect())
 }
 
 /// Without regularisation, fewer residual rows than unknowns: the error

@@ -114,8 +114,13 @@ pub(super) fn chi2_999(d: usize) -> f64 {
 /// invariant to a common scale of the rows), so it also serves where the
 /// noise is being estimated.
 pub(super) fn gcv_lambda(j: &DMatrix<f64>, b: &DVector<f64>) -> Result<f64, CalibrationError> {
-    let n = j.nrows() as f64;
     let svd = Svd::new(j)?;
+    Ok(gcv_lambda_of(&svd, j.nrows(), b)?.0)
+}
+
+/// [`gcv_lambda`] from the SVD of the `rows`-row `J`, with `s_1`.
+fn gcv_lambda_of(svd: &Svd, rows: usize, b: &DVector<f64>) -> Result<(f64, f64), CalibrationError> {
+    let n = rows as f64;
     let beta: Vec<f64> = (0..svd.s.len()).map(|i| svd.u.column(i).dot(b)).collect();
     let outside = (b.norm_squared() - beta.iter().map(|v| v * v).sum::<f64>()).max(0.0);
     let gcv = |lambda: f64| -> f64 {
@@ -164,7 +169,26 @@ pub(super) fn gcv_lambda(j: &DMatrix<f64>, b: &DVector<f64>) -> Result<f64, Cali
             lo = a;
         }
     }
-    Ok((0.5 * (lo + hi)).exp())
+    Ok(((0.5 * (lo + hi)).exp(), s1))
+}
+
+/// The truncated-SVD cutoff of the noise-aware default: keep the
+/// directions whose singular value is above GCV's Tikhonov weight `λ`
+/// ([`gcv_lambda`]) of the same problem, i.e. those whose Tikhonov filter
+/// factor `s²/(s² + λ²)` would be above ½ (the classical correspondence of
+/// the two regularisations, Hansen, *Rank-deficient and discrete ill-posed
+/// problems*, §4.4). Returned as the relative threshold `λ/s_1`.
+///
+/// Tried and rejected on the seeds of `tests/identify_regularised.rs`
+/// (issue 16 item 5): GCV over the truncation index itself (kept too few
+/// directions: 1.47× worse than the 42-parameter fit on one seed), the
+/// same with a weighted GCV (factor 0.7–1.6 on `k`), and the previous
+/// rule, singular values above 1 of the whitened Jacobian (the truncated
+/// signal inflated the estimated σ, which raised the cutoff: up to 1.5×).
+pub(super) fn gcv_truncation(j: &DMatrix<f64>, b: &DVector<f64>) -> Result<f64, CalibrationError> {
+    let svd = Svd::new(j)?;
+    let (lambda, s1) = gcv_lambda_of(&svd, j.nrows(), b)?;
+    Ok((lambda / s1).clamp(1e-15, 0.999))
 }
 
 /// Smallest ratio `min L_ii² / max L_ii²` of the Cholesky factor of `JᵀJ`
@@ -231,6 +255,31 @@ mod tests {
             );
         }
         assert!(lam > 1e-4 && lam < 10.0, "{lam}");
+    }
+
+    /// The truncation keeps exactly the singular values above GCV's
+    /// Tikhonov weight (a second method: nalgebra's SVD).
+    #[test]
+    fn gcv_truncation_keeps_the_values_above_gcv_lambda() {
+        let (n, p) = (60, 12);
+        let j = DMatrix::from_fn(n, p, |r, c| {
+            ((r * 13 + c * 7) as f64 * 0.21).sin() * 0.3f64.powi(c as i32)
+        });
+        let x = DVector::from_fn(p, |i, _| 1.0 / (1.0 + i as f64));
+        let noise = DVector::from_fn(n, |r, _| 1e-3 * ((r * 31) as f64 * 1.7).cos());
+        let b = &j * &x + noise;
+        let cut = gcv_truncation(&j, &b).unwrap();
+        let lambda = gcv_lambda(&j, &b).unwrap();
+        let sv = j.clone().svd(false, false).singular_values;
+        let s1 = sv.max();
+        assert!(
+            (cut * s1 - lambda).abs() <= 1e-12 * lambda,
+            "{cut} {lambda}"
+        );
+        let kept = sv.iter().filter(|&&s| s > cut * s1).count();
+        let above = sv.iter().filter(|&&s| s > lambda).count();
+        assert_eq!(kept, above);
+        assert!(kept > 1 && kept < p, "{kept}: the test should truncate");
     }
 
     #[test]
