@@ -217,8 +217,10 @@ fn observe_json_has_the_issue_keys() {
 /// A pass of the noise estimation that reaches the iteration limit ends the
 /// passes; the answer's status is judged by its remaining step, but the run
 /// says that the noise was not re-estimated to its tolerance (the shipped
-/// 132-parameter Case 2 run: the first pass takes all 50 iterations). With
-/// the noise given there are no passes and no such warning.
+/// 132-parameter Case 2 run with `--max-iterations 5`). With the default
+/// limit every pass converges within it, the noise estimated or given
+/// (issue 16 item 3: the first pass took all 50 iterations before the
+/// solver's statistical stop), exit 0.
 #[test]
 fn a_noise_pass_stopped_by_the_iteration_limit_is_said() {
     let base = [
@@ -240,20 +242,31 @@ fn a_noise_pass_stopped_by_the_iteration_limit_is_said() {
         let mut args = base.to_vec();
         args.extend_from_slice(extra);
         let (code, stdout, stderr) = run(&args);
-        assert_eq!(code, 0, "{stdout}{stderr}");
         let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+        let v = if v["result"].is_object() {
+            &v["result"]
+        } else {
+            &v
+        };
         let w = v["warnings"].as_array().unwrap();
-        w.iter().any(|s| {
+        let limit = w.iter().any(|s| {
             s.as_str()
                 .unwrap()
-                .contains("reached the iteration limit (50)")
-        })
+                .contains("of the noise estimation reached the iteration limit")
+        });
+        (code, limit, format!("{stdout}{stderr}"))
     };
-    assert!(warned(&[]));
-    assert!(!warned(&[
+    let (code, limit, out) = warned(&[]);
+    assert_eq!(code, 0, "{out}");
+    assert!(!limit, "{out}");
+    let (_, limit, out) = warned(&["--max-iterations", "5"]);
+    assert!(limit, "{out}");
+    let (code, limit, out) = warned(&[
         "--noise-position",
         "1.1547e-4",
         "--noise-rotation-deg",
-        "0.016454"
-    ]));
+        "0.016454",
+    ]);
+    assert_eq!(code, 0, "{out}");
+    assert!(!limit, "{out}");
 }
