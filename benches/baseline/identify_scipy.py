@@ -12,10 +12,15 @@ Only `least_squares` itself is timed for scipy (no imports, no file
 reading); the CLI is timed as a whole process (start, parsing, solve,
 output) with `--no-report --json`.
 
-    python3 benches/baseline/identify_scipy.py [path/to/stewart-opt] [runs]
+    python3 benches/baseline/identify_scipy.py [path/to/stewart-opt] [runs] [other/stewart-opt ...]
 
-Prints one JSON object: medians (ms), the ratio and the parameter errors
-of both fits against problems/calibration_case2/truth.toml.
+Prints one JSON object: medians and minima (ms), the ratios and the
+parameter errors of both fits against problems/calibration_case2/truth.toml.
+The runs are interleaved (one scipy call, then one process of each command,
+repeated), so that a change of the machine's load hits all alike; besides
+the default identify (noise estimated) each binary also runs with the noise
+given (one pass) and as a bare `platform --json` process, and `/bin/true`
+is timed the same way (the cost of starting any process from Python).
 """
 import json
 import os
@@ -134,32 +139,45 @@ def make(q_m, r_m, d):
 def main():
     u0, q, r, d, truth = load()
     residual, jacobian = make(q, r, d)
-    times, res = [], None
+    exes = [EXE] + sys.argv[3:]
+    given = ["--noise-position", "0.0001155", "--noise-rotation-deg", "0.016454"]
+    cmds = {"/bin/true": ["/bin/true"]}
+    for i, exe in enumerate(exes):
+        tag = "" if i == 0 else f"[{i}] "
+        cmds[f"{tag}identify"] = [exe, "identify", PLATFORM, DATA, "--no-report", "--json"]
+        cmds[f"{tag}identify, noise given"] = cmds[f"{tag}identify"] + given
+        cmds[f"{tag}platform --json"] = [exe, "platform", PLATFORM, "--json"]
+    times = {"scipy": []}
+    times.update({k: [] for k in cmds})
+    res, docs = None, {}
     for _ in range(RUNS):
         t0 = time.perf_counter()
         res = least_squares(residual, u0, jac=jacobian, method="lm", xtol=1e-12, ftol=1e-12)
-        times.append(time.perf_counter() - t0)
-    cli, doc = [], None
-    cmd = [EXE, "identify", PLATFORM, DATA, "--no-report", "--json"]
-    for _ in range(RUNS):
-        t0 = time.perf_counter()
-        out = subprocess.run(cmd, capture_output=True, text=True)
-        cli.append(time.perf_counter() - t0)
-        doc = json.loads(out.stdout)
+        times["scipy"].append(time.perf_counter() - t0)
+        for k, cmd in cmds.items():
+            t0 = time.perf_counter()
+            out = subprocess.run(cmd, capture_output=True, text=True)
+            times[k].append(time.perf_counter() - t0)
+            if k.endswith("identify"):
+                docs[k] = json.loads(out.stdout)
     names = [f"{c}{i}{x}" for c in "bp" for i in range(1, 7) for x in "xyz"] + [f"off{i}" for i in range(1, 7)]
-    ours = np.array([doc["parameters"][n] for n in names])
-    ms = lambda v: 1e3 * float(np.median(v))
+    med = {k: 1e3 * float(np.median(v)) for k, v in times.items()}
+    mins = {k: 1e3 * float(np.min(v)) for k, v in times.items()}
     print(json.dumps({
         "data": os.path.relpath(DATA, ROOT),
         "runs": RUNS,
-        "scipy_least_squares_lm_ms": ms(times),
+        "binaries": exes,
         "scipy_nfev": int(res.nfev),
         "scipy_status": int(res.status),
-        "cli_end_to_end_ms": ms(cli),
-        "cli_status": doc["status"],
-        "ratio_cli_over_scipy": ms(cli) / ms(times),
-        "parameter_error_in": {"scipy_unweighted": 12 * float(np.linalg.norm(res.x - truth)),
-                               "stewart_opt": 12 * float(np.linalg.norm(ours - truth))},
+        "median_ms": med,
+        "min_ms": mins,
+        "ratio_to_scipy_median": {k: med[k] / med["scipy"] for k in med},
+        "ratio_to_scipy_min": {k: mins[k] / mins["scipy"] for k in mins},
+        "status": {k: d["status"] for k, d in docs.items()},
+        "iterations": {k: d["iterations"] for k, d in docs.items()},
+        "parameter_error_in": dict(
+            {"scipy_unweighted": 12 * float(np.linalg.norm(res.x - truth))},
+            **{k: 12 * float(np.linalg.norm(np.array([d["parameters"][n] for n in names]) - truth)) for k, d in docs.items()}),
     }, indent=2))
 
 
