@@ -6,9 +6,9 @@
 use super::super::noise::{Channel, NoiseModel};
 use super::super::observability::{self, Observability};
 use super::super::CalibrationError;
-use super::driver::{rms, Profile};
 use super::passes::Passes;
 use super::problem::Problem;
+use super::profile::Profile;
 use super::setup::Setup;
 use super::svd::{chi2_999, Svd};
 use super::{
@@ -19,6 +19,15 @@ use crate::model::KinematicModel;
 use crate::pose::Pose;
 use argmin::core::TerminationReason;
 use nalgebra::DVector;
+
+/// RMS of a vector (0 when empty).
+pub(super) fn rms(f: &DVector<f64>) -> f64 {
+    if f.is_empty() {
+        0.0
+    } else {
+        f.norm() / (f.len() as f64).sqrt()
+    }
+}
 
 /// The answer's analysis: residual, SVD, observability, step, statistics
 /// and status.

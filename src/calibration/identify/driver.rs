@@ -6,24 +6,13 @@
 
 use super::super::measurements::Measurements;
 use super::super::CalibrationError;
+use super::analysis::rms;
 use super::{analysis, passes, setup, Identification, IdentifyOptions};
 use crate::model::KinematicModel;
 use nalgebra::DVector;
 
-pub(super) fn rms(f: &DVector<f64>) -> f64 {
-    if f.is_empty() {
-        0.0
-    } else {
-        f.norm() / (f.len() as f64).sqrt()
-    }
-}
-
-/// The variance-component / IRLS passes stop when no σ and no robust
-/// weight changed by more than this (relative) in the last pass: a 3 %
-/// error in a σ changes the standard errors by 1.5 % and moves the answer
-/// by a small fraction of them (issue 16 item 7: the passes were half of
-/// the time; at 1e-3 they took a pass or two more for no visible gain).
-pub const PASS_TOLERANCE: f64 = 0.03;
+pub use super::passes::PASS_TOLERANCE;
+pub use super::profile::Profile;
 
 /// Identify the parameters `free` (model indices) of `start` from `data`.
 ///
@@ -53,31 +42,4 @@ pub fn identify<M: KinematicModel + Clone>(
     analysis::assemble(
         &setup, &problem, passes, answer, before, &z0, warnings, &clock,
     )
-}
-
-/// Timing of the driver's phases on stderr when the environment variable
-/// `STEWART_OPT_PROFILE` is set (profiling without a profiler; off, it
-/// costs one environment look-up a run).
-#[doc(hidden)]
-pub struct Profile(Option<std::cell::Cell<std::time::Instant>>);
-
-impl Profile {
-    pub fn start() -> Profile {
-        Profile(
-            std::env::var_os("STEWART_OPT_PROFILE")
-                .map(|_| std::cell::Cell::new(std::time::Instant::now())),
-        )
-    }
-
-    /// Print the time since the last mark under `what`.
-    pub fn mark(&self, what: &str) {
-        if let Some(t) = &self.0 {
-            let now = std::time::Instant::now();
-            eprintln!(
-                "profile: identify {what}: {:.3} ms",
-                (now - t.get()).as_secs_f64() * 1e3
-            );
-            t.set(now);
-        }
-    }
 }

@@ -71,6 +71,7 @@ pub mod loss;
 pub mod options;
 mod passes;
 mod problem;
+mod profile;
 pub mod result;
 pub mod sanity;
 mod setup;

@@ -7,8 +7,8 @@
 use super::super::noise::{Channel, NoiseModel};
 use super::super::tsvd::TruncatedGaussNewton;
 use super::super::CalibrationError;
-use super::driver::{Profile, PASS_TOLERANCE};
 use super::problem::{self, Borrowed, Problem, Recorder};
+use super::profile::Profile;
 use super::setup::Setup;
 use super::svd::{gcv_lambda, gcv_truncation, leverage_normal, Svd};
 use super::{IdentifyOptions, Loss, Method, Regularisation};
@@ -18,6 +18,13 @@ use argmin::core::{observers::ObserverMode, ArgminError, Executor, State, Termin
 use argmin::solver::gaussnewton::GaussNewton;
 use nalgebra::{DMatrix, DVector};
 use std::sync::{Arc, Mutex};
+
+/// The variance-component / IRLS passes stop when no σ and no robust
+/// weight changed by more than this (relative) in the last pass: a 3 %
+/// error in a σ changes the standard errors by 1.5 % and moves the answer
+/// by a small fraction of them (issue 16 item 7: the passes were half of
+/// the time; at 1e-3 they took a pass or two more for no visible gain).
+pub const PASS_TOLERANCE: f64 = 0.03;
 
 /// The solver's statistical stop: a step below this fraction of every
 /// standard error ends the solve; half the fraction of the status's
