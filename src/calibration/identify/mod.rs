@@ -64,13 +64,17 @@
 //! whatever else failed; `std(u_c) = s_c·√cov(z)_cc`, none for parameters
 //! in an undetermined combination or when `n = rank`.
 
+mod analysis;
 pub mod driver;
 pub mod frames;
 pub mod loss;
 pub mod options;
+mod passes;
 mod problem;
+mod profile;
 pub mod result;
 pub mod sanity;
+mod setup;
 mod svd;
 pub mod work;
 
@@ -119,6 +123,7 @@ pub fn identification_jacobian<M: KinematicModel + Clone>(
             .then(|| (Vector3::zeros(), model.characteristic_length() * 1e-3)),
         prior: None,
         frames: None,
+        cache: Default::default(),
     };
     let z = DVector::zeros(problem.unknowns());
     Ok(problem.evaluate(&z, true)?.1.unwrap_or_default())
