@@ -136,7 +136,8 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
                 json!({ "start": l.start_index, "variables": vals,
                         "volume": l.final_volume.volume, "volume_error": l.final_volume.volume_error,
                         "frozen_rule_volume": l.volume,
-                        "stop": l.stop, "iterations": l.iterations, "violation": l.violation })
+                        "stop": l.stop, "iterations": l.iterations, "violation": l.violation,
+                        "dominated_by": l.dominated_by })
             })
             .collect();
         print_json(&json!({
@@ -218,11 +219,23 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     }
     if let Some(c) = &result.sensitivity {
         println!(
-            "  check: {} relaxed by {:.4}: predicted {:+.4}, re-solve {:+.4} ± {:.1e} {u}^3",
-            c.name, c.relaxation, c.predicted, c.actual, c.actual_error
+            "  check: {} relaxed by {:.4}: predicted {:+.4}, re-solve {:+.4} ± {:.1e} {u}^3 (warm re-solve: {} iterations, stop {})",
+            c.name, c.relaxation, c.predicted, c.actual, c.actual_error, c.iterations, c.stop.as_str()
         );
     }
-    println!("local optima: {}", result.local_optima.len());
+    let pruned = result
+        .local_optima
+        .iter()
+        .filter(|l| l.dominated_by.is_some())
+        .count();
+    if pruned > 0 {
+        println!(
+            "local optima: {} ({pruned} stopped early: their checked volume was clearly below another start's)",
+            result.local_optima.len()
+        );
+    } else {
+        println!("local optima: {}", result.local_optima.len());
+    }
     if let Some(f) = &front {
         println!("trade-off front against {}:", f.against);
         for (k, p) in f.points.iter().enumerate() {

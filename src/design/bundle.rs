@@ -14,7 +14,7 @@
 //! as in Lukšan & Vlček's variable-metric bundle method for nonconvex
 //! functions), with the same constraints, BFGS metric, SOC trust region and
 //! acceptance test. When the min-norm measure at `ε` is below its
-//! tolerance, `ε` shrinks by 10 down to `ε_min`; below the tolerance at
+//! tolerance, `ε` shrinks by 10 down to the final radius (`ε_min`, or the volume's resolution radius if larger: see `LocalRun::resolution` in `scp.rs`); below the tolerance at
 //! `ε_min` the run stops `nonsmooth_stationary` (converged, with the
 //! measure). Otherwise the trust region collapsing (`trust_region_collapsed`,
 //! with the measure stated) or the iteration limit stops it, and the status
@@ -87,10 +87,15 @@ pub(super) enum SampleError {
 /// The gradient sample at `s` with radius `eps`: the gradients of
 /// `f = −V/V₀` (scaled) at `s` and at `m` sampled points (same frozen rule;
 /// `m = 0` means `2n`), and the nonsmooth stationarity measure with the
-/// ε-active constraints' cone ([`super::stationarity`], tolerance `tol`). A
-/// constraint is ε-active when its linearisation reaches zero inside the
-/// ε-ball (`c_j ≤ ε‖∇c_j‖`, a bound within `ε`, a linear constraint's slack
-/// within `ε‖a‖`); `hard` are the bound and linear rows at `s`.
+/// active constraints' cone ([`super::stationarity`], tolerance `tol`). A
+/// constraint is active when its linearisation reaches zero inside the
+/// ball of radius `δ = max(active, ε)` (`c_j ≤ δ‖∇c_j‖`, a bound within
+/// `δ`, a linear constraint's slack within `δ‖a‖`); `hard` are the bound
+/// and linear rows at `s`. The optimiser takes `active` = its bundle trust
+/// radius (at most `ε₀`): a constraint that blocks every step the trust
+/// region allows is active for the test, so that a design creeping along a
+/// constraint a trust radius away is not called non-stationary for ever;
+/// the volume such a constraint leaves is at most `‖g‖·δ` (relative).
 #[allow(clippy::too_many_arguments)]
 pub(super) fn sample(
     ev: &Evaluator,
@@ -99,12 +104,13 @@ pub(super) fn sample(
     hard: &[Row],
     rule: &FrozenRule,
     v0: f64,
-    eps: f64,
+    (eps, active): (f64, f64),
     (m, tol): (usize, f64),
     seed: u64,
     extra: &[BundlePoint],
 ) -> Result<(Stationarity, Vec<BundlePoint>), SampleError> {
     let n = ev.n();
+    let delta = active.max(eps);
     let m = if m == 0 { 2 * n } else { m };
     let vars: Vec<_> = ev.problem.variables.iter().map(|v| v.var).collect();
     let pts: Vec<Vec<f64>> = ball_samples(s, eps, m, seed)
@@ -148,25 +154,25 @@ pub(super) fn sample(
     let mut kinds = Vec::new();
     for ((j, (c, g)), id) in e.cons.iter().zip(&e.cons_grad).enumerate().zip(&ev.ids) {
         let gn = g.iter().map(|x| x * x).sum::<f64>().sqrt();
-        if *c <= eps * gn + 1e-9 {
+        if *c <= delta * gn + 1e-9 {
             normals.push(g.iter().map(|x| -x).collect::<Vec<f64>>());
             kinds.push(RowKind::Nonlinear(j, *id));
         }
     }
     // the bound rows come as (Upper(i), Lower(i)) pairs
     for (i, &si) in s.iter().enumerate() {
-        if si <= eps {
+        if si <= delta {
             normals.push(hard[2 * i + 1].a.clone());
             kinds.push(hard[2 * i + 1].kind);
         }
-        if si >= 1.0 - eps {
+        if si >= 1.0 - delta {
             normals.push(hard[2 * i].a.clone());
             kinds.push(hard[2 * i].kind);
         }
     }
     for r in hard.iter().filter(|r| matches!(r.kind, RowKind::Linear(_))) {
         let an = r.a.iter().map(|x| x * x).sum::<f64>().sqrt();
-        if r.b <= eps * an + 1e-12 {
+        if r.b <= delta * an + 1e-12 {
             normals.push(r.a.clone());
             kinds.push(r.kind);
         }

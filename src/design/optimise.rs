@@ -95,19 +95,35 @@ pub fn optimise(
     let starts = scp::starts(problem, problem.solver.starts, problem.solver.seed);
     progress.set_total((starts.len() * opts.max_iterations) as u64);
     let total = starts.len();
-    let results: Vec<Result<LocalOptimum, DesignError>> = starts
+    // the starts advance in lock-step, one iteration each per round (in
+    // parallel), so that pruning a dominated start is reproducible
+    let mut runs: Vec<Result<scp::LocalRun, DesignError>> = starts
         .par_iter()
         .enumerate()
-        .map(|(k, s)| {
-            let mut done = 0u64;
-            let mut run = scp.start(k, s)?;
-            while !run.done() {
-                if let Some(it) = run.step()? {
-                    done += 1;
+        .map(|(k, s)| scp.start(k, s))
+        .collect();
+    while runs.iter().any(|r| r.as_ref().is_ok_and(|r| !r.done())) {
+        runs.par_iter_mut().enumerate().for_each(|(k, slot)| {
+            let step = match slot {
+                Ok(run) if !run.done() => run.step(),
+                _ => return,
+            };
+            match step {
+                Ok(Some(it)) => {
                     progress.message(&progress_message(k, total, &it));
                     progress.advance(1);
                 }
+                Ok(None) => {}
+                Err(e) => *slot = Err(e),
             }
+        });
+        prune_dominated(&mut runs);
+    }
+    let results: Vec<Result<LocalOptimum, DesignError>> = runs
+        .into_par_iter()
+        .map(|r| {
+            let run = r?;
+            let done = run.history().len() as u64;
             progress.advance(opts.max_iterations as u64 - done.min(opts.max_iterations as u64));
             run.finish()
         })
@@ -166,6 +182,43 @@ pub fn optimise(
         start_platform,
         sensitivity: None,
     })
+}
+
+/// Stop every unfinished start whose checked adaptive volume (at its last
+/// first-order check, [`scp::LocalRun::checked_volume`]) is clearly below
+/// another start's: `V_j + err_j < V_i − err_i`. Its result says
+/// `dominated` and by which start; it saves the refined rule's iterations
+/// of a start that cannot rank first.
+fn prune_dominated(runs: &mut [Result<scp::LocalRun, DesignError>]) {
+    let checked: Vec<Option<(usize, f64)>> = runs
+        .iter()
+        .map(|r| {
+            r.as_ref().ok().and_then(|r| r.checked_volume()).map(|v| {
+                (
+                    r.as_ref().map_or(0, |r| r.start_index()),
+                    v.volume - v.volume_error,
+                )
+            })
+        })
+        .collect();
+    for r in runs.iter_mut().flatten() {
+        if r.done() {
+            continue;
+        }
+        let Some(v) = r.checked_volume() else {
+            continue;
+        };
+        let high = v.volume + v.volume_error;
+        let by = checked
+            .iter()
+            .flatten()
+            .filter(|(k, low)| *k != r.start_index() && *low > high)
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|(k, _)| *k);
+        if let Some(k) = by {
+            r.prune(k);
+        }
+    }
 }
 
 /// The progress line of one iteration: `start k of n, iteration i, volume v`

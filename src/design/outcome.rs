@@ -28,6 +28,10 @@ pub enum StopReason {
     TrustRegionCollapsed,
     /// The iteration limit was reached.
     MaxIterations,
+    /// Stopped early: at its last first-order check its adaptive volume
+    /// (plus its stated error) was below another start's (minus its
+    /// error), so it could not rank first (`dominated_by` names the start).
+    Dominated,
 }
 
 impl StopReason {
@@ -39,6 +43,7 @@ impl StopReason {
             StopReason::NonsmoothStationary => "nonsmooth_stationary",
             StopReason::TrustRegionCollapsed => "trust_region_collapsed",
             StopReason::MaxIterations => "max_iterations",
+            StopReason::Dominated => "dominated",
         }
     }
 
@@ -212,8 +217,39 @@ pub struct LocalOptimum {
     pub stationarity: Stationarity,
     /// Subproblems that clarabel reported only `AlmostSolved`.
     pub almost_solved: usize,
+    /// The start whose volume dominated this one's, when it was stopped
+    /// early for it ([`StopReason::Dominated`]).
+    pub dominated_by: Option<usize>,
+    /// The run's final state, to warm-start a run nearby
+    /// ([`super::scp::Scp::start_warm`]; not reported).
+    #[serde(skip)]
+    pub warm: Option<WarmStart>,
     /// History.
     pub history: Vec<Iteration>,
+}
+
+/// The state a local run ends in, from which a run nearby starts warm
+/// ([`super::scp::Scp::start_warm`]): the BFGS metric, the smooth and
+/// bundle trust radii, the phase, the sampling radius, the bundle's
+/// proximity weight and the size of the final frozen rule.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WarmStart {
+    /// The BFGS metric (scaled variables).
+    pub metric: nalgebra::DMatrix<f64>,
+    /// The smooth trust radius.
+    pub radius: f64,
+    /// Whether the run ended in the nonsmooth (bundle) phase.
+    pub kink: bool,
+    /// The sampling radius it ended at.
+    pub eps: f64,
+    /// The bundle trust radius.
+    pub bradius: f64,
+    /// The bundle's proximity weight.
+    pub prox: f64,
+    /// Polar panels of the final frozen rule.
+    pub panels: usize,
+    /// Azimuths of the final frozen rule.
+    pub azimuth: usize,
 }
 
 /// The nonsmooth stationarity measure at a design, as reported (computed

@@ -69,7 +69,7 @@ pub use super::constraint::{constraint_ids, constraint_names, ConstraintId, Fami
 pub use super::error::{DesignError, SubproblemStatus};
 pub use super::options::ScpOptions;
 pub use super::outcome::{
-    Active, Binding, Iteration, Kkt, LocalOptimum, Margin, StepKind, StopReason,
+    Active, Binding, Iteration, Kkt, LocalOptimum, Margin, StepKind, StopReason, WarmStart,
 };
 pub use super::scaling::Scaling;
 pub use super::starts::starts;
@@ -159,7 +159,7 @@ impl<'a> Scp<'a> {
         e: &Eval,
         rule: &FrozenRule,
         v0: f64,
-        eps: f64,
+        eps: (f64, f64),
         seed: u64,
         extra: &[BundlePoint],
         (start, iteration): (usize, usize),
@@ -225,7 +225,7 @@ impl<'a> Scp<'a> {
             return Err(self.empty_start(x, None));
         }
         Ok(self
-            .sampled(&s, &e, &rule, e.volume, eps, seed, &[], (0, 0))?
+            .sampled(&s, &e, &rule, e.volume, (eps, eps), seed, &[], (0, 0))?
             .0)
     }
 
@@ -295,7 +295,46 @@ impl<'a> Scp<'a> {
             bundle: Vec::new(),
             checks: 0,
             refinements: 0,
+            prox: 1.0,
+            resample: true,
+            unsampled: 0,
+            checked: None,
+            dominated_by: None,
+            floor: o.min_sampling_radius,
         })
+    }
+
+    /// Start a local run from scaled `s0` with the state `warm` of an
+    /// earlier run nearby (the sensitivity re-solve, a front's next point):
+    /// its metric, trust radii, phase, proximity weight and the panels and
+    /// azimuths of its final rule (the rule's centre is found afresh at
+    /// `s0`). The sampling radius restarts one level above the earlier
+    /// run's, so that a certificate is again earned at `ε_min`.
+    pub fn start_warm(
+        &self,
+        start_index: usize,
+        s0: &[f64],
+        warm: &WarmStart,
+    ) -> Result<LocalRun<'_, 'a>, DesignError> {
+        let n = self.ev.n();
+        let o = self.opts;
+        let mut run = self.start(start_index, s0)?;
+        if warm.metric.shape() != (n, n) {
+            return Ok(run);
+        }
+        if warm.panels != run.rule.panels || warm.azimuth != run.rule.azimuth {
+            run.rule.panels = warm.panels;
+            run.rule.azimuth = warm.azimuth;
+            run.e = self.ev.evaluate(&run.s, &run.rule, true)?;
+            run.v0 = run.e.volume;
+        }
+        run.b = warm.metric.clone();
+        run.radius = warm.radius.clamp(o.sampling_radius, o.initial_radius);
+        run.kink = warm.kink;
+        run.eps = (10.0 * warm.eps).min(o.sampling_radius);
+        run.bradius = warm.bradius.clamp(run.eps, o.initial_radius);
+        run.prox = warm.prox;
+        Ok(run)
     }
 
     /// One local run from scaled start `s0`, to its stop.
@@ -376,6 +415,26 @@ pub struct LocalRun<'s, 'a> {
     checks: usize,
     /// The rule was refined (or re-centred) this many times by the checks.
     refinements: usize,
+    /// The bundle phase's proximity weight `u` (its model's metric is
+    /// `u·B`): halved after a step the model under-predicted by more than
+    /// 1.5× that stopped short of the trust region (the smooth phase's BFGS
+    /// metric, inflated by gradient jumps across the kink, held it back),
+    /// doubled (up to 1) after a poor one (Kiwiel's proximity control).
+    prox: f64,
+    /// The next bundle iteration samples the ε-ball afresh (see
+    /// [`LocalRun::step`]).
+    resample: bool,
+    /// Bundle iterations since the last sample.
+    unsampled: usize,
+    /// The adaptive volume of the last check at the design itself.
+    checked: Option<VolumeResult>,
+    /// The final sampling radius: `ε_min`, or the radius within which the
+    /// volume cannot change by more than its tolerance if that is larger
+    /// (at most `ε₀/10`; [`LocalRun::resolution`]).
+    floor: f64,
+    /// The start whose checked volume dominated this one's
+    /// ([`LocalRun::prune`]).
+    dominated_by: Option<usize>,
 }
 
 /// Most checks before a converged stop ([`LocalRun::confirm`]): each
@@ -405,6 +464,57 @@ impl LocalRun<'_, '_> {
     /// The iterations so far.
     pub fn history(&self) -> &[Iteration] {
         &self.history
+    }
+
+    /// The start number.
+    pub fn start_index(&self) -> usize {
+        self.start_index
+    }
+
+    /// The adaptive volume of the last check at the design itself (a
+    /// first-order stop being confirmed), if any.
+    pub fn checked_volume(&self) -> Option<&VolumeResult> {
+        self.checked.as_ref()
+    }
+
+    /// Stop the run as dominated by start `by` (its checked volume is
+    /// clearly larger; see `optimise`).
+    pub fn prune(&mut self, by: usize) {
+        if self.stop.is_none() {
+            self.stop = Some(StopReason::Dominated);
+            self.dominated_by = Some(by);
+        }
+    }
+
+    /// The radius within which a constraint counts as active for the
+    /// stationarity test ([`sample`]): the bundle trust radius, at most
+    /// `ε₀` (the smooth phase's, before the bundle phase).
+    fn active_radius(&self) -> f64 {
+        let r = if self.kink { self.bradius } else { self.radius };
+        r.min(self.scp.opts.sampling_radius)
+    }
+
+    /// The final sampling radius given the gradients of a sample: the
+    /// radius `ε_r = tol_V / max_j ‖∇V(y_j)‖/V` within which the volume
+    /// changes by less than its relative tolerance `tol_V` (the objective's
+    /// own resolution: the orientation box's volume has a kink wherever a
+    /// ray's binding orientation switches, so densely that below `ε_r` the
+    /// sampled hull resolves kinks smaller than the volume's stated error),
+    /// between `ε_min` and `ε₀/10` (at least one shrink of `ε`).
+    fn resolution(&self, sample: &[BundlePoint]) -> f64 {
+        let o = self.scp.opts;
+        let g = sample
+            .iter()
+            .map(|p| p.g.iter().map(|x| x * x).sum::<f64>().sqrt())
+            .fold(0.0, f64::max)
+            * self.v0
+            / self.e.volume.max(1e-300);
+        let r = if g > 0.0 {
+            o.volume_tolerance / g
+        } else {
+            o.min_sampling_radius
+        };
+        r.min(0.1 * o.sampling_radius).max(o.min_sampling_radius)
     }
 
     /// The merit `φ = f + ρ Σ max(0, −c_j)`.
@@ -470,6 +580,7 @@ impl LocalRun<'_, '_> {
         }
         self.checks += 1;
         let c = self.check()?;
+        self.checked = Some(c.adaptive.clone());
         let agree = c.bias <= c.adaptive.volume_error;
         if agree && c.violation <= 1e-9 {
             return Ok(true);
@@ -491,6 +602,7 @@ impl LocalRun<'_, '_> {
         self.e = self.scp.ev.evaluate(&self.s, &self.rule, true)?;
         // another objective: the bundle's values no longer apply
         self.bundle.clear();
+        self.resample = true;
         self.refinements += 1;
         Ok(false)
     }
@@ -518,28 +630,43 @@ impl LocalRun<'_, '_> {
         let viol = self.e.violation();
         let mut measure = None;
         let mut step = StepKind::Smooth;
-        let pieces = if self.kink {
+        let sample_now = self.kink && (self.resample || self.bundle.is_empty());
+        let pieces = if self.kink && !sample_now {
+            // a bundle step on the bundle as it stands (the last good step's
+            // point and gradient are in it): the ε-ball is sampled again
+            // after a null or poor step, every fourth iteration, and always
+            // before a stationarity test
+            self.unsampled += 1;
+            step = StepKind::Bundle;
+            Some(cutting_planes(
+                &self.bundle,
+                &self.s,
+                -self.e.volume / self.v0,
+            ))
+        } else if self.kink {
+            self.unsampled = 0;
             let (st, sample) = scp.sampled(
                 &self.s,
                 &self.e,
                 &self.rule,
                 self.v0,
-                self.eps,
+                (self.eps, self.active_radius()),
                 scp.sample_seed(self.start_index, k),
                 &self.bundle,
                 (self.start_index, k),
             )?;
+            self.floor = self.resolution(&sample);
             self.bundle.extend(sample);
             measure = Some(st.measure);
             if st.stationary && viol <= 1e-9 {
-                let mut last = self.eps <= o.min_sampling_radius * (1.0 + 1e-9);
+                let mut last = self.eps <= self.floor * (1.0 + 1e-9);
                 if last && !self.confirm()? {
                     // the objective or the sample changed: sample again
                     last = false;
                     measure = None;
                 }
                 if !last {
-                    self.eps = (0.1 * self.eps).max(o.min_sampling_radius);
+                    self.eps = (0.1 * self.eps).max(self.floor);
                 }
                 let it = Iteration {
                     iteration: k,
@@ -580,11 +707,17 @@ impl LocalRun<'_, '_> {
             Some(p) => Model::Bundle(p),
             None => Model::Smooth,
         };
+        // the bundle model's metric carries the proximity weight
+        let metric = if self.kink {
+            &self.b * self.prox
+        } else {
+            self.b.clone()
+        };
         let (sub, rows) = scp.subproblem(
             &self.s,
             &self.e,
             self.v0,
-            &self.b,
+            &metric,
             tr,
             model,
             (self.start_index, k),
@@ -604,7 +737,7 @@ impl LocalRun<'_, '_> {
         } else {
             -e.grad.iter().zip(&sub.d).map(|(g, d)| g * d).sum::<f64>() / self.v0
         };
-        let model = linear + 0.5 * (dv.transpose() * &self.b * &dv)[(0, 0)];
+        let model = linear + 0.5 * (dv.transpose() * &metric * &dv)[(0, 0)];
         let rho = o.penalty;
         let pred = self.merit(e) - (-e.volume / self.v0 + model + rho * lin_viol);
         if !self.kink {
@@ -659,12 +792,19 @@ impl LocalRun<'_, '_> {
             } else {
                 &mut self.radius
             };
-            if ratio > 0.75 && dn > 0.9 * *r {
+            let short = dn <= 0.9 * *r;
+            if ratio > 0.75 && !short {
                 *r = (2.0 * *r).min(1.0);
             } else if ratio < 0.25 {
                 *r *= 0.5;
             }
             if self.kink {
+                if ratio > 1.5 && short {
+                    self.prox = (0.5 * self.prox).max(1e-3);
+                } else if ratio < 0.25 {
+                    self.prox = (2.0 * self.prox).min(1.0);
+                }
+                self.resample = ratio < 0.5 || self.unsampled >= 3;
                 self.bundle.push(BundlePoint {
                     y: st.clone(),
                     f: -t.volume / self.v0,
@@ -677,9 +817,11 @@ impl LocalRun<'_, '_> {
             if renewed {
                 // another objective: the bundle's values no longer apply
                 self.bundle.clear();
+                self.resample = true;
             }
             prune(&mut self.bundle, &self.s);
         } else if self.kink {
+            self.resample = true;
             // a null step: the trial's gradient (the piece the model
             // missed) joins the bundle
             if let Some(t) = &trial {
@@ -697,6 +839,7 @@ impl LocalRun<'_, '_> {
             // the smooth model keeps failing: a kink
             self.kink = true;
             self.bradius = self.eps;
+            self.resample = true;
         }
         let it = Iteration {
             iteration: k,
@@ -801,7 +944,7 @@ impl LocalRun<'_, '_> {
                     &self.e,
                     &self.rule,
                     self.v0,
-                    o.min_sampling_radius,
+                    (self.floor, self.active_radius()),
                     scp.sample_seed(self.start_index, self.iterations + 1),
                     &self.bundle,
                     (self.start_index, self.iterations + 1),
@@ -847,6 +990,17 @@ impl LocalRun<'_, '_> {
             kkt,
             stationarity,
             almost_solved: self.almost,
+            dominated_by: self.dominated_by,
+            warm: Some(WarmStart {
+                metric: self.b.clone(),
+                radius: self.radius,
+                kink: self.kink,
+                eps: self.eps,
+                bradius: self.bradius,
+                prox: self.prox,
+                panels: self.rule.panels,
+                azimuth: self.rule.azimuth,
+            }),
             history: self.history,
         })
     }

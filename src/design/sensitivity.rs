@@ -1,7 +1,9 @@
 //! The multipliers' sensitivities checked by one re-solve (issue 18 item 6):
 //! the active bound or budget with the largest predicted gain is relaxed by
 //! 1 % of its scale and the SCP re-run from the optimum (a warm start: the
-//! optimum is feasible for the relaxed problem); the predicted gain
+//! optimum is feasible for the relaxed problem, and the run resumes from
+//! the optimum's metric, trust radii, phase and rule size,
+//! [`super::scp::Scp::start_warm`], so it takes a few iterations); the predicted gain
 //! `multiplier × relaxation` is reported beside the actual one, the
 //! difference of the two adaptive volumes with their stated errors.
 
@@ -34,6 +36,8 @@ pub struct SensitivityCheck {
     pub actual_error: f64,
     /// How the re-solve stopped.
     pub stop: StopReason,
+    /// Its iterations (warm-started from the optimum's state).
+    pub iterations: usize,
     /// Its largest relative violation.
     pub violation: f64,
 }
@@ -104,7 +108,16 @@ pub fn check_sensitivity(
         .into_iter()
         .map(|v| v.clamp(0.0, 1.0))
         .collect();
-    let r = scp.local(0, &s)?;
+    // warm: the optimum's metric, radii, phase and rule size (a few
+    // iterations, not a second design)
+    let mut run = match &best.warm {
+        Some(w) => scp.start_warm(0, &s, w)?,
+        None => scp.start(0, &s)?,
+    };
+    while !run.done() {
+        run.step()?;
+    }
+    let r = run.finish()?;
     Ok(Some(SensitivityCheck {
         name: a.name.clone(),
         binding: a.binding,
@@ -114,6 +127,7 @@ pub fn check_sensitivity(
         actual: r.final_volume.volume - best.final_volume.volume,
         actual_error: r.final_volume.volume_error + best.final_volume.volume_error,
         stop: r.stop,
+        iterations: r.iterations,
         violation: r.violation,
     }))
 }
