@@ -98,7 +98,16 @@ fn a_ridge_optimum_matches_the_dense_grid_and_is_certified_nonsmooth_stationary(
     assert_eq!(r.status, DesignStatus::Solved);
     let st = &l.stationarity;
     assert!(st.stationary && st.measure <= st.tolerance, "{st:?}");
-    assert!(st.epsilon <= ScpOptions::default().min_sampling_radius * (1.0 + 1e-9));
+    // certified at the final radius: `ε_min`, or the volume's resolution
+    // radius (where it cannot change by more than its tolerance) if larger,
+    // at most ε₀/10 (at least one shrink)
+    let d = ScpOptions::default();
+    assert!(
+        st.epsilon >= d.min_sampling_radius * (1.0 - 1e-9)
+            && st.epsilon <= 0.1 * d.sampling_radius * (1.0 + 1e-9),
+        "{st:?}"
+    );
+    assert!(l.history.iter().any(|i| i.step == StepKind::ShrinkEpsilon));
     assert!(st.samples > p.variables.len());
     // the run went through the nonsmooth phase (bundle steps at the kink)
     assert!(l.history.iter().any(|i| i.step == StepKind::Bundle));
