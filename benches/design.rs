@@ -5,57 +5,19 @@
 //! gradient by the shape derivative against one fixed-node volume and
 //! against central differences (2n + 1 fixed-node volumes), n = 7.
 
+mod objective;
+
 use criterion::{criterion_group, criterion_main, Criterion};
+use objective::{differential_evolution, feasible_volume};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use std::hint::black_box;
 use std::path::Path;
-use stewart_opt::design::scp::min_inverse_condition;
 use stewart_opt::design::{optimise, DesignProblem, ScpOptions};
 use stewart_opt::workspace::{
-    find_centre, fixed_node_volume, frames, volume, volume_gradient, DesignVar, FrozenRule,
-    LineOptions, VolumeOptions,
+    find_centre, fixed_node_volume, frames, volume_gradient, DesignVar, FrozenRule, LineOptions,
 };
-
-/// The volume of the design `x` (adaptive quadrature, tolerance 1e-3) when
-/// it meets the linear constraints, the joint gap and the conditioning bound
-/// (sample about its own centre), else `None`: the black-box objective of
-/// the random search and of differential evolution.
-fn feasible_volume(p: &DesignProblem, x: &[f64]) -> Option<f64> {
-    let vars: Vec<DesignVar> = p.variables.iter().map(|v| v.var).collect();
-    let line = p.line_options();
-    let opts = VolumeOptions {
-        boundary: false,
-        ..p.volume_options(1e-3)
-    };
-    if p.linear.iter().any(|l| {
-        l.coefficients
-            .iter()
-            .zip(x)
-            .map(|(a, x)| a * x)
-            .sum::<f64>()
-            > l.max
-    }) {
-        return None;
-    }
-    let d = p.start.with_values(&vars, x);
-    if let Some(g) = p.joint_gap {
-        let (a, b) = d.joint_gaps();
-        if a < g || b < g {
-            return None;
-        }
-    }
-    let pl = d.platform().ok()?;
-    let fr = frames(&pl, &p.objective).ok()?;
-    let c = find_centre(&fr, p.objective.mode, 12, &line)?;
-    if let Some(m) = p.sample_inverse_condition {
-        if min_inverse_condition(&pl, &p.objective, &c, &line) < m {
-            return None;
-        }
-    }
-    Some(volume(&pl, &p.objective, &opts).ok()?.volume)
-}
 
 /// Best feasible volume of `n` uniform random designs in the box (seeded),
 /// each checked against the linear constraints, the joint gap and the
@@ -73,70 +35,6 @@ fn random_search(p: &DesignProblem, n: usize, seed: u64) -> (f64, usize) {
     let results: Vec<Option<f64>> = draws.par_iter().map(|x| feasible_volume(p, x)).collect();
     let feasible = results.iter().flatten().count();
     (results.into_iter().flatten().fold(0.0, f64::max), feasible)
-}
-
-/// Differential evolution (DE/rand/1/bin, F = 0.7, CR = 0.9, written here so
-/// that it runs in the same process and on the same black box) on the same
-/// black-box objective: `pop` designs for `generations` generations (`pop ×
-/// (generations + 1)` evaluations), infeasible designs never replace a
-/// feasible one; the best feasible volume.
-fn differential_evolution(p: &DesignProblem, pop: usize, generations: usize, seed: u64) -> f64 {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let n = p.variables.len();
-    let mut xs: Vec<Vec<f64>> = (0..pop)
-        .map(|_| {
-            p.variables
-                .iter()
-                .map(|v| rng.random_range(v.min..=v.max))
-                .collect()
-        })
-        .collect();
-    let score = |v: Option<f64>| v.unwrap_or(-1.0);
-    let mut fs: Vec<f64> = xs
-        .par_iter()
-        .map(|x| score(feasible_volume(p, x)))
-        .collect();
-    for _ in 0..generations {
-        let trials: Vec<Vec<f64>> = (0..pop)
-            .map(|i| {
-                let pick = |rng: &mut ChaCha8Rng, not: &[usize]| loop {
-                    let k = rng.random_range(0..pop);
-                    if !not.contains(&k) {
-                        break k;
-                    }
-                };
-                let a = pick(&mut rng, &[i]);
-                let b = pick(&mut rng, &[i, a]);
-                let c = pick(&mut rng, &[i, a, b]);
-                let jr = rng.random_range(0..n);
-                (0..n)
-                    .map(|j| {
-                        let v = &p.variables[j];
-                        if j == jr || rng.random_range(0.0..1.0) < 0.9 {
-                            (xs[a][j] + 0.7 * (xs[b][j] - xs[c][j])).clamp(v.min, v.max)
-                        } else {
-                            xs[i][j]
-                        }
-                    })
-                    .collect()
-            })
-            .collect();
-        let ft: Vec<f64> = trials
-            .par_iter()
-            .map(|x| score(feasible_volume(p, x)))
-            .collect();
-        for ((x, f), (t, g)) in xs
-            .iter_mut()
-            .zip(fs.iter_mut())
-            .zip(trials.into_iter().zip(ft))
-        {
-            if g >= *f {
-                *x = t;
-                *f = g;
-            }
-        }
-    }
-    fs.into_iter().fold(0.0, f64::max)
 }
 
 fn bench(c: &mut Criterion) {

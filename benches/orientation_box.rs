@@ -2,7 +2,14 @@
 //! through `set_on_line` (orientations sharing the line's work) against the
 //! plain intersection of every orientation's feasible set, on
 //! `problems/max_volume_box5.toml` (kept apart from `benches/design.rs`,
-//! whose set-up runs whole designs).
+//! whose set-up runs whole designs); and the whole box design by the SCP
+//! against a differential evolution on the same black box (same variables,
+//! bounds, linear row and constraints, each candidate's volume by the
+//! adaptive quadrature), with the 15-pose conditioning sample in place of
+//! the workspace-wide bound (`sample_inverse_condition = 0.05`: the
+//! certified workspace-wide search is too slow for a design yet).
+
+mod objective;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
@@ -87,5 +94,43 @@ fn bench_box(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench_box);
+/// The box design (`max_volume_box5.toml` with the conditioning bound as
+/// the 15-pose sample) by the SCP against differential evolution,
+/// 16 designs × 20 generations (336 black-box volumes); the volumes and the
+/// SCP's status and evaluation count printed to stderr.
+fn bench_box_design(c: &mut Criterion) {
+    use stewart_opt::design::{optimise, ScpOptions};
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/max_volume_box5.toml");
+    let mut p = DesignProblem::from_file(&file).unwrap();
+    p.sample_inverse_condition = p.min_inverse_condition.take();
+    let opts = ScpOptions::for_problem(&p);
+    let t = std::time::Instant::now();
+    let r = optimise(&p, &opts, 1e-3, &()).unwrap();
+    let scp_time = t.elapsed().as_secs_f64();
+    let iterations: usize = r.local_optima.iter().map(|l| l.iterations).sum();
+    let t = std::time::Instant::now();
+    let de = objective::differential_evolution(&p, 16, 20, 7);
+    let de_time = t.elapsed().as_secs_f64();
+    eprintln!(
+        "box design: SCP V = {:.4} ± {:.1e} (status {}, stop {}, {} iterations over {} starts, {:.1} s); differential evolution 16 x 21 = 336 volumes: best V = {de:.4} ({de_time:.1} s)",
+        r.volume.volume,
+        r.volume.volume_error,
+        r.status.as_str(),
+        r.optimum().stop.as_str(),
+        iterations,
+        r.local_optima.len(),
+        scp_time
+    );
+    let mut g = c.benchmark_group("orientation box design");
+    g.sample_size(10);
+    g.bench_function("design max_volume_box5 (sample bound, 4 starts)", |b| {
+        b.iter(|| black_box(optimise(&p, &opts, 1e-3, &()).unwrap().volume.volume))
+    });
+    g.bench_function("differential evolution, 16 x 21 designs", |b| {
+        b.iter(|| black_box(objective::differential_evolution(&p, 16, 20, 7)))
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench_box, bench_box_design);
 criterion_main!(benches);
