@@ -659,7 +659,9 @@ impl LocalRun<'_, '_> {
             self.bundle.extend(sample);
             measure = Some(st.measure);
             if st.stationary && viol <= 1e-9 {
-                let mut last = self.eps <= self.floor * (1.0 + 1e-9);
+                // at the final radius (the resolution radius moves with the
+                // gradient: a shrink by less than 2× is no new level)
+                let mut last = self.eps < 2.0 * self.floor;
                 if last && !self.confirm()? {
                     // the objective or the sample changed: sample again
                     last = false;
