@@ -21,6 +21,7 @@ pub mod select;
 pub mod simulate;
 pub mod study;
 pub mod tsvd;
+pub mod validation;
 
 pub use identify::{
     identification_jacobian, identification_jacobian_with_frames, identify, register, Frames,
@@ -30,6 +31,7 @@ pub use identify::{
 pub use measurements::{Measurement, MeasurementLimits, Measurements, Observation};
 pub use noise::{Channel, NoiseModel};
 pub use observability::{analyse, Observability, ObservabilityOptions};
+pub use validation::{validate, PredictionErrors, Validation};
 
 use crate::model::{ModelError, SelectionError};
 

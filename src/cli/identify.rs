@@ -11,8 +11,9 @@ use stewart_opt::calibration::campaign::Campaign;
 use stewart_opt::calibration::identify::sanity;
 use stewart_opt::calibration::measurements::declared_unit;
 use stewart_opt::calibration::{
-    identify, scales, Frames, Identification, IdentifyOptions, Loss, MeasurementLimits,
-    Measurements, Method, NoiseModel, Observability, Observation, Regularisation, ResidualKind,
+    identify, scales, validate, Identification, IdentifyOptions, Loss, MeasurementLimits,
+    Measurements, Method, NoiseModel, Observability, Observation, PredictionErrors, Regularisation,
+    ResidualKind, Validation,
 };
 use stewart_opt::model::{Model, ParameterKind};
 use stewart_opt::report::identify::{noise_text, parameter_error, IdentifyView};
@@ -553,7 +554,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     }
     let validation = validation_data
         .as_ref()
-        .map(|v| validate(&model, &r, v, &options.fk));
+        .map(|v| validation_json(&validate(&model, &r, v, &options.fk), v));
     let units = platform.units().as_str();
     let kinds = model.parameter_kinds();
     let kind_of = |c: usize| unknown_kind(&r, &kinds, c);
@@ -851,60 +852,23 @@ fn noise_json(r: &Identification<Model>, sources: &NoiseSources) -> Value {
     })
 }
 
-/// Predicted pose errors on held-out rows: the start model (through the
-/// frames registered for it) and the identified model (through the
-/// identified frames).
-fn validate(
-    start: &Model,
-    r: &Identification<Model>,
-    data: &Measurements,
-    fk: &stewart_opt::FkOptions,
-) -> Value {
-    let before_frames = r.frames.map(|_| {
-        stewart_opt::calibration::register(start, data, fk, r.target.unwrap_or_default())
-            .unwrap_or_default()
-    });
-    let errors = |m: &Model, frames: Option<Frames>, target: Option<nalgebra::Vector3<f64>>| {
-        let (mut sp, mut sr, mut ok, mut worst) = (0.0, 0.0, 0usize, 0.0f64);
-        for row in &data.rows {
-            let Ok(x) = m.forward(&row.readings, Some(&m.default_start(&row.readings)), fk) else {
-                continue;
-            };
-            let f = frames.unwrap_or_default();
-            match row.observation {
-                Observation::Pose(y) => {
-                    let p = f.measure(&x.pose);
-                    let e = p.position_distance(&y);
-                    sp += e * e;
-                    sr += p.rotation_distance(&y).powi(2);
-                    worst = worst.max(e);
-                }
-                Observation::Position(c) => {
-                    let t = target.unwrap_or_default();
-                    let q = f.tracker.position
-                        + f.tracker.rotation * (x.pose.position + x.pose.rotation * t);
-                    let e = (q - c).norm();
-                    sp += e * e;
-                    worst = worst.max(e);
-                }
-            }
-            ok += 1;
-        }
-        let n = ok.max(1) as f64;
+/// The `validation` object of the JSON: the held-out rows' predicted pose
+/// errors before and after ([`stewart_opt::calibration::validate`]).
+fn validation_json(v: &Validation, data: &Measurements) -> Value {
+    let errors = |e: &PredictionErrors| {
         json!({
-            "position_rms": (sp / n).sqrt(),
-            "rotation_rms_deg": data.all_poses().then(|| (sr / n).sqrt().to_degrees()),
-            "position_max": worst,
-            "rows": ok,
-            "failed": data.rows.len() - ok,
+            "position_rms": e.position_rms,
+            "rotation_rms_deg": e.rotation_rms.map(f64::to_degrees),
+            "position_max": e.position_max,
+            "rows": e.rows,
+            "failed": e.failed,
         })
     };
-    let before_target = before_frames.map(|f| f.target.position);
     json!({
         "file": data.file.display().to_string(),
-        "rows": data.rows.len(),
-        "before": errors(start, before_frames, before_target.or(Some(nalgebra::Vector3::zeros()))),
-        "after": errors(&r.model, r.frames, r.target),
+        "rows": v.rows,
+        "before": errors(&v.before),
+        "after": errors(&v.after),
     })
 }
 
