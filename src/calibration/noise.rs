@@ -87,6 +87,58 @@ impl Channel {
     }
 }
 
+/// The largest 1σ of a length channel (position, reading) over the
+/// platform's size ([`sigma_range`]).
+pub const MAX_SIGMA_PER_SIZE: f64 = 1.0;
+/// The smallest 1σ of a length channel over the platform's size: below it
+/// the weights `1/σ` of a residual would overflow.
+pub const MIN_SIGMA_PER_SIZE: f64 = 1e-12;
+/// The largest rotation 1σ (degrees).
+pub const MAX_SIGMA_ROTATION_DEG: f64 = 10.0;
+/// The smallest rotation 1σ (degrees).
+pub const MIN_SIGMA_ROTATION_DEG: f64 = 1e-10;
+
+/// The accepted range of a channel's 1σ, for a platform of size `size`
+/// (its longest leg, [`crate::platform::Limits::l_max`], platform unit):
+/// lengths from 1e-12 to 1 times the size (a noise as large as the whole
+/// machine is a typo or a unit slip), rotations from 1e-10° to 10° (the
+/// rotation residual is linearised; no tracker is that bad). In the
+/// channel's unit: platform unit for lengths, degrees for rotations. One
+/// rule for the `--noise-*` flags of every command and the campaign file.
+pub fn sigma_range(channel: Channel, size: f64) -> (f64, f64) {
+    match channel {
+        Channel::Rotation => (MIN_SIGMA_ROTATION_DEG, MAX_SIGMA_ROTATION_DEG),
+        Channel::Position | Channel::Reading => {
+            (MIN_SIGMA_PER_SIZE * size, MAX_SIGMA_PER_SIZE * size)
+        }
+    }
+}
+
+/// Check a 1σ `value` of `channel` (platform unit, degrees for rotations)
+/// against [`sigma_range`]; the message says the range and its unit
+/// (`unit`, the platform's) but not where the value came from.
+pub fn check_sigma(channel: Channel, value: f64, size: f64, unit: Unit) -> Result<f64, String> {
+    let (lo, hi) = sigma_range(channel, size);
+    if value.is_finite() && value >= lo && value <= hi {
+        return Ok(value);
+    }
+    let show = crate::input::show;
+    let range = match channel {
+        Channel::Rotation => format!("from {}° to {}°", show(lo), show(hi)),
+        _ => format!(
+            "from {} to {} {} (1e-12 to 1 times the platform's longest leg)",
+            show(lo),
+            show(hi),
+            unit.as_str()
+        ),
+    };
+    Err(format!(
+        "a 1σ {} noise must be a number {range}, got {}",
+        channel.name(),
+        show(value)
+    ))
+}
+
 /// The channels of the residual rows of one measurement, in row order, for
 /// a residual kind: pose rows `(δp, δr)` = 3 position + 3 rotation, the
 /// inverse residual 6 readings, position-only rows 3 positions.

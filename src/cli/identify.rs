@@ -1,6 +1,7 @@
 //! `stewart-opt identify`: parameter identification from measurements
 //! (chapter 5), and the helpers `observe` shares with it.
 
+use super::noise_args::NoiseArgs;
 use super::{
     build_model, check_new_file, load_platform, print_json, CliError, Global, ModelArgs, ModelKind,
 };
@@ -102,15 +103,8 @@ pub struct Args {
     /// Start of the target's offset in {P}: x,y,z (platform unit).
     #[arg(long, value_name = "X,Y,Z")]
     pub target_offset: Option<String>,
-    /// Position noise per coordinate, 1σ (platform unit); default: estimated from the residuals.
-    #[arg(long, value_name = "S")]
-    pub noise_position: Option<f64>,
-    /// Rotation noise per axis, 1σ (degrees); default: estimated from the residuals.
-    #[arg(long, value_name = "S")]
-    pub noise_rotation_deg: Option<f64>,
-    /// Leg-reading noise, 1σ (platform unit; the inverse residual); default: estimated.
-    #[arg(long, value_name = "S")]
-    pub noise_reading: Option<f64>,
+    #[command(flatten)]
+    pub noise: NoiseArgs,
     /// Campaign file (TOML): `[noise]` position, rotation_deg, reading (1σ, platform unit / degrees) and the measurement file's `units`; the --noise-* and --units flags override it.
     #[arg(long, value_name = "FILE.toml")]
     pub campaign: Option<PathBuf>,
@@ -250,20 +244,15 @@ pub fn spectrum_plot(o: &Observability) -> Plot {
 pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     let clock = stewart_opt::calibration::identify::driver::Profile::start();
     let platform = load_platform(&args.platform)?;
-    for (flag, v) in [
-        ("--noise-position", args.noise_position),
-        ("--noise-rotation-deg", args.noise_rotation_deg),
-        ("--noise-reading", args.noise_reading),
-        ("--loss-scale", Some(args.loss_scale)),
-    ] {
-        if let Some(v) = v {
-            if !(v.is_finite() && v > 0.0 && v < 1e12) {
-                return Err(CliError::Arg {
-                    arg: flag.into(),
-                    message: format!("must be a positive number, got {v}"),
-                });
-            }
-        }
+    // The noise flags by the one range of every command (and the campaign
+    // file's).
+    let flags = args.noise.given(&platform)?;
+    let v = args.loss_scale;
+    if !(v.is_finite() && v > 0.0 && v < 1e12) {
+        return Err(CliError::Arg {
+            arg: "--loss-scale".into(),
+            message: format!("must be a positive number, got {v}"),
+        });
     }
     let tracker_start = match &args.tracker_frame {
         Some(t) => {
@@ -288,7 +277,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         None => nalgebra::Vector3::zeros(),
     };
     let campaign = match &args.campaign {
-        Some(p) => Some(Campaign::from_file(p).map_err(CliError::File)?),
+        Some(p) => Some(Campaign::from_file(p, &platform).map_err(CliError::File)?),
         None => None,
     };
     let file_unit = match &args.units {
@@ -299,11 +288,6 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         None => campaign.and_then(|c| c.units),
     };
     // The noise: a flag overrides the campaign file, channel by channel.
-    let flags = NoiseModel {
-        position: args.noise_position,
-        rotation: args.noise_rotation_deg.map(f64::to_radians),
-        reading: args.noise_reading,
-    };
     let from_file = campaign.map(|c| c.noise).unwrap_or_default();
     let noise = flags.or(&from_file);
     let noise_source = noise_sources(&flags, &from_file, args.campaign.as_deref());

@@ -1,60 +1,63 @@
-//! The measurement-noise flags shared by `observe` and `identify`
-//! (`--noise-position`, `--noise-rotation-deg`, `--noise-reading`, 1σ), as
-//! one clap struct, turned into the library's
-//! [`stewart_opt::calibration::noise::NoiseModel`].
+//! The measurement-noise flags of every command that takes them (`observe`,
+//! `identify`): `--noise-position`, `--noise-rotation-deg`,
+//! `--noise-reading`, 1σ, as one clap struct, checked by the library's one
+//! range ([`stewart_opt::calibration::noise::sigma_range`]) and turned into
+//! its [`stewart_opt::calibration::noise::NoiseModel`].
 
 use super::CliError;
-use stewart_opt::calibration::noise::NoiseModel;
+use stewart_opt::calibration::noise::{check_sigma, Channel, NoiseModel};
 use stewart_opt::units::Unit;
+use stewart_opt::Platform;
 
 /// Per-channel measurement noise, 1σ.
 #[derive(Debug, Clone, Default, clap::Args)]
 pub struct NoiseArgs {
-    /// Position measurement noise, 1σ per coordinate (platform unit). Default for observe: the seed's Case 2 (uniform ±0.0024 in, σ = 0.0024/√3 in).
+    /// Position measurement noise, 1σ per coordinate (platform unit; up to the platform's longest leg). Default: observe takes the seed's Case 2 (uniform ±0.0024 in, σ = 0.0024/√3 in); identify estimates it from the residuals.
     #[arg(long, value_name = "S")]
     pub noise_position: Option<f64>,
-    /// Rotation measurement noise, 1σ per axis (degrees). Default for observe: the seed's Case 2 (uniform ±0.0285°, σ = 0.0285/√3°).
+    /// Rotation measurement noise, 1σ per axis (degrees, 1e-10 to 10). Default: observe takes the seed's Case 2 (uniform ±0.0285°, σ = 0.0285/√3°); identify estimates it from the residuals.
     #[arg(long, value_name = "S")]
     pub noise_rotation_deg: Option<f64>,
-    /// Leg-reading noise, 1σ (platform unit). Default: exact readings.
+    /// Leg-reading noise, 1σ (platform unit; up to the platform's longest leg). Default: observe takes exact readings; identify estimates it (the inverse residual).
     #[arg(long, value_name = "S")]
     pub noise_reading: Option<f64>,
 }
 
-/// Largest accepted σ (platform unit or degrees): anything larger is a typo.
-const MAX_SIGMA: f64 = 1e6;
-
 impl NoiseArgs {
-    /// The channels given (rotation in radians), each checked: finite,
-    /// positive, at most 1e6. `None` where not given.
-    pub fn given(&self) -> Result<NoiseModel, CliError> {
-        let check = |flag: &str, v: Option<f64>| -> Result<Option<f64>, CliError> {
-            match v {
-                Some(s) if !(s.is_finite() && s > 0.0 && s <= MAX_SIGMA) => Err(CliError::Arg {
+    /// The channels given (rotation in radians), each checked against the
+    /// one range for `platform` ([`check_sigma`]); `None` where not given.
+    pub fn given(&self, platform: &Platform) -> Result<NoiseModel, CliError> {
+        let (size, unit) = (platform.limits().l_max, platform.units());
+        let check = |flag: &str, channel: Channel, v: Option<f64>| match v {
+            None => Ok(None),
+            Some(s) => check_sigma(channel, s, size, unit)
+                .map(Some)
+                .map_err(|message| CliError::Arg {
                     arg: flag.to_string(),
-                    message: format!(
-                        "a 1σ noise must be a positive number up to {MAX_SIGMA}, got {s}"
-                    ),
+                    message,
                 }),
-                v => Ok(v),
-            }
         };
         Ok(NoiseModel {
-            position: check("--noise-position", self.noise_position)?,
-            rotation: check("--noise-rotation-deg", self.noise_rotation_deg)?.map(f64::to_radians),
-            reading: check("--noise-reading", self.noise_reading)?,
+            position: check("--noise-position", Channel::Position, self.noise_position)?,
+            rotation: check(
+                "--noise-rotation-deg",
+                Channel::Rotation,
+                self.noise_rotation_deg,
+            )?
+            .map(f64::to_radians),
+            reading: check("--noise-reading", Channel::Reading, self.noise_reading)?,
         })
     }
 
     /// The noise model with the Case 2 default ([`NoiseModel::case2`] in
-    /// `unit`) for the position and rotation channels not given, and the
-    /// names of the channels so defaulted.
+    /// the platform's unit) for the position and rotation channels not
+    /// given, and the names of the channels so defaulted.
     pub fn with_case2_defaults(
         &self,
-        unit: Unit,
+        platform: &Platform,
     ) -> Result<(NoiseModel, Vec<&'static str>), CliError> {
-        let given = self.given()?;
-        let c2 = NoiseModel::case2(unit);
+        let given = self.given(platform)?;
+        let c2 = NoiseModel::case2(platform.units());
         let mut defaulted = Vec::new();
         if given.position.is_none() {
             defaulted.push("position");

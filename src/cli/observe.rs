@@ -177,7 +177,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         });
     }
     let unit = platform.units();
-    let (noise, defaulted) = args.noise.with_case2_defaults(unit)?;
+    let (noise, defaulted) = args.noise.with_case2_defaults(&platform)?;
     let out = args.out.clone().unwrap_or_else(|| {
         PathBuf::from("reports").join(format!("{}_calibration", platform.name()))
     });
