@@ -11,6 +11,13 @@
 //! path is resolved to the longest prefix that names a file module. A
 //! module's `mod.rs`'s `pub use` lines are its façade (the re-exports), not
 //! a dependency of the module on its children, and are not counted as edges.
+//!
+//! Inside the binary (`main.rs` and `cli/`), every `cli/<file>.rs` is its
+//! own node: a command file (one per command) may use only the shared
+//! helpers ([`CLI_HELPERS`]), a helper only other helpers, and a name taken
+//! through `cli/mod.rs`'s re-exports counts as the helper's that defines it.
+//! `main.rs` is the binary's root: it declares `mod cli` and calls
+//! `cli::main`; nothing can import it, so it is left out.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
@@ -43,6 +50,38 @@ const LAYERS: &[(&str, u32)] = &[
     ("cli", 9),
 ];
 
+/// The binary's shared helpers under `cli/`: argument structs, errors,
+/// loading, output checks, printing. Every other `cli/<file>.rs` (except
+/// the dispatch `cli/mod.rs`) is a command file, which may use these and
+/// no other command file.
+const CLI_HELPERS: &[&str] = &[
+    "args",
+    "calibration_args",
+    "cli_error",
+    "flags",
+    "io",
+    "json",
+    "load",
+    "noise_args",
+    "outputs",
+    "print",
+    "progress",
+    "select_args",
+    "values",
+];
+
+/// Whether `path` is a command file of the binary (`cli/ik.rs`), not a
+/// helper or the dispatch.
+fn is_command_file(path: &str) -> bool {
+    match path
+        .strip_prefix("cli/")
+        .and_then(|f| f.strip_suffix(".rs"))
+    {
+        Some(name) => name != "mod" && !name.contains('/') && !CLI_HELPERS.contains(&name),
+        None => false,
+    }
+}
+
 /// One source file: its path under `src/` and its text.
 struct Source {
     path: String,
@@ -50,19 +89,17 @@ struct Source {
 }
 
 /// A file's module path: `workspace/line.rs` → `[workspace, line]`,
-/// `workspace/mod.rs` → `[workspace]`; `main.rs` and `cli/…` are the
-/// binary's (`[cli, …]`), where `crate::` means the binary crate.
+/// `workspace/mod.rs` → `[workspace]`; `cli/…` are the binary's
+/// (`[cli, …]`), where `crate::` means the binary crate; `lib.rs` (and
+/// `main.rs`, the binary's root, left out of the check) are `[]`.
 fn module_of(path: &str) -> Vec<String> {
     let p = path.trim_end_matches(".rs");
     let mut segs: Vec<String> = p.split('/').map(String::from).collect();
     if segs.last().map(|s| s == "mod").unwrap_or(false) {
         segs.pop();
     }
-    if segs == ["lib"] {
+    if segs == ["lib"] || segs == ["main"] {
         return vec![];
-    }
-    if segs == ["main"] {
-        return vec!["cli".into()];
     }
     segs
 }
@@ -326,18 +363,21 @@ fn references(
 
 /// An import the layers forbid, or a circle, as a message.
 fn check(sources: &[Source]) -> Vec<String> {
+    // `main.rs`, the binary's root, shares `[]` with `lib.rs`; nothing can
+    // import it
+    let sources: Vec<&Source> = sources.iter().filter(|s| s.path != "main.rs").collect();
     let layer: BTreeMap<&str, u32> = LAYERS.iter().copied().collect();
     // file modules, by module path
     let files: BTreeMap<Vec<String>, &str> = sources
         .iter()
         .map(|s| (module_of(&s.path), s.path.as_str()))
         .collect();
-    let facades = facades(sources, &files);
+    let facades = facades(&sources, &files);
     let mut problems = Vec::new();
     let mut edges: BTreeMap<&str, BTreeSet<&str>> = BTreeMap::new();
     for src in sources {
         let me = module_of(&src.path);
-        let in_bin = src.path == "main.rs" || src.path.starts_with("cli/");
+        let in_bin = src.path.starts_with("cli/");
         let children: BTreeSet<String> = files
             .keys()
             .filter(|k| k.len() == me.len() + 1 && k[..me.len()] == me[..])
@@ -390,6 +430,23 @@ fn check(sources: &[Source]) -> Vec<String> {
                     let facade = on_use_line && path.len() > me.len() && path[..me.len()] == me[..];
                     if t != src.path && !facade {
                         edges.entry(src.path.as_str()).or_default().insert(t);
+                        // inside the binary: commands use helpers only (the
+                        // dispatch, cli/mod.rs, calls the commands)
+                        if in_bin && src.path != "cli/mod.rs" && is_command_file(t) {
+                            let what = if is_command_file(&src.path) {
+                                "a command file"
+                            } else {
+                                "a helper"
+                            };
+                            let p = format!(
+                                "{}: {what} uses the command file {t} (`{}`): commands may use only the shared helpers (CLI_HELPERS)",
+                                src.path,
+                                path.join("::")
+                            );
+                            if !problems.contains(&p) {
+                                problems.push(p);
+                            }
+                        }
                     }
                 }
             }
@@ -409,7 +466,7 @@ fn check(sources: &[Source]) -> Vec<String> {
 /// `Active` and `Kkt` to `outcome.rs`; a glob maps the `pub` items the child
 /// defines.
 fn facades<'a>(
-    sources: &'a [Source],
+    sources: &[&'a Source],
     files: &BTreeMap<Vec<String>, &'a str>,
 ) -> BTreeMap<&'a str, BTreeMap<String, &'a str>> {
     let text: BTreeMap<&str, String> = sources
@@ -685,6 +742,76 @@ fn the_checker_finds_a_circle_between_files_of_one_module() {
     assert_eq!(p.len(), 1, "{p:?}");
     assert!(
         p[0].contains("model/forward.rs") && p[0].contains("model/kinematic.rs"),
+        "{p:?}"
+    );
+}
+
+#[test]
+fn the_checker_sees_each_cli_file_as_its_own_node() {
+    // the dispatch, its façade of helpers, two commands and two helpers
+    let bin = |ik: &str, fk: &str, print: &str| {
+        vec![
+            src("main.rs", "mod cli;\nfn main() { cli::main() }\n"),
+            src(
+                "cli/mod.rs",
+                "mod cli_error;\nmod fk;\nmod ik;\nmod json;\nmod print;\npub use cli_error::*;\npub use json::print_json;\npub use print::*;\npub struct Global;\npub fn main() { ik::run(); fk::run(); }\n",
+            ),
+            src("cli/cli_error.rs", "pub enum CliError {}\n"),
+            src("cli/json.rs", "pub fn print_json() {}\n"),
+            src("cli/print.rs", print),
+            src("cli/ik.rs", ik),
+            src("cli/fk.rs", fk),
+        ]
+    };
+    // commands using helpers, directly and through the façade: fine
+    let ok = bin(
+        "use super::{print_json, CliError};\npub fn run() {}\n",
+        "use super::print::warn;\nuse crate::cli::json::print_json;\npub fn run() {}\n",
+        "pub fn warn() {}\n",
+    );
+    assert_eq!(check(&ok), Vec::<String>::new());
+    // a command file importing another and back: both named, and the circle
+    let p = check(&bin(
+        "use super::fk::Shared;\npub struct Other;\npub fn run() {}\n",
+        "use super::ik::Other;\npub struct Shared;\npub fn run() {}\n",
+        "pub fn warn() {}\n",
+    ));
+    assert_eq!(p.len(), 3, "{p:?}");
+    assert!(
+        p.iter()
+            .any(|m| m.contains("circle") && m.contains("cli/fk.rs") && m.contains("cli/ik.rs")),
+        "{p:?}"
+    );
+    assert!(
+        p.iter()
+            .any(|m| m.starts_with("cli/ik.rs: a command file uses the command file cli/fk.rs")),
+        "{p:?}"
+    );
+    // one way only is refused too (commands use helpers only)
+    let p = check(&bin(
+        "use super::fk::Shared;\npub fn run() {}\n",
+        "pub struct Shared;\npub fn run() {}\n",
+        "pub fn warn() {}\n",
+    ));
+    assert_eq!(p.len(), 1, "{p:?}");
+    // a helper using a command file
+    let p = check(&bin(
+        "pub struct Other;\npub fn run() {}\n",
+        "pub fn run() {}\n",
+        "use super::ik::Other;\npub fn warn() {}\n",
+    ));
+    assert_eq!(p.len(), 1, "{p:?}");
+    assert!(p[0].contains("cli/print.rs: a helper uses"), "{p:?}");
+    // a command using a name the dispatch itself defines, while the
+    // dispatch calls the command: a circle through cli/mod.rs
+    let p = check(&bin(
+        "use super::Global;\npub fn run() {}\n",
+        "pub fn run() {}\n",
+        "pub fn warn() {}\n",
+    ));
+    assert_eq!(p.len(), 1, "{p:?}");
+    assert!(
+        p[0].contains("circle") && p[0].contains("cli/mod.rs") && p[0].contains("cli/ik.rs"),
         "{p:?}"
     );
 }

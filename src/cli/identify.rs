@@ -1,10 +1,9 @@
 //! `stewart-opt identify`: parameter identification from measurements
 //! (chapter 5), and the helpers `observe` shares with it.
 
+use super::calibration_args::{free_set, null_space_json, parameter_scales, FreeArgs};
 use super::noise_args::NoiseArgs;
-use super::{
-    build_model, check_new_file, load_platform, print_json, CliError, Global, ModelArgs, ModelKind,
-};
+use super::{build_model, check_new_file, load_platform, print_json, CliError, Global, ModelArgs};
 use clap::ValueEnum;
 use serde_json::{json, Map, Value};
 use std::path::{Path, PathBuf};
@@ -18,7 +17,6 @@ use stewart_opt::calibration::{
 };
 use stewart_opt::model::{Model, ParameterKind};
 use stewart_opt::report::identify::{noise_text, parameter_error, IdentifyView};
-use stewart_opt::report::svg::{Mark, Plot, Series};
 use stewart_opt::report::Report;
 use stewart_opt::tolerance::ToleranceProblem;
 use stewart_opt::{KinematicModel, Platform};
@@ -53,17 +51,6 @@ pub enum RegulariseArg {
     Tsvd,
     /// Tikhonov toward nominal, the tolerances (or default scales) as prior widths.
     Tikhonov,
-}
-
-/// Flags shared by `identify` and `observe`: parameters and scales.
-#[derive(Debug, clap::Args)]
-pub struct FreeArgs {
-    /// Parameters to identify: comma-separated names and globs (`b*z,off*`, `leg*.off`; a leading `-` removes). Default: all 42 for --model conventional, the 42 conventional-equivalent ones for --model accurate.
-    #[arg(long, value_name = "SET", allow_hyphen_values = true)]
-    pub free: Option<String>,
-    /// Accuracy problem file (e.g. problems/tolerances.toml) whose tolerances scale the parameters and are the Tikhonov prior; default: the model's default scales.
-    #[arg(long, value_name = "FILE")]
-    pub tolerances: Option<PathBuf>,
 }
 
 #[derive(Debug, clap::Args)]
@@ -137,44 +124,10 @@ pub struct Args {
     pub out_params: Option<PathBuf>,
 }
 
-/// Check a report folder before any work: the one mechanism of
-/// [`stewart_opt::report::OutputDir`] (a folder with a user's files is
-/// refused unless `--force`; call `create` on the result before writing).
-pub fn check_out_dir(
-    dir: &Path,
-    global: Global,
-) -> Result<stewart_opt::report::OutputDir, CliError> {
-    super::output_dir(dir, global)
-}
-
 /// Write `text` to the new file `path` given to `--out-params` (the one
 /// race-free writer, [`super::write_new_file`]).
 pub fn write_new(path: &Path, text: &str) -> Result<(), CliError> {
     super::write_new_file(path, "--out-params", text)
-}
-
-/// The free parameter indices of `--free` (or the model's default).
-pub fn free_set(model: &Model, args: &FreeArgs, kind: ModelKind) -> Result<Vec<usize>, CliError> {
-    let _ = kind;
-    let spec = args
-        .free
-        .clone()
-        .unwrap_or_else(|| model.default_free().to_string());
-    Ok(model.select_parameters(&spec)?)
-}
-
-/// Scales of all parameters: tolerances of `--tolerances` or default scales.
-pub fn parameter_scales(
-    model: &Model,
-    args: &FreeArgs,
-) -> Result<nalgebra::DVector<f64>, CliError> {
-    Ok(match &args.tolerances {
-        Some(p) => {
-            let t = ToleranceProblem::from_file(p)?;
-            scales::from_tolerances(model, &t.tolerances)
-        }
-        None => model.default_scales(),
-    })
 }
 
 /// A value in file units: degrees for angles.
@@ -183,20 +136,6 @@ pub fn shown(kind: ParameterKind, v: f64) -> f64 {
         ParameterKind::Angle => v.to_degrees(),
         _ => v,
     }
-}
-
-/// The null-space combinations, one `{name: coefficient}` object each.
-pub fn null_space_json(o: &Observability) -> Vec<Value> {
-    o.null_space
-        .iter()
-        .map(|c| {
-            let mut m = Map::new();
-            for (n, v) in c {
-                m.insert(n.clone(), json!(v));
-            }
-            Value::Object(m)
-        })
-        .collect()
 }
 
 /// The observability part of the JSON (keys of the issue).
@@ -214,31 +153,6 @@ pub fn observability_json(o: &Observability) -> Value {
         "null_space_text": o.null_space.iter().map(Observability::combination_text).collect::<Vec<_>>(),
         "base_set": o.base_set,
     })
-}
-
-/// Markdown definitions of the indices, for the report.
-pub const INDEX_DEFINITIONS: &str = "Indices of the scaled identification Jacobian J·S (S = parameter scales, so the unknowns are dimensionless), with m parameters, s poses and singular values σ1 ≥ … ≥ σm:\n\n- O1 (Borm–Menq): (σ1·…·σm)^(1/m)/√s — larger is better;\n- O2: σm/σ1, the inverse condition number;\n- O3: σm, the minimum singular value;\n- O4 (noise amplification): σm²/σ1;\n- O5: 1/Σ(1/σi).\n\nRank: number of σi above the threshold (relative tolerance × σ1). Null-space combinations are in scaled units (z = u/scale): moving the parameters along one changes no residual to first order.\n";
-
-/// The singular value spectrum figure (observe now draws its own, with the
-/// noise floor, in report/observe.rs: unused unless identify takes it up).
-#[allow(dead_code)]
-pub fn spectrum_plot(o: &Observability) -> Plot {
-    let pts: Vec<(f64, f64)> = o
-        .singular_values
-        .iter()
-        .enumerate()
-        .map(|(i, s)| ((i + 1) as f64, s.max(1e-20)))
-        .collect();
-    let n = o.singular_values.len() as f64;
-    let t = o.threshold.max(1e-20);
-    Plot::new(
-        "Singular values of the scaled identification Jacobian",
-        "singular value index (1 = largest)",
-        "singular value (scaled units)",
-    )
-    .log_y()
-    .with(Series::points("singular values", pts))
-    .with(Series::new("rank threshold", vec![(1.0, t), (n, t)]).with_mark(Mark::Line))
 }
 
 pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
@@ -297,7 +211,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     let out_dir = if args.no_report {
         None
     } else {
-        Some(check_out_dir(&out, global)?)
+        Some(super::output_dir(&out, global)?)
     };
     if let Some(p) = &args.out_params {
         check_new_file(p, "--out-params")?;

@@ -6,6 +6,7 @@
 
 mod accuracy;
 mod args;
+mod calibration_args;
 mod check;
 mod cli_error;
 mod compensate;
@@ -24,6 +25,7 @@ mod platform;
 mod print;
 mod progress;
 mod select_add;
+mod select_args;
 mod select_poses;
 mod simulate_calibration;
 mod sweep;
@@ -79,7 +81,7 @@ pub enum Command {
     /// Parameter identification from measured poses and readings (chapter 5).
     Identify(identify::Args),
     /// Choose K measurement poses that maximise an observability criterion (sections 5.2-5.3).
-    SelectPoses(select_poses::Args),
+    SelectPoses(select_args::Args),
     /// Leg readings that put the identified platform at target poses (chapter 6).
     Compensate(compensate::Args),
     /// The end-to-end calibration study: simulate, identify, compensate (section 5.3, chapter 6).

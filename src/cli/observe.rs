@@ -3,7 +3,9 @@
 //! (`calibration::pose_set::assess`, `report::observe`); this file parses,
 //! calls and prints.
 
-use super::identify::{free_set, parameter_scales, FreeArgs, INDEX_DEFINITIONS};
+use super::calibration_args::{
+    free_set, null_space_json, parameter_scales, FreeArgs, INDEX_DEFINITIONS,
+};
 use super::noise_args::{describe, NoiseArgs};
 use super::{build_model, load_platform, print_json, CliError, Global, ModelArgs};
 use serde_json::{json, Map, Value};
@@ -89,7 +91,7 @@ fn set_json(a: &Assessment, kinds: &[ParameterKind], recommendation: &str) -> Va
         }
         Value::Object(m)
     };
-    let null_space = super::identify::null_space_json(o);
+    let null_space = null_space_json(o);
     json!({
         "rank": o.rank,
         "effective_rank": p.effective_rank,

@@ -5,7 +5,7 @@
 //! `observe --poses`).
 
 use super::progress::bar;
-use super::select_poses::{criteria_json, input, num, pose_row, show, Args};
+use super::select_args::{check_outputs, criteria_json, input, num, setup, Args, Setup};
 use super::{print_json, write_new_file, CliError, Global};
 use serde_json::json;
 use stewart_opt::calibration::select::{
@@ -14,6 +14,7 @@ use stewart_opt::calibration::select::{
 };
 use stewart_opt::pose::Pose;
 use stewart_opt::poses::POSE_COLUMNS;
+use stewart_opt::report::select::{pose_row, show};
 use stewart_opt::report::svg::{Mark, Plot, Series};
 use stewart_opt::report::Report;
 
@@ -28,13 +29,13 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
             message: "needs --poses EXISTING.csv".into(),
         });
     };
-    let super::select_poses::Setup {
+    let Setup {
         platform,
         criterion,
         copts,
         model,
         free,
-    } = super::select_poses::setup(args)?;
+    } = setup(args)?;
     let (platform, model, free, copts) = (&platform, &model, &free[..], &copts);
     // The one pose reader and its range rules (as ik and check).
     let fixed: Vec<Pose> = super::io::read_pose_rows_for(existing, platform)?
@@ -58,7 +59,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
             ),
         });
     }
-    let (report_dir, report_out) = super::select_poses::check_outputs(args, platform, global)?;
+    let (report_dir, report_out) = check_outputs(args, platform, global)?;
     // Work counted by every factor: candidates × poses of the union.
     stewart_opt::work::check_product(
         "candidate-pose pairs",

@@ -4,7 +4,6 @@
 //! (figures, CSV/JSON data, README.md). Exit 1 (after the output) when our
 //! identification did not converge.
 
-use super::identify::check_out_dir;
 use super::progress::bar;
 use super::{print_json, CliError, Global};
 use serde_json::json;
@@ -40,7 +39,7 @@ pub fn run_cmd(args: &Args, global: Global) -> Result<(), CliError> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("reports").join(&stem));
-    let out_dir = check_out_dir(&out, global)?;
+    let out_dir = super::output_dir(&out, global)?;
     // The work counted by every factor and capped, then estimated from a
     // pilot of the same work.
     problem.check_work()?;
