@@ -63,44 +63,13 @@ pub fn augment(
     let base = information(&all, &fixed_idx);
     let before = criteria(&base, fixed.len());
     // Greedy build-up (regularised D, as `greedy`).
-    let tau = all.iter().map(|b| b.norm_squared()).sum::<f64>() / (all.len() * m.max(1)) as f64;
-    let eps = 1e-8 * tau.max(f64::MIN_POSITIVE);
     let mut in_set = vec![false; all.len()];
     for &i in &fixed_idx {
         in_set[i] = true;
     }
     let pool: Vec<usize> = (0..n).collect();
-    let mut info = &base + DMatrix::identity(m, m) * eps;
-    let mut chosen: Vec<usize> = Vec::with_capacity(add);
-    while chosen.len() < add {
-        let Some(st) = State::new(&all, &ht, info.clone(), Criterion::D) else {
-            break;
-        };
-        let Some((i, _)) = best_of(&pool, |i| {
-            if in_set[i] {
-                f64::NEG_INFINITY
-            } else {
-                st.merit_after(i, 1.0)
-            }
-        }) else {
-            break;
-        };
-        if in_set[i] {
-            break;
-        }
-        in_set[i] = true;
-        chosen.push(i);
-        info.gemm_tr(1.0, &all[i], &all[i], 1.0);
-    }
-    for (i, used) in in_set.iter_mut().enumerate().take(n) {
-        if chosen.len() >= add {
-            break;
-        }
-        if !*used {
-            *used = true;
-            chosen.push(i);
-        }
-    }
+    let info = &base + DMatrix::identity(m, m) * ridge(&all);
+    let mut chosen = build_up(&all, &ht, &pool, &mut in_set, info, add);
     // Exchange: only the added poses may leave.
     let crit = options.criterion;
     let union_info = |set: &[usize]| {

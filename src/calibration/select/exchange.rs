@@ -328,18 +328,44 @@ pub(super) fn best_of(pool: &[usize], f: impl Fn(usize) -> f64 + Sync) -> Option
 pub fn greedy(blocks: &[DMatrix<f64>], count: usize) -> Vec<usize> {
     let m = blocks.first().map(|b| b.ncols()).unwrap_or(0);
     let n = blocks.len();
-    let tau = blocks.iter().map(|b| b.norm_squared()).sum::<f64>() / (n.max(1) * m.max(1)) as f64;
-    let eps = 1e-8 * tau.max(f64::MIN_POSITIVE);
-    let mut info = DMatrix::identity(m, m) * eps;
+    let info = DMatrix::identity(m, m) * ridge(blocks);
     let ht: Vec<DMatrix<f64>> = blocks.iter().map(|b| b.transpose()).collect();
-    let mut chosen = Vec::with_capacity(count);
     let mut in_set = vec![false; n];
-    let Some(mut st) = State::new(blocks, &ht, info.clone(), Criterion::D) else {
-        return (0..count.min(n)).collect();
-    };
     let all: Vec<usize> = (0..n).collect();
-    while chosen.len() < count.min(n) {
-        let Some((i, _)) = best_of(&all, |i| {
+    build_up(blocks, &ht, &all, &mut in_set, info, count.min(n))
+}
+
+/// The ridge `ε` of the greedy build-up's information `εI + Σ HᵢᵀHᵢ`:
+/// 1e-8 of the blocks' mean squared entry, so that the information of
+/// fewer poses than parameters can be factored.
+pub(super) fn ridge(blocks: &[DMatrix<f64>]) -> f64 {
+    let m = blocks.first().map(|b| b.ncols()).unwrap_or(0);
+    let tau = blocks.iter().map(|b| b.norm_squared()).sum::<f64>()
+        / (blocks.len().max(1) * m.max(1)) as f64;
+    1e-8 * tau.max(f64::MIN_POSITIVE)
+}
+
+/// Greedy build-up by the regularised D criterion, the one of
+/// [`greedy`] and of [`super::augment()`]: from the information `info`
+/// (with its [`ridge`], and the poses already in the set), add poses of
+/// `pool` not yet `in_set`, each the one that most increases D, until
+/// `count` are chosen; when the information cannot be factored or no pose
+/// is left that improves it, the first poses of `pool` not in the set fill
+/// up. The chosen indices in order (marked in `in_set`).
+pub(super) fn build_up(
+    blocks: &[DMatrix<f64>],
+    ht: &[DMatrix<f64>],
+    pool: &[usize],
+    in_set: &mut [bool],
+    mut info: DMatrix<f64>,
+    count: usize,
+) -> Vec<usize> {
+    let mut chosen = Vec::with_capacity(count);
+    while chosen.len() < count {
+        let Some(st) = State::new(blocks, ht, info.clone(), Criterion::D) else {
+            break;
+        };
+        let Some((i, _)) = best_of(pool, |i| {
             if in_set[i] {
                 f64::NEG_INFINITY
             } else {
@@ -354,18 +380,14 @@ pub fn greedy(blocks: &[DMatrix<f64>], count: usize) -> Vec<usize> {
         in_set[i] = true;
         chosen.push(i);
         info.gemm_tr(1.0, &blocks[i], &blocks[i], 1.0);
-        match State::new(blocks, &ht, info.clone(), Criterion::D) {
-            Some(s) => st = s,
-            None => break,
-        }
     }
     // fill up (only if the candidates ran out of distinct improvements)
-    for (i, used) in in_set.iter_mut().enumerate() {
-        if chosen.len() >= count.min(n) {
+    for &i in pool {
+        if chosen.len() >= count {
             break;
         }
-        if !*used {
-            *used = true;
+        if !in_set[i] {
+            in_set[i] = true;
             chosen.push(i);
         }
     }
@@ -448,7 +470,9 @@ pub fn exchange_from(
             break;
         };
         let tol = 1e-12 * current.abs().max(1e-300);
-        let (a, r) = if r == a || !(after > current + tol) {
+        // not improved: no larger, or not a number
+        let improved = after > current + tol;
+        let (a, r) = if r == a || !improved {
             // the excursion stalled: try every single swap (Fedorov)
             match st.best_swap(&set, &in_set, current, options.eigen_screen) {
                 Some((j, i, _)) => {

@@ -198,8 +198,8 @@ mod tests {
             }
             let mut best = (0, 0, f64::NEG_INFINITY);
             for &j in &set {
-                for i in 0..30 {
-                    if in_set[i] {
+                for (i, &used) in in_set.iter().enumerate() {
+                    if used {
                         continue;
                     }
                     let s: Vec<usize> =
