@@ -12,7 +12,7 @@ use super::{
     identification_jacobian, identification_jacobian_with_frames, simulate, CalibrationError,
     ResidualKind, FRAME_NAMES,
 };
-use crate::model::KinematicModel;
+use crate::model::{KinematicModel, ParameterKind};
 use crate::pose::Pose;
 use crate::FkOptions;
 use nalgebra::DVector;
@@ -38,6 +38,9 @@ pub struct AssessOptions {
 pub struct Assessment {
     /// Names of the unknowns (free parameters, then the frames').
     pub names: Vec<String>,
+    /// What each unknown measures (the free parameters' kinds; the frames'
+    /// translations are lengths, their rotation vectors angles).
+    pub kinds: Vec<ParameterKind>,
     /// Scales of the unknowns (model units).
     pub scales: Vec<f64>,
     /// Numerical observability of `J·S`.
@@ -46,14 +49,22 @@ pub struct Assessment {
     pub precision: Precision,
 }
 
-/// Scale of a measurement-frame unknown (as
+/// Kinds of the twelve measurement-frame unknowns, in the order of
+/// [`FRAME_NAMES`]: each frame's translation, then its rotation vector.
+const FRAME_KINDS: [ParameterKind; 12] = {
+    use ParameterKind::{Angle, Length};
+    [
+        Length, Length, Length, Angle, Angle, Angle, Length, Length, Length, Angle, Angle, Angle,
+    ]
+};
+
+/// Scale of a measurement-frame unknown of `kind` (as
 /// [`identification_jacobian_with_frames`] scales it): `1e-3·L` for
 /// translations, `1e-3` rad for rotations.
-fn frame_scale(name: &str, l: f64) -> f64 {
-    if [".rx", ".ry", ".rz"].iter().any(|e| name.ends_with(e)) {
-        1e-3
-    } else {
-        1e-3 * l
+fn frame_scale(kind: ParameterKind, l: f64) -> f64 {
+    match kind {
+        ParameterKind::Angle => 1e-3,
+        _ => 1e-3 * l,
     }
 }
 
@@ -105,9 +116,12 @@ pub fn assess<M: KinematicModel + Clone>(
     let all = model.parameter_names();
     let mut names: Vec<String> = free.iter().map(|&k| all[k].clone()).collect();
     let mut s: Vec<f64> = free.iter().map(|&k| scales[k]).collect();
+    let model_kinds = model.parameter_kinds();
+    let mut kinds: Vec<ParameterKind> = free.iter().map(|&k| model_kinds[k]).collect();
     if options.frames {
         names.extend(FRAME_NAMES.iter().map(|n| n.to_string()));
-        s.extend(FRAME_NAMES.iter().map(|n| frame_scale(n, l)));
+        s.extend(FRAME_KINDS.iter().map(|&k| frame_scale(k, l)));
+        kinds.extend(FRAME_KINDS);
     }
     let observability = analyse(&j, &names, poses.len(), &options.observability)?;
     let g = match (noise.reading, offsets(model)) {
@@ -138,8 +152,60 @@ pub fn assess<M: KinematicModel + Clone>(
     let precision = precision(&jw, &names, &s, &popts)?;
     Ok(Assessment {
         names,
+        kinds,
         scales: s,
         observability,
         precision,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::ConventionalModel;
+    use crate::Platform;
+
+    #[test]
+    fn every_unknown_has_its_kind_and_the_frames_scale_by_it() {
+        let p = Platform::from_file(std::path::Path::new(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/problems/fau.toml"
+        )))
+        .unwrap();
+        let m = ConventionalModel::new(&p);
+        let poses: Vec<Pose> = (0..10)
+            .map(|k| {
+                let a = k as f64;
+                Pose::from_rpy_deg(0.2 * a - 1.0, 0.1 * a, 5.0 + 0.1 * a, a, -a, 0.5 * a)
+            })
+            .collect();
+        let free: Vec<usize> = (0..m.parameter_count()).collect();
+        let noise = NoiseModel::case2(p.units());
+        let options = AssessOptions {
+            frames: true,
+            ..Default::default()
+        };
+        let a = assess(&m, &poses, &free, &m.default_scales(), &noise, &options).unwrap();
+        assert_eq!(a.kinds.len(), a.names.len());
+        let all = m.parameter_kinds();
+        let l = m.characteristic_length();
+        for (c, n) in a.names.iter().enumerate() {
+            let rotation = [".rx", ".ry", ".rz"].iter().any(|e| n.ends_with(e));
+            if c < free.len() {
+                assert_eq!(a.kinds[c], all[c], "{n}");
+            } else if rotation {
+                assert_eq!(
+                    (a.kinds[c], a.scales[c]),
+                    (ParameterKind::Angle, 1e-3),
+                    "{n}"
+                );
+            } else {
+                assert_eq!(
+                    (a.kinds[c], a.scales[c]),
+                    (ParameterKind::Length, 1e-3 * l),
+                    "{n}"
+                );
+            }
+        }
+    }
 }

@@ -646,14 +646,10 @@ fn frames_json(r: &Identification<Model>, units: &str) -> Value {
     };
     let se = |name: &str| -> Value {
         let c = r.names.iter().position(|n| n == name);
+        // in the unknown's unit: degrees for the rotation vectors (the kinds
+        // the identification carries, not guessed from the names)
         match c.and_then(|c| r.std_errors[c].map(|s| (c, s))) {
-            Some((c, s))
-                if name.ends_with(".rx") || name.ends_with(".ry") || name.ends_with(".rz") =>
-            {
-                let _ = c;
-                json!(s.to_degrees())
-            }
-            Some((_, s)) => json!(s),
+            Some((c, s)) => json!(shown(r.kinds[c], s)),
             None => Value::Null,
         }
     };

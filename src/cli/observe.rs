@@ -126,22 +126,6 @@ fn set_json(a: &Assessment, kinds: &[ParameterKind], recommendation: &str) -> Va
     })
 }
 
-/// Kind of each unknown: a model parameter's, angles for the frames'
-/// rotation vectors, else lengths.
-fn kinds_of(names: &[String], free: &[usize], kinds: &[ParameterKind]) -> Vec<ParameterKind> {
-    (0..names.len())
-        .map(|c| {
-            if c < free.len() {
-                kinds[free[c]]
-            } else if [".rx", ".ry", ".rz"].iter().any(|e| names[c].ends_with(e)) {
-                ParameterKind::Angle
-            } else {
-                ParameterKind::Length
-            }
-        })
-        .collect()
-}
-
 /// Which set is best: most parameters determined, then the largest
 /// effective rank, then the smallest mean log error ratio.
 fn best_set(sets: &[Assessment]) -> usize {
@@ -258,7 +242,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
             .map_err(|e| CliError::Failed(format!("{}: {e}", f.display())))?;
         results.push(a);
     }
-    let kinds = kinds_of(&results[0].names, &free, &model.parameter_kinds());
+    let kinds = results[0].kinds.clone();
     let noise_text = describe(&noise, unit, &defaulted);
     let recs: Vec<String> = args
         .poses
