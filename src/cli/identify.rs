@@ -1,9 +1,9 @@
 //! `stewart-opt identify`: parameter identification from measurements
 //! (chapter 5), and the helpers `observe` shares with it.
 
-use super::{
-    build_model, check_new_file, load_platform, print_json, CliError, Global, ModelArgs, ModelKind,
-};
+use super::calibration_args::{free_set, null_space_json, parameter_scales, FreeArgs};
+use super::noise_args::NoiseArgs;
+use super::{build_model, check_new_file, load_platform, print_json, CliError, Global, ModelArgs};
 use clap::ValueEnum;
 use serde_json::{json, Map, Value};
 use std::path::{Path, PathBuf};
@@ -11,12 +11,12 @@ use stewart_opt::calibration::campaign::Campaign;
 use stewart_opt::calibration::identify::sanity;
 use stewart_opt::calibration::measurements::declared_unit;
 use stewart_opt::calibration::{
-    identify, scales, Frames, Identification, IdentifyOptions, Loss, MeasurementLimits,
-    Measurements, Method, NoiseModel, Observability, Observation, Regularisation, ResidualKind,
+    identify, scales, validate, Identification, IdentifyOptions, Loss, MeasurementLimits,
+    Measurements, Method, NoiseModel, Observability, Observation, PredictionErrors, Regularisation,
+    ResidualKind, Validation,
 };
 use stewart_opt::model::{Model, ParameterKind};
 use stewart_opt::report::identify::{noise_text, parameter_error, IdentifyView};
-use stewart_opt::report::svg::{Mark, Plot, Series};
 use stewart_opt::report::Report;
 use stewart_opt::tolerance::ToleranceProblem;
 use stewart_opt::{KinematicModel, Platform};
@@ -51,17 +51,6 @@ pub enum RegulariseArg {
     Tsvd,
     /// Tikhonov toward nominal, the tolerances (or default scales) as prior widths.
     Tikhonov,
-}
-
-/// Flags shared by `identify` and `observe`: parameters and scales.
-#[derive(Debug, clap::Args)]
-pub struct FreeArgs {
-    /// Parameters to identify: comma-separated names and globs (`b*z,off*`, `leg*.off`; a leading `-` removes). Default: all 42 for --model conventional, the 42 conventional-equivalent ones for --model accurate.
-    #[arg(long, value_name = "SET", allow_hyphen_values = true)]
-    pub free: Option<String>,
-    /// Accuracy problem file (e.g. problems/tolerances.toml) whose tolerances scale the parameters and are the Tikhonov prior; default: the model's default scales.
-    #[arg(long, value_name = "FILE")]
-    pub tolerances: Option<PathBuf>,
 }
 
 #[derive(Debug, clap::Args)]
@@ -101,15 +90,8 @@ pub struct Args {
     /// Start of the target's offset in {P}: x,y,z (platform unit).
     #[arg(long, value_name = "X,Y,Z")]
     pub target_offset: Option<String>,
-    /// Position noise per coordinate, 1σ (platform unit); default: estimated from the residuals.
-    #[arg(long, value_name = "S")]
-    pub noise_position: Option<f64>,
-    /// Rotation noise per axis, 1σ (degrees); default: estimated from the residuals.
-    #[arg(long, value_name = "S")]
-    pub noise_rotation_deg: Option<f64>,
-    /// Leg-reading noise, 1σ (platform unit; the inverse residual); default: estimated.
-    #[arg(long, value_name = "S")]
-    pub noise_reading: Option<f64>,
+    #[command(flatten)]
+    pub noise: NoiseArgs,
     /// Campaign file (TOML): `[noise]` position, rotation_deg, reading (1σ, platform unit / degrees) and the measurement file's `units`; the --noise-* and --units flags override it.
     #[arg(long, value_name = "FILE.toml")]
     pub campaign: Option<PathBuf>,
@@ -142,44 +124,10 @@ pub struct Args {
     pub out_params: Option<PathBuf>,
 }
 
-/// Check a report folder before any work: the one mechanism of
-/// [`stewart_opt::report::OutputDir`] (a folder with a user's files is
-/// refused unless `--force`; call `create` on the result before writing).
-pub fn check_out_dir(
-    dir: &Path,
-    global: Global,
-) -> Result<stewart_opt::report::OutputDir, CliError> {
-    super::output_dir(dir, global)
-}
-
 /// Write `text` to the new file `path` given to `--out-params` (the one
 /// race-free writer, [`super::write_new_file`]).
 pub fn write_new(path: &Path, text: &str) -> Result<(), CliError> {
     super::write_new_file(path, "--out-params", text)
-}
-
-/// The free parameter indices of `--free` (or the model's default).
-pub fn free_set(model: &Model, args: &FreeArgs, kind: ModelKind) -> Result<Vec<usize>, CliError> {
-    let _ = kind;
-    let spec = args
-        .free
-        .clone()
-        .unwrap_or_else(|| model.default_free().to_string());
-    Ok(model.select_parameters(&spec)?)
-}
-
-/// Scales of all parameters: tolerances of `--tolerances` or default scales.
-pub fn parameter_scales(
-    model: &Model,
-    args: &FreeArgs,
-) -> Result<nalgebra::DVector<f64>, CliError> {
-    Ok(match &args.tolerances {
-        Some(p) => {
-            let t = ToleranceProblem::from_file(p)?;
-            scales::from_tolerances(model, &t.tolerances)
-        }
-        None => model.default_scales(),
-    })
 }
 
 /// A value in file units: degrees for angles.
@@ -188,20 +136,6 @@ pub fn shown(kind: ParameterKind, v: f64) -> f64 {
         ParameterKind::Angle => v.to_degrees(),
         _ => v,
     }
-}
-
-/// The null-space combinations, one `{name: coefficient}` object each.
-pub fn null_space_json(o: &Observability) -> Vec<Value> {
-    o.null_space
-        .iter()
-        .map(|c| {
-            let mut m = Map::new();
-            for (n, v) in c {
-                m.insert(n.clone(), json!(v));
-            }
-            Value::Object(m)
-        })
-        .collect()
 }
 
 /// The observability part of the JSON (keys of the issue).
@@ -221,48 +155,18 @@ pub fn observability_json(o: &Observability) -> Value {
     })
 }
 
-/// Markdown definitions of the indices, for the report.
-pub const INDEX_DEFINITIONS: &str = "Indices of the scaled identification Jacobian J·S (S = parameter scales, so the unknowns are dimensionless), with m parameters, s poses and singular values σ1 ≥ … ≥ σm:\n\n- O1 (Borm–Menq): (σ1·…·σm)^(1/m)/√s — larger is better;\n- O2: σm/σ1, the inverse condition number;\n- O3: σm, the minimum singular value;\n- O4 (noise amplification): σm²/σ1;\n- O5: 1/Σ(1/σi).\n\nRank: number of σi above the threshold (relative tolerance × σ1). Null-space combinations are in scaled units (z = u/scale): moving the parameters along one changes no residual to first order.\n";
-
-/// The singular value spectrum figure (observe now draws its own, with the
-/// noise floor, in report/observe.rs: unused unless identify takes it up).
-#[allow(dead_code)]
-pub fn spectrum_plot(o: &Observability) -> Plot {
-    let pts: Vec<(f64, f64)> = o
-        .singular_values
-        .iter()
-        .enumerate()
-        .map(|(i, s)| ((i + 1) as f64, s.max(1e-20)))
-        .collect();
-    let n = o.singular_values.len() as f64;
-    let t = o.threshold.max(1e-20);
-    Plot::new(
-        "Singular values of the scaled identification Jacobian",
-        "singular value index (1 = largest)",
-        "singular value (scaled units)",
-    )
-    .log_y()
-    .with(Series::points("singular values", pts))
-    .with(Series::new("rank threshold", vec![(1.0, t), (n, t)]).with_mark(Mark::Line))
-}
-
 pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     let clock = stewart_opt::calibration::identify::driver::Profile::start();
     let platform = load_platform(&args.platform)?;
-    for (flag, v) in [
-        ("--noise-position", args.noise_position),
-        ("--noise-rotation-deg", args.noise_rotation_deg),
-        ("--noise-reading", args.noise_reading),
-        ("--loss-scale", Some(args.loss_scale)),
-    ] {
-        if let Some(v) = v {
-            if !(v.is_finite() && v > 0.0 && v < 1e12) {
-                return Err(CliError::Arg {
-                    arg: flag.into(),
-                    message: format!("must be a positive number, got {v}"),
-                });
-            }
-        }
+    // The noise flags by the one range of every command (and the campaign
+    // file's).
+    let flags = args.noise.given(&platform)?;
+    let v = args.loss_scale;
+    if !(v.is_finite() && v > 0.0 && v < 1e12) {
+        return Err(CliError::Arg {
+            arg: "--loss-scale".into(),
+            message: format!("must be a positive number, got {v}"),
+        });
     }
     let tracker_start = match &args.tracker_frame {
         Some(t) => {
@@ -287,7 +191,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         None => nalgebra::Vector3::zeros(),
     };
     let campaign = match &args.campaign {
-        Some(p) => Some(Campaign::from_file(p).map_err(CliError::File)?),
+        Some(p) => Some(Campaign::from_file(p, &platform).map_err(CliError::File)?),
         None => None,
     };
     let file_unit = match &args.units {
@@ -298,11 +202,6 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         None => campaign.and_then(|c| c.units),
     };
     // The noise: a flag overrides the campaign file, channel by channel.
-    let flags = NoiseModel {
-        position: args.noise_position,
-        rotation: args.noise_rotation_deg.map(f64::to_radians),
-        reading: args.noise_reading,
-    };
     let from_file = campaign.map(|c| c.noise).unwrap_or_default();
     let noise = flags.or(&from_file);
     let noise_source = noise_sources(&flags, &from_file, args.campaign.as_deref());
@@ -312,7 +211,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     let out_dir = if args.no_report {
         None
     } else {
-        Some(check_out_dir(&out, global)?)
+        Some(super::output_dir(&out, global)?)
     };
     if let Some(p) = &args.out_params {
         check_new_file(p, "--out-params")?;
@@ -508,7 +407,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     }
     let validation = validation_data
         .as_ref()
-        .map(|v| validate(&model, &r, v, &options.fk));
+        .map(|v| validation_json(&validate(&model, &r, v, &options.fk), v));
     let units = platform.units().as_str();
     let kinds = model.parameter_kinds();
     let kind_of = |c: usize| unknown_kind(&r, &kinds, c);
@@ -703,14 +602,10 @@ fn frames_json(r: &Identification<Model>, units: &str) -> Value {
     };
     let se = |name: &str| -> Value {
         let c = r.names.iter().position(|n| n == name);
+        // in the unknown's unit: degrees for the rotation vectors (the kinds
+        // the identification carries, not guessed from the names)
         match c.and_then(|c| r.std_errors[c].map(|s| (c, s))) {
-            Some((c, s))
-                if name.ends_with(".rx") || name.ends_with(".ry") || name.ends_with(".rz") =>
-            {
-                let _ = c;
-                json!(s.to_degrees())
-            }
-            Some((_, s)) => json!(s),
+            Some((c, s)) => json!(shown(r.kinds[c], s)),
             None => Value::Null,
         }
     };
@@ -807,60 +702,23 @@ fn noise_json(r: &Identification<Model>, sources: &NoiseSources) -> Value {
     })
 }
 
-/// Predicted pose errors on held-out rows: the start model (through the
-/// frames registered for it) and the identified model (through the
-/// identified frames).
-fn validate(
-    start: &Model,
-    r: &Identification<Model>,
-    data: &Measurements,
-    fk: &stewart_opt::FkOptions,
-) -> Value {
-    let before_frames = r.frames.map(|_| {
-        stewart_opt::calibration::register(start, data, fk, r.target.unwrap_or_default())
-            .unwrap_or_default()
-    });
-    let errors = |m: &Model, frames: Option<Frames>, target: Option<nalgebra::Vector3<f64>>| {
-        let (mut sp, mut sr, mut ok, mut worst) = (0.0, 0.0, 0usize, 0.0f64);
-        for row in &data.rows {
-            let Ok(x) = m.forward(&row.readings, Some(&m.default_start(&row.readings)), fk) else {
-                continue;
-            };
-            let f = frames.unwrap_or_default();
-            match row.observation {
-                Observation::Pose(y) => {
-                    let p = f.measure(&x.pose);
-                    let e = p.position_distance(&y);
-                    sp += e * e;
-                    sr += p.rotation_distance(&y).powi(2);
-                    worst = worst.max(e);
-                }
-                Observation::Position(c) => {
-                    let t = target.unwrap_or_default();
-                    let q = f.tracker.position
-                        + f.tracker.rotation * (x.pose.position + x.pose.rotation * t);
-                    let e = (q - c).norm();
-                    sp += e * e;
-                    worst = worst.max(e);
-                }
-            }
-            ok += 1;
-        }
-        let n = ok.max(1) as f64;
+/// The `validation` object of the JSON: the held-out rows' predicted pose
+/// errors before and after ([`stewart_opt::calibration::validate`]).
+fn validation_json(v: &Validation, data: &Measurements) -> Value {
+    let errors = |e: &PredictionErrors| {
         json!({
-            "position_rms": (sp / n).sqrt(),
-            "rotation_rms_deg": data.all_poses().then(|| (sr / n).sqrt().to_degrees()),
-            "position_max": worst,
-            "rows": ok,
-            "failed": data.rows.len() - ok,
+            "position_rms": e.position_rms,
+            "rotation_rms_deg": e.rotation_rms.map(f64::to_degrees),
+            "position_max": e.position_max,
+            "rows": e.rows,
+            "failed": e.failed,
         })
     };
-    let before_target = before_frames.map(|f| f.target.position);
     json!({
         "file": data.file.display().to_string(),
-        "rows": data.rows.len(),
-        "before": errors(start, before_frames, before_target.or(Some(nalgebra::Vector3::zeros()))),
-        "after": errors(&r.model, r.frames, r.target),
+        "rows": v.rows,
+        "before": errors(&v.before),
+        "after": errors(&v.after),
     })
 }
 

@@ -3,7 +3,9 @@
 //! (`calibration::pose_set::assess`, `report::observe`); this file parses,
 //! calls and prints.
 
-use super::identify::{free_set, parameter_scales, FreeArgs, INDEX_DEFINITIONS};
+use super::calibration_args::{
+    free_set, null_space_json, parameter_scales, FreeArgs, INDEX_DEFINITIONS,
+};
 use super::noise_args::{describe, NoiseArgs};
 use super::{build_model, load_platform, print_json, CliError, Global, ModelArgs};
 use serde_json::{json, Map, Value};
@@ -89,7 +91,7 @@ fn set_json(a: &Assessment, kinds: &[ParameterKind], recommendation: &str) -> Va
         }
         Value::Object(m)
     };
-    let null_space = super::identify::null_space_json(o);
+    let null_space = null_space_json(o);
     json!({
         "rank": o.rank,
         "effective_rank": p.effective_rank,
@@ -122,22 +124,6 @@ fn set_json(a: &Assessment, kinds: &[ParameterKind], recommendation: &str) -> Va
         "weak_direction_poses": p.weak_direction_poses,
         "recommendation": recommendation,
     })
-}
-
-/// Kind of each unknown: a model parameter's, angles for the frames'
-/// rotation vectors, else lengths.
-fn kinds_of(names: &[String], free: &[usize], kinds: &[ParameterKind]) -> Vec<ParameterKind> {
-    (0..names.len())
-        .map(|c| {
-            if c < free.len() {
-                kinds[free[c]]
-            } else if [".rx", ".ry", ".rz"].iter().any(|e| names[c].ends_with(e)) {
-                ParameterKind::Angle
-            } else {
-                ParameterKind::Length
-            }
-        })
-        .collect()
 }
 
 /// Which set is best: most parameters determined, then the largest
@@ -177,7 +163,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         });
     }
     let unit = platform.units();
-    let (noise, defaulted) = args.noise.with_case2_defaults(unit)?;
+    let (noise, defaulted) = args.noise.with_case2_defaults(&platform)?;
     let out = args.out.clone().unwrap_or_else(|| {
         PathBuf::from("reports").join(format!("{}_calibration", platform.name()))
     });
@@ -268,7 +254,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
             .map_err(|e| CliError::Failed(format!("{}: {e}", f.display())))?;
         results.push(a);
     }
-    let kinds = kinds_of(&results[0].names, &free, &model.parameter_kinds());
+    let kinds = results[0].kinds.clone();
     let noise_text = describe(&noise, unit, &defaulted);
     let recs: Vec<String> = args
         .poses
