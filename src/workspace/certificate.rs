@@ -13,5 +13,11 @@ pub enum Certificate {
     /// ([`conditioning`](super::conditioning) docs, "the pencil
     /// certificate"): the default, what
     /// [`trace_conditioning`](super::conditioning::trace_conditioning) uses.
+    /// Its points are evaluated by the certified eigenvalue bracket
+    /// ([`bracket`](super::bracket)) where that decides the sign, else by an
+    /// eigen-solve.
     Pencil,
+    /// The pencil certificate with an eigen-solve at every point (the
+    /// search before the bracket; kept for comparison).
+    PencilEigen,
 }

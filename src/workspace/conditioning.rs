@@ -54,8 +54,10 @@
 //! two smallest singular values of the Standard Platform are within
 //! 0.001–0.01 of each other almost everywhere.
 
+use super::bracket::{bracket, Warm};
 use super::line::{Bound, End, IntervalSet, LegFrame};
 use nalgebra::{Matrix6, Vector3, Vector6};
+use std::cell::Cell;
 
 /// Evaluations allowed per line and orientation; only degenerate lines
 /// (`κ⁻¹` within rounding of `c` over a stretch) reach it, and the set is
@@ -327,6 +329,7 @@ pub fn trace_conditioning_with(
 ) -> usize {
     out.clear_from(set);
     let mut budget = TRACE_BUDGET;
+    let warm = Cell::new(None);
     let s = frame.plate_scale();
     let weights: [f64; 6] = std::array::from_fn(|i| {
         let p = frame.plate_offsets[i].norm() / s;
@@ -353,7 +356,9 @@ pub fn trace_conditioning_with(
             tol,
             cert: tol.max(CERTIFIED_WIDTH * frame.scale),
             orientation: frame.orientation,
-            pencil: certificate == Certificate::Pencil,
+            pencil: certificate != Certificate::Lipschitz,
+            fast: certificate == Certificate::Pencil,
+            warm: &warm,
         };
         let mut pa = tr.at(lo.t, &mut budget);
         let mut pb = tr.at(hi.t, &mut budget);
@@ -380,15 +385,21 @@ struct Pencil {
     /// `F = EᵀE` and `‖E‖_F² ≥ ‖F‖`.
     f: Matrix6<f64>,
     e2: f64,
-    /// The extreme eigenvalues of `G₀`.
+    /// The extreme eigenvalues of `G₀` (or certified bounds: `λ₁` from
+    /// below, `λ₆` from above).
     lam1: f64,
     lam6: f64,
-    /// `M₀ x₁` and `E x₁` for the unit eigenvector `x₁` of `λ₁`.
+    /// `M₀ x₁` and `E x₁` for the unit eigenvector `x₁` of `λ₁` (or the
+    /// bracket's Ritz vector standing for it), and `|M₀ x₁|`.
     w1: Vector6<f64>,
     ew1: Vector6<f64>,
+    n10: f64,
     /// `σ_max` and the slope `(M₀x₆)·(E x₆)/σ_max` of `|M(t) x₆|`.
     s6: f64,
     ds6: f64,
+    /// The bracket's warm vectors at this point (for the certificate's
+    /// eigenvalue bounds).
+    warm: Option<Warm>,
 }
 
 /// One evaluated point of the search.
@@ -417,14 +428,56 @@ struct Tracer<'a> {
     cert: f64,
     orientation: u16,
     pencil: bool,
+    /// Evaluate by the certified bracket ([`Self::margin`]).
+    fast: bool,
+    /// The bracket's warm vectors (from the previous point of the line).
+    warm: &'a Cell<Option<Warm>>,
 }
 
 impl Tracer<'_> {
+    /// `(m, r)` at `q`: the margin `σ_min − cσ_max` and the radius about
+    /// `q` on which its sign cannot change. From the certified eigenvalue
+    /// bracket ([`super::bracket`], warm-started from the previous point)
+    /// where it decides the sign: then `m` is the bound on the side of its
+    /// sign nearest zero (`|m|` a lower bound of the true margin's, so the
+    /// radius is certified); else the eigen-solve's exact margin, which
+    /// re-seeds the warm vectors.
+    #[inline]
+    fn margin(&self, q: &Vector3<f64>) -> (f64, f64) {
+        let scale = (1.0 + self.c) * self.lip;
+        if self.fast {
+            let j = scaled_jacobian(self.frame, q);
+            let g = j.transpose() * j;
+            let mut w = self.warm.get();
+            if let Some(w0) = w.as_mut() {
+                if let Some(b) = bracket(&g, w0) {
+                    let (s1lo, s1hi, s6lo, s6hi) = b.singular();
+                    let (mlo, mhi) = (s1lo - self.c * s6hi, s1hi - self.c * s6lo);
+                    if mlo > 0.0 || mhi < 0.0 {
+                        self.warm.set(w);
+                        let m = if mlo > 0.0 { mlo } else { mhi };
+                        return (m, m.abs() / scale);
+                    }
+                }
+            }
+            let e = g.symmetric_eigen();
+            self.warm.set(Some(Warm::from_eigen(&e)));
+            let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+            for &x in e.eigenvalues.iter() {
+                lo = lo.min(x);
+                hi = hi.max(x);
+            }
+            let m = lo.max(0.0).sqrt() - self.c * hi.max(0.0).sqrt();
+            return (m, m.abs() / scale);
+        }
+        margin(self.frame, q, self.c, self.lip)
+    }
+
     /// The margin and Lipschitz radius at `t` (eigenvalues only).
     #[inline]
     fn at(&self, t: f64, budget: &mut usize) -> Point {
         *budget = budget.saturating_sub(1);
-        let (m, r) = margin(self.frame, &(self.o + self.u * t), self.c, self.lip);
+        let (m, r) = self.margin(&(self.o + self.u * t));
         Point {
             t,
             m,
@@ -460,20 +513,56 @@ impl Tracer<'_> {
             }
         }
         let g = mm.transpose() * mm;
-        let eig = g.symmetric_eigen();
-        let (mut i1, mut i6) = (0, 0);
-        for k in 0..6 {
-            if eig.eigenvalues[k] < eig.eigenvalues[i1] {
-                i1 = k;
+        let scale = (1.0 + self.c) * self.lip;
+        // the certified bracket where it decides the sign (its Ritz and
+        // power vectors stand for x₁ and x₆: every use of them below is a
+        // bound valid for any unit vector), else the eigen-solve
+        let fast = self
+            .fast
+            .then(|| self.warm.get())
+            .flatten()
+            .and_then(|mut w| {
+                let b = bracket(&g, &mut w)?;
+                let (s1lo, s1hi, s6lo, s6hi) = b.singular();
+                let (mlo, mhi) = (s1lo - self.c * s6hi, s1hi - self.c * s6lo);
+                (mlo > 0.0 || mhi < 0.0).then(|| {
+                    self.warm.set(Some(w));
+                    let m = if mlo > 0.0 { mlo } else { mhi };
+                    let (x1, x6) = (w.low[0], w.high);
+                    let (w1, w6) = (mm * x1, mm * x6);
+                    (m, b.min_lo.max(0.0), b.max_hi, x1, x6, w1.norm(), w6.norm())
+                })
+            });
+        let (m, lam1, lam6, x1, x6, n10, s6) = match fast {
+            Some(v) => v,
+            None => {
+                let eig = g.symmetric_eigen();
+                if self.fast {
+                    self.warm.set(Some(Warm::from_eigen(&eig)));
+                }
+                let (mut i1, mut i6) = (0, 0);
+                for k in 0..6 {
+                    if eig.eigenvalues[k] < eig.eigenvalues[i1] {
+                        i1 = k;
+                    }
+                    if eig.eigenvalues[k] > eig.eigenvalues[i6] {
+                        i6 = k;
+                    }
+                }
+                let (lam1, lam6) = (eig.eigenvalues[i1].max(0.0), eig.eigenvalues[i6].max(0.0));
+                let (s1, s6) = (lam1.sqrt(), lam6.sqrt());
+                (
+                    s1 - self.c * s6,
+                    lam1,
+                    lam6,
+                    eig.eigenvectors.column(i1).into_owned(),
+                    eig.eigenvectors.column(i6).into_owned(),
+                    s1,
+                    s6,
+                )
             }
-            if eig.eigenvalues[k] > eig.eigenvalues[i6] {
-                i6 = k;
-            }
-        }
-        let (lam1, lam6) = (eig.eigenvalues[i1].max(0.0), eig.eigenvalues[i6].max(0.0));
-        let (s1, s6) = (lam1.sqrt(), lam6.sqrt());
-        let m = s1 - self.c * s6;
-        let r = m.abs() / ((1.0 + self.c) * self.lip);
+        };
+        let r = m.abs() / scale;
         if !(m.is_finite() && s6 > 0.0) {
             return Point {
                 t,
@@ -483,8 +572,6 @@ impl Tracer<'_> {
                 full: true,
             };
         }
-        let x1 = eig.eigenvectors.column(i1).into_owned();
-        let x6 = eig.eigenvectors.column(i6).into_owned();
         let w6 = mm * x6;
         let met = mm.transpose() * e;
         Point {
@@ -500,7 +587,9 @@ impl Tracer<'_> {
                 lam6,
                 w1: mm * x1,
                 ew1: e * x1,
+                n10,
                 s6,
+                warm: self.warm.get(),
                 ds6: w6.dot(&(e * x6)) / s6,
             }),
             full: true,
@@ -531,7 +620,14 @@ impl Tracer<'_> {
             if psi0 <= 0.0 {
                 return false;
             }
+            // certified bounds (λ_min from below, λ_max from above): the
+            // bracket where it succeeds, else the eigen-solve
             let extremes = |m: Matrix6<f64>| {
+                if let Some(mut w) = d.warm.filter(|_| self.fast) {
+                    if let Some(b) = bracket(&m, &mut w) {
+                        return (b.min_lo, b.max_hi);
+                    }
+                }
                 let (mut a, mut b) = (f64::INFINITY, f64::NEG_INFINITY);
                 for &x in m.symmetric_eigenvalues().iter() {
                     a = a.min(x);
@@ -551,7 +647,7 @@ impl Tracer<'_> {
             let fs = s * s;
             let (a, b) = extremes(g + d.f * fs);
             // σ_min(P) + cσ_max(P) ≤ D: |P x₁| is convex in s'
-            let n1 = (d.w1 + d.ew1 * s).norm().max(d.lam1.sqrt());
+            let n1 = (d.w1 + d.ew1 * s).norm().max(d.n10);
             let den = n1 + c * d.lam6.max(b).sqrt();
             let ok = |near: f64, far: f64| near > 0.0 && far / den - rem > 0.0;
             let near = d.lam1 - fs * d.e2 - c2 * d.lam6;
@@ -794,6 +890,14 @@ mod tests {
             n_lip +=
                 trace_conditioning_with(&f, &o, &u, &set, &mut a, c, tol, Certificate::Lipschitz);
             n_two += trace_conditioning_with(&f, &o, &u, &set, &mut b, c, tol, Certificate::Pencil);
+            // the bracket's evaluation decides the same set as the
+            // eigen-solve's (ends to the root tolerance)
+            let mut e = IntervalSet::empty();
+            trace_conditioning_with(&f, &o, &u, &set, &mut e, c, tol, Certificate::PencilEigen);
+            assert_eq!(e.len(), b.len(), "line {k}: {e:?} vs {b:?}");
+            for ((e0, e1), (b0, b1)) in e.iter().zip(b.iter()) {
+                assert!((e0.t - b0.t).abs() < 1e-8 && (e1.t - b1.t).abs() < 1e-8);
+            }
             assert!(!a.overflowed() && !b.overflowed());
             assert_eq!(a.len(), b.len(), "line {k}: {a:?} vs {b:?}");
             for ((a0, a1), (b0, b1)) in a.iter().zip(b.iter()) {

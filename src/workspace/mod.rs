@@ -79,6 +79,7 @@
 //! - [`volume`](mod@volume): the volume driver, its options, status and result.
 
 pub mod boundary;
+pub mod bracket;
 pub mod centre;
 pub mod certificate;
 pub mod conditioning;
