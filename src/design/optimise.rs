@@ -50,6 +50,11 @@ pub struct DesignResult {
     /// The start platform.
     #[serde(skip)]
     pub start_platform: Platform,
+    /// With `[constraints] min_inverse_condition`: the optimiser's own
+    /// adaptive volume of the optimum (the uncertified sampled conditioning
+    /// search of its iterations), beside `volume`, the certified one that is
+    /// reported (`None` without the bound: the two searches are the same).
+    pub sampled_volume: Option<VolumeResult>,
     /// The largest multiplier checked by a re-solve with its bound relaxed
     /// ([`check_sensitivity`]; filled by the caller that wants it, the CLI).
     pub sensitivity: Option<SensitivityCheck>,
@@ -138,14 +143,6 @@ pub fn optimise(
         })
         .unwrap_or(0);
     let l = &local[best];
-    let volume_opt = l.final_volume.clone();
-    let status = if !feasible(l) || volume_opt.status == VolumeStatus::Empty {
-        DesignStatus::Infeasible
-    } else if l.stop.converged() && l.objective_error <= volume_opt.volume_error {
-        DesignStatus::Solved
-    } else {
-        DesignStatus::NotConverged
-    };
     let platform = scp
         .design(&scp.scaling().scale(&l.x))
         .platform()
@@ -154,7 +151,33 @@ pub fn optimise(
         .start
         .platform()
         .map_err(crate::input::FileError::from)?;
-    let vo = problem.volume_options(opts.volume_tolerance);
+    let vo = problem.certified_volume_options(opts.volume_tolerance);
+    // the reported volumes use the certified conditioning search; the
+    // optimiser's sampled one is checked against it at the optimum
+    let (volume_opt, sampled_volume) = if problem.min_inverse_condition.is_some() {
+        (
+            volume(&platform, &problem.objective, &vo)?,
+            Some(l.final_volume.clone()),
+        )
+    } else {
+        (l.final_volume.clone(), None)
+    };
+    // the run's objective agrees with the certified volume within the
+    // stated errors (frozen rule against the sampled adaptive volume, and
+    // that against the certified one)
+    let sampling_gap = sampled_volume
+        .as_ref()
+        .map_or(0.0, |s| (s.volume - volume_opt.volume).abs());
+    let status = if !feasible(l) || volume_opt.status == VolumeStatus::Empty {
+        DesignStatus::Infeasible
+    } else if l.stop.converged()
+        && l.objective_error <= l.final_volume.volume_error
+        && sampling_gap <= volume_opt.volume_error
+    {
+        DesignStatus::Solved
+    } else {
+        DesignStatus::NotConverged
+    };
     let start_volume = volume(&start_platform, &problem.objective, &vo)?;
     Ok(DesignResult {
         status,
@@ -164,6 +187,7 @@ pub fn optimise(
         start_volume,
         platform,
         start_platform,
+        sampled_volume,
         sensitivity: None,
     })
 }

@@ -40,6 +40,7 @@
 pub(crate) use crate::input::Spans as Ctx;
 use crate::input::{show, FileError};
 use crate::platform::Platform;
+use crate::workspace::certificate::Certificate;
 use crate::workspace::design::{Design, DesignVar};
 use crate::workspace::line::LineOptions;
 use crate::workspace::orientation::{OrientationSet, RpyBox, SetMode};
@@ -228,22 +229,47 @@ fn admissible(var: DesignVar, v: f64, l: f64) -> Result<(), String> {
 }
 
 impl DesignProblem {
-    /// The line options of every volume of this problem (frozen-rule,
-    /// adaptive, start and final): the defaults with the workspace-side
-    /// conditioning bound `min_inverse_condition` (0: none).
+    /// The line options of the optimiser's volumes (frozen-rule and the
+    /// adaptive checks inside the SCP): the defaults with the
+    /// workspace-side conditioning bound `min_inverse_condition` (0: none),
+    /// found along each line by the uncertified sampled search
+    /// ([`Certificate::Sampled`]): the certified search costs 10–100× a
+    /// plain volume, too much for hundreds of evaluations. The final design's
+    /// volume and status use [`Self::certified_line_options`].
     pub fn line_options(&self) -> LineOptions {
         LineOptions {
             min_inverse_condition: self.min_inverse_condition.unwrap_or(0.0),
+            conditioning_certificate: Certificate::Sampled,
             ..LineOptions::default()
         }
     }
 
-    /// The adaptive volume options of this problem at relative `tolerance`
+    /// The line options of the reported volumes (the final design's, the
+    /// start's, the report's sections, maps and GCI): the certified search
+    /// ([`Certificate::Pencil`]).
+    pub fn certified_line_options(&self) -> LineOptions {
+        LineOptions {
+            conditioning_certificate: Certificate::Pencil,
+            ..self.line_options()
+        }
+    }
+
+    /// The adaptive volume options of the optimiser at relative `tolerance`
     /// (the defaults with [`Self::line_options`]).
     pub fn volume_options(&self, tolerance: f64) -> VolumeOptions {
         VolumeOptions {
             tolerance,
             line: self.line_options(),
+            ..VolumeOptions::default()
+        }
+    }
+
+    /// The reported (certified) adaptive volume options at relative
+    /// `tolerance` (the defaults with [`Self::certified_line_options`]).
+    pub fn certified_volume_options(&self, tolerance: f64) -> VolumeOptions {
+        VolumeOptions {
+            tolerance,
+            line: self.certified_line_options(),
             ..VolumeOptions::default()
         }
     }

@@ -335,7 +335,7 @@ pub fn write_design_report(
     )?;
     // sections of start and optimum overlaid (of the workspace the volume
     // counts: with a conditioning bound, the well-conditioned one)
-    let line = problem.line_options();
+    let line = problem.certified_line_options();
     let zc = 0.5 * (v1.z_min + v1.z_max);
     for (file, plane, title, xl, yl) in [
         (
@@ -398,7 +398,7 @@ pub fn write_design_report(
     let bound = workspace_bound
         .or(problem.sample_inverse_condition)
         .unwrap_or(0.05);
-    let counted_line = problem.line_options();
+    let counted_line = problem.certified_line_options();
     let mut map_rows = Vec::new();
     let mut map_text = String::new();
     for (name, p, v) in [
@@ -494,7 +494,7 @@ pub fn write_design_report(
         let vo = VolumeOptions {
             gci: true,
             boundary: false,
-            ..problem.volume_options(1e-3)
+            ..problem.certified_volume_options(1e-3)
         };
         let mut lines = String::new();
         for (name, p) in [

@@ -127,17 +127,7 @@ pub fn bracket(g: &Matrix6<f64>, w: &mut Warm) -> Option<Bracket> {
     }
     let delta = ROUNDING * tr;
     let id = Matrix6::<f64>::identity();
-    // λ_max: two steps of power iteration, then νI − G ≻ 0
-    let mut x = w.high;
-    for _ in 0..2 {
-        let y = g * x;
-        let n = y.norm();
-        if !(n.is_finite() && n > 0.0) {
-            return None;
-        }
-        x = y / n;
-    }
-    let rho = x.dot(&(g * x));
+    let (theta, rho, next) = iterate(g, w)?;
     let max_lo = rho - delta;
     let mut max_hi = None;
     for gap in GAPS_MAX {
@@ -148,7 +138,57 @@ pub fn bracket(g: &Matrix6<f64>, w: &mut Warm) -> Option<Bracket> {
         }
     }
     let max_hi = max_hi?;
-    w.high = x;
+    let min_hi = theta + delta;
+    let mut min_lo = None;
+    for gap in GAPS_MIN {
+        let mu = theta * (1.0 - gap) - delta;
+        if mu <= 0.0 {
+            // G ⪰ 0 by construction (a Gram matrix): only its Cholesky
+            // in `iterate` is the test that λ_min > 0 (up to rounding)
+            min_lo = Some(0.0);
+            break;
+        }
+        if positive_definite(g - id * mu) {
+            min_lo = Some(mu - delta);
+            break;
+        }
+    }
+    let min_lo = min_lo?;
+    *w = next;
+    Some(Bracket {
+        min_lo,
+        min_hi,
+        max_lo,
+        max_hi,
+    })
+}
+
+/// Estimates of `(λ_min, λ_max)` of `g` from the warm vectors `w` (updated):
+/// the Ritz value and the Rayleigh quotient of [`bracket`] without its
+/// certifying tests (about a third of its cost), for the uncertified sampled
+/// search ([`Certificate::Sampled`](super::certificate::Certificate::Sampled)).
+/// `None` where `g` is not positive definite.
+pub fn estimate(g: &Matrix6<f64>, w: &mut Warm) -> Option<(f64, f64)> {
+    let (theta, rho, next) = iterate(g, w)?;
+    *w = next;
+    Some((theta, rho))
+}
+
+/// One step of block inverse iteration on `w.low` with Rayleigh–Ritz and
+/// two steps of power iteration on `w.high`: `(θ, ρ, next vectors)` with
+/// `θ ≥ λ_min` and `ρ ≤ λ_max` (in exact arithmetic).
+fn iterate(g: &Matrix6<f64>, w: &Warm) -> Option<(f64, f64, Warm)> {
+    // λ_max: two steps of power iteration
+    let mut x = w.high;
+    for _ in 0..2 {
+        let y = g * x;
+        let n = y.norm();
+        if !(n.is_finite() && n > 0.0) {
+            return None;
+        }
+        x = y / n;
+    }
+    let rho = x.dot(&(g * x));
     // λ_min: one step of block inverse iteration on the pair, Rayleigh–Ritz
     let ch = Cholesky::new(*g)?;
     let y0 = ch.solve(&w.low[0]);
@@ -187,29 +227,14 @@ pub fn bracket(g: &Matrix6<f64>, w: &mut Warm) -> Option<Bracket> {
             (vx / n, vy / n)
         }
     };
-    let min_hi = theta + delta;
-    let mut min_lo = None;
-    for gap in GAPS_MIN {
-        let mu = theta * (1.0 - gap) - delta;
-        if mu <= 0.0 {
-            // G ⪰ 0 by construction (a Gram matrix): only its Cholesky
-            // above is the test that λ_min > 0 (up to rounding)
-            min_lo = Some(0.0);
-            break;
-        }
-        if positive_definite(g - id * mu) {
-            min_lo = Some(mu - delta);
-            break;
-        }
-    }
-    let min_lo = min_lo?;
-    w.low = [q0 * c + q1 * s, q1 * c - q0 * s];
-    Some(Bracket {
-        min_lo,
-        min_hi,
-        max_lo,
-        max_hi,
-    })
+    Some((
+        theta,
+        rho,
+        Warm {
+            low: [q0 * c + q1 * s, q1 * c - q0 * s],
+            high: x,
+        },
+    ))
 }
 
 #[cfg(test)]

@@ -20,4 +20,17 @@ pub enum Certificate {
     /// The pencil certificate with an eigen-solve at every point (the
     /// search before the bracket; kept for comparison).
     PencilEigen,
+    /// No certificate: the sign of the margin on nodes at most
+    /// [`SAMPLED_STEP`]`·Lmin` apart along each interval, each sign change
+    /// closed in to the root tolerance. Two crossings closer together than
+    /// the step can be missed (a thin excluded sliver counted): the design
+    /// optimiser's iterations use it, and the final design's volume and
+    /// status are computed with [`Certificate::Pencil`] (issue 18 item 1:
+    /// "any sampled proxy that remains is evaluated at the final design
+    /// itself before a status is given").
+    Sampled,
 }
+
+/// Node spacing of [`Certificate::Sampled`], relative to `Lmin` (the scale
+/// on which `κ⁻¹` varies in the workspace).
+pub const SAMPLED_STEP: f64 = 1.0 / 16.0;

@@ -54,7 +54,7 @@
 //! two smallest singular values of the Standard Platform are within
 //! 0.001–0.01 of each other almost everywhere.
 
-use super::bracket::{bracket, Warm};
+use super::bracket::{bracket, estimate, Warm};
 use super::line::{Bound, End, IntervalSet, LegFrame};
 use nalgebra::{Matrix6, Vector3, Vector6};
 use std::cell::Cell;
@@ -356,10 +356,15 @@ pub fn trace_conditioning_with(
             tol,
             cert: tol.max(CERTIFIED_WIDTH * frame.scale),
             orientation: frame.orientation,
-            pencil: certificate != Certificate::Lipschitz,
-            fast: certificate == Certificate::Pencil,
+            pencil: matches!(certificate, Certificate::Pencil | Certificate::PencilEigen),
+            fast: matches!(certificate, Certificate::Pencil | Certificate::Sampled),
+            sampled: certificate == Certificate::Sampled,
             warm: &warm,
         };
+        if certificate == Certificate::Sampled {
+            tr.sampled(lo, hi, out, &mut budget);
+            continue;
+        }
         let mut pa = tr.at(lo.t, &mut budget);
         let mut pb = tr.at(hi.t, &mut budget);
         let mut open = (pa.m >= 0.0).then_some(lo);
@@ -430,6 +435,8 @@ struct Tracer<'a> {
     pencil: bool,
     /// Evaluate by the certified bracket ([`Self::margin`]).
     fast: bool,
+    /// The uncertified sampled search (estimates instead of brackets).
+    sampled: bool,
     /// The bracket's warm vectors (from the previous point of the line).
     warm: &'a Cell<Option<Warm>>,
 }
@@ -449,7 +456,14 @@ impl Tracer<'_> {
             let j = scaled_jacobian(self.frame, q);
             let g = j.transpose() * j;
             let mut w = self.warm.get();
-            if let Some(w0) = w.as_mut() {
+            if let (Some(w0), true) = (w.as_mut(), self.sampled) {
+                // the uncertified search: estimates suffice
+                if let Some((lo, hi)) = estimate(&g, w0) {
+                    self.warm.set(w);
+                    let m = lo.max(0.0).sqrt() - self.c * hi.max(0.0).sqrt();
+                    return (m, m.abs() / scale);
+                }
+            } else if let Some(w0) = w.as_mut() {
                 if let Some(b) = bracket(&g, w0) {
                     let (s1lo, s1hi, s6lo, s6hi) = b.singular();
                     let (mlo, mhi) = (s1lo - self.c * s6hi, s1hi - self.c * s6lo);
@@ -733,6 +747,45 @@ impl Tracer<'_> {
         self.refine(&mut xr, b, open, out, budget);
     }
 
+    /// The uncertified search of [`Certificate::Sampled`] on `[lo, hi]`:
+    /// the margin's sign on evenly spaced nodes at most
+    /// [`super::certificate::SAMPLED_STEP`]`·Lmin` apart, every sign change
+    /// between neighbours closed in by [`Self::illinois`].
+    fn sampled(&self, lo: End, hi: End, out: &mut IntervalSet, budget: &mut usize) {
+        let len = hi.t - lo.t;
+        let step = super::certificate::SAMPLED_STEP * self.frame.l_min();
+        let n = if len > 0.0 && step > 0.0 {
+            ((len / step).ceil() as usize).clamp(1, 256)
+        } else {
+            1
+        };
+        let mut a = self.at(lo.t, budget);
+        let mut open = (a.m >= 0.0).then_some(lo);
+        for k in 1..=n {
+            let t = if k == n {
+                hi.t
+            } else {
+                lo.t + len * k as f64 / n as f64
+            };
+            let b = self.at(t, budget);
+            if (a.m >= 0.0) != (b.m >= 0.0) {
+                let (xl, xr) = self.illinois(&a, &b, budget);
+                let root = self.end(0.5 * (xl.t + xr.t));
+                if a.m >= 0.0 {
+                    if let Some(s) = open.take() {
+                        out.push_end(s, root);
+                    }
+                } else {
+                    open = Some(root);
+                }
+            }
+            a = b;
+        }
+        if let Some(st) = open {
+            out.push_end(st, hi);
+        }
+    }
+
     /// Give `p` its pencil (computed once); the cheap margin's sign is
     /// kept, and the pencil dropped in the rare case that the two
     /// evaluations disagree on it.
@@ -859,6 +912,7 @@ mod tests {
         let p = Platform::standard();
         let mut rng = ChaCha8Rng::seed_from_u64(17);
         let (mut n_lip, mut n_two, mut crossings) = (0usize, 0usize, 0usize);
+        let mut sampled_misses = 0usize;
         let opts = LineOptions::default();
         for k in 0..200 {
             let r = if k % 2 == 0 {
@@ -898,6 +952,17 @@ mod tests {
             for ((e0, e1), (b0, b1)) in e.iter().zip(b.iter()) {
                 assert!((e0.t - b0.t).abs() < 1e-8 && (e1.t - b1.t).abs() < 1e-8);
             }
+            // the uncertified sampled search (the optimiser's) finds the
+            // same set on almost every line
+            let mut sm = IntervalSet::empty();
+            trace_conditioning_with(&f, &o, &u, &set, &mut sm, c, tol, Certificate::Sampled);
+            if sm.len() != b.len()
+                || sm.iter().zip(b.iter()).any(|((s0, s1), (b0, b1))| {
+                    (s0.t - b0.t).abs() > 1e-8 || (s1.t - b1.t).abs() > 1e-8
+                })
+            {
+                sampled_misses += 1;
+            }
             assert!(!a.overflowed() && !b.overflowed());
             assert_eq!(a.len(), b.len(), "line {k}: {a:?} vs {b:?}");
             for ((a0, a1), (b0, b1)) in a.iter().zip(b.iter()) {
@@ -912,6 +977,7 @@ mod tests {
         }
         eprintln!("evaluations: Lipschitz {n_lip}, pencil {n_two}, {crossings} crossings");
         assert!(crossings > 50, "{crossings}");
+        assert!(sampled_misses <= 4, "{sampled_misses} of 200 lines");
         assert!(2 * n_two < n_lip, "{n_two} vs {n_lip}");
     }
 }
