@@ -51,7 +51,7 @@ pub fn write_design_report(
         problem.joint_gap.map(|g| format!(", joint gap ≥ {g} {u}")).unwrap_or_default(),
         problem
             .min_inverse_condition
-            .map(|g| format!(", inverse condition number ≥ {g} at every pose counted (the volume is that of the **well-conditioned workspace**: the bound is found along every ray by a certified root search and enters the shape-derivative gradient)"))
+            .map(|g| format!(", inverse condition number ≥ {g} at every pose counted (the volume is that of the **well-conditioned workspace**: the bound is found along every ray by a certified root search for every reported volume, by a cheaper sampled search inside the optimiser's iterations, and enters the shape-derivative gradient)"))
             .unwrap_or_default()
             + &problem
             .sample_inverse_condition
@@ -83,7 +83,8 @@ pub fn write_design_report(
         v0.volume_error,
         if v0.volume > 0.0 { 100.0 * (v1.volume / v0.volume - 1.0) } else { 0.0 }
     ));
-    let agrees = best.objective_error <= v1.volume_error;
+    let frozen_gap = (best.volume - v1.volume).abs();
+    let agrees = frozen_gap <= v1.volume_error;
     t.push_str(&format!(
         "**The optimised quantity is the reported one.** The SCP maximises the volume on a frozen rule (fixed centre, uniform nodes); \
          before it accepts a first-order stop it computes the adaptive volume of the design itself and refines the rule (twice the panels \
@@ -95,9 +96,25 @@ pub fn write_design_report(
         best.refinements,
         best.volume,
         if agrees { "it agrees with the headline" } else { "**it still differs from the headline** (the checks ran out)" },
-        best.objective_error,
+        frozen_gap,
         v1.volume_error
     ));
+    if let Some(sv) = &result.sampled_volume {
+        let gap = (sv.volume - v1.volume).abs();
+        t.push_str(&format!(
+            "**The conditioning bound in the iterations, and in the headline.** The certified search for `κ⁻¹ ≥ c` along a line costs \
+             10–100× a plain volume, too much for the optimiser's hundreds of evaluations, so its iterations (frozen-rule volumes, gradients \
+             and adaptive checks) use an uncertified sampled search (the sign of `σ_min − cσ_max` on nodes `Lmin/16` apart, each sign change \
+             closed in to the root tolerance; two crossings closer than a node spacing can be missed). Every reported volume (headline, \
+             start, front, sections, maps, GCI) uses the certified search. At the optimum the sampled search's adaptive volume is {:.5} {u}³ \
+             against the certified {:.5} {u}³: a difference of {:.1e} {u}³, {} the stated error {:.1e} {u}³.\n\n",
+            sv.volume,
+            v1.volume,
+            gap,
+            if gap <= v1.volume_error { "within" } else { "**beyond** (so the status is not `solved`)" },
+            v1.volume_error
+        ));
+    }
     let st = &best.stationarity;
     let weights_text = {
         let idx = |v: DesignVar| problem.variables.iter().position(|x| x.var == v);
