@@ -221,7 +221,12 @@ fn assert_meets_constraints_at_own_centre(
 /// and the last iteration shows that same quantity.
 fn assert_unbiased(r: &stewart_opt::design::DesignResult) {
     let l = r.optimum();
-    assert_eq!(l.final_volume, r.volume);
+    // with the workspace-side conditioning bound the starts are ranked by
+    // the optimiser's own (sampled-search) adaptive volumes; the headline is
+    // the certified one and agrees with it within the stated error
+    let ranked = r.sampled_volume.as_ref().unwrap_or(&r.volume);
+    assert_eq!(&l.final_volume, ranked);
+    assert!((ranked.volume - r.volume.volume).abs() <= r.volume.volume_error);
     assert!(
         (l.volume - r.volume.volume).abs() <= r.volume.volume_error,
         "frozen {} vs adaptive {} ± {}",
@@ -229,11 +234,11 @@ fn assert_unbiased(r: &stewart_opt::design::DesignResult) {
         r.volume.volume,
         r.volume.volume_error
     );
-    assert!((l.objective_error - (l.volume - r.volume.volume).abs()).abs() < 1e-12);
+    assert!((l.objective_error - (l.volume - ranked.volume).abs()).abs() < 1e-12);
     for o in &r.local_optima {
         if o.violation <= 1e-6 {
             assert!(
-                o.final_volume.volume <= r.volume.volume,
+                o.final_volume.volume <= ranked.volume,
                 "start {} beats the best",
                 o.start_index
             );
