@@ -88,8 +88,8 @@ pub fn write_design_report(
     t.push_str(&format!(
         "**The optimised quantity is the reported one.** The SCP maximises the volume on a frozen rule (fixed centre, uniform nodes); \
          before it accepts a first-order stop it computes the adaptive volume of the design itself and refines the rule (twice the panels \
-         and azimuths) until the two agree within the adaptive volume's stated error, and renews the conditioning sample about the design's \
-         own centre. At the optimum the frozen rule ({} panels × {} azimuths, refined {} time(s)) gives {:.5} {u}³: {} by {:.1e} {u}³ \
+         and azimuths) until the two agree within the adaptive volume's stated error (and, with a `sample_inverse_condition` sample, renews \
+         that sample about the design's own centre). At the optimum the frozen rule ({} panels × {} azimuths, refined {} time(s)) gives {:.5} {u}³: {} by {:.1e} {u}³ \
          (stated error {:.1e} {u}³). Starts are ranked by their adaptive volumes.\n\n",
         best.rule_panels,
         best.rule_azimuth,
