@@ -8,7 +8,9 @@
 //! derivatives), the orientations being `objective.samples` a non-degenerate
 //! axis. That product is capped before any work; the estimate times the
 //! first iteration of the first start (its start evaluation and one step)
-//! and prices the run's iterations at it.
+//! and prices the run's iterations at it. A trade-off front
+//! (`[objective] front`) adds its own starts: the first value's multistart
+//! and one warm start for each further value ([`front_starts`]).
 
 use super::problem::DesignProblem;
 use super::scp::{starts, Scp};
@@ -75,11 +77,46 @@ pub fn evaluations_per_iteration(problem: &DesignProblem, opts: &ScpOptions) -> 
 /// naming the fields that multiply (the file and the line are the
 /// caller's: [`crate::input::key_line`]).
 pub fn check_design_work(problem: &DesignProblem, opts: &ScpOptions) -> Result<u64, OverCap> {
-    sum_within(
-        "line solves",
-        &[&design_factors(problem, opts)],
-        MAX_DESIGN_LINE_SOLVES,
-    )
+    let main = design_factors(problem, opts);
+    match front_factors(problem, opts) {
+        Some(front) => sum_within("line solves", &[&main, &front], MAX_DESIGN_LINE_SOLVES),
+        None => sum_within("line solves", &[&main], MAX_DESIGN_LINE_SOLVES),
+    }
+}
+
+/// Starts the trade-off front (`[objective] front`, [`super::front`]) runs
+/// beside the design's own: its first value runs the problem's multistart,
+/// every later value one warm start; 0 without a front.
+pub fn front_starts(problem: &DesignProblem) -> u64 {
+    problem.front.as_ref().map_or(0, |f| {
+        let values = f.values.len() as u64;
+        if values == 0 {
+            0
+        } else {
+            problem.solver.starts as u64 + values - 1
+        }
+    })
+}
+
+/// The factors of the front's line solves: as [`design_factors`], with
+/// `objective.front.values` (and the first value's multistart) in place of
+/// `solver.starts`; `None` without a front.
+pub fn front_factors(
+    problem: &DesignProblem,
+    opts: &ScpOptions,
+) -> Option<Vec<(&'static str, u64)>> {
+    let n = front_starts(problem);
+    if n == 0 {
+        return None;
+    }
+    let mut f = design_factors(problem, opts);
+    for (name, v) in f.iter_mut() {
+        if *name == "solver.starts" {
+            *name = "objective.front.values";
+            *v = n;
+        }
+    }
+    Some(f)
 }
 
 /// The estimate of a design run from a pilot: the first start's start
@@ -99,16 +136,25 @@ pub fn design_estimate(
     // runs from MIN_ITERATIONS to its limit, each iteration one evaluation
     // and at most a gradient sample
     let per = evaluations_per_iteration(problem, opts);
-    let most = (k + 1).saturating_mul(it).saturating_mul(per);
+    let front = front_starts(problem);
+    let most = (k + 1 + front).saturating_mul(it).saturating_mul(per);
     let count = Count {
         what: "design".into(),
         unit: "evaluations",
-        units: k.saturating_mul(MIN_ITERATIONS.min(it)),
+        units: (k + front).saturating_mul(MIN_ITERATIONS.min(it)),
         typical_units: most,
         max_units: most,
         detail: format!(
-            "({k} starts and a sensitivity re-solve × {it} iterations × at most {per} evaluations, {} line solves at most)",
-            thousands(solves)
+            "({k} starts, a sensitivity re-solve{} × {it} iterations × at most {per} evaluations, {} line solves at most)",
+            if front > 0 {
+                format!(" and the front's {front} starts")
+            } else {
+                String::new()
+            },
+            thousands(solves.saturating_add(
+                front_factors(problem, opts)
+                    .map_or(0, |f| f.iter().fold(1u64, |a, (_, v)| a.saturating_mul(*v)))
+            ))
         ),
     };
     let (e, r) = timed(count, 2, || -> Result<(), DesignError> {
