@@ -11,6 +11,7 @@
 //! unchanged with `#[from]` (no conversion through strings) and classifies it
 //! by matching on its variants.
 
+use crate::calibration::reading::ReadingError;
 use crate::calibration::select::SelectError;
 use crate::calibration::CalibrationError;
 use crate::design::stationarity::StationarityError;
@@ -152,6 +153,10 @@ pub enum Error {
     /// A bad input file (file, line, field).
     #[error(transparent)]
     File(#[from] FileError),
+    /// A measurement file that cannot be read in its unit, or a value in it
+    /// beyond the platform's plausible range (file, line, column).
+    #[error(transparent)]
+    Reading(#[from] ReadingError),
     /// A bad platform value (its field).
     #[error(transparent)]
     Platform(#[from] PlatformError),
@@ -248,7 +253,7 @@ impl Error {
     /// What kind of failure this is (decides the exit code).
     pub fn kind(&self) -> ErrorKind {
         match self {
-            Error::File(_) => ErrorKind::File,
+            Error::File(_) | Error::Reading(_) => ErrorKind::File,
             Error::Platform(_) | Error::Selection(_) | Error::Invalid { .. } => ErrorKind::Invalid,
             Error::Model(m) => model_kind(m),
             Error::Calibration(c) => match c {
@@ -313,6 +318,7 @@ impl Error {
     pub fn field(&self) -> Option<&str> {
         match self {
             Error::File(f) => f.field(),
+            Error::Reading(r) => r.field(),
             Error::Platform(p) => Some(&p.field),
             Error::Selection(_) => Some("free"),
             Error::Calibration(CalibrationError::Selection(_)) => Some("free"),
@@ -352,6 +358,7 @@ impl Error {
             | Error::Tolerance(ToleranceError::File(f)) => {
                 Some(f.file()).filter(|p| !p.as_os_str().is_empty())
             }
+            Error::Reading(r) => Some(r.file()),
             Error::Report(r) => r.path(),
             _ => None,
         }
@@ -366,6 +373,7 @@ impl Error {
             | Error::Synthesis(SynthesisError::BadStart(f))
             | Error::Synthesis(SynthesisError::Unbounded(f))
             | Error::Tolerance(ToleranceError::File(f)) => f.line(),
+            Error::Reading(r) => r.line(),
             _ => None,
         }
     }

@@ -27,6 +27,20 @@ use serde::Serialize;
 /// tolerance 1e-2 with one or eight orientations: `tests/progress.rs`).
 pub const TYPICAL_REFINEMENT: u64 = 8;
 
+/// What the counts between an estimate's fewest and most units stand for,
+/// which decides the words of [`Estimate::line`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Growth {
+    /// An adaptive rule refined from its initial rule (the volume):
+    /// "… under the initial rule, typically up to … with refinement".
+    #[default]
+    Refinement,
+    /// Iterations whose number is known only at the end (an
+    /// identification's passes, a synthesis's convex–concave iterations):
+    /// "… at the fewest, typically up to …".
+    Iterations,
+}
+
 /// The estimated work of one computation.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Estimate {
@@ -64,6 +78,10 @@ pub struct Estimate {
     /// `[units·c/4, 16·typical·c + 1 s]` (a loaded machine is up to 15×
     /// slower than the quiet one the benches ran on).
     pub high_seconds: f64,
+    /// What the units between the fewest and the most are (the words of
+    /// [`Estimate::line`]); not part of the JSON.
+    #[serde(skip)]
+    pub growth: Growth,
 }
 
 /// Seconds a command may spend besides its counted work (process start-up,
@@ -105,6 +123,7 @@ impl Estimate {
             cost: "per-unit cost from the criterion benches in reports/BENCHMARKS.md (2 cores)",
             low_seconds: BENCH_SPREAD.0 * units as f64 * per_unit,
             high_seconds: BENCH_SPREAD.1 * typical_units as f64 * per_unit + OVERHEAD_SECONDS,
+            growth: Growth::Refinement,
         }
     }
 
@@ -136,6 +155,7 @@ impl Estimate {
                 .map(|e| (e.high_seconds - OVERHEAD_SECONDS).max(0.0))
                 .sum::<f64>()
                 + OVERHEAD_SECONDS,
+            growth: parts.first().map(|e| e.growth).unwrap_or_default(),
         }
     }
 
@@ -195,6 +215,18 @@ impl Estimate {
                 seconds(self.seconds),
                 seconds(self.max_seconds)
             )
+        } else if self.max_units > self.units && self.growth == Growth::Iterations {
+            format!(
+                "{}: {} {} at the fewest{detail}, typically up to {}, at most {} (est. {} to {}, at most {})",
+                self.what,
+                thousands(self.units),
+                self.unit,
+                thousands(self.typical_units),
+                thousands(self.max_units),
+                seconds(self.seconds),
+                seconds(self.typical_seconds),
+                seconds(self.max_seconds)
+            )
         } else if self.max_units > self.units {
             format!(
                 "{}: {} {} under the initial rule{detail}, typically up to {} with refinement, at most {} (est. {} to {}, at most {})",
@@ -250,6 +282,8 @@ pub struct Count {
     pub max_units: u64,
     /// Extra detail ("(24 starts × 40 iterations)").
     pub detail: String,
+    /// What the units between the fewest and the most are.
+    pub growth: Growth,
 }
 
 impl Count {
@@ -263,6 +297,7 @@ impl Count {
             typical_units: estimate.typical_units,
             max_units: estimate.max_units,
             detail: estimate.detail.clone(),
+            growth: estimate.growth,
         }
     }
 
@@ -275,6 +310,7 @@ impl Count {
             typical_units: units,
             max_units: units,
             detail,
+            growth: Growth::Iterations,
         }
     }
 
@@ -297,6 +333,7 @@ impl Count {
             cost: "per-unit cost timed on a pilot of the same work at start-up",
             low_seconds: PILOT_SPREAD.0 * self.units as f64 * per_unit / parallelism(),
             high_seconds: PILOT_SPREAD.1 * typical_units as f64 * per_unit + OVERHEAD_SECONDS,
+            growth: self.growth,
         }
     }
 }
@@ -448,6 +485,36 @@ fn seconds(s: f64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_line_names_a_rule_only_for_a_rule() {
+        // the volume: an initial rule refined
+        let rule = Estimate::new("workspace", "line solves", 100, 10_000, String::new(), 1e-6);
+        let l = rule.line();
+        assert!(
+            l.contains("100 line solves under the initial rule, typically up to 800 with refinement, at most 10,000"),
+            "{l}"
+        );
+        // an identification: iterations, no rule; re-priced by a pilot it
+        // keeps its words
+        let count = Count {
+            what: "identify".into(),
+            unit: "row-iterations",
+            units: 100,
+            typical_units: 900,
+            max_units: 10_000,
+            detail: "(28 rows)".into(),
+            growth: Growth::Iterations,
+        };
+        let l = count.at(1e-6).line();
+        assert!(
+            l.starts_with("identify: 100 row-iterations at the fewest (28 rows), typically up to 900, at most 10,000 (est."),
+            "{l}"
+        );
+        assert!(!l.contains("rule") && !l.contains("refinement"), "{l}");
+        let again = Count::of(&rule).at(1e-6).line();
+        assert!(again.contains("under the initial rule"), "{again}");
+    }
 
     #[test]
     fn thousands_and_seconds_read_well() {

@@ -20,7 +20,7 @@
 pub use crate::calibration::select::MAX_SELECTION_PAIRS;
 use crate::error::Error;
 use crate::estimate::Estimate;
-pub use crate::estimate::{timed, timed_affine, Count, OverCap, PILOT_SPREAD};
+pub use crate::estimate::{timed, timed_affine, Count, Growth, OverCap, PILOT_SPREAD};
 
 /// Copies of the observability Jacobian `observe` holds at its peak, in
 /// 8-byte entries: the Jacobian, its whitened copy, the SVD's input and U
@@ -101,6 +101,7 @@ pub fn pilot<T>(
         typical_units: units,
         max_units,
         detail,
+        growth: crate::estimate::Growth::Refinement,
     };
     timed(count, pilot_units, run)
 }

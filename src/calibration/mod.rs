@@ -15,6 +15,7 @@ pub mod noise;
 pub mod observability;
 pub mod pose_set;
 pub mod precision;
+pub mod reading;
 pub mod residual;
 pub mod scales;
 pub mod select;
@@ -31,6 +32,7 @@ pub use identify::{
 pub use measurements::{Measurement, MeasurementLimits, Measurements, Observation};
 pub use noise::{Channel, NoiseModel};
 pub use observability::{analyse, Observability, ObservabilityOptions};
+pub use reading::{Hints, MeasurementReader, ReadingError};
 pub use validation::{validate, PredictionErrors, Validation};
 
 use crate::model::{ModelError, SelectionError};

@@ -8,12 +8,11 @@ use clap::ValueEnum;
 use serde_json::{json, Map, Value};
 use std::path::{Path, PathBuf};
 use stewart_opt::calibration::campaign::Campaign;
-use stewart_opt::calibration::identify::sanity;
-use stewart_opt::calibration::measurements::declared_unit;
+use stewart_opt::calibration::identify::plan_identify;
+use stewart_opt::calibration::reading::{self, MeasurementReader, ReadingError};
 use stewart_opt::calibration::{
-    identify, scales, validate, Identification, IdentifyOptions, Loss, MeasurementLimits,
-    Measurements, Method, NoiseModel, Observability, Observation, PredictionErrors, Regularisation,
-    ResidualKind, Validation,
+    identify, scales, validate, Identification, IdentifyOptions, Loss, Measurements, Method,
+    NoiseModel, Observability, PredictionErrors, Regularisation, ResidualKind, Validation,
 };
 use stewart_opt::model::{Model, ParameterKind};
 use stewart_opt::report::identify::{noise_text, parameter_error, IdentifyView};
@@ -195,7 +194,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         None => None,
     };
     let file_unit = match &args.units {
-        Some(u) => Some(parse_unit(u).ok_or_else(|| CliError::Arg {
+        Some(u) => Some(reading::parse_unit(u).ok_or_else(|| CliError::Arg {
             arg: "--units".into(),
             message: format!("unknown unit `{u}` (one of in, ft, mm, m)"),
         })?),
@@ -240,90 +239,11 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         )),
         None => None,
     };
-    let (lmin, lmax) = (platform.limits().l_min, platform.limits().l_max);
-    let limits = MeasurementLimits::for_platform(&platform, model.characteristic_length());
-    let units_of = |path: &Path| -> Result<stewart_opt::units::Unit, CliError> {
-        if let Some(u) = file_unit {
-            return Ok(u);
-        }
-        let text = stewart_opt::input::read_text(path).map_err(CliError::File)?;
-        match declared_unit(&text) {
-            None => Ok(platform.units()),
-            Some(Ok(u)) => Ok(u),
-            Some(Err((line, v))) => Err(CliError::Input(format!(
-                "{}: line {line}: unknown unit `{v}` in the units comment (one of in, ft, mm, m)",
-                path.display()
-            ))),
-        }
-    };
-    let typical = 0.5 * (lmin + lmax);
-    let read = |path: &Path| -> Result<Measurements, CliError> {
-        let unit = units_of(path)?;
-        let factor = unit.factor_to(platform.units());
-        // Read in the file's unit, then convert; the plausibility limits
-        // apply after the conversion, and a failure hints at a unit slip.
-        let raw_limits = MeasurementLimits {
-            readings: None,
-            max_coordinate: 1e12,
-            ..limits
-        };
-        let mut d = Measurements::from_file(path, &raw_limits).map_err(CliError::File)?;
-        d.scale_lengths(factor);
-        for m in &d.rows {
-            let c = match &m.observation {
-                Observation::Pose(p) => p.position,
-                Observation::Position(c) => *c,
-            };
-            if let Some(k) = (0..3).find(|&k| c[k].abs() > limits.max_coordinate) {
-                let hint = sanity::unit_hint(&d, typical, platform.units())
-                    .map(|h| format!("; {h}"))
-                    .unwrap_or_default();
-                return Err(CliError::Input(format!(
-                    "{}: line {}: {}: {} {} is beyond ±{} {}{hint}",
-                    path.display(),
-                    m.line,
-                    ["x", "y", "z"][k],
-                    c[k],
-                    platform.units().as_str(),
-                    limits.max_coordinate,
-                    platform.units().as_str(),
-                )));
-            }
-        }
-        if let Some((lo, hi)) = limits.readings {
-            for m in &d.rows {
-                if let Some(k) = (0..6).find(|&k| !(lo..=hi).contains(&m.readings[k])) {
-                    let hint = sanity::unit_hint(&d, typical, platform.units())
-                        .map(|h| format!("; {h}"))
-                        .unwrap_or_default();
-                    return Err(CliError::Input(format!(
-                        "{}: line {}: l{}: reading {} {} outside the plausible range [{lo}, {hi}] {}{hint}",
-                        path.display(),
-                        m.line,
-                        k + 1,
-                        m.readings[k],
-                        platform.units().as_str(),
-                        platform.units().as_str(),
-                    )));
-                }
-            }
-        }
-        Ok(d)
-    };
-    let hints = |d: &Measurements| -> String {
-        let mut h = String::new();
-        if let Some(u) = sanity::unit_hint(d, typical, platform.units()) {
-            h.push_str(&format!("; hint: {u}"));
-        }
-        if !args.frames {
-            if let Some((i, j)) = sanity::swapped_legs(&model, d) {
-                h.push_str(&format!(
-                    "; hint: the readings fit far better with columns l{i} and l{j} swapped (legs {i} and {j} swapped in the file?)"
-                ));
-            }
-        }
-        h
-    };
+    // The measurement files in their unit, converted, checked and hinted
+    // at by the library's one reader.
+    let reader = MeasurementReader::for_platform(&platform, file_unit);
+    let read = |path: &Path| reader.read(path).map_err(reading_error);
+    let hints = |d: &Measurements| reader.hints(&model, d, args.frames).suffix();
     let options = IdentifyOptions {
         residual: match args.residual {
             ResidualArg::Pose => ResidualKind::Pose,
@@ -367,21 +287,9 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         Some(p) => Some(read(p)?),
         None => None,
     };
-    // The work counted as it is done (every factor): a Jacobian of up to
-    // 6 rows a measurement and a column an unknown (free parameters, the
-    // 12 frame unknowns, a target point's 3), each iteration.
-    let columns = free.len() + if args.frames { 12 } else { 0 } + 3;
-    // Memory (rows × columns × the copies held) and time (entries ×
-    // iterations) capped, then estimated from a pilot (issue 20).
-    stewart_opt::calibration::identify::check_identify_work(
-        data.rows.len(),
-        columns,
-        options.max_iterations,
-    )
-    .map_err(stewart_opt::Error::from)?;
-    let estimate = stewart_opt::calibration::identify::identify_estimate(
-        &model, &data, &free, &scales, &options, columns,
-    );
+    // Memory and time capped, then estimated from a pilot (issue 20).
+    let estimate =
+        plan_identify(&model, &data, &free, &scales, &options).map_err(stewart_opt::Error::from)?;
     super::announce(&estimate, global);
     clock.mark("CLI: reading, checks, pilot estimate");
     // A library error keeps its kind (bad input 2, failed computation 1);
@@ -558,14 +466,13 @@ pub fn not_converged_name(path: &Path) -> PathBuf {
     path.with_file_name(format!("{stem}.not-converged{ext}"))
 }
 
-fn parse_unit(u: &str) -> Option<stewart_opt::units::Unit> {
-    use stewart_opt::units::Unit;
-    match u {
-        "ft" => Some(Unit::Ft),
-        "in" => Some(Unit::In),
-        "mm" => Some(Unit::Mm),
-        "m" => Some(Unit::M),
-        _ => None,
+/// A measurement file's error as the command line prints it: a file's
+/// own error with its file, line and column; a unit comment or an
+/// implausible value as bad input, its message naming file and line.
+fn reading_error(e: ReadingError) -> CliError {
+    match e {
+        ReadingError::File(f) => CliError::File(f),
+        e => CliError::Input(e.to_string()),
     }
 }
 

@@ -156,6 +156,7 @@ pub fn design_estimate(
                     .map_or(0, |f| f.iter().fold(1u64, |a, (_, v)| a.saturating_mul(*v)))
             ))
         ),
+        growth: crate::estimate::Growth::Iterations,
     };
     let (e, r) = timed(count, 2, || -> Result<(), DesignError> {
         if let Some(s0) = s.first() {

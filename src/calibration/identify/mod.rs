@@ -85,7 +85,7 @@ pub use options::{IdentifyOptions, Method, Regularisation};
 pub use result::{
     Identification, IdentifyStatus, IterationRecord, NoiseEstimate, Outlier, RowResidual,
 };
-pub use work::{check_identify_work, identify_estimate};
+pub use work::{check_identify_work, identify_columns, identify_estimate, plan_identify};
 
 use super::measurements::Measurements;
 use super::CalibrationError;

@@ -92,6 +92,31 @@ pub fn check_identify_work(
     Ok(bytes)
 }
 
+/// Columns of the Jacobian the caps and the estimate count: the `free`
+/// parameters, the 12 frame unknowns when [`IdentifyOptions::frames`], and
+/// a target point's 3 (counted always: the bound holds for either layout).
+pub fn identify_columns(free: usize, options: &IdentifyOptions) -> usize {
+    free + if options.frames { 12 } else { 0 } + 3
+}
+
+/// An identification's work before it starts: the memory and time caps
+/// checked ([`check_identify_work`], over [`identify_columns`]), then the
+/// estimate priced by its pilot ([`identify_estimate`]). What a caller
+/// runs between reading the data and [`super::identify`].
+pub fn plan_identify<M: KinematicModel + Clone>(
+    model: &M,
+    data: &Measurements,
+    free: &[usize],
+    scales: &DVector<f64>,
+    options: &IdentifyOptions,
+) -> Result<Estimate, OverCap> {
+    let columns = identify_columns(free.len(), options);
+    check_identify_work(data.rows.len(), columns, options.max_iterations)?;
+    Ok(identify_estimate(
+        model, data, free, scales, options, columns,
+    ))
+}
+
 /// Measurement rows of the pilot's Jacobian.
 const PILOT_ROWS: usize = 32;
 /// Rows of the pilot's normal matrix.
@@ -128,6 +153,7 @@ pub fn identify_estimate<M: KinematicModel + Clone>(
             "({} rows × {columns} columns; typically {TYPICAL_ITERATIONS} iterations over {TYPICAL_PASSES} passes, at most {it} iterations in each of {MAX_PASSES} passes)",
             thousands(rows)
         ),
+        growth: crate::estimate::Growth::Iterations,
     };
     // The Jacobian of the first rows, timed per row.
     let k = data.rows.len().min(PILOT_ROWS);
@@ -173,6 +199,49 @@ pub fn identify_estimate<M: KinematicModel + Clone>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_plan_counts_the_frame_and_target_columns_and_refuses_before_the_pilot() {
+        let platform =
+            crate::Platform::from_file(std::path::Path::new("problems/fau.toml")).unwrap();
+        let model = crate::ConventionalModel::new(&platform);
+        let plain = IdentifyOptions::default();
+        let frames = IdentifyOptions {
+            frames: true,
+            ..Default::default()
+        };
+        assert_eq!(identify_columns(42, &plain), 45);
+        assert_eq!(identify_columns(42, &frames), 57);
+        let row = crate::calibration::measurements::Measurement {
+            line: 0,
+            observation: crate::calibration::Observation::Pose(crate::Pose::identity()),
+            readings: nalgebra::Vector6::repeat(1.0),
+        };
+        let free: Vec<usize> = (0..42).collect();
+        let scales = DVector::from_element(42, 1e-3);
+        // 28 rows: within the caps, and the estimate is the identify count
+        let small = Measurements {
+            file: Default::default(),
+            rows: vec![row; 28],
+        };
+        let e = plan_identify(&model, &small, &free, &scales, &plain).unwrap();
+        assert!(e.line().contains("28 rows × 45 columns"), "{}", e.line());
+        // Over the time cap with this iteration limit: refused, naming it,
+        // the same answer as the cap itself on the counted columns.
+        let many = Measurements {
+            file: Default::default(),
+            rows: vec![row; 10_000],
+        };
+        let slow = IdentifyOptions {
+            max_iterations: 10_000,
+            frames: true,
+            ..Default::default()
+        };
+        let e = plan_identify(&model, &many, &free, &scales, &slow).unwrap_err();
+        let direct = check_identify_work(10_000, 57, 10_000).unwrap_err();
+        assert_eq!(e.message, direct.message);
+        assert!(e.message.contains("`free` 57"), "{}", e.message);
+    }
 
     #[test]
     fn memory_and_time_caps_name_the_fields_that_multiply() {

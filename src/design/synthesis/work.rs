@@ -91,6 +91,7 @@ pub fn synthesis_estimate(problem: &TaskProblem) -> Estimate {
             "({} task samples × 1 to {it} iterations)",
             thousands(samples)
         ),
+        growth: crate::estimate::Growth::Iterations,
     };
     let (iterations, _) = timed(count, k as u64, || {
         Synthesis::pilot_iteration(problem, opts, k)
