@@ -9,11 +9,12 @@ mod objective;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use objective::{differential_evolution, feasible_volume};
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use std::hint::black_box;
 use std::path::Path;
+use stewart_opt::design::draw::uniform_design;
 use stewart_opt::design::{optimise, DesignProblem, ScpOptions};
 use stewart_opt::workspace::{
     find_centre, fixed_node_volume, frames, volume_gradient, DesignVar, FrozenRule, LineOptions,
@@ -24,14 +25,7 @@ use stewart_opt::workspace::{
 /// conditioning bound, each volume by the adaptive quadrature (tolerance 1e-3).
 fn random_search(p: &DesignProblem, n: usize, seed: u64) -> (f64, usize) {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let draws: Vec<Vec<f64>> = (0..n)
-        .map(|_| {
-            p.variables
-                .iter()
-                .map(|v| rng.random_range(v.min..=v.max))
-                .collect()
-        })
-        .collect();
+    let draws: Vec<Vec<f64>> = (0..n).map(|_| uniform_design(p, &mut rng)).collect();
     let results: Vec<Option<f64>> = draws.par_iter().map(|x| feasible_volume(p, x)).collect();
     let feasible = results.iter().flatten().count();
     (results.into_iter().flatten().fold(0.0, f64::max), feasible)

@@ -215,21 +215,14 @@ impl Estimate {
                 seconds(self.seconds),
                 seconds(self.max_seconds)
             )
-        } else if self.max_units > self.units && self.growth == Growth::Iterations {
-            format!(
-                "{}: {} {} at the fewest{detail}, typically up to {}, at most {} (est. {} to {}, at most {})",
-                self.what,
-                thousands(self.units),
-                self.unit,
-                thousands(self.typical_units),
-                thousands(self.max_units),
-                seconds(self.seconds),
-                seconds(self.typical_seconds),
-                seconds(self.max_seconds)
-            )
         } else if self.max_units > self.units {
+            // the fewest units and the typical ones, named for what grows
+            let (fewest, grown) = match self.growth {
+                Growth::Refinement => (" under the initial rule", " with refinement"),
+                Growth::Iterations => (" at the fewest", ""),
+            };
             format!(
-                "{}: {} {} under the initial rule{detail}, typically up to {} with refinement, at most {} (est. {} to {}, at most {})",
+                "{}: {} {}{fewest}{detail}, typically up to {}{grown}, at most {} (est. {} to {}, at most {})",
                 self.what,
                 thousands(self.units),
                 self.unit,

@@ -2,9 +2,9 @@
 //! (and line), exit code 2, and never a panic.
 
 use std::path::PathBuf;
-use std::process::{Command, Output};
-
-const BIN: &str = env!("CARGO_BIN_EXE_stewart-opt");
+#[path = "common/cli.rs"]
+mod cli;
+use cli::output as run;
 
 const GOOD: &str = r#"name = "t"
 units = "in"
@@ -33,10 +33,6 @@ fn write(name: &str, text: &str) -> PathBuf {
     let p = dir().join(name);
     std::fs::write(&p, text).unwrap();
     p
-}
-
-fn run(args: &[&str]) -> Output {
-    Command::new(BIN).args(args).output().unwrap()
 }
 
 /// Run `ik` on a platform file made from `text`; expect exit 2 and a message with all of `needles`.

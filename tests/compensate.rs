@@ -14,6 +14,13 @@ use stewart_opt::calibration::select::{sample_candidates, CandidateOptions};
 use stewart_opt::constraints::ConstraintKind;
 use stewart_opt::model::accurate::AccurateModel;
 use stewart_opt::{ConventionalModel, FkOptions, KinematicModel, Platform, Pose};
+#[path = "common/cli.rs"]
+mod cli;
+use cli::run_code as run;
+
+fn tmpdir(name: &str) -> std::path::PathBuf {
+    cli::tmp("compensate", name)
+}
 
 #[path = "common/counting_alloc.rs"]
 mod counting_alloc;
@@ -217,24 +224,6 @@ fn conventional_compensation_does_not_allocate() {
 }
 
 // ---- the command line ----
-
-const BIN: &str = env!("CARGO_BIN_EXE_stewart-opt");
-
-fn run(args: &[&str]) -> (Option<i32>, String, String) {
-    let out = std::process::Command::new(BIN).args(args).output().unwrap();
-    (
-        out.status.code(),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
-
-fn tmpdir(name: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!("compensate_{name}_{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
 
 #[test]
 fn cli_compensates_and_fk_of_the_readings_returns_the_targets() {

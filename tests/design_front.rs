@@ -4,10 +4,11 @@
 //! the same bound; a warm-started point equals a cold solve; a point that
 //! cannot be solved says so.
 
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
+use stewart_opt::design::draw::{gap_feasible_platform, uniform_design};
 use stewart_opt::design::{
     optimise, solve_front, DesignProblem, FrontAgainst, PointStatus, ScpOptions,
 };
@@ -104,15 +105,7 @@ fn front_field_is_validated_with_field_and_line() {
 /// The adaptive volume of the design `x` (file values) when it meets the
 /// problem's linear constraints and joint gap, else `None`.
 fn feasible_volume(p: &DesignProblem, x: &[f64]) -> Option<(f64, f64)> {
-    let vars: Vec<DesignVar> = p.variables.iter().map(|v| v.var).collect();
-    let d = p.start.with_values(&vars, x);
-    if let Some(g) = p.joint_gap {
-        let (a, b) = d.joint_gaps();
-        if a < g || b < g {
-            return None;
-        }
-    }
-    let pl = d.platform().ok()?;
+    let pl = gap_feasible_platform(p, x)?;
     let v = volume(&pl, &p.objective, &p.volume_options(1e-3)).ok()?;
     Some((v.volume, v.volume_error))
 }
@@ -138,14 +131,7 @@ fn front_dominates_a_random_search_and_warm_equals_cold() {
         }
         // the best of 24 random feasible designs at the same bound
         let sub = p.with_front_bound(FrontAgainst::Variable(DesignVar::Stroke), pt.value, None, 1);
-        let draws: Vec<Vec<f64>> = (0..24)
-            .map(|_| {
-                sub.variables
-                    .iter()
-                    .map(|v| rng.random_range(v.min..=v.max))
-                    .collect()
-            })
-            .collect();
+        let draws: Vec<Vec<f64>> = (0..24).map(|_| uniform_design(&sub, &mut rng)).collect();
         let found: Vec<(f64, f64)> = draws
             .par_iter()
             .filter_map(|x| feasible_volume(&sub, x))

@@ -6,15 +6,15 @@
 //! the caps end the command at once with exit 2 and the field named.
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 use std::time::{Duration, Instant};
 use stewart_opt::model::accurate::AccurateModel;
 use stewart_opt::tolerance::{
     monte_carlo, AccuracyOptions, ErrorSource, PoseSet, PoseSetKind, ToleranceProblem, Tolerances,
 };
 use stewart_opt::{Platform, Pose, Unit};
-
-const BIN: &str = env!("CARGO_BIN_EXE_stewart-opt");
+#[path = "common/cli.rs"]
+mod cli;
+use cli::run_code as run;
 
 fn dir() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -42,15 +42,6 @@ fn problem(name: &str, body: &str) -> PathBuf {
 }
 
 const X: &str = "[[trajectory]]\nname = \"X\"\nfrom = [-1.0, 0.0, 5.5, 0.0, 0.0, 0.0]\nto = [1.0, 0.0, 5.5, 0.0, 0.0, 0.0]\npoints = 5\n";
-
-fn run(args: &[&str]) -> (Option<i32>, String, String) {
-    let out = Command::new(BIN).args(args).output().unwrap();
-    (
-        out.status.code(),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
 
 fn no_nan_or_inf(what: &str, text: &str) {
     let bad = text

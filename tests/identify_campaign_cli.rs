@@ -12,27 +12,12 @@ use stewart_opt::calibration::{scales, Frames, Measurements, Observation};
 use stewart_opt::tolerance::Tolerances;
 use stewart_opt::units::Unit;
 use stewart_opt::{ConventionalModel, KinematicModel, Platform, Pose};
-
-const BIN: &str = env!("CARGO_BIN_EXE_stewart-opt");
+#[path = "common/cli.rs"]
+mod cli;
+use cli::{run_parsed as run, BIN};
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!(
-        "stewart-campaign-cli-{}-{name}",
-        std::process::id()
-    ));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn run(args: &[&str]) -> (i32, serde_json::Value, String) {
-    let o = Command::new(BIN).args(args).output().unwrap();
-    let out = String::from_utf8_lossy(&o.stdout).into_owned();
-    (
-        o.status.code().unwrap_or(-1),
-        serde_json::from_str(&out).unwrap_or(serde_json::Value::Null),
-        String::from_utf8_lossy(&o.stderr).into_owned(),
-    )
+    cli::tmp("campaign-cli", name)
 }
 
 fn truth() -> ConventionalModel {

@@ -9,17 +9,16 @@
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::Command;
-
-const BIN: &str = env!("CARGO_BIN_EXE_stewart-opt");
-const ROOT: &str = env!("CARGO_MANIFEST_DIR");
-const CASE2: &str = "problems/calibration_case2/measurements.csv";
+#[path = "common/cli.rs"]
+mod cli;
+use cli::BIN;
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("stewart-statuses-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    cli::tmp("statuses", name)
 }
+
+const ROOT: &str = env!("CARGO_MANIFEST_DIR");
+const CASE2: &str = "problems/calibration_case2/measurements.csv";
 
 /// Case 2 with the readings of its first six rows off by 0.3 ft (row k's
 /// leg k): the start is consistent, but the fit's steps reach readings the

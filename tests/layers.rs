@@ -59,6 +59,9 @@ const CLI_HELPERS: &[&str] = &[
     "calibration_args",
     "cli_error",
     "flags",
+    // identify's JSON and text output (kept apart from its driver, the
+    // file's one concept each)
+    "identify_output",
     "io",
     "json",
     "load",

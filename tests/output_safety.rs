@@ -4,9 +4,9 @@
 //! (its marker) is written again; writes leave no temporary files.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-const BIN: &str = env!("CARGO_BIN_EXE_stewart-opt");
+#[path = "common/cli.rs"]
+mod cli;
+use cli::output as run;
 
 fn scratch(tag: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("stewart-opt-out-{tag}-{}", std::process::id()));
@@ -28,10 +28,6 @@ fn problem(dir: &Path) -> PathBuf {
     )
     .unwrap();
     p
-}
-
-fn run(args: &[&str]) -> Output {
-    Command::new(BIN).args(args).output().unwrap()
 }
 
 fn listing(dir: &Path) -> Vec<(String, Vec<u8>)> {

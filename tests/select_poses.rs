@@ -14,6 +14,13 @@ use stewart_opt::model::accurate::AccurateModel;
 use stewart_opt::model::check::perturbation_pose_error_jacobian;
 use stewart_opt::solve::cone::ConeStatus;
 use stewart_opt::{ConventionalModel, FkOptions, KinematicModel, Platform, Pose};
+#[path = "common/cli.rs"]
+mod cli;
+use cli::run_code as run;
+
+fn tmpdir(name: &str) -> std::path::PathBuf {
+    cli::tmp("select-poses", name)
+}
 
 fn fau() -> Platform {
     Platform::from_file(std::path::Path::new("problems/fau.toml")).unwrap()
@@ -427,24 +434,6 @@ fn bad_inputs_are_refused_with_what_is_needed() {
 }
 
 // ---- the command line ----
-
-const BIN: &str = env!("CARGO_BIN_EXE_stewart-opt");
-
-fn run(args: &[&str]) -> (Option<i32>, String, String) {
-    let out = std::process::Command::new(BIN).args(args).output().unwrap();
-    (
-        out.status.code(),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
-
-fn tmpdir(name: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!("select_poses_{name}_{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
 
 #[test]
 fn cli_selects_writes_the_csv_and_report_and_never_overwrites() {

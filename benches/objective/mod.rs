@@ -7,16 +7,16 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
+use stewart_opt::design::draw::{gap_feasible_platform, uniform_design};
 use stewart_opt::design::scp::min_inverse_condition;
 use stewart_opt::design::DesignProblem;
-use stewart_opt::workspace::{find_centre, frames, volume, DesignVar, VolumeOptions};
+use stewart_opt::workspace::{find_centre, frames, volume, VolumeOptions};
 
 /// The volume of the design `x` (adaptive quadrature, tolerance 1e-3) when
 /// it meets the linear constraints, the joint gap and the conditioning bound
 /// (sample about its own centre), else `None`: the black-box objective of
 /// the random search and of differential evolution.
 pub fn feasible_volume(p: &DesignProblem, x: &[f64]) -> Option<f64> {
-    let vars: Vec<DesignVar> = p.variables.iter().map(|v| v.var).collect();
     let line = p.line_options();
     let opts = VolumeOptions {
         boundary: false,
@@ -32,14 +32,7 @@ pub fn feasible_volume(p: &DesignProblem, x: &[f64]) -> Option<f64> {
     }) {
         return None;
     }
-    let d = p.start.with_values(&vars, x);
-    if let Some(g) = p.joint_gap {
-        let (a, b) = d.joint_gaps();
-        if a < g || b < g {
-            return None;
-        }
-    }
-    let pl = d.platform().ok()?;
+    let pl = gap_feasible_platform(p, x)?;
     let fr = frames(&pl, &p.objective).ok()?;
     let c = find_centre(&fr, p.objective.mode, 12, &line)?;
     if let Some(m) = p.sample_inverse_condition {
@@ -58,14 +51,7 @@ pub fn feasible_volume(p: &DesignProblem, x: &[f64]) -> Option<f64> {
 pub fn differential_evolution(p: &DesignProblem, pop: usize, generations: usize, seed: u64) -> f64 {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let n = p.variables.len();
-    let mut xs: Vec<Vec<f64>> = (0..pop)
-        .map(|_| {
-            p.variables
-                .iter()
-                .map(|v| rng.random_range(v.min..=v.max))
-                .collect()
-        })
-        .collect();
+    let mut xs: Vec<Vec<f64>> = (0..pop).map(|_| uniform_design(p, &mut rng)).collect();
     let score = |v: Option<f64>| v.unwrap_or(-1.0);
     let mut fs: Vec<f64> = xs
         .par_iter()

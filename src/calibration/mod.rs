@@ -23,6 +23,7 @@ pub mod simulate;
 pub mod study;
 pub mod tsvd;
 pub mod validation;
+pub mod whitening;
 
 pub use identify::{
     identification_jacobian, identification_jacobian_with_frames, identify, register, Frames,

@@ -159,19 +159,85 @@ pub fn assess<M: KinematicModel + Clone>(
     })
 }
 
+/// Which of several assessed pose sets is best (its index; 0 for none):
+/// the most parameters determined at the noise, then the largest effective
+/// rank, then the smallest mean `log10` expected-error ratio; on a full
+/// tie the first.
+pub fn best_set(sets: &[Assessment]) -> usize {
+    let key = |a: &Assessment| {
+        let p = &a.precision;
+        let r: Vec<f64> = p.ratios.iter().flatten().map(|r| r.log10()).collect();
+        let mean = r.iter().sum::<f64>() / r.len().max(1) as f64;
+        (p.counts().0, p.effective_rank, -mean)
+    };
+    (0..sets.len())
+        .max_by(|&a, &b| {
+            let (ka, kb) = (key(&sets[a]), key(&sets[b]));
+            ka.0.cmp(&kb.0)
+                .then(ka.1.cmp(&kb.1))
+                .then(ka.2.total_cmp(&kb.2))
+                .then(b.cmp(&a))
+        })
+        .unwrap_or(0)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::model::ConventionalModel;
     use crate::Platform;
 
-    #[test]
-    fn every_unknown_has_its_kind_and_the_frames_scale_by_it() {
-        let p = Platform::from_file(std::path::Path::new(concat!(
+    fn fau() -> Platform {
+        Platform::from_file(std::path::Path::new(concat!(
             env!("CARGO_MANIFEST_DIR"),
             "/problems/fau.toml"
         )))
-        .unwrap();
+        .unwrap()
+    }
+
+    #[test]
+    fn the_best_set_determines_most_then_ranks_highest_then_errs_least() {
+        let p = fau();
+        let m = ConventionalModel::new(&p);
+        let free: Vec<usize> = (0..m.parameter_count()).collect();
+        let noise = NoiseModel::case2(p.units());
+        let options = AssessOptions::default();
+        let set = |n: usize| {
+            let poses = simulate::spread_poses(n, 5.8, 1.2, 0.7, 12.0, 3);
+            assess(&m, &poses, &free, &m.default_scales(), &noise, &options).unwrap()
+        };
+        let (few, some, many) = (set(4), set(12), set(40));
+        let determined = |a: &Assessment| a.precision.counts().0;
+        // 4 poses (24 equations) cannot determine 42 parameters
+        assert!(determined(&few) < determined(&some), "{}", determined(&few));
+        assert_eq!(best_set(&[few.clone(), some.clone()]), 1);
+        assert_eq!(best_set(&[some.clone(), few.clone()]), 0);
+        // with the same counts and rank, the smaller expected errors win:
+        // 40 poses know every parameter better than 12
+        let mean = |a: &Assessment| {
+            let r: Vec<f64> = a
+                .precision
+                .ratios
+                .iter()
+                .flatten()
+                .map(|r| r.log10())
+                .collect();
+            r.iter().sum::<f64>() / r.len() as f64
+        };
+        let ranked = |a: &Assessment| (determined(a), a.precision.effective_rank);
+        if ranked(&some) == ranked(&many) {
+            assert!(mean(&many) < mean(&some));
+        }
+        let b = best_set(&[some.clone(), many.clone(), few.clone()]);
+        assert_eq!(b, 1, "{:?} {:?}", ranked(&some), ranked(&many));
+        // a full tie: the first; no set: 0
+        assert_eq!(best_set(&[many.clone(), many]), 0);
+        assert_eq!(best_set(&[]), 0);
+    }
+
+    #[test]
+    fn every_unknown_has_its_kind_and_the_frames_scale_by_it() {
+        let p = fau();
         let m = ConventionalModel::new(&p);
         let poses: Vec<Pose> = (0..10)
             .map(|k| {

@@ -9,7 +9,7 @@
 //! **Whitening.** The rows of the scaled identification Jacobian `J·S`
 //! (eq. 5.12, columns times the parameter scales `s`, unknowns `z = u/s`)
 //! come six a pose, `(δp, L·δr)` ([`super::identify`]). With per-channel
-//! 1σ noise ([`NoiseModel`]) the covariance of one pose's rows is
+//! 1σ noise ([`NoiseModel`](super::noise::NoiseModel)) the covariance of one pose's rows is
 //!
 //! `Σ_j = diag(σ_p², σ_p², σ_p², (Lσ_r)², (Lσ_r)², (Lσ_r)²) + σ_d²·G_j·G_jᵀ`
 //!
@@ -53,8 +53,8 @@
 //! [`PrecisionOptions::redundant_fraction`] of the mean loss is named
 //! redundant.
 
-use super::noise::NoiseModel;
 use super::observability::{canonical_basis, pivot_order, svd};
+pub use super::whitening::{pose_covariance, whiten};
 use super::CalibrationError;
 use nalgebra::{DMatrix, Matrix6};
 use serde::Serialize;
@@ -357,87 +357,6 @@ impl Precision {
     }
 }
 
-/// The 6×6 covariance of one pose's residual rows `(δp, L·δr)` (module
-/// docs): `noise.position` and `noise.rotation` must be given; `readings`
-/// is `G_j = ∂F_j/∂d`, used when `noise.reading` is given.
-pub fn pose_covariance(
-    noise: &NoiseModel,
-    rotation_weight: f64,
-    readings: Option<&Matrix6<f64>>,
-) -> Result<Matrix6<f64>, CalibrationError> {
-    let (Some(sp), Some(sr)) = (noise.position, noise.rotation) else {
-        return Err(CalibrationError::BadInput(
-            "the noise model needs a position and a rotation σ".into(),
-        ));
-    };
-    if let Err((name, v)) = noise.validate() {
-        return Err(CalibrationError::BadInput(format!(
-            "noise {name} σ must be finite and positive, got {v}"
-        )));
-    }
-    if !(rotation_weight.is_finite() && rotation_weight > 0.0) {
-        return Err(CalibrationError::BadInput(format!(
-            "rotation weight must be positive, got {rotation_weight}"
-        )));
-    }
-    let lr = rotation_weight * sr;
-    let mut c = Matrix6::from_diagonal(&nalgebra::Vector6::new(
-        sp * sp,
-        sp * sp,
-        sp * sp,
-        lr * lr,
-        lr * lr,
-        lr * lr,
-    ));
-    if let (Some(sd), Some(g)) = (noise.reading, readings) {
-        c += g * g.transpose() * (sd * sd);
-    }
-    Ok(c)
-}
-
-/// `J̃ = diag(C_j⁻¹)·J` for the per-pose covariances of [`pose_covariance`]
-/// (`readings`: the 6s×6 matrix of the `G_j` stacked, or `None`).
-pub fn whiten(
-    j: &DMatrix<f64>,
-    readings: Option<&DMatrix<f64>>,
-    noise: &NoiseModel,
-    rotation_weight: f64,
-) -> Result<DMatrix<f64>, CalibrationError> {
-    let (n, m) = (j.nrows(), j.ncols());
-    if n == 0 || n % 6 != 0 {
-        return Err(CalibrationError::BadInput(format!(
-            "the Jacobian has {n} rows, not six a pose"
-        )));
-    }
-    if let Some(g) = readings {
-        if g.nrows() != n || g.ncols() != 6 {
-            return Err(CalibrationError::BadInput(format!(
-                "the reading sensitivities are {}×{}, expected {n}×6",
-                g.nrows(),
-                g.ncols()
-            )));
-        }
-    }
-    let mut out = DMatrix::zeros(n, m);
-    for p in 0..n / 6 {
-        let g: Option<Matrix6<f64>> = readings.map(|g| g.fixed_view::<6, 6>(6 * p, 0).into_owned());
-        let cov = pose_covariance(noise, rotation_weight, g.as_ref())?;
-        let chol = cov.cholesky().ok_or_else(|| {
-            CalibrationError::Linear(format!(
-                "the noise covariance of pose {} is singular",
-                p + 1
-            ))
-        })?;
-        let block = j.rows(6 * p, 6).into_owned();
-        let w = chol
-            .l()
-            .solve_lower_triangular(&block)
-            .ok_or_else(|| CalibrationError::Linear(format!("whitening pose {} failed", p + 1)))?;
-        out.rows_mut(6 * p, 6).copy_from(&w);
-    }
-    Ok(out)
-}
-
 /// Summarise a coefficient vector: the `top` largest by magnitude (ties to
 /// the lower column), the rest counted; entries below 1e-9 of the largest
 /// are zero.
@@ -658,6 +577,7 @@ pub fn precision(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::calibration::noise::NoiseModel;
     use rand::{Rng, SeedableRng};
 
     fn names(m: usize) -> Vec<String> {

@@ -13,19 +13,6 @@ use crate::model::KinematicModel;
 use crate::tolerance::{ErrorSource, Tolerances};
 use nalgebra::DVector;
 
-/// The parameters (model indices) whose tolerance in `tolerances` is zero:
-/// known exactly, so a Tikhonov prior holds them instead of giving them
-/// the default scale as prior width.
-pub fn exact_parameters<M: KinematicModel + ?Sized>(
-    model: &M,
-    tolerances: &Tolerances,
-) -> Vec<usize> {
-    let t = raw_tolerances(model, tolerances);
-    (0..model.parameter_count())
-        .filter(|&k| t.get(k).copied() == Some(0.0))
-        .collect()
-}
-
 /// The tolerance of every parameter of `model` (model order) as
 /// `tolerances` gives it, zeros included (an exactly known parameter:
 /// [`crate::calibration::IdentifyOptions::tolerances`] holds it).

@@ -190,15 +190,20 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
             result.volume.status, result.volume.volume_error
         );
     }
+    // What the status compares: the optimiser's objective (the frozen
+    // rule) against the adaptive volume of the same search at the result.
     println!(
-        "optimiser's frozen-rule volume {:.6} {u}^3 ({} panels x {} azimuths): {} the reported volume",
+        "optimiser's frozen-rule volume {:.6} {u}^3 ({} panels x {} azimuths) against the optimiser's adaptive volume {:.6} ± {:.1e} {u}^3 at the result: difference {:.1e} {u}^3, {} that stated error",
         best.volume,
         best.rule_panels,
         best.rule_azimuth,
-        if best.objective_error <= result.volume.volume_error {
-            "within the stated error of"
+        best.final_volume.volume,
+        best.final_volume.volume_error,
+        best.objective_error,
+        if best.objective_error <= best.final_volume.volume_error {
+            "within"
         } else {
-            "NOT within the stated error of"
+            "NOT within"
         }
     );
     println!(

@@ -14,6 +14,7 @@ mod design;
 mod fk;
 mod flags;
 mod identify;
+mod identify_output;
 mod ik;
 mod io;
 mod json;

@@ -10,7 +10,7 @@ use super::noise_args::{describe, NoiseArgs};
 use super::{build_model, load_platform, print_json, CliError, Global, ModelArgs};
 use serde_json::{json, Map, Value};
 use std::path::PathBuf;
-use stewart_opt::calibration::pose_set::{assess, AssessOptions, Assessment, MAX_POSES};
+use stewart_opt::calibration::pose_set::{assess, best_set, AssessOptions, Assessment, MAX_POSES};
 use stewart_opt::calibration::precision::WeakCombination;
 use stewart_opt::calibration::{Observability, ObservabilityOptions};
 use stewart_opt::model::ParameterKind;
@@ -124,26 +124,6 @@ fn set_json(a: &Assessment, kinds: &[ParameterKind], recommendation: &str) -> Va
         "weak_direction_poses": p.weak_direction_poses,
         "recommendation": recommendation,
     })
-}
-
-/// Which set is best: most parameters determined, then the largest
-/// effective rank, then the smallest mean log error ratio.
-fn best_set(sets: &[Assessment]) -> usize {
-    let key = |a: &Assessment| {
-        let p = &a.precision;
-        let r: Vec<f64> = p.ratios.iter().flatten().map(|r| r.log10()).collect();
-        let mean = r.iter().sum::<f64>() / r.len().max(1) as f64;
-        (p.counts().0, p.effective_rank, -mean)
-    };
-    (0..sets.len())
-        .max_by(|&a, &b| {
-            let (ka, kb) = (key(&sets[a]), key(&sets[b]));
-            ka.0.cmp(&kb.0)
-                .then(ka.1.cmp(&kb.1))
-                .then(ka.2.total_cmp(&kb.2))
-                .then(b.cmp(&a))
-        })
-        .unwrap_or(0)
 }
 
 pub fn run(args: &Args, global: Global) -> Result<(), CliError> {

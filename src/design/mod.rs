@@ -6,6 +6,7 @@
 mod bundle;
 pub mod conditioning;
 mod constraint;
+pub mod draw;
 mod error;
 mod evaluation;
 pub mod front;
@@ -22,6 +23,7 @@ pub mod stationarity;
 mod subproblem;
 pub mod synthesis;
 pub mod task;
+pub mod task_grid;
 mod work;
 
 pub use front::{solve_front, Front, FrontAgainst, FrontPoint, FrontSpec, PointStatus};

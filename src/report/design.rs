@@ -227,9 +227,15 @@ pub fn write_design_report(
     if !best.margins.is_empty() {
         let mut m: Vec<&crate::design::Margin> = best.margins.iter().collect();
         m.sort_by(|a, b| a.margin.total_cmp(&b.margin));
-        t.push_str(
-            "\n**Nonlinear constraints at the optimum** (relative margin `value/bound − 1`, conditioning sample about the optimum's own centre; the five smallest, 0 where a constraint binds):\n\n| constraint | margin |\n|---|---|\n",
-        );
+        // The conditioning sample is named only when there is one.
+        let sample = if problem.sample_inverse_condition.is_some() {
+            "conditioning sample about the optimum's own centre; "
+        } else {
+            ""
+        };
+        t.push_str(&format!(
+            "\n**Nonlinear constraints at the optimum** (relative margin `value/bound − 1`, {sample}the five smallest, 0 where a constraint binds):\n\n| constraint | margin |\n|---|---|\n",
+        ));
         for c in m.iter().take(5) {
             t.push_str(&format!("| {} | {:.2e} |\n", c.name, c.margin));
         }
