@@ -26,6 +26,9 @@ use stewart_opt::tolerance::Tolerances;
 use stewart_opt::units::Unit;
 use stewart_opt::{ConventionalModel, KinematicModel, Platform};
 
+#[path = "common/mod.rs"]
+mod common;
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().collect();
     let out = PathBuf::from(
@@ -71,29 +74,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ("measurements.csv", data.to_csv()),
         ("poses.csv", p),
     ];
-    // Check every file before writing any: the same contents (a repeated
-    // run) are fine, other contents are never overwritten.
-    let mut same = 0;
-    for (name, text) in &files {
-        match std::fs::read(out.join(name)) {
-            Ok(old) if old == text.as_bytes() => same += 1,
-            Ok(_) => {
-                return Err(format!(
-                    "{} exists with other contents; not overwritten (choose another OUT_DIR)",
-                    out.join(name).display()
-                )
-                .into())
-            }
-            Err(_) => {}
-        }
-    }
-    if same == files.len() {
-        eprintln!("{}: up to date", out.display());
+    // Every file checked before any is written; never overwritten.
+    if !common::write_files(&out, &files)? {
         return Ok(());
-    }
-    std::fs::create_dir_all(&out)?;
-    for (name, text) in &files {
-        std::fs::write(out.join(name), text)?;
     }
     eprintln!(
         "wrote {}/truth.toml, measurements.csv, poses.csv",

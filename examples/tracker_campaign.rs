@@ -36,6 +36,9 @@ use stewart_opt::tolerance::Tolerances;
 use stewart_opt::units::Unit;
 use stewart_opt::{ConventionalModel, KinematicModel, Platform, Pose};
 
+#[path = "common/mod.rs"]
+mod common;
+
 /// The seed of the actual platform; the noise draws use `SEED + 1` (the
 /// campaign) and `SEED + 2` (the validation poses' noise), the validation
 /// poses `SEED + 3`.
@@ -133,28 +136,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .map(|(_, p)| p)
         .collect();
     let files = files(&poses)?;
-    // Check every file before writing any: the same contents (a repeated
-    // run) are fine, other contents are never overwritten.
-    let mut same = 0;
-    for (name, text) in &files {
-        match std::fs::read(out.join(name)) {
-            Ok(old) if old == text.as_bytes() => same += 1,
-            Ok(_) => {
-                return Err(format!(
-                    "{} exists with other contents; not overwritten (choose another OUT_DIR)",
-                    out.join(name).display()
-                )
-                .into())
-            }
-            Err(_) => {}
-        }
-    }
-    if same == files.len() {
-        eprintln!("{}: up to date", out.display());
+    // Every file checked before any is written; never overwritten.
+    if !common::write_files(&out, &files)? {
         return Ok(());
-    }
-    for (name, text) in &files {
-        std::fs::write(out.join(name), text)?;
     }
     eprintln!(
         "wrote {}/truth.toml, measurements.csv, validation.csv, campaign.toml",
