@@ -411,3 +411,76 @@ fn campaign_file_gives_the_noise_and_flags_override_it() {
     assert_eq!(doc["status"], "converged");
     let _ = std::fs::remove_dir_all(&d);
 }
+
+#[test]
+fn the_library_reader_gives_the_error_and_hint_the_command_line_prints() {
+    use stewart_opt::calibration::reading::{MeasurementReader, ReadingError};
+    let d = tmp("reader");
+    let platform = Platform::from_file(Path::new("problems/fau.toml")).unwrap();
+    let mut data = measure(
+        &truth(),
+        &spread_poses(12, 5.8, 1.2, 0.7, 12.0, 3),
+        None,
+        &Noise::default(),
+        0,
+    )
+    .unwrap();
+    data.scale_lengths(304.8); // mm against a platform in ft
+    let m = d.join("mm.csv");
+    write(&data, &m);
+    let e = MeasurementReader::for_platform(&platform, None)
+        .read(&m)
+        .unwrap_err();
+    assert!(
+        matches!(&e, ReadingError::Implausible { hint: Some(h), .. } if h.contains("--units mm")),
+        "{e:?}"
+    );
+    // the command line prints the library's message itself, as bad input
+    let (code, _, stderr) = run(&[
+        "identify",
+        "problems/fau.toml",
+        m.to_str().unwrap(),
+        "--no-report",
+    ]);
+    assert_eq!(code, 2);
+    assert!(stderr.contains(&e.to_string()), "{stderr}\nvs\n{e}");
+    let (code, j, _) = run(&[
+        "identify",
+        "problems/fau.toml",
+        m.to_str().unwrap(),
+        "--no-report",
+        "--json",
+    ]);
+    assert_eq!(code, 2);
+    assert_eq!(j["error"]["kind"], "input");
+    assert_eq!(
+        j["error"]["message"].as_str().unwrap(),
+        stewart_opt::input::short_numbers(&e.to_string())
+    );
+    // read in its unit, the library's hints on swapped columns are the
+    // command line's warning
+    let mut sw = data.clone();
+    for r in &mut sw.rows {
+        r.readings.swap_rows(0, 3);
+    }
+    let m2 = d.join("mm_swapped.csv");
+    std::fs::write(&m2, format!("# units = mm\n{}", sw.to_csv())).unwrap();
+    let reader = MeasurementReader::for_platform(&platform, None);
+    let back = reader.read(&m2).unwrap();
+    let model = ConventionalModel::new(&platform);
+    let hints = reader.hints(&model, &back, false);
+    assert_eq!(hints.swapped, Some((1, 4)));
+    assert!(hints.unit.is_none(), "{hints:?}");
+    let (_, _, stderr) = run(&[
+        "identify",
+        "problems/fau.toml",
+        m2.to_str().unwrap(),
+        "--no-report",
+    ]);
+    assert!(
+        stderr.contains(&hints.text()),
+        "{stderr}\nvs\n{}",
+        hints.text()
+    );
+    let _ = std::fs::remove_dir_all(&d);
+}
