@@ -31,7 +31,7 @@ pub use identify::{
 pub use measurements::{Measurement, MeasurementLimits, Measurements, Observation};
 pub use noise::{Channel, NoiseModel};
 pub use observability::{analyse, Observability, ObservabilityOptions};
-pub use validation::{validate, PredictionErrors, Validation};
+pub use validation::{validate, BeforeFrames, PredictionErrors, Validation};
 
 use crate::model::{ModelError, SelectionError};
 

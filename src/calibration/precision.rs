@@ -281,6 +281,52 @@ impl Precision {
             .collect()
     }
 
+    /// The recommendation in words when `gauge` of the unknowns'
+    /// directions are a gauge freedom (the measurement frames of `observe
+    /// --frames`: rigid motions of the joints that the tracker and target
+    /// frames compensate, which no measurement sees, issue 16). Counting
+    /// parameters "determined" is then misleading (every joint and frame
+    /// parameter is in the null space, so "6 of 54" were determined): it
+    /// counts the identifiable directions (`rank` of `m − gauge`, and those
+    /// above the noise floor) and, with the gauge held by the recommended
+    /// set, the parameters determined to better than their scale
+    /// (`base_std_errors[c] < scales[c]`). `scales` are the unknowns' scales.
+    pub fn gauge_recommendation(
+        &self,
+        gauge: usize,
+        scales: &[f64],
+        noise: &str,
+        add_hint: &str,
+    ) -> String {
+        let m = self.names.len();
+        let identifiable = m.saturating_sub(gauge);
+        let base = self.base_columns.len();
+        let good = self
+            .base_columns
+            .iter()
+            .filter(|&&c| matches!((self.base_std_errors[c], scales.get(c)), (Some(b), Some(&s)) if b < s))
+            .count();
+        let mut s = format!(
+            "With these {} poses and this noise ({noise}), {} of the {identifiable} identifiable directions are determined ({} above the noise floor); the other {gauge} of the {m} unknowns' directions are the gauge of the frames (rigid motions of the base joints against the tracker frame and of the plate joints against the target frame), which no measurement can see: `identify --frames` holds {gauge} joint parameters for them itself (leave `--free` at its default). ",
+            self.poses,
+            self.rank.min(identifiable),
+            self.effective_rank.min(identifiable),
+        );
+        let held = self.held();
+        if base == identifiable && self.effective_rank >= identifiable {
+            s.push_str(&format!(
+                "With the gauge held ({}), {good} of the {base} identified parameters are determined to better than their scale.",
+                held.join(", ")
+            ));
+        } else {
+            s.push_str(&format!(
+                "Identify the {base} parameters of the recommended set ({good} of them then to better than their scale), holding {} at their nominal values, or add poses: {add_hint}.",
+                held.join(", ")
+            ));
+        }
+        s
+    }
+
     /// The recommendation in words (issue 17, item 4). `noise` describes
     /// the noise model, `add_hint` the command that adds poses.
     pub fn recommendation(&self, noise: &str, add_hint: &str) -> String {

@@ -6,10 +6,19 @@
 //! Each held-out row's readings go through forward kinematics (eq. 4.1) of
 //! the model, and the predicted plate pose (through the measurement frames,
 //! `G·X·H`, or the target point `G·X·t`) is compared with the measured one.
-//! The start model is seen through frames registered for it on the held-out
-//! rows themselves ([`super::register`]), the identified model through its
-//! identified frames, so that neither is charged for a tracker frame it was
-//! not given.
+//! With measurement frames, the identified model is seen through its
+//! identified frames and the start model through the frames the
+//! identification started from ([`Identification::frames_start`]: the
+//! closed-form registration [`super::register`] of the start model on the
+//! *fitted* rows, or the user's `--tracker-frame`), so that both models
+//! are judged on rows neither saw. (Until issue 16's last round the start
+//! model was registered on the held-out rows themselves: its frames were
+//! fitted to the very rows it was judged on — twelve unknowns on ten rows
+//! of the walkthrough — which absorbed its rotation error, so that the
+//! "before" rotation RMS could come out below the "after" one.) Only when
+//! no start frames are known are the held-out rows registered, and only
+//! when that fails too the identity is used; [`Validation::before_frames`]
+//! says which, and the CLI prints it.
 
 use super::identify::{register, Frames, Identification};
 use super::measurements::{Measurements, Observation};
@@ -35,14 +44,53 @@ pub struct PredictionErrors {
     pub failed: usize,
 }
 
+/// Which frames the start model is seen through in [`Validation::before`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BeforeFrames {
+    /// No measurement frames (the rows are in {B}).
+    None,
+    /// The identification's start frames (registration on the fitted rows,
+    /// or the user's start).
+    Start,
+    /// No start frames known: registered on the held-out rows themselves
+    /// (the start model is then favoured: its frames are fitted to them).
+    HeldOut,
+    /// Registration failed: the identity (the errors then include the
+    /// tracker's placement).
+    Identity,
+}
+
+impl BeforeFrames {
+    /// Name for the JSON (`none`, `start`, `held-out`, `identity`).
+    pub fn name(self) -> &'static str {
+        match self {
+            BeforeFrames::None => "none",
+            BeforeFrames::Start => "start",
+            BeforeFrames::HeldOut => "held-out",
+            BeforeFrames::Identity => "identity",
+        }
+    }
+
+    /// A note for the output when the comparison is not the plain one
+    /// (`None` for [`BeforeFrames::None`] and [`BeforeFrames::Start`]).
+    pub fn note(self) -> Option<&'static str> {
+        match self {
+            BeforeFrames::HeldOut => Some("the start model is seen through frames registered on the held-out rows themselves (no start frames were known), which favours it"),
+            BeforeFrames::Identity => Some("the registration of the start model failed: it is seen through the identity frames, so its errors include the tracker's placement"),
+            _ => None,
+        }
+    }
+}
+
 /// The result of [`validate`]: the predicted pose errors before and after.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Validation {
     /// Held-out rows.
     pub rows: usize,
-    /// The start model's errors (through frames registered for it, when
-    /// the identification had frames).
+    /// The start model's errors (through [`Validation::before_frames`]).
     pub before: PredictionErrors,
+    /// The frames of [`Validation::before`].
+    pub before_frames: BeforeFrames,
     /// The identified model's errors (through the identified frames).
     pub after: PredictionErrors,
 }
@@ -55,21 +103,27 @@ pub fn validate<M: KinematicModel + Clone>(
     data: &Measurements,
     fk: &FkOptions,
 ) -> Validation {
-    // A failed registration leaves the start model seen through the
-    // identity frames (its errors then include the tracker's placement).
-    let before_frames = r
-        .frames
-        .map(|_| register(start, data, fk, r.target.unwrap_or_default()).unwrap_or_default());
-    let before_target = before_frames.map(|f| f.target.position);
+    let (frames, kind) = match (r.frames, r.frames_start) {
+        (None, _) => (None, BeforeFrames::None),
+        (Some(_), Some(f)) => (Some(f), BeforeFrames::Start),
+        (Some(_), None) => match register(start, data, fk, r.target.unwrap_or_default()) {
+            Ok(f) => (Some(f), BeforeFrames::HeldOut),
+            Err(_) => (Some(Frames::default()), BeforeFrames::Identity),
+        },
+    };
+    // Position-only rows: the target point of the start frames (the
+    // registration's), else the origin of {P}.
+    let before_target = frames.map(|f| f.target.position);
     Validation {
         rows: data.rows.len(),
         before: prediction_errors(
             start,
             data,
             fk,
-            before_frames,
+            frames,
             before_target.or(Some(Vector3::zeros())),
         ),
+        before_frames: kind,
         after: prediction_errors(&r.model, data, fk, r.frames, r.target),
     }
 }

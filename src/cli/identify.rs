@@ -718,6 +718,8 @@ fn validation_json(v: &Validation, data: &Measurements) -> Value {
         "file": data.file.display().to_string(),
         "rows": v.rows,
         "before": errors(&v.before),
+        "before_frames": v.before_frames.name(),
+        "before_note": v.before_frames.note(),
         "after": errors(&v.after),
     })
 }
@@ -805,5 +807,8 @@ fn print_before_after(doc: &Value, units: &str) {
             v["rows"],
             v["file"].as_str().unwrap_or("")
         );
+        if let Some(note) = v["before_note"].as_str() {
+            println!("validation note: {note}");
+        }
     }
 }

@@ -261,14 +261,18 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         .iter()
         .zip(&results)
         .map(|(f, a)| {
-            a.precision.recommendation(
-                &noise_text,
-                &format!(
-                    "`stewart-opt select-poses {} --add K --poses {}` chooses K poses that most improve this set",
-                    args.platform.display(),
-                    f.display()
-                ),
-            )
+            let hint = format!(
+                "`stewart-opt select-poses {} --add K --poses {}` chooses K poses that most improve this set",
+                args.platform.display(),
+                f.display()
+            );
+            let gauge = a.observability.null_space.len();
+            if args.frames && gauge > 0 {
+                a.precision
+                    .gauge_recommendation(gauge, &a.scales, &noise_text, &hint)
+            } else {
+                a.precision.recommendation(&noise_text, &hint)
+            }
         })
         .collect();
     let keys: Vec<String> = (1..=results.len()).map(|i| format!("set{i}")).collect();
@@ -333,7 +337,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     let fail = |e: stewart_opt::report::ReportError| CliError::Failed(e.to_string());
     let mut notes = String::new();
     if args.frames {
-        notes.push_str(&format!("\nWith `--frames` the tracker-to-{{B}} (`tracker.*`) and target-to-{{P}} (`plate_target.*`) transforms are unknowns (at the identity). Rigid motions of all base joints (compensated by the tracker frame) and of all plate joints (compensated by the target frame) then change no measurement: a gauge freedom of up to 6 + 6 directions; here the null space has dimension {}. Fix it explicitly by holding parameters that define {{B}} and {{P}} (e.g. `--free '*,-b1*,-b2*,-b3*,-p1*,-p2*,-p3*'` for the conventional model: three base and three plate joints) at their values.\n", results[0].observability.null_space.len()));
+        notes.push_str(&format!("\nWith `--frames` the tracker-to-{{B}} (`tracker.*`) and target-to-{{P}} (`plate_target.*`) transforms are unknowns (at the identity). Rigid motions of all base joints (compensated by the tracker frame) and of all plate joints (compensated by the target frame) then change no measurement: a gauge freedom of up to 6 + 6 directions; here the null space has dimension {}. `identify --frames` fixes it itself, holding as many joint parameters as the gauge has directions (chosen by column-pivoted QR of the null space, listed in `gauge_fixed`): leave `--free` at its default (holding three base and three plate joints, 18 parameters, would hold more than the gauge needs).\n", results[0].observability.null_space.len()));
     }
     notes.push('\n');
     notes.push_str(INDEX_DEFINITIONS);

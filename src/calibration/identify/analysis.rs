@@ -33,12 +33,98 @@ pub(super) fn rms(f: &DVector<f64>) -> f64 {
 /// and status.
 pub(super) struct Answer {
     f: DVector<f64>,
-    svd: Svd,
     obs: Observability,
     final_step: f64,
     variance_factor: f64,
     std_errors: Vec<Option<f64>>,
     status: IdentifyStatus,
+    /// Hat-matrix diagonal of the data rows (of the final, IRLS-weighted
+    /// Jacobian), shared by the robust variance factor and the
+    /// standardised residuals.
+    leverage: Vec<f64>,
+}
+
+/// The variance factor `σ0²` of the answer.
+///
+/// - Plain least squares: `‖F‖²/(n − rank)` (`F` whitened).
+/// - Under a robust loss (IRLS weights `ω_j` per measurement row), the
+///   robust scale estimate of Huber's "proposal 2" (Huber, *Robust
+///   Statistics*, 1981, §7.7; Huber & Ronchetti 2009, §7.7) in the form the
+///   variance components of the passes use, `Σ ψ²` over the redundancy of
+///   the weighted fit:
+///   `σ0² = Σ_i (ω_j r_i/σ_i)² / Σ_i ω_j (1 − h_ii)` (`h` the leverages of
+///   the IRLS-weighted Jacobian, Förstner's redundancy numbers `1 − h_ii`
+///   counted with the row's weight), over the rows **not flagged as
+///   outliers** (standardised `Σ s_i² ≤ χ²_d(99.9 %)`, the flags of the
+///   output): a flagged row is not drawn from the noise model, and its
+///   bounded influence `ψ² = k²·d` alone (24 for a 6-row pose at `k = 2`)
+///   would add 0.2 to the factor of a 30-pose campaign. (The plain factor
+///   counted the down-weighted square `k·d·q`: 14.0 on the tracker
+///   campaign with its one 0.5 in row, issue 16.) The rows' residuals still
+///   carry the pull of a Huber-weighted outlier on the fit (a bounded
+///   bias, ≈ 0.2–0.3 of the factor on 30 poses; a redescending loss,
+///   `cauchy`, has almost none). On clean data (`ω = 1`, no flags) it is
+///   `‖F‖²/(n − Σh)`, the plain factor.
+fn variance_factor<M: KinematicModel + Clone>(
+    setup: &Setup<'_, M>,
+    problem: &Problem<'_, M>,
+    passes: &Passes,
+    f: &DVector<f64>,
+    leverage: &[f64],
+    dof: i64,
+    flagged: &[bool],
+) -> f64 {
+    if setup.options.loss == super::Loss::Linear {
+        return if dof > 0 {
+            f.norm_squared() / dof as f64
+        } else {
+            f64::NAN
+        };
+    }
+    // r_i/σ_i under the final noise model, as the standardised residuals
+    // of `assemble` (the problem's weights hold √ω/σ of the last pass).
+    let nw = setup.noise_weights(&passes.noise);
+    let (mut num, mut den) = (0.0, 0.0);
+    for ((&(s0, d), &w), &bad) in setup.spans.iter().zip(&passes.omega).zip(flagged) {
+        if bad {
+            continue;
+        }
+        for i in s0..s0 + d {
+            let v = nw[i] * f[i] / problem.weights[i];
+            num += (w * v).powi(2);
+            den += w * (1.0 - leverage[i]).max(0.0);
+        }
+    }
+    if dof > 0 && den > 0.0 {
+        num / den
+    } else {
+        f64::NAN
+    }
+}
+
+/// The measurement rows flagged as outliers: standardised residuals
+/// `s_i = r_i/(σ_i·√(1 − h_ii))` (as in the output) with
+/// `Σ s_i² > χ²_d(99.9 %)`.
+fn flagged<M: KinematicModel + Clone>(
+    setup: &Setup<'_, M>,
+    problem: &Problem<'_, M>,
+    passes: &Passes,
+    f: &DVector<f64>,
+    leverage: &[f64],
+) -> Vec<bool> {
+    let nw = setup.noise_weights(&passes.noise);
+    setup
+        .spans
+        .iter()
+        .map(|&(s0, d)| {
+            let chi2: f64 = (s0..s0 + d)
+                .map(|i| {
+                    (nw[i] * f[i] / problem.weights[i]).powi(2) / (1.0 - leverage[i]).max(1e-12)
+                })
+                .sum();
+            chi2 > chi2_999(d)
+        })
+        .collect()
 }
 
 /// Analyse the answer of the passes (at the last good iterate if the
@@ -105,12 +191,17 @@ pub(super) fn analyse<M: KinematicModel + Clone>(
         })
         .collect();
     let dof = n as i64 - obs.rank as i64;
-    let variance_factor = if dof > 0 {
-        f.norm_squared() / dof as f64
+    let leverage = svd.leverage(n, tol);
+    let robust = options.loss != super::Loss::Linear;
+    let flags = if robust {
+        flagged(setup, problem, passes, &f, &leverage)
     } else {
-        f64::NAN
+        vec![false; setup.spans.len()]
     };
-    // Covariance σ0²·(JᵀWJ)⁺: σ0² = 1 with the noise given, else the
+    let variance_factor = variance_factor(setup, problem, passes, &f, &leverage, dof, &flags);
+    // Covariance σ0²·(JᵀWJ)⁺ (`J` weighted by 1/σ and, under a robust
+    // loss, by √ω: the IRLS-weighted normal matrix, the covariance of the
+    // M-estimate at its weights): σ0² = 1 with the noise given, else the
     // variance factor (≈ 1 after the variance-component estimation).
     let sigma0_sq = if setup.estimated.is_empty() {
         Some(1.0)
@@ -119,7 +210,30 @@ pub(super) fn analyse<M: KinematicModel + Clone>(
     } else {
         None
     };
-    let var = svd.variances(tol);
+    // Under a robust loss the sandwich covariance (`Svd::sandwich_variances`):
+    // the IRLS-weighted normal matrix with σ0²·ω per row the noise model
+    // describes, plus the observed pull of each flagged row; without flags
+    // and weights it is σ0²·(JᵀWJ)⁺ as below.
+    let var = match (robust, sigma0_sq) {
+        (true, Some(s2)) if s2 > 0.0 => {
+            let fa = problem.with_prior(z, f.clone());
+            let mut c = vec![s2; fa.len()];
+            let mut blocks = Vec::new();
+            for ((&(s0, d), &w), &bad) in setup.spans.iter().zip(&passes.omega).zip(&flags) {
+                for ci in &mut c[s0..s0 + d] {
+                    *ci = if bad { 0.0 } else { s2 * w };
+                }
+                if bad {
+                    blocks.push((s0, d));
+                }
+            }
+            svd.sandwich_variances(tol, &c, &blocks, &fa)
+                .into_iter()
+                .map(|v| v / s2)
+                .collect()
+        }
+        _ => svd.variances(tol),
+    };
     let std_errors: Vec<Option<f64>> = (0..p)
         .map(|c| {
             if undetermined[c] {
@@ -160,12 +274,12 @@ pub(super) fn analyse<M: KinematicModel + Clone>(
     };
     Ok(Answer {
         f,
-        svd,
         obs,
         final_step,
         variance_factor,
         std_errors,
         status,
+        leverage,
     })
 }
 
@@ -189,7 +303,7 @@ pub(super) fn assemble<M: KinematicModel + Clone>(
     let omega = &passes.omega;
     let noise = passes.noise;
     // Standardised residuals and outliers.
-    let h = answer.svd.leverage(n, passes.tol);
+    let h = &answer.leverage;
     let nw = setup.noise_weights(&noise);
     let mut residuals = Vec::with_capacity(setup.data.rows.len());
     let mut outliers = Vec::new();

@@ -341,11 +341,28 @@ fn reestimate<M: KinematicModel + Clone>(
     let n = raw.len();
     let mut change: f64 = 0.0;
     let robust = options.loss != Loss::Linear;
+    // Under a robust loss, rows flagged as outliers under the current σ
+    // (standardised Σ s² above χ²_d(99.9 %), as the output's flags) are
+    // left out of the σ estimates: they are not drawn from the noise
+    // model, and their bounded ψ² alone inflated σ² by ~20 % on a 30-pose
+    // campaign (the variance factor, which leaves them out, was then 0.8).
+    let mut outlier = vec![false; n];
+    if robust && state.passes > 1 {
+        let nw = setup.noise_weights(&state.noise);
+        for &(s0, d) in spans.iter() {
+            let chi2: f64 = (s0..s0 + d)
+                .map(|i| (nw[i] * raw[i]).powi(2) / (1.0 - h[i]).max(1e-12))
+                .sum();
+            if chi2 > super::svd::chi2_999(d) {
+                outlier[s0..s0 + d].iter_mut().for_each(|o| *o = true);
+            }
+        }
+    }
     for &c in &setup.estimated {
         let (mut num, mut den) = (0.0, 0.0);
         let mut abs = Vec::new();
         for i in 0..n {
-            if setup.channel_of[i] == c {
+            if setup.channel_of[i] == c && !outlier[i] {
                 let b = spans.partition_point(|s| s.0 <= i) - 1;
                 // ψ(r)² = (ω r)² over Σ ω(1 − h): outliers add at most
                 // their bounded influence (Huber's proposal 2).

@@ -94,6 +94,54 @@ impl Svd {
     }
 }
 
+impl Svd {
+    /// `diag(A⁺·B·A⁺)`, the sandwich covariance of an M-estimate (Huber
+    /// 1967; `A = JᵀJ` of this (IRLS-weighted) `J`): the meat
+    /// `B = Σ_i c_i·j_iᵀj_i + Σ_b g_b g_bᵀ` holds the rows `i` the noise
+    /// model describes with their expected weight `c_i` (`σ0²·ω_i`, so that
+    /// `c_i = σ0²` everywhere gives `σ0²·diag(A⁺)`), and for each block
+    /// `b = (first, count)` of `flagged` rows (outliers: not drawn from the
+    /// noise model) its observed score `g_b = J_bᵀ f_b` (the bounded pull
+    /// of a down-weighted outlier on the fit, which is otherwise an
+    /// unstated bias). `c` has one weight per row of `J` (0 for the flagged
+    /// rows).
+    pub(super) fn sandwich_variances(
+        &self,
+        tol: f64,
+        c: &[f64],
+        flagged: &[(usize, usize)],
+        f: &DVector<f64>,
+    ) -> Vec<f64> {
+        let kept: Vec<usize> = self.kept(tol).collect();
+        let k = kept.len();
+        let mut w = DMatrix::<f64>::zeros(k, k);
+        let mut row = DVector::<f64>::zeros(k);
+        for (r, &ci) in c.iter().enumerate().take(self.u.nrows()) {
+            if ci == 0.0 {
+                continue;
+            }
+            for (a, &i) in kept.iter().enumerate() {
+                row[a] = self.u[(r, i)];
+            }
+            w.ger(ci, &row, &row, 1.0);
+        }
+        for &(s0, d) in flagged {
+            let t = DVector::from_fn(k, |a, _| {
+                (s0..s0 + d)
+                    .map(|r| self.u[(r, kept[a])] * f[r])
+                    .sum::<f64>()
+            });
+            w.ger(1.0, &t, &t, 1.0);
+        }
+        (0..self.v.nrows())
+            .map(|cc| {
+                let x = DVector::from_fn(k, |a, _| self.v[(cc, kept[a])] / self.s[kept[a]]);
+                x.dot(&(&w * &x))
+            })
+            .collect()
+    }
+}
+
 /// The χ² 99.9 % quantile for 3 and 6 degrees of freedom (a row's outlier
 /// threshold).
 pub(super) fn chi2_999(d: usize) -> f64 {
