@@ -47,7 +47,12 @@ fn gcv_tikhonov_132_is_no_worse_on_held_out_poses_than_the_42_parameter_fit() {
         reading: 0.0,
     };
     let (mut sum_gcv, mut sum_42, mut sum_fixed) = (0.0, 0.0, 0.0);
-    for seed in [3u64, 8, 13, 21] {
+    // The seeds of both tests of this file and four more (issue 16: never
+    // worse on ≥ 10 seeds). Measured ratios 132 (GCV) / 42: 0.49–0.89 on
+    // 3, 5, 8, 13, 17, 21 and 0.976, 0.990, 0.994, 0.997 on 1, 2, 4, 6,
+    // where the 42-parameter fit is itself near the noise; the bound
+    // leaves 1 % for round-off of the solver path.
+    for seed in [3u64, 5, 8, 13, 17, 21, 1, 2, 4, 6] {
         let truth = nominal
             .with_parameters(&perturbed_parameters(&nominal.parameters(), &s, seed))
             .unwrap();
@@ -83,7 +88,7 @@ fn gcv_tikhonov_132_is_no_worse_on_held_out_poses_than_the_42_parameter_fit() {
         let e0 = held_out(&nominal, &truth, seed);
         eprintln!("seed {seed}: nominal {e0:.3e}, 42 {e42:.3e}, 132 gcv {eg:.3e} (λ {lambda:.3e}, {} passes), 132 w=1e-6 {ef:.3e} ft", rg.noise.passes);
         assert!(
-            eg <= 1.05 * e42,
+            eg <= 1.01 * e42,
             "seed {seed}: 132 (GCV) {eg:e} vs 42 {e42:e}"
         );
         assert!(eg < 0.2 * e0, "seed {seed}: {eg:e} vs nominal {e0:e}");
