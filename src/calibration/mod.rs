@@ -34,7 +34,7 @@ pub use measurements::{Measurement, MeasurementLimits, Measurements, Observation
 pub use noise::{Channel, NoiseModel};
 pub use observability::{analyse, Observability, ObservabilityOptions};
 pub use reading::{Hints, MeasurementReader, ReadingError};
-pub use validation::{validate, PredictionErrors, Validation};
+pub use validation::{validate, BeforeFrames, PredictionErrors, Validation};
 
 use crate::model::{ModelError, SelectionError};
 
