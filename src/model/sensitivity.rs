@@ -12,8 +12,8 @@
 //! eqs. (5.5)–(5.7) and (5.11) write `δx = (δr, δp)`, rotation first: the
 //! rows here are those of the seed with the two halves swapped (a row
 //! permutation, which changes neither `JᵀJ` nor the singular values, so
-//! neither the identification nor the selection criteria). One LU factorisation of the 6×6 `J_m` solves
-//! all right-hand sides at once; scales multiply columns (no dense diagonal
+//! neither the identification nor the selection criteria). One inverse of the 6×6 `J_m` serves all
+//! right-hand sides; scales multiply columns (no dense diagonal
 //! matrix is formed).
 //!
 //! The seed computes these derivatives by perturbing each parameter and
@@ -23,7 +23,7 @@
 
 use super::{KinematicModel, ModelError};
 use crate::pose::Pose;
-use nalgebra::{DMatrix, Matrix6xX};
+use nalgebra::{DMatrix, Vector6};
 
 /// `∂t/∂u_c = −J_m⁻¹·∂r/∂u_c` (base-frame twist `(v, ω)` per unit change of
 /// each selected parameter), times `scales[c]` when given, as a 6×k matrix.
@@ -38,16 +38,20 @@ pub fn twist_jacobian<M: KinematicModel + ?Sized>(
     let jm = model.readings_jacobian(pose)?;
     let ju = model.parameter_jacobian(pose)?;
     let m = ju.ncols();
-    let cols: Vec<usize> = match columns {
+    let every: Vec<usize>;
+    let cols: &[usize] = match columns {
         Some(c) => {
             if let Some(&bad) = c.iter().find(|&&k| k >= m) {
                 return Err(ModelError::BadInput(format!(
                     "parameter column {bad} out of range (the model has {m})"
                 )));
             }
-            c.to_vec()
+            c
         }
-        None => (0..m).collect(),
+        None => {
+            every = (0..m).collect();
+            &every
+        }
     };
     if let Some(s) = scales {
         if s.len() != cols.len() {
@@ -58,27 +62,25 @@ pub fn twist_jacobian<M: KinematicModel + ?Sized>(
             )));
         }
     }
-    let mut rhs = Matrix6xX::zeros(cols.len());
-    for (j, &c) in cols.iter().enumerate() {
-        let f = scales.map_or(1.0, |s| s[j]);
-        for r in 0..6 {
-            rhs[(r, j)] = -f * ju[(r, c)];
-        }
-    }
-    let lu = jm.lu();
     let singular = || ModelError::Singular {
         what: "pose sensitivity: singular manipulator Jacobian",
         iterations: 0,
         residual: f64::NAN,
     };
-    if !lu.is_invertible() {
-        return Err(singular());
+    // `J_m⁻¹` once (fixed-size LU), then one fixed-size product a column:
+    // the LU's solve with a dynamically sized right-hand side was most of
+    // an identification Jacobian (issue 16 item 7).
+    let inv = jm.try_inverse().ok_or_else(singular)?;
+    let mut t = DMatrix::zeros(6, cols.len());
+    for (j, &c) in cols.iter().enumerate() {
+        let f = scales.map_or(1.0, |s| s[j]);
+        let b = inv * Vector6::from_fn(|r, _| -f * ju[(r, c)]);
+        if b.iter().any(|v| !v.is_finite()) {
+            return Err(singular());
+        }
+        t.column_mut(j).copy_from(&b);
     }
-    let t = lu.solve(&rhs).ok_or_else(singular)?;
-    if t.iter().any(|v| !v.is_finite()) {
-        return Err(singular());
-    }
-    Ok(DMatrix::from_column_slice(6, cols.len(), t.as_slice()))
+    Ok(t)
 }
 
 /// The pose-error (identification) Jacobian `∂δx/∂u = −T·J_m⁻¹·∂r/∂u` at
@@ -92,16 +94,13 @@ pub fn pose_error_jacobian<M: KinematicModel + ?Sized>(
     columns: Option<&[usize]>,
     scales: Option<&[f64]>,
 ) -> Result<DMatrix<f64>, ModelError> {
-    let t = twist_jacobian(model, pose, columns, scales)?;
+    let mut t = twist_jacobian(model, pose, columns, scales)?;
     let rt = pose.rotation.matrix().transpose();
-    let mut out = DMatrix::zeros(6, t.ncols());
-    for c in 0..t.ncols() {
-        let v = rt * t.fixed_view::<3, 1>(0, c);
-        let w = rt * t.fixed_view::<3, 1>(3, c);
-        for k in 0..3 {
-            out[(k, c)] = v[k];
-            out[(k + 3, c)] = w[k];
-        }
+    for mut col in t.column_iter_mut() {
+        let v = rt * col.fixed_rows::<3>(0);
+        let w = rt * col.fixed_rows::<3>(3);
+        col.fixed_rows_mut::<3>(0).copy_from(&v);
+        col.fixed_rows_mut::<3>(3).copy_from(&w);
     }
-    Ok(out)
+    Ok(t)
 }

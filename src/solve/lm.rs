@@ -212,8 +212,40 @@ fn significant(
         return true;
     }
     let sigma0 = cost / ((rows - p) as f64).sqrt();
-    let inv = chol.inverse();
-    (0..p).any(|c| step[c].abs() > fraction * sigma0 * inv[(c, c)].max(0.0).sqrt())
+    let var = inverse_diagonal(chol.l_dirty());
+    (0..p).any(|c| step[c].abs() > fraction * sigma0 * var[c].max(0.0).sqrt())
+}
+
+/// `diag(M⁻¹)` of `M = L·Lᵀ` from the lower triangle of `l`: `M⁻¹ =
+/// L⁻ᵀL⁻¹`, so `(M⁻¹)_cc` is the squared norm of column `c` of `L⁻¹`
+/// ([`lower_triangular_inverse`]: `p³/6` multiply-adds, where the inverse
+/// of `M` by two triangular solves with `p` right-hand sides costs `p³`;
+/// issue 16 item 7: that inverse was a fifth of an iteration on Case 2).
+pub(crate) fn inverse_diagonal(l: &DMatrix<f64>) -> Vec<f64> {
+    let inv = lower_triangular_inverse(l);
+    inv.column_iter().map(|c| c.norm_squared()).collect()
+}
+
+/// `L⁻¹` of the lower triangle of `l` (its upper triangle is ignored; the
+/// result's is zero): column `c` solves `L x = e_c` from row `c` down (`x`
+/// vanishes above `c`), by columns of `L` (contiguous in column-major
+/// storage). No test for a zero diagonal: a Cholesky factor has none.
+pub(crate) fn lower_triangular_inverse(l: &DMatrix<f64>) -> DMatrix<f64> {
+    let p = l.nrows();
+    let a = l.as_slice();
+    let mut out = DMatrix::zeros(p, p);
+    for (c, mut x) in out.column_iter_mut().enumerate() {
+        x[c] = 1.0;
+        for k in c..p {
+            let col = &a[k * p..(k + 1) * p];
+            let xk = x[k] / col[k];
+            x[k] = xk;
+            for r in k + 1..p {
+                x[r] -= col[r] * xk;
+            }
+        }
+    }
+    out
 }
 
 #[cfg(test)]
@@ -315,6 +347,33 @@ mod tests {
         }
         assert!(st.get_iter() <= 2, "{}", st.get_iter());
         assert!((st.get_best_cost() - 2.0).abs() < 1e-12);
+    }
+
+    /// `diag(M⁻¹)` from the Cholesky factor against nalgebra's inverse.
+    #[test]
+    fn inverse_diagonal_matches_the_inverse() {
+        let p = 9;
+        let a = DMatrix::from_fn(14, p, |r, c| {
+            ((r * 7 + c * 3) as f64 * 0.37).sin() + (r == c) as u8 as f64
+        });
+        let m = a.transpose() * &a;
+        let chol = m.clone().cholesky().unwrap();
+        let inv = m.try_inverse().unwrap();
+        let d = inverse_diagonal(chol.l_dirty());
+        for c in 0..p {
+            assert!(
+                (d[c] - inv[(c, c)]).abs() <= 1e-12 * inv[(c, c)].abs(),
+                "{c}: {} {}",
+                d[c],
+                inv[(c, c)]
+            );
+        }
+        // And L⁻¹ is the inverse of L.
+        let l = chol.l();
+        let li = lower_triangular_inverse(chol.l_dirty());
+        let e = (&l * &li - DMatrix::<f64>::identity(p, p)).amax();
+        assert!(e < 1e-12, "{e}");
+        assert!((0..p).all(|c| (0..c).all(|r| li[(r, c)] == 0.0)));
     }
 
     #[test]

@@ -206,7 +206,7 @@ pub(super) fn leverage_normal(j: &DMatrix<f64>, rows: usize) -> Option<Vec<f64>>
     if n < p || p == 0 || rows > n || j.iter().any(|v| !v.is_finite()) {
         return None;
     }
-    let chol = j.tr_mul(j).cholesky()?;
+    let chol = (j.transpose() * j).cholesky()?;
     let l = chol.l();
     let d: Vec<f64> = (0..p).map(|i| l[(i, i)] * l[(i, i)]).collect();
     let (lo, hi) = d
@@ -215,8 +215,16 @@ pub(super) fn leverage_normal(j: &DMatrix<f64>, rows: usize) -> Option<Vec<f64>>
     if lo.is_nan() || lo <= NORMAL_PIVOT_RATIO * hi {
         return None;
     }
-    let x = l.solve_lower_triangular(&j.rows(0, rows).transpose())?;
-    Some((0..rows).map(|r| x.column(r).norm_squared()).collect())
+    // h_r = ‖L⁻¹ j_r‖² from L⁻¹ and one matrix product `J·L⁻ᵀ` (issue 16
+    // item 7: a triangular solve a row was most of the passes' leverages).
+    let w = j.rows(0, rows) * crate::solve::lm::lower_triangular_inverse(&l).transpose();
+    let mut h = vec![0.0; rows];
+    for col in w.column_iter() {
+        for (hr, v) in h.iter_mut().zip(col.iter()) {
+            *hr += v * v;
+        }
+    }
+    Some(h)
 }
 
 #[cfg(test)]
