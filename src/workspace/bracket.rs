@@ -19,9 +19,14 @@
 //! the eigen-solve and re-seeds the vectors from its eigenvectors.
 //!
 //! Written by hand because nalgebra has no partial (extreme-eigenvalue)
-//! symmetric solver; the factorisations are nalgebra's.
+//! symmetric solver. The factorisation of `G` and its two solves are
+//! written out too ([`Factor6`]): nalgebra's `Cholesky` goes through its
+//! generic column views and BLAS-style kernels, which at 6×6 cost more than
+//! the arithmetic (it was 16 % of a design run's profile); the hand version
+//! does the same operations in the same order, so its results are
+//! bit-identical (tested).
 
-use nalgebra::{Cholesky, Matrix6, SymmetricEigen, Vector6};
+use nalgebra::{Matrix6, SymmetricEigen, Vector6};
 
 /// Relative widening of every bound (times `tr G`) for rounding.
 pub const ROUNDING: f64 = 1e-13;
@@ -116,6 +121,107 @@ fn positive_definite(a: Matrix6<f64>) -> bool {
     true
 }
 
+/// `MᵀM` for a 6×6 `m`, bit-identical to nalgebra's `m.transpose() * m`
+/// (each entry `Σ_k m_ki m_kj` summed in `k` order from the first product,
+/// as its gemv kernel does) without the transposed copy and with the upper
+/// triangle mirrored (the products commute, so it is the same number).
+#[inline]
+pub fn gram(m: &Matrix6<f64>) -> Matrix6<f64> {
+    let mut g = Matrix6::zeros();
+    for i in 0..6 {
+        for j in 0..=i {
+            let mut s = m[(0, i)] * m[(0, j)];
+            for k in 1..6 {
+                s += m[(k, i)] * m[(k, j)];
+            }
+            g[(i, j)] = s;
+            g[(j, i)] = s;
+        }
+    }
+    g
+}
+
+/// `g x` for a 6×6 `g`, bit-identical to nalgebra's `g * x` (each entry
+/// `Σ_k g_ik x_k` in `k` order from the first product).
+#[inline]
+pub fn mul(g: &Matrix6<f64>, x: &Vector6<f64>) -> Vector6<f64> {
+    let mut y = Vector6::zeros();
+    for i in 0..6 {
+        let mut s = g[(i, 0)] * x[0];
+        for k in 1..6 {
+            s += g[(i, k)] * x[k];
+        }
+        y[i] = s;
+    }
+    y
+}
+
+/// The lower Cholesky factor `L` (`G = L Lᵀ`) of a symmetric positive
+/// definite 6×6 matrix, row-major, for solves. The operations and their
+/// order are nalgebra's `Cholesky::new` and `Cholesky::solve` (left-looking
+/// column updates `a_ij −= l_jk l_ik` for `k = 0, 1, …`, then the column
+/// divided by the pivot's square root; forward substitution by column
+/// updates, back substitution by dot products from the diagonal down), so
+/// the results are the same to the bit.
+#[derive(Debug, Clone, Copy)]
+pub struct Factor6 {
+    l: [[f64; 6]; 6],
+}
+
+impl Factor6 {
+    /// The factor of `a` (its lower triangle); `None` where a pivot is not
+    /// positive (or NaN), exactly where nalgebra's `Cholesky::new` fails.
+    #[inline]
+    pub fn new(a: &Matrix6<f64>) -> Option<Factor6> {
+        let mut l = [[0.0f64; 6]; 6];
+        for j in 0..6 {
+            for (i, row) in l.iter_mut().enumerate().skip(j) {
+                row[j] = a[(i, j)];
+            }
+        }
+        for j in 0..6 {
+            for k in 0..j {
+                let f = l[j][k];
+                for i in j..6 {
+                    l[i][j] -= f * l[i][k];
+                }
+            }
+            let d = l[j][j];
+            if !(d > 0.0) {
+                return None;
+            }
+            let r = d.sqrt();
+            l[j][j] = r;
+            for row in l.iter_mut().skip(j + 1) {
+                row[j] /= r;
+            }
+        }
+        Some(Factor6 { l })
+    }
+
+    /// `G⁻¹ b`: `L y = b`, then `Lᵀ x = y`.
+    #[inline]
+    pub fn solve(&self, b: &Vector6<f64>) -> Vector6<f64> {
+        let l = &self.l;
+        let mut y = *b;
+        for i in 0..6 {
+            let c = y[i] / l[i][i];
+            y[i] = c;
+            for r in i + 1..6 {
+                y[r] -= c * l[r][i];
+            }
+        }
+        for i in (0..6).rev() {
+            let mut dot = 0.0;
+            for k in i + 1..6 {
+                dot += l[k][i] * y[k];
+            }
+            y[i] = (y[i] - dot) / l[i][i];
+        }
+        y
+    }
+}
+
 /// Certified bounds of the extreme eigenvalues of the symmetric `g` from
 /// the warm vectors `w` (updated to the new Ritz and power vectors); `None`
 /// where a factorisation or test fails (the caller then solves in full).
@@ -181,16 +287,16 @@ fn iterate(g: &Matrix6<f64>, w: &Warm) -> Option<(f64, f64, Warm)> {
     // λ_max: two steps of power iteration
     let mut x = w.high;
     for _ in 0..2 {
-        let y = g * x;
+        let y = mul(g, &x);
         let n = y.norm();
         if !(n.is_finite() && n > 0.0) {
             return None;
         }
         x = y / n;
     }
-    let rho = x.dot(&(g * x));
+    let rho = x.dot(&mul(g, &x));
     // λ_min: one step of block inverse iteration on the pair, Rayleigh–Ritz
-    let ch = Cholesky::new(*g)?;
+    let ch = Factor6::new(g)?;
     let y0 = ch.solve(&w.low[0]);
     let y1 = ch.solve(&w.low[1]);
     let n0 = y0.norm();
@@ -204,7 +310,7 @@ fn iterate(g: &Matrix6<f64>, w: &Warm) -> Option<(f64, f64, Warm)> {
         return None;
     }
     let q1 = y1 / n1;
-    let (g0, g1) = (g * q0, g * q1);
+    let (g0, g1) = (mul(g, &q0), mul(g, &q1));
     let (a, b, d) = (q0.dot(&g0), q0.dot(&g1), q1.dot(&g1));
     // the 2×2 Ritz matrix [[a, b], [b, d]]: its smaller eigenvalue θ and
     // its eigenvector (cos, sin) in the basis (q0, q1)
@@ -288,6 +394,48 @@ mod tests {
         assert!(b.min_lo <= 0.04 && 0.04 <= b.min_hi);
         assert!(b.min_hi - b.min_lo < 1e-3 * 0.04, "{b:?}");
         assert!(b.max_lo <= 3.0 && 3.0 <= b.max_hi && b.max_hi < 3.0 * 1.01);
+    }
+
+    /// The hand-written factor and solves give nalgebra's results to the
+    /// bit, and fail where nalgebra's fails.
+    #[test]
+    fn factor_matches_nalgebra_bitwise() {
+        let mut rng = ChaCha8Rng::seed_from_u64(13);
+        for k in 0..500 {
+            let mut g = random_gram(&mut rng);
+            if k % 5 == 0 {
+                g[(k % 6, k % 6)] -= rng.random_range(0.0..2.0);
+            }
+            let b = Vector6::from_fn(|_, _| rng.random_range(-1.0..1.0));
+            match (nalgebra::Cholesky::new(g), Factor6::new(&g)) {
+                (Some(c), Some(f)) => {
+                    let (x, y) = (c.solve(&b), f.solve(&b));
+                    for i in 0..6 {
+                        assert_eq!(x[i].to_bits(), y[i].to_bits(), "{k}: {x} vs {y}");
+                    }
+                }
+                (None, None) => {}
+                (c, f) => panic!("{k}: nalgebra {} vs hand {}", c.is_some(), f.is_some()),
+            }
+        }
+    }
+
+    /// The hand-written Gram matrix and product are nalgebra's to the bit.
+    #[test]
+    fn gram_and_product_match_nalgebra_bitwise() {
+        let mut rng = ChaCha8Rng::seed_from_u64(17);
+        for _ in 0..200 {
+            let m = Matrix6::from_fn(|_, _| rng.random_range(-1.0..1.0));
+            let x = Vector6::from_fn(|_, _| rng.random_range(-1.0..1.0));
+            let (a, b) = (gram(&m), m.transpose() * m);
+            let (y, z) = (mul(&a, &x), a * x);
+            for i in 0..36 {
+                assert_eq!(a[i].to_bits(), b[i].to_bits());
+            }
+            for i in 0..6 {
+                assert_eq!(y[i].to_bits(), z[i].to_bits());
+            }
+        }
     }
 
     /// A singular or indefinite matrix fails the Cholesky of `G` (no

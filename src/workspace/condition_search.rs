@@ -40,7 +40,7 @@
 //! two smallest singular values of the Standard Platform are within
 //! 0.001–0.01 of each other almost everywhere.
 
-use super::bracket::{bracket, estimate, Warm};
+use super::bracket::{bracket, estimate, gram, Warm};
 use super::conditioning::{scaled_jacobian, singular_extremes};
 use super::line::{Bound, End, IntervalSet, LegFrame};
 use nalgebra::{Matrix6, Vector3, Vector6};
@@ -236,7 +236,7 @@ impl Tracer<'_> {
         let scale = (1.0 + self.c) * self.lip;
         if self.fast {
             let j = scaled_jacobian(self.frame, q);
-            let g = j.transpose() * j;
+            let g = gram(&j);
             let mut w = self.warm.get();
             if let (Some(w0), true) = (w.as_mut(), self.sampled) {
                 // the uncertified search: estimates suffice

@@ -49,7 +49,7 @@ pub fn scaled_jacobian(frame: &LegFrame, q: &Vector3<f64>) -> Matrix6<f64> {
 #[inline]
 pub fn singular_extremes(frame: &LegFrame, q: &Vector3<f64>) -> (f64, f64) {
     let j = scaled_jacobian(frame, q);
-    let g = j.transpose() * j;
+    let g = super::bracket::gram(&j);
     let ev = g.symmetric_eigenvalues();
     let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
     for &x in ev.iter() {
