@@ -52,9 +52,13 @@
 //!
 //! # Modules
 //!
-//! This file holds the iteration as a state ([`LocalRun`], one
+//! This file holds the problem as the optimiser sees it ([`Scp`]: the
+//! scaled design, the frozen rule, the gradient sample and the subproblem
+//! of an iterate); `scp/run.rs` the iteration as a state ([`LocalRun`], one
 //! [`LocalRun::step`] per iteration, so a caller observes or stops a run
-//! between steps) and its acceptance. Below it, with no import back up: the
+//! between steps) and its acceptance; `scp/run/finish.rs` the checks at the
+//! design itself before a converged stop and the run's result. Below them,
+//! with no import back up: the
 //! leaf types `scaling.rs` ([`Scaling`]), `constraint.rs` (the typed
 //! [`ConstraintId`]), `rows.rs` (the bound, linear and linearised rows, built
 //! once per iterate), `evaluation.rs` (the design functions at a point),
