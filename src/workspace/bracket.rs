@@ -182,12 +182,12 @@ impl Factor6 {
         for j in 0..6 {
             for k in 0..j {
                 let f = l[j][k];
-                for i in j..6 {
-                    l[i][j] -= f * l[i][k];
+                for row in l.iter_mut().skip(j) {
+                    row[j] -= f * row[k];
                 }
             }
             let d = l[j][j];
-            if !(d > 0.0) {
+            if d.is_nan() || d <= 0.0 {
                 return None;
             }
             let r = d.sqrt();
