@@ -12,7 +12,7 @@ pub enum Certificate {
     /// The pencil certificate beside the Lipschitz radius
     /// ([`conditioning`](super::conditioning) docs, "the pencil
     /// certificate"): the default, what
-    /// [`trace_conditioning`](super::conditioning::trace_conditioning) uses.
+    /// [`trace_conditioning`](super::condition_search::trace_conditioning) uses.
     /// Its points are evaluated by the certified eigenvalue bracket
     /// ([`bracket`](super::bracket)) where that decides the sign, else by an
     /// eigen-solve.

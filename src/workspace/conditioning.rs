@@ -17,11 +17,9 @@
 //! cheaper than the SVD.
 //!
 //! The search for where `κ⁻¹` crosses `c` along a line is in
-//! [`condition_search`](super::condition_search); its items are re-exported here.
+//! [`condition_search`](super::condition_search) (which imports this file).
 
-pub use super::condition_search::{
-    trace_conditioning, trace_conditioning_with, Certificate, CERTIFIED_WIDTH,
-};
+pub use super::certificate::Certificate;
 use super::line::{IntervalSet, LegFrame};
 use nalgebra::{Matrix6, Vector3};
 

@@ -2,7 +2,7 @@
 //! leg frames, their bounding box, and the feasible set along a line as the
 //! intersection (mode All) or union (mode Any) of the per-orientation sets.
 
-use super::conditioning::trace_conditioning_with;
+use super::condition_search::trace_conditioning_with;
 use super::line::{feasible_on_line, trace_interference, IntervalSet, LegFrame, LineOptions};
 use super::orientation::{OrientationSet, SetMode};
 use super::WorkspaceError;
