@@ -53,6 +53,9 @@ pub enum Family {
     /// workspace-side `min_inverse_condition` is part of the objective's
     /// volume, not a constraint row).
     SampleInverseCondition,
+    /// `[constraints] min_volume`: the volume floor of the GCI objective
+    /// ([`super::objective`]).
+    MinVolume,
 }
 
 impl Family {
@@ -61,6 +64,7 @@ impl Family {
         match self {
             Family::JointGap => "joint_gap",
             Family::SampleInverseCondition => "sample_inverse_condition",
+            Family::MinVolume => "min_volume",
         }
     }
 
@@ -69,6 +73,7 @@ impl Family {
         match self {
             Family::JointGap => problem.joint_gap,
             Family::SampleInverseCondition => problem.sample_inverse_condition,
+            Family::MinVolume => problem.min_volume,
         }
         .unwrap_or(1.0)
     }
@@ -83,6 +88,8 @@ pub enum ConstraintId {
     /// The inverse condition number at pose `pose` (0-based, orientation
     /// major) of the conditioning sample is at least `sample_inverse_condition`.
     InverseCondition { pose: usize },
+    /// The (well-conditioned) workspace volume is at least `min_volume`.
+    MinVolume,
 }
 
 impl ConstraintId {
@@ -91,6 +98,7 @@ impl ConstraintId {
         match self {
             ConstraintId::JointGap(_) => Family::JointGap,
             ConstraintId::InverseCondition { .. } => Family::SampleInverseCondition,
+            ConstraintId::MinVolume => Family::MinVolume,
         }
     }
 
@@ -102,6 +110,7 @@ impl ConstraintId {
             ConstraintId::InverseCondition { pose } => {
                 format!("sample_inverse_condition (pose {})", pose + 1)
             }
+            ConstraintId::MinVolume => "min_volume".to_string(),
         }
     }
 }
@@ -116,6 +125,11 @@ pub fn constraint_ids(p: &DesignProblem) -> Vec<ConstraintId> {
         for pose in 0..CONDITION_SAMPLE * p.objective.rotations.len() {
             out.push(ConstraintId::InverseCondition { pose });
         }
+    }
+    // last: evaluated with the objective on the frozen rule, not by the
+    // central differences of the other rows (design/evaluation.rs)
+    if p.min_volume.is_some() {
+        out.push(ConstraintId::MinVolume);
     }
     out
 }

@@ -9,6 +9,7 @@ mod constraint;
 mod error;
 mod evaluation;
 pub mod front;
+pub mod objective;
 mod optimise;
 mod options;
 mod outcome;
@@ -25,6 +26,7 @@ pub mod task;
 mod work;
 
 pub use front::{solve_front, Front, FrontAgainst, FrontPoint, FrontSpec, PointStatus};
+pub use objective::ObjectiveKind;
 pub use optimise::{optimise, progress_message, DesignResult, DesignStatus};
 pub use problem::DesignProblem;
 pub use scp::{

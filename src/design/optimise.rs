@@ -3,6 +3,7 @@
 //! optima, and the overall status ([`DesignStatus`], [`DesignResult`]).
 
 use super::error::DesignError;
+use super::objective::ObjectiveKind;
 use super::options::ScpOptions;
 use super::outcome::{Iteration, LocalOptimum};
 use super::problem::DesignProblem;
@@ -122,7 +123,7 @@ pub fn optimise(
                 Err(e) => *slot = Err(e),
             }
         });
-        prune_dominated(&mut runs);
+        prune_dominated(&mut runs, problem.kind);
     }
     let results: Vec<Result<LocalOptimum, DesignError>> = runs
         .into_par_iter()
@@ -143,17 +144,13 @@ pub fn optimise(
             Err(e) => return Err(e),
         }
     }
-    // feasible at its own centre, ranked by the adaptive volume (the
-    // quantity reported), never by a frozen rule's
+    // feasible at its own centre, ranked by the adaptive objective (the
+    // quantity reported: the volume or the GCI), never by a frozen rule's
     let feasible = |l: &LocalOptimum| l.violation <= 1e-6;
+    let objective = |l: &LocalOptimum| problem.kind.of(&l.final_volume).0;
     let best = (0..local.len())
         .filter(|&i| feasible(&local[i]))
-        .max_by(|&a, &b| {
-            local[a]
-                .final_volume
-                .volume
-                .total_cmp(&local[b].final_volume.volume)
-        })
+        .max_by(|&a, &b| objective(&local[a]).total_cmp(&objective(&local[b])))
         .or_else(|| {
             (0..local.len()).min_by(|&a, &b| local[a].violation.total_cmp(&local[b].violation))
         })
@@ -181,14 +178,17 @@ pub fn optimise(
     // the run's objective agrees with the certified volume within the
     // stated errors (frozen rule against the sampled adaptive volume, and
     // that against the certified one)
+    let kind = problem.kind;
     let sampling_gap = sampled_volume
         .as_ref()
-        .map_or(0.0, |s| (s.volume - volume_opt.volume).abs());
-    let status = if !feasible(l) || volume_opt.status == VolumeStatus::Empty {
+        .map_or(0.0, |s| (kind.of(s).0 - kind.of(&volume_opt).0).abs());
+    // the volume floor of the GCI objective, by the reported volume
+    let floor_met = problem.min_volume.is_none_or(|v| volume_opt.volume >= v);
+    let status = if !feasible(l) || !floor_met || volume_opt.status == VolumeStatus::Empty {
         DesignStatus::Infeasible
     } else if l.stop.converged()
-        && l.objective_error <= l.final_volume.volume_error
-        && sampling_gap <= volume_opt.volume_error
+        && l.objective_error <= kind.of(&l.final_volume).1
+        && sampling_gap <= kind.of(&volume_opt).1
     {
         DesignStatus::Solved
     } else {
@@ -208,20 +208,18 @@ pub fn optimise(
     })
 }
 
-/// Stop every unfinished start whose checked adaptive volume (at its last
-/// first-order check, [`scp::LocalRun::checked_volume`]) is clearly below
-/// another start's: `V_j + err_j < V_i − err_i`. Its result says
-/// `dominated` and by which start; it saves the refined rule's iterations
-/// of a start that cannot rank first.
-fn prune_dominated(runs: &mut [Result<scp::LocalRun, DesignError>]) {
+/// Stop every unfinished start whose checked adaptive objective (volume or
+/// GCI, at its last first-order check, [`scp::LocalRun::checked_volume`])
+/// is clearly below another start's: `V_j + err_j < V_i − err_i`. Its
+/// result says `dominated` and by which start; it saves the refined rule's
+/// iterations of a start that cannot rank first.
+fn prune_dominated(runs: &mut [Result<scp::LocalRun, DesignError>], kind: ObjectiveKind) {
     let checked: Vec<Option<(usize, f64)>> = runs
         .iter()
         .map(|r| {
             r.as_ref().ok().and_then(|r| r.checked_volume()).map(|v| {
-                (
-                    r.as_ref().map_or(0, |r| r.start_index()),
-                    v.volume - v.volume_error,
-                )
+                let (x, e) = kind.of(v);
+                (r.as_ref().map_or(0, |r| r.start_index()), x - e)
             })
         })
         .collect();
@@ -232,7 +230,7 @@ fn prune_dominated(runs: &mut [Result<scp::LocalRun, DesignError>]) {
         let Some(v) = r.checked_volume() else {
             continue;
         };
-        let high = v.volume + v.volume_error;
+        let high = kind.of(v).0 + kind.of(v).1;
         let by = checked
             .iter()
             .flatten()

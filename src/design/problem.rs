@@ -8,6 +8,8 @@
 //! platform = "standard.toml"           # fixed data and the starting design
 //!
 //! [objective]                          # same keys as [workspace]
+//! kind = "volume"                      # or "gci" (design/objective.rs; needs
+//!                                      # [constraints] min_volume)
 //! mode = "all"
 //! roll = [0.0, 0.0]
 //! pitch = [0.0, 0.0]
@@ -29,6 +31,7 @@
 //! joint_gap = 0.25
 //! min_inverse_condition = 0.05         # every pose counted has κ⁻¹ ≥ this
 //! sample_inverse_condition = 0.05      # optional: κ⁻¹ ≥ this on the 15-pose sample
+//! # min_volume = 120.0                 # kind = "gci" only: V ≥ this (unit³)
 //!
 //! [solver]                             # optional
 //! starts = 4                           # multistart designs (1..=16)
@@ -36,6 +39,7 @@
 //! seed = 1
 //! ```
 
+use super::objective::ObjectiveKind;
 /// The shared spanned-field context of every problem file.
 pub(crate) use crate::input::Spans as Ctx;
 use crate::input::{show, FileError};
@@ -126,6 +130,14 @@ pub struct DesignProblem {
     /// [`super::conditioning::CONDITION_SAMPLE`] (nonlinear constraint rows,
     /// checked about the final design's own centre before any status).
     pub sample_inverse_condition: Option<f64>,
+    /// `[objective] kind`: what is maximised (the volume or the GCI over
+    /// the same workspace, [`ObjectiveKind`]).
+    pub kind: ObjectiveKind,
+    /// `[constraints] min_volume` (file unit cubed; `kind = "gci"` only,
+    /// and required there): the volume floor `V ≥ min_volume`, a nonlinear
+    /// constraint with the volume's shape derivative as its gradient (see
+    /// [`super::objective`]).
+    pub min_volume: Option<f64>,
     /// The orientation set of the objective.
     pub objective: OrientationSet,
     /// Its description.
@@ -157,6 +169,7 @@ struct RawDesign {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawObjective {
+    kind: Sp<String>,
     mode: Sp<SetMode>,
     roll: Sp<[f64; 2]>,
     pitch: Sp<[f64; 2]>,
@@ -186,6 +199,7 @@ struct RawConstraints {
     joint_gap: Sp<f64>,
     min_inverse_condition: Sp<f64>,
     sample_inverse_condition: Sp<f64>,
+    min_volume: Sp<f64>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -260,6 +274,7 @@ impl DesignProblem {
         VolumeOptions {
             tolerance,
             line: self.line_options(),
+            gci: self.kind == ObjectiveKind::Gci,
             ..VolumeOptions::default()
         }
     }
@@ -270,6 +285,7 @@ impl DesignProblem {
         VolumeOptions {
             tolerance,
             line: self.certified_line_options(),
+            gci: self.kind == ObjectiveKind::Gci,
             ..VolumeOptions::default()
         }
     }
@@ -389,6 +405,7 @@ impl DesignProblem {
             Some(f) => Some(front_spec(&c, f, &variables)?),
             None => None,
         };
+        let (kind, min_volume) = objective_kind(&c, &raw, front.is_some(), scale)?;
         Ok(DesignProblem {
             name,
             file: file.to_path_buf(),
@@ -400,6 +417,8 @@ impl DesignProblem {
             joint_gap,
             min_inverse_condition: min_ic,
             sample_inverse_condition: sample_ic,
+            kind,
+            min_volume,
             objective,
             rpy,
             samples,
@@ -407,6 +426,75 @@ impl DesignProblem {
             front,
         })
     }
+}
+
+/// `[objective] kind` and `[constraints] min_volume` (see
+/// [`super::objective`]): the kind `"volume"` (default) or `"gci"`; the
+/// floor finite, in `(0, 100·Lmax³]`, and given exactly when the kind is
+/// `"gci"` (a floor on the volume objective itself is meaningless, and the
+/// GCI alone shrinks the workspace); the GCI has no trade-off front (the
+/// front trades the volume).
+fn objective_kind(
+    c: &Ctx,
+    raw: &RawDesign,
+    has_front: bool,
+    scale: f64,
+) -> Result<(ObjectiveKind, Option<f64>), FileError> {
+    let kind_field = raw.objective.as_ref().and_then(|o| o.kind.as_ref());
+    let kind = match kind_field {
+        None => ObjectiveKind::Volume,
+        Some(k) => match ObjectiveKind::from_name(k.get_ref()) {
+            Some(kind) => kind,
+            None => {
+                return c.err(
+                    "objective.kind",
+                    k.span(),
+                    format!("unknown objective `{}` (known: volume, gci)", k.get_ref()),
+                )
+            }
+        },
+    };
+    let floor = raw.constraints.as_ref().and_then(|k| k.min_volume.as_ref());
+    let min_volume = match floor {
+        None => None,
+        Some(v) => {
+            let x = *v.get_ref();
+            let hi = 100.0 * scale * scale * scale;
+            if !(x.is_finite() && x > 0.0 && x <= hi) {
+                return c.err(
+                    "constraints.min_volume",
+                    v.span(),
+                    format!("must be in (0, 100 Lmax³ = {}] (got {})", show(hi), show(x)),
+                );
+            }
+            if kind != ObjectiveKind::Gci {
+                return c.err(
+                    "constraints.min_volume",
+                    v.span(),
+                    "applies only to [objective] kind = \"gci\" (the volume objective needs no floor)",
+                );
+            }
+            Some(x)
+        }
+    };
+    if kind == ObjectiveKind::Gci {
+        let span = kind_field.map(|k| k.span()).unwrap_or(0..0);
+        if min_volume.is_none() {
+            return c.err(
+                "constraints.min_volume",
+                span,
+                "kind = \"gci\" needs a volume floor [constraints] min_volume (maximising the GCI alone shrinks the workspace toward its best-conditioned poses)",
+            );
+        }
+        if has_front {
+            return c.err(
+                "objective.front",
+                span,
+                "a trade-off front trades the volume; it is not available with kind = \"gci\"",
+            );
+        }
+    }
+    Ok((kind, min_volume))
 }
 
 /// The `[variables]` table: each a known variable with admissible bounds

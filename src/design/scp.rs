@@ -108,7 +108,7 @@ impl<'a> Scp<'a> {
             });
         }
         Ok(Scp {
-            ev: Evaluator::new(problem),
+            ev: Evaluator::new(problem).with_tolerance(opts.volume_tolerance),
             opts,
         })
     }
@@ -445,8 +445,11 @@ const MAX_CHECKS: usize = 5;
 /// The outcome of the checks at the result's own design.
 struct Check {
     adaptive: VolumeResult,
-    /// `|V_frozen − V_adaptive|`.
+    /// `|V_frozen − V_adaptive|` (of the objective: the volume or the GCI).
     bias: f64,
+    /// Whether the bias is within the adaptive result's stated error (with
+    /// a volume floor, the volume's too: `Evaluator::bias`).
+    agree: bool,
     /// The largest relative violation with the conditioning sample about the
     /// design's own centre.
     violation: f64,
@@ -554,12 +557,14 @@ impl LocalRun<'_, '_> {
         let adaptive = volume(&platform, &scp.ev.problem.objective, &vo)?;
         let fresh = scp.ev.rule(&self.s, self.rule.panels, self.rule.azimuth)?;
         let margins = match &fresh {
-            Some(r) => scp.ev.constraints(&self.s, r),
+            Some(r) => scp.ev.margins(&self.s, r, &adaptive),
             None => self.e.cons.clone(),
         };
         let violation = margins.iter().map(|c| (-c).max(0.0)).fold(0.0, f64::max);
+        let (bias, agree) = scp.ev.bias(&self.e, &adaptive);
         Ok(Check {
-            bias: (self.e.volume - adaptive.volume).abs(),
+            bias,
+            agree,
             adaptive,
             violation,
             margins,
@@ -581,7 +586,7 @@ impl LocalRun<'_, '_> {
         self.checks += 1;
         let c = self.check()?;
         self.checked = Some(c.adaptive.clone());
-        let agree = c.bias <= c.adaptive.volume_error;
+        let agree = c.agree;
         if agree && c.violation <= 1e-9 {
             return Ok(true);
         }

@@ -87,6 +87,11 @@ pub fn check_sensitivity(
                 p.sample_inverse_condition = Some(0.99 * g);
                 0.01 * g
             }
+            Binding::Family(Family::MinVolume) => {
+                let g = problem.min_volume.unwrap_or(0.0);
+                p.min_volume = Some(0.99 * g);
+                0.01 * g
+            }
             Binding::TrustRegion => continue,
         };
         let gain = a.multiplier * delta;
@@ -124,8 +129,9 @@ pub fn check_sensitivity(
         multiplier: a.multiplier,
         relaxation: delta,
         predicted: a.multiplier * delta,
-        actual: r.final_volume.volume - best.final_volume.volume,
-        actual_error: r.final_volume.volume_error + best.final_volume.volume_error,
+        // the objective's change (the volume, or the GCI)
+        actual: problem.kind.of(&r.final_volume).0 - problem.kind.of(&best.final_volume).0,
+        actual_error: problem.kind.of(&r.final_volume).1 + problem.kind.of(&best.final_volume).1,
         stop: r.stop,
         iterations: r.iterations,
         violation: r.violation,

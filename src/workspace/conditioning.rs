@@ -217,7 +217,7 @@ pub fn inverse_condition_derivatives(
 
 /// Gauss–Legendre 8-point abscissae (≥ 0) and weights on `[−1, 1]`.
 #[allow(clippy::excessive_precision)]
-const GL8: [(f64, f64); 4] = [
+pub(super) const GL8: [(f64, f64); 4] = [
     (
         0.183434642495649804939476142360184,
         0.362683783378361982965150449277196,

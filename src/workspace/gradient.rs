@@ -43,7 +43,11 @@
 //! Where a ray grazes the boundary (`∇ₓg·u → 0`) one ray's term is unbounded
 //! although the integral is not; `|n̂·u|` is floored at [`GRAZING_FLOOR`].
 
-use super::conditioning::{inverse_condition_derivatives, inverse_condition_gradient};
+#[cfg(doc)]
+use super::conditioning::ray_condition_moment;
+use super::conditioning::{
+    inverse_condition, inverse_condition_derivatives, inverse_condition_gradient, GL8,
+};
 use super::design::{Design, DesignVar, GeometryDerivative};
 use super::line::{Bound, IntervalSet, LegFrame, LineOptions};
 use super::orientation::OrientationSet;
@@ -119,6 +123,8 @@ struct Differ<'a> {
     rotations: &'a [Rotation3<f64>],
     platform: &'a Platform,
     derivs: &'a [GeometryDerivative],
+    /// `∂s/∂θ` of the plate radius `s = mean |p_i|`: `mean(p̂_i·δp_i)`.
+    ds: Vec<f64>,
 }
 
 impl Differ<'_> {
@@ -222,7 +228,6 @@ impl Differ<'_> {
     ) {
         let k = (orientation as usize).min(self.frames.len() - 1);
         let fr = &self.frames[k];
-        let r = self.rotations[k].matrix();
         let Some((_, gx)) = inverse_condition_gradient(fr, q) else {
             return;
         };
@@ -236,36 +241,37 @@ impl Differ<'_> {
         if gn == 0.0 || !den.is_finite() {
             return;
         }
-        let p = self.platform.plate_joints();
-        let ds: Vec<f64> = self
-            .derivs
-            .iter()
-            .map(|d| {
-                (0..6)
-                    .map(|i| p[i].dot(&d.plate_joints[i]) / p[i].norm())
-                    .sum::<f64>()
-                    / 6.0
-            })
-            .collect();
         let n = self.derivs.len();
-        if inverse_condition_derivatives(
-            fr,
-            q,
-            n,
-            |v, i| {
-                let drp = r * self.derivs[v].plate_joints[i];
-                (drp - self.derivs[v].base_joints[i], drp)
-            },
-            &ds,
-            out,
-        )
-        .is_none()
-        {
+        if self.condition_derivatives(k, q, out).is_none() {
             return;
         }
         for o in out.iter_mut().take(n) {
             *o = -*o / den;
         }
+    }
+}
+
+impl Differ<'_> {
+    /// `κ⁻¹` at `q` for orientation `k` and its partials `∂κ⁻¹/∂θ_j` (at
+    /// fixed `q`) in `out[..n]`, by the perturbation of the extreme singular
+    /// values ([`inverse_condition_derivatives`]): a variable moves `l_i` by
+    /// `R δp_i − δb_i`, the plate joint `R p_i` by `R δp_i` and the plate
+    /// radius by [`Differ::ds`]. `None` (and `out` zero) at a singular pose
+    /// or where an extreme singular value is multiple.
+    fn condition_derivatives(&self, k: usize, q: &Vector3<f64>, out: &mut [f64]) -> Option<f64> {
+        let fr = &self.frames[k];
+        let r = self.rotations[k].matrix();
+        inverse_condition_derivatives(
+            fr,
+            q,
+            self.derivs.len(),
+            |v, i| {
+                let drp = r * self.derivs[v].plate_joints[i];
+                (drp - self.derivs[v].base_joints[i], drp)
+            },
+            &self.ds,
+            out,
+        )
     }
 }
 
@@ -279,7 +285,7 @@ pub fn fixed_node_volume(
     line: &LineOptions,
 ) -> Result<f64, WorkspaceError> {
     let design = None;
-    Ok(run(platform, design, &[], set, rule, line)?.volume)
+    Ok(run(platform, design, &[], set, rule, line, false)?.volume)
 }
 
 /// The fixed-node volume of `design` on `rule` and its gradient with respect
@@ -292,9 +298,97 @@ pub fn volume_gradient(
     line: &LineOptions,
 ) -> Result<VolumeGradient, WorkspaceError> {
     let platform = design.platform()?;
-    run(&platform, Some(design), vars, set, rule, line)
+    let r = run(&platform, Some(design), vars, set, rule, line, false)?;
+    Ok(VolumeGradient {
+        volume: r.volume,
+        gradient: r.gradient,
+        rays: r.rays,
+    })
 }
 
+/// The fixed-node global conditioning index and its gradient (issue 18):
+/// the volume and `K = ∫_W κ̄ dV` by the same rays (the same frozen rule as
+/// [`fixed_node_volume`], the same line integrand as the adaptive
+/// [`VolumeOptions::gci`](super::VolumeOptions::gci)), `GCI = K/V`.
+///
+/// # The gradient
+///
+/// With `f = κ̄ = mean_k σ_min/σ_max` over the orientations and `v_n` the
+/// boundary's normal speed,
+///
+/// ```text
+/// dK/dθ   = ∫_∂W f v_n dS + ∫_W ∂f/∂θ dV
+///         = ∫ dΩ Σ_k [f t² ∂t/∂θ]_{t_lo,k}^{t_hi,k} + ∫ dΩ Σ_k ∫ ∂f/∂θ t² dt
+/// dGCI/dθ = (dK/dθ − GCI·dV/dθ)/V
+/// ```
+///
+/// the boundary terms at the ray ends the volume's gradient already
+/// differentiates (`∂t*/∂θ` of the binding constraint, module docs), the
+/// interior term on the Gauss–Legendre nodes of the integrand.
+/// `∂κ⁻¹/∂θ = (σ_max ∂σ_min − σ_min ∂σ_max)/σ_max²` with `∂σ = uᵀ(∂M/∂θ)v`
+/// for simple extreme singular values; `∂M/∂θ` is analytic in the geometry
+/// derivatives `δb_i, δp_i` (and the plate radius's `δs`), which come from
+/// [`Design::geometry_derivatives`] (central differences of the closed-form
+/// design map). Where an extreme singular value is multiple (numerically,
+/// 1e-9 relative) the node's `∂f/∂θ` is taken as 0: such nodes form a set
+/// of measure zero on which `κ⁻¹` is only directionally differentiable; the
+/// integral `K` is still differentiable there almost always, and where the
+/// objective does have a kink the optimiser's gradient sampling (the bundle
+/// phase, as for the volume's kinks) supplies the generalised gradient.
+///
+/// It is the exact derivative of the fixed-node sum up to the quadrature
+/// error of the moving Gauss–Legendre nodes (the continuous Leibniz rule
+/// above in place of the discrete one): the tests check it against central
+/// differences of [`fixed_node_gci`] on the same rule.
+pub fn gci_gradient(
+    design: &Design,
+    vars: &[DesignVar],
+    set: &OrientationSet,
+    rule: &FrozenRule,
+    line: &LineOptions,
+) -> Result<GciGradient, WorkspaceError> {
+    let platform = design.platform()?;
+    run(&platform, Some(design), vars, set, rule, line, true)
+}
+
+/// The fixed-node GCI and volume of `platform` on `rule` (no gradient): the
+/// function whose derivative [`gci_gradient`] computes.
+pub fn fixed_node_gci(
+    platform: &Platform,
+    set: &OrientationSet,
+    rule: &FrozenRule,
+    line: &LineOptions,
+) -> Result<GciGradient, WorkspaceError> {
+    run(platform, None, &[], set, rule, line, true)
+}
+
+/// The fixed-node GCI, the volume and their gradients ([`gci_gradient`]).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GciGradient {
+    /// `K/V` (0 for an empty workspace).
+    pub gci: f64,
+    /// The fixed-node volume `V` (the same number as [`fixed_node_volume`]).
+    pub volume: f64,
+    /// `K = ∫_W κ̄ dV` on the rule.
+    pub numerator: f64,
+    /// `∂GCI/∂θ_j` per unit of each variable (empty without a design).
+    pub gci_gradient: Vec<f64>,
+    /// `∂V/∂θ_j` (the same numbers as [`volume_gradient`]).
+    pub gradient: Vec<f64>,
+    /// Rays traced.
+    pub rays: usize,
+}
+
+/// A ray's contribution: `Σ (t_hi³ − t_lo³)/3`, `∂/∂θ` of it, and with the
+/// GCI the moment `∫ κ̄ t² dt` and its `∂/∂θ`.
+struct RayTerms {
+    v: f64,
+    g: Vec<f64>,
+    k: f64,
+    gk: Vec<f64>,
+}
+
+#[allow(clippy::too_many_arguments)]
 fn run(
     platform: &Platform,
     design: Option<&Design>,
@@ -302,7 +396,8 @@ fn run(
     set: &OrientationSet,
     rule: &FrozenRule,
     line: &LineOptions,
-) -> Result<VolumeGradient, WorkspaceError> {
+    gci: bool,
+) -> Result<GciGradient, WorkspaceError> {
     rule.validate()?;
     let n = vars.len();
     let derivs = match design {
@@ -311,8 +406,11 @@ fn run(
     };
     let fr = frames(platform, set)?;
     let Some((lo, hi)) = set_bounding_box(&fr, set.mode) else {
-        return Ok(VolumeGradient {
+        return Ok(GciGradient {
+            gci: 0.0,
             volume: 0.0,
+            numerator: 0.0,
+            gci_gradient: vec![0.0; n],
             gradient: vec![0.0; n],
             rays: 0,
         });
@@ -320,11 +418,21 @@ fn run(
     let centre = rule.centre;
     let fr: Vec<LegFrame> = fr.into_iter().map(|f| f.with_origin(centre)).collect();
     let t_max = ray_length(&centre, &lo, &hi);
+    let pj = platform.plate_joints();
     let differ = Differ {
         frames: &fr,
         rotations: &set.rotations,
         platform,
         derivs: &derivs,
+        ds: derivs
+            .iter()
+            .map(|d| {
+                (0..6)
+                    .map(|i| pj[i].dot(&d.plate_joints[i]) / pj[i].norm())
+                    .sum::<f64>()
+                    / 6.0
+            })
+            .collect(),
     };
     let p = rule.panels;
     let rows: Vec<(f64, f64)> = (0..p)
@@ -336,18 +444,27 @@ fn run(
         .collect();
     let az = rule.azimuth;
     let h = 2.0 * PI / az as f64;
-    let (volume, gradient) = rows
+    let zero = || RayTerms {
+        v: 0.0,
+        g: vec![0.0; n],
+        k: 0.0,
+        gk: vec![0.0; n],
+    };
+    let total = rows
         .par_iter()
         .map(|&(mu, wk)| {
             let mut set_k = IntervalSet::empty();
-            let mut v = 0.0;
-            let mut g = vec![0.0; n];
+            let mut row = zero();
             let mut dt = vec![0.0; n];
+            let mut scratch = vec![0.0; n];
             for k in 0..az {
                 let phi = (k as f64 + 0.5) * h;
                 let u = direction(mu, phi);
                 set_on_line(&fr, set.mode, &centre, &u, 0.0, t_max, line, &mut set_k);
-                v += set_k.moment(2);
+                row.v += set_k.moment(2);
+                if gci {
+                    row.k += gci_moment(&differ, &centre, &u, &set_k, &mut row.gk, &mut scratch);
+                }
                 if n == 0 {
                     continue;
                 }
@@ -359,25 +476,117 @@ fn run(
                         let q = centre + u * e.t;
                         differ.root_derivative(e.bound, &q, &u, &mut dt);
                         for j in 0..n {
-                            g[j] += sign * e.t * e.t * dt[j];
+                            row.g[j] += sign * e.t * e.t * dt[j];
+                        }
+                        if gci {
+                            // the boundary term f v_n dS of dK/dθ
+                            let f = mean_inverse_condition(&fr, &q);
+                            for j in 0..n {
+                                row.gk[j] += sign * f * e.t * e.t * dt[j];
+                            }
                         }
                     }
                 }
             }
             let w = wk * h;
-            (w * v, g.into_iter().map(|x| w * x).collect::<Vec<f64>>())
+            RayTerms {
+                v: w * row.v,
+                g: row.g.into_iter().map(|x| w * x).collect(),
+                k: w * row.k,
+                gk: row.gk.into_iter().map(|x| w * x).collect(),
+            }
         })
-        .collect::<Vec<(f64, Vec<f64>)>>()
+        .collect::<Vec<RayTerms>>()
         .into_iter()
         // summed in row order, not in rayon's reduction tree (whose shape
         // depends on scheduling), so every run gives the same bits
-        .fold((0.0, vec![0.0; n]), |(va, mut ga), (vb, gb)| {
-            ga.iter_mut().zip(&gb).for_each(|(x, y)| *x += y);
-            (va + vb, ga)
+        .fold(zero(), |mut acc, r| {
+            acc.g.iter_mut().zip(&r.g).for_each(|(x, y)| *x += y);
+            acc.gk.iter_mut().zip(&r.gk).for_each(|(x, y)| *x += y);
+            acc.v += r.v;
+            acc.k += r.k;
+            acc
         });
-    Ok(VolumeGradient {
+    let (volume, numerator) = (total.v, total.k);
+    let g = if gci && volume > 0.0 {
+        numerator / volume
+    } else {
+        0.0
+    };
+    let gci_gradient = if gci && volume > 0.0 {
+        (0..n)
+            .map(|j| (total.gk[j] - g * total.g[j]) / volume)
+            .collect()
+    } else {
+        vec![0.0; n]
+    };
+    Ok(GciGradient {
+        gci: g,
         volume,
-        gradient,
+        numerator,
+        gci_gradient,
+        gradient: total.g,
         rays: rows.len() * az,
     })
+}
+
+/// `κ̄(q)`: the mean of `κ⁻¹` over the orientations `frames` (the GCI's
+/// integrand, as [`ray_condition_moment`] averages it).
+fn mean_inverse_condition(frames: &[LegFrame], q: &Vector3<f64>) -> f64 {
+    let inv = 1.0 / frames.len() as f64;
+    frames.iter().map(|f| inverse_condition(f, q)).sum::<f64>() * inv
+}
+
+/// `Σ_k ∫ κ̄(o + t u) t² dt` over the intervals of `set`, bit for bit the
+/// sum of [`ray_condition_moment`] (the same pieces no longer than `Lmin/2`,
+/// the same 8-point Gauss–Legendre nodes, the same order of operations),
+/// and, with design derivatives in `differ`, the interior term
+/// `Σ_k ∫ ∂κ̄/∂θ t² dt` added to `grad` (`scratch` holds one node's partials).
+fn gci_moment(
+    differ: &Differ,
+    o: &Vector3<f64>,
+    u: &Vector3<f64>,
+    set: &IntervalSet,
+    grad: &mut [f64],
+    scratch: &mut [f64],
+) -> f64 {
+    let frames = differ.frames;
+    let Some(f0) = frames.first() else {
+        return 0.0;
+    };
+    let n = differ.derivs.len();
+    let piece = 0.5 * f0.l_min();
+    let inv = 1.0 / frames.len() as f64;
+    let mut total = 0.0;
+    for (lo, hi) in set.iter() {
+        let len = hi.t - lo.t;
+        if len.is_nan() || len <= 0.0 {
+            continue;
+        }
+        let pieces = ((len / piece).ceil() as usize).clamp(1, 64);
+        let h = len / pieces as f64;
+        for k in 0..pieces {
+            let c = lo.t + (k as f64 + 0.5) * h;
+            let mut acc = 0.0;
+            for &(x, w) in &GL8 {
+                for t in [c - 0.5 * h * x, c + 0.5 * h * x] {
+                    let q = o + u * t;
+                    acc += w * mean_inverse_condition(frames, &q) * t * t;
+                    if n == 0 {
+                        continue;
+                    }
+                    let scale = 0.5 * h * w * t * t * inv;
+                    for f in 0..frames.len() {
+                        if differ.condition_derivatives(f, &q, scratch).is_some() {
+                            for j in 0..n {
+                                grad[j] += scale * scratch[j];
+                            }
+                        }
+                    }
+                }
+            }
+            total += 0.5 * h * acc;
+        }
+    }
+    total
 }

@@ -107,7 +107,10 @@ pub use convergence::{
     orientation_convergence, orientation_convergence_with_progress, ConvergencePoint,
 };
 pub use design::{Design, DesignVar};
-pub use gradient::{fixed_node_volume, volume_gradient, FrozenRule, VolumeGradient};
+pub use gradient::{
+    fixed_node_gci, fixed_node_volume, gci_gradient, volume_gradient, FrozenRule, GciGradient,
+    VolumeGradient,
+};
 pub use line::{feasible_on_line, Bound, End, IntervalSet, LegFrame, LineOptions};
 pub use orientation::{OrientationSet, RpyBox, SetMode};
 pub use quadrature::MAX_AZIMUTH;
