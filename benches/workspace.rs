@@ -176,6 +176,51 @@ fn bench_issue18(c: &mut Criterion) {
     g.finish();
 }
 
+/// Issue 18 item 1: one evaluation of the design optimiser's GCI objective
+/// (the fixed-node GCI and its gradient in all seven design variables, with
+/// the volume's and its gradient from the same rays) against one
+/// fixed-node volume and one volume with its gradient on the same frozen
+/// rule (the optimiser's default: 2 panels × 24 azimuths), in the same run.
+fn bench_gci_gradient(c: &mut Criterion) {
+    use stewart_opt::workspace::{
+        fixed_node_gci, fixed_node_volume, gci_gradient, volume_gradient, Design, DesignVar,
+        FrozenRule, LineOptions,
+    };
+    let p = Platform::standard();
+    let set = OrientationSet::identity();
+    let d = Design::from_platform(&p).unwrap();
+    let vars = DesignVar::ALL;
+    let line = LineOptions::default();
+    let rule = FrozenRule {
+        centre: volume(&p, &set, &VolumeOptions::default())
+            .unwrap()
+            .centre
+            .into(),
+        panels: 2,
+        azimuth: 24,
+    };
+    let g = gci_gradient(&d, &vars, &set, &rule, &line).unwrap();
+    eprintln!(
+        "frozen rule: V = {:.6}, GCI = {:.6}, {} rays",
+        g.volume, g.gci, g.rays
+    );
+    let mut gr = c.benchmark_group("design_gci_objective");
+    gr.sample_size(10);
+    gr.bench_function("fixed_node_volume", |b| {
+        b.iter(|| fixed_node_volume(black_box(&p), &set, &rule, &line).unwrap())
+    });
+    gr.bench_function("volume_gradient_7_vars", |b| {
+        b.iter(|| volume_gradient(black_box(&d), &vars, &set, &rule, &line).unwrap())
+    });
+    gr.bench_function("fixed_node_gci", |b| {
+        b.iter(|| fixed_node_gci(black_box(&p), &set, &rule, &line).unwrap())
+    });
+    gr.bench_function("gci_gradient_7_vars", |b| {
+        b.iter(|| gci_gradient(black_box(&d), &vars, &set, &rule, &line).unwrap())
+    });
+    gr.finish();
+}
+
 /// A progress sink that counts rows with atomics, as the CLI's bar does.
 struct Counter(AtomicU64);
 impl Progress for Counter {
@@ -187,5 +232,5 @@ impl Progress for Counter {
     }
 }
 
-criterion_group!(benches, bench, bench_issue18);
+criterion_group!(benches, bench, bench_issue18, bench_gci_gradient);
 criterion_main!(benches);

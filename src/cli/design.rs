@@ -122,6 +122,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         .zip(&best.x)
         .map(|(v, x)| (v.var.name().to_string(), json!(x)))
         .collect();
+    let gci = problem.kind == stewart_opt::design::ObjectiveKind::Gci;
     if global.json {
         let local: Vec<_> = result
             .local_optima
@@ -133,14 +134,22 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
                     .zip(&l.x)
                     .map(|(v, x)| (v.var.name().to_string(), json!(x)))
                     .collect();
-                json!({ "start": l.start_index, "variables": vals,
+                let mut j = json!({ "start": l.start_index, "variables": vals,
                         "volume": l.final_volume.volume, "volume_error": l.final_volume.volume_error,
                         "frozen_rule_volume": l.volume,
                         "stop": l.stop, "iterations": l.iterations, "violation": l.violation,
-                        "dominated_by": l.dominated_by })
+                        "dominated_by": l.dominated_by });
+                if gci {
+                    // the frozen rule's number is the objective's: the GCI
+                    j["frozen_rule_volume"] = serde_json::Value::Null;
+                    j["frozen_rule_gci"] = json!(l.volume);
+                    j["gci"] = json!(l.final_volume.gci);
+                    j["gci_error"] = json!(l.final_volume.gci_error);
+                }
+                j
             })
             .collect();
-        print_json(&json!({
+        let mut j = json!({
             "status": result.status,
             "units": u,
             "volume": result.volume.volume,
@@ -167,7 +176,15 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
                 })).collect::<Vec<_>>(),
             })),
             "estimate": estimate,
-        }));
+        });
+        if gci {
+            j["objective"] = json!(problem.kind);
+            j["gci"] = json!(result.volume.gci);
+            j["gci_error"] = json!(result.volume.gci_error);
+            j["start_gci"] = json!(result.start_volume.gci);
+            j["min_volume"] = json!(problem.min_volume);
+        }
+        print_json(&j);
         return Ok(());
     }
     println!(
@@ -184,18 +201,37 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         result.start_volume.volume,
         result.start_volume.volume_error
     );
+    if gci {
+        let floor = problem.min_volume.unwrap_or(0.0);
+        println!(
+            "GCI: {:.6} ± {:.1e} (start {:.6}); volume floor {floor} {u}^3: {}",
+            result.volume.gci.unwrap_or(0.0),
+            result.volume.gci_error.unwrap_or(f64::INFINITY),
+            result.start_volume.gci.unwrap_or(0.0),
+            if result.volume.volume >= floor {
+                "met"
+            } else {
+                "NOT met"
+            }
+        );
+    }
     if result.volume.status != stewart_opt::workspace::VolumeStatus::Solved {
         println!(
             "volume status: {:?}: the volume's tolerance was not met (error {:.1e})",
             result.volume.status, result.volume.volume_error
         );
     }
+    let (word, unit) = if gci {
+        ("GCI", String::new())
+    } else {
+        ("volume", format!(" {u}^3"))
+    };
     println!(
-        "optimiser's frozen-rule volume {:.6} {u}^3 ({} panels x {} azimuths): {} the reported volume",
+        "optimiser's frozen-rule {word} {:.6}{unit} ({} panels x {} azimuths): {} the reported {word}",
         best.volume,
         best.rule_panels,
         best.rule_azimuth,
-        if best.objective_error <= result.volume.volume_error {
+        if best.objective_error <= problem.kind.of(&result.volume).1 {
             "within the stated error of"
         } else {
             "NOT within the stated error of"
@@ -213,13 +249,13 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
     }
     for a in &best.active {
         println!(
-            "  binds: {} (volume per unit relaxation {:.4})",
+            "  binds: {} ({word} per unit relaxation {:.4})",
             a.name, a.multiplier
         );
     }
     if let Some(c) = &result.sensitivity {
         println!(
-            "  check: {} relaxed by {:.4}: predicted {:+.4}, re-solve {:+.4} ± {:.1e} {u}^3 (warm re-solve: {} iterations, stop {})",
+            "  check: {} relaxed by {:.4}: predicted {:+.4}, re-solve {:+.4} ± {:.1e}{unit} (warm re-solve: {} iterations, stop {})",
             c.name, c.relaxation, c.predicted, c.actual, c.actual_error, c.iterations, c.stop.as_str()
         );
     }
@@ -230,7 +266,7 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         .count();
     if pruned > 0 {
         println!(
-            "local optima: {} ({pruned} stopped early: their checked volume was clearly below another start's)",
+            "local optima: {} ({pruned} stopped early: their checked {word} was clearly below another start's)",
             result.local_optima.len()
         );
     } else {

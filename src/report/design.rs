@@ -9,7 +9,7 @@
 use super::design_figures::{condition_map, condition_plot, layout_plots};
 use super::svg::{Mark, Plot, Series};
 use super::{Report, ReportError};
-use crate::design::{scp::constraint_names, DesignProblem, DesignResult};
+use crate::design::{scp::constraint_names, DesignProblem, DesignResult, ObjectiveKind};
 use crate::workspace::sections::{section, Plane};
 use crate::workspace::{volume, Design, DesignVar, VolumeOptions};
 use std::path::PathBuf;
@@ -33,10 +33,31 @@ pub fn write_design_report(
     let start = Design::from_platform(&result.start_platform).map_err(data)?;
     let opt = Design::from_platform(&result.platform).map_err(data)?;
     let (v0, v1) = (&result.start_volume, &result.volume);
+    let gci = problem.kind == ObjectiveKind::Gci;
+    // the objective's word in tables and figures: `volume` or `GCI`
+    let obj_word = if gci { "GCI" } else { "volume" };
+    let obj_unit = if gci {
+        String::new()
+    } else {
+        format!(" {u}³")
+    };
     let mut t = String::new();
+    if gci {
+        t.push_str(&format!(
+            "**What was asked.** The largest **global conditioning index** (GCI, Gosselin–Angeles: the mean of 1/κ over the workspace, 1/κ as `ik` reports it) \
+             with a volume floor: the workspace's volume at least `min_volume` = {} {u}³ (a nonlinear constraint with the volume's shape derivative as its gradient; \
+             maximising the GCI alone would shrink the workspace toward its best-conditioned poses). The workspace is the one described next.\n\n",
+            problem.min_volume.unwrap_or(0.0)
+        ));
+    }
     t.push_str(&format!(
-        "**What was asked.** The largest workspace (mode `{}`, roll {:?}°, pitch {:?}°, yaw {:?}°, {} orientation(s)) of platform `{}` \
+        "{}(mode `{}`, roll {:?}°, pitch {:?}°, yaw {:?}°, {} orientation(s)) of platform `{}` \
          over {} design variable(s) with {} linear constraint(s){}{}; {} start(s) of a trust-region SCP with clarabel subproblems.\n\n",
+        if gci {
+            "**The workspace.** The workspace "
+        } else {
+            "**What was asked.** The largest workspace "
+        },
         serde_json::to_value(problem.objective.mode)
             .ok()
             .and_then(|v| v.as_str().map(String::from))
@@ -83,9 +104,31 @@ pub fn write_design_report(
         v0.volume_error,
         if v0.volume > 0.0 { 100.0 * (v1.volume / v0.volume - 1.0) } else { 0.0 }
     ));
-    let frozen_gap = (best.volume - v1.volume).abs();
-    let agrees = frozen_gap <= v1.volume_error;
-    t.push_str(&format!(
+    let ((g1, e1), (g0, e0)) = (problem.kind.of(v1), problem.kind.of(v0));
+    let frozen_gap = (best.volume - g1).abs();
+    let agrees = frozen_gap <= e1;
+    if gci {
+        let floor = problem.min_volume.unwrap_or(0.0);
+        t.push_str(&format!(
+            "**The objective.** GCI **{g1:.5} ± {e1:.1e}** (adaptive quadrature, the same rays as the volume) against {g0:.5} ± {e0:.1e} at the start ({:+.1}%). \
+             Volume floor {floor} {u}³: the reported volume {:.5} ± {:.1e} {u}³ {}.\n\n\
+             **The optimised quantity is the reported one.** The SCP maximises the GCI on a frozen rule (fixed centre, uniform nodes; the volume floor on the same \
+             rule, held with a margin of {} volume tolerances so that the adaptive volume meets it); before it accepts a first-order stop it computes the adaptive \
+             GCI and volume of the design itself and refines the rule until both agree within their stated errors. At the optimum the frozen rule ({} panels × {} \
+             azimuths, refined {} time(s)) gives GCI {:.5}: {} by {frozen_gap:.1e} (stated error {e1:.1e}). Starts are ranked by their adaptive GCIs.\n\n",
+            if g0 > 0.0 { 100.0 * (g1 / g0 - 1.0) } else { 0.0 },
+            v1.volume,
+            v1.volume_error,
+            if v1.volume >= floor { "meets it" } else { "**does not meet it**" },
+            crate::design::objective::FLOOR_MARGIN_TOLERANCES,
+            best.rule_panels,
+            best.rule_azimuth,
+            best.refinements,
+            best.volume,
+            if agrees { "it agrees with the headline" } else { "**it still differs from the headline** (the checks ran out)" },
+        ));
+    } else {
+        t.push_str(&format!(
         "**The optimised quantity is the reported one.** The SCP maximises the volume on a frozen rule (fixed centre, uniform nodes); \
          before it accepts a first-order stop it computes the adaptive volume of the design itself and refines the rule (twice the panels \
          and azimuths) until the two agree within the adaptive volume's stated error (and, with a `sample_inverse_condition` sample, renews \
@@ -99,6 +142,7 @@ pub fn write_design_report(
         frozen_gap,
         v1.volume_error
     ));
+    }
     if let Some(sv) = &result.sampled_volume {
         let gap = (sv.volume - v1.volume).abs();
         t.push_str(&format!(
@@ -157,19 +201,19 @@ pub fn write_design_report(
         )
     };
     let measure_text = format!(
-        "the min-norm element of the convex hull of the volume gradients at the design and at {} further points of the ball of radius ε = {:.0e} about it (scaled variables; points sampled there and earlier bundle points inside it), plus the cone of the constraints and bounds active in that ball, has norm {:.1e} (tolerance {:.0e})",
+        "the min-norm element of the convex hull of the {obj_word} gradients at the design and at {} further points of the ball of radius ε = {:.0e} about it (scaled variables; points sampled there and earlier bundle points inside it), plus the cone of the constraints and bounds active in that ball, has norm {:.1e} (tolerance {:.0e})",
         st.samples, st.epsilon, st.measure, st.tolerance
     );
     match best.stop {
         crate::design::StopReason::NonsmoothStationary => t.push_str(&format!(
-            "**Certified by the nonsmooth first-order test (gradient sampling).** The volume has a kink at this design \
+            "**Certified by the nonsmooth first-order test (gradient sampling).** The {obj_word} has a kink at this design \
              (the binding constraint changes there; e.g. at zero rotation the base and plate cones of a leg coincide when \
              `tilt_b = tilt_p`), so the smooth trust region collapsed and the run continued with bundle steps on the \
              sampled gradients (the kink's pieces). It stopped on Clarke ε-stationarity: {measure_text}. \
              The convex weights: {weights_text}. The smooth stationarity residual below is large because \
              the gradient jumps across the kink; it does not apply here. The multipliers below are those of the \
              certificate's constraint cone. A `nonsmooth_stationary` stop counts as `solved`: it certifies that no direction \
-             within ε of the design (inside the constraints and bounds active there) increases the volume by more than the tolerance \
+             within ε of the design (inside the constraints and bounds active there) increases the {obj_word} by more than the tolerance \
              per unit step, the nonsmooth form of the first-order conditions; it does not certify a global optimum (the multistart \
              table below is the evidence for that).\n\n"
         )),
@@ -194,7 +238,7 @@ pub fn write_design_report(
         ));
     }
     t.push_str(&format!(
-        "\n**What binds, and what a unit more of each budget is worth** (volume gained per unit relaxation of the bound, from the multipliers of {}):\n\n",
+        "\n**What binds, and what a unit more of each budget is worth** ({obj_word} gained per unit relaxation of the bound, from the multipliers of {}):\n\n",
         if best.stop == crate::design::StopReason::NonsmoothStationary {
             "the nonsmooth certificate's constraint cone"
         } else {
@@ -205,7 +249,13 @@ pub fn write_design_report(
         t.push_str("nothing binds: the optimum is interior.\n");
     } else {
         t.push_str(&format!(
-            "| bound or constraint | d V / d bound ({u}³ per unit) |\n|---|---|\n"
+            "| bound or constraint | d {} / d bound ({}per unit) |\n|---|---|\n",
+            if gci { "GCI" } else { "V" },
+            if gci {
+                String::new()
+            } else {
+                format!("{u}³ ")
+            }
         ));
         for a in &best.active {
             t.push_str(&format!("| {} | {:.4} |\n", a.name, a.multiplier));
@@ -213,8 +263,8 @@ pub fn write_design_report(
     }
     if let Some(c) = &result.sensitivity {
         t.push_str(&format!(
-            "\n**The largest predicted gain checked by a re-solve.** `{}` relaxed by {:.4} (1 % of its scale): the multiplier predicts {:+.4} {u}³; \
-             the SCP re-run from the optimum on the relaxed problem (stop `{}`, violation {:.1e}) gains {:+.4} ± {:.1e} {u}³ (adaptive volumes).\n",
+            "\n**The largest predicted gain checked by a re-solve.** `{}` relaxed by {:.4} (1 % of its scale): the multiplier predicts {:+.4}{obj_unit}; \
+             the SCP re-run from the optimum on the relaxed problem (stop `{}`, violation {:.1e}) gains {:+.4} ± {:.1e}{obj_unit} (adaptive {obj_word}s).\n",
             c.name,
             c.relaxation,
             c.predicted,
@@ -238,17 +288,18 @@ pub fn write_design_report(
         "\nFirst-order check at the optimum (scaled variables, relative volume): stationarity {:.1e}, complementarity {:.1e}, smallest multiplier {:.1e}.\n",
         best.kkt.stationarity, best.kkt.complementarity, best.kkt.min_multiplier
     ));
-    t.push_str(&format!("\n**Multistart.** Every start's local optimum, ranked by adaptive volume (the best is start {}; the nonsmooth measure at its ε):\n\n| start | stop | iterations | volume ({u}³, adaptive) | frozen-rule volume | violation | nonsmooth measure (ε) | values |\n|---|---|---|---|---|---|---|---|\n", best.start_index));
+    t.push_str(&format!("\n**Multistart.** Every start's local optimum, ranked by adaptive {obj_word} (the best is start {}; the nonsmooth measure at its ε):\n\n| start | stop | iterations | {} | frozen-rule {obj_word} | violation | nonsmooth measure (ε) | values |\n|---|---|---|---|---|---|---|---|\n", best.start_index, if gci { "GCI (adaptive)".to_string() } else { format!("volume ({u}³, adaptive)") }));
     let mut ranked: Vec<&crate::design::LocalOptimum> = result.local_optima.iter().collect();
-    ranked.sort_by(|a, b| b.final_volume.volume.total_cmp(&a.final_volume.volume));
+    let objective = |l: &crate::design::LocalOptimum| problem.kind.of(&l.final_volume);
+    ranked.sort_by(|a, b| objective(b).0.total_cmp(&objective(a).0));
     for l in ranked {
         t.push_str(&format!(
             "| {} | {} | {} | {:.5} ± {:.1e} | {:.5} | {:.1e} | {:.1e} ({:.0e}) | {} |\n",
             l.start_index,
             l.stop.as_str(),
             l.iterations,
-            l.final_volume.volume,
-            l.final_volume.volume_error,
+            objective(l).0,
+            objective(l).1,
             l.volume,
             l.violation,
             l.stationarity.measure,
@@ -278,22 +329,22 @@ pub fn write_design_report(
     rep.plot(
         "convergence_volume.svg",
         &Plot::new(
-            "SCP: volume per iteration (best start) and the headline",
+            format!("SCP: {obj_word} per iteration (best start) and the headline"),
             "iteration",
-            format!("volume ({u}³)"),
+            if gci { "GCI".to_string() } else { format!("volume ({u}³)") },
         )
-        .with(Series::new("volume on the optimiser's frozen rule", pts(&|i| i.volume)))
+        .with(Series::new(format!("{obj_word} on the optimiser's frozen rule"), pts(&|i| i.volume)))
         .with(
             Series::new(
                 "headline (adaptive) − error",
-                vec![(1.0, v1.volume - v1.volume_error), (last, v1.volume - v1.volume_error)],
+                vec![(1.0, g1 - e1), (last, g1 - e1)],
             )
             .with_mark(Mark::Line),
         )
         .with(
             Series::new(
                 "headline (adaptive) + error",
-                vec![(1.0, v1.volume + v1.volume_error), (last, v1.volume + v1.volume_error)],
+                vec![(1.0, g1 + e1), (last, g1 + e1)],
             )
             .with_mark(Mark::Line),
         ),
@@ -524,7 +575,8 @@ pub fn write_design_report(
             }
         }
         rep.text(&format!(
-            "\n**Global conditioning index.** The mean of 1/κ over the well-conditioned workspace (1/κ ≥ {c}; Gosselin–Angeles), by the same quadrature at tolerance 1e-3 (a reported quantity: the optimiser maximises the volume, not the GCI):\n\n{lines}"
+            "\n**Global conditioning index.** The mean of 1/κ over the well-conditioned workspace (1/κ ≥ {c}; Gosselin–Angeles), by the same quadrature at tolerance 1e-3 ({}):\n\n{lines}",
+            if gci { "the optimised quantity, here recomputed at the report's tolerance" } else { "a reported quantity: the optimiser maximises the volume, not the GCI" }
         ));
     }
     rep.json(
