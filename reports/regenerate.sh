@@ -11,6 +11,7 @@ bin=target/release/stewart-opt
 "$bin" accuracy problems/tolerances.toml --quiet
 "$bin" select-poses problems/fau.toml --count 30 --quiet
 "$bin" design problems/max_volume.toml --quiet
+"$bin" design problems/max_gci.toml --quiet
 "$bin" design problems/task_box.toml --quiet
 "$bin" simulate-calibration problems/calibration.toml --quiet
 "$bin" simulate-calibration problems/table_c1.toml --quiet

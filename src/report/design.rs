@@ -331,7 +331,7 @@ pub fn write_design_report(
         &Plot::new(
             format!("SCP: {obj_word} per iteration (best start) and the headline"),
             "iteration",
-            if gci { "GCI".to_string() } else { format!("volume ({u}³)") },
+            if gci { "GCI (dimensionless)".to_string() } else { format!("volume ({u}³)") },
         )
         .with(Series::new(format!("{obj_word} on the optimiser's frozen rule"), pts(&|i| i.volume)))
         .with(

@@ -475,14 +475,14 @@ fn run(
                         }
                         let q = centre + u * e.t;
                         differ.root_derivative(e.bound, &q, &u, &mut dt);
-                        for j in 0..n {
-                            row.g[j] += sign * e.t * e.t * dt[j];
+                        for (x, d) in row.g.iter_mut().zip(&dt) {
+                            *x += sign * e.t * e.t * d;
                         }
                         if gci {
                             // the boundary term f v_n dS of dK/dθ
                             let f = mean_inverse_condition(&fr, &q);
-                            for j in 0..n {
-                                row.gk[j] += sign * f * e.t * e.t * dt[j];
+                            for (x, d) in row.gk.iter_mut().zip(&dt) {
+                                *x += sign * f * e.t * e.t * d;
                             }
                         }
                     }
@@ -589,4 +589,41 @@ fn gci_moment(
         }
     }
     total
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::workspace::conditioning::ray_condition_moment;
+    use crate::workspace::line::feasible_on_line;
+
+    /// The frozen rule's GCI integrand is the adaptive quadrature's, bit for
+    /// bit (so the optimiser and the report integrate the same function).
+    #[test]
+    fn gci_moment_is_the_adaptive_integrand_bit_for_bit() {
+        let p = Platform::standard();
+        let set = OrientationSet::identity();
+        let fr: Vec<LegFrame> = frames(&p, &set).unwrap();
+        let o = Vector3::new(0.1, -0.2, 5.6);
+        let fr: Vec<LegFrame> = fr.into_iter().map(|f| f.with_origin(o)).collect();
+        let differ = Differ {
+            frames: &fr,
+            rotations: &set.rotations,
+            platform: &p,
+            derivs: &[],
+            ds: Vec::new(),
+        };
+        let opts = LineOptions::default();
+        let mut checked = 0;
+        for k in 0..40 {
+            let u = direction(-0.95 + 0.05 * k as f64, 0.7 * k as f64);
+            let (mut s, mut tmp) = (IntervalSet::empty(), IntervalSet::empty());
+            feasible_on_line(&fr[0], &o, &u, 0.0, 8.0, &opts, &mut s, &mut tmp);
+            let a = gci_moment(&differ, &o, &u, &s, &mut [], &mut []);
+            let b = ray_condition_moment(&fr, &o, &u, &s);
+            assert_eq!(a.to_bits(), b.to_bits(), "ray {k}: {a} vs {b}");
+            checked += usize::from(a > 0.0);
+        }
+        assert!(checked > 30, "{checked}");
+    }
 }
