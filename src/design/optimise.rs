@@ -116,7 +116,7 @@ pub fn optimise(
             };
             match step {
                 Ok(Some(it)) => {
-                    progress.message(&progress_message(k, total, &it));
+                    progress.message(&progress_message(k, total, &it, problem.kind));
                     progress.advance(1);
                 }
                 Ok(None) => {}
@@ -244,12 +244,22 @@ fn prune_dominated(runs: &mut [Result<scp::LocalRun, DesignError>], kind: Object
 }
 
 /// The progress line of one iteration: `start k of n, iteration i, volume v`
-/// (starts run in parallel, so lines of different starts interleave).
-pub fn progress_message(start: usize, starts: usize, it: &Iteration) -> String {
+/// (`GCI g` for the GCI objective; starts run in parallel, so lines of
+/// different starts interleave).
+pub fn progress_message(
+    start: usize,
+    starts: usize,
+    it: &Iteration,
+    kind: ObjectiveKind,
+) -> String {
     format!(
-        "start {} of {starts}, iteration {}, volume {:.4}",
+        "start {} of {starts}, iteration {}, {} {:.4}",
         start + 1,
         it.iteration,
+        match kind {
+            ObjectiveKind::Volume => "volume",
+            ObjectiveKind::Gci => "GCI",
+        },
         it.volume
     )
 }
