@@ -10,6 +10,7 @@ pub mod draw;
 mod error;
 mod evaluation;
 pub mod front;
+pub mod objective;
 mod optimise;
 mod options;
 mod outcome;
@@ -27,6 +28,7 @@ pub mod task_grid;
 mod work;
 
 pub use front::{solve_front, Front, FrontAgainst, FrontPoint, FrontSpec, PointStatus};
+pub use objective::ObjectiveKind;
 pub use optimise::{optimise, progress_message, DesignResult, DesignStatus};
 pub use problem::DesignProblem;
 pub use scp::{

@@ -112,7 +112,7 @@ impl<'a> Scp<'a> {
             });
         }
         Ok(Scp {
-            ev: Evaluator::new(problem),
+            ev: Evaluator::new(problem).with_tolerance(opts.volume_tolerance),
             opts,
         })
     }

@@ -172,8 +172,11 @@ const MAX_CHECKS: usize = 5;
 /// The outcome of the checks at the result's own design.
 struct Check {
     adaptive: VolumeResult,
-    /// `|V_frozen − V_adaptive|`.
+    /// `|V_frozen − V_adaptive|` (of the objective: the volume or the GCI).
     bias: f64,
+    /// Whether the bias is within the adaptive result's stated error (with
+    /// a volume floor, the volume's too: `Evaluator::bias`).
+    agree: bool,
     /// The largest relative violation with the conditioning sample about the
     /// design's own centre.
     violation: f64,

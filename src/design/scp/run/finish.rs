@@ -15,12 +15,14 @@ impl LocalRun<'_, '_> {
         let adaptive = volume(&platform, &scp.ev.problem.objective, &vo)?;
         let fresh = scp.ev.rule(&self.s, self.rule.panels, self.rule.azimuth)?;
         let margins = match &fresh {
-            Some(r) => scp.ev.constraints(&self.s, r),
+            Some(r) => scp.ev.margins(&self.s, r, &adaptive),
             None => self.e.cons.clone(),
         };
         let violation = margins.iter().map(|c| (-c).max(0.0)).fold(0.0, f64::max);
+        let (bias, agree) = scp.ev.bias(&self.e, &adaptive);
         Ok(Check {
-            bias: (self.e.volume - adaptive.volume).abs(),
+            bias,
+            agree,
             adaptive,
             violation,
             margins,
@@ -42,7 +44,7 @@ impl LocalRun<'_, '_> {
         self.checks += 1;
         let c = self.check()?;
         self.checked = Some(c.adaptive.clone());
-        let agree = c.bias <= c.adaptive.volume_error;
+        let agree = c.agree;
         if agree && c.violation <= 1e-9 {
             return Ok(true);
         }
