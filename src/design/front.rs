@@ -19,10 +19,10 @@
 //! a larger conditioning bound) and has a larger volume beyond both stated
 //! errors.
 
+pub use super::front_spec::{FrontAgainst, FrontSpec, MAX_FRONT_POINTS};
 use super::optimise::{optimise, DesignStatus};
 use super::options::ScpOptions;
 use super::problem::DesignProblem;
-pub use super::problem::{FrontAgainst, FrontSpec, MAX_FRONT_POINTS};
 use crate::platform::Platform;
 use crate::progress::Progress;
 use crate::workspace::design::DesignVar;

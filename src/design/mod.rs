@@ -10,6 +10,7 @@ pub mod draw;
 mod error;
 mod evaluation;
 pub mod front;
+mod front_spec;
 pub mod objective;
 mod optimise;
 mod options;
@@ -25,6 +26,7 @@ mod subproblem;
 pub mod synthesis;
 pub mod task;
 pub mod task_grid;
+mod variables;
 mod work;
 
 pub use front::{solve_front, Front, FrontAgainst, FrontPoint, FrontSpec, PointStatus};

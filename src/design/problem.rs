@@ -39,13 +39,17 @@
 //! seed = 1
 //! ```
 
+use super::front_spec::{front_spec, RawFront};
+pub use super::front_spec::{FrontAgainst, FrontSpec, MAX_FRONT_POINTS};
 use super::objective::ObjectiveKind;
+pub(crate) use super::variables::{linear_constraints, variable_specs, RawLinear, RawVariable};
+pub use super::variables::{LinearConstraint, VariableSpec};
 /// The shared spanned-field context of every problem file.
 pub(crate) use crate::input::Spans as Ctx;
 use crate::input::{show, FileError};
 use crate::platform::Platform;
 use crate::workspace::certificate::Certificate;
-use crate::workspace::design::{Design, DesignVar};
+use crate::workspace::design::Design;
 use crate::workspace::line::LineOptions;
 use crate::workspace::orientation::{OrientationSet, RpyBox, SetMode};
 use crate::workspace::VolumeOptions;
@@ -54,31 +58,6 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use toml::Spanned;
 
-/// A design variable with its bounds and start (file units).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct VariableSpec {
-    /// Which variable.
-    pub var: DesignVar,
-    /// Lower bound.
-    pub min: f64,
-    /// Upper bound.
-    pub max: f64,
-    /// Start value.
-    pub start: f64,
-}
-
-/// `Σ coefficient·variable ≤ max`.
-#[derive(Debug, Clone, PartialEq)]
-pub struct LinearConstraint {
-    /// Coefficients, in the order of [`DesignProblem::variables`].
-    pub coefficients: Vec<f64>,
-    /// Right-hand side.
-    pub max: f64,
-    /// Written as in the file, for reports (`Rp - 0.8 Rb <= 0`).
-    pub label: String,
-}
-
-/// Solver options of a design problem.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SolverSpec {
     /// Multistart designs (the start of the file is the first).
@@ -180,21 +159,6 @@ struct RawObjective {
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub(crate) struct RawVariable {
-    min: f64,
-    max: f64,
-    start: Option<f64>,
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub(crate) struct RawLinear {
-    coefficients: BTreeMap<String, f64>,
-    max: f64,
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
 struct RawConstraints {
     joint_gap: Sp<f64>,
     min_inverse_condition: Sp<f64>,
@@ -208,38 +172,6 @@ struct RawSolver {
     starts: Sp<i64>,
     max_iterations: Sp<i64>,
     seed: Sp<i64>,
-}
-
-/// Sensible range of a variable's bounds, relative to the platform's size
-/// `l` (its `Lmax`): lengths in `[1e-6·l, 10·l]` (below, round-off rules
-/// every step), joint angles in `(0, 60)`
-/// degrees (eq. 2.1 joints coincide at 0 and 60), tilts in `[-80, 80]`.
-fn admissible(var: DesignVar, v: f64, l: f64) -> Result<(), String> {
-    let ok = match var {
-        DesignVar::Rb | DesignVar::Rp | DesignVar::Stroke => v >= 1e-6 * l && v <= 10.0 * l,
-        DesignVar::AlphaB | DesignVar::AlphaP => v > 0.0 && v < 60.0,
-        DesignVar::TiltB | DesignVar::TiltP => v.abs() <= 80.0,
-    };
-    if ok {
-        return Ok(());
-    }
-    Err(match var {
-        DesignVar::Rb | DesignVar::Rp | DesignVar::Stroke => {
-            format!(
-                "must be in [{}, {}] (1e-6 to 10 Lmax of the platform; got {})",
-                show(1e-6 * l),
-                show(10.0 * l),
-                show(v)
-            )
-        }
-        DesignVar::AlphaB | DesignVar::AlphaP => {
-            format!(
-                "must be strictly between 0 and 60 degrees (got {})",
-                show(v)
-            )
-        }
-        _ => format!("must be in [-80, 80] degrees (got {})", show(v)),
-    })
 }
 
 impl DesignProblem {
@@ -402,7 +334,10 @@ impl DesignProblem {
         }
         let objective = OrientationSet::sampled_box(&rpy, samples, mode);
         let front = match raw.objective.as_ref().and_then(|o| o.front.as_ref()) {
-            Some(f) => Some(front_spec(&c, f, &variables)?),
+            Some(f) => {
+                let bounds: Vec<_> = variables.iter().map(|v| (v.var, v.min, v.max)).collect();
+                Some(front_spec(&c, f, &bounds)?)
+            }
             None => None,
         };
         let (kind, min_volume) = objective_kind(&c, &raw, front.is_some(), scale)?;
@@ -495,278 +430,4 @@ fn objective_kind(
         }
     }
     Ok((kind, min_volume))
-}
-
-/// The `[variables]` table: each a known variable with admissible bounds
-/// `min < max` and a start inside them (default: the template's value).
-/// Returns the specs (file order) and the start design.
-pub(crate) fn variable_specs(
-    c: &Ctx,
-    vars: &BTreeMap<String, Spanned<RawVariable>>,
-    template: &Design,
-    scale: f64,
-) -> Result<(Vec<VariableSpec>, Design), FileError> {
-    let mut variables = Vec::new();
-    let mut start = template.clone();
-    for (k, v) in vars {
-        let field = format!("variables.{k}");
-        let Some(var) = DesignVar::from_name(k) else {
-            return c.err(
-                &field,
-                v.span(),
-                "unknown design variable (known: Rb, Rp, alpha_b, alpha_p, S, tilt_b, tilt_p)",
-            );
-        };
-        let r = v.get_ref();
-        for (sub, x) in [("min", r.min), ("max", r.max)] {
-            if let Err(m) = admissible(var, x, scale) {
-                return c.err(format!("{field}.{sub}"), v.span(), m);
-            }
-        }
-        if r.min >= r.max {
-            return c.err(
-                format!("{field}.min"),
-                v.span(),
-                format!(
-                    "must be less than max (got min = {} >= max = {})",
-                    r.min, r.max
-                ),
-            );
-        }
-        let s = r.start.unwrap_or(template.get(var));
-        if !(s >= r.min && s <= r.max) {
-            return c.err(
-                format!("{field}.start"),
-                v.span(),
-                format!(
-                    "the start {s}{} is outside [{}, {}]",
-                    if r.start.is_none() {
-                        " (the platform's value)"
-                    } else {
-                        ""
-                    },
-                    r.min,
-                    r.max
-                ),
-            );
-        }
-        start = start.with(var, s);
-        variables.push(VariableSpec {
-            var,
-            min: r.min,
-            max: r.max,
-            start: s,
-        });
-    }
-    Ok((variables, start))
-}
-
-/// The `[[linear]]` constraints over `variables` (at most 32; finite
-/// coefficients; satisfiable on the variables' box; satisfied at the start).
-pub(crate) fn linear_constraints(
-    c: &Ctx,
-    raw: &[Spanned<RawLinear>],
-    variables: &[VariableSpec],
-) -> Result<Vec<LinearConstraint>, FileError> {
-    let mut linear = Vec::new();
-    if raw.len() > 32 {
-        return c.err("linear", raw[32].span(), "at most 32 linear constraints");
-    }
-    for (j, l) in raw.iter().enumerate() {
-        let field = format!("linear[{}]", j + 1);
-        let r = l.get_ref();
-        let mut coef = vec![0.0; variables.len()];
-        let mut label = String::new();
-        if r.coefficients.is_empty() {
-            return c.err(format!("{field}.coefficients"), l.span(), "is empty");
-        }
-        for (name, &a) in &r.coefficients {
-            let Some(i) = variables.iter().position(|v| v.var.name() == name) else {
-                return c.err(
-                    format!("{field}.coefficients.{name}"),
-                    l.span(),
-                    "is not one of the [variables] of this problem",
-                );
-            };
-            if !(a.is_finite() && a.abs() <= 1e6) {
-                return c.err(
-                    format!("{field}.coefficients.{name}"),
-                    l.span(),
-                    format!("must be finite with |a| <= 1e6 (got {})", show(a)),
-                );
-            }
-            coef[i] = a;
-            if !label.is_empty() {
-                label.push_str(if a < 0.0 { " - " } else { " + " });
-            } else if a < 0.0 {
-                label.push('-');
-            }
-            label.push_str(&format!("{} {name}", a.abs()));
-        }
-        if !(r.max.is_finite() && r.max.abs() <= 1e6) {
-            return c.err(
-                format!("{field}.max"),
-                l.span(),
-                format!("must be finite with |max| <= 1e6 (got {})", show(r.max)),
-            );
-        }
-        label.push_str(&format!(" <= {}", r.max));
-        let lo_sum: f64 = coef
-            .iter()
-            .zip(variables)
-            .map(|(a, v)| if *a >= 0.0 { a * v.min } else { a * v.max })
-            .sum();
-        if lo_sum > r.max {
-            return c.err(
-                    &field,
-                    l.span(),
-                    format!(
-                        "no point of the variables' box satisfies {label} (its smallest value on the box is {lo_sum})"
-                    ),
-                );
-        }
-        let at_start: f64 = coef.iter().zip(variables).map(|(a, v)| a * v.start).sum();
-        if at_start > r.max + 1e-12 * r.max.abs().max(1.0) {
-            return c.err(
-                &field,
-                l.span(),
-                format!("the start violates {label} ({at_start} > {})", r.max),
-            );
-        }
-        linear.push(LinearConstraint {
-            coefficients: coef,
-            max: r.max,
-            label,
-        });
-    }
-    Ok(linear)
-}
-
-// The `[objective] front` table (issue 18 item 5): part of the design file;
-// the front is solved by `super::front`.
-
-/// At most this many values on a front (each value is a design solve).
-pub const MAX_FRONT_POINTS: usize = 16;
-
-/// The quantity traded against the volume.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum FrontAgainst {
-    /// `[constraints] min_inverse_condition` (larger is better).
-    MinInverseCondition,
-    /// A design variable's upper bound (`S` or `Rb`; smaller is better).
-    Variable(DesignVar),
-}
-
-impl FrontAgainst {
-    /// The name in problem files.
-    pub fn name(self) -> &'static str {
-        match self {
-            FrontAgainst::MinInverseCondition => "min_inverse_condition",
-            FrontAgainst::Variable(v) => v.name(),
-        }
-    }
-
-    /// Whether a larger value of the quantity is better.
-    pub fn larger_is_better(self) -> bool {
-        matches!(self, FrontAgainst::MinInverseCondition)
-    }
-}
-
-/// `[objective] front`: what is traded against the volume, at which values
-/// (validated, sorted ascending, distinct).
-#[derive(Debug, Clone, PartialEq)]
-pub struct FrontSpec {
-    /// The bound varied.
-    pub against: FrontAgainst,
-    /// Its values, ascending.
-    pub values: Vec<f64>,
-}
-
-/// The raw `[objective] front` table.
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub(crate) struct RawFront {
-    against: Spanned<String>,
-    values: Spanned<Vec<f64>>,
-}
-
-/// Validate `[objective] front`: `against` one of `min_inverse_condition`,
-/// `S`, `Rb` (a variable must be one of the problem's `[variables]`); 1 to
-/// [`MAX_FRONT_POINTS`] finite, distinct values, each in `(0, 1)` for the
-/// conditioning bound, in `(min, max]` of the variable otherwise; sorted
-/// ascending here.
-pub(crate) fn front_spec(
-    c: &Ctx,
-    raw: &RawFront,
-    variables: &[VariableSpec],
-) -> Result<FrontSpec, FileError> {
-    let name = raw.against.get_ref().as_str();
-    let against = match name {
-        "min_inverse_condition" => FrontAgainst::MinInverseCondition,
-        "S" | "Rb" => {
-            let var = DesignVar::from_name(name).expect("S and Rb are design variables");
-            if !variables.iter().any(|v| v.var == var) {
-                return c.err(
-                    "objective.front.against",
-                    raw.against.span(),
-                    format!("`{name}` is not one of the [variables] of this problem"),
-                );
-            }
-            FrontAgainst::Variable(var)
-        }
-        other => {
-            return c.err(
-                "objective.front.against",
-                raw.against.span(),
-                format!("unknown front quantity `{other}` (known: min_inverse_condition, S, Rb)"),
-            )
-        }
-    };
-    let vals = raw.values.get_ref();
-    let span = raw.values.span();
-    if vals.is_empty() || vals.len() > MAX_FRONT_POINTS {
-        return c.err(
-            "objective.front.values",
-            span,
-            format!("give 1 to {MAX_FRONT_POINTS} values (got {})", vals.len()),
-        );
-    }
-    for &x in vals {
-        let ok = match against {
-            FrontAgainst::MinInverseCondition => x.is_finite() && x > 0.0 && x < 1.0,
-            FrontAgainst::Variable(var) => {
-                let v = variables.iter().find(|v| v.var == var).expect("checked");
-                x.is_finite() && x > v.min && x <= v.max
-            }
-        };
-        if !ok {
-            let range = match against {
-                FrontAgainst::MinInverseCondition => "(0, 1)".to_string(),
-                FrontAgainst::Variable(var) => {
-                    let v = variables.iter().find(|v| v.var == var).expect("checked");
-                    format!(
-                        "({}, {}] (the bounds of variables.{})",
-                        show(v.min),
-                        show(v.max),
-                        var.name()
-                    )
-                }
-            };
-            return c.err(
-                "objective.front.values",
-                span,
-                format!("each value must be in {range} (got {})", show(x)),
-            );
-        }
-    }
-    let mut values = vals.clone();
-    values.sort_by(f64::total_cmp);
-    if values.windows(2).any(|w| w[0] == w[1]) {
-        return c.err(
-            "objective.front.values",
-            span,
-            "the values must be distinct",
-        );
-    }
-    Ok(FrontSpec { against, values })
 }
