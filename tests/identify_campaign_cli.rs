@@ -188,7 +188,7 @@ fn unit_slips_and_swapped_legs_are_named() {
         "--no-report",
     ]);
     assert_eq!(code, 2);
-    assert!(stderr.contains("--units mm"), "{stderr}");
+    assert!(stderr.contains("unit as mm"), "{stderr}");
     let (code, j, stderr) = run(&[
         "identify",
         "problems/fau.toml",
@@ -432,7 +432,7 @@ fn the_library_reader_gives_the_error_and_hint_the_command_line_prints() {
         .read(&m)
         .unwrap_err();
     assert!(
-        matches!(&e, ReadingError::Implausible { hint: Some(h), .. } if h.contains("--units mm")),
+        matches!(&e, ReadingError::Implausible { hint: Some(h), .. } if h.contains("unit as mm")),
         "{e:?}"
     );
     // the command line prints the library's message itself, as bad input

@@ -45,7 +45,7 @@ fn observe_frames_counts_identifiable_directions_and_the_gauge() {
         "{rec}"
     );
     assert!(
-        rec.contains("`identify --frames` holds 12 joint parameters"),
+        rec.contains("identification with the frames holds 12 joint parameters"),
         "{rec}"
     );
     assert!(!rec.contains("of 54 parameters are determined"), "{rec}");

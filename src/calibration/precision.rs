@@ -307,7 +307,7 @@ impl Precision {
             .filter(|&&c| matches!((self.base_std_errors[c], scales.get(c)), (Some(b), Some(&s)) if b < s))
             .count();
         let mut s = format!(
-            "With these {} poses and this noise ({noise}), {} of the {identifiable} identifiable directions are determined ({} above the noise floor); the other {gauge} of the {m} unknowns' directions are the gauge of the frames (rigid motions of the base joints against the tracker frame and of the plate joints against the target frame), which no measurement can see: `identify --frames` holds {gauge} joint parameters for them itself (leave `--free` at its default). ",
+            "With these {} poses and this noise ({noise}), {} of the {identifiable} identifiable directions are determined ({} above the noise floor); the other {gauge} of the {m} unknowns' directions are the gauge of the frames (rigid motions of the base joints against the tracker frame and of the plate joints against the target frame), which no measurement can see: identification with the frames holds {gauge} joint parameters for them itself (leave the free set at its default). ",
             self.poses,
             self.rank.min(identifiable),
             self.effective_rank.min(identifiable),

@@ -307,7 +307,7 @@ mod tests {
         assert_eq!((*line, field.as_str()), (2, "l1"), "{e}");
         let hint = hint.as_deref().unwrap();
         assert!(
-            hint.contains("look like mm") && hint.contains("--units mm"),
+            hint.contains("look like mm") && hint.contains("unit as mm"),
             "{hint}"
         );
         let m = e.to_string();

@@ -49,7 +49,7 @@ pub fn unit_hint(data: &Measurements, expected: f64, platform: Unit) -> Option<S
         })?;
     (off(best.factor_to(platform)) < 0.4).then(|| {
         format!(
-            "the readings (median {m:.4}) look like {} rather than the platform's {} (typical reading {expected:.4} {}): pass --units {} or add a `# units = {}` header comment",
+            "the readings (median {m:.4}) look like {} rather than the platform's {} (typical reading {expected:.4} {}): declare the measurement file's unit as {} (the `units` option) or add a `# units = {}` header comment",
             best.as_str(),
             platform.as_str(),
             platform.as_str(),
@@ -126,7 +126,7 @@ mod tests {
         let mut mm = data.clone();
         mm.scale_lengths(304.8);
         let h = unit_hint(&mm, typical, Unit::Ft).unwrap();
-        assert!(h.contains("--units mm"), "{h}");
+        assert!(h.contains("unit as mm"), "{h}");
         let mut sw = data.clone();
         for m in &mut sw.rows {
             m.readings.swap_rows(1, 4);

@@ -274,7 +274,7 @@ pub(super) fn prepare<'a, M: KinematicModel + Clone>(
                     .map(|k| names_all[k].clone())
                     .collect();
                 warnings.push(format!(
-                    "--free holds {} parameters ({}), {lost} identifiable direction(s) more than the frames' gauge needs ({} directions, which the program fixes itself): those parameters are assumed exact and their errors go into the others; use the default free set with --frames",
+                    "the free set holds {} parameters ({}), {lost} identifiable direction(s) more than the frames' gauge needs ({} directions, which the program fixes itself): those parameters are assumed exact and their errors go into the others; use the default free set with the frames",
                     held_by_user.len(),
                     held_by_user.join(", "),
                     gauge,

@@ -54,7 +54,7 @@ pub fn augment(
     .validate(n + fixed.len(), m)?;
     if add == 0 || add > n {
         return Err(SelectError::BadOption(format!(
-            "--add must be in 1..={n} (the candidates), got {add}"
+            "the number of poses to add must be in 1..={n} (the candidates), got {add}"
         )));
     }
     let all: Vec<DMatrix<f64>> = candidates.iter().chain(fixed).cloned().collect();
