@@ -499,7 +499,18 @@ impl LocalRun<'_, '_> {
                     g: t.grad.iter().map(|g| -g / self.v0).collect(),
                 });
             }
-            self.bradius = 0.5 * dn.min(self.bradius);
+            // Halve toward the failed step, unless the model predicted no
+            // gain at all (a step of nearly zero length from a subproblem
+            // that found no descent within the radius): then the step's
+            // length says nothing about the model's validity, and cutting
+            // the radius to it would collapse the region in one null step
+            // (seen on the plain max_volume: 0.05 → 8e-9); halve instead
+            // and sample afresh.
+            self.bradius = if pred > 0.0 {
+                0.5 * dn.min(self.bradius)
+            } else {
+                0.5 * self.bradius
+            };
         } else {
             self.radius = 0.25 * dn.min(self.radius);
         }
