@@ -97,6 +97,9 @@ impl Bracket {
 /// positive pivots. Written out because only the test is needed, and
 /// nalgebra's factorisation, which also stores the factor for solves, costs
 /// about three times as much at this size (measured, `reports/BENCHMARKS.md`).
+// `!(d > 0.0)` on purpose: a NaN pivot must fail the test; the index
+// loops follow the textbook (and nalgebra's) order of the factorisation.
+#[allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
 #[inline]
 fn positive_definite(a: Matrix6<f64>) -> bool {
     let mut l = [[0.0f64; 6]; 6];

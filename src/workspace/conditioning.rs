@@ -165,7 +165,7 @@ pub fn inverse_condition_derivatives(
 
 /// Gauss–Legendre 8-point abscissae (≥ 0) and weights on `[−1, 1]`.
 #[allow(clippy::excessive_precision)]
-pub(super) const GL8: [(f64, f64); 4] = [
+const GL8: [(f64, f64); 4] = [
     (
         0.183434642495649804939476142360184,
         0.362683783378361982965150449277196,
@@ -206,6 +206,20 @@ pub fn ray_condition_moment(
         let q = o + u * t;
         frames.iter().map(|f| inverse_condition(f, &q)).sum::<f64>() * inv
     };
+    piecewise_moment(set, piece, |t, _| mean(t))
+}
+
+/// `Σ ∫ g(t) t² dt` over the intervals of `set`, each cut into at most 64
+/// pieces no longer than `piece` and integrated by 8-point Gauss–Legendre:
+/// the one rule of [`ray_condition_moment`] and of the GCI's gradient
+/// (`gradient.rs`), so both integrate the same nodes in the same order.
+/// `g(t, hw)` is called at each node `t` with `hw = ½·h·w`, the node's
+/// weight without the `t²`, for integrals accumulated beside the value.
+pub(crate) fn piecewise_moment(
+    set: &IntervalSet,
+    piece: f64,
+    mut g: impl FnMut(f64, f64) -> f64,
+) -> f64 {
     let mut total = 0.0;
     for (lo, hi) in set.iter() {
         let len = hi.t - lo.t;
@@ -219,7 +233,7 @@ pub fn ray_condition_moment(
             let mut acc = 0.0;
             for &(x, w) in &GL8 {
                 for t in [c - 0.5 * h * x, c + 0.5 * h * x] {
-                    acc += w * mean(t) * t * t;
+                    acc += w * g(t, 0.5 * h * w) * t * t;
                 }
             }
             total += 0.5 * h * acc;

@@ -46,7 +46,7 @@
 #[cfg(doc)]
 use super::conditioning::ray_condition_moment;
 use super::conditioning::{
-    inverse_condition, inverse_condition_derivatives, inverse_condition_gradient, GL8,
+    inverse_condition, inverse_condition_derivatives, inverse_condition_gradient, piecewise_moment,
 };
 use super::design::{Design, DesignVar, GeometryDerivative};
 use super::line::{Bound, IntervalSet, LegFrame, LineOptions};
@@ -557,38 +557,20 @@ fn gci_moment(
     let n = differ.derivs.len();
     let piece = 0.5 * f0.l_min();
     let inv = 1.0 / frames.len() as f64;
-    let mut total = 0.0;
-    for (lo, hi) in set.iter() {
-        let len = hi.t - lo.t;
-        if len.is_nan() || len <= 0.0 {
-            continue;
-        }
-        let pieces = ((len / piece).ceil() as usize).clamp(1, 64);
-        let h = len / pieces as f64;
-        for k in 0..pieces {
-            let c = lo.t + (k as f64 + 0.5) * h;
-            let mut acc = 0.0;
-            for &(x, w) in &GL8 {
-                for t in [c - 0.5 * h * x, c + 0.5 * h * x] {
-                    let q = o + u * t;
-                    acc += w * mean_inverse_condition(frames, &q) * t * t;
-                    if n == 0 {
-                        continue;
-                    }
-                    let scale = 0.5 * h * w * t * t * inv;
-                    for f in 0..frames.len() {
-                        if differ.condition_derivatives(f, &q, scratch).is_some() {
-                            for j in 0..n {
-                                grad[j] += scale * scratch[j];
-                            }
-                        }
+    piecewise_moment(set, piece, |t, hw| {
+        let q = o + u * t;
+        if n > 0 {
+            let scale = hw * t * t * inv;
+            for f in 0..frames.len() {
+                if differ.condition_derivatives(f, &q, scratch).is_some() {
+                    for j in 0..n {
+                        grad[j] += scale * scratch[j];
                     }
                 }
             }
-            total += 0.5 * h * acc;
         }
-    }
-    total
+        mean_inverse_condition(frames, &q)
+    })
 }
 
 #[cfg(test)]

@@ -30,7 +30,10 @@ type Block = (Vec<f64>, Option<DMatrix<f64>>, Option<Pose>);
 /// unknowns only, not on the row weights, so a change of weights between
 /// passes keeps them valid). The same solves give the same bits.
 #[derive(Debug, Default)]
-pub(crate) struct FkCache(Mutex<Option<(DVector<f64>, Vec<Option<Pose>>)>>);
+pub(crate) struct FkCache(Mutex<Option<CachedPoses>>);
+
+/// The unknowns and the poses solved at them.
+type CachedPoses = (DVector<f64>, Vec<Option<Pose>>);
 
 impl FkCache {
     fn get(&self, z: &DVector<f64>) -> Option<Vec<Option<Pose>>> {
