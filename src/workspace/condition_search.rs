@@ -109,9 +109,44 @@ pub fn trace_conditioning_with(
     tol: f64,
     certificate: Certificate,
 ) -> usize {
+    trace_conditioning_seeded(frame, o, u, set, out, c, tol, certificate, &Cell::new(None))
+}
+
+/// [`trace_conditioning_with`] warm-started from `seed`: the eigenvalue
+/// bracket's (and the sampled estimate's) vectors at the first point of the
+/// search start from `seed` instead of a cold eigen-solve, and `seed` is
+/// left holding the vectors at this search's first point. For the
+/// orientations of a set along one line ([`set_on_line`](super::set::set_on_line)):
+/// orientation `k + 1` starts where orientation `k` started, at a matrix a
+/// few degrees of rotation away, so the vectors are close and the cold
+/// eigen-solve of every orientation but the first is saved (issue 18 item 4:
+/// "the orientations share each line's interval work").
+///
+/// What it changes: the certified search ([`Certificate::Pencil`]) only
+/// where the bracket from the seeded vectors decides a sign the eigen-solve
+/// would have decided (both are certified; a bracket that does not decide
+/// falls back to the eigen-solve as before), so its certificate is
+/// unchanged; its points move by at most the root tolerance. The sampled
+/// search's first estimate is a Ritz value of one block inverse-iteration
+/// step from the seed instead of the exact eigenvalue (an upper bound of
+/// `λ_min` within rounding of it for a seed this close; tested against the
+/// cold search in `seeded_search_matches_cold`).
+#[allow(clippy::too_many_arguments)]
+pub fn trace_conditioning_seeded(
+    frame: &LegFrame,
+    o: &Vector3<f64>,
+    u: &Vector3<f64>,
+    set: &IntervalSet,
+    out: &mut IntervalSet,
+    c: f64,
+    tol: f64,
+    certificate: Certificate,
+    seed: &Cell<Option<Warm>>,
+) -> usize {
     out.clear_from(set);
     let mut budget = TRACE_BUDGET;
-    let warm = Cell::new(None);
+    let warm = Cell::new(seed.get());
+    let first = Cell::new(None);
     let s = frame.plate_scale();
     let weights: [f64; 6] = std::array::from_fn(|i| {
         let p = frame.plate_offsets[i].norm() / s;
@@ -142,6 +177,7 @@ pub fn trace_conditioning_with(
             fast: matches!(certificate, Certificate::Pencil | Certificate::Sampled),
             sampled: certificate == Certificate::Sampled,
             warm: &warm,
+            first: &first,
         };
         if certificate == Certificate::Sampled {
             tr.sampled(lo, hi, out, &mut budget);
@@ -157,6 +193,9 @@ pub fn trace_conditioning_with(
     }
     if budget == 0 {
         out.mark_overflowed();
+    }
+    if let Some(w) = first.get() {
+        seed.set(Some(w));
     }
     TRACE_BUDGET - budget
 }
@@ -221,6 +260,9 @@ struct Tracer<'a> {
     sampled: bool,
     /// The bracket's warm vectors (from the previous point of the line).
     warm: &'a Cell<Option<Warm>>,
+    /// The warm vectors after the search's first point (the next
+    /// orientation's seed, [`trace_conditioning_seeded`]).
+    first: &'a Cell<Option<Warm>>,
 }
 
 impl Tracer<'_> {
@@ -269,11 +311,21 @@ impl Tracer<'_> {
         margin(self.frame, q, self.c, self.lip)
     }
 
+    /// Keep the warm vectors of the search's first point (the seed of the
+    /// next orientation's search).
+    #[inline]
+    fn note_first(&self) {
+        if self.first.get().is_none() {
+            self.first.set(self.warm.get());
+        }
+    }
+
     /// The margin and Lipschitz radius at `t` (eigenvalues only).
     #[inline]
     fn at(&self, t: f64, budget: &mut usize) -> Point {
         *budget = budget.saturating_sub(1);
         let (m, r) = self.margin(&(self.o + self.u * t));
+        self.note_first();
         Point {
             t,
             m,
@@ -359,6 +411,7 @@ impl Tracer<'_> {
             }
         };
         let r = m.abs() / scale;
+        self.note_first();
         if !(m.is_finite() && s6 > 0.0) {
             return Point {
                 t,
@@ -626,6 +679,76 @@ mod tests {
     use crate::pose::rotation_from_rpy;
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
+
+    /// The seeded search (each orientation of a [0,5]° box warm-started
+    /// from the previous one's first-point vectors, as `set_on_line` does)
+    /// finds the same sets as the cold search, one eigen-solve per line
+    /// instead of one per orientation: the certified search's ends agree to
+    /// the root tolerance, the sampled search's on every line but a rare
+    /// one within its node spacing; and the seed is carried.
+    #[test]
+    fn seeded_search_matches_cold() {
+        use crate::workspace::line::feasible_on_line;
+        use crate::workspace::LineOptions;
+        let p = Platform::standard();
+        let d = 5f64.to_radians();
+        let frames: Vec<LegFrame> = (0..8)
+            .map(|k| {
+                let a = |b: usize| if k & b != 0 { d } else { 0.0 };
+                LegFrame::new(&p, &rotation_from_rpy(a(1), a(2), a(4)))
+            })
+            .collect();
+        let mut rng = ChaCha8Rng::seed_from_u64(29);
+        let opts = LineOptions::default();
+        let (mut ends, mut sampled_off, mut lines) = (0usize, 0usize, 0usize);
+        for k in 0..60 {
+            let o = Vector3::new(
+                rng.random_range(-0.5..0.5),
+                rng.random_range(-0.5..0.5),
+                rng.random_range(5.0..6.0),
+            );
+            let u = Vector3::new(
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+            )
+            .normalize();
+            let c = [0.05, 0.085][k % 2];
+            for cert in [Certificate::Pencil, Certificate::Sampled] {
+                let seed = Cell::new(None);
+                for (j, f) in frames.iter().enumerate() {
+                    let (mut set, mut tmp) = (IntervalSet::empty(), IntervalSet::empty());
+                    feasible_on_line(f, &o, &u, 0.0, 6.0, &opts, &mut set, &mut tmp);
+                    if set.is_empty() {
+                        continue;
+                    }
+                    lines += 1;
+                    let tol = 1e-10 * f.scale;
+                    let (mut a, mut b) = (IntervalSet::empty(), IntervalSet::empty());
+                    trace_conditioning_with(f, &o, &u, &set, &mut a, c, tol, cert);
+                    let had = seed.get().is_some();
+                    trace_conditioning_seeded(f, &o, &u, &set, &mut b, c, tol, cert, &seed);
+                    assert!(seed.get().is_some(), "line {k} orientation {j}: seed kept");
+                    assert!(j == 0 || had || set.is_empty());
+                    let same = a.len() == b.len()
+                        && a.iter().zip(b.iter()).all(|((a0, a1), (b0, b1))| {
+                            (a0.t - b0.t).abs() < 1e-8
+                                && (a1.t - b1.t).abs() < 1e-8
+                                && a0.bound == b0.bound
+                                && a1.bound == b1.bound
+                        });
+                    ends += 2 * b.len();
+                    if cert == Certificate::Pencil {
+                        assert!(same, "line {k} orientation {j}: {a:?} vs {b:?}");
+                    } else if !same {
+                        sampled_off += 1;
+                    }
+                }
+            }
+        }
+        assert!(ends > 200 && lines > 400, "{ends} ends, {lines} lines");
+        assert!(sampled_off * 100 <= lines, "{sampled_off} of {lines}");
+    }
 
     /// The pencil certificate finds the same set as the Lipschitz one
     /// on random lines through the workspace (both are certified; ends

@@ -2,12 +2,13 @@
 //! leg frames, their bounding box, and the feasible set along a line as the
 //! intersection (mode All) or union (mode Any) of the per-orientation sets.
 
-use super::condition_search::trace_conditioning_with;
+use super::condition_search::{trace_conditioning_seeded, trace_conditioning_with};
 use super::line::{feasible_on_line, trace_interference, IntervalSet, LegFrame, LineOptions};
 use super::orientation::{OrientationSet, SetMode};
 use super::WorkspaceError;
 use crate::platform::Platform;
 use nalgebra::Vector3;
+use std::cell::Cell;
 
 /// The per-orientation frames of a set, numbered.
 pub fn frames(platform: &Platform, set: &OrientationSet) -> Result<Vec<LegFrame>, WorkspaceError> {
@@ -152,8 +153,11 @@ pub fn set_on_line(
                 }
                 let c = opts.min_inverse_condition;
                 if c > 0.0 {
+                    // each orientation's search starts from the vectors at
+                    // the previous one's first point (a few degrees away)
+                    let seed = Cell::new(None);
                     for f in frames {
-                        trace_conditioning_with(
+                        trace_conditioning_seeded(
                             f,
                             o,
                             u,
@@ -162,6 +166,7 @@ pub fn set_on_line(
                             c,
                             opts.root_tolerance * f.scale,
                             opts.conditioning_certificate,
+                            &seed,
                         );
                         std::mem::swap(&mut cur, &mut nxt);
                         in_out = !in_out;
