@@ -308,8 +308,17 @@ impl Count {
     }
 
     /// The estimate of this work at `per_unit` seconds a unit, timed now
-    /// (the bracket of [`PILOT_SPREAD`]).
+    /// (the bracket of [`PILOT_SPREAD`]), for work that may run on every
+    /// thread of the machine ([`parallelism`]).
     pub fn at(self, per_unit: f64) -> Estimate {
+        self.at_on(per_unit, parallelism())
+    }
+
+    /// [`Count::at`] for work that runs on `threads` threads at most (1 for
+    /// work that is never split: its bracket's low end is not divided by
+    /// the machine's threads, and the machine's thread count, a handful of
+    /// cgroup file reads, is not looked up).
+    pub fn at_on(self, per_unit: f64, threads: f64) -> Estimate {
         let max_units = self.max_units.max(self.units);
         let typical_units = self.typical_units.clamp(self.units, max_units);
         let per_unit = if per_unit.is_finite() { per_unit } else { 0.0 };
@@ -324,7 +333,7 @@ impl Count {
             typical_seconds: typical_units as f64 * per_unit,
             max_seconds: max_units as f64 * per_unit,
             cost: "per-unit cost timed on a pilot of the same work at start-up",
-            low_seconds: PILOT_SPREAD.0 * self.units as f64 * per_unit / parallelism(),
+            low_seconds: PILOT_SPREAD.0 * self.units as f64 * per_unit / threads.max(1.0),
             high_seconds: PILOT_SPREAD.1 * typical_units as f64 * per_unit + OVERHEAD_SECONDS,
             growth: self.growth,
         }

@@ -193,7 +193,23 @@ pub fn identify_estimate<M: KinematicModel + Clone>(
     // residual costs about a Jacobian: the forward kinematics of every row
     // dominates both).
     let tries = TYPICAL_DAMPING_TRIES as f64;
-    count.at(jacobian * (1.0 + tries) + normal + step * tries)
+    count.at_on(
+        jacobian * (1.0 + tries) + normal + step * tries,
+        identify_threads(data.rows.len(), options),
+    )
+}
+
+/// Threads an identification of `rows` measurement rows may run on: one
+/// below [`super::problem::PARALLEL_ROWS`] rows without frames (the rows'
+/// blocks are then evaluated in order, and nothing else of the fit is
+/// split), else the machine's ([`crate::estimate::parallelism`]; the
+/// frames' registration runs its rows in parallel at any size).
+pub fn identify_threads(rows: usize, options: &IdentifyOptions) -> f64 {
+    if rows < super::problem::PARALLEL_ROWS && !options.frames {
+        1.0
+    } else {
+        crate::estimate::parallelism()
+    }
 }
 
 #[cfg(test)]
@@ -241,6 +257,65 @@ mod tests {
         let direct = check_identify_work(10_000, 57, 10_000).unwrap_err();
         assert_eq!(e.message, direct.message);
         assert!(e.message.contains("`free` 57"), "{}", e.message);
+    }
+
+    #[test]
+    fn a_small_fit_without_frames_is_priced_on_one_thread_and_its_bracket_holds() {
+        use crate::calibration::measurements::MeasurementLimits;
+        let platform =
+            crate::Platform::from_file(std::path::Path::new("problems/fau.toml")).unwrap();
+        let model = crate::ConventionalModel::new(&platform);
+        let data = Measurements::from_file(
+            std::path::Path::new("problems/calibration_case2/measurements.csv"),
+            &MeasurementLimits::default(),
+        )
+        .unwrap();
+        assert_eq!(data.rows.len(), 28);
+        let plain = IdentifyOptions::default();
+        let frames = IdentifyOptions {
+            frames: true,
+            ..Default::default()
+        };
+        let machine = crate::estimate::parallelism();
+        // Rows in order below the parallel threshold; the frames'
+        // registration and larger campaigns may use every thread.
+        assert_eq!(identify_threads(28, &plain), 1.0);
+        assert_eq!(
+            identify_threads(super::super::problem::PARALLEL_ROWS - 1, &plain),
+            1.0
+        );
+        assert_eq!(
+            identify_threads(super::super::problem::PARALLEL_ROWS, &plain),
+            machine
+        );
+        assert_eq!(identify_threads(28, &frames), machine);
+        let free: Vec<usize> = (0..42).collect();
+        let scales = DVector::from_element(42, 1e-3);
+        // The bracket's low end is the pilot's third, not divided by the
+        // machine's threads, and the fit's wall time lies in the bracket
+        // (a second try against a load spike, as `tests/estimates.rs`).
+        let mut outside = Vec::new();
+        for _ in 0..2 {
+            let e = plan_identify(&model, &data, &free, &scales, &plain).unwrap();
+            assert!(e.seconds > 0.0, "{e:?}");
+            assert!(
+                (e.low_seconds - e.seconds / 3.0).abs() <= 1e-12 * e.seconds,
+                "{e:?}"
+            );
+            let t = std::time::Instant::now();
+            let r = super::super::identify(&model, &data, &free, &plain).unwrap();
+            let wall = t.elapsed().as_secs_f64();
+            assert!(r.status.is_success(), "{:?}", r.status);
+            if e.low_seconds <= wall && wall <= e.high_seconds {
+                outside.clear();
+                break;
+            }
+            outside.push(format!(
+                "{wall} s outside [{}, {}]",
+                e.low_seconds, e.high_seconds
+            ));
+        }
+        assert!(outside.is_empty(), "{outside:?}");
     }
 
     #[test]
