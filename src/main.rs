@@ -25,6 +25,11 @@ fn main() -> ExitCode {
 /// Case 2, 36 `brk` calls and 499 page faults a run, against 3 and 348
 /// with these settings (`reports/BENCHMARKS.md`, round 6). At most 32 MB
 /// of free memory stay with the process; the answer does not change.
+/// Setting the trim threshold switches off glibc's sliding mmap threshold,
+/// so it is set to that threshold's own ceiling (32 MB on 64-bit): a large
+/// campaign's Jacobian of a few MB is reused from the heap, as glibc's
+/// sliding threshold would have it after the first free, instead of being
+/// mapped and faulted in anew each iteration.
 fn malloc_keep_heap() {
     #[cfg(all(target_os = "linux", target_env = "gnu"))]
     // SAFETY: mallopt only sets allocator parameters; called before any
@@ -32,5 +37,6 @@ fn malloc_keep_heap() {
     unsafe {
         libc::mallopt(libc::M_TRIM_THRESHOLD, 32 << 20);
         libc::mallopt(libc::M_TOP_PAD, 16 << 20);
+        libc::mallopt(libc::M_MMAP_THRESHOLD, 32 << 20);
     }
 }
