@@ -124,6 +124,15 @@ enum Layout {
 impl Measurements {
     /// Read a measurements CSV file.
     pub fn from_file(path: &Path, limits: &MeasurementLimits) -> Result<Self, FileError> {
+        let text = Self::read_capped(path, limits)?;
+        Self::from_csv_str(&text, path, limits)
+    }
+
+    /// The text of the file `path`, refused before it is read when it is
+    /// over [`MeasurementLimits::max_bytes`] (what [`Self::from_file`]
+    /// parses; a caller that also needs the text, e.g. for its unit
+    /// comment, reads it once).
+    pub fn read_capped(path: &Path, limits: &MeasurementLimits) -> Result<String, FileError> {
         let meta = std::fs::metadata(path).map_err(|source| FileError::Io {
             file: path.to_path_buf(),
             source,
@@ -140,8 +149,7 @@ impl Measurements {
                 ),
             ));
         }
-        let text = crate::input::read_text(path)?;
-        Self::from_csv_str(&text, path, limits)
+        crate::input::read_text(path)
     }
 
     /// Parse measurements CSV `text`; `file` names it in errors.

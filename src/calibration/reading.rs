@@ -170,7 +170,15 @@ impl MeasurementReader {
             return Ok(u);
         }
         let text = crate::input::read_text(path)?;
-        match declared_unit(&text) {
+        self.unit_in(path, &text)
+    }
+
+    /// [`Self::unit_of`] the file `path` whose text is `text`.
+    fn unit_in(&self, path: &Path, text: &str) -> Result<Unit, ReadingError> {
+        if let Some(u) = self.file_unit {
+            return Ok(u);
+        }
+        match declared_unit(text) {
             None => Ok(self.platform_unit),
             Some(Ok(u)) => Ok(u),
             Some(Err((line, unit))) => Err(ReadingError::UnknownUnit {
@@ -187,8 +195,6 @@ impl MeasurementReader {
     /// `limits.readings` is [`ReadingError::Implausible`], with the unit
     /// hint when the readings look like another unit.
     pub fn read(&self, path: &Path) -> Result<Measurements, ReadingError> {
-        let unit = self.unit_of(path)?;
-        let factor = unit.factor_to(self.platform_unit);
         let limits = &self.limits;
         // Read in the file's unit (only the caps and finiteness), then
         // convert; the plausibility limits apply after the conversion.
@@ -197,7 +203,12 @@ impl MeasurementReader {
             max_coordinate: 1e12,
             ..*limits
         };
-        let mut d = Measurements::from_file(path, &raw_limits)?;
+        // The file is read once (the size cap first), for its unit comment
+        // and its rows.
+        let text = Measurements::read_capped(path, &raw_limits)?;
+        let unit = self.unit_in(path, &text)?;
+        let factor = unit.factor_to(self.platform_unit);
+        let mut d = Measurements::from_csv_str(&text, path, &raw_limits)?;
         d.scale_lengths(factor);
         let u = self.platform_unit.as_str();
         let implausible = |line: usize, field: String, message: String, d: &Measurements| {
@@ -337,6 +348,16 @@ mod tests {
         assert!(matches!(&e, ReadingError::UnknownUnit { line: 1, unit, .. } if unit == "furlong"));
         assert!(
             e.to_string().contains("line 1: unknown unit `furlong`"),
+            "{e}"
+        );
+        // The file is read once, its size cap first (before its unit
+        // comment is looked at).
+        let mut capped = MeasurementReader::for_platform(&platform, None);
+        capped.limits.max_bytes = 64;
+        let e = capped.read(&bad).unwrap_err();
+        assert!(
+            matches!(&e, ReadingError::File(_))
+                && e.to_string().contains("more than the limit of 64"),
             "{e}"
         );
         let _ = std::fs::remove_dir_all(&d);
