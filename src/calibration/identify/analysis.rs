@@ -143,7 +143,7 @@ pub(super) fn analyse<M: KinematicModel + Clone>(
     let n = problem.data_rows();
     let tol = passes.tol;
     let (f, j, svd) = match passes.analysed.take() {
-        Some((f, j, jaug)) => (f, j, Svd::new(&jaug)?),
+        Some((f, j, jaug)) => (f, j, Svd::of(&jaug, tol)?),
         None => {
             let (f, j) = match problem.evaluate(&passes.z, true) {
                 Ok(v) => v,
@@ -153,7 +153,7 @@ pub(super) fn analyse<M: KinematicModel + Clone>(
                 }
             };
             let j = j.unwrap_or_default();
-            let svd = Svd::new(&problem.with_prior_jacobian(j.clone()))?;
+            let svd = Svd::of(&problem.with_prior_jacobian(j.clone()), tol)?;
             (f, j, svd)
         }
     };

@@ -38,6 +38,49 @@ impl Svd {
         })
     }
 
+    /// The decomposition of `J` from the eigen-decomposition of its normal
+    /// matrix, `JᵀJ = V·S²·Vᵀ`, `U = J·V·S⁻¹`, when `J` is well conditioned
+    /// (`κ(J) ≤` [`NORMAL_CONDITION`], and every singular value above
+    /// `10·tol·s₁`, so that the rank decision at the relative threshold
+    /// `tol` is not near a tie); else the SVD ([`Svd::new`]). The normal
+    /// matrix squares the condition number: its smallest eigenvalue carries
+    /// a relative error of about `ε·κ²` (≤ 2e-8 at the bound, ≈ 3e-9 on the
+    /// seed's Case 2, `κ` ≈ 3.4e3), far below what the standard errors and
+    /// leverages are read to, at a third of the SVD's time on Case 2's
+    /// 168 × 42 Jacobian (issue 16 item 7: faer's thin SVD was 0.55 ms of
+    /// the 0.6 ms analysis).
+    pub(super) fn of(j: &DMatrix<f64>, tol: f64) -> Result<Svd, CalibrationError> {
+        match Svd::from_normal(j, tol) {
+            Some(svd) => Ok(svd),
+            None => Svd::new(j),
+        }
+    }
+
+    /// [`Svd::of`]'s normal-matrix path: `None` when `J` is wide, not
+    /// finite, or not well conditioned enough.
+    pub(super) fn from_normal(j: &DMatrix<f64>, tol: f64) -> Option<Svd> {
+        let (n, p) = j.shape();
+        if n < p || p == 0 || j.iter().any(|v| !v.is_finite()) {
+            return None;
+        }
+        let a = j.transpose() * j;
+        let eig = nalgebra::SymmetricEigen::try_new(a, f64::EPSILON, 10_000)?;
+        let lmax = eig.eigenvalues.max();
+        let lmin = eig.eigenvalues.min();
+        let ratio = (1.0 / NORMAL_CONDITION).max(10.0 * tol);
+        // λ_min/λ_max = (s_min/s₁)²; NaN fails the test.
+        if !(lmax > 0.0 && lmin > ratio * ratio * lmax) {
+            return None;
+        }
+        let s: Vec<f64> = eig.eigenvalues.iter().map(|l| l.sqrt()).collect();
+        let v = eig.eigenvectors;
+        let mut u = j * &v;
+        for (mut col, sc) in u.column_iter_mut().zip(&s) {
+            col /= *sc;
+        }
+        Some(Svd { u, s, v })
+    }
+
     /// The singular values descending and the right singular vectors in
     /// that order as a `p × p` matrix, as [`observability::svd`] gives
     /// them (so the rank and null space come from this SVD too); `None`
@@ -239,6 +282,11 @@ pub(super) fn gcv_truncation(j: &DMatrix<f64>, b: &DVector<f64>) -> Result<f64, 
     Ok((lambda / s1).clamp(1e-15, 0.999))
 }
 
+/// Largest condition number of `J` at which [`Svd::of`] takes the
+/// eigen-decomposition of `JᵀJ` instead of an SVD of `J`: the eigenvalues'
+/// relative error `ε·κ²` is then at most 2e-8.
+pub(super) const NORMAL_CONDITION: f64 = 1e4;
+
 /// Smallest ratio `min L_ii² / max L_ii²` of the Cholesky factor of `JᵀJ`
 /// at which [`leverage_normal`] trusts the normal equations (their error
 /// grows as the square of the condition number).
@@ -336,6 +384,52 @@ mod tests {
         let above = sv.iter().filter(|&&s| s > lambda).count();
         assert_eq!(kept, above);
         assert!(kept > 1 && kept < p, "{kept}: the test should truncate");
+    }
+
+    /// The normal-matrix decomposition against faer's SVD (a second
+    /// method) on a well-conditioned matrix: singular values, leverages,
+    /// variances and the step agree to round-off times κ²; an
+    /// ill-conditioned or rank-deficient matrix is left to the SVD.
+    #[test]
+    fn normal_matrix_decomposition_matches_the_svd() {
+        let j = DMatrix::from_fn(60, 9, |r, c| {
+            ((r * 7 + c * 3) as f64 * 0.37).sin() * 0.4f64.powi(c as i32)
+                + if r == c { 0.5 } else { 0.0 }
+        });
+        let f = DVector::from_fn(60, |r, _| ((r * 5) as f64 * 0.9).cos());
+        let e = Svd::from_normal(&j, 1e-9).expect("well conditioned");
+        let s = Svd::new(&j).unwrap();
+        let (se, _) = e.sorted().unwrap();
+        let (ss, _) = s.sorted().unwrap();
+        let kappa = ss[0] / ss[8];
+        assert!(kappa > 10.0 && kappa < 1e3, "{kappa}");
+        for (a, b) in se.iter().zip(&ss) {
+            assert!((a - b).abs() <= 1e-12 * ss[0], "{a} {b}");
+        }
+        let close = |a: &[f64], b: &[f64], what: &str| {
+            let scale = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            for (x, y) in a.iter().zip(b) {
+                assert!((x - y).abs() <= 1e-11 * scale, "{what}: {x} {y}");
+            }
+        };
+        close(&e.leverage(60, 1e-9), &s.leverage(60, 1e-9), "leverage");
+        close(&e.variances(1e-9), &s.variances(1e-9), "variances");
+        close(
+            e.step(&f, 1e-9).as_slice(),
+            s.step(&f, 1e-9).as_slice(),
+            "step",
+        );
+        // Scaled to κ ≈ 1e5 (columns 1e-5 apart): the SVD's job.
+        let mut k = j.clone();
+        k.column_mut(8).scale_mut(1e-4);
+        assert!(Svd::from_normal(&k, 1e-9).is_none());
+        // A singular value within 10× of a coarse rank threshold: the SVD's.
+        assert!(Svd::from_normal(&j, 0.5 / kappa).is_none());
+        // Rank-deficient.
+        let c0 = j.column(0).into_owned();
+        k.set_column(6, &(c0 * 2.0));
+        assert!(Svd::from_normal(&k, 1e-9).is_none());
+        assert!(Svd::of(&k, 1e-9).is_ok());
     }
 
     #[test]
