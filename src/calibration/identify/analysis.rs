@@ -1,6 +1,7 @@
-//! The end of an identification: the answer analysed (one SVD of the
-//! final Jacobian for the rank, the final step, the covariance and the
-//! leverages), its status, and the [`Identification`] assembled from it
+//! The end of an identification: the answer analysed (one decomposition
+//! of the final Jacobian for the rank, the final step, the covariance and
+//! the leverages: from the eigen-decomposition of its normal matrix when it
+//! is well conditioned, else its SVD, [`Svd::of`]), its status, and the [`Identification`] assembled from it
 //! (standardised residuals, outliers, the model, the frames, the history).
 
 use super::super::noise::{Channel, NoiseModel};

@@ -32,18 +32,6 @@ pub const PASS_TOLERANCE: f64 = 0.03;
 /// pass stopped by it passes that test.
 pub(super) const SIGNIFICANCE: f64 = 5e-4;
 
-/// The statistical stop of a pass that is not yet known to be the last
-/// (the noise or the robust weights are still being re-estimated): a step
-/// below this fraction of every standard error. Its answer only feeds the
-/// next re-estimation, whose σ² it raises by at most `Σ (δ_c/σ_c)²/(n − p)`
-/// (the residual's sum of squares is stationary at the minimum; on Case 2
-/// `42·0.05²/126` ≈ 0.08 %, far inside [`PASS_TOLERANCE`]); a pass whose
-/// re-estimation then settles is solved on to [`SIGNIFICANCE`] with the same
-/// weights before it ends the passes, so that the answer is that of the
-/// tight stop (issue 16 item 7: the intermediate passes' tight stops were
-/// 5 of Case 2's 14 iterations).
-pub(super) const LOOSE_SIGNIFICANCE: f64 = 0.05;
-
 /// The argmin run of one pass: answer, iterations, termination, failure.
 type Run = (DVector<f64>, u64, Option<TerminationReason>, Option<String>);
 
@@ -86,7 +74,6 @@ fn solve<M: KinematicModel + Clone>(
     record: &problem::Iterates,
     offset: u64,
     budget: u64,
-    significance: f64,
 ) -> Run {
     let f0 = problem
         .evaluate(z0, false)
@@ -140,7 +127,7 @@ fn solve<M: KinematicModel + Clone>(
                 // converges only linearly on 132 parameters under a weak
                 // prior (issue 16 item 3: rate 0.83 on Case 2, and the
                 // 50-iteration limit reached in pass 1).
-                lm.significance = Some(significance);
+                lm.significance = Some(SIGNIFICANCE);
                 go!(lm)
             }
         })
@@ -241,70 +228,42 @@ pub(super) fn run<M: KinematicModel + Clone>(
                 *w = l;
             }
         }
-        // The iteration limit holds per pass (its loose and tight solves
-        // together); a pass that reaches it ends the passes (the status
-        // then says not-converged). Only Levenberg–Marquardt has the
-        // statistical stop that a loose solve loosens.
-        let lm = options.method == Method::LevenbergMarquardt
-            && !matches!(
-                pass_options.regularisation,
-                Regularisation::TruncatedSvd { .. }
-            );
-        let mut loose = refit && lm && state.passes < max_passes;
-        let mut used = 0;
-        let (noise_before, omega_before) = (state.noise, state.omega.clone());
-        let (change, limit_reached) = loop {
-            let (zn, it, rs, fail) = solve(
-                problem,
-                &state.z,
-                &pass_options,
-                &state.record,
-                state.iterations,
-                options.max_iterations - used,
-                if loose {
-                    LOOSE_SIGNIFICANCE
-                } else {
-                    SIGNIFICANCE
-                },
-            );
-            used += it;
-            state.iterations += it;
-            state.reason = rs;
-            state.z = zn;
-            if fail.is_some() {
-                state.failure = fail;
-                state.analysed = None;
-                return Ok(state);
-            }
-            let limit_reached = matches!(state.reason, Some(TerminationReason::MaxItersReached));
-            clock.mark("pass: solve");
-            let (f, j) = problem.evaluate(&state.z, true)?;
-            let j = j.unwrap_or_default();
-            clock.mark("pass: Jacobian");
-            let jaug = problem.with_prior_jacobian(j.clone());
-            // The passes need the leverages only: from the normal equations
-            // when they are well conditioned, else from an SVD; the answer's
-            // one SVD is taken after the passes.
-            let h = match leverage_normal(&jaug, n) {
-                Some(h) => h,
-                None => Svd::new(&jaug)?.leverage(n, state.tol),
-            };
-            clock.mark("pass: leverages");
-            let raw: Vec<f64> = (0..n).map(|i| f[i] / problem.weights[i]).collect();
-            let change = lambda_change.max(reestimate(setup, &mut state, &raw, &h));
-            clock.mark("pass: noise and weights");
-            state.analysed = Some((f, j, jaug));
-            if loose && change < PASS_TOLERANCE && !limit_reached {
-                // Settled: this pass is the last. Solve on to the tight
-                // stop with this pass's weights, and re-estimate from there
-                // (the noise and robust weights as they were before).
-                loose = false;
-                state.noise = noise_before;
-                state.omega.clone_from(&omega_before);
-                continue;
-            }
-            break (change, limit_reached);
+        // The iteration limit holds per pass; a pass that reaches it ends
+        // the passes (the status then says not-converged).
+        let (zn, it, rs, fail) = solve(
+            problem,
+            &state.z,
+            &pass_options,
+            &state.record,
+            state.iterations,
+            options.max_iterations,
+        );
+        state.iterations += it;
+        state.reason = rs;
+        state.z = zn;
+        if fail.is_some() {
+            state.failure = fail;
+            state.analysed = None;
+            break;
+        }
+        let limit_reached = matches!(state.reason, Some(TerminationReason::MaxItersReached));
+        clock.mark("pass: solve");
+        let (f, j) = problem.evaluate(&state.z, true)?;
+        let j = j.unwrap_or_default();
+        clock.mark("pass: Jacobian");
+        let jaug = problem.with_prior_jacobian(j.clone());
+        // The passes need the leverages only: from the normal equations
+        // when they are well conditioned, else from an SVD; the answer's
+        // one SVD is taken after the passes.
+        let h = match leverage_normal(&jaug, n) {
+            Some(h) => h,
+            None => Svd::new(&jaug)?.leverage(n, state.tol),
         };
+        clock.mark("pass: leverages");
+        let raw: Vec<f64> = (0..n).map(|i| f[i] / problem.weights[i]).collect();
+        let change = lambda_change.max(reestimate(setup, &mut state, &raw, &h));
+        clock.mark("pass: noise and weights");
+        state.analysed = Some((f, j, jaug));
         // σ settled to a few % (PASS_TOLERANCE): another pass would move
         // the weights, and so the answer, by far less than its standard
         // error, and the covariance stays that of the weights used.
