@@ -1,6 +1,7 @@
-//! The end of an identification: the answer analysed (one SVD of the
-//! final Jacobian for the rank, the final step, the covariance and the
-//! leverages), its status, and the [`Identification`] assembled from it
+//! The end of an identification: the answer analysed (one decomposition
+//! of the final Jacobian for the rank, the final step, the covariance and
+//! the leverages: from the eigen-decomposition of its normal matrix when it
+//! is well conditioned, else its SVD, [`Svd::of`]), its status, and the [`Identification`] assembled from it
 //! (standardised residuals, outliers, the model, the frames, the history).
 
 use super::super::noise::{Channel, NoiseModel};
@@ -143,7 +144,7 @@ pub(super) fn analyse<M: KinematicModel + Clone>(
     let n = problem.data_rows();
     let tol = passes.tol;
     let (f, j, svd) = match passes.analysed.take() {
-        Some((f, j, jaug)) => (f, j, Svd::new(&jaug)?),
+        Some((f, j, jaug)) => (f, j, Svd::of(&jaug, tol)?),
         None => {
             let (f, j) = match problem.evaluate(&passes.z, true) {
                 Ok(v) => v,
@@ -153,7 +154,7 @@ pub(super) fn analyse<M: KinematicModel + Clone>(
                 }
             };
             let j = j.unwrap_or_default();
-            let svd = Svd::new(&problem.with_prior_jacobian(j.clone()))?;
+            let svd = Svd::of(&problem.with_prior_jacobian(j.clone()), tol)?;
             (f, j, svd)
         }
     };
