@@ -81,18 +81,16 @@ fn variance_factor<M: KinematicModel + Clone>(
             f64::NAN
         };
     }
-    // r_i/σ_i under the final noise model, as the standardised residuals
-    // of `assemble` (the problem's weights hold √ω/σ of the last pass).
     let nw = setup.noise_weights(&passes.noise);
     let (mut num, mut den) = (0.0, 0.0);
-    for ((&(s0, d), &w), &bad) in setup.spans.iter().zip(&passes.omega).zip(flagged) {
+    let rows = row_residuals(setup, problem, &nw, f, leverage);
+    for (((_, row), &w), &bad) in rows.zip(&passes.omega).zip(flagged) {
         if bad {
             continue;
         }
-        for i in s0..s0 + d {
-            let v = nw[i] * f[i] / problem.weights[i];
+        for (v, redundancy) in row {
             num += (w * v).powi(2);
-            den += w * (1.0 - leverage[i]).max(0.0);
+            den += w * redundancy.max(0.0);
         }
     }
     if dof > 0 && den > 0.0 {
@@ -113,18 +111,32 @@ fn flagged<M: KinematicModel + Clone>(
     leverage: &[f64],
 ) -> Vec<bool> {
     let nw = setup.noise_weights(&passes.noise);
-    setup
-        .spans
-        .iter()
-        .map(|&(s0, d)| {
-            let chi2: f64 = (s0..s0 + d)
-                .map(|i| {
-                    (nw[i] * f[i] / problem.weights[i]).powi(2) / (1.0 - leverage[i]).max(1e-12)
-                })
+    row_residuals(setup, problem, &nw, f, leverage)
+        .map(|(d, row)| {
+            let chi2: f64 = row
+                .map(|(v, redundancy)| v.powi(2) / redundancy.max(1e-12))
                 .sum();
             chi2 > chi2_999(d)
         })
         .collect()
+}
+
+/// Each measurement row's size `d` and its rows' whitened residuals
+/// `v_i = r_i/σ_i` under the final noise model `nw` (the problem's weights
+/// hold √ω/σ of the last pass) with their redundancy numbers `1 − h_ii`:
+/// the standardised residuals `s_i = v_i/√(1 − h_ii)` of the output, read
+/// by [`variance_factor`] and [`flagged`] alike.
+fn row_residuals<'a, M: KinematicModel + Clone>(
+    setup: &'a Setup<'_, M>,
+    problem: &'a Problem<'_, M>,
+    nw: &'a [f64],
+    f: &'a DVector<f64>,
+    leverage: &'a [f64],
+) -> impl Iterator<Item = (usize, impl Iterator<Item = (f64, f64)> + 'a)> + 'a {
+    setup.spans.iter().map(move |&(s0, d)| {
+        let row = (s0..s0 + d).map(move |i| (nw[i] * f[i] / problem.weights[i], 1.0 - leverage[i]));
+        (d, row)
+    })
 }
 
 /// Analyse the answer of the passes (at the last good iterate if the
