@@ -44,8 +44,9 @@ pub use synthesis::{
 };
 pub use task::{is_task_file, TaskProblem};
 pub use work::{
-    check_design_work, design_estimate, design_factors, evaluations_per_iteration, front_factors,
-    front_starts, MAX_DESIGN_LINE_SOLVES, MIN_ITERATIONS,
+    adaptive_gci_evaluations, check_design_work, design_estimate, design_factors,
+    evaluations_per_iteration, front_factors, front_starts, ADAPTIVE_CHECKS_PER_RUN,
+    MAX_DESIGN_LINE_SOLVES, MIN_ITERATIONS,
 };
 
 use crate::platform::Platform;

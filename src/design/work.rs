@@ -12,10 +12,13 @@
 //! (`[objective] front`) adds its own starts: the first value's multistart
 //! and one warm start for each further value ([`front_starts`]).
 
+use super::objective::ObjectiveKind;
 use super::problem::DesignProblem;
 use super::scp::{starts, Scp};
 use super::{DesignError, ScpOptions};
 use crate::estimate::{sum_within, thousands, timed, Count, Estimate, OverCap};
+use crate::input::FileError;
+use crate::workspace::volume;
 use crate::workspace::volume::ROWS_PER_PANEL;
 
 /// Largest number of line solves (with derivatives) of a design run,
@@ -119,9 +122,40 @@ pub fn front_factors(
     Some(f)
 }
 
+/// Adaptive evaluations of the objective a local run does at the design
+/// itself: up to five confirmations before a converged stop (each the
+/// adaptive volume, or GCI, against the frozen rule's; `MAX_CHECKS` of
+/// `scp/run.rs`) and the result's own check.
+pub const ADAPTIVE_CHECKS_PER_RUN: u64 = 6;
+
+/// The adaptive GCI evaluations of a `kind = "gci"` run, fewest and most
+/// (`None` for the volume objective, whose adaptive checks cost a few
+/// frozen-rule evaluations and are left to the bracket's overhead): every
+/// local run (the starts, the sensitivity re-solve) checks its result
+/// once and before a converged stop up to [`ADAPTIVE_CHECKS_PER_RUN`]
+/// times in all, and the start's and the optimum's reported GCI are two
+/// more. Each is an adaptive quadrature of `κ̄ t²` on every ray at the
+/// problem's tolerance, 10–100 frozen-rule GCI evaluations' work, so the
+/// pilot of the iterations alone prices too little of the run
+/// (`problems/max_gci.toml`).
+pub fn adaptive_gci_evaluations(problem: &DesignProblem) -> Option<(u64, u64)> {
+    if problem.kind != ObjectiveKind::Gci {
+        return None;
+    }
+    let runs = problem.solver.starts as u64 + 1 + front_starts(problem);
+    let fewest = problem.solver.starts as u64 + 1;
+    let most = runs
+        .saturating_mul(ADAPTIVE_CHECKS_PER_RUN)
+        .saturating_add(2);
+    Some((fewest, most))
+}
+
 /// The estimate of a design run from a pilot: the first start's start
 /// evaluation and first step, timed now, price every start's iterations
-/// (from [`MIN_ITERATIONS`] to `max_iterations`).
+/// (from [`MIN_ITERATIONS`] to `max_iterations`); with the GCI objective a
+/// second pilot, one adaptive GCI of the start design at the problem's
+/// tolerance, prices the run's adaptive evaluations
+/// ([`adaptive_gci_evaluations`]), added to every time of the estimate.
 pub fn design_estimate(
     problem: &DesignProblem,
     opts: &ScpOptions,
@@ -168,5 +202,21 @@ pub fn design_estimate(
         Ok(())
     });
     r?;
-    Ok(e)
+    let Some((fewest, most)) = adaptive_gci_evaluations(problem) else {
+        return Ok(e);
+    };
+    let platform = problem.start.platform().map_err(FileError::from)?;
+    let vo = problem.volume_options(opts.volume_tolerance);
+    let count = Count {
+        what: "adaptive GCI".into(),
+        unit: "adaptive GCI evaluations",
+        units: fewest,
+        typical_units: most,
+        max_units: most,
+        detail: String::new(),
+        growth: crate::estimate::Growth::Iterations,
+    };
+    let (checks, r) = timed(count, 1, || volume(&platform, &problem.objective, &vo));
+    r?;
+    Ok(e.and(&checks))
 }

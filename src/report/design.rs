@@ -332,8 +332,16 @@ pub fn write_design_report(
             .collect::<Vec<_>>()
     };
     let last = h.last().map(|i| i.iteration as f64).unwrap_or(1.0);
+    // the objective's own name for the convergence files: a volume
+    // design's stay `volume` (its reports unchanged), a GCI design's
+    // column and figure say `gci`
+    let (obj_column, convergence_figure) = if gci {
+        ("gci", "convergence_gci.svg")
+    } else {
+        ("volume", "convergence_volume.svg")
+    };
     rep.plot(
-        "convergence_volume.svg",
+        convergence_figure,
         &Plot::new(
             format!("SCP: {obj_word} per iteration (best start) and the headline"),
             "iteration",
@@ -354,7 +362,7 @@ pub fn write_design_report(
             )
             .with_mark(Mark::Line),
         ),
-        "volume of the iterate per SCP iteration (best start) on the frozen rule in use (refined at the `refine` steps of convergence.csv), between the lines of the headline's adaptive volume ± its stated error at the end",
+        &format!("{obj_word} of the iterate per SCP iteration (best start) on the frozen rule in use (refined at the `refine` steps of convergence.csv), between the lines of the headline's adaptive {obj_word} ± its stated error at the end"),
     )?;
     // two quantities, two panels; both span decades: log axes (a zero
     // violation, i.e. feasible, is not drawn on the log axis)
@@ -379,7 +387,7 @@ pub fn write_design_report(
         "convergence.csv",
         &[
             "iteration",
-            "volume",
+            obj_column,
             "radius",
             "violation",
             "ratio",
@@ -405,7 +413,10 @@ pub fn write_design_report(
                 i.azimuth.to_string(),
             ]
         }),
-        "the SCP history of the best start (step: smooth, bundle, shrink_epsilon, certify, refine; the nonsmooth measure where sampled; the frozen rule's panels and azimuths)",
+        &format!(
+            "the SCP history of the best start ({}step: smooth, bundle, shrink_epsilon, certify, refine; the nonsmooth measure where sampled; the frozen rule's panels and azimuths)",
+            if gci { "`gci`: the GCI on the frozen rule in use; " } else { "" }
+        ),
     )?;
     // sections of start and optimum overlaid (of the workspace the volume
     // counts: with a conditioning bound, the well-conditioned one)

@@ -106,8 +106,113 @@ pub fn outward_normal(frame: &LegFrame, q: &Vector3<f64>) -> Option<Vector3<f64>
 /// rows `[û_i, (R p_i × û_i)/s]` are differentiated in full and
 /// `δσ_k = u_kᵀ δM v_k` for the simple extreme singular values. `None` at a
 /// singular pose or where an extreme singular value is (numerically, 1e-9
-/// relative) multiple; `out` is then zero.
+/// relative) multiple; `out` is then zero. The value is
+/// [`inverse_condition`]'s, bit for bit ([`inverse_condition_with_derivatives`]).
 pub fn inverse_condition_derivatives(
+    frame: &LegFrame,
+    q: &Vector3<f64>,
+    directions: usize,
+    dir: impl Fn(usize, usize) -> (Vector3<f64>, Vector3<f64>),
+    ds: &[f64],
+    out: &mut [f64],
+) -> Option<f64> {
+    let (k, differentiable) =
+        inverse_condition_with_derivatives(frame, q, directions, dir, ds, out);
+    differentiable.then_some(k)
+}
+
+/// `κ⁻¹` at `q` (bit for bit [`inverse_condition`]) and whether its
+/// derivatives (as [`inverse_condition_derivatives`] defines them) were
+/// written to `out` (zero otherwise), from **one** symmetric
+/// eigen-decomposition of the Gram matrix `MᵀM = V Λ Vᵀ` per call: the
+/// value from the extreme eigenvalues as [`singular_extremes`] takes them
+/// (nalgebra's eigenvalues do not depend on whether the vectors are
+/// accumulated), the right singular vectors `v_k` as the eigenvectors and
+/// the left ones as `u_k = M v_k/σ_k`, so that `δσ_k = u_kᵀ δM v_k`
+/// (first-order perturbation of a simple singular value). One
+/// decomposition replaces the eigenvalue solve of the value and the SVD of
+/// the derivatives (the GCI's integrand, issue 18); the vectors of the
+/// Gram matrix are accurate to about `1e-16·σ_max²/(σ_k² − σ_min²)`, within
+/// a factor `σ_max/(σ_k + σ_min) ≤ κ` of the SVD's: on workspace poses the
+/// derivatives agree with the SVD's to a few 1e-12 of their scale (tested
+/// at 2000 nodes), far below the gradient's own quadrature error. Fixed
+/// size; does not allocate.
+pub fn inverse_condition_with_derivatives(
+    frame: &LegFrame,
+    q: &Vector3<f64>,
+    directions: usize,
+    dir: impl Fn(usize, usize) -> (Vector3<f64>, Vector3<f64>),
+    ds: &[f64],
+    out: &mut [f64],
+) -> (f64, bool) {
+    out.iter_mut().for_each(|x| *x = 0.0);
+    let s = frame.plate_scale();
+    let m = scaled_jacobian(frame, q);
+    let eig = super::bracket::gram(&m).symmetric_eigen();
+    let ev = &eig.eigenvalues;
+    let (mut imin, mut imax) = (0, 0);
+    for k in 1..6 {
+        if ev[k] < ev[imin] {
+            imin = k;
+        }
+        if ev[k] > ev[imax] {
+            imax = k;
+        }
+    }
+    // exactly singular_extremes' fold: the extreme values of the same
+    // eigenvalues (NaN-ignoring min/max)
+    let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+    for &x in ev.iter() {
+        lo = lo.min(x);
+        hi = hi.max(x);
+    }
+    let (smin, smax) = (lo.max(0.0).sqrt(), hi.max(0.0).sqrt());
+    if smax.is_nan() || smax <= 0.0 || smin <= smax * 1e-15 {
+        return (0.0, false);
+    }
+    let value = smin / smax;
+    if ev[imin].max(0.0).sqrt() != smin || ev[imax].max(0.0).sqrt() != smax {
+        // a NaN eigenvalue skipped by the fold: no vectors to trust
+        return (value, false);
+    }
+    for k in 0..6 {
+        let sk = ev[k].max(0.0).sqrt();
+        if (k != imin && (sk - smin).abs() <= 1e-9 * smax)
+            || (k != imax && (sk - smax).abs() <= 1e-9 * smax)
+        {
+            return (value, false);
+        }
+    }
+    let vmin = eig.eigenvectors.column(imin).into_owned();
+    let vmax = eig.eigenvectors.column(imax).into_owned();
+    let umin = m * vmin / smin;
+    let umax = m * vmax / smax;
+    let row = |du: &Vector3<f64>, dm: &Vector3<f64>, v: &nalgebra::Vector6<f64>| {
+        du.x * v[0] + du.y * v[1] + du.z * v[2] + dm.x * v[3] + dm.y * v[4] + dm.z * v[5]
+    };
+    for i in 0..6 {
+        let rp = frame.plate_offsets[i];
+        let l = q - frame.centres[i];
+        let ln = l.norm();
+        let uh = l / ln;
+        let mrow = rp.cross(&uh);
+        for (n, o) in out.iter_mut().enumerate().take(directions) {
+            let (dl, drp) = dir(n, i);
+            let du = (dl - uh * uh.dot(&dl)) / ln;
+            let dm = (rp.cross(&du) + drp.cross(&uh)) / s - mrow * (ds[n] / (s * s));
+            let dmin = umin[i] * row(&du, &dm, &vmin);
+            let dmax = umax[i] * row(&du, &dm, &vmax);
+            *o += (dmin * smax - smin * dmax) / (smax * smax);
+        }
+    }
+    (value, true)
+}
+
+/// The SVD form of [`inverse_condition_derivatives`] (the previous
+/// implementation, one 6×6 SVD for the singular vectors): the reference
+/// the eigen-decomposition form is tested against.
+#[cfg(test)]
+pub(crate) fn inverse_condition_derivatives_svd(
     frame: &LegFrame,
     q: &Vector3<f64>,
     directions: usize,
@@ -289,6 +394,75 @@ mod tests {
             let (a, b) = (inverse_condition(&f, &q), ik_inverse_condition(&p, &q, &r));
             assert!((a - b).abs() < 1e-12 * b.max(1e-3), "{a} vs {b}");
         }
+    }
+
+    /// The one-decomposition integrand (the eigen-decomposition of `MᵀM`)
+    /// against the previous one (the eigenvalue solve for the value, the
+    /// SVD for the derivatives) at 2000 random workspace nodes, 8 random
+    /// design directions each: the value bit for bit, the derivatives to
+    /// 1e-10 of their scale (observed: a few 1e-12, where the two smallest
+    /// singular values are close and the Gram matrix's vectors lose a factor
+    /// `σ_max/(σ_k + σ_min)` against the SVD's).
+    #[test]
+    fn one_eigen_decomposition_matches_the_svd_integrand() {
+        let p = Platform::standard();
+        let mut rng = ChaCha8Rng::seed_from_u64(18);
+        let (mut compared, mut worst, mut lowest) = (0, 0.0f64, f64::INFINITY);
+        for _ in 0..2000 {
+            let r = rotation_from_rpy(
+                rng.random_range(-0.2..0.2),
+                rng.random_range(-0.2..0.2),
+                rng.random_range(-0.2..0.2),
+            );
+            let f = LegFrame::new(&p, &r);
+            let q = Vector3::new(
+                rng.random_range(-2.5..2.5),
+                rng.random_range(-2.5..2.5),
+                rng.random_range(3.0..8.0),
+            );
+            let dirs: Vec<[Vector3<f64>; 12]> = (0..8)
+                .map(|_| {
+                    std::array::from_fn(|_| {
+                        Vector3::new(
+                            rng.random_range(-1.0..1.0),
+                            rng.random_range(-1.0..1.0),
+                            rng.random_range(-1.0..1.0),
+                        )
+                    })
+                })
+                .collect();
+            let ds: Vec<f64> = (0..8).map(|_| rng.random_range(-0.5..0.5)).collect();
+            let dir = |n: usize, i: usize| (dirs[n][i], dirs[n][6 + i]);
+            let (mut a, mut b) = ([0.0; 8], [0.0; 8]);
+            let (k, ok) = inverse_condition_with_derivatives(&f, &q, 8, dir, &ds, &mut a);
+            assert_eq!(k.to_bits(), inverse_condition(&f, &q).to_bits());
+            let reference = inverse_condition_derivatives_svd(&f, &q, 8, dir, &ds, &mut b);
+            assert_eq!(ok, reference.is_some(), "differentiable at {q:?}");
+            assert_eq!(
+                inverse_condition_derivatives(&f, &q, 8, dir, &ds, &mut [0.0; 8]),
+                ok.then_some(k)
+            );
+            let Some(ks) = reference else {
+                assert!(a.iter().all(|&x| x == 0.0));
+                continue;
+            };
+            assert!((k - ks).abs() <= 1e-13 * ks, "{k} vs {ks}");
+            let scale = b.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            for (x, y) in a.iter().zip(&b) {
+                let e = (x - y).abs() / scale;
+                worst = worst.max(e);
+                assert!(e < 1e-10, "{x} vs {y} (scale {scale}, κ⁻¹ {k})");
+            }
+            compared += 1;
+            lowest = lowest.min(k);
+        }
+        assert!(
+            compared > 1500 && lowest < 0.05,
+            "{compared} nodes, lowest κ⁻¹ {lowest}"
+        );
+        eprintln!(
+            "{compared} nodes, worst relative difference {worst:.1e}, lowest κ⁻¹ {lowest:.3}"
+        );
     }
 
     #[test]

@@ -46,7 +46,8 @@
 #[cfg(doc)]
 use super::conditioning::ray_condition_moment;
 use super::conditioning::{
-    inverse_condition, inverse_condition_derivatives, inverse_condition_gradient, piecewise_moment,
+    inverse_condition, inverse_condition_gradient, inverse_condition_with_derivatives,
+    piecewise_moment,
 };
 use super::design::{Design, DesignVar, GeometryDerivative};
 use super::line::{Bound, IntervalSet, LegFrame, LineOptions};
@@ -259,9 +260,24 @@ impl Differ<'_> {
     /// radius by [`Differ::ds`]. `None` (and `out` zero) at a singular pose
     /// or where an extreme singular value is multiple.
     fn condition_derivatives(&self, k: usize, q: &Vector3<f64>, out: &mut [f64]) -> Option<f64> {
+        let (value, differentiable) = self.condition_with_derivatives(k, q, out);
+        differentiable.then_some(value)
+    }
+
+    /// `κ⁻¹` at `q` for orientation `k` (bit for bit [`inverse_condition`])
+    /// and whether its partials were written to `out[..n]` (as
+    /// [`Differ::condition_derivatives`]; zero otherwise), from one
+    /// eigen-decomposition ([`inverse_condition_with_derivatives`]): the
+    /// GCI's integrand and its interior derivative at a node in one solve.
+    fn condition_with_derivatives(
+        &self,
+        k: usize,
+        q: &Vector3<f64>,
+        out: &mut [f64],
+    ) -> (f64, bool) {
         let fr = &self.frames[k];
         let r = self.rotations[k].matrix();
-        inverse_condition_derivatives(
+        inverse_condition_with_derivatives(
             fr,
             q,
             self.derivs.len(),
@@ -559,17 +575,24 @@ fn gci_moment(
     let inv = 1.0 / frames.len() as f64;
     piecewise_moment(set, piece, |t, hw| {
         let q = o + u * t;
-        if n > 0 {
-            let scale = hw * t * t * inv;
-            for f in 0..frames.len() {
-                if differ.condition_derivatives(f, &q, scratch).is_some() {
-                    for j in 0..n {
-                        grad[j] += scale * scratch[j];
-                    }
+        if n == 0 {
+            return mean_inverse_condition(frames, &q);
+        }
+        // value and partials from one decomposition per orientation; the
+        // values summed in mean_inverse_condition's order from 0 (they are
+        // ≥ 0, so the sum's bits do not depend on the starting zero's sign)
+        let scale = hw * t * t * inv;
+        let mut sum = 0.0;
+        for f in 0..frames.len() {
+            let (k, differentiable) = differ.condition_with_derivatives(f, &q, scratch);
+            sum += k;
+            if differentiable {
+                for j in 0..n {
+                    grad[j] += scale * scratch[j];
                 }
             }
         }
-        mean_inverse_condition(frames, &q)
+        sum * inv
     })
 }
 
