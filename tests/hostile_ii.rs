@@ -777,7 +777,7 @@ fn study_and_design_work(dir: &std::path::Path, out: &str, cases: &mut Vec<Case>
         let f = write(dir, file, body);
         cases.push(
             case(
-                &format!("{cmd} file without platform names `platform`"),
+                format!("{cmd} file without platform names `platform`"),
                 &[cmd, &f, "--out", out],
                 2,
                 &[file, "platform"],

@@ -100,27 +100,6 @@ pub fn outward_normal(frame: &LegFrame, q: &Vector3<f64>) -> Option<Vector3<f64>
     (nn > 0.0 && nn.is_finite()).then(|| -g / nn)
 }
 
-/// `κ⁻¹` at `q` and its derivatives in `out.len()` directions. Direction
-/// `n` moves leg `i`'s vector `l_i` by `dir(n, i).0` and its plate joint
-/// `R p_i` (in {B}) by `dir(n, i).1`, and the plate radius by `ds[n]`; the
-/// rows `[û_i, (R p_i × û_i)/s]` are differentiated in full and
-/// `δσ_k = u_kᵀ δM v_k` for the simple extreme singular values. `None` at a
-/// singular pose or where an extreme singular value is (numerically, 1e-9
-/// relative) multiple; `out` is then zero. The value is
-/// [`inverse_condition`]'s, bit for bit ([`inverse_condition_with_derivatives`]).
-pub fn inverse_condition_derivatives(
-    frame: &LegFrame,
-    q: &Vector3<f64>,
-    directions: usize,
-    dir: impl Fn(usize, usize) -> (Vector3<f64>, Vector3<f64>),
-    ds: &[f64],
-    out: &mut [f64],
-) -> Option<f64> {
-    let (k, differentiable) =
-        inverse_condition_with_derivatives(frame, q, directions, dir, ds, out);
-    differentiable.then_some(k)
-}
-
 /// `κ⁻¹` at `q` (bit for bit [`inverse_condition`]) and whether its
 /// derivatives (as [`inverse_condition_derivatives`] defines them) were
 /// written to `out` (zero otherwise), from **one** symmetric
@@ -208,11 +187,18 @@ pub fn inverse_condition_with_derivatives(
     (value, true)
 }
 
-/// The SVD form of [`inverse_condition_derivatives`] (the previous
-/// implementation, one 6×6 SVD for the singular vectors): the reference
-/// the eigen-decomposition form is tested against.
-#[cfg(test)]
-pub(crate) fn inverse_condition_derivatives_svd(
+/// `κ⁻¹` at `q` and its derivatives in `out.len()` directions. Direction
+/// `n` moves leg `i`'s vector `l_i` by `dir(n, i).0` and its plate joint
+/// `R p_i` (in {B}) by `dir(n, i).1`, and the plate radius by `ds[n]`; the
+/// rows `[û_i, (R p_i × û_i)/s]` are differentiated in full and
+/// `δσ_k = u_kᵀ δM v_k` for the simple extreme singular values, from one
+/// 6×6 SVD. `None` at a singular pose or where an extreme singular value is
+/// (numerically, 1e-9 relative) multiple; `out` is then zero. Used at the
+/// conditioning boundary's ray ends (few; the volume's gradient keeps its
+/// bits); the GCI's integrand, at every node, uses the one-decomposition
+/// [`inverse_condition_with_derivatives`], against which this is the
+/// reference of the tests.
+pub fn inverse_condition_derivatives(
     frame: &LegFrame,
     q: &Vector3<f64>,
     directions: usize,
@@ -436,12 +422,8 @@ mod tests {
             let (mut a, mut b) = ([0.0; 8], [0.0; 8]);
             let (k, ok) = inverse_condition_with_derivatives(&f, &q, 8, dir, &ds, &mut a);
             assert_eq!(k.to_bits(), inverse_condition(&f, &q).to_bits());
-            let reference = inverse_condition_derivatives_svd(&f, &q, 8, dir, &ds, &mut b);
+            let reference = inverse_condition_derivatives(&f, &q, 8, dir, &ds, &mut b);
             assert_eq!(ok, reference.is_some(), "differentiable at {q:?}");
-            assert_eq!(
-                inverse_condition_derivatives(&f, &q, 8, dir, &ds, &mut [0.0; 8]),
-                ok.then_some(k)
-            );
             let Some(ks) = reference else {
                 assert!(a.iter().all(|&x| x == 0.0));
                 continue;

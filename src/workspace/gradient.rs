@@ -46,8 +46,8 @@
 #[cfg(doc)]
 use super::conditioning::ray_condition_moment;
 use super::conditioning::{
-    inverse_condition, inverse_condition_gradient, inverse_condition_with_derivatives,
-    piecewise_moment,
+    inverse_condition, inverse_condition_derivatives, inverse_condition_gradient,
+    inverse_condition_with_derivatives, piecewise_moment,
 };
 use super::design::{Design, DesignVar, GeometryDerivative};
 use super::line::{Bound, IntervalSet, LegFrame, LineOptions};
@@ -260,8 +260,19 @@ impl Differ<'_> {
     /// radius by [`Differ::ds`]. `None` (and `out` zero) at a singular pose
     /// or where an extreme singular value is multiple.
     fn condition_derivatives(&self, k: usize, q: &Vector3<f64>, out: &mut [f64]) -> Option<f64> {
-        let (value, differentiable) = self.condition_with_derivatives(k, q, out);
-        differentiable.then_some(value)
+        let fr = &self.frames[k];
+        let r = self.rotations[k].matrix();
+        inverse_condition_derivatives(
+            fr,
+            q,
+            self.derivs.len(),
+            |v, i| {
+                let drp = r * self.derivs[v].plate_joints[i];
+                (drp - self.derivs[v].base_joints[i], drp)
+            },
+            &self.ds,
+            out,
+        )
     }
 
     /// `κ⁻¹` at `q` for orientation `k` (bit for bit [`inverse_condition`])
