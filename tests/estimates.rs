@@ -221,3 +221,43 @@ fn printed_estimates_bracket_the_measured_wall_time() {
     let _ = std::fs::remove_dir_all(&dir);
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
+
+/// A small fit without frames is priced on one thread (`identify_threads`):
+/// the library's identification of Case 2 (28 rows, 42 parameters), timed
+/// in-process, lies in the bracket `plan_identify` states for it (a second
+/// try against a load spike, as above).
+#[test]
+fn a_small_fits_library_estimate_brackets_its_wall_time() {
+    use nalgebra::DVector;
+    use stewart_opt::calibration::identify::work::identify_threads;
+    use stewart_opt::calibration::identify::{identify, plan_identify};
+    use stewart_opt::calibration::{IdentifyOptions, MeasurementLimits, Measurements};
+    let platform = stewart_opt::Platform::from_file(Path::new("problems/fau.toml")).unwrap();
+    let model = stewart_opt::ConventionalModel::new(&platform);
+    let data = Measurements::from_file(
+        Path::new("problems/calibration_case2/measurements.csv"),
+        &MeasurementLimits::default(),
+    )
+    .unwrap();
+    let plain = IdentifyOptions::default();
+    assert_eq!(identify_threads(data.rows.len(), &plain), 1.0);
+    let free: Vec<usize> = (0..42).collect();
+    let scales = DVector::from_element(42, 1e-3);
+    let mut outside = Vec::new();
+    for _ in 0..2 {
+        let e = plan_identify(&model, &data, &free, &scales, &plain).unwrap();
+        let t = Instant::now();
+        let r = identify(&model, &data, &free, &plain).unwrap();
+        let wall = t.elapsed().as_secs_f64();
+        assert!(r.status.is_success(), "{:?}", r.status);
+        if e.low_seconds <= wall && wall <= e.high_seconds {
+            outside.clear();
+            break;
+        }
+        outside.push(format!(
+            "{wall} s outside [{}, {}]",
+            e.low_seconds, e.high_seconds
+        ));
+    }
+    assert!(outside.is_empty(), "{outside:?}");
+}

@@ -132,6 +132,17 @@ values = [0.0, 5.0]
         &["design", "max_volume.toml", "--out", &o("max_volume")],
     );
     run(&w, &["design", "task_box.toml", "--out", &o("task_box")]);
+    // the GCI design's own convergence figure (`convergence_gci`): the
+    // shipped max_gci with one start
+    let gci = std::fs::read_to_string(w.join("max_gci.toml"))
+        .unwrap()
+        .replace("starts = 4", "starts = 1");
+    assert!(gci.contains("starts = 1"));
+    std::fs::write(w.join("gci_one_start.toml"), gci).unwrap();
+    run(
+        &w,
+        &["design", "gci_one_start.toml", "--out", &o("max_gci")],
+    );
     run(
         &w,
         &[

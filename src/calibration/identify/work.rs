@@ -259,8 +259,12 @@ mod tests {
         assert!(e.message.contains("`free` 57"), "{}", e.message);
     }
 
+    /// The threads a fit is priced on, and the low end of its bracket (the
+    /// wall time inside the bracket on Case 2 is checked from outside the
+    /// module, `tests/estimates.rs`, so that this file does not reach the
+    /// driver that runs the fit).
     #[test]
-    fn a_small_fit_without_frames_is_priced_on_one_thread_and_its_bracket_holds() {
+    fn a_small_fit_without_frames_is_priced_on_one_thread() {
         use crate::calibration::measurements::MeasurementLimits;
         let platform =
             crate::Platform::from_file(std::path::Path::new("problems/fau.toml")).unwrap();
@@ -292,30 +296,13 @@ mod tests {
         let free: Vec<usize> = (0..42).collect();
         let scales = DVector::from_element(42, 1e-3);
         // The bracket's low end is the pilot's third, not divided by the
-        // machine's threads, and the fit's wall time lies in the bracket
-        // (a second try against a load spike, as `tests/estimates.rs`).
-        let mut outside = Vec::new();
-        for _ in 0..2 {
-            let e = plan_identify(&model, &data, &free, &scales, &plain).unwrap();
-            assert!(e.seconds > 0.0, "{e:?}");
-            assert!(
-                (e.low_seconds - e.seconds / 3.0).abs() <= 1e-12 * e.seconds,
-                "{e:?}"
-            );
-            let t = std::time::Instant::now();
-            let r = super::super::identify(&model, &data, &free, &plain).unwrap();
-            let wall = t.elapsed().as_secs_f64();
-            assert!(r.status.is_success(), "{:?}", r.status);
-            if e.low_seconds <= wall && wall <= e.high_seconds {
-                outside.clear();
-                break;
-            }
-            outside.push(format!(
-                "{wall} s outside [{}, {}]",
-                e.low_seconds, e.high_seconds
-            ));
-        }
-        assert!(outside.is_empty(), "{outside:?}");
+        // machine's threads.
+        let e = plan_identify(&model, &data, &free, &scales, &plain).unwrap();
+        assert!(e.seconds > 0.0, "{e:?}");
+        assert!(
+            (e.low_seconds - e.seconds / 3.0).abs() <= 1e-12 * e.seconds,
+            "{e:?}"
+        );
     }
 
     #[test]
