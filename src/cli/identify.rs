@@ -265,11 +265,12 @@ pub fn run(args: &Args, global: Global) -> Result<(), CliError> {
         Some(p) => Some(read(p)?),
         None => None,
     };
+    clock.mark("CLI: reading, checks");
     // Memory and time capped, then estimated from a pilot (issue 20).
     let estimate =
         plan_identify(&model, &data, &free, &scales, &options).map_err(stewart_opt::Error::from)?;
     super::announce(&estimate, global);
-    clock.mark("CLI: reading, checks, pilot estimate");
+    clock.mark("CLI: pilot estimate");
     // A library error keeps its kind (bad input 2, failed computation 1);
     // the unit-slip and swapped-leg hints are added to its message.
     let r = identify(&model, &data, &free, &options).map_err(|e| {
