@@ -252,7 +252,7 @@ pub(crate) fn transpose_times(j: &DMatrix<f64>, r: &DVector<f64>) -> DVector<f64
     let n = j.nrows();
     let a = j.as_slice();
     let r = r.as_slice();
-    DVector::from_iterator(j.ncols(), a.chunks_exact(n.max(1)).map(|x| dot(x, r)))
+    DVector::from_fn(j.ncols(), |c, _| dot(&a[c * n..(c + 1) * n], r))
 }
 
 /// `Σ x_k y_k` in eight interleaved partial sums (the compiler keeps them
