@@ -128,8 +128,8 @@ where
             .ok_or_else(|| Error::msg("residuals not set"))?;
         let cost = r.norm();
         let j = problem.jacobian(&x)?;
-        let a = normal_matrix(&j);
-        let g = transpose_times(&j, &r);
+        let a = j.transpose() * &j;
+        let g = j.transpose() * &r;
         self.last_gradient = g.amax();
         let dmax = a.diagonal().max().max(f64::MIN_POSITIVE);
         let mut accepted = None;
@@ -224,55 +224,6 @@ fn significant(
 pub(crate) fn inverse_diagonal(l: &DMatrix<f64>) -> Vec<f64> {
     let inv = lower_triangular_inverse(l);
     inv.column_iter().map(|c| c.norm_squared()).collect()
-}
-
-/// The normal matrix `JᵀJ`, one dot product of two columns of `J` an entry
-/// of the lower triangle, mirrored: half the multiply-adds of a general
-/// product and no transposed copy of `J` (issue 16 item 7: nalgebra's
-/// `j.transpose() * &j` copies `J` and forms every entry, 0.15 ms of an
-/// iteration's 0.17 ms on Case 2's 168 × 42). Exactly symmetric.
-pub(crate) fn normal_matrix(j: &DMatrix<f64>) -> DMatrix<f64> {
-    let (n, p) = j.shape();
-    let a = j.as_slice();
-    let mut m = DMatrix::zeros(p, p);
-    for c in 0..p {
-        let x = &a[c * n..(c + 1) * n];
-        for r in c..p {
-            let v = dot(x, &a[r * n..(r + 1) * n]);
-            m[(r, c)] = v;
-            m[(c, r)] = v;
-        }
-    }
-    m
-}
-
-/// `Jᵀr`: the dot product of each column of `J` with `r` (no transposed
-/// copy of `J`), summed as [`normal_matrix`] sums.
-pub(crate) fn transpose_times(j: &DMatrix<f64>, r: &DVector<f64>) -> DVector<f64> {
-    let n = j.nrows();
-    let a = j.as_slice();
-    let r = r.as_slice();
-    DVector::from_fn(j.ncols(), |c, _| dot(&a[c * n..(c + 1) * n], r))
-}
-
-/// `Σ x_k y_k` in eight interleaved partial sums (the compiler keeps them
-/// in vector registers), then the tail: a fixed order, so a result does
-/// not depend on the machine.
-fn dot(x: &[f64], y: &[f64]) -> f64 {
-    let mut s = [0.0f64; 8];
-    let xs = x.chunks_exact(8);
-    let ys = y.chunks_exact(8);
-    let (xt, yt) = (xs.remainder(), ys.remainder());
-    for (a, b) in xs.zip(ys) {
-        for k in 0..8 {
-            s[k] += a[k] * b[k];
-        }
-    }
-    let mut tail = 0.0;
-    for (a, b) in xt.iter().zip(yt) {
-        tail += a * b;
-    }
-    ((s[0] + s[1]) + (s[2] + s[3])) + ((s[4] + s[5]) + (s[6] + s[7])) + tail
 }
 
 /// `L⁻¹` of the lower triangle of `l` (its upper triangle is ignored; the
@@ -423,34 +374,6 @@ mod tests {
         let e = (&l * &li - DMatrix::<f64>::identity(p, p)).amax();
         assert!(e < 1e-12, "{e}");
         assert!((0..p).all(|c| (0..c).all(|r| li[(r, c)] == 0.0)));
-    }
-
-    /// `JᵀJ` and `Jᵀr` against nalgebra's products, on shapes with and
-    /// without a tail of fewer than eight rows; exactly symmetric.
-    #[test]
-    fn normal_matrix_matches_the_general_product() {
-        for (n, p) in [(1, 1), (7, 3), (8, 5), (29, 11), (168, 45)] {
-            let j = DMatrix::from_fn(n, p, |r, c| {
-                ((r * 13 + c * 5) as f64 * 0.61).cos() * (1.0 + c as f64)
-            });
-            let r = DVector::from_fn(n, |k, _| (k as f64 * 0.3).sin());
-            let m = normal_matrix(&j);
-            let reference = j.transpose() * &j;
-            let scale = reference.amax();
-            assert!((&m - &reference).amax() <= 1e-14 * scale, "{n}×{p}");
-            assert_eq!(m, m.transpose());
-            let g = transpose_times(&j, &r);
-            let gr = j.transpose() * &r;
-            assert!(
-                (&g - &gr).amax() <= 1e-14 * (j.amax() * r.amax() * n as f64),
-                "{n}×{p}"
-            );
-        }
-        assert_eq!(normal_matrix(&DMatrix::zeros(0, 3)), DMatrix::zeros(3, 3));
-        assert_eq!(
-            transpose_times(&DMatrix::zeros(0, 2), &DVector::zeros(0)),
-            DVector::zeros(2)
-        );
     }
 
     #[test]

@@ -63,7 +63,7 @@ impl Svd {
         if n < p || p == 0 || j.iter().any(|v| !v.is_finite()) {
             return None;
         }
-        let a = crate::solve::lm::normal_matrix(j);
+        let a = j.transpose() * j;
         let eig = nalgebra::SymmetricEigen::try_new(a, f64::EPSILON, 10_000)?;
         let lmax = eig.eigenvalues.max();
         let lmin = eig.eigenvalues.min();
@@ -302,7 +302,7 @@ pub(super) fn leverage_normal(j: &DMatrix<f64>, rows: usize) -> Option<Vec<f64>>
     if n < p || p == 0 || rows > n || j.iter().any(|v| !v.is_finite()) {
         return None;
     }
-    let chol = crate::solve::lm::normal_matrix(j).cholesky()?;
+    let chol = (j.transpose() * j).cholesky()?;
     let l = chol.l();
     let d: Vec<f64> = (0..p).map(|i| l[(i, i)] * l[(i, i)]).collect();
     let (lo, hi) = d

@@ -174,13 +174,13 @@ pub fn identify_estimate<M: KinematicModel + Clone>(
     let jacobian = t.elapsed().as_secs_f64() / k.max(1) as f64;
     std::hint::black_box(&j);
     // The normal matrix as each iteration forms it (`Jᵀ·J` with every
-    // column, `solve::lm::normal_matrix`), on up to PILOT_NORMAL_ROWS rows: large enough that the
+    // column), on up to PILOT_NORMAL_ROWS rows: large enough that the
     // matrix leaves the cache as the run's does (a small pilot's would
     // price it 3× too low), timed per measurement row.
     let m = (6 * data.rows.len()).clamp(1, PILOT_NORMAL_ROWS);
     let a = DMatrix::<f64>::from_element(m, columns.max(1), 1.0);
     let t = std::time::Instant::now();
-    let n = crate::solve::lm::normal_matrix(&a);
+    let n = a.transpose() * &a;
     let normal = t.elapsed().as_secs_f64() * 6.0 / m as f64;
     // The step's factorisation, once an iteration whatever the rows (the
     // cost that dominates few rows of many columns), as a share of a row.
